@@ -1,1 +1,7 @@
-//! ppsl compiler
+//! The ppsl compiler. The folders follow the pipeline: `syntax` (lexer, grammar, AST) →
+//! `sema` (names, types, uniformity, inlining, unrolling) → `ir` (one typed SSA arena IR for
+//! every consumer) → `analysis` (ranges, fixed-point formats) → `back` (pxpl microcode,
+//! Cranelift JIT); `interp` is the f64 oracle; `target` describes the modeled machine; `diag`
+//! renders diagnostics. See `src/README.md` for the module map.
+
+pub mod target;

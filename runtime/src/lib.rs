@@ -1,1 +1,4 @@
-//! runtime
+//! The ppsl runtime: the modeled Pixel-Planes 5 machine, the rasterizer, frames, scenes,
+//! validation, the embedding API and the `ppsl` command line. See `src/README.md` for the map.
+
+pub mod cli;

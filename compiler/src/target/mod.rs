@@ -1,0 +1,2 @@
+//! The target description of the modeled Pixel-Planes 5: machine parameters, the
+//! micro-instruction set, its text form and its costs. Shared by the compiler and the runtime.
