@@ -4,4 +4,10 @@
 //! Cranelift JIT); `interp` is the f64 oracle; `target` describes the modeled machine; `diag`
 //! renders diagnostics. See `src/README.md` for the module map.
 
+pub mod diag;
+pub mod interp;
+pub mod ir;
+pub mod sema;
+pub mod span;
+pub mod syntax;
 pub mod target;

@@ -1,0 +1,97 @@
+//! The catalogue of diagnostic codes. A code is stable once released: never renumber one;
+//! retire it and take a new number. Ranges: E00xx source text and tokens, E01xx syntax,
+//! E02xx names and imports, E03xx types, E04xx uniform/varying, E05xx control flow, inlining
+//! and unrolling, E06xx parameters, ranges and defaults, E07xx constant evaluation, E08xx
+//! range and precision analysis, E09xx fitting the machine; W0xxx warnings likewise.
+
+use super::Severity;
+
+macro_rules! codes {
+    ($($name:ident = $text:literal, $sev:ident, $summary:literal;)*) => {
+        /// A stable diagnostic code.
+        #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+        pub enum Code { $($name,)* }
+
+        impl Code {
+            pub const ALL: &'static [Code] = &[$(Code::$name,)*];
+
+            /// The code as users see it, e.g. `E0101`.
+            pub fn as_str(self) -> &'static str {
+                match self { $(Code::$name => $text,)* }
+            }
+
+            pub fn severity(self) -> Severity {
+                match self { $(Code::$name => Severity::$sev,)* }
+            }
+
+            /// One line saying what the code means (for docs and `--explain`).
+            pub fn summary(self) -> &'static str {
+                match self { $(Code::$name => $summary,)* }
+            }
+        }
+    };
+}
+
+codes! {
+    // Source text and tokens.
+    NotUtf8 = "E0001", Error, "the source file is not valid UTF-8";
+    UnknownCharacter = "E0002", Error, "a character that starts no token";
+    UnterminatedComment = "E0003", Error, "a block comment that is never closed";
+    IntegerTooLarge = "E0004", Error, "an integer literal too large to represent";
+    MalformedNumber = "E0005", Error, "a number literal of a form the language does not have";
+    // Syntax.
+    UnexpectedToken = "E0100", Error, "a token where the grammar expects something else";
+    UnexpectedEnd = "E0101", Error, "the input ends before the construct is complete";
+    UnclosedDelimiter = "E0102", Error, "an opening bracket, brace or parenthesis that is never closed";
+    ChainedComparison = "E0103", Error, "comparisons do not chain";
+    // Names and imports.
+    UnknownName = "E0200", Error, "a name that is not defined";
+    DuplicateDefinition = "E0201", Error, "two items or parameters with the same name";
+    AmbiguousName = "E0202", Error, "a name that two visible items define";
+    ShadowsBuiltin = "E0203", Error, "a user name that shadows a built-in input or function";
+    ImportNotFound = "E0204", Error, "an imported file that cannot be read";
+    ImportCycle = "E0205", Error, "files that import each other";
+    UnknownFunction = "E0206", Error, "a call of a function that is not defined";
+    AssignToImmutable = "E0207", Error, "an assignment to a `let`, a parameter, a constant or an input";
+    UnknownSurface = "E0208", Error, "no surface of the requested name, or no surface at all";
+    NotAValue = "E0209", Error, "a function or surface used as a value";
+    // Types.
+    TypeMismatch = "E0300", Error, "a value of one type where another is required";
+    WrongArgumentCount = "E0301", Error, "a call with the wrong number of arguments";
+    BadSwizzle = "E0302", Error, "a component or swizzle the value does not have";
+    ConstructorSize = "E0303", Error, "a vector constructor whose arguments do not add up";
+    BadOperands = "E0304", Error, "an operator applied to types it does not take";
+    BadArgument = "E0305", Error, "a built-in called with arguments of types it does not take";
+    // Uniform and varying.
+    VaryingInUniformPosition = "E0400", Error, "a per-pixel value where a uniform one is required";
+    // Control flow, inlining, unrolling.
+    MissingReturn = "E0500", Error, "a path through a function or surface that returns nothing";
+    Recursion = "E0501", Error, "a function that calls itself, directly or not";
+    UnrollLimit = "E0502", Error, "a loop whose unrolled size is past the limit";
+    LoopBoundUnknown = "E0503", Error, "a loop bound that is neither constant nor a bounded uniform";
+    NegativeExponent = "E0504", Error, "a `pow` exponent that is negative";
+    // Parameters, ranges, defaults.
+    EmptyRange = "E0600", Error, "a range whose lower end is above its upper end";
+    OutOfRange = "E0601", Error, "a default or value outside its declared range";
+    RangeOnWrongType = "E0602", Error, "a range declaration the parameter's type cannot have";
+    MissingUniformValue = "E0603", Error, "a uniform with neither a default nor a value";
+    BadParameter = "E0604", Error, "a parameter declaration the language does not allow";
+    BadBinding = "E0605", Error, "a `--set` value that does not parse or fit the parameter";
+    // Constant evaluation.
+    NotConstant = "E0700", Error, "an expression that must be known at compile time but is not";
+    ConstDivisionByZero = "E0701", Error, "an integer division by zero at compile time";
+    ConstOverflow = "E0702", Error, "integer arithmetic at compile time that overflows";
+    // Range and precision analysis.
+    UnboundedRange = "E0800", Error, "a value whose range the compiler cannot bound";
+    PrecisionUnreachable = "E0801", Error, "an output whose error bound cannot meet its target";
+    // Fitting the machine.
+    OutOfMemory = "E0900", Error, "a shader that needs more pixel memory than the machine has";
+    TooWide = "E0901", Error, "a value wider than the machine can hold or deliver";
+    // Warnings.
+    UnitDefaultNotUnit = "W0001", Warning, "a `unit` default or value whose length is more than 1 % from 1";
+    UnreachableCode = "W0002", Warning, "statements after a `return` that can never run";
+    UnusedVariable = "W0003", Warning, "a local that is never read";
+    UnusedParameter = "W0004", Warning, "a parameter that the surface never reads";
+    NoDerivatives = "W0005", Warning, "a `sample` whose coordinates have no derivatives: the finest level is used";
+    IllConditioned = "W0800", Warning, "an operation whose precision degrades without limit near a point";
+}
