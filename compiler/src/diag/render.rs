@@ -37,10 +37,14 @@ impl<'a> Files<'a> for SourceMap {
     ) -> Result<std::ops::Range<usize>, FilesError> {
         let file = self.get(id);
         let starts = file.line_starts();
-        let start = *starts
-            .get(line_index)
-            .ok_or(FilesError::LineTooLarge { given: line_index, max: starts.len() - 1 })?;
-        let end = starts.get(line_index + 1).copied().unwrap_or(file.text.len());
+        let start = *starts.get(line_index).ok_or(FilesError::LineTooLarge {
+            given: line_index,
+            max: starts.len() - 1,
+        })?;
+        let end = starts
+            .get(line_index + 1)
+            .copied()
+            .unwrap_or(file.text.len());
         Ok(start..end)
     }
 }
@@ -74,7 +78,11 @@ pub fn to_text(sources: &SourceMap, d: &Diagnostic) -> String {
 /// Writes the diagnostic to stderr, in color when `color` is set.
 pub fn emit_human(sources: &SourceMap, d: &Diagnostic, color: bool) {
     use term::termcolor::{ColorChoice, StandardStream};
-    let choice = if color { ColorChoice::Always } else { ColorChoice::Never };
+    let choice = if color {
+        ColorChoice::Always
+    } else {
+        ColorChoice::Never
+    };
     let mut stream = StandardStream::stderr(choice);
     let config = term::Config::default();
     if term::emit_to_write_style(&mut stream, &config, sources, &to_codespan(d)).is_err() {

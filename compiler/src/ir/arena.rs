@@ -15,7 +15,10 @@ pub struct Handle<T> {
 
 impl<T> Handle<T> {
     pub(crate) fn new(index: usize) -> Self {
-        Handle { index: index as u32, marker: PhantomData }
+        Handle {
+            index: index as u32,
+            marker: PhantomData,
+        }
     }
 
     pub fn index(self) -> usize {
@@ -70,7 +73,10 @@ pub struct Arena<T> {
 
 impl<T> Default for Arena<T> {
     fn default() -> Self {
-        Arena { items: Vec::new(), spans: Vec::new() }
+        Arena {
+            items: Vec::new(),
+            spans: Vec::new(),
+        }
     }
 }
 
@@ -104,7 +110,10 @@ impl<T> Arena<T> {
     }
 
     pub fn iter(&self) -> impl DoubleEndedIterator<Item = (Handle<T>, &T)> + ExactSizeIterator {
-        self.items.iter().enumerate().map(|(i, v)| (Handle::new(i), v))
+        self.items
+            .iter()
+            .enumerate()
+            .map(|(i, v)| (Handle::new(i), v))
     }
 
     pub fn handles(&self) -> impl DoubleEndedIterator<Item = Handle<T>> + ExactSizeIterator {

@@ -18,7 +18,10 @@ pub struct Builder {
 
 impl Builder {
     pub fn new(params: Vec<Param>) -> Self {
-        Builder { params, values: Arena::new() }
+        Builder {
+            params,
+            values: Arena::new(),
+        }
     }
 
     pub fn ty(&self, h: Handle<Value>) -> Type {
@@ -33,7 +36,14 @@ impl Builder {
     pub fn emit(&mut self, expr: Expr, span: Span) -> Handle<Value> {
         let ty = self.infer_type(&expr);
         let uniformity = self.infer_uniformity(&expr);
-        self.values.append(Value { expr, ty, uniformity }, span)
+        self.values.append(
+            Value {
+                expr,
+                ty,
+                uniformity,
+            },
+            span,
+        )
     }
 
     pub fn literal(&mut self, value: ConstValue, span: Span) -> Handle<Value> {
@@ -46,7 +56,14 @@ impl Builder {
 
     /// Finishes the surface with `output` as its result.
     pub fn finish(self, name: String, span: Span, result: Type, output: Handle<Value>) -> Surface {
-        Surface { name, span, params: self.params, result, values: self.values, output }
+        Surface {
+            name,
+            span,
+            params: self.params,
+            result,
+            values: self.values,
+            output,
+        }
     }
 
     fn infer_type(&self, expr: &Expr) -> Type {
@@ -58,9 +75,17 @@ impl Builder {
             Expr::Compose(parts) => Type::float_with(parts.len()).unwrap_or(Type::Float),
             Expr::Splat { size, .. } => Type::float_with(*size as usize).unwrap_or(Type::Float),
             Expr::Extract { .. } => Type::Float,
-            Expr::Unary { op: UnaryOp::Neg, arg } => ty(arg),
-            Expr::Unary { op: UnaryOp::Not, .. } => Type::Bool,
-            Expr::Unary { op: UnaryOp::IntToFloat, .. } => Type::Float,
+            Expr::Unary {
+                op: UnaryOp::Neg,
+                arg,
+            } => ty(arg),
+            Expr::Unary {
+                op: UnaryOp::Not, ..
+            } => Type::Bool,
+            Expr::Unary {
+                op: UnaryOp::IntToFloat,
+                ..
+            } => Type::Float,
             Expr::Binary { op, lhs, .. } => match op {
                 BinaryOp::Add | BinaryOp::Sub | BinaryOp::Mul | BinaryOp::Div => ty(lhs),
                 _ => Type::Bool,

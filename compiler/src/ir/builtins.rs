@@ -141,23 +141,27 @@ pub const SPECIAL_FUNCTIONS: [&str; 2] = ["fwidth", "select"];
 pub fn eval(fun: Builtin, args: &[&[f64]]) -> Vec<f64> {
     let unary = |f: fn(f64) -> f64| args[0].iter().map(|&x| f(x)).collect::<Vec<_>>();
     let zip2 = |f: fn(f64, f64) -> f64| {
-        args[0].iter().zip(args[1]).map(|(&a, &b)| f(a, b)).collect::<Vec<_>>()
+        args[0]
+            .iter()
+            .zip(args[1])
+            .map(|(&a, &b)| f(a, b))
+            .collect::<Vec<_>>()
     };
     let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
     match fun {
         Builtin::Abs => unary(f64::abs),
         Builtin::Min => zip2(f64::min),
         Builtin::Max => zip2(f64::max),
-        Builtin::Clamp => {
-            (0..args[0].len()).map(|i| args[0][i].max(args[1][i]).min(args[2][i])).collect()
-        }
+        Builtin::Clamp => (0..args[0].len())
+            .map(|i| args[0][i].max(args[1][i]).min(args[2][i]))
+            .collect(),
         Builtin::Mix => (0..args[0].len())
             .map(|i| args[0][i] + args[2][i] * (args[1][i] - args[0][i]))
             .collect(),
         Builtin::Step => zip2(|edge, x| if x < edge { 0.0 } else { 1.0 }),
-        Builtin::Smoothstep => {
-            (0..args[2].len()).map(|i| smoothstep(args[0][i], args[1][i], args[2][i])).collect()
-        }
+        Builtin::Smoothstep => (0..args[2].len())
+            .map(|i| smoothstep(args[0][i], args[1][i], args[2][i]))
+            .collect(),
         Builtin::Floor => unary(f64::floor),
         Builtin::Fract => unary(|x| x - x.floor()),
         Builtin::Sqrt => unary(|x| if x > 0.0 { x.sqrt() } else { 0.0 }),
@@ -171,7 +175,11 @@ pub fn eval(fun: Builtin, args: &[&[f64]]) -> Vec<f64> {
         Builtin::Dot => vec![dot(args[0], args[1])],
         Builtin::Cross => {
             let (a, b) = (args[0], args[1]);
-            vec![a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+            vec![
+                a[1] * b[2] - a[2] * b[1],
+                a[2] * b[0] - a[0] * b[2],
+                a[0] * b[1] - a[1] * b[0],
+            ]
         }
         Builtin::Length => vec![dot(args[0], args[0]).sqrt()],
         Builtin::Normalize => {

@@ -165,7 +165,12 @@ impl Input {
         }
     }
 
-    pub const ALL: [Input; 4] = [Input::Screen, Input::Depth, Input::Position, Input::Incident];
+    pub const ALL: [Input; 4] = [
+        Input::Screen,
+        Input::Depth,
+        Input::Position,
+        Input::Incident,
+    ];
 }
 
 /// A screen-space axis, for derivatives.
@@ -294,7 +299,11 @@ impl Expr {
             Expr::Extract { vector, .. } => vec![*vector],
             Expr::Unary { arg, .. } => vec![*arg],
             Expr::Binary { lhs, rhs, .. } => vec![*lhs, *rhs],
-            Expr::Select { cond, accept, reject } => vec![*cond, *accept, *reject],
+            Expr::Select {
+                cond,
+                accept,
+                reject,
+            } => vec![*cond, *accept, *reject],
             Expr::Call { args, .. } => args.clone(),
         }
     }

@@ -15,7 +15,13 @@ pub struct View {
 
 impl Default for View {
     fn default() -> Self {
-        View { width: 1280, height: 1024, near: 0.1, far: 100.0, fov_y_deg: 40.0 }
+        View {
+            width: 1280,
+            height: 1024,
+            near: 0.1,
+            far: 100.0,
+            fov_y_deg: 40.0,
+        }
     }
 }
 

@@ -189,15 +189,36 @@ pub struct Place {
 #[derive(Debug, Clone, PartialEq)]
 pub enum StmtKind {
     /// `let x [: T] = e;`
-    Let { name: Ident, ty: Option<TypeExpr>, value: Expr },
+    Let {
+        name: Ident,
+        ty: Option<TypeExpr>,
+        value: Expr,
+    },
     /// `var x [: T] = e;`
-    Var { name: Ident, ty: Option<TypeExpr>, value: Expr },
+    Var {
+        name: Ident,
+        ty: Option<TypeExpr>,
+        value: Expr,
+    },
     /// `place op= e;`
-    Assign { place: Place, op: AssignOp, value: Expr },
+    Assign {
+        place: Place,
+        op: AssignOp,
+        value: Expr,
+    },
     /// `if c { .. } [else if ..] [else { .. }]`; an `else if` is an `Else` block holding one `If`.
-    If { cond: Expr, then: Block, otherwise: Option<Block> },
+    If {
+        cond: Expr,
+        then: Block,
+        otherwise: Option<Block>,
+    },
     /// `for i in A..B { .. }`
-    For { var: Ident, start: Expr, end: Expr, body: Block },
+    For {
+        var: Ident,
+        start: Expr,
+        end: Expr,
+        body: Block,
+    },
     /// `return e;`
     Return { value: Expr },
     /// `{ .. }`
