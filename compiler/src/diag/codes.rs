@@ -39,11 +39,14 @@ codes! {
     UnterminatedComment = "E0003", Error, "a block comment that is never closed";
     IntegerTooLarge = "E0004", Error, "an integer literal too large to represent";
     MalformedNumber = "E0005", Error, "a number literal of a form the language does not have";
+    UnterminatedString = "E0006", Error, "a string literal with no closing quote on its line";
+    FloatTooLarge = "E0007", Error, "a float literal too large to represent";
     // Syntax.
     UnexpectedToken = "E0100", Error, "a token where the grammar expects something else";
     UnexpectedEnd = "E0101", Error, "the input ends before the construct is complete";
     UnclosedDelimiter = "E0102", Error, "an opening bracket, brace or parenthesis that is never closed";
     ChainedComparison = "E0103", Error, "comparisons do not chain";
+    TooDeeplyNested = "E0104", Error, "an expression or block nested more deeply than the compiler allows";
     // Names and imports.
     UnknownName = "E0200", Error, "a name that is not defined";
     DuplicateDefinition = "E0201", Error, "two items or parameters with the same name";
