@@ -47,7 +47,8 @@ const GROUPS: &[(&str, &[&str])] = &[
     ),
 ];
 
-/// Binary operators: listed last, as "an operator", when all are expected.
+/// Binary operators: listed last, as "an operator", when all are expected (which then also
+/// covers the postfix `.` and the `(` of a call).
 const OPERATORS: &[&str] = &[
     "+", "-", "*", "/", "<", "<=", ">", ">=", "==", "!=", "&&", "||",
 ];
@@ -196,7 +197,7 @@ pub fn expected_words(expected: &[String]) -> String {
     }
     let operators = OPERATORS.iter().all(|m| left.contains(m));
     if operators {
-        left.retain(|t| !OPERATORS.contains(t) && *t != ".");
+        left.retain(|t| !OPERATORS.contains(t) && *t != "." && *t != "(");
     }
     words.extend(left.iter().map(|t| terminal_word(t)));
     if operators {
