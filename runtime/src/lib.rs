@@ -2,3 +2,4 @@
 //! validation, the embedding API and the `ppsl` command line. See `src/README.md` for the map.
 
 pub mod cli;
+pub mod machine;

@@ -1,0 +1,11 @@
+//! The modeled Pixel-Planes 5 renderer: the fast bit-plane [`Simulator`] of one region (with
+//! its QEE, backing store and cycle count), running one program on many regions in parallel,
+//! the naive reference model the tests compare it with, and the simulator benchmark.
+
+pub mod bench;
+pub mod naive;
+pub mod qee;
+mod sim;
+
+pub use naive::NaiveSimulator;
+pub use sim::{CHUNK_WORDS, Code, SimError, Simulator};
