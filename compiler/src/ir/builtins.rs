@@ -139,61 +139,84 @@ pub const SPECIAL_FUNCTIONS: [&str; 2] = ["fwidth", "select"];
 /// the float components of its operands (`pow`'s exponent as its integer value). Returns the
 /// components of the result.
 pub fn eval(fun: Builtin, args: &[&[f64]]) -> Vec<f64> {
-    let unary = |f: fn(f64) -> f64| args[0].iter().map(|&x| f(x)).collect::<Vec<_>>();
-    let zip2 = |f: fn(f64, f64) -> f64| {
-        args[0]
-            .iter()
-            .zip(args[1])
-            .map(|(&a, &b)| f(a, b))
-            .collect::<Vec<_>>()
+    let n = match fun {
+        Builtin::Dot | Builtin::Length => 1,
+        Builtin::Cross => 3,
+        Builtin::Smoothstep => args[2].len(),
+        Builtin::Step => args[1].len(),
+        _ => args[0].len(),
+    };
+    let mut out = vec![0.0; n];
+    eval_into(fun, args, &mut out);
+    out
+}
+
+/// [`eval`] writing the result's components into `out` (which has exactly as many), without
+/// allocating: the interpreter's inner loop. This is the one definition of each formula.
+pub fn eval_into(fun: Builtin, args: &[&[f64]], out: &mut [f64]) {
+    let unary = |out: &mut [f64], f: fn(f64) -> f64| {
+        for (o, &x) in out.iter_mut().zip(args[0]) {
+            *o = f(x);
+        }
+    };
+    let zip2 = |out: &mut [f64], f: fn(f64, f64) -> f64| {
+        for (i, o) in out.iter_mut().enumerate() {
+            *o = f(args[0][i], args[1][i]);
+        }
     };
     let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
     match fun {
-        Builtin::Abs => unary(f64::abs),
-        Builtin::Min => zip2(f64::min),
-        Builtin::Max => zip2(f64::max),
-        Builtin::Clamp => (0..args[0].len())
-            .map(|i| args[0][i].max(args[1][i]).min(args[2][i]))
-            .collect(),
-        Builtin::Mix => (0..args[0].len())
-            .map(|i| args[0][i] + args[2][i] * (args[1][i] - args[0][i]))
-            .collect(),
-        Builtin::Step => zip2(|edge, x| if x < edge { 0.0 } else { 1.0 }),
-        Builtin::Smoothstep => (0..args[2].len())
-            .map(|i| smoothstep(args[0][i], args[1][i], args[2][i]))
-            .collect(),
-        Builtin::Floor => unary(f64::floor),
-        Builtin::Fract => unary(|x| x - x.floor()),
-        Builtin::Sqrt => unary(|x| if x > 0.0 { x.sqrt() } else { 0.0 }),
-        Builtin::InverseSqrt => unary(|x| 1.0 / x.sqrt()),
+        Builtin::Abs => unary(out, f64::abs),
+        Builtin::Min => zip2(out, f64::min),
+        Builtin::Max => zip2(out, f64::max),
+        Builtin::Clamp => {
+            for (i, o) in out.iter_mut().enumerate() {
+                *o = args[0][i].max(args[1][i]).min(args[2][i]);
+            }
+        }
+        Builtin::Mix => {
+            for (i, o) in out.iter_mut().enumerate() {
+                *o = args[0][i] + args[2][i] * (args[1][i] - args[0][i]);
+            }
+        }
+        Builtin::Step => zip2(out, |edge, x| if x < edge { 0.0 } else { 1.0 }),
+        Builtin::Smoothstep => {
+            for (i, o) in out.iter_mut().enumerate() {
+                *o = smoothstep(args[0][i], args[1][i], args[2][i]);
+            }
+        }
+        Builtin::Floor => unary(out, f64::floor),
+        Builtin::Fract => unary(out, |x| x - x.floor()),
+        Builtin::Sqrt => unary(out, |x| if x > 0.0 { x.sqrt() } else { 0.0 }),
+        Builtin::InverseSqrt => unary(out, |x| 1.0 / x.sqrt()),
         Builtin::Pow => {
             let n = args[1][0].max(0.0) as u64;
-            args[0].iter().map(|&x| powi(x, n)).collect()
+            for (o, &x) in out.iter_mut().zip(args[0]) {
+                *o = powi(x, n);
+            }
         }
-        Builtin::Sin => unary(f64::sin),
-        Builtin::Cos => unary(f64::cos),
-        Builtin::Dot => vec![dot(args[0], args[1])],
+        Builtin::Sin => unary(out, f64::sin),
+        Builtin::Cos => unary(out, f64::cos),
+        Builtin::Dot => out[0] = dot(args[0], args[1]),
         Builtin::Cross => {
             let (a, b) = (args[0], args[1]);
-            vec![
-                a[1] * b[2] - a[2] * b[1],
-                a[2] * b[0] - a[0] * b[2],
-                a[0] * b[1] - a[1] * b[0],
-            ]
+            out[0] = a[1] * b[2] - a[2] * b[1];
+            out[1] = a[2] * b[0] - a[0] * b[2];
+            out[2] = a[0] * b[1] - a[1] * b[0];
         }
-        Builtin::Length => vec![dot(args[0], args[0]).sqrt()],
+        Builtin::Length => out[0] = dot(args[0], args[0]).sqrt(),
         Builtin::Normalize => {
             let len = dot(args[0], args[0]).sqrt();
-            if len > 0.0 {
-                args[0].iter().map(|x| x / len).collect()
-            } else {
-                vec![0.0; args[0].len()]
+            for (o, &x) in out.iter_mut().zip(args[0]) {
+                *o = if len > 0.0 { x / len } else { 0.0 };
             }
         }
         Builtin::Reflect => {
             let (i, n) = (args[0], args[1]);
             let d = 2.0 * dot(n, i);
-            i.iter().zip(n).map(|(a, b)| a - d * b).collect()
+            for (o, (a, b)) in out.iter_mut().zip(i.iter().zip(n)) {
+                *o = a - d * b;
+            }
         }
         Builtin::Sample => panic!("sample needs a texture: the interpreter evaluates it"),
     }

@@ -16,7 +16,9 @@ mod arena;
 pub mod binding;
 pub mod builder;
 pub mod builtins;
+pub mod eval;
 pub mod print;
+pub mod specialize;
 pub mod validate;
 pub mod view;
 
