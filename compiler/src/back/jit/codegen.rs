@@ -1,0 +1,976 @@
+//! Lowering a surface to one Cranelift function that shades a whole run of pixels:
+//!
+//! ```text
+//! fn(inputs: *const *const f32, outputs: *const *mut f32, uniforms: *const u32, n: i64,
+//!    textures: *const c_void)
+//! ```
+//!
+//! The entry block loads the plane pointers and computes every uniform and constant value
+//! once, in scalar f32 (and i64 for `int`s); then a loop shades four pixels per iteration with
+//! `f32x4` lanes, and a scalar loop shades the remaining `n mod 4`. Each pixel index is below
+//! `n`, which the safe caller checked against every plane's length. Varying conditions are lane
+//! masks and a `Select` on them is a `bitselect`; uniform conditions stay scalar.
+//!
+//! Every built-in computes its f64 meaning ([`crate::ir::builtins::eval`]) with the same
+//! formula in f32 (no fused multiply-adds, no reassociation), except `sin` and `cos`, which are
+//! polynomials (see [`Gen::sin_cos`]) and `sample`, which calls back into Rust.
+
+use cranelift_codegen::ir::condcodes::{FloatCC, IntCC};
+use cranelift_codegen::ir::types::{F32, F32X4, I8, I32, I32X4, I64};
+use cranelift_codegen::ir::{
+    BlockArg, FuncRef, InstBuilder, MemFlagsData, StackSlot, StackSlotData, StackSlotKind,
+    Type as CType, Value as CValue,
+};
+use cranelift_frontend::{FunctionBuilder, Variable};
+
+use super::layout::{InputPlane, JitLayout};
+use crate::ir::{
+    BinaryOp, Builtin, ConstValue, Expr, Handle, ParamKind, Surface, Type, UnaryOp, Uniformity,
+    Value,
+};
+
+/// Pixels per vector iteration.
+const LANES: i64 = 4;
+
+/// Scalar code (the uniform prelude and the tail loop) or four pixels per instruction.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Width {
+    One,
+    Four,
+}
+
+impl Width {
+    fn float(self) -> CType {
+        match self {
+            Width::One => F32,
+            Width::Four => F32X4,
+        }
+    }
+
+    fn int(self) -> CType {
+        match self {
+            Width::One => I32,
+            Width::Four => I32X4,
+        }
+    }
+}
+
+/// A lowered IR value.
+#[derive(Debug, Clone)]
+enum Jv {
+    /// Float components (`F32`, or `F32X4` in vector code).
+    F(Vec<CValue>),
+    /// An `int`: a scalar `I64` (ints are never varying).
+    I(CValue),
+    /// A `bool`: an `I8` 0/1 in scalar code, an `I32X4` all-ones/zeros lane mask in vector
+    /// code.
+    B(CValue),
+    /// A texture table index, `I32`.
+    Tex(CValue),
+}
+
+impl Jv {
+    fn floats(&self) -> &[CValue] {
+        match self {
+            Jv::F(v) => v,
+            _ => unreachable!("validated IR: a float operand"),
+        }
+    }
+
+    fn scalar(&self) -> CValue {
+        match self {
+            Jv::I(v) | Jv::B(v) | Jv::Tex(v) => *v,
+            Jv::F(v) => v[0],
+        }
+    }
+}
+
+/// Pointers the generated function receives.
+pub(super) struct Entry {
+    pub inputs: CValue,
+    pub outputs: CValue,
+    pub uniforms: CValue,
+    pub count: CValue,
+    pub textures: CValue,
+}
+
+struct Gen<'a, 'f> {
+    fb: &'a mut FunctionBuilder<'f>,
+    surface: &'a Surface,
+    layout: &'a JitLayout,
+    ptr: CType,
+    /// Which values the output depends on.
+    live: Vec<bool>,
+    /// Scalar lowering of uniform and constant values (computed in the entry block).
+    uni: Vec<Option<Jv>>,
+    /// Vector lowering of the uniform values that vector code reads.
+    splat: Vec<Option<Jv>>,
+    planes: Vec<CValue>,
+    outputs: Vec<CValue>,
+    uniforms: CValue,
+    textures: CValue,
+    /// The byte offset of the current pixel (or first of four) in every plane.
+    offset: Option<CValue>,
+    sample: Option<FuncRef>,
+    sample_slot: Option<StackSlot>,
+}
+
+/// Emits the body of the function into `fb`, whose entry block has the five parameters.
+pub(super) fn build(
+    fb: &mut FunctionBuilder,
+    surface: &Surface,
+    layout: &JitLayout,
+    ptr: CType,
+    entry: Entry,
+    sample: Option<FuncRef>,
+) {
+    let n = surface.values.len();
+    let mut live = vec![false; n];
+    live[surface.output.index()] = true;
+    for (h, v) in surface.values.iter().rev() {
+        if live[h.index()] {
+            for op in v.expr.operands() {
+                live[op.index()] = true;
+            }
+        }
+    }
+    let word = ptr.bytes() as i32;
+    let flags = MemFlagsData::trusted();
+    let planes = (0..layout.inputs.len())
+        .map(|k| fb.ins().load(ptr, flags, entry.inputs, k as i32 * word))
+        .collect();
+    let outputs = (0..layout.outputs)
+        .map(|k| fb.ins().load(ptr, flags, entry.outputs, k as i32 * word))
+        .collect();
+    let mut g = Gen {
+        fb,
+        surface,
+        layout,
+        ptr,
+        live,
+        uni: vec![None; n],
+        splat: vec![None; n],
+        planes,
+        outputs,
+        uniforms: entry.uniforms,
+        textures: entry.textures,
+        offset: None,
+        sample,
+        sample_slot: None,
+    };
+    g.prelude();
+    g.loops(entry.count);
+}
+
+impl Gen<'_, '_> {
+    fn is_varying(&self, h: Handle<Value>) -> bool {
+        self.surface.values[h].uniformity == Uniformity::Varying
+    }
+
+    /// Computes the uniform values, then the vector forms of those vector code reads.
+    fn prelude(&mut self) {
+        for (h, v) in self.surface.values.iter() {
+            if self.live[h.index()] && v.uniformity != Uniformity::Varying {
+                let jv = self.emit(h, Width::One, &[]);
+                self.uni[h.index()] = Some(jv);
+            }
+        }
+        let output = self.surface.output;
+        for (h, v) in self.surface.values.iter() {
+            let mut operands = if self.live[h.index()] && v.uniformity == Uniformity::Varying {
+                v.expr.operands()
+            } else {
+                Vec::new()
+            };
+            if h == output {
+                // A uniform output is stored by vector code too.
+                operands.push(h);
+            }
+            for op in operands {
+                if !self.is_varying(op) && self.splat[op.index()].is_none() {
+                    let scalar = self.uni[op.index()].clone().expect("computed above");
+                    let wide = self.widen(scalar);
+                    self.splat[op.index()] = Some(wide);
+                }
+            }
+        }
+        if self.sample.is_some() {
+            self.sample_slot = Some(self.fb.create_sized_stack_slot(StackSlotData::new(
+                StackSlotKind::ExplicitSlot,
+                (3 * LANES * 4) as u32,
+                4,
+            )));
+        }
+    }
+
+    fn widen(&mut self, jv: Jv) -> Jv {
+        match jv {
+            Jv::F(v) => Jv::F(
+                v.into_iter()
+                    .map(|x| self.fb.ins().splat(F32X4, x))
+                    .collect(),
+            ),
+            Jv::B(c) => {
+                let ones = self.fb.ins().iconst(I32, -1);
+                let zero = self.fb.ins().iconst(I32, 0);
+                let m = self.fb.ins().select(c, ones, zero);
+                Jv::B(self.fb.ins().splat(I32X4, m))
+            }
+            other => other,
+        }
+    }
+
+    /// The vector loop, then the scalar tail loop.
+    fn loops(&mut self, count: CValue) {
+        let index = self.fb.declare_var(I64);
+        let zero = self.fb.ins().iconst(I64, 0);
+        self.fb.def_var(index, zero);
+        let exit = self.fb.create_block();
+        self.run_loop(Width::Four, index, count, exit);
+        self.fb.switch_to_block(exit);
+        self.fb.seal_block(exit);
+        self.fb.ins().return_(&[]);
+    }
+
+    /// `while index + step <= count { shade(index); index += step }` for both widths.
+    fn run_loop(
+        &mut self,
+        width: Width,
+        index: Variable,
+        count: CValue,
+        exit: cranelift_codegen::ir::Block,
+    ) {
+        let step = match width {
+            Width::One => 1,
+            Width::Four => LANES,
+        };
+        let header = self.fb.create_block();
+        let body = self.fb.create_block();
+        let after = self.fb.create_block();
+        self.fb.ins().jump(header, &[]);
+        self.fb.switch_to_block(header);
+        let i = self.fb.use_var(index);
+        let end = self.fb.ins().iadd_imm_s(i, step);
+        let fits = self.fb.ins().icmp(IntCC::SignedLessThanOrEqual, end, count);
+        self.fb.ins().brif(fits, body, &[], after, &[]);
+        self.fb.switch_to_block(body);
+        self.fb.seal_block(body);
+        let i = self.fb.use_var(index);
+        self.offset = Some(self.fb.ins().ishl_imm_u(i, 2));
+        self.shade(width);
+        let i = self.fb.use_var(index);
+        let next = self.fb.ins().iadd_imm_s(i, step);
+        self.fb.def_var(index, next);
+        self.fb.ins().jump(header, &[]);
+        self.fb.seal_block(header);
+        self.fb.switch_to_block(after);
+        self.fb.seal_block(after);
+        match width {
+            Width::Four => self.run_loop(Width::One, index, count, exit),
+            Width::One => {
+                self.fb.ins().jump(exit, &[]);
+            }
+        }
+    }
+
+    /// The varying values of one iteration, and the output stores.
+    fn shade(&mut self, width: Width) {
+        let mut cur: Vec<Option<Jv>> = vec![None; self.surface.values.len()];
+        for (h, v) in self.surface.values.iter() {
+            if self.live[h.index()] && v.uniformity == Uniformity::Varying {
+                cur[h.index()] = Some(self.emit(h, width, &cur));
+            }
+        }
+        let out = self.get(self.surface.output, width, &cur);
+        let offset = self.offset.expect("inside a loop");
+        for (k, &c) in out.floats().iter().enumerate() {
+            let addr = self.fb.ins().iadd(self.outputs[k], offset);
+            self.fb
+                .ins()
+                .store(MemFlagsData::new().with_notrap(), c, addr, 0);
+        }
+    }
+
+    fn get(&self, h: Handle<Value>, width: Width, cur: &[Option<Jv>]) -> Jv {
+        let slot = if self.is_varying(h) {
+            &cur[h.index()]
+        } else if width == Width::One {
+            &self.uni[h.index()]
+        } else {
+            &self.splat[h.index()]
+        };
+        slot.clone().expect("operands precede their users")
+    }
+
+    fn fconst(&mut self, width: Width, x: f32) -> CValue {
+        let c = self.fb.ins().f32const(x);
+        match width {
+            Width::One => c,
+            Width::Four => self.fb.ins().splat(F32X4, c),
+        }
+    }
+
+    fn iconst_w(&mut self, width: Width, x: i64) -> CValue {
+        let c = self.fb.ins().iconst(I32, x);
+        match width {
+            Width::One => c,
+            Width::Four => self.fb.ins().splat(I32X4, c),
+        }
+    }
+
+    /// `cond ? a : b` for floats, with a scalar 0/1 or a lane-mask condition.
+    fn fsel(&mut self, width: Width, cond: CValue, a: CValue, b: CValue) -> CValue {
+        match width {
+            Width::One => self.fb.ins().select(cond, a, b),
+            Width::Four => {
+                let mask = self.fb.ins().bitcast(F32X4, MemFlagsData::new(), cond);
+                self.fb.ins().bitselect(mask, a, b)
+            }
+        }
+    }
+
+    fn fcmp(&mut self, cc: FloatCC, a: CValue, b: CValue) -> CValue {
+        self.fb.ins().fcmp(cc, a, b)
+    }
+
+    /// The load of plane `plane` at the current pixel(s).
+    fn load_plane(&mut self, width: Width, plane: InputPlane) -> CValue {
+        let k = self
+            .layout
+            .plane_index(plane)
+            .expect("the layout has a plane for every input the surface reads");
+        let addr = self
+            .fb
+            .ins()
+            .iadd(self.planes[k], self.offset.expect("in a loop"));
+        self.fb
+            .ins()
+            .load(width.float(), MemFlagsData::new().with_notrap(), addr, 0)
+    }
+
+    fn emit(&mut self, h: Handle<Value>, width: Width, cur: &[Option<Jv>]) -> Jv {
+        let surface = self.surface;
+        let value = &surface.values[h];
+        let ty = value.ty;
+        let op = |g: &Self, x: Handle<Value>| g.get(x, width, cur);
+        match &value.expr {
+            Expr::Literal(c) => self.literal(c),
+            Expr::Param(p) => {
+                let param = &surface.params[*p];
+                match param.kind {
+                    ParamKind::Varying => Jv::F(
+                        (0..ty.components() as u8)
+                            .map(|component| {
+                                self.load_plane(
+                                    width,
+                                    InputPlane::Varying {
+                                        param: *p,
+                                        component,
+                                    },
+                                )
+                            })
+                            .collect(),
+                    ),
+                    ParamKind::Uniform => self.load_uniform(*p, ty),
+                }
+            }
+            Expr::Input(input) => Jv::F(
+                (0..ty.components() as u8)
+                    .map(|component| {
+                        self.load_plane(
+                            width,
+                            InputPlane::Input {
+                                input: *input,
+                                component,
+                            },
+                        )
+                    })
+                    .collect(),
+            ),
+            Expr::Derivative { param, axis } => Jv::F(
+                (0..ty.components() as u8)
+                    .map(|component| {
+                        self.load_plane(
+                            width,
+                            InputPlane::Derivative {
+                                param: *param,
+                                axis: *axis,
+                                component,
+                            },
+                        )
+                    })
+                    .collect(),
+            ),
+            Expr::Compose(parts) => Jv::F(parts.iter().map(|p| op(self, *p).floats()[0]).collect()),
+            Expr::Splat { value: v, size } => {
+                let x = op(self, *v).floats()[0];
+                Jv::F(vec![x; *size as usize])
+            }
+            Expr::Extract { vector, index } => {
+                Jv::F(vec![op(self, *vector).floats()[*index as usize]])
+            }
+            Expr::Unary { op: u, arg } => {
+                let a = op(self, *arg);
+                match (u, a) {
+                    (UnaryOp::Neg, Jv::I(x)) => Jv::I(self.fb.ins().ineg(x)),
+                    (UnaryOp::Neg, Jv::F(v)) => {
+                        Jv::F(v.into_iter().map(|x| self.fb.ins().fneg(x)).collect())
+                    }
+                    (UnaryOp::Not, Jv::B(c)) => Jv::B(match width {
+                        Width::One => self.fb.ins().bxor_imm_s(c, 1),
+                        Width::Four => self.fb.ins().bnot(c),
+                    }),
+                    (UnaryOp::IntToFloat, Jv::I(x)) => {
+                        Jv::F(vec![self.fb.ins().fcvt_from_sint(F32, x)])
+                    }
+                    _ => unreachable!("validated IR: unary operand types"),
+                }
+            }
+            Expr::Binary { op: b, lhs, rhs } => {
+                let (l, r) = (op(self, *lhs), op(self, *rhs));
+                self.binary(width, *b, l, r)
+            }
+            Expr::Select {
+                cond,
+                accept,
+                reject,
+            } => {
+                let (c, a, r) = (
+                    op(self, *cond).scalar(),
+                    op(self, *accept),
+                    op(self, *reject),
+                );
+                // In vector code a uniform condition has been widened to a lane mask too.
+                match (a, r) {
+                    (Jv::F(a), Jv::F(r)) => Jv::F(
+                        a.iter()
+                            .zip(&r)
+                            .map(|(&x, &y)| self.fsel(width, c, x, y))
+                            .collect(),
+                    ),
+                    (Jv::B(x), Jv::B(y)) => Jv::B(match width {
+                        Width::One => self.fb.ins().select(c, x, y),
+                        Width::Four => self.fb.ins().bitselect(c, x, y),
+                    }),
+                    (Jv::I(x), Jv::I(y)) => Jv::I(self.fb.ins().select(c, x, y)),
+                    _ => unreachable!("validated IR: select arms of one type"),
+                }
+            }
+            Expr::Call { fun, args } => {
+                let args: Vec<Jv> = args.iter().map(|a| op(self, *a)).collect();
+                let exponent = match &value.expr {
+                    Expr::Call { args: a, .. } if *fun == Builtin::Pow => {
+                        match surface.values[a[1]].expr {
+                            Expr::Literal(ConstValue::Int(n)) => Some(n),
+                            _ => None,
+                        }
+                    }
+                    _ => None,
+                };
+                Jv::F(self.call(width, *fun, &args, exponent))
+            }
+        }
+    }
+
+    fn literal(&mut self, c: &ConstValue) -> Jv {
+        match *c {
+            ConstValue::Bool(b) => Jv::B(self.fb.ins().iconst(I8, b as i64)),
+            ConstValue::Int(i) => Jv::I(self.fb.ins().iconst(I64, i)),
+            other => Jv::F(
+                other
+                    .components()
+                    .iter()
+                    .map(|&x| self.fb.ins().f32const(x as f32))
+                    .collect(),
+            ),
+        }
+    }
+
+    fn load_uniform(&mut self, p: usize, ty: Type) -> Jv {
+        let base = self.layout.uniform_offsets[p].expect("a uniform has a slot") as i32 * 4;
+        let flags = MemFlagsData::trusted().with_readonly();
+        match ty {
+            Type::Int => {
+                let w = self.fb.ins().load(I32, flags, self.uniforms, base);
+                Jv::I(self.fb.ins().sextend(I64, w))
+            }
+            Type::Bool => {
+                let w = self.fb.ins().load(I32, flags, self.uniforms, base);
+                Jv::B(self.fb.ins().icmp_imm_s(IntCC::NotEqual, w, 0))
+            }
+            Type::Texture => Jv::Tex(self.fb.ins().load(I32, flags, self.uniforms, base)),
+            _ => Jv::F(
+                (0..ty.components() as i32)
+                    .map(|k| self.fb.ins().load(F32, flags, self.uniforms, base + 4 * k))
+                    .collect(),
+            ),
+        }
+    }
+
+    fn binary(&mut self, width: Width, op: BinaryOp, l: Jv, r: Jv) -> Jv {
+        match (l, r) {
+            (Jv::I(a), Jv::I(b)) => match op {
+                BinaryOp::Add => Jv::I(self.fb.ins().iadd(a, b)),
+                BinaryOp::Sub => Jv::I(self.fb.ins().isub(a, b)),
+                BinaryOp::Mul => Jv::I(self.fb.ins().imul(a, b)),
+                BinaryOp::Div => Jv::I(self.int_div(a, b)),
+                _ => {
+                    let cc = match op {
+                        BinaryOp::Lt => IntCC::SignedLessThan,
+                        BinaryOp::Le => IntCC::SignedLessThanOrEqual,
+                        BinaryOp::Gt => IntCC::SignedGreaterThan,
+                        BinaryOp::Ge => IntCC::SignedGreaterThanOrEqual,
+                        BinaryOp::Eq => IntCC::Equal,
+                        _ => IntCC::NotEqual,
+                    };
+                    Jv::B(self.fb.ins().icmp(cc, a, b))
+                }
+            },
+            (Jv::B(a), Jv::B(b)) => Jv::B(match op {
+                BinaryOp::And => self.fb.ins().band(a, b),
+                BinaryOp::Or => self.fb.ins().bor(a, b),
+                BinaryOp::Eq => self.bool_eq(width, a, b),
+                _ => {
+                    let e = self.bool_eq(width, a, b);
+                    match width {
+                        Width::One => self.fb.ins().bxor_imm_s(e, 1),
+                        Width::Four => self.fb.ins().bnot(e),
+                    }
+                }
+            }),
+            (Jv::F(a), Jv::F(b)) => {
+                if op.is_comparison() {
+                    let cc = match op {
+                        BinaryOp::Lt => FloatCC::LessThan,
+                        BinaryOp::Le => FloatCC::LessThanOrEqual,
+                        BinaryOp::Gt => FloatCC::GreaterThan,
+                        BinaryOp::Ge => FloatCC::GreaterThanOrEqual,
+                        BinaryOp::Eq => FloatCC::Equal,
+                        _ => FloatCC::NotEqual,
+                    };
+                    return Jv::B(self.fcmp(cc, a[0], b[0]));
+                }
+                Jv::F(
+                    a.iter()
+                        .zip(&b)
+                        .map(|(&x, &y)| match op {
+                            BinaryOp::Add => self.fb.ins().fadd(x, y),
+                            BinaryOp::Sub => self.fb.ins().fsub(x, y),
+                            BinaryOp::Mul => self.fb.ins().fmul(x, y),
+                            _ => self.fb.ins().fdiv(x, y),
+                        })
+                        .collect(),
+                )
+            }
+            _ => unreachable!("validated IR: binary operands of one type"),
+        }
+    }
+
+    fn bool_eq(&mut self, width: Width, a: CValue, b: CValue) -> CValue {
+        let _ = width;
+        self.fb.ins().icmp(IntCC::Equal, a, b)
+    }
+
+    /// Integer division as the IR defines it: truncating, by zero 0, wrapping at the minimum.
+    fn int_div(&mut self, a: CValue, b: CValue) -> CValue {
+        let fb = &mut *self.fb;
+        let zero = fb.ins().iconst(I64, 0);
+        let one = fb.ins().iconst(I64, 1);
+        let is_zero = fb.ins().icmp_imm_s(IntCC::Equal, b, 0);
+        let is_minus_one = fb.ins().icmp_imm_s(IntCC::Equal, b, -1);
+        let risky = fb.ins().bor(is_zero, is_minus_one);
+        let safe = fb.ins().select(risky, one, b);
+        let q = fb.ins().sdiv(a, safe);
+        let neg = fb.ins().ineg(a);
+        let q = fb.ins().select(is_minus_one, neg, q);
+        fb.ins().select(is_zero, zero, q)
+    }
+
+    /// `min` with f64 semantics: a NaN operand yields the other one.
+    fn fmin(&mut self, width: Width, a: CValue, b: CValue) -> CValue {
+        let lt = self.fcmp(FloatCC::LessThan, a, b);
+        let b_nan = self.fcmp(FloatCC::Unordered, b, b);
+        let pick_a = self.fb.ins().bor(lt, b_nan);
+        self.fsel(width, pick_a, a, b)
+    }
+
+    /// `max` with f64 semantics: a NaN operand yields the other one.
+    fn fmax(&mut self, width: Width, a: CValue, b: CValue) -> CValue {
+        let gt = self.fcmp(FloatCC::GreaterThan, a, b);
+        let b_nan = self.fcmp(FloatCC::Unordered, b, b);
+        let pick_a = self.fb.ins().bor(gt, b_nan);
+        self.fsel(width, pick_a, a, b)
+    }
+
+    fn dot(&mut self, a: &[CValue], b: &[CValue]) -> CValue {
+        let mut sum = self.fb.ins().fmul(a[0], b[0]);
+        for k in 1..a.len() {
+            let p = self.fb.ins().fmul(a[k], b[k]);
+            sum = self.fb.ins().fadd(sum, p);
+        }
+        sum
+    }
+
+    fn call(
+        &mut self,
+        width: Width,
+        fun: Builtin,
+        args: &[Jv],
+        exponent: Option<i64>,
+    ) -> Vec<CValue> {
+        let f = |k: usize| args[k].floats().to_vec();
+        let each1 = |g: &mut Self, op: &dyn Fn(&mut Self, CValue) -> CValue| {
+            f(0).into_iter().map(|x| op(g, x)).collect::<Vec<_>>()
+        };
+        match fun {
+            Builtin::Abs => each1(self, &|g, x| g.fb.ins().fabs(x)),
+            Builtin::Floor => each1(self, &|g, x| g.fb.ins().floor(x)),
+            Builtin::Fract => each1(self, &|g, x| {
+                let fl = g.fb.ins().floor(x);
+                g.fb.ins().fsub(x, fl)
+            }),
+            Builtin::Sqrt => each1(self, &|g, x| g.sqrt0(width, x)),
+            Builtin::InverseSqrt => each1(self, &|g, x| {
+                let one = g.fconst(width, 1.0);
+                let s = g.fb.ins().sqrt(x);
+                g.fb.ins().fdiv(one, s)
+            }),
+            Builtin::Sin => each1(self, &|g, x| g.sin_cos(width, x, false)),
+            Builtin::Cos => each1(self, &|g, x| g.sin_cos(width, x, true)),
+            Builtin::Min | Builtin::Max | Builtin::Step => {
+                let (a, b) = (f(0), f(1));
+                a.iter()
+                    .zip(&b)
+                    .map(|(&x, &y)| match fun {
+                        Builtin::Min => self.fmin(width, x, y),
+                        Builtin::Max => self.fmax(width, x, y),
+                        _ => {
+                            // step(edge = x, value = y)
+                            let below = self.fcmp(FloatCC::LessThan, y, x);
+                            let zero = self.fconst(width, 0.0);
+                            let one = self.fconst(width, 1.0);
+                            self.fsel(width, below, zero, one)
+                        }
+                    })
+                    .collect()
+            }
+            Builtin::Clamp => {
+                let (x, lo, hi) = (f(0), f(1), f(2));
+                (0..x.len())
+                    .map(|k| {
+                        let m = self.fmax(width, x[k], lo[k]);
+                        self.fmin(width, m, hi[k])
+                    })
+                    .collect()
+            }
+            Builtin::Mix => {
+                let (a, b, t) = (f(0), f(1), f(2));
+                (0..a.len())
+                    .map(|k| {
+                        let d = self.fb.ins().fsub(b[k], a[k]);
+                        let s = self.fb.ins().fmul(t[k], d);
+                        self.fb.ins().fadd(a[k], s)
+                    })
+                    .collect()
+            }
+            Builtin::Smoothstep => {
+                let (e0, e1, x) = (f(0), f(1), f(2));
+                (0..x.len())
+                    .map(|k| self.smoothstep(width, e0[k], e1[k], x[k]))
+                    .collect()
+            }
+            Builtin::Pow => {
+                let x = f(0);
+                match exponent {
+                    Some(n) => self.pow_const(width, &x, n),
+                    None => {
+                        let n = args[1].scalar();
+                        self.pow_loop(width, &x, n)
+                    }
+                }
+            }
+            Builtin::Dot => {
+                let (a, b) = (f(0), f(1));
+                vec![self.dot(&a, &b)]
+            }
+            Builtin::Length => {
+                let a = f(0);
+                let d = self.dot(&a, &a);
+                vec![self.fb.ins().sqrt(d)]
+            }
+            Builtin::Normalize => {
+                let a = f(0);
+                let d = self.dot(&a, &a);
+                let len = self.fb.ins().sqrt(d);
+                let zero = self.fconst(width, 0.0);
+                let positive = self.fcmp(FloatCC::GreaterThan, len, zero);
+                a.iter()
+                    .map(|&x| {
+                        let q = self.fb.ins().fdiv(x, len);
+                        self.fsel(width, positive, q, zero)
+                    })
+                    .collect()
+            }
+            Builtin::Reflect => {
+                let (i, n) = (f(0), f(1));
+                let d = self.dot(&n, &i);
+                let two = self.fconst(width, 2.0);
+                let d = self.fb.ins().fmul(two, d);
+                i.iter()
+                    .zip(&n)
+                    .map(|(&a, &b)| {
+                        let p = self.fb.ins().fmul(d, b);
+                        self.fb.ins().fsub(a, p)
+                    })
+                    .collect()
+            }
+            Builtin::Cross => {
+                let (a, b) = (f(0), f(1));
+                let mut term = |i: usize, j: usize| {
+                    let p = self.fb.ins().fmul(a[i], b[j]);
+                    let q = self.fb.ins().fmul(a[j], b[i]);
+                    self.fb.ins().fsub(p, q)
+                };
+                vec![term(1, 2), term(2, 0), term(0, 1)]
+            }
+            Builtin::Sample => self.sample(width, args),
+        }
+    }
+
+    /// `sqrt(x)` for `x > 0`, else 0.
+    fn sqrt0(&mut self, width: Width, x: CValue) -> CValue {
+        let zero = self.fconst(width, 0.0);
+        let positive = self.fcmp(FloatCC::GreaterThan, x, zero);
+        let s = self.fb.ins().sqrt(x);
+        self.fsel(width, positive, s, zero)
+    }
+
+    fn smoothstep(&mut self, width: Width, e0: CValue, e1: CValue, x: CValue) -> CValue {
+        let zero = self.fconst(width, 0.0);
+        let one = self.fconst(width, 1.0);
+        let num = self.fb.ins().fsub(x, e0);
+        let den = self.fb.ins().fsub(e1, e0);
+        let t = self.fb.ins().fdiv(num, den);
+        // clamp(t, 0, 1) as f64::clamp does it (NaN stays NaN).
+        let below = self.fcmp(FloatCC::LessThan, t, zero);
+        let t = self.fsel(width, below, zero, t);
+        let above = self.fcmp(FloatCC::GreaterThan, t, one);
+        let t = self.fsel(width, above, one, t);
+        let t2 = self.fb.ins().fmul(t, t);
+        let two = self.fconst(width, 2.0);
+        let three = self.fconst(width, 3.0);
+        let tt = self.fb.ins().fmul(two, t);
+        let w = self.fb.ins().fsub(three, tt);
+        let smooth = self.fb.ins().fmul(t2, w);
+        // e1 <= e0: a step at e0.
+        let degenerate = self.fcmp(FloatCC::LessThanOrEqual, e1, e0);
+        let under = self.fcmp(FloatCC::LessThan, x, e0);
+        let step = self.fsel(width, under, zero, one);
+        self.fsel(width, degenerate, step, smooth)
+    }
+
+    /// `x^n` for a constant `n`: the squarings of [`crate::ir::builtins::powi`], unrolled.
+    fn pow_const(&mut self, width: Width, x: &[CValue], n: i64) -> Vec<CValue> {
+        let mut n = n.max(0) as u64;
+        let mut result: Vec<Option<CValue>> = vec![None; x.len()];
+        let mut base = x.to_vec();
+        while n > 0 {
+            if n & 1 == 1 {
+                for (r, &b) in result.iter_mut().zip(&base) {
+                    // 1 · b is b exactly, so the first multiply can be skipped.
+                    *r = Some(match *r {
+                        None => b,
+                        Some(r) => self.fb.ins().fmul(r, b),
+                    });
+                }
+            }
+            n >>= 1;
+            if n > 0 {
+                base = base.iter().map(|&b| self.fb.ins().fmul(b, b)).collect();
+            }
+        }
+        result
+            .into_iter()
+            .map(|r| r.unwrap_or_else(|| self.fconst(width, 1.0)))
+            .collect()
+    }
+
+    /// `x^n` for a uniform `n`: a loop over the exponent's bits (the same for every lane).
+    fn pow_loop(&mut self, width: Width, x: &[CValue], n: CValue) -> Vec<CValue> {
+        let ft = width.float();
+        let m = x.len();
+        let header = self.fb.create_block();
+        let body = self.fb.create_block();
+        let done = self.fb.create_block();
+        for _ in 0..2 * m {
+            self.fb.append_block_param(header, ft);
+        }
+        self.fb.append_block_param(header, I64);
+        for _ in 0..m {
+            self.fb.append_block_param(done, ft);
+        }
+        let zero = self.fb.ins().iconst(I64, 0);
+        let negative = self.fb.ins().icmp_imm_s(IntCC::SignedLessThan, n, 0);
+        let k0 = self.fb.ins().select(negative, zero, n);
+        let one = self.fconst(width, 1.0);
+        let mut start: Vec<BlockArg> = vec![BlockArg::from(one); m];
+        start.extend(x.iter().map(|&b| BlockArg::from(b)));
+        start.push(BlockArg::from(k0));
+        self.fb.ins().jump(header, &start);
+
+        self.fb.switch_to_block(header);
+        let params = self.fb.block_params(header).to_vec();
+        let (result, base, k) = (&params[..m], &params[m..2 * m], params[2 * m]);
+        let results: Vec<BlockArg> = result.iter().map(|&r| BlockArg::from(r)).collect();
+        self.fb.ins().brif(k, body, &[], done, &results);
+
+        self.fb.switch_to_block(body);
+        self.fb.seal_block(body);
+        let bit = self.fb.ins().band_imm_s(k, 1);
+        let mut next: Vec<BlockArg> = Vec::with_capacity(2 * m + 1);
+        for j in 0..m {
+            let product = self.fb.ins().fmul(result[j], base[j]);
+            next.push(self.fb.ins().select(bit, product, result[j]).into());
+        }
+        for &b in base {
+            next.push(self.fb.ins().fmul(b, b).into());
+        }
+        next.push(self.fb.ins().ushr_imm_u(k, 1).into());
+        self.fb.ins().jump(header, &next);
+        self.fb.seal_block(header);
+
+        self.fb.switch_to_block(done);
+        self.fb.seal_block(done);
+        self.fb.block_params(done).to_vec()
+    }
+
+    /// `sin(x)` or `cos(x)` in f32: `x = k·π/2 + r` with `k = nearest(x·2/π)` and `r` by a
+    /// three-part Cody–Waite reduction, then Cephes' `sinf`/`cosf` minimax polynomials on
+    /// `|r| ≤ π/4`, chosen and signed by the quadrant `k mod 4`. Error: a few f32 ulps (about
+    /// 2⁻²³ absolute) for `|x| ≤ 10⁴`; beyond, the reduction loses about `|x|·2⁻²⁴·2⁻¹⁰`
+    /// (`k·π/2`'s low part is exact only while `k` fits 16 bits), and past `2³¹` the quadrant
+    /// saturates. The tests check the 10⁴ range.
+    fn sin_cos(&mut self, width: Width, x: CValue, cosine: bool) -> CValue {
+        let c = |g: &mut Self, v: f32| g.fconst(width, v);
+        let two_over_pi = c(self, std::f32::consts::FRAC_2_PI);
+        let scaled = self.fb.ins().fmul(x, two_over_pi);
+        let k = self.fb.ins().nearest(scaled);
+        let mut r = x;
+        for part in half_pi_parts() {
+            let p = c(self, part);
+            let kp = self.fb.ins().fmul(k, p);
+            r = self.fb.ins().fsub(r, kp);
+        }
+        let mut q = self.fb.ins().fcvt_to_sint_sat(width.int(), k);
+        if cosine {
+            let one = self.iconst_w(width, 1);
+            q = self.fb.ins().iadd(q, one);
+        }
+        let z = self.fb.ins().fmul(r, r);
+        // sin(r) ≈ r + r·z·(S1 + z·(S2 + z·S3))
+        let s3 = c(self, -1.951_529_589_1e-4_f64 as f32);
+        let s2 = c(self, 8.332_160_873_6e-3_f64 as f32);
+        let s1 = c(self, -1.666_665_461_1e-1_f64 as f32);
+        let mut sp = self.fb.ins().fmul(s3, z);
+        sp = self.fb.ins().fadd(sp, s2);
+        sp = self.fb.ins().fmul(sp, z);
+        sp = self.fb.ins().fadd(sp, s1);
+        sp = self.fb.ins().fmul(sp, z);
+        sp = self.fb.ins().fmul(sp, r);
+        let sin_r = self.fb.ins().fadd(sp, r);
+        // cos(r) ≈ 1 − z/2 + z²·(C1 + z·(C2 + z·C3))
+        let c3 = c(self, 2.443_315_711_809_948e-5_f64 as f32);
+        let c2 = c(self, -1.388_731_625_493_765e-3_f64 as f32);
+        let c1 = c(self, 4.166_664_568_298_827e-2_f64 as f32);
+        let half = c(self, 0.5);
+        let one = c(self, 1.0);
+        let mut cp = self.fb.ins().fmul(c3, z);
+        cp = self.fb.ins().fadd(cp, c2);
+        cp = self.fb.ins().fmul(cp, z);
+        cp = self.fb.ins().fadd(cp, c1);
+        cp = self.fb.ins().fmul(cp, z);
+        cp = self.fb.ins().fmul(cp, z);
+        let hz = self.fb.ins().fmul(half, z);
+        let one_minus = self.fb.ins().fsub(one, hz);
+        let cos_r = self.fb.ins().fadd(one_minus, cp);
+        // Quadrant: odd k swaps sin and cos; k & 2 flips the sign.
+        let one_i = self.iconst_w(width, 1);
+        let zero_i = self.iconst_w(width, 0);
+        let odd_bits = self.fb.ins().band(q, one_i);
+        let odd = self.fb.ins().icmp(IntCC::NotEqual, odd_bits, zero_i);
+        let value = self.fsel(width, odd, cos_r, sin_r);
+        let two_i = self.iconst_w(width, 2);
+        let sign = self.fb.ins().band(q, two_i);
+        let sign = self.fb.ins().ishl_imm_u(sign, 30);
+        let bits = self
+            .fb
+            .ins()
+            .bitcast(width.int(), MemFlagsData::new(), value);
+        let flipped = self.fb.ins().bxor(bits, sign);
+        self.fb
+            .ins()
+            .bitcast(width.float(), MemFlagsData::new(), flipped)
+    }
+
+    /// `sample(tex, uv[, footprint])`: one call of [`super::sample::ppsl_jit_sample`] per
+    /// lane, writing into a stack slot laid out component-major (`[c][lane]`).
+    fn sample(&mut self, width: Width, args: &[Jv]) -> Vec<CValue> {
+        let (Some(fun), Some(slot)) = (self.sample, self.sample_slot) else {
+            unreachable!("a surface that samples declares the sample function")
+        };
+        let id = args[0].scalar();
+        let uv = args[1].floats().to_vec();
+        let footprint = match args.get(2) {
+            Some(f) => f.floats().to_vec(),
+            None => {
+                let z = self.fconst(width, 0.0);
+                vec![z, z]
+            }
+        };
+        let lanes = match width {
+            Width::One => 1,
+            Width::Four => LANES as u8,
+        };
+        let stride = self.fb.ins().iconst(I32, lanes as i64);
+        for lane in 0..lanes {
+            let mut scalars = Vec::with_capacity(4);
+            for &v in uv.iter().chain(&footprint) {
+                scalars.push(match width {
+                    Width::One => v,
+                    Width::Four => self.fb.ins().extractlane(v, lane),
+                });
+            }
+            let out = self.fb.ins().stack_addr(self.ptr, slot, lane as i32 * 4);
+            let call_args = [
+                self.textures,
+                id,
+                scalars[0],
+                scalars[1],
+                scalars[2],
+                scalars[3],
+                out,
+                stride,
+            ];
+            self.fb.ins().call(fun, &call_args);
+        }
+        (0..3)
+            .map(|c| {
+                self.fb
+                    .ins()
+                    .stack_load(self.ptr, width.float(), slot, c * lanes as i32 * 4)
+            })
+            .collect()
+    }
+}
+
+/// π/2 as three f32 parts for Cody–Waite reduction: the first two have few significant bits
+/// (8 and 12), so that `k · part` is exact for `|k| < 2^12`, and their sum with the third is
+/// π/2 to about 2⁻⁴⁵.
+fn half_pi_parts() -> [f32; 3] {
+    let pi2 = std::f64::consts::FRAC_PI_2;
+    let p1 = 1.570_312_5_f32;
+    let rest = (pi2 - p1 as f64) as f32;
+    let p2 = f32::from_bits(rest.to_bits() & 0xFFFF_F000);
+    let p3 = (pi2 - p1 as f64 - p2 as f64) as f32;
+    [p1, p2, p3]
+}
