@@ -5,6 +5,10 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
+use ppsl_compiler::target::{Machine, MachineOverrides};
+
+pub mod asm;
+pub mod bench_sim;
 
 /// Exit status for success (warnings allowed).
 pub const EXIT_OK: u8 = 0;
@@ -193,10 +197,17 @@ pub struct ProfileArgs {
 }
 
 #[derive(Debug, Args)]
+#[command(after_help = "FIELD forms for --dump:\n  \
+    NAME            a `.field` of the file, every pixel (a grid when the array is at most 16x16, else a summary)\n  \
+    NAME@X,Y        that field at array column X, row Y\n  \
+    START:WIDTH     bits START..START+WIDTH (unsigned; add `s` for signed: 8:8s), every pixel\n  \
+    START:WIDTH@X,Y that range at one pixel\n  \
+    e / e@X,Y       the enable register\n\
+Exit status: 0 ok, 1 assembly errors (file:line:col), 2 unreadable file or bad flags.")]
 pub struct AsmArgs {
     /// The microcode file (.pxasm).
     pub file: PathBuf,
-    /// Fields to print after the run, NAME or NAME@X,Y (repeatable).
+    /// Fields to print after the run: NAME, NAME@X,Y, START:WIDTH[s][@X,Y], e[@X,Y] (repeatable).
     #[arg(long, num_args = 1.., value_name = "FIELD")]
     pub dump: Vec<String>,
 }
@@ -217,11 +228,47 @@ pub fn main() -> ExitCode {
 /// Runs a parsed command line and returns its exit status.
 pub fn run(cli: &Cli) -> u8 {
     match &cli.command {
+        Command::Asm(args) => match machine(&cli.global) {
+            Ok(m) => asm::run(&m, args),
+            Err(code) => code,
+        },
+        Command::Bench(BenchArgs {
+            which: BenchKind::Sim,
+            format,
+        }) => match machine(&cli.global) {
+            Ok(m) => bench_sim::run(&m, *format),
+            Err(code) => code,
+        },
         other => {
             eprintln!("ppsl: `{}` is not built yet", command_name(other));
             EXIT_USAGE
         }
     }
+}
+
+/// The machine of the global options: `--machine FILE` (or Pixel-Planes 5) with the flag
+/// overrides applied. A bad file or flag is reported and gives the exit status.
+pub fn machine(global: &GlobalArgs) -> Result<Machine, u8> {
+    let base = match &global.machine {
+        Some(path) => Machine::load(path).map_err(|e| {
+            eprintln!("ppsl: {e}");
+            match e {
+                ppsl_compiler::target::MachineError::Io { .. } => EXIT_USAGE,
+                _ => EXIT_INPUT,
+            }
+        })?,
+        None => Machine::default(),
+    };
+    let overrides = MachineOverrides {
+        bits: global.bits,
+        array: global.array.clone(),
+        renderers: global.renderers,
+        clock_mhz: global.clock_mhz,
+    };
+    base.apply_overrides(&overrides).map_err(|e| {
+        eprintln!("ppsl: {e}");
+        EXIT_USAGE
+    })
 }
 
 fn command_name(command: &Command) -> &'static str {

@@ -1,1 +1,268 @@
-//! placeholder
+//! `ppsl bench sim`: how fast the simulator runs microcode, against DESIGN.md's yardstick
+//! loop (for each instruction, combine two planes into a third over a region's words) over
+//! the same memory and the same instruction count, measured in the same run.
+//!
+//! Until the compiler can compile the Phong pass, the program measured is a stand-in: a
+//! fixed mix typical of arithmetic (adds with carries, subtract-compares, masked moves,
+//! enable updates, QEE reads) sized like the paper's 18,480-clock Phong pass.
+
+use std::hint::black_box;
+use std::time::{Duration, Instant};
+
+use ppsl_compiler::target::Machine;
+use ppsl_compiler::target::isa::{Alu, Dst, Instr, Program, QeeLoad, SrcB, tt};
+use serde::Serialize;
+
+use super::{Code, Simulator};
+
+/// Clocks of the paper's Phong pass (one infinite light + ambient) per region.
+pub const PHONG_CLOCKS: u64 = 18_480;
+
+/// The figures `ppsl bench sim` reports.
+#[derive(Debug, Clone, Serialize)]
+pub struct SimBench {
+    /// What was measured.
+    pub program: String,
+    /// Operations in the program (ALU instructions plus controller operations).
+    pub instructions: usize,
+    /// Clocks of the program on the model.
+    pub clocks: u64,
+    /// Simulated instructions per second on one region, one thread.
+    pub instructions_per_s: f64,
+    /// Instructions per second of the yardstick loop, one thread.
+    pub bitplane_limit_per_s: f64,
+    /// `instructions_per_s / bitplane_limit_per_s`.
+    pub ratio: f64,
+    /// Pixel-bit operations per second (instructions × pixels of a region), one thread.
+    pub pixel_bit_ops_per_s: f64,
+    /// Wall time to run the program over a full frame's regions on all cores.
+    pub phong_frame_ms: f64,
+    /// Regions in the frame.
+    pub regions: u32,
+    /// Threads used for the frame.
+    pub threads: usize,
+}
+
+/// The stand-in instruction mix: repeated groups of 16-bit arithmetic over rotating memory
+/// addresses until the program has at least `clocks` clocks.
+pub fn stand_in_mix(m: &Machine, clocks: u64) -> Program {
+    let n = 16u16.min((m.memory_bits / 8) as u16).max(1);
+    let span = (m.memory_bits as u16).saturating_sub(3 * n + 2).max(1);
+    let mut p = Program::new();
+    let mut group = 0u16;
+    let mut total = 0u64;
+    while total < clocks {
+        let x = (group * 7) % span;
+        let y = (x + n) % span;
+        let z = (x + 2 * n) % span;
+        let flag = 3 * n + (group % 2);
+        let flag = flag.min(m.memory_bits as u16 - 1);
+        p.comment(format!(
+            "group {group}: z = x + y; where x >= y: y = z; QEE to x"
+        ));
+        // z = x + y (masked adds with carry).
+        p.alu(Alu::new(
+            tt::ZERO,
+            tt::ZERO,
+            Dst::None,
+            0,
+            SrcB::Const(false),
+        ));
+        for i in 0..n {
+            p.alu(Alu::new(
+                tt::SUM,
+                tt::CARRY,
+                Dst::Mem(z + i),
+                x + i,
+                SrcB::Mem(y + i),
+            ));
+        }
+        // Compare x >= y (subtract with no destination), carry to a flag, enable on it.
+        p.alu(Alu::new(
+            tt::ZERO,
+            tt::ONE,
+            Dst::None,
+            0,
+            SrcB::Const(false),
+        ));
+        for i in 0..n {
+            p.alu(Alu::new(
+                tt::DIFF,
+                tt::NO_BORROW,
+                Dst::None,
+                x + i,
+                SrcB::Mem(y + i),
+            ));
+        }
+        p.alu(Alu::new(
+            tt::C,
+            tt::C,
+            Dst::Mem(flag),
+            0,
+            SrcB::Const(false),
+        ));
+        p.alu(Alu::new(
+            tt::A,
+            tt::C,
+            Dst::Enable,
+            flag,
+            SrcB::Const(false),
+        ));
+        // Masked moves y = z, then everything enabled again.
+        for i in 0..n {
+            p.alu(Alu::new(
+                tt::A,
+                tt::C,
+                Dst::Mem(y + i),
+                z + i,
+                SrcB::Const(false),
+            ));
+        }
+        p.alu(Alu::new(tt::B, tt::C, Dst::Enable, 0, SrcB::Const(true)).unmasked());
+        // Every fourth group: a QEE expression into x.
+        if group % 4 == 0 {
+            p.load_qee(QeeLoad::linear(3, -5, i64::from(group), n as u8));
+            for i in 0..n {
+                p.alu(Alu::new(tt::B, tt::C, Dst::Mem(x + i), 0, SrcB::Qee));
+            }
+        }
+        group += 1;
+        total = m.program_clocks(&p);
+    }
+    p
+}
+
+/// The yardstick: for each ALU instruction of `program`, `M[d] = M[a] ^ M[b]` over the
+/// region's words (plane-major memory, the same size as the simulator's).
+fn yardstick(planes: &mut [u64], words: usize, ops: &[(usize, usize, usize)]) {
+    for &(a, b, d) in ops {
+        let (a, b, d) = black_box((a * words, b * words, d * words));
+        for i in 0..words {
+            planes[d + i] = planes[a + i] ^ planes[b + i];
+        }
+    }
+}
+
+fn time_until(min: Duration, mut f: impl FnMut()) -> (f64, u64) {
+    f(); // warm up
+    let start = Instant::now();
+    let mut reps = 0u64;
+    while start.elapsed() < min {
+        f();
+        reps += 1;
+    }
+    (start.elapsed().as_secs_f64(), reps)
+}
+
+/// Runs the benchmark on `machine` (each timing lasts at least `min_time`).
+pub fn run(machine: &Machine, min_time: Duration) -> Result<SimBench, super::SimError> {
+    let program = stand_in_mix(machine, PHONG_CLOCKS);
+    let code = Code::new(machine, &program)?;
+    let n_instr = program.instrs.len();
+
+    let mut sim = Simulator::new(machine);
+    let (secs, reps) = time_until(min_time, || {
+        let _ = black_box(sim.run_code(black_box(&code)));
+    });
+    let instructions_per_s = (n_instr as u64 * reps) as f64 / secs;
+
+    let words = machine.pixels().div_ceil(64);
+    let mut planes = vec![0u64; machine.memory_bits as usize * words];
+    let mut seed = 0x2545_f491_4f6c_dd1du64;
+    for w in planes.iter_mut() {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        *w = seed;
+    }
+    let mem_b = |b: SrcB, a: u16| match b {
+        SrcB::Mem(b) => b,
+        _ => a,
+    };
+    let mem_d = |d: Dst, a: u16| match d {
+        Dst::Mem(d) => d,
+        _ => a,
+    };
+    // Same instruction count: every operation of the program, with its addresses.
+    let ops: Vec<(usize, usize, usize)> = program
+        .instrs
+        .iter()
+        .map(|i| match i {
+            Instr::Alu(alu) => (
+                alu.a as usize,
+                mem_b(alu.b, alu.a) as usize,
+                mem_d(alu.d, alu.a) as usize,
+            ),
+            Instr::StoreBlock { base, .. } | Instr::LoadBlock { base, .. } => {
+                (*base as usize, *base as usize, *base as usize)
+            }
+            Instr::LoadQee(_) => (0, 0, 0),
+        })
+        .collect();
+    let (ysecs, yreps) = time_until(min_time, || {
+        yardstick(black_box(&mut planes), words, black_box(&ops));
+    });
+    black_box(&planes);
+    let bitplane_limit_per_s = (n_instr as u64 * yreps) as f64 / ysecs;
+
+    let regions = machine.regions();
+    let mut sims: Vec<Simulator> = (0..regions)
+        .map(|r| {
+            let mut s = Simulator::new(machine);
+            let across = machine.screen_width.div_ceil(machine.array_width);
+            s.set_origin(
+                i64::from(r % across * machine.array_width),
+                i64::from(r / across * machine.array_height),
+            );
+            s
+        })
+        .collect();
+    Simulator::run_many_code(&mut sims, &code)?; // warm up (page in memory)
+    let mut frame_times = Vec::new();
+    for _ in 0..3 {
+        let t = Instant::now();
+        Simulator::run_many_code(&mut sims, &code)?;
+        frame_times.push(t.elapsed().as_secs_f64() * 1e3);
+    }
+    let phong_frame_ms = frame_times.iter().copied().fold(f64::INFINITY, f64::min);
+
+    Ok(SimBench {
+        program: format!(
+            "stand-in mix (adds with carry, compares, masked moves, enable updates, QEE reads) of {} clocks, sized like the {PHONG_CLOCKS}-clock Phong pass; the Phong shader itself once the microcode backend exists",
+            code.clocks()
+        ),
+        instructions: n_instr,
+        clocks: code.clocks(),
+        instructions_per_s,
+        bitplane_limit_per_s,
+        ratio: instructions_per_s / bitplane_limit_per_s,
+        pixel_bit_ops_per_s: instructions_per_s * machine.pixels() as f64,
+        phong_frame_ms,
+        regions,
+        threads: rayon::current_num_threads(),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn stand_in_mix_is_valid_and_phong_sized() {
+        for m in [
+            Machine::default(),
+            Machine {
+                memory_bits: 20,
+                ..Machine::default()
+            },
+        ] {
+            let p = stand_in_mix(&m, PHONG_CLOCKS);
+            p.validate(&m).unwrap();
+            let clocks = m.program_clocks(&p);
+            assert!(
+                (PHONG_CLOCKS..PHONG_CLOCKS + 200).contains(&clocks),
+                "{clocks}"
+            );
+        }
+    }
+}

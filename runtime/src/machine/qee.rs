@@ -40,9 +40,36 @@ pub fn transpose64(rows: &mut [u64; 64]) {
     }
 }
 
-/// Fills `planes[bit]` (for `bit < load.bits`) with bit `bit` of the QEE value of the 64
-/// pixels `first..first + 64` of a region `width` pixels wide with `pixels` pixels in all;
-/// pixels past the region's end get 0.
+/// Transposes the first `w` rows (`w` = 8, 16, 32 or 64) as `64 / w` independent `w`×`w` bit
+/// matrices side by side in lanes of `w` bits: afterwards bit `i` of lane `l` of `rows[j]` is
+/// what bit `j` of lane `l` of `rows[i]` was. With `64 / w` values of at most `w` bits packed
+/// per row, this turns 64 values into their bit planes in `log2(w)` stages of `w / 2` swaps.
+fn transpose_lanes(rows: &mut [u64; 64], w: usize) {
+    const MASKS: [u64; 6] = [
+        0x5555_5555_5555_5555,
+        0x3333_3333_3333_3333,
+        0x0f0f_0f0f_0f0f_0f0f,
+        0x00ff_00ff_00ff_00ff,
+        0x0000_ffff_0000_ffff,
+        0x0000_0000_ffff_ffff,
+    ];
+    let mut j = w / 2;
+    while j != 0 {
+        let m = MASKS[j.trailing_zeros() as usize];
+        let mut k = 0;
+        while k < w {
+            let t = ((rows[k] >> j) ^ rows[k + j]) & m;
+            rows[k] ^= t << j;
+            rows[k + j] ^= t;
+            k = (k + j + 1) & !j;
+        }
+        j >>= 1;
+    }
+}
+
+/// Fills `out[bit]` (for `bit < load.bits`) with bit `bit` of the QEE value of the 64 pixels
+/// `first..first + 64` of a region `width` pixels wide with `pixels` pixels in all (pixels
+/// past the region's end get 0). Other entries of `out` are left unspecified.
 pub fn word_planes(
     load: &QeeLoad,
     origin: (i64, i64),
@@ -51,23 +78,52 @@ pub fn word_planes(
     first: usize,
     out: &mut [u64; 64],
 ) {
+    let mut values = [0u64; 64];
+    let [a, _, _, d, e, _] = load.coeffs;
     let mut col = first % width;
     let mut row = first / width;
-    for (i, slot) in out.iter_mut().enumerate() {
-        *slot = if first + i < pixels {
-            value_bits(load, origin.0 + col as i64, origin.1 + row as i64)
-        } else {
-            0
-        };
+    // Forward differences along a row: v(x+1) - v(x) = A + D(2x + 1) + E·y, whose own
+    // difference is 2D; exact modulo 2^64 like the direct formula.
+    let mut v = 0u64;
+    let mut dv = 0u64;
+    let mut fresh = true;
+    let n = pixels.saturating_sub(first).min(64);
+    for slot in values.iter_mut().take(n) {
+        if fresh {
+            let (x, y) = (origin.0 + col as i64, origin.1 + row as i64);
+            v = value_bits(load, x, y);
+            dv = a
+                .wrapping_add(d.wrapping_mul(x.wrapping_mul(2).wrapping_add(1)))
+                .wrapping_add(e.wrapping_mul(y)) as u64;
+            fresh = false;
+        }
+        *slot = v;
+        v = v.wrapping_add(dv);
+        dv = dv.wrapping_add((d as u64).wrapping_mul(2));
         col += 1;
         if col == width {
             col = 0;
             row += 1;
+            fresh = true;
         }
     }
-    transpose64(out);
+    let w = match load.bits {
+        0..=8 => 8,
+        9..=16 => 16,
+        17..=32 => 32,
+        _ => 64,
+    };
+    let lanes = 64 / w;
+    let lane_mask = if w == 64 { !0 } else { (1u64 << w) - 1 };
+    for (i, row) in out.iter_mut().enumerate().take(w) {
+        let mut packed = 0;
+        for l in 0..lanes {
+            packed |= (values[i + l * w] & lane_mask) << (l * w);
+        }
+        *row = packed;
+    }
+    transpose_lanes(out, w);
 }
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -87,6 +143,36 @@ mod tests {
         for i in 0..64 {
             for j in 0..64 {
                 assert_eq!((rows[j] >> i) & 1, (orig[i] >> j) & 1);
+            }
+        }
+    }
+
+    #[test]
+    fn word_planes_match_the_formula() {
+        for bits in [1u8, 7, 8, 9, 16, 20, 32, 33, 64] {
+            let load = QeeLoad {
+                coeffs: [3, -7, 11, 5, -2, 1],
+                bits,
+            };
+            for (width, first) in [(128, 64), (100, 3536), (7, 0), (200, 128)] {
+                let pixels = 3600;
+                let mut out = [0u64; 64];
+                word_planes(&load, (-50, 9), width, pixels, first, &mut out);
+                for i in 0..64 {
+                    let p = first + i;
+                    let want = if p < pixels {
+                        load.value(-50 + (p % width) as i64, 9 + (p / width) as i64) as u64
+                    } else {
+                        0
+                    };
+                    for bit in 0..bits as usize {
+                        assert_eq!(
+                            (out[bit] >> i) & 1,
+                            (want >> bit) & 1,
+                            "bits {bits} width {width} pixel {p} bit {bit}"
+                        );
+                    }
+                }
             }
         }
     }

@@ -524,60 +524,43 @@ struct ChunkContext<'a> {
     qee: &'a [QeeLoad],
 }
 
-#[inline(always)]
-fn words(planes: &[u64], at: u32) -> [u64; K] {
-    let at = at as usize;
-    let mut out = [0; K];
-    out.copy_from_slice(&planes[at..at + K]);
-    out
-}
+const TO_MEM: u8 = 0;
+const TO_ENABLE: u8 = 1;
+const TO_NONE: u8 = 2;
 
-/// One ALU instruction over one chunk. `MASKED`: gate writes by `e`; `CARRY`: write the
-/// carry. `op(a, b, c) -> (r, g)` is the kernel, inlined into the word loops.
+/// One ALU instruction over one chunk, one fused loop over its words. `MASKED`: gate writes
+/// by `e`; `CARRY`: write the carry; `DST`: where `r` goes (`TO_MEM` at word offset `d`).
+/// `op(a, b, c) -> (r, g)` is the kernel, inlined into the loop.
 #[inline(always)]
-fn alu<const MASKED: bool, const CARRY: bool>(
+#[allow(clippy::too_many_arguments)]
+fn alu<const MASKED: bool, const CARRY: bool, const DST: u8>(
     planes: &mut [u64],
     c: &mut [u64; K],
     e: &mut [u64; K],
     a: u32,
     b: u32,
-    d: Target,
+    d: u32,
     op: impl Fn(u64, u64, u64) -> (u64, u64),
 ) {
-    let av = words(planes, a);
-    let bv = words(planes, b);
-    let mut r = [0u64; K];
-    let mut g = [0u64; K];
+    let (a, b, d) = (a as usize, b as usize, d as usize);
+    // Decoding put every offset inside the chunk; this check lets the compiler drop the
+    // per-word bounds checks.
+    if a.max(b).max(d) + K > planes.len() {
+        return;
+    }
     for k in 0..K {
-        (r[k], g[k]) = op(av[k], bv[k], c[k]);
-    }
-    let m = if MASKED { *e } else { [!0u64; K] };
-    match d {
-        Target::Mem(d) => {
-            let d = d as usize;
-            let dst = &mut planes[d..d + K];
-            for k in 0..K {
-                dst[k] = if MASKED {
-                    dst[k] ^ ((dst[k] ^ r[k]) & m[k])
-                } else {
-                    r[k]
-                };
+        let (r, g) = op(planes[a + k], planes[b + k], c[k]);
+        let m = if MASKED { e[k] } else { !0 };
+        match DST {
+            TO_MEM => {
+                let old = planes[d + k];
+                planes[d + k] = if MASKED { old ^ ((old ^ r) & m) } else { r };
             }
+            TO_ENABLE => e[k] = if MASKED { e[k] & r } else { r },
+            _ => {}
         }
-        Target::Enable => {
-            for k in 0..K {
-                e[k] = if MASKED { e[k] & r[k] } else { r[k] };
-            }
-        }
-        Target::None => {}
-    }
-    if CARRY {
-        for k in 0..K {
-            c[k] = if MASKED {
-                c[k] ^ ((c[k] ^ g[k]) & m[k])
-            } else {
-                g[k]
-            };
+        if CARRY {
+            c[k] = if MASKED { c[k] ^ ((c[k] ^ g) & m) } else { g };
         }
     }
 }
@@ -670,36 +653,55 @@ fn exec<const MASKED: bool>(
     b: u32,
     d: Target,
 ) {
+    match d {
+        Target::Mem(d) => exec_to::<MASKED, TO_MEM>(kernel, p, c, e, a, b, d),
+        Target::Enable => exec_to::<MASKED, TO_ENABLE>(kernel, p, c, e, a, b, 0),
+        Target::None => exec_to::<MASKED, TO_NONE>(kernel, p, c, e, a, b, 0),
+    }
+}
+
+#[inline(always)]
+fn exec_to<const MASKED: bool, const DST: u8>(
+    kernel: Kernel,
+    p: &mut [u64],
+    c: &mut [u64; K],
+    e: &mut [u64; K],
+    a: u32,
+    b: u32,
+    d: u32,
+) {
     match kernel {
-        Kernel::Add => alu::<MASKED, true>(p, c, e, a, b, d, |a, b, c| {
+        Kernel::Add => alu::<MASKED, true, DST>(p, c, e, a, b, d, |a, b, c| {
             let h = a ^ b;
             (h ^ c, (a & b) | (c & h))
         }),
-        Kernel::Sub => alu::<MASKED, true>(p, c, e, a, b, d, |a, b, c| {
+        Kernel::Sub => alu::<MASKED, true, DST>(p, c, e, a, b, d, |a, b, c| {
             let h = a ^ !b;
             (h ^ c, (a & !b) | (c & h))
         }),
-        Kernel::And => alu::<MASKED, false>(p, c, e, a, b, d, |a, b, _| (a & b, 0)),
-        Kernel::Or => alu::<MASKED, false>(p, c, e, a, b, d, |a, b, _| (a | b, 0)),
-        Kernel::Xor => alu::<MASKED, false>(p, c, e, a, b, d, |a, b, _| (a ^ b, 0)),
-        Kernel::Andn => alu::<MASKED, false>(p, c, e, a, b, d, |a, b, _| (a & !b, 0)),
-        Kernel::MovA => alu::<MASKED, false>(p, c, e, a, b, d, |a, _, _| (a, 0)),
-        Kernel::MovB => alu::<MASKED, false>(p, c, e, a, b, d, |_, b, _| (b, 0)),
-        Kernel::NotA => alu::<MASKED, false>(p, c, e, a, b, d, |a, _, _| (!a, 0)),
-        Kernel::Sel => alu::<MASKED, false>(p, c, e, a, b, d, |a, b, c| (b ^ ((a ^ b) & c), 0)),
+        Kernel::And => alu::<MASKED, false, DST>(p, c, e, a, b, d, |a, b, _| (a & b, 0)),
+        Kernel::Or => alu::<MASKED, false, DST>(p, c, e, a, b, d, |a, b, _| (a | b, 0)),
+        Kernel::Xor => alu::<MASKED, false, DST>(p, c, e, a, b, d, |a, b, _| (a ^ b, 0)),
+        Kernel::Andn => alu::<MASKED, false, DST>(p, c, e, a, b, d, |a, b, _| (a & !b, 0)),
+        Kernel::MovA => alu::<MASKED, false, DST>(p, c, e, a, b, d, |a, _, _| (a, 0)),
+        Kernel::MovB => alu::<MASKED, false, DST>(p, c, e, a, b, d, |_, b, _| (b, 0)),
+        Kernel::NotA => alu::<MASKED, false, DST>(p, c, e, a, b, d, |a, _, _| (!a, 0)),
+        Kernel::Sel => {
+            alu::<MASKED, false, DST>(p, c, e, a, b, d, |a, b, c| (b ^ ((a ^ b) & c), 0))
+        }
         Kernel::SetCarry(v) => {
             let v = if v { !0 } else { 0 };
-            alu::<MASKED, true>(p, c, e, a, b, Target::None, |_, _, _| (0, v))
+            alu::<MASKED, true, TO_NONE>(p, c, e, a, b, d, |_, _, _| (0, v))
         }
-        Kernel::CarryA => alu::<MASKED, true>(p, c, e, a, b, Target::None, |a, _, _| (0, a)),
-        Kernel::CarryB => alu::<MASKED, true>(p, c, e, a, b, Target::None, |_, b, _| (0, b)),
+        Kernel::CarryA => alu::<MASKED, true, TO_NONE>(p, c, e, a, b, d, |a, _, _| (0, a)),
+        Kernel::CarryB => alu::<MASKED, true, TO_NONE>(p, c, e, a, b, d, |_, b, _| (0, b)),
         Kernel::Generic { f, g, carry: true } => {
-            alu::<MASKED, true>(p, c, e, a, b, d, |a, b, c| {
+            alu::<MASKED, true, DST>(p, c, e, a, b, d, |a, b, c| {
                 (table(f, a, b, c), table(g, a, b, c))
             })
         }
         Kernel::Generic {
             f, carry: false, ..
-        } => alu::<MASKED, false>(p, c, e, a, b, d, |a, b, c| (table(f, a, b, c), 0)),
+        } => alu::<MASKED, false, DST>(p, c, e, a, b, d, |a, b, c| (table(f, a, b, c), 0)),
     }
 }
