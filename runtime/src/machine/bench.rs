@@ -143,28 +143,11 @@ fn yardstick(planes: &mut [u64], words: usize, ops: &[(usize, usize, usize)]) {
     }
 }
 
-fn time_until(min: Duration, mut f: impl FnMut()) -> (f64, u64) {
-    f(); // warm up
-    let start = Instant::now();
-    let mut reps = 0u64;
-    while start.elapsed() < min {
-        f();
-        reps += 1;
-    }
-    (start.elapsed().as_secs_f64(), reps)
-}
-
 /// Runs the benchmark on `machine` (each timing lasts at least `min_time`).
 pub fn run(machine: &Machine, min_time: Duration) -> Result<SimBench, super::SimError> {
     let program = stand_in_mix(machine, PHONG_CLOCKS);
     let code = Code::new(machine, &program)?;
     let n_instr = program.instrs.len();
-
-    let mut sim = Simulator::new(machine);
-    let (secs, reps) = time_until(min_time, || {
-        let _ = black_box(sim.run_code(black_box(&code)));
-    });
-    let instructions_per_s = (n_instr as u64 * reps) as f64 / secs;
 
     let words = machine.pixels().div_ceil(64);
     let mut planes = vec![0u64; machine.memory_bits as usize * words];
@@ -199,11 +182,26 @@ pub fn run(machine: &Machine, min_time: Duration) -> Result<SimBench, super::Sim
             Instr::LoadQee(_) => (0, 0, 0),
         })
         .collect();
-    let (ysecs, yreps) = time_until(min_time, || {
+
+    // Alternate the two, one whole program each, and keep each one's best time: on a shared
+    // machine the best of many runs is the least disturbed measurement of both.
+    let mut sim = Simulator::new(machine);
+    let mut best_sim = f64::INFINITY;
+    let mut best_yard = f64::INFINITY;
+    let start = Instant::now();
+    let mut rounds = 0;
+    while rounds < 5 || start.elapsed() < min_time {
+        let t = Instant::now();
+        let _ = black_box(sim.run_code(black_box(&code)));
+        best_sim = best_sim.min(t.elapsed().as_secs_f64());
+        let t = Instant::now();
         yardstick(black_box(&mut planes), words, black_box(&ops));
-    });
+        best_yard = best_yard.min(t.elapsed().as_secs_f64());
+        rounds += 1;
+    }
     black_box(&planes);
-    let bitplane_limit_per_s = (n_instr as u64 * yreps) as f64 / ysecs;
+    let instructions_per_s = n_instr as f64 / best_sim;
+    let bitplane_limit_per_s = n_instr as f64 / best_yard;
 
     let regions = machine.regions();
     let mut sims: Vec<Simulator> = (0..regions)
@@ -219,7 +217,7 @@ pub fn run(machine: &Machine, min_time: Duration) -> Result<SimBench, super::Sim
         .collect();
     Simulator::run_many_code(&mut sims, &code)?; // warm up (page in memory)
     let mut frame_times = Vec::new();
-    for _ in 0..3 {
+    for _ in 0..5 {
         let t = Instant::now();
         Simulator::run_many_code(&mut sims, &code)?;
         frame_times.push(t.elapsed().as_secs_f64() * 1e3);

@@ -80,32 +80,26 @@ pub fn word_planes(
 ) {
     let mut values = [0u64; 64];
     let [a, _, _, d, e, _] = load.coeffs;
-    let mut col = first % width;
-    let mut row = first / width;
-    // Forward differences along a row: v(x+1) - v(x) = A + D(2x + 1) + E·y, whose own
-    // difference is 2D; exact modulo 2^64 like the direct formula.
-    let mut v = 0u64;
-    let mut dv = 0u64;
-    let mut fresh = true;
+    // Forward differences along each row segment: v(x+1) - v(x) = A + D(2x + 1) + E·y, whose
+    // own difference is 2D; exact modulo 2^64 like the direct formula.
     let n = pixels.saturating_sub(first).min(64);
-    for slot in values.iter_mut().take(n) {
-        if fresh {
-            let (x, y) = (origin.0 + col as i64, origin.1 + row as i64);
-            v = value_bits(load, x, y);
-            dv = a
-                .wrapping_add(d.wrapping_mul(x.wrapping_mul(2).wrapping_add(1)))
-                .wrapping_add(e.wrapping_mul(y)) as u64;
-            fresh = false;
+    let dd = (d as u64).wrapping_mul(2);
+    let mut i = 0;
+    while i < n {
+        let p = first + i;
+        let (col, row) = (p % width, p / width);
+        let run = (width - col).min(n - i);
+        let (x, y) = (origin.0 + col as i64, origin.1 + row as i64);
+        let mut v = value_bits(load, x, y);
+        let mut dv = a
+            .wrapping_add(d.wrapping_mul(x.wrapping_mul(2).wrapping_add(1)))
+            .wrapping_add(e.wrapping_mul(y)) as u64;
+        for slot in &mut values[i..i + run] {
+            *slot = v;
+            v = v.wrapping_add(dv);
+            dv = dv.wrapping_add(dd);
         }
-        *slot = v;
-        v = v.wrapping_add(dv);
-        dv = dv.wrapping_add((d as u64).wrapping_mul(2));
-        col += 1;
-        if col == width {
-            col = 0;
-            row += 1;
-            fresh = true;
-        }
+        i += run;
     }
     let w = match load.bits {
         0..=8 => 8,
@@ -124,6 +118,37 @@ pub fn word_planes(
     }
     transpose_lanes(out, w);
 }
+/// Whether an expression takes the fast path of [`row_word_planes`]: without `Dx²` and `Exy`
+/// terms the value along a row is `base(y) + A·i`.
+pub fn is_linear_in_x(load: &QeeLoad) -> bool {
+    load.coeffs[3] == 0 && load.coeffs[4] == 0
+}
+
+/// Bit planes of `A·i` for `i = 0..64` (bit `i` of entry `k` is bit `k` of `A·i`): the same
+/// for every word of a row, so computed once per expression.
+pub fn row_table(a: i64) -> [u64; 64] {
+    let mut t = [0u64; 64];
+    for (i, slot) in t.iter_mut().enumerate() {
+        *slot = (a as u64).wrapping_mul(i as u64);
+    }
+    transpose64(&mut t);
+    t
+}
+
+/// The planes of 64 pixels of one row starting at (x, y), for an expression that is linear in
+/// x: `base + A·i` with `base` the value at (x, y), added bit-serially to the row table the
+/// way the machine's own adder would (a constant bit per plane, the carry in a word).
+pub fn row_word_planes(load: &QeeLoad, table: &[u64; 64], x: i64, y: i64, out: &mut [u64]) {
+    let base = value_bits(load, x, y);
+    let mut carry = 0u64;
+    for (k, slot) in out.iter_mut().enumerate().take(load.bits as usize) {
+        let b = 0u64.wrapping_sub(base >> k & 1);
+        let t = table[k];
+        *slot = t ^ b ^ carry;
+        carry = (t & b) | (carry & (t ^ b));
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -172,6 +197,26 @@ mod tests {
                             "bits {bits} width {width} pixel {p} bit {bit}"
                         );
                     }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn row_planes_match_the_formula() {
+        for coeffs in [
+            [3, -7, 11, 0, 0, 1],
+            [i64::MAX, 5, -9, 0, 0, -3],
+            [-1, 0, 0, 0, 0, 0],
+        ] {
+            let load = QeeLoad { coeffs, bits: 64 };
+            let table = row_table(coeffs[0]);
+            let mut out = [0u64; 64];
+            row_word_planes(&load, &table, -70, 33, &mut out);
+            for i in 0..64 {
+                let want = load.value(-70 + i, 33) as u64;
+                for bit in 0..64 {
+                    assert_eq!((out[bit] >> i) & 1, (want >> bit) & 1);
                 }
             }
         }

@@ -101,6 +101,8 @@ pub struct Code {
     machine: Machine,
     steps: Vec<Step>,
     qee: Vec<QeeLoad>,
+    /// Per expression linear in x, the planes of `A·i` along a row ([`qee::row_table`]).
+    row_tables: Vec<Option<Box<[u64; 64]>>>,
     clocks: u64,
     uses_store: bool,
 }
@@ -156,6 +158,11 @@ impl Code {
             machine: machine.clone(),
             steps,
             qee: program.qee.clone(),
+            row_tables: program
+                .qee
+                .iter()
+                .map(|q| qee::is_linear_in_x(q).then(|| Box::new(qee::row_table(q.coeffs[0]))))
+                .collect(),
             clocks: timing.finish(),
             uses_store,
         })
@@ -322,6 +329,7 @@ impl Simulator {
             pixels: self.machine.pixels(),
             origin: self.origin,
             qee: &code.qee,
+            row_tables: &code.row_tables,
         };
         for c in 0..self.chunks {
             let store = if self.store.is_empty() {
@@ -522,6 +530,7 @@ struct ChunkContext<'a> {
     pixels: usize,
     origin: (i64, i64),
     qee: &'a [QeeLoad],
+    row_tables: &'a [Option<Box<[u64; 64]>>],
 }
 
 const TO_MEM: u8 = 0;
@@ -632,12 +641,23 @@ impl ChunkContext<'_> {
         let Some(load) = self.qee.get(q as usize) else {
             return; // validation rules this out
         };
+        let table = self.row_tables.get(q as usize).and_then(|t| t.as_deref());
+        let first_plane = self.layout.plane(self.layout.qee_plane(0)) as usize;
         let mut bits = [0u64; 64];
         for k in 0..K {
             let first = (chunk * K + k) * 64;
-            qee::word_planes(load, self.origin, self.width, self.pixels, first, &mut bits);
+            let col = first % self.width;
+            match table {
+                // The word lies in one row: base value plus the row table.
+                Some(table) if col + 64 <= self.width && first + 64 <= self.pixels => {
+                    let x = self.origin.0 + col as i64;
+                    let y = self.origin.1 + (first / self.width) as i64;
+                    qee::row_word_planes(load, table, x, y, &mut bits);
+                }
+                _ => qee::word_planes(load, self.origin, self.width, self.pixels, first, &mut bits),
+            }
             for (bit, &w) in bits.iter().enumerate().take(load.bits as usize) {
-                planes[self.layout.plane(self.layout.qee_plane(bit as u32)) as usize + k] = w;
+                planes[first_plane + bit * K + k] = w;
             }
         }
     }
