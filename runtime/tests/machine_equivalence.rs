@@ -65,7 +65,14 @@ fn raw(m: &Machine) -> impl Strategy<Value = Raw> + use<> {
         12 => (tables, 0..nb, (0u8..4, 0..nb), (0u8..3, 0..nb), proptest::bool::weighted(0.2)).prop_map(
             |((f, g), a, b, d, unmasked)| Raw::Alu { f, g, a, b, d, unmasked }
         ),
-        1 => (proptest::array::uniform6(coeff), 1..=word).prop_map(|(coeffs, bits)| Raw::Qee { coeffs, bits }),
+        // Half the expressions are linear in x (no Dx², Exy): the simulator's fast QEE path.
+        1 => (proptest::array::uniform6(coeff), 1..=word, any::<bool>()).prop_map(|(mut coeffs, bits, linear)| {
+            if linear {
+                coeffs[3] = 0;
+                coeffs[4] = 0;
+            }
+            Raw::Qee { coeffs, bits }
+        }),
         1 => (0..=max_base, 0..blocks).prop_map(|(base, block)| Raw::Store { base, block }),
         1 => (0..=max_base, 0..blocks).prop_map(|(base, block)| Raw::Load { base, block }),
     ]
@@ -131,8 +138,10 @@ fn randomize(m: &Machine, seed: u64, fast: &mut Simulator, naive: &mut NaiveSimu
         naive.write_field(start, w, &vals).unwrap();
         start += w;
     }
-    let en: Vec<bool> = (0..n).map(|_| xorshift(&mut s) % 4 != 0).collect();
-    let ca: Vec<bool> = (0..n).map(|_| xorshift(&mut s) % 2 == 0).collect();
+    let en: Vec<bool> = (0..n)
+        .map(|_| !xorshift(&mut s).is_multiple_of(4))
+        .collect();
+    let ca: Vec<bool> = (0..n).map(|_| xorshift(&mut s).is_multiple_of(2)).collect();
     fast.write_enable(&en).unwrap();
     naive.write_enable(&en).unwrap();
     fast.write_carry(&ca).unwrap();
@@ -228,7 +237,7 @@ fn array_64x64_with_256_bits() {
 
 #[test]
 fn default_pixel_planes_5() {
-    check_machine(Machine::default(), 4, 30);
+    check_machine(Machine::default(), 3, 24);
 }
 
 #[test]

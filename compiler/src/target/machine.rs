@@ -195,13 +195,12 @@ impl Machine {
                 format!("{} is not in 1..={MAX_MEMORY_BITS}", self.memory_bits),
             );
         }
-        if self.block_bits == 0 || self.block_bits > self.memory_bits {
+        // A block larger than memory is allowed (a tiny machine): no transfer can then be
+        // used, which program validation reports.
+        if self.block_bits == 0 || self.block_bits > 1 << 16 {
             return bad(
                 "block_bits",
-                format!(
-                    "{} is not in 1..=memory_bits ({})",
-                    self.block_bits, self.memory_bits
-                ),
+                format!("{} is not in 1..=65536", self.block_bits),
             );
         }
         if self.backing_store_bits > MAX_BACKING_STORE_BITS {

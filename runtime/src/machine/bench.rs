@@ -120,7 +120,7 @@ pub fn stand_in_mix(m: &Machine, clocks: u64) -> Program {
         }
         p.alu(Alu::new(tt::B, tt::C, Dst::Enable, 0, SrcB::Const(true)).unmasked());
         // Every fourth group: a QEE expression into x.
-        if group % 4 == 0 {
+        if group.is_multiple_of(4) {
             p.load_qee(QeeLoad::linear(3, -5, i64::from(group), n as u8));
             for i in 0..n {
                 p.alu(Alu::new(tt::B, tt::C, Dst::Mem(x + i), 0, SrcB::Qee));

@@ -150,6 +150,7 @@ pub fn row_word_planes(load: &QeeLoad, table: &[u64; 64], x: i64, y: i64, out: &
 }
 
 #[cfg(test)]
+#[allow(clippy::needless_range_loop)] // bit-matrix tests index rows and columns
 mod tests {
     use super::*;
 

@@ -1,0 +1,171 @@
+//! `ppsl asm` and `ppsl bench sim` end to end: the shipped examples compute what their
+//! comments say, errors carry file:line:col, and exit codes follow CLI.md.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+fn ppsl(args: &[&str]) -> (i32, String, String) {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
+    let out = Command::new(env!("CARGO_BIN_EXE_ppsl"))
+        .current_dir(root)
+        .args(args)
+        .output()
+        .unwrap();
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into(),
+        String::from_utf8_lossy(&out.stderr).into(),
+    )
+}
+
+#[test]
+fn examples_compute_what_they_say() {
+    let (code, out, err) = ppsl(&[
+        "asm",
+        "examples/pxasm/add8.pxasm",
+        "--dump",
+        "z@5,3",
+        "z@127,127",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        out.contains("37 clocks") && out.contains("0.925 µs"),
+        "{out}"
+    );
+    assert!(
+        out.contains("z@5,3 = 12") && out.contains("z@127,127 = 126"),
+        "{out}"
+    ); // 127 + 255 mod 256
+    let (code, out, _) = ppsl(&[
+        "asm",
+        "examples/pxasm/mul8.pxasm",
+        "--dump",
+        "p@7,4",
+        "p@127,127",
+        "16:16@3,0",
+    ]);
+    assert_eq!(code, 0);
+    assert!(
+        out.contains("p@7,4 = 49")
+            && out.contains("p@127,127 = 16510")
+            && out.contains("16:16@3,0 = 9"),
+        "{out}"
+    );
+    let (code, out, _) = ppsl(&[
+        "asm",
+        "examples/pxasm/edge.pxasm",
+        "--dump",
+        "inside@10,50",
+        "inside@40,50",
+    ]);
+    assert_eq!(code, 0);
+    assert!(
+        out.contains("inside@10,50 = 1") && out.contains("inside@40,50 = 0"),
+        "{out}"
+    );
+}
+
+#[test]
+fn other_machines_from_flags_and_files() {
+    let (code, out, _) = ppsl(&[
+        "asm",
+        "examples/pxasm/add8.pxasm",
+        "--array",
+        "16x4",
+        "--dump",
+        "z",
+    ]);
+    assert_eq!(code, 0);
+    assert!(out.contains("16x4 array") && out.contains("z:"), "{out}");
+    let dir = std::env::temp_dir().join(format!("ppsl-machine-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let good = dir.join("m.toml");
+    std::fs::write(&good, "memory_bits = 256\nclock_mhz = 20.0\n").unwrap();
+    let (code, out, _) = ppsl(&[
+        "--machine",
+        good.to_str().unwrap(),
+        "asm",
+        "examples/pxasm/add8.pxasm",
+    ]);
+    assert_eq!(code, 0);
+    assert!(
+        out.contains("1.850 µs at 20 MHz") && out.contains("256 bits"),
+        "{out}"
+    );
+    let bad = dir.join("bad.toml");
+    std::fs::write(&bad, "memory_bitz = 256\n").unwrap();
+    let (code, _, err) = ppsl(&[
+        "--machine",
+        bad.to_str().unwrap(),
+        "asm",
+        "examples/pxasm/add8.pxasm",
+    ]);
+    assert_eq!(code, 1);
+    assert!(err.contains("memory_bitz"), "{err}");
+    let (code, _, err) = ppsl(&["asm", "examples/pxasm/add8.pxasm", "--array", "12"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("--array"), "{err}");
+    // 8 bits of memory: z (bits 16..24) is outside, a machine error placed on its line.
+    let (code, _, err) = ppsl(&["asm", "examples/pxasm/add8.pxasm", "--bits", "8"]);
+    assert_eq!(code, 1);
+    assert!(
+        err.contains("add8.pxasm:20:1:") && err.contains("outside memory"),
+        "{err}"
+    );
+}
+
+#[test]
+fn errors_and_exit_codes() {
+    let dir = std::env::temp_dir().join(format!("ppsl-asm-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let f = dir.join("bad.pxasm");
+    std::fs::write(&f, "; bad\n    add m1, m2\n    frob\n").unwrap();
+    let (code, _, err) = ppsl(&["asm", f.to_str().unwrap()]);
+    assert_eq!(code, 1);
+    assert!(err.contains("bad.pxasm:2:15: error: expected `,`"), "{err}");
+    assert!(
+        err.contains("bad.pxasm:3:5: error: unknown instruction `frob`"),
+        "{err}"
+    );
+    let (code, _, _) = ppsl(&["asm", "no/such/file.pxasm"]);
+    assert_eq!(code, 2);
+    let (code, _, err) = ppsl(&["asm", "examples/pxasm/add8.pxasm", "--dump", "nope"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("no field `nope`"), "{err}");
+    let (code, _, _) = ppsl(&["asm", "examples/pxasm/add8.pxasm", "--dump", "z@128,0"]);
+    assert_eq!(code, 2);
+    let (code, _, _) = ppsl(&["asm", "examples/pxasm/add8.pxasm", "--dump", "200:16"]);
+    assert_eq!(code, 2);
+}
+
+#[test]
+fn bench_sim_json_fields() {
+    // A small array and screen (2 regions) keep this quick in a debug build.
+    let dir = std::env::temp_dir().join(format!("ppsl-bench-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let small = dir.join("small.toml");
+    std::fs::write(
+        &small,
+        "array_width = 64\narray_height = 8\nscreen_width = 128\nscreen_height = 8\n",
+    )
+    .unwrap();
+    let (code, out, err) = ppsl(&[
+        "--machine",
+        small.to_str().unwrap(),
+        "bench",
+        "sim",
+        "--format",
+        "json",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    for k in [
+        "instructions_per_s",
+        "bitplane_limit_per_s",
+        "ratio",
+        "phong_frame_ms",
+    ] {
+        assert!(v[k].as_f64().is_some_and(|x| x > 0.0), "{k} in {out}");
+    }
+    assert!(v["program"].as_str().unwrap().contains("stand-in"));
+}
