@@ -101,6 +101,8 @@ pub struct Code {
     machine: Machine,
     steps: Vec<Step>,
     qee: Vec<QeeLoad>,
+    /// Per expression linear in x, the planes of `A·i` along a row ([`qee::row_table`]).
+    row_tables: Vec<Option<Box<[u64; 64]>>>,
     clocks: u64,
     uses_store: bool,
 }
@@ -156,6 +158,11 @@ impl Code {
             machine: machine.clone(),
             steps,
             qee: program.qee.clone(),
+            row_tables: program
+                .qee
+                .iter()
+                .map(|q| qee::is_linear_in_x(q).then(|| Box::new(qee::row_table(q.coeffs[0]))))
+                .collect(),
             clocks: timing.finish(),
             uses_store,
         })
@@ -322,6 +329,7 @@ impl Simulator {
             pixels: self.machine.pixels(),
             origin: self.origin,
             qee: &code.qee,
+            row_tables: &code.row_tables,
         };
         for c in 0..self.chunks {
             let store = if self.store.is_empty() {
@@ -522,62 +530,46 @@ struct ChunkContext<'a> {
     pixels: usize,
     origin: (i64, i64),
     qee: &'a [QeeLoad],
+    row_tables: &'a [Option<Box<[u64; 64]>>],
 }
 
-#[inline(always)]
-fn words(planes: &[u64], at: u32) -> [u64; K] {
-    let at = at as usize;
-    let mut out = [0; K];
-    out.copy_from_slice(&planes[at..at + K]);
-    out
-}
+const TO_MEM: u8 = 0;
+const TO_ENABLE: u8 = 1;
+const TO_NONE: u8 = 2;
 
-/// One ALU instruction over one chunk. `MASKED`: gate writes by `e`; `CARRY`: write the
-/// carry. `op(a, b, c) -> (r, g)` is the kernel, inlined into the word loops.
+/// One ALU instruction over one chunk, one fused loop over its words. `MASKED`: gate writes
+/// by `e`; `CARRY`: write the carry; `DST`: where `r` goes (`TO_MEM` at word offset `d`).
+/// `op(a, b, c) -> (r, g)` is the kernel, inlined into the loop.
 #[inline(always)]
-fn alu<const MASKED: bool, const CARRY: bool>(
+#[allow(clippy::too_many_arguments)]
+fn alu<const MASKED: bool, const CARRY: bool, const DST: u8>(
     planes: &mut [u64],
     c: &mut [u64; K],
     e: &mut [u64; K],
     a: u32,
     b: u32,
-    d: Target,
+    d: u32,
     op: impl Fn(u64, u64, u64) -> (u64, u64),
 ) {
-    let av = words(planes, a);
-    let bv = words(planes, b);
-    let mut r = [0u64; K];
-    let mut g = [0u64; K];
+    let (a, b, d) = (a as usize, b as usize, d as usize);
+    // Decoding put every offset inside the chunk; this check lets the compiler drop the
+    // per-word bounds checks.
+    if a.max(b).max(d) + K > planes.len() {
+        return;
+    }
     for k in 0..K {
-        (r[k], g[k]) = op(av[k], bv[k], c[k]);
-    }
-    let m = if MASKED { *e } else { [!0u64; K] };
-    match d {
-        Target::Mem(d) => {
-            let d = d as usize;
-            let dst = &mut planes[d..d + K];
-            for k in 0..K {
-                dst[k] = if MASKED {
-                    dst[k] ^ ((dst[k] ^ r[k]) & m[k])
-                } else {
-                    r[k]
-                };
+        let (r, g) = op(planes[a + k], planes[b + k], c[k]);
+        let m = if MASKED { e[k] } else { !0 };
+        match DST {
+            TO_MEM => {
+                let old = planes[d + k];
+                planes[d + k] = if MASKED { old ^ ((old ^ r) & m) } else { r };
             }
+            TO_ENABLE => e[k] = if MASKED { e[k] & r } else { r },
+            _ => {}
         }
-        Target::Enable => {
-            for k in 0..K {
-                e[k] = if MASKED { e[k] & r[k] } else { r[k] };
-            }
-        }
-        Target::None => {}
-    }
-    if CARRY {
-        for k in 0..K {
-            c[k] = if MASKED {
-                c[k] ^ ((c[k] ^ g[k]) & m[k])
-            } else {
-                g[k]
-            };
+        if CARRY {
+            c[k] = if MASKED { c[k] ^ ((c[k] ^ g) & m) } else { g };
         }
     }
 }
@@ -649,12 +641,23 @@ impl ChunkContext<'_> {
         let Some(load) = self.qee.get(q as usize) else {
             return; // validation rules this out
         };
+        let table = self.row_tables.get(q as usize).and_then(|t| t.as_deref());
+        let first_plane = self.layout.plane(self.layout.qee_plane(0)) as usize;
         let mut bits = [0u64; 64];
         for k in 0..K {
             let first = (chunk * K + k) * 64;
-            qee::word_planes(load, self.origin, self.width, self.pixels, first, &mut bits);
+            let col = first % self.width;
+            match table {
+                // The word lies in one row: base value plus the row table.
+                Some(table) if col + 64 <= self.width && first + 64 <= self.pixels => {
+                    let x = self.origin.0 + col as i64;
+                    let y = self.origin.1 + (first / self.width) as i64;
+                    qee::row_word_planes(load, table, x, y, &mut bits);
+                }
+                _ => qee::word_planes(load, self.origin, self.width, self.pixels, first, &mut bits),
+            }
             for (bit, &w) in bits.iter().enumerate().take(load.bits as usize) {
-                planes[self.layout.plane(self.layout.qee_plane(bit as u32)) as usize + k] = w;
+                planes[first_plane + bit * K + k] = w;
             }
         }
     }
@@ -670,36 +673,55 @@ fn exec<const MASKED: bool>(
     b: u32,
     d: Target,
 ) {
+    match d {
+        Target::Mem(d) => exec_to::<MASKED, TO_MEM>(kernel, p, c, e, a, b, d),
+        Target::Enable => exec_to::<MASKED, TO_ENABLE>(kernel, p, c, e, a, b, 0),
+        Target::None => exec_to::<MASKED, TO_NONE>(kernel, p, c, e, a, b, 0),
+    }
+}
+
+#[inline(always)]
+fn exec_to<const MASKED: bool, const DST: u8>(
+    kernel: Kernel,
+    p: &mut [u64],
+    c: &mut [u64; K],
+    e: &mut [u64; K],
+    a: u32,
+    b: u32,
+    d: u32,
+) {
     match kernel {
-        Kernel::Add => alu::<MASKED, true>(p, c, e, a, b, d, |a, b, c| {
+        Kernel::Add => alu::<MASKED, true, DST>(p, c, e, a, b, d, |a, b, c| {
             let h = a ^ b;
             (h ^ c, (a & b) | (c & h))
         }),
-        Kernel::Sub => alu::<MASKED, true>(p, c, e, a, b, d, |a, b, c| {
+        Kernel::Sub => alu::<MASKED, true, DST>(p, c, e, a, b, d, |a, b, c| {
             let h = a ^ !b;
             (h ^ c, (a & !b) | (c & h))
         }),
-        Kernel::And => alu::<MASKED, false>(p, c, e, a, b, d, |a, b, _| (a & b, 0)),
-        Kernel::Or => alu::<MASKED, false>(p, c, e, a, b, d, |a, b, _| (a | b, 0)),
-        Kernel::Xor => alu::<MASKED, false>(p, c, e, a, b, d, |a, b, _| (a ^ b, 0)),
-        Kernel::Andn => alu::<MASKED, false>(p, c, e, a, b, d, |a, b, _| (a & !b, 0)),
-        Kernel::MovA => alu::<MASKED, false>(p, c, e, a, b, d, |a, _, _| (a, 0)),
-        Kernel::MovB => alu::<MASKED, false>(p, c, e, a, b, d, |_, b, _| (b, 0)),
-        Kernel::NotA => alu::<MASKED, false>(p, c, e, a, b, d, |a, _, _| (!a, 0)),
-        Kernel::Sel => alu::<MASKED, false>(p, c, e, a, b, d, |a, b, c| (b ^ ((a ^ b) & c), 0)),
+        Kernel::And => alu::<MASKED, false, DST>(p, c, e, a, b, d, |a, b, _| (a & b, 0)),
+        Kernel::Or => alu::<MASKED, false, DST>(p, c, e, a, b, d, |a, b, _| (a | b, 0)),
+        Kernel::Xor => alu::<MASKED, false, DST>(p, c, e, a, b, d, |a, b, _| (a ^ b, 0)),
+        Kernel::Andn => alu::<MASKED, false, DST>(p, c, e, a, b, d, |a, b, _| (a & !b, 0)),
+        Kernel::MovA => alu::<MASKED, false, DST>(p, c, e, a, b, d, |a, _, _| (a, 0)),
+        Kernel::MovB => alu::<MASKED, false, DST>(p, c, e, a, b, d, |_, b, _| (b, 0)),
+        Kernel::NotA => alu::<MASKED, false, DST>(p, c, e, a, b, d, |a, _, _| (!a, 0)),
+        Kernel::Sel => {
+            alu::<MASKED, false, DST>(p, c, e, a, b, d, |a, b, c| (b ^ ((a ^ b) & c), 0))
+        }
         Kernel::SetCarry(v) => {
             let v = if v { !0 } else { 0 };
-            alu::<MASKED, true>(p, c, e, a, b, Target::None, |_, _, _| (0, v))
+            alu::<MASKED, true, TO_NONE>(p, c, e, a, b, d, |_, _, _| (0, v))
         }
-        Kernel::CarryA => alu::<MASKED, true>(p, c, e, a, b, Target::None, |a, _, _| (0, a)),
-        Kernel::CarryB => alu::<MASKED, true>(p, c, e, a, b, Target::None, |_, b, _| (0, b)),
+        Kernel::CarryA => alu::<MASKED, true, TO_NONE>(p, c, e, a, b, d, |a, _, _| (0, a)),
+        Kernel::CarryB => alu::<MASKED, true, TO_NONE>(p, c, e, a, b, d, |_, b, _| (0, b)),
         Kernel::Generic { f, g, carry: true } => {
-            alu::<MASKED, true>(p, c, e, a, b, d, |a, b, c| {
+            alu::<MASKED, true, DST>(p, c, e, a, b, d, |a, b, c| {
                 (table(f, a, b, c), table(g, a, b, c))
             })
         }
         Kernel::Generic {
             f, carry: false, ..
-        } => alu::<MASKED, false>(p, c, e, a, b, d, |a, b, c| (table(f, a, b, c), 0)),
+        } => alu::<MASKED, false, DST>(p, c, e, a, b, d, |a, b, c| (table(f, a, b, c), 0)),
     }
 }
