@@ -5,6 +5,7 @@
 //! renders diagnostics. See `src/README.md` for the module map.
 
 pub mod diag;
+pub mod driver;
 pub mod interp;
 pub mod ir;
 pub mod sema;

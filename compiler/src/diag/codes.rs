@@ -62,6 +62,7 @@ codes! {
     ConstructorSize = "E0303", Error, "a vector constructor whose arguments do not add up";
     BadOperands = "E0304", Error, "an operator applied to types it does not take";
     BadArgument = "E0305", Error, "a built-in called with arguments of types it does not take";
+    NoScreenDerivative = "E0306", Error, "an `fwidth` of a value that has no screen-space derivatives";
     // Uniform and varying.
     VaryingInUniformPosition = "E0400", Error, "a per-pixel value where a uniform one is required";
     // Control flow, inlining, unrolling.
