@@ -126,7 +126,24 @@ pub struct Compiler<L: FileLoader> {
     pub limits: Limits,
 }
 
+/// Compiles the file at `path` from the file system.
+pub fn compile_path(path: impl AsRef<Path>) -> Compilation {
+    Compiler::new(FsLoader).compile_path(path.as_ref())
+}
+
+/// Compiles source text held in memory; its imports resolve relative to the current
+/// directory.
+pub fn compile_source(name: &str, text: &str) -> Compilation {
+    let base = std::env::current_dir().unwrap_or_default();
+    Compiler::new(FsLoader).compile_source_in(name, text, &base)
+}
+
 impl<L: FileLoader> Compiler<L> {
+    /// A compiler with the language's parser and the default limits.
+    pub fn new(loader: L) -> Self {
+        Self::with_parser(loader, crate::syntax::parse)
+    }
+
     pub fn with_parser(loader: L, parse: ParseFn) -> Self {
         Compiler {
             loader,
@@ -146,7 +163,10 @@ impl<L: FileLoader> Compiler<L> {
             .and_then(|p| self.loader.read(p));
         match (canonical, bytes) {
             (Ok(canonical), Ok(bytes)) => {
-                let dir = canonical.parent().map(Path::to_path_buf).unwrap_or_default();
+                let dir = canonical
+                    .parent()
+                    .map(Path::to_path_buf)
+                    .unwrap_or_default();
                 load.load(name, Some(canonical), dir, &bytes);
             }
             (_, Err(e)) => {
@@ -165,7 +185,12 @@ impl<L: FileLoader> Compiler<L> {
     /// Compiles source text held in memory; its imports are looked up relative to `base_dir`.
     pub fn compile_source_in(&self, name: &str, text: &str, base_dir: &Path) -> Compilation {
         let mut load = Loading::new(self);
-        load.load(name.to_string(), None, base_dir.to_path_buf(), text.as_bytes());
+        load.load(
+            name.to_string(),
+            None,
+            base_dir.to_path_buf(),
+            text.as_bytes(),
+        );
         load.finish()
     }
 }
@@ -199,7 +224,9 @@ impl<'c, L: FileLoader> Loading<'c, L> {
     /// Adds, parses and (recursively) imports one file; returns its index.
     fn load(&mut self, name: String, path: Option<PathBuf>, dir: PathBuf, bytes: &[u8]) -> usize {
         let text = String::from_utf8_lossy(bytes).into_owned();
-        let id = self.sources.add(SourceFile::new(name.clone(), path.clone(), text));
+        let id = self
+            .sources
+            .add(SourceFile::new(name.clone(), path.clone(), text));
         let (ast, parse_diags) = (self.compiler.parse)(id, bytes);
         self.diags.extend(parse_diags);
         let index = self.files.len();
@@ -241,7 +268,8 @@ impl<'c, L: FileLoader> Loading<'c, L> {
         let canonical = match self.compiler.loader.canonicalize(&target) {
             Ok(p) => p,
             Err(e) => {
-                self.diags.push(not_found(import, &display, &target, &e));
+                self.diags
+                    .push(not_found(import, &display, &self.files[from].name, &e));
                 return None;
             }
         };
@@ -259,7 +287,9 @@ impl<'c, L: FileLoader> Loading<'c, L> {
                         format!("import cycle: {}", chain.join(" imports ")),
                     )
                     .with_label("this import closes the cycle")
-                    .with_note("files may not import each other; move what both need into a third file"),
+                    .with_note(
+                        "files may not import each other; move what both need into a third file",
+                    ),
                 );
                 return None;
             }
@@ -268,11 +298,15 @@ impl<'c, L: FileLoader> Loading<'c, L> {
         let bytes = match self.compiler.loader.read(&canonical) {
             Ok(b) => b,
             Err(e) => {
-                self.diags.push(not_found(import, &display, &target, &e));
+                self.diags
+                    .push(not_found(import, &display, &self.files[from].name, &e));
                 return None;
             }
         };
-        let dir = canonical.parent().map(Path::to_path_buf).unwrap_or_default();
+        let dir = canonical
+            .parent()
+            .map(Path::to_path_buf)
+            .unwrap_or_default();
         let before = self.diags.iter().count();
         let index = self.load(display, Some(canonical), dir, &bytes);
         if std::str::from_utf8(&bytes).is_err() {
@@ -325,7 +359,7 @@ fn display_name(importer: &str, path: &str) -> String {
     normalize(&dir.join(path)).display().to_string()
 }
 
-fn not_found(import: &ast::Import, display: &str, target: &Path, e: &io::Error) -> Diagnostic {
+fn not_found(import: &ast::Import, display: &str, importer: &str, e: &io::Error) -> Diagnostic {
     let reason = match e.kind() {
         io::ErrorKind::NotFound => "no such file".to_string(),
         _ => e.to_string(),
@@ -337,7 +371,6 @@ fn not_found(import: &ast::Import, display: &str, target: &Path, e: &io::Error) 
     )
     .with_label("imported here")
     .with_note(format!(
-        "the path is relative to the importing file; looked for `{}`",
-        target.display()
+        "an import's path is relative to the importing file, `{importer}`"
     ))
 }

@@ -12,3 +12,7 @@ pub mod sema;
 pub mod span;
 pub mod syntax;
 pub mod target;
+
+pub use driver::{
+    Compilation, Compiler, FileLoader, FsLoader, MemoryLoader, compile_path, compile_source,
+};

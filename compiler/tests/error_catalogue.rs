@@ -14,6 +14,12 @@ fn catalogue() -> Vec<PathBuf> {
         .unwrap_or_else(|e| panic!("reading {}: {e}", dir.display()))
         .map(|entry| entry.expect("a directory entry").path())
         .filter(|p| p.extension().is_some_and(|e| e == "ppsl"))
+        // Lexical and syntax cases only: the later stages' cases are checked by ppsl-tests.
+        .filter(|p| {
+            p.file_name()
+                .and_then(|n| n.to_str())
+                .is_some_and(|n| n.starts_with("E00") || n.starts_with("E01"))
+        })
         .collect();
     files.sort();
     files

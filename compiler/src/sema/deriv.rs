@@ -9,7 +9,9 @@
 use std::collections::HashMap;
 
 use super::emit::Emitter;
-use crate::ir::{Axis, BinaryOp, ConstValue, Expr, Handle, Input, ParamKind, Type, UnaryOp, Uniformity, Value};
+use crate::ir::{
+    Axis, BinaryOp, ConstValue, Expr, Handle, Input, ParamKind, Type, UnaryOp, Uniformity, Value,
+};
 use crate::span::Span;
 
 /// The derivative of a value along both axes; `None` when it is zero everywhere.
@@ -85,7 +87,12 @@ impl Deriver<'_> {
     }
 
     /// Applies `f` to each axis's derivative.
-    fn map(&mut self, d: [Handle<Value>; 2], span: Span, f: impl Fn(Handle<Value>) -> Expr) -> Derivative {
+    fn map(
+        &mut self,
+        d: [Handle<Value>; 2],
+        span: Span,
+        f: impl Fn(Handle<Value>) -> Expr,
+    ) -> Derivative {
         let [dx, dy] = d;
         Some([self.em.emit(f(dx), span), self.em.emit(f(dy), span)])
     }
@@ -96,7 +103,8 @@ impl Deriver<'_> {
         if value.uniformity != Uniformity::Varying {
             return Ok(None);
         }
-        let uniform = |em: &Emitter, x: Handle<Value>| em.value(x).uniformity != Uniformity::Varying;
+        let uniform =
+            |em: &Emitter, x: Handle<Value>| em.value(x).uniformity != Uniformity::Varying;
         match value.expr {
             Expr::Input(Input::Screen) => {
                 let dx = self.em.literal(ConstValue::Vec2([1.0, 0.0]), span);
@@ -106,45 +114,112 @@ impl Deriver<'_> {
             Expr::Param(p) => {
                 let param = &self.em.params()[p];
                 if param.kind == ParamKind::Varying && param.perspective {
-                    let dx = self.em.emit(Expr::Derivative { param: p, axis: Axis::X }, span);
-                    let dy = self.em.emit(Expr::Derivative { param: p, axis: Axis::Y }, span);
+                    let dx = self.em.emit(
+                        Expr::Derivative {
+                            param: p,
+                            axis: Axis::X,
+                        },
+                        span,
+                    );
+                    let dy = self.em.emit(
+                        Expr::Derivative {
+                            param: p,
+                            axis: Axis::Y,
+                        },
+                        span,
+                    );
                     Ok(Some([dx, dy]))
                 } else {
                     Err(h)
                 }
             }
-            Expr::Binary { op: op @ (BinaryOp::Add | BinaryOp::Sub), lhs, rhs } => {
+            Expr::Binary {
+                op: op @ (BinaryOp::Add | BinaryOp::Sub),
+                lhs,
+                rhs,
+            } => {
                 let (a, b) = (self.of(lhs)?, self.of(rhs)?);
                 match (a, b) {
                     (None, None) => Ok(None),
                     (Some(d), None) => Ok(Some(d)),
                     (None, Some(d)) if op == BinaryOp::Add => Ok(Some(d)),
-                    (None, Some(d)) => Ok(self.map(d, span, |x| Expr::Unary { op: UnaryOp::Neg, arg: x })),
+                    (None, Some(d)) => Ok(self.map(d, span, |x| Expr::Unary {
+                        op: UnaryOp::Neg,
+                        arg: x,
+                    })),
                     (Some(da), Some(db)) => {
-                        let dx = self.em.emit(Expr::Binary { op, lhs: da[0], rhs: db[0] }, span);
-                        let dy = self.em.emit(Expr::Binary { op, lhs: da[1], rhs: db[1] }, span);
+                        let dx = self.em.emit(
+                            Expr::Binary {
+                                op,
+                                lhs: da[0],
+                                rhs: db[0],
+                            },
+                            span,
+                        );
+                        let dy = self.em.emit(
+                            Expr::Binary {
+                                op,
+                                lhs: da[1],
+                                rhs: db[1],
+                            },
+                            span,
+                        );
                         Ok(Some([dx, dy]))
                     }
                 }
             }
-            Expr::Binary { op: BinaryOp::Mul, lhs, rhs } => {
+            Expr::Binary {
+                op: BinaryOp::Mul,
+                lhs,
+                rhs,
+            } => {
                 if uniform(self.em, lhs) {
                     let d = self.of(rhs)?;
-                    Ok(d.and_then(|d| self.map(d, span, |x| Expr::Binary { op: BinaryOp::Mul, lhs, rhs: x })))
+                    Ok(d.and_then(|d| {
+                        self.map(d, span, |x| Expr::Binary {
+                            op: BinaryOp::Mul,
+                            lhs,
+                            rhs: x,
+                        })
+                    }))
                 } else if uniform(self.em, rhs) {
                     let d = self.of(lhs)?;
-                    Ok(d.and_then(|d| self.map(d, span, |x| Expr::Binary { op: BinaryOp::Mul, lhs: x, rhs })))
+                    Ok(d.and_then(|d| {
+                        self.map(d, span, |x| Expr::Binary {
+                            op: BinaryOp::Mul,
+                            lhs: x,
+                            rhs,
+                        })
+                    }))
                 } else {
                     Err(h)
                 }
             }
-            Expr::Binary { op: BinaryOp::Div, lhs, rhs } if uniform(self.em, rhs) => {
+            Expr::Binary {
+                op: BinaryOp::Div,
+                lhs,
+                rhs,
+            } if uniform(self.em, rhs) => {
                 let d = self.of(lhs)?;
-                Ok(d.and_then(|d| self.map(d, span, |x| Expr::Binary { op: BinaryOp::Div, lhs: x, rhs })))
+                Ok(d.and_then(|d| {
+                    self.map(d, span, |x| Expr::Binary {
+                        op: BinaryOp::Div,
+                        lhs: x,
+                        rhs,
+                    })
+                }))
             }
-            Expr::Unary { op: UnaryOp::Neg, arg } => {
+            Expr::Unary {
+                op: UnaryOp::Neg,
+                arg,
+            } => {
                 let d = self.of(arg)?;
-                Ok(d.and_then(|d| self.map(d, span, |x| Expr::Unary { op: UnaryOp::Neg, arg: x })))
+                Ok(d.and_then(|d| {
+                    self.map(d, span, |x| Expr::Unary {
+                        op: UnaryOp::Neg,
+                        arg: x,
+                    })
+                }))
             }
             Expr::Extract { vector, index } => {
                 let d = self.of(vector)?;
@@ -173,15 +248,33 @@ impl Deriver<'_> {
                 let dy = self.em.emit(Expr::Compose(ys), span);
                 Ok(Some([dx, dy]))
             }
-            Expr::Select { cond, accept, reject } if uniform(self.em, cond) => {
+            Expr::Select {
+                cond,
+                accept,
+                reject,
+            } if uniform(self.em, cond) => {
                 let (a, r) = (self.of(accept)?, self.of(reject)?);
                 if a.is_none() && r.is_none() {
                     return Ok(None);
                 }
                 let [ax, ay] = self.parts(a, accept);
                 let [rx, ry] = self.parts(r, reject);
-                let dx = self.em.emit(Expr::Select { cond, accept: ax, reject: rx }, span);
-                let dy = self.em.emit(Expr::Select { cond, accept: ay, reject: ry }, span);
+                let dx = self.em.emit(
+                    Expr::Select {
+                        cond,
+                        accept: ax,
+                        reject: rx,
+                    },
+                    span,
+                );
+                let dy = self.em.emit(
+                    Expr::Select {
+                        cond,
+                        accept: ay,
+                        reject: ry,
+                    },
+                    span,
+                );
                 Ok(Some([dx, dy]))
             }
             _ => Err(h),

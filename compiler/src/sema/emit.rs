@@ -218,10 +218,31 @@ mod tests {
         let s = Span::default();
         let p = em.emit(Expr::Param(0), s);
         let one = em.literal(ConstValue::Float(1.0), s);
-        let a = em.emit(Expr::Binary { op: BinaryOp::Add, lhs: p, rhs: one }, s);
-        let b = em.emit(Expr::Binary { op: BinaryOp::Add, lhs: p, rhs: one }, s);
+        let a = em.emit(
+            Expr::Binary {
+                op: BinaryOp::Add,
+                lhs: p,
+                rhs: one,
+            },
+            s,
+        );
+        let b = em.emit(
+            Expr::Binary {
+                op: BinaryOp::Add,
+                lhs: p,
+                rhs: one,
+            },
+            s,
+        );
         assert_eq!(a, b);
-        let two = em.emit(Expr::Binary { op: BinaryOp::Add, lhs: one, rhs: one }, s);
+        let two = em.emit(
+            Expr::Binary {
+                op: BinaryOp::Add,
+                lhs: one,
+                rhs: one,
+            },
+            s,
+        );
         assert_eq!(em.literal_of(two), Some(ConstValue::Float(2.0)));
         assert_eq!(em.len(), 4);
         assert_eq!(em.value(a).uniformity, Uniformity::Varying);
@@ -234,11 +255,32 @@ mod tests {
         let c = em.emit(Expr::Param(0), s);
         let t = em.literal(ConstValue::Bool(true), s);
         let f = em.literal(ConstValue::Bool(false), s);
-        let same = em.emit(Expr::Select { cond: c, accept: t, reject: f }, s);
+        let same = em.emit(
+            Expr::Select {
+                cond: c,
+                accept: t,
+                reject: f,
+            },
+            s,
+        );
         assert_eq!(same, c);
-        let picked = em.emit(Expr::Select { cond: t, accept: c, reject: f }, s);
+        let picked = em.emit(
+            Expr::Select {
+                cond: t,
+                accept: c,
+                reject: f,
+            },
+            s,
+        );
         assert_eq!(picked, c);
-        let and = em.emit(Expr::Binary { op: BinaryOp::And, lhs: c, rhs: t }, s);
+        let and = em.emit(
+            Expr::Binary {
+                op: BinaryOp::And,
+                lhs: c,
+                rhs: t,
+            },
+            s,
+        );
         assert_eq!(and, c);
     }
 }

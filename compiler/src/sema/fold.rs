@@ -12,7 +12,7 @@ pub fn fold(expr: &Expr, lit: impl Fn(Handle<Value>) -> Option<ConstValue>) -> O
     match expr {
         Expr::Literal(_) | Expr::Param(_) | Expr::Input(_) | Expr::Derivative { .. } => None,
         Expr::Compose(_) => {
-            let comps: Vec<f64> = ops.iter().map(|c| float_of(c)).collect::<Option<_>>()?;
+            let comps: Vec<f64> = ops.iter().map(float_of).collect::<Option<_>>()?;
             from_components(Type::float_with(comps.len())?, &comps)
         }
         Expr::Splat { size, .. } => {

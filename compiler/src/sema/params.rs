@@ -29,7 +29,12 @@ impl<'p> Lowerer<'p> {
         params
     }
 
-    fn surface_param(&mut self, file: usize, p: &'p ast::SurfaceParam, names: &[String]) -> ir::Param {
+    fn surface_param(
+        &mut self,
+        file: usize,
+        p: &'p ast::SurfaceParam,
+        names: &[String],
+    ) -> ir::Param {
         let ty = type_of(p.ty.name);
         let kind = match p.qualifier {
             Qualifier::Uniform => ParamKind::Uniform,
@@ -43,7 +48,9 @@ impl<'p> Lowerer<'p> {
             )
             .with_secondary(p.qualifier_span, "per pixel because of this");
             if matches!(ty, Type::Int | Type::Bool | Type::Texture) {
-                d = d.with_note(format!("a `{ty}` is the same for every pixel: make it a `uniform`"));
+                d = d.with_note(format!(
+                    "a `{ty}` is the same for every pixel: make it a `uniform`"
+                ));
             }
             self.report(d);
         }
@@ -92,7 +99,13 @@ impl<'p> Lowerer<'p> {
         }
     }
 
-    fn param_range(&mut self, file: usize, r: &'p RangeDecl, ty: Type, names: &[String]) -> Option<ParamRange> {
+    fn param_range(
+        &mut self,
+        file: usize,
+        r: &'p RangeDecl,
+        ty: Type,
+        names: &[String],
+    ) -> Option<ParamRange> {
         let wrong_type = |what: &str, allowed: &str| {
             Diagnostic::new(
                 Code::RangeOnWrongType,
@@ -104,23 +117,36 @@ impl<'p> Lowerer<'p> {
         match r {
             RangeDecl::Interval { lo, hi, span } => {
                 if !(ty == Type::Int || ty.is_float_like()) {
-                    let d = wrong_type("a range", "ranges apply to `float`, `int`, `vec2` and `vec3` parameters");
+                    let d = wrong_type(
+                        "a range",
+                        "ranges apply to `float`, `int`, `vec2` and `vec3` parameters",
+                    );
                     return self.fail(d);
                 }
-                let scalar = if ty == Type::Int { Type::Int } else { Type::Float };
+                let scalar = if ty == Type::Int {
+                    Type::Int
+                } else {
+                    Type::Float
+                };
                 let (lo, hi) = self.range_bounds(file, lo, hi, scalar, names)?;
                 self.ordered(lo, hi, *span)?;
                 Some(ParamRange::Interval { lo, hi })
             }
             RangeDecl::Unit { .. } => {
                 if !matches!(ty, Type::Vec2 | Type::Vec3) {
-                    return self.fail(wrong_type("`unit`", "`unit` applies to vectors: `vec2` and `vec3`"));
+                    return self.fail(wrong_type(
+                        "`unit`",
+                        "`unit` applies to vectors: `vec2` and `vec3`",
+                    ));
                 }
                 Some(ParamRange::Unit)
             }
             RangeDecl::Length { lo, hi, span } => {
                 if !matches!(ty, Type::Vec2 | Type::Vec3) {
-                    return self.fail(wrong_type("a length range", "`length in [a, b]` applies to vectors: `vec2` and `vec3`"));
+                    return self.fail(wrong_type(
+                        "a length range",
+                        "`length in [a, b]` applies to vectors: `vec2` and `vec3`",
+                    ));
                 }
                 let (lo, hi) = self.range_bounds(file, lo, hi, Type::Float, names)?;
                 if lo < 0.0 {
@@ -137,9 +163,20 @@ impl<'p> Lowerer<'p> {
         }
     }
 
-    fn range_bounds(&mut self, file: usize, lo: &'p ast::Expr, hi: &'p ast::Expr, scalar: Type, names: &[String]) -> Option<(f64, f64)> {
-        let lo_v = self.const_expr(file, lo, Some(scalar), names.to_vec(), || "a range bound".into());
-        let hi_v = self.const_expr(file, hi, Some(scalar), names.to_vec(), || "a range bound".into());
+    fn range_bounds(
+        &mut self,
+        file: usize,
+        lo: &'p ast::Expr,
+        hi: &'p ast::Expr,
+        scalar: Type,
+        names: &[String],
+    ) -> Option<(f64, f64)> {
+        let lo_v = self.const_expr(file, lo, Some(scalar), names.to_vec(), || {
+            "a range bound".into()
+        });
+        let hi_v = self.const_expr(file, hi, Some(scalar), names.to_vec(), || {
+            "a range bound".into()
+        });
         let number = |c: ConstValue| match c {
             ConstValue::Int(i) => Some(i as f64),
             ConstValue::Float(x) => Some(x),
@@ -162,7 +199,13 @@ impl<'p> Lowerer<'p> {
     }
 
     /// The default, checked against the range (normalized for `unit`).
-    fn check_default(&mut self, v: ConstValue, range: Option<ParamRange>, span: Span, name: &Ident) -> Option<ConstValue> {
+    fn check_default(
+        &mut self,
+        v: ConstValue,
+        range: Option<ParamRange>,
+        span: Span,
+        name: &Ident,
+    ) -> Option<ConstValue> {
         let comps = v.components();
         let length = comps.iter().map(|x| x * x).sum::<f64>().sqrt();
         match range {
@@ -172,7 +215,10 @@ impl<'p> Lowerer<'p> {
                     let d = Diagnostic::new(
                         Code::OutOfRange,
                         span,
-                        format!("the default of `{}` is outside its range [{lo}, {hi}]", name.name),
+                        format!(
+                            "the default of `{}` is outside its range [{lo}, {hi}]",
+                            name.name
+                        ),
                     )
                     .with_label(format!("{x} is not in [{lo}, {hi}]"));
                     return self.fail(d);
@@ -184,7 +230,11 @@ impl<'p> Lowerer<'p> {
                     let d = Diagnostic::new(
                         Code::OutOfRange,
                         span,
-                        format!("the default of `{}` has length {}, outside its range [{lo}, {hi}]", name.name, round(length)),
+                        format!(
+                            "the default of `{}` has length {}, outside its range [{lo}, {hi}]",
+                            name.name,
+                            round(length)
+                        ),
                     );
                     return self.fail(d);
                 }
@@ -195,7 +245,10 @@ impl<'p> Lowerer<'p> {
                     let d = Diagnostic::new(
                         Code::OutOfRange,
                         span,
-                        format!("the default of the `unit` vector `{}` is the zero vector", name.name),
+                        format!(
+                            "the default of the `unit` vector `{}` is the zero vector",
+                            name.name
+                        ),
                     )
                     .with_label("a zero vector has no direction");
                     return self.fail(d);
@@ -204,7 +257,11 @@ impl<'p> Lowerer<'p> {
                     let d = Diagnostic::new(
                         Code::UnitDefaultNotUnit,
                         span,
-                        format!("the default of the `unit` vector `{}` has length {}; it is normalized", name.name, round(length)),
+                        format!(
+                            "the default of the `unit` vector `{}` has length {}; it is normalized",
+                            name.name,
+                            round(length)
+                        ),
                     )
                     .with_note("write a vector of length 1 to say what is meant");
                     self.report(d);

@@ -12,7 +12,11 @@ use crate::span::Span;
 use crate::syntax::ast::{self, Block, Expr, ExprKind, StmtKind};
 
 /// The functions that lie on a cycle of the call graph (reported here).
-pub fn find_recursion(program: &Program, items: &Items, diags: &mut Diagnostics) -> HashSet<ItemId> {
+pub fn find_recursion(
+    program: &Program,
+    items: &Items,
+    diags: &mut Diagnostics,
+) -> HashSet<ItemId> {
     let mut functions = Vec::new();
     for (file, f) in program.files.iter().enumerate() {
         for (index, item) in f.ast.items.iter().enumerate() {

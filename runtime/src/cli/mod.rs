@@ -1,6 +1,10 @@
 //! The `ppsl` command line (CLI.md): argument parsing with clap and dispatch to one module per
 //! command. Exit codes: 0 success, 1 errors in the input, 2 bad usage, 3 validation violation.
 
+mod build;
+mod check;
+mod diagnostics;
+
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -217,6 +221,8 @@ pub fn main() -> ExitCode {
 /// Runs a parsed command line and returns its exit status.
 pub fn run(cli: &Cli) -> u8 {
     match &cli.command {
+        Command::Check(args) => check::run(args, &cli.global),
+        Command::Build(args) => build::run(args, &cli.global),
         other => {
             eprintln!("ppsl: `{}` is not built yet", command_name(other));
             EXIT_USAGE

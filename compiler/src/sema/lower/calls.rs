@@ -86,6 +86,8 @@ impl<'p> Lowerer<'p> {
             return self.builtin_call(builtin, args, span);
         }
         if let Some(i) = self.find_binding(&callee.name) {
+            // The arguments are checked (and their names counted as read) all the same.
+            let _ = self.lower_args(args);
             let b = &self.body.frame.bindings[i];
             let d = Diagnostic::new(
                 Code::NotAValue,
@@ -96,7 +98,11 @@ impl<'p> Lowerer<'p> {
             return self.fail(d);
         }
         let file = self.body.frame.file;
-        match self.items.lookup(file, &callee.name) {
+        let found = self.items.lookup(file, &callee.name).to_vec();
+        if !matches!(found[..], [item] if matches!(self.items.get(item), ItemKind::Function(_))) {
+            let _ = self.lower_args(args);
+        }
+        match found[..] {
             [] => {
                 let fns: Vec<&str> = self
                     .items
@@ -115,20 +121,20 @@ impl<'p> Lowerer<'p> {
                 }
                 self.fail(d)
             }
-            [item] => match self.items.get(*item) {
-                ItemKind::Function(f) => self.inline(*item, f, args, span),
+            [item] => match self.items.get(item) {
+                ItemKind::Function(f) => self.inline(item, f, args, span),
                 kind => {
                     let d = Diagnostic::new(
                         Code::NotAValue,
                         callee.span,
                         format!("`{}` is {}, not a function", callee.name, kind.describe()),
                     )
-                    .with_secondary(self.items.name(*item).span, "defined here");
+                    .with_secondary(self.items.name(item).span, "defined here");
                     self.fail(d)
                 }
             },
-            many => {
-                let d = self.items.ambiguity(&callee.name, callee.span, &many.to_vec());
+            _ => {
+                let d = self.items.ambiguity(&callee.name, callee.span, &found);
                 self.fail(d)
             }
         }
@@ -170,7 +176,13 @@ impl<'p> Lowerer<'p> {
                 let v = vals[0];
                 let v = self.coerce(v, Type::Float, args[0].span).unwrap_or(v);
                 if !v.ty.is_float_like() {
-                    return self.fail(bad(0, format!("`fwidth` takes a `float`, `vec2` or `vec3`, not a `{}`", v.ty)));
+                    return self.fail(bad(
+                        0,
+                        format!(
+                            "`fwidth` takes a `float`, `vec2` or `vec3`, not a `{}`",
+                            v.ty
+                        ),
+                    ));
                 }
                 self.fwidth(v, args[0].span, span)
             }
@@ -180,25 +192,46 @@ impl<'p> Lowerer<'p> {
                 let [a, b] = self.same_float_types(&vals, args, callee)?[..] else {
                     return None;
                 };
-                let fun = if callee == Callee::Builtin(Dot) { Dot } else { Reflect };
+                let fun = if callee == Callee::Builtin(Dot) {
+                    Dot
+                } else {
+                    Reflect
+                };
                 let ty = if fun == Dot { Type::Float } else { a.ty };
-                Some(self.mk(ty, &[a, b], span, |h| Expr::Call { fun, args: h.to_vec() }))
+                Some(self.mk(ty, &[a, b], span, |h| Expr::Call {
+                    fun,
+                    args: h.to_vec(),
+                }))
             }
             Callee::Builtin(Cross) => {
-                for i in 0..2 {
-                    if vals[i].ty != Type::Vec3 {
-                        return self.fail(bad(i, format!("`cross` takes two `vec3`s, not a `{}`", vals[i].ty)));
-                    }
+                if let Some(i) = vals.iter().position(|v| v.ty != Type::Vec3) {
+                    let message = format!("`cross` takes two `vec3`s, not a `{}`", vals[i].ty);
+                    return self.fail(bad(i, message));
                 }
-                Some(self.mk(Type::Vec3, &vals, span, |h| Expr::Call { fun: Cross, args: h.to_vec() }))
+                Some(self.mk(Type::Vec3, &vals, span, |h| Expr::Call {
+                    fun: Cross,
+                    args: h.to_vec(),
+                }))
             }
             Callee::Builtin(fun @ (Length | Normalize)) => {
-                let v = self.coerce(vals[0], Type::Float, args[0].span).unwrap_or(vals[0]);
+                let v = self
+                    .coerce(vals[0], Type::Float, args[0].span)
+                    .unwrap_or(vals[0]);
                 if !v.ty.is_float_like() {
-                    return self.fail(bad(0, format!("`{}` takes a `float`, `vec2` or `vec3`, not a `{}`", fun.name(), v.ty)));
+                    return self.fail(bad(
+                        0,
+                        format!(
+                            "`{}` takes a `float`, `vec2` or `vec3`, not a `{}`",
+                            fun.name(),
+                            v.ty
+                        ),
+                    ));
                 }
                 let ty = if fun == Length { Type::Float } else { v.ty };
-                Some(self.mk(ty, &[v], span, |h| Expr::Call { fun, args: h.to_vec() }))
+                Some(self.mk(ty, &[v], span, |h| Expr::Call {
+                    fun,
+                    args: h.to_vec(),
+                }))
             }
             Callee::Builtin(fun) => self.componentwise(fun, vals, args, span, callee),
         }
@@ -223,7 +256,10 @@ impl<'p> Lowerer<'p> {
                 .with_label(format!("this is a `{}`", v.ty))
                 .with_note(callee.signature());
                 if v.ty == Type::Int {
-                    d = d.with_note(format!("convert it: `float({})`", super::expr::source_hint(a)));
+                    d = d.with_note(format!(
+                        "convert it: `float({})`",
+                        super::expr::source_hint(a)
+                    ));
                 }
                 return self.fail(d);
             }
@@ -232,14 +268,23 @@ impl<'p> Lowerer<'p> {
         Some(out)
     }
 
-    fn same_float_types(&mut self, vals: &[Val], args: &[ast::Expr], callee: Callee) -> Option<Vec<Val>> {
+    fn same_float_types(
+        &mut self,
+        vals: &[Val],
+        args: &[ast::Expr],
+        callee: Callee,
+    ) -> Option<Vec<Val>> {
         let vals = self.floats(vals, args, callee)?;
         if vals.iter().any(|v| v.ty != vals[0].ty) {
             let types: Vec<&str> = vals.iter().map(|v| v.ty.as_str()).collect();
             let d = Diagnostic::new(
                 Code::BadArgument,
                 args[1].span,
-                format!("`{}` takes two values of one type, not `{}`", callee.name(), types.join("` and `")),
+                format!(
+                    "`{}` takes two values of one type, not `{}`",
+                    callee.name(),
+                    types.join("` and `")
+                ),
             )
             .with_note(callee.signature());
             return self.fail(d);
@@ -248,7 +293,14 @@ impl<'p> Lowerer<'p> {
     }
 
     /// A componentwise built-in: scalars broadcast over the vectors among the arguments.
-    fn componentwise(&mut self, fun: Builtin, vals: Vec<Val>, args: &[ast::Expr], span: Span, callee: Callee) -> Option<Val> {
+    fn componentwise(
+        &mut self,
+        fun: Builtin,
+        vals: Vec<Val>,
+        args: &[ast::Expr],
+        span: Span,
+        callee: Callee,
+    ) -> Option<Val> {
         let vals = self.floats(&vals, args, callee)?;
         let size = vals.iter().map(|v| v.ty.components()).max().unwrap_or(1);
         let ty = Type::float_with(size).expect("1 to 3 components");
@@ -256,7 +308,11 @@ impl<'p> Lowerer<'p> {
             let d = Diagnostic::new(
                 Code::BadArgument,
                 args[i].span,
-                format!("`{}` cannot combine a `{}` and a `{ty}`", fun.name(), vals[i].ty),
+                format!(
+                    "`{}` cannot combine a `{}` and a `{ty}`",
+                    fun.name(),
+                    vals[i].ty
+                ),
             )
             .with_label(format!("this is a `{}`", vals[i].ty))
             .with_note(callee.signature());
@@ -267,10 +323,19 @@ impl<'p> Lowerer<'p> {
             .zip(args)
             .map(|(v, a)| self.broadcast(v, ty, a.span))
             .collect();
-        Some(self.mk(ty, &vals, span, |h| Expr::Call { fun, args: h.to_vec() }))
+        Some(self.mk(ty, &vals, span, |h| Expr::Call {
+            fun,
+            args: h.to_vec(),
+        }))
     }
 
-    fn pow_call(&mut self, vals: Vec<Val>, args: &[ast::Expr], span: Span, callee: Callee) -> Option<Val> {
+    fn pow_call(
+        &mut self,
+        vals: Vec<Val>,
+        args: &[ast::Expr],
+        span: Span,
+        callee: Callee,
+    ) -> Option<Val> {
         let x = self.floats(&vals[..1], &args[..1], callee)?[0];
         let n = vals[1];
         if n.ty != Type::Int {
@@ -297,16 +362,28 @@ impl<'p> Lowerer<'p> {
             .with_note("for a negative power, divide: `1.0 / pow(x, n)`");
             return self.fail(d);
         }
-        Some(self.mk(x.ty, &[x, n], span, |h| Expr::Call { fun: Builtin::Pow, args: h.to_vec() }))
+        Some(self.mk(x.ty, &[x, n], span, |h| Expr::Call {
+            fun: Builtin::Pow,
+            args: h.to_vec(),
+        }))
     }
 
-    fn select_call(&mut self, vals: Vec<Val>, args: &[ast::Expr], span: Span, callee: Callee) -> Option<Val> {
+    fn select_call(
+        &mut self,
+        vals: Vec<Val>,
+        args: &[ast::Expr],
+        span: Span,
+        callee: Callee,
+    ) -> Option<Val> {
         let (mut a, mut b, cond) = (vals[0], vals[1], vals[2]);
         if cond.ty != Type::Bool {
             let d = Diagnostic::new(
                 Code::BadArgument,
                 args[2].span,
-                format!("the condition of `select` must be a `bool`, not a `{}`", cond.ty),
+                format!(
+                    "the condition of `select` must be a `bool`, not a `{}`",
+                    cond.ty
+                ),
             )
             .with_note(callee.signature());
             return self.fail(d);
@@ -322,7 +399,10 @@ impl<'p> Lowerer<'p> {
             let d = Diagnostic::new(
                 Code::BadArgument,
                 span,
-                format!("`select` chooses between two values of one type, not a `{}` and a `{}`", a.ty, b.ty),
+                format!(
+                    "`select` chooses between two values of one type, not a `{}` and a `{}`",
+                    a.ty, b.ty
+                ),
             )
             .with_secondary(args[0].span, format!("this is a `{}`", a.ty))
             .with_secondary(args[1].span, format!("this is a `{}`", b.ty))
@@ -332,7 +412,11 @@ impl<'p> Lowerer<'p> {
         if a.ty == Type::Int && cond.uni == Uniformity::Varying {
             return self.fail(varying_int(span, "this `select`"));
         }
-        Some(self.mk(a.ty, &[cond, b, a], span, |h| Expr::Select { cond: h[0], accept: h[1], reject: h[2] }))
+        Some(self.mk(a.ty, &[cond, b, a], span, |h| Expr::Select {
+            cond: h[0],
+            accept: h[1],
+            reject: h[2],
+        }))
     }
 
     /// `fwidth(v)` through symbolic derivatives.
@@ -355,20 +439,37 @@ impl<'p> Lowerer<'p> {
                 .with_label("this has no screen-space derivative")
                 .with_note("a SIMD array has no neighbor pixels to difference: derivatives follow from a value's plane equations only");
                 if culprit_span != arg_span {
-                    d = d.with_secondary(culprit_span, "because of this");
+                    let why = match self.body.em.value(culprit).expr {
+                        Expr::Param(p) => format!(
+                            "`{}` is a varying without `perspective`",
+                            self.body.em.params()[p].name
+                        ),
+                        Expr::Input(input) => format!("`{}` has no derivative here", input.name()),
+                        _ => "this has no screen-space derivative".to_string(),
+                    };
+                    d = d.with_secondary(culprit_span, why);
                 }
                 self.fail(d)
             }
         }
     }
 
-    fn sample_call(&mut self, vals: Vec<Val>, args: &[ast::Expr], span: Span, callee: Callee) -> Option<Val> {
+    fn sample_call(
+        &mut self,
+        vals: Vec<Val>,
+        args: &[ast::Expr],
+        span: Span,
+        callee: Callee,
+    ) -> Option<Val> {
         let (tex, uv) = (vals[0], vals[1]);
         if tex.ty != Type::Texture {
             let d = Diagnostic::new(
                 Code::BadArgument,
                 args[0].span,
-                format!("the first argument of `sample` must be a `texture`, not a `{}`", tex.ty),
+                format!(
+                    "the first argument of `sample` must be a `texture`, not a `{}`",
+                    tex.ty
+                ),
             )
             .with_note(callee.signature());
             return self.fail(d);
@@ -389,10 +490,12 @@ impl<'p> Lowerer<'p> {
             Ok(d) => {
                 let w = deriv::fwidth(&mut self.body.em, d, Type::Vec2, args[1].span);
                 let footprint = self.val_of(w);
-                Some(self.mk(Type::Vec3, &[tex, uv, footprint], span, |h| Expr::Call {
-                    fun: Builtin::Sample,
-                    args: h.to_vec(),
-                }))
+                Some(
+                    self.mk(Type::Vec3, &[tex, uv, footprint], span, |h| Expr::Call {
+                        fun: Builtin::Sample,
+                        args: h.to_vec(),
+                    }),
+                )
             }
             Err(_) => {
                 let d = Diagnostic::new(
@@ -411,7 +514,13 @@ impl<'p> Lowerer<'p> {
     }
 
     /// Inlines a call of the user function `id`.
-    fn inline(&mut self, id: ItemId, f: &'p ast::Function, args: &'p [ast::Expr], span: Span) -> Option<Val> {
+    fn inline(
+        &mut self,
+        id: ItemId,
+        f: &'p ast::Function,
+        args: &'p [ast::Expr],
+        span: Span,
+    ) -> Option<Val> {
         let vals = self.lower_args(args);
         if args.len() != f.params.len() {
             let n = f.params.len();

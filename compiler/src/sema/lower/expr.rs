@@ -102,7 +102,7 @@ impl<'p> Lowerer<'p> {
                 }
             },
             many => {
-                let d = self.items.ambiguity(&id.name, id.span, &many.to_vec());
+                let d = self.items.ambiguity(&id.name, id.span, many);
                 self.fail(d)
             }
         }
@@ -161,7 +161,10 @@ impl<'p> Lowerer<'p> {
             let d = Diagnostic::new(
                 Code::WrongArgumentCount,
                 span,
-                format!("`float(..)` takes one argument, but {} were given", vals.len()),
+                format!(
+                    "`float(..)` takes one argument, but {} were given",
+                    vals.len()
+                ),
             );
             return self.fail(d);
         };
@@ -199,7 +202,10 @@ impl<'p> Lowerer<'p> {
                     let mut d = Diagnostic::new(
                         Code::TypeMismatch,
                         a.span,
-                        format!("a `{ty}` is built from `float`s and vectors, not a `{}`", v.ty),
+                        format!(
+                            "a `{ty}` is built from `float`s and vectors, not a `{}`",
+                            v.ty
+                        ),
                     )
                     .with_label(format!("this is a `{}`", v.ty));
                     if v.ty == Type::Int {
@@ -273,7 +279,10 @@ impl<'p> Lowerer<'p> {
         if identity {
             return base.hard();
         }
-        let parts: Vec<Val> = indices.iter().map(|&i| self.extract(base, i, span)).collect();
+        let parts: Vec<Val> = indices
+            .iter()
+            .map(|&i| self.extract(base, i, span))
+            .collect();
         let ty = Type::float_with(parts.len()).expect("at most 3 components");
         self.mk(ty, &parts, span, |h| Expr::Compose(h.to_vec()))
     }

@@ -117,6 +117,9 @@ pub(super) struct Body {
     pub inlining: Vec<ItemId>,
     /// Set once a size limit was hit: nothing more is emitted.
     pub aborted: bool,
+    /// The error count when the body started: unused-value warnings are left out of a body
+    /// with errors, where they are mostly consequences.
+    pub errors_at_start: usize,
     /// Expression nodes walked.
     pub work: u64,
 }
@@ -132,6 +135,7 @@ impl Body {
             unrolled: 1,
             inlining: Vec::new(),
             aborted: false,
+            errors_at_start: 0,
             work: 0,
         }
     }
@@ -176,9 +180,18 @@ impl<'p> Lowerer<'p> {
         self.diags
     }
 
-    pub fn report(&mut self, d: Diagnostic) {
+    pub fn report(&mut self, mut d: Diagnostic) {
         if d.is_error() {
             self.errors_seen += 1;
+        }
+        // Messages name types with an article ("a `{ty}`"); `int` takes "an".
+        d.message = fix_articles(&d.message);
+        d.primary.message = fix_articles(&d.primary.message);
+        for l in &mut d.secondary {
+            l.message = fix_articles(&l.message);
+        }
+        for n in &mut d.notes {
+            *n = fix_articles(n);
         }
         self.diags.push(d);
     }
@@ -303,6 +316,9 @@ impl<'p> Lowerer<'p> {
     pub fn pop_scope(&mut self) {
         let mark = self.body.frame.scopes.pop().unwrap_or(0);
         let closed = self.body.frame.bindings.split_off(mark);
+        if self.errors_seen > self.body.errors_at_start {
+            return;
+        }
         for b in closed {
             if b.used || b.name.starts_with('_') {
                 continue;
@@ -370,6 +386,7 @@ impl<'p> Lowerer<'p> {
     pub fn check_function(&mut self, file: usize, f: &'p ast::Function) {
         let frame = Frame::new(file, type_of(f.ret.name), format!("`{}`", f.name.name));
         self.body = Body::new(Emitter::default(), Purpose::CheckFunction, frame, false);
+        self.body.errors_at_start = self.errors_seen;
         self.push_scope();
         let mut seen: Vec<&Ident> = Vec::new();
         for p in &f.params {
@@ -380,7 +397,11 @@ impl<'p> Lowerer<'p> {
             }
             seen.push(&p.name);
             let ty = type_of(p.ty.name);
-            self.bind(&p.name, BindKind::FnParam, Some(Val::opaque(ty, Uniformity::Uniform)));
+            self.bind(
+                &p.name,
+                BindKind::FnParam,
+                Some(Val::opaque(ty, Uniformity::Uniform)),
+            );
         }
         self.block(&f.body);
         self.pop_scope();
@@ -391,9 +412,10 @@ impl<'p> Lowerer<'p> {
     pub fn surface(&mut self, file: usize, s: &'p ast::Surface) -> Option<ir::Surface> {
         let errors_before = self.errors_seen;
         let params = self.surface_params(file, s);
-        let result = match s.ret.name {
-            ast::TypeName::Float => Type::Float,
-            ast::TypeName::Vec3 => Type::Vec3,
+        // An invalid result type is reported once; the body is checked against it as declared.
+        let result = type_of(s.ret.name);
+        match s.ret.name {
+            ast::TypeName::Float | ast::TypeName::Vec3 => {}
             other => {
                 let d = Diagnostic::new(
                     Code::TypeMismatch,
@@ -403,11 +425,11 @@ impl<'p> Lowerer<'p> {
                 .with_label("expected `float` or `vec3`")
                 .with_note("a surface returns a `float` (an intensity) or a `vec3` (an RGB color)");
                 self.report(d);
-                Type::Float
             }
-        };
+        }
         let frame = Frame::new(file, result, format!("the surface `{}`", s.name.name));
         self.body = Body::new(Emitter::new(params.clone()), Purpose::Surface, frame, true);
+        self.body.errors_at_start = errors_before;
         self.push_scope();
         for (id, (p, decl)) in params.iter().zip(&s.params).enumerate() {
             let uni = match p.kind {
@@ -424,10 +446,10 @@ impl<'p> Lowerer<'p> {
             return None;
         }
         let output = body.frame.result?.handle()?;
-        let surface = body
-            .em
-            .into_builder()
-            .finish(s.name.name.clone(), s.name.span, result, output);
+        let surface =
+            body.em
+                .into_builder()
+                .finish(s.name.name.clone(), s.name.span, result, output);
         Some(dce::remove_dead_values(surface))
     }
 
@@ -526,6 +548,11 @@ impl<'p> Lowerer<'p> {
             }
         }
     }
+}
+
+fn fix_articles(s: &str) -> String {
+    s.replace("a `int`", "an `int`")
+        .replace("A `int`", "An `int`")
 }
 
 /// The IR type of a type name.

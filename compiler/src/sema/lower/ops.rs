@@ -104,7 +104,10 @@ impl<'p> Lowerer<'p> {
         };
         if matches!(op, BinaryOp::And | BinaryOp::Or) {
             if l.ty != Type::Bool || r.ty != Type::Bool {
-                let d = bad(format!("`{sym}` takes two `bool`s, not `{}` and `{}`", l.ty, r.ty));
+                let d = bad(format!(
+                    "`{sym}` takes two `bool`s, not `{}` and `{}`",
+                    l.ty, r.ty
+                ));
                 return self.fail(d);
             }
             let ir_op = ir_binary(op);
@@ -124,7 +127,11 @@ impl<'p> Lowerer<'p> {
         }
         let numeric = |t: Type| t == Type::Int || t.is_float_like();
         if !numeric(l.ty) || !numeric(r.ty) {
-            let what = if op.is_comparison() { "compares" } else { "takes" };
+            let what = if op.is_comparison() {
+                "compares"
+            } else {
+                "takes"
+            };
             let d = bad(format!(
                 "`{sym}` {what} numbers and vectors, not `{}` and `{}`",
                 l.ty, r.ty
@@ -145,8 +152,11 @@ impl<'p> Lowerer<'p> {
         };
         if op.is_comparison() {
             if l.ty.components() > 1 || r.ty.components() > 1 {
-                let d = bad(format!("`{sym}` compares scalars, not `{}` and `{}`", l.ty, r.ty))
-                    .with_note("compare components, e.g. `a.x < b.x`");
+                let d = bad(format!(
+                    "`{sym}` compares scalars, not `{}` and `{}`",
+                    l.ty, r.ty
+                ))
+                .with_note("compare components, e.g. `a.x < b.x`");
                 return self.fail(d);
             }
             let ir_op = ir_binary(op);
@@ -163,8 +173,13 @@ impl<'p> Lowerer<'p> {
             (a, b) if a == b => a,
             (Type::Float, v) | (v, Type::Float) => v,
             _ => {
-                let d = bad(format!("`{sym}` cannot combine a `{}` and a `{}`", l.ty, r.ty))
-                    .with_note("vectors of different sizes do not mix; select components with a swizzle");
+                let d = bad(format!(
+                    "`{sym}` cannot combine a `{}` and a `{}`",
+                    l.ty, r.ty
+                ))
+                .with_note(
+                    "vectors of different sizes do not mix; select components with a swizzle",
+                );
                 return self.fail(d);
             }
         };
@@ -180,7 +195,8 @@ impl<'p> Lowerer<'p> {
 
     fn int_arith(&mut self, op: BinaryOp, l: Val, r: Val, rspan: Span, span: Span) -> Option<Val> {
         let ir_op = ir_binary(op);
-        if let (Some(ConstValue::Int(a)), Some(ConstValue::Int(b))) = (self.const_of(l), self.const_of(r))
+        if let (Some(ConstValue::Int(a)), Some(ConstValue::Int(b))) =
+            (self.const_of(l), self.const_of(r))
             && int_arith(ir_op, a, b).is_none()
         {
             let d = if op == BinaryOp::Div && b == 0 {
@@ -211,11 +227,20 @@ impl<'p> Lowerer<'p> {
 }
 
 fn overflow(span: Span) -> Diagnostic {
-    Diagnostic::new(Code::ConstOverflow, span, "this integer arithmetic overflows")
-        .with_label("the result does not fit in an `int` (64 bits)")
+    Diagnostic::new(
+        Code::ConstOverflow,
+        span,
+        "this integer arithmetic overflows",
+    )
+    .with_label("the result does not fit in an `int` (64 bits)")
 }
 
-fn int_float_mix(sym: &str, int_span: Span, int_expr: Option<&ast::Expr>, other: Type) -> Diagnostic {
+fn int_float_mix(
+    sym: &str,
+    int_span: Span,
+    int_expr: Option<&ast::Expr>,
+    other: Type,
+) -> Diagnostic {
     let hint = int_expr.map_or_else(|| "..".to_string(), source_hint);
     Diagnostic::new(
         Code::BadOperands,

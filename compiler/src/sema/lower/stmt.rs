@@ -76,7 +76,13 @@ impl<'p> Lowerer<'p> {
         }
     }
 
-    fn local(&mut self, name: &Ident, ty: Option<ast::TypeExpr>, value: &'p ast::Expr, kind: BindKind) {
+    fn local(
+        &mut self,
+        name: &Ident,
+        ty: Option<ast::TypeExpr>,
+        value: &'p ast::Expr,
+        kind: BindKind,
+    ) {
         self.check_name(name, "local");
         let v = self.expr(value);
         let v = match (v, ty) {
@@ -88,7 +94,10 @@ impl<'p> Lowerer<'p> {
                         let d = Diagnostic::new(
                             Code::TypeMismatch,
                             value.span,
-                            format!("`{}` is declared a `{want}`, but its value is a `{}`", name.name, v.ty),
+                            format!(
+                                "`{}` is declared a `{want}`, but its value is a `{}`",
+                                name.name, v.ty
+                            ),
                         )
                         .with_label(format!("this is a `{}`", v.ty))
                         .with_secondary(t.span, "declared here");
@@ -157,14 +166,26 @@ impl<'p> Lowerer<'p> {
                 format!("`{}` is {what} and cannot be assigned", name.name),
             )
             .with_note("only a `var` can be assigned"),
-            None => Diagnostic::new(Code::UnknownName, name.span, format!("`{}` is not defined", name.name))
-                .with_note(format!("declare it first: `var {} = ..;`", name.name)),
+            None => Diagnostic::new(
+                Code::UnknownName,
+                name.span,
+                format!("`{}` is not defined", name.name),
+            )
+            .with_note(format!("declare it first: `var {} = ..;`", name.name)),
         };
         self.report(d);
     }
 
     /// The value `op` makes of `old` and `rhs`: `rhs` itself for `=`.
-    fn combine(&mut self, op: AssignOp, old: Val, old_span: Span, rhs: Val, value: &'p ast::Expr, span: Span) -> Option<Val> {
+    fn combine(
+        &mut self,
+        op: AssignOp,
+        old: Val,
+        old_span: Span,
+        rhs: Val,
+        value: &'p ast::Expr,
+        span: Span,
+    ) -> Option<Val> {
         let bop = match op {
             AssignOp::Set => return Some(rhs),
             AssignOp::Add => BinaryOp::Add,
@@ -172,10 +193,23 @@ impl<'p> Lowerer<'p> {
             AssignOp::Mul => BinaryOp::Mul,
             AssignOp::Div => BinaryOp::Div,
         };
-        self.binary_spans(bop, (old, old_span, None), (rhs, value.span, Some(value)), span)
+        self.binary_spans(
+            bop,
+            (old, old_span, None),
+            (rhs, value.span, Some(value)),
+            span,
+        )
     }
 
-    fn assign_whole(&mut self, name: &Ident, old: Val, op: AssignOp, rhs: Val, value: &'p ast::Expr, span: Span) -> Option<Val> {
+    fn assign_whole(
+        &mut self,
+        name: &Ident,
+        old: Val,
+        op: AssignOp,
+        rhs: Val,
+        value: &'p ast::Expr,
+        span: Span,
+    ) -> Option<Val> {
         let new = self.combine(op, old, name.span, rhs, value, span)?;
         match self.coerce(new, old.ty, value.span) {
             Some(v) => Some(v),
@@ -183,11 +217,17 @@ impl<'p> Lowerer<'p> {
                 let mut d = Diagnostic::new(
                     Code::TypeMismatch,
                     value.span,
-                    format!("`{}` is a `{}`; it cannot be assigned a `{}`", name.name, old.ty, new.ty),
+                    format!(
+                        "`{}` is a `{}`; it cannot be assigned a `{}`",
+                        name.name, old.ty, new.ty
+                    ),
                 )
                 .with_label(format!("this makes a `{}`", new.ty));
                 if old.ty == Type::Int && new.ty == Type::Float {
-                    d = d.with_note(format!("declare it a float: `var {}: float = ..;`", name.name));
+                    d = d.with_note(format!(
+                        "declare it a float: `var {}: float = ..;`",
+                        name.name
+                    ));
                 }
                 self.fail(d)
             }
@@ -195,7 +235,16 @@ impl<'p> Lowerer<'p> {
     }
 
     #[allow(clippy::too_many_arguments)]
-    fn assign_components(&mut self, name: &Ident, comps: &Ident, old: Val, op: AssignOp, rhs: Val, value: &'p ast::Expr, span: Span) -> Option<Val> {
+    fn assign_components(
+        &mut self,
+        name: &Ident,
+        comps: &Ident,
+        old: Val,
+        op: AssignOp,
+        rhs: Val,
+        value: &'p ast::Expr,
+        span: Span,
+    ) -> Option<Val> {
         let indices = match swizzle_indices(old.ty, comps) {
             Ok(i) => i,
             Err(d) => return self.fail(d),
@@ -216,7 +265,10 @@ impl<'p> Lowerer<'p> {
             let d = Diagnostic::new(
                 Code::TypeMismatch,
                 value.span,
-                format!("`{}.{}` is a `{part_ty}`; it cannot be assigned a `{}`", name.name, comps.name, new_part.ty),
+                format!(
+                    "`{}.{}` is a `{part_ty}`; it cannot be assigned a `{}`",
+                    name.name, comps.name, new_part.ty
+                ),
             )
             .with_label(format!("this makes a `{}`", new_part.ty));
             return self.fail(d);
@@ -276,7 +328,10 @@ impl<'p> Lowerer<'p> {
 
     fn state(&self, n: usize) -> State {
         State {
-            vals: self.body.frame.bindings[..n].iter().map(|b| b.val).collect(),
+            vals: self.body.frame.bindings[..n]
+                .iter()
+                .map(|b| b.val)
+                .collect(),
             returned: self.body.frame.returned,
             result: self.body.frame.result,
         }
@@ -291,7 +346,13 @@ impl<'p> Lowerer<'p> {
     }
 
     /// Walks both sides of a condition that is not known at compile time and merges them.
-    fn branch(&mut self, c: Val, cond_span: Span, then: impl FnOnce(&mut Self), otherwise: impl FnOnce(&mut Self)) {
+    fn branch(
+        &mut self,
+        c: Val,
+        cond_span: Span,
+        then: impl FnOnce(&mut Self),
+        otherwise: impl FnOnce(&mut Self),
+    ) {
         let n = self.body.frame.bindings.len();
         let entry = self.state(n);
         then(self);
@@ -313,8 +374,11 @@ impl<'p> Lowerer<'p> {
                 (Some(a), Some(b)) => {
                     if a.ty == Type::Int && c.uni == Uniformity::Varying {
                         let b = &self.body.frame.bindings[i];
-                        let d = varying_int(cond_span, &format!("assigning the `int` `{}` under this condition", b.name))
-                            .with_secondary(b.span, format!("`{}` is declared here", b.name));
+                        let d = varying_int(
+                            cond_span,
+                            &format!("assigning the `int` `{}` under this condition", b.name),
+                        )
+                        .with_secondary(b.span, format!("`{}` is declared here", b.name));
                         self.report(d);
                         None
                     } else {
@@ -330,7 +394,10 @@ impl<'p> Lowerer<'p> {
             (Some(a), Some(b)) if a.repr == b.repr => Some(a),
             (Some(a), Some(b)) => {
                 if a.ty == Type::Int && c.uni == Uniformity::Varying {
-                    let what = format!("returning from {} under this condition", self.body.frame.owner);
+                    let what = format!(
+                        "returning from {} under this condition",
+                        self.body.frame.owner
+                    );
                     self.fail(varying_int(cond_span, &what))
                 } else {
                     Some(self.select(c, a, b, cond_span))
@@ -406,7 +473,14 @@ impl<'p> Lowerer<'p> {
 
     // ----- for -----
 
-    fn for_stmt(&mut self, var: &'p Ident, start: &'p ast::Expr, end: &'p ast::Expr, body: &'p Block, header: Span) {
+    fn for_stmt(
+        &mut self,
+        var: &'p Ident,
+        start: &'p ast::Expr,
+        end: &'p ast::Expr,
+        body: &'p Block,
+        header: Span,
+    ) {
         self.check_name(var, "loop variable");
         let a = self.loop_bound(start);
         let b = self.loop_bound(end);
@@ -420,11 +494,17 @@ impl<'p> Lowerer<'p> {
             return;
         }
         let (trips, constant) = match (self.const_of(a), self.const_of(b)) {
-            (Some(ConstValue::Int(x)), Some(ConstValue::Int(y))) => (y.saturating_sub(x).max(0), true),
+            (Some(ConstValue::Int(x)), Some(ConstValue::Int(y))) => {
+                (y.saturating_sub(x).max(0), true)
+            }
             _ => {
                 let ranges = (self.int_range(a), self.int_range(b));
                 let (Some((alo, _)), Some((_, bhi))) = ranges else {
-                    let (bound, expr) = if ranges.0.is_none() { (a, start) } else { (b, end) };
+                    let (bound, expr) = if ranges.0.is_none() {
+                        (a, start)
+                    } else {
+                        (b, end)
+                    };
                     let _ = bound;
                     let d = Diagnostic::new(
                         Code::LoopBoundUnknown,
@@ -547,7 +627,10 @@ impl<'p> Lowerer<'p> {
                 }
                 _ => None,
             },
-            Expr::Unary { op: ir::UnaryOp::Neg, arg } => {
+            Expr::Unary {
+                op: ir::UnaryOp::Neg,
+                arg,
+            } => {
                 let (lo, hi) = range(*arg)?;
                 Some((hi.checked_neg()?, lo.checked_neg()?))
             }
@@ -557,7 +640,12 @@ impl<'p> Lowerer<'p> {
                     ir::BinaryOp::Add => Some((a.checked_add(c)?, b.checked_add(d)?)),
                     ir::BinaryOp::Sub => Some((a.checked_sub(d)?, b.checked_sub(c)?)),
                     ir::BinaryOp::Mul => {
-                        let products = [a.checked_mul(c)?, a.checked_mul(d)?, b.checked_mul(c)?, b.checked_mul(d)?];
+                        let products = [
+                            a.checked_mul(c)?,
+                            a.checked_mul(d)?,
+                            b.checked_mul(c)?,
+                            b.checked_mul(d)?,
+                        ];
                         Some((*products.iter().min()?, *products.iter().max()?))
                     }
                     _ => None,
