@@ -823,3 +823,30 @@ fn the_phong_shader_of_the_language_reference_compiles() {
     // n = (0,0,1): diffuse 1, r = (0,0,1), highlight 1: (0.1 + 0.9) * 0.8 + 0.9 * 0.5
     assert!((out[0] - 1.25).abs() < 1e-12, "{out:?}");
 }
+
+#[test]
+fn binding_a_uniform_bound_folds_the_loop_guards() {
+    let s = surface(
+        "surface s(uniform n: int in [1, 6] = 2, varying x: float) -> float {
+            var acc = x;
+            for i in 0..n { acc = acc * x; }
+            return acc;
+        }",
+    );
+    assert_eq!(count(&s, is_select), 6);
+    let binding = ir::binding::Binding::new(&s, &[("n".to_string(), ConstValue::Int(4))])
+        .expect("a valid binding");
+    let bound = ir::specialize::specialize(&s, &binding);
+    assert_eq!(count(&bound, is_select), 0);
+    let muls = count(&bound, |e| {
+        matches!(
+            e,
+            Expr::Binary {
+                op: BinaryOp::Mul,
+                ..
+            }
+        )
+    });
+    assert_eq!(muls, 4);
+    assert_eq!(eval(&bound, &[("x", &[2.0])]), vec![32.0]);
+}

@@ -1,12 +1,13 @@
 //! `ppsl build FILE [--surface NAME] --emit KINDS [-o PATH]`: compiles one surface and writes
-//! what is asked for. Only `--emit ir` exists so far (the IR as a Debug dump until the IR's
-//! text form lands); the other kinds report that they are not built yet.
+//! what is asked for. Only `--emit ir` (the IR's text form, with source lines) exists so far;
+//! the other kinds report that they are not built yet.
 
 use std::path::Path;
 
 use ppsl_compiler::Compilation;
 use ppsl_compiler::diag::{Code, Diagnostic};
 use ppsl_compiler::ir::Surface;
+use ppsl_compiler::ir::print::print_surface;
 use ppsl_compiler::span::{FileId, Span};
 
 use super::diagnostics::{Reporter, compile_file};
@@ -35,7 +36,7 @@ pub fn run(args: &BuildArgs, global: &GlobalArgs) -> u8 {
     let mut out = String::new();
     for kind in &args.emit {
         match kind {
-            EmitKind::Ir => out.push_str(&format!("{surface:#?}\n")),
+            EmitKind::Ir => out.push_str(&print_surface(surface, Some(&c.sources))),
             other => {
                 eprintln!("ppsl: `--emit {}` is not built yet", emit_name(*other));
                 return EXIT_USAGE;

@@ -450,7 +450,13 @@ impl<'p> Lowerer<'p> {
             body.em
                 .into_builder()
                 .finish(s.name.name.clone(), s.name.span, result, output);
-        Some(dce::remove_dead_values(surface))
+        let surface = dce::remove_dead_values(surface);
+        // A sema bug, not a user error: fail loudly in debug builds and tests.
+        #[cfg(debug_assertions)]
+        if let Err(e) = ir::validate::validate(&surface) {
+            panic!("sema built invalid IR for `{}`: {e}", surface.name);
+        }
+        Some(surface)
     }
 
     /// The value of a `const` item (evaluated once); `use_span` is where it is used.
