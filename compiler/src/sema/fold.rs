@@ -1,48 +1,82 @@
-//! Constant folding of one IR expression whose operands are literals. Float built-ins fold
-//! through [`crate::ir::builtins::eval`], so folding and the interpreter agree exactly. A fold
+//! Constant folding of one IR expression whose operands are literals, through the
+//! interpreter's own definition of each operation ([`crate::ir::eval`], which runs
+//! [`crate::ir::builtins::eval`] for built-ins), so folding and the interpreter agree exactly. A fold
 //! that would overflow an `int` or produce a non-finite float is left undone: sema reports the
 //! former itself, and the latter stays in the IR for range analysis to name.
 
-use crate::ir::{BinaryOp, Builtin, ConstValue, Expr, Handle, Type, UnaryOp, Value, builtins};
+use crate::ir::{BinaryOp, ConstValue, Expr, Handle, Type, UnaryOp, Value, eval};
 
 /// The value of `expr` when every operand is a literal (`lit` gives an operand's literal).
+/// Everything but `int` arithmetic folds through [`eval::eval_pure`], the interpreter's own
+/// arithmetic, so that folding never changes a result.
 pub fn fold(expr: &Expr, lit: impl Fn(Handle<Value>) -> Option<ConstValue>) -> Option<ConstValue> {
+    if !eval::is_pure(expr) {
+        return None;
+    }
     let operands: Option<Vec<ConstValue>> = expr.operands().into_iter().map(&lit).collect();
     let ops = operands?;
-    match expr {
-        Expr::Literal(_) | Expr::Param(_) | Expr::Input(_) | Expr::Derivative { .. } => None,
-        Expr::Compose(_) => {
-            let comps: Vec<f64> = ops.iter().map(float_of).collect::<Option<_>>()?;
-            from_components(Type::float_with(comps.len())?, &comps)
-        }
-        Expr::Splat { size, .. } => {
-            let x = float_of(&ops[0])?;
-            from_components(Type::float_with(*size as usize)?, &vec![x; *size as usize])
-        }
-        Expr::Extract { index, .. } => {
-            let comps = float_components(&ops[0])?;
-            comps.get(*index as usize).map(|&x| ConstValue::Float(x))
-        }
-        Expr::Unary { op, .. } => unary(*op, &ops[0]),
-        Expr::Binary { op, .. } => binary(*op, &ops[0], &ops[1]),
-        Expr::Select { .. } => match ops[0] {
-            ConstValue::Bool(true) => Some(ops[1]),
-            ConstValue::Bool(false) => Some(ops[2]),
-            _ => None,
-        },
-        Expr::Call { fun, .. } => call(*fun, &ops),
+    let ty = result_type(expr, &ops)?;
+    if ty == Type::Int {
+        return int_fold(expr, &ops);
+    }
+    let comps: Vec<Vec<f64>> = ops.iter().map(ConstValue::components).collect();
+    let args: Vec<&[f64]> = comps.iter().map(Vec::as_slice).collect();
+    let mut out = vec![0.0; ty.components()];
+    eval::eval_pure(expr, ty, &args, &mut out);
+    match ty {
+        Type::Bool => Some(ConstValue::Bool(out[0] != 0.0)),
+        _ => from_components(ty, &out),
     }
 }
 
-fn unary(op: UnaryOp, a: &ConstValue) -> Option<ConstValue> {
-    match (op, *a) {
-        (UnaryOp::Neg, ConstValue::Int(i)) => i.checked_neg().map(ConstValue::Int),
-        (UnaryOp::Neg, _) => {
-            let comps: Vec<f64> = float_components(a)?.iter().map(|x| -x).collect();
-            from_components(a.ty(), &comps)
+/// The type of `expr`'s value, from its literal operands, as the builder infers it.
+fn result_type(expr: &Expr, ops: &[ConstValue]) -> Option<Type> {
+    let first = ops.first().map(ConstValue::ty);
+    Some(match expr {
+        Expr::Compose(parts) => Type::float_with(parts.len())?,
+        Expr::Splat { size, .. } => Type::float_with(*size as usize)?,
+        Expr::Extract { .. }
+        | Expr::Unary {
+            op: UnaryOp::IntToFloat,
+            ..
+        } => Type::Float,
+        Expr::Unary {
+            op: UnaryOp::Not, ..
+        } => Type::Bool,
+        Expr::Unary {
+            op: UnaryOp::Neg, ..
+        } => first?,
+        Expr::Binary { op, .. } if op.is_comparison() => Type::Bool,
+        Expr::Binary {
+            op: BinaryOp::And | BinaryOp::Or,
+            ..
+        } => Type::Bool,
+        Expr::Binary { .. } => first?,
+        Expr::Select { .. } => ops.get(1)?.ty(),
+        Expr::Call { fun, .. } => {
+            let types: Vec<Type> = ops.iter().map(ConstValue::ty).collect();
+            fun.result_type(&types)
         }
-        (UnaryOp::Not, ConstValue::Bool(b)) => Some(ConstValue::Bool(!b)),
-        (UnaryOp::IntToFloat, ConstValue::Int(i)) => Some(ConstValue::Float(i as f64)),
+        Expr::Literal(_) | Expr::Param(_) | Expr::Input(_) | Expr::Derivative { .. } => {
+            return None;
+        }
+    })
+}
+
+/// `int`-valued operations, checked: `None` on overflow or division by zero (sema reports
+/// those itself; the interpreter's wrapping arithmetic never sees them).
+fn int_fold(expr: &Expr, ops: &[ConstValue]) -> Option<ConstValue> {
+    match (expr, ops) {
+        (
+            Expr::Unary {
+                op: UnaryOp::Neg, ..
+            },
+            [ConstValue::Int(i)],
+        ) => i.checked_neg().map(ConstValue::Int),
+        (Expr::Binary { op, .. }, [ConstValue::Int(a), ConstValue::Int(b)]) => {
+            int_arith(*op, *a, *b).map(ConstValue::Int)
+        }
+        (Expr::Select { .. }, [ConstValue::Bool(c), a, b]) => Some(if *c { *a } else { *b }),
         _ => None,
     }
 }
@@ -57,71 +91,6 @@ pub fn int_arith(op: BinaryOp, a: i64, b: i64) -> Option<i64> {
         BinaryOp::Div => a.checked_div(b),
         _ => None,
     }
-}
-
-fn binary(op: BinaryOp, a: &ConstValue, b: &ConstValue) -> Option<ConstValue> {
-    use ConstValue as C;
-    match (op, *a, *b) {
-        (BinaryOp::And, C::Bool(x), C::Bool(y)) => Some(C::Bool(x && y)),
-        (BinaryOp::Or, C::Bool(x), C::Bool(y)) => Some(C::Bool(x || y)),
-        (BinaryOp::Eq, C::Bool(x), C::Bool(y)) => Some(C::Bool(x == y)),
-        (BinaryOp::Ne, C::Bool(x), C::Bool(y)) => Some(C::Bool(x != y)),
-        (BinaryOp::Add | BinaryOp::Sub | BinaryOp::Mul | BinaryOp::Div, C::Int(x), C::Int(y)) => {
-            int_arith(op, x, y).map(C::Int)
-        }
-        (op, C::Int(x), C::Int(y)) if op.is_comparison() => Some(C::Bool(compare(op, x, y))),
-        (op, C::Float(x), C::Float(y)) if op.is_comparison() => Some(C::Bool(compare(op, x, y))),
-        (BinaryOp::Add | BinaryOp::Sub | BinaryOp::Mul | BinaryOp::Div, _, _)
-            if a.ty() == b.ty() && a.ty().is_float_like() =>
-        {
-            let (xs, ys) = (float_components(a)?, float_components(b)?);
-            let comps: Vec<f64> = xs
-                .iter()
-                .zip(&ys)
-                .map(|(&x, &y)| match op {
-                    BinaryOp::Add => x + y,
-                    BinaryOp::Sub => x - y,
-                    BinaryOp::Mul => x * y,
-                    _ => x / y,
-                })
-                .collect();
-            from_components(a.ty(), &comps)
-        }
-        _ => None,
-    }
-}
-
-fn compare<T: PartialOrd>(op: BinaryOp, x: T, y: T) -> bool {
-    match op {
-        BinaryOp::Lt => x < y,
-        BinaryOp::Le => x <= y,
-        BinaryOp::Gt => x > y,
-        BinaryOp::Ge => x >= y,
-        BinaryOp::Eq => x == y,
-        _ => x != y,
-    }
-}
-
-fn call(fun: Builtin, ops: &[ConstValue]) -> Option<ConstValue> {
-    if fun == Builtin::Sample {
-        return None;
-    }
-    let comps: Vec<Vec<f64>> = ops.iter().map(ConstValue::components).collect();
-    let args: Vec<&[f64]> = comps.iter().map(Vec::as_slice).collect();
-    let types: Vec<Type> = ops.iter().map(ConstValue::ty).collect();
-    let result = builtins::eval(fun, &args);
-    from_components(fun.result_type(&types), &result)
-}
-
-fn float_of(c: &ConstValue) -> Option<f64> {
-    match *c {
-        ConstValue::Float(x) => Some(x),
-        _ => None,
-    }
-}
-
-fn float_components(c: &ConstValue) -> Option<Vec<f64>> {
-    c.ty().is_float_like().then(|| c.components())
 }
 
 /// A float, vec2 or vec3 constant from its components; `None` unless all are finite.
@@ -140,7 +109,7 @@ pub fn from_components(ty: Type, comps: &[f64]) -> Option<ConstValue> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::ir::Arena;
+    use crate::ir::{Arena, Builtin};
     use crate::span::Span;
 
     fn lits(values: &[ConstValue]) -> (Arena<Value>, Vec<Handle<Value>>) {
