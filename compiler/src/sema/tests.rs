@@ -850,3 +850,16 @@ fn binding_a_uniform_bound_folds_the_loop_guards() {
     assert_eq!(muls, 4);
     assert_eq!(eval(&bound, &[("x", &[2.0])]), vec![32.0]);
 }
+
+#[test]
+fn a_texture_cannot_be_chosen_by_a_condition() {
+    let d = first_error(
+        "surface s(uniform a: texture, uniform b: texture, uniform pick: bool = true, varying uv: vec2) -> vec3 {
+            var t = a;
+            if pick { t = b; }
+            return sample(t, uv);
+        }",
+    );
+    assert_eq!(d.code, Code::TypeMismatch);
+    assert!(d.message.contains("texture"), "{}", d.message);
+}

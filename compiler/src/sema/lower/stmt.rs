@@ -372,18 +372,10 @@ impl<'p> Lowerer<'p> {
                 _ if e_done => tv,
                 (Some(a), Some(b)) if a.repr == b.repr && a.ty == b.ty => Some(a),
                 (Some(a), Some(b)) => {
-                    if a.ty == Type::Int && c.uni == Uniformity::Varying {
-                        let b = &self.body.frame.bindings[i];
-                        let d = varying_int(
-                            cond_span,
-                            &format!("assigning the `int` `{}` under this condition", b.name),
-                        )
-                        .with_secondary(b.span, format!("`{}` is declared here", b.name));
-                        self.report(d);
-                        None
-                    } else {
-                        Some(self.select(c, a, b, cond_span))
-                    }
+                    let binding = &self.body.frame.bindings[i];
+                    let what = format!("assigning `{}` under this condition", binding.name);
+                    let decl = (binding.span, binding.name.clone());
+                    self.merge_select(c, a, b, cond_span, &what, Some(decl))
                 }
                 _ => None,
             };
@@ -393,18 +385,50 @@ impl<'p> Lowerer<'p> {
         self.body.frame.result = match (t.result, e.result) {
             (Some(a), Some(b)) if a.repr == b.repr => Some(a),
             (Some(a), Some(b)) => {
-                if a.ty == Type::Int && c.uni == Uniformity::Varying {
-                    let what = format!(
-                        "returning from {} under this condition",
-                        self.body.frame.owner
-                    );
-                    self.fail(varying_int(cond_span, &what))
-                } else {
-                    Some(self.select(c, a, b, cond_span))
-                }
+                let what = format!(
+                    "returning from {} under this condition",
+                    self.body.frame.owner
+                );
+                self.merge_select(c, a, b, cond_span, &what, None)
             }
             (a, b) => a.or(b),
         };
+    }
+
+    /// `select(c, accept, reject)` where control flow merges; `None` (reported) when that
+    /// would make an `int` vary per pixel or choose a texture by a condition.
+    fn merge_select(
+        &mut self,
+        c: Val,
+        accept: Val,
+        reject: Val,
+        span: Span,
+        what: &str,
+        decl: Option<(Span, String)>,
+    ) -> Option<Val> {
+        let problem = if accept.ty == Type::Int && c.uni == Uniformity::Varying {
+            Some(varying_int(span, what))
+        } else if accept.ty == Type::Texture {
+            Some(
+                Diagnostic::new(
+                    Code::TypeMismatch,
+                    span,
+                    format!("{what} would choose a `texture` by a condition"),
+                )
+                .with_note("a texture is what a parameter is bound to; choose between the colors `sample` returns instead"),
+            )
+        } else {
+            None
+        };
+        match problem {
+            Some(mut d) => {
+                if let Some((at, name)) = decl {
+                    d = d.with_secondary(at, format!("`{name}` is declared here"));
+                }
+                self.fail(d)
+            }
+            None => Some(self.select(c, accept, reject, span)),
+        }
     }
 
     /// `accept` where `c` holds, `reject` elsewhere.
@@ -458,12 +482,11 @@ impl<'p> Lowerer<'p> {
             (Mask::All(true), old, _) => old,
             (Mask::All(false), _, v) => v,
             (Mask::Some(m), Some(old), Some(v)) => {
-                if v.ty == Type::Int && m.uni == Uniformity::Varying {
-                    let what = format!("returning from {} after a per-pixel `return`", frame.owner);
-                    self.fail(varying_int(span, &what))
-                } else {
-                    Some(self.select(m, old, v, span))
-                }
+                let what = format!(
+                    "returning from {} after a conditional `return`",
+                    frame.owner
+                );
+                self.merge_select(m, old, v, span, &what, None)
             }
             _ => None,
         };
