@@ -5,7 +5,10 @@ use std::fs;
 use std::path::{Path, PathBuf};
 
 fn workspace() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).parent().unwrap().to_path_buf()
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .unwrap()
+        .to_path_buf()
 }
 
 fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {
@@ -37,7 +40,10 @@ fn every_module_opens_with_a_doc_comment() {
         })
         .map(|f| f.strip_prefix(workspace()).unwrap().display().to_string())
         .collect();
-    assert!(missing.is_empty(), "modules without a `//!` doc: {missing:?}");
+    assert!(
+        missing.is_empty(),
+        "modules without a `//!` doc: {missing:?}"
+    );
 }
 
 #[test]
@@ -48,9 +54,15 @@ fn every_source_folder_is_in_the_module_map() {
             .unwrap_or_else(|_| panic!("{krate}/src/README.md is missing"));
         let mut dirs = Vec::new();
         collect_dirs(&src, &src, &mut dirs);
-        let missing: Vec<_> =
-            dirs.iter().filter(|d| !map.contains(&format!("`{d}/`"))).cloned().collect();
-        assert!(missing.is_empty(), "{krate}/src/README.md does not map {missing:?}");
+        let missing: Vec<_> = dirs
+            .iter()
+            .filter(|d| !map.contains(&format!("`{d}/`")))
+            .cloned()
+            .collect();
+        assert!(
+            missing.is_empty(),
+            "{krate}/src/README.md does not map {missing:?}"
+        );
     }
 }
 
