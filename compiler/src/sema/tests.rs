@@ -863,3 +863,21 @@ fn a_texture_cannot_be_chosen_by_a_condition() {
     assert_eq!(d.code, Code::TypeMismatch);
     assert!(d.message.contains("texture"), "{}", d.message);
 }
+
+#[test]
+fn in_memory_sources_import_relative_to_their_base_directory() {
+    let mut loader = MemoryLoader::new();
+    loader.insert(
+        "/shaders/lib/light.ppsl",
+        "fn lit(x: float) -> float { return x * 0.5; }".as_bytes(),
+    );
+    let compiler = Compiler::new(loader);
+    let c = compiler.compile_source_in(
+        "<editor>",
+        "import \"lib/light.ppsl\"; surface s(varying x: float) -> float { return lit(x); }",
+        std::path::Path::new("/shaders"),
+    );
+    assert!(c.module.is_some(), "{}", render(&c));
+    assert_eq!(c.sources.get(crate::span::FileId(1)).name, "lib/light.ppsl");
+    assert_eq!(compiler.loader.reads().len(), 1);
+}
