@@ -1,0 +1,787 @@
+//! Precision analysis: chooses every value's fraction bits so that the output meets its
+//! target, and states an absolute error bound per value against the exact (f64) result.
+//!
+//! **Error model.** A value's bound is `prop + local`: `prop` bounds how far the exact
+//! operation moves when its operands move by their bounds (add: `ea + eb`; mul: `|a|·eb +
+//! |b|·ea + ea·eb` with interval maxima; functions by their Lipschitz constants over the
+//! operand intervals, e.g. `1/max(λ, |v| − √k·ev)` for `normalize`), and `local` bounds
+//! the distance between the machine's result and the exact operation *on the machine's
+//! operands*: its own rounding (floor: 1 ulp, half-up: ½ ulp, none when the destination keeps
+//! every bit) and, for approximations (the sin/cos polynomial, `pow`'s rounded intermediate
+//! products), their approximation error. The per-op rules are in [`op_error`]; they follow the
+//! exact semantics of [`super::fixed`] one for one. Errors are per value (the maximum over
+//! components). Discontinuities (comparisons, `step`, `floor`, `fract`) are not propagated:
+//! their operand-difference bound is recorded instead, and validation treats pixels within it
+//! as marginal.
+//!
+//! **Heuristic that minimizes bits.** (1) One common fraction count `F` for every free value,
+//! the smallest meeting the target, by binary search (with a linear scan as a fallback when
+//! the search's monotonicity assumption fails). (2) Greedy lowering in rounds: each round
+//! visits the values in decreasing order of cost per bit (pixel-memory bits plus the clocks
+//! per operand bit of the operations that read them: 1 for adds and compares, the other
+//! operand's width for multiplies, twice the result width for divides and square roots, …)
+//! and lowers a value's fraction bits by one when a first-order prediction of the output
+//! error (gains from one backward pass over the op rules' partial derivatives) stays within
+//! the target; after each round a full forward pass verifies, and undoes the round's last
+//! changes while the bound fails. It stops when a round changes nothing. Every pass is linear
+//! in the number of values.
+
+use super::fixed::{Internal, PowStep, Trig, pow_steps};
+use super::format::{Format, exp2};
+use super::range::{self, Iv, RangeInfo, Ranges};
+use crate::ir::{BinaryOp, Builtin, Expr, Handle, Input, Surface, Type, UnaryOp, Value};
+
+/// The widest exact intermediate the evaluator (i128) and the contract allow.
+pub const MAX_INTERMEDIATE_BITS: u32 = 124;
+/// The largest fraction count the search tries.
+pub const MAX_FRAC: u8 = 40;
+/// Absolute slack added to output bounds for the f64 oracle's own rounding.
+pub const ORACLE_SLACK: f64 = 1e-9;
+
+/// What the output must meet and what the machine can hold.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Target {
+    /// Bits per stored output channel (`--output-bits`, default 8).
+    pub output_bits: u8,
+    /// The largest error allowed per channel, in output LSBs, rounding included (default 1).
+    pub max_error_lsb: f64,
+    /// The widest value the compiler may make, in bits (default 48).
+    pub max_width: u8,
+    /// The widest input the geometry pass can deliver (the QEE word, default 32).
+    pub input_width: u8,
+    /// Accuracy limits of `normalize` and `inversesqrt`.
+    pub domain: range::DomainLimits,
+}
+
+impl Default for Target {
+    fn default() -> Self {
+        Target {
+            output_bits: 8,
+            max_error_lsb: 1.0,
+            max_width: 48,
+            input_width: 32,
+            domain: range::DomainLimits::default(),
+        }
+    }
+}
+
+impl Target {
+    /// The largest code of an output channel, `2^bits − 1`.
+    pub fn max_code(&self) -> f64 {
+        exp2(self.output_bits as i32) - 1.0
+    }
+
+    /// The computational error the output may have (rounding takes ½ LSB).
+    pub fn budget(&self) -> f64 {
+        (self.max_error_lsb - 0.5).max(0.0) / self.max_code()
+    }
+}
+
+/// One op's error: `prop` (from its operands' errors), `local` (its own), the op-specific
+/// constants of the exact semantics and the widest internal register in bits.
+#[derive(Debug, Clone, PartialEq)]
+pub struct OpError {
+    pub prop: f64,
+    pub local: f64,
+    pub internal: Internal,
+    pub internal_bits: u32,
+}
+
+impl OpError {
+    fn simple(prop: f64, local: f64) -> Self {
+        OpError {
+            prop,
+            local,
+            internal: Internal::None,
+            internal_bits: 0,
+        }
+    }
+    fn total(&self) -> f64 {
+        self.prop + self.local
+    }
+}
+
+/// The inputs of the per-op rules.
+pub struct Ctx<'a> {
+    pub surface: &'a Surface,
+    pub ranges: &'a Ranges,
+}
+
+fn ulp(f: u8) -> f64 {
+    exp2(-(f as i32))
+}
+
+/// Local error of a floor conversion from `from` to `to` fraction bits.
+fn floor_local(to: u8, from: u8) -> f64 {
+    if to >= from { 0.0 } else { ulp(to) }
+}
+
+/// Local error of a half-up rounding of an exact result at `from` bits to `to`.
+fn half_local(to: u8, from: u32) -> f64 {
+    if to as u32 >= from { 0.0 } else { 0.5 * ulp(to) }
+}
+
+fn clog2(x: f64) -> i32 {
+    if x <= 0.0 { -60 } else { x.log2().ceil() as i32 }
+}
+
+/// Fraction bits that a value's op fixes regardless of the target (`None`: free).
+pub fn fixed_frac(surface: &Surface, h: Handle<Value>) -> Option<u8> {
+    let v = &surface.values[h];
+    if !v.ty.is_float_like() {
+        return Some(0);
+    }
+    match &v.expr {
+        Expr::Input(Input::Screen) => Some(1),
+        Expr::Call {
+            fun: Builtin::Step | Builtin::Floor,
+            ..
+        } => Some(0),
+        _ => None,
+    }
+}
+
+/// The error of value `h` under the fraction counts `fracs`, its operands' errors read
+/// through `err`. Mirrors [`super::fixed`] op by op.
+pub fn op_error(ctx: &Ctx, h: Handle<Value>, fracs: &[u8], err: &dyn Fn(Handle<Value>) -> f64) -> OpError {
+    let s = ctx.surface;
+    let v = &s.values[h];
+    let r = |o: Handle<Value>| &ctx.ranges.ranges[o.index()];
+    let fd = fracs[h.index()];
+    let f = |o: Handle<Value>| fracs[o.index()];
+    let k = v.ty.components();
+    match &v.expr {
+        Expr::Literal(c) => {
+            if !v.ty.is_float_like() {
+                return OpError::simple(0.0, 0.0);
+            }
+            let fmt = Format { signed: true, int_bits: 62 - fd.min(61), frac_bits: fd };
+            let e = c
+                .components()
+                .iter()
+                .map(|&x| (fmt.value(fmt.quantize(x)) - x).abs())
+                .fold(0.0, f64::max);
+            OpError::simple(0.0, e)
+        }
+        Expr::Input(Input::Screen) => OpError::simple(0.0, 0.0),
+        Expr::Param(_) | Expr::Input(_) | Expr::Derivative { .. } => OpError::simple(0.0, 0.5 * ulp(fd)),
+        Expr::Compose(parts) => OpError::simple(
+            parts.iter().map(|&p| err(p)).fold(0.0, f64::max),
+            parts.iter().map(|&p| floor_local(fd, f(p))).fold(0.0, f64::max),
+        ),
+        Expr::Splat { value: a, .. } | Expr::Extract { vector: a, .. } => {
+            OpError::simple(err(*a), floor_local(fd, f(*a)))
+        }
+        Expr::Unary { op, arg } => match op {
+            UnaryOp::Not => OpError::simple(0.0, 0.0),
+            UnaryOp::Neg | UnaryOp::IntToFloat => OpError::simple(err(*arg), floor_local(fd, f(*arg))),
+        },
+        Expr::Binary { op, lhs, rhs } => {
+            let (a, b) = (*lhs, *rhs);
+            let (ea, eb) = (err(a), err(b));
+            match op {
+                BinaryOp::Add | BinaryOp::Sub => OpError::simple(ea + eb, floor_local(fd, f(a).max(f(b)))),
+                BinaryOp::Mul => {
+                    let prop = (0..k)
+                        .map(|i| r(a).mag_i(i) * eb + r(b).mag_i(i) * ea + ea * eb)
+                        .fold(0.0, f64::max);
+                    OpError::simple(prop, half_local(fd, f(a) as u32 + f(b) as u32))
+                }
+                BinaryOp::Div => {
+                    let mut prop: f64 = 0.0;
+                    for i in 0..k {
+                        let bmin = r(b).iv(i).dist0() - eb;
+                        let q = r(h).mag_i(i);
+                        prop = prop.max(if bmin > 0.0 { (ea + q * eb) / bmin } else { f64::INFINITY });
+                    }
+                    let e = fd as i32 + f(b) as i32 - f(a) as i32;
+                    let bits = (r(a).mag() + ea).max(1.0).log2().ceil() as i32 + f(a) as i32 + e.max(0) + 2;
+                    OpError {
+                        internal_bits: bits.max(0) as u32,
+                        ..OpError::simple(prop, ulp(fd))
+                    }
+                }
+                // Bools: exact, discontinuities are not propagated.
+                _ => OpError::simple(0.0, 0.0),
+            }
+        }
+        Expr::Select { accept, reject, .. } => OpError::simple(
+            err(*accept).max(err(*reject)),
+            floor_local(fd, f(*accept)).max(floor_local(fd, f(*reject))),
+        ),
+        Expr::Call { fun, args } => call_error(ctx, h, *fun, args, fracs, err),
+    }
+}
+
+fn call_error(
+    ctx: &Ctx,
+    h: Handle<Value>,
+    fun: Builtin,
+    args: &[Handle<Value>],
+    fracs: &[u8],
+    err: &dyn Fn(Handle<Value>) -> f64,
+) -> OpError {
+    let s = ctx.surface;
+    let r = |o: Handle<Value>| &ctx.ranges.ranges[o.index()];
+    let fd = fracs[h.index()];
+    let f = |o: Handle<Value>| fracs[o.index()];
+    let k = s.values[h].ty.components();
+    let e: Vec<f64> = args.iter().map(|&a| err(a)).collect();
+    let fmax = args.iter().map(|&a| f(a)).max().unwrap_or(0);
+    match fun {
+        Builtin::Abs => OpError::simple(e[0], floor_local(fd, f(args[0]))),
+        Builtin::Min | Builtin::Max => OpError::simple(e[0].max(e[1]), floor_local(fd, fmax)),
+        Builtin::Clamp => OpError::simple(e[0].max(e[1]).max(e[2]), floor_local(fd, fmax)),
+        Builtin::Mix => {
+            let (a, b, t) = (args[0], args[1], args[2]);
+            let (ea, eb, et) = (e[0], e[1], e[2]);
+            let mut prop: f64 = 0.0;
+            for i in 0..k {
+                let tv = r(t).iv(i);
+                let one_minus = (1.0 - (tv.lo - et)).abs().max((1.0 - (tv.hi + et)).abs());
+                let tmax = tv.mag() + et;
+                let diff = r(b).iv(i).sub(r(a).iv(i)).mag();
+                prop = prop.max(ea * one_minus + eb * tmax + et * diff);
+            }
+            let m = f(a).max(f(b)) as u32 + f(t) as u32;
+            OpError::simple(prop, half_local(fd, m))
+        }
+        Builtin::Step | Builtin::Floor => OpError::simple(0.0, 0.0),
+        Builtin::Fract => OpError::simple(e[0], floor_local(fd, f(args[0]))),
+        Builtin::Smoothstep => {
+            let (e0, e1, x) = (args[0], args[1], args[2]);
+            let mut prop: f64 = 0.0;
+            for i in 0..k {
+                let w = r(e1).iv(i).sub(r(e0).iv(i));
+                if w.hi <= 0.0 {
+                    continue; // a step: exact 0 or 1
+                }
+                if w.lo <= 0.0 {
+                    prop = f64::INFINITY;
+                    continue;
+                }
+                let ew = e[0] + e[1];
+                let en = e[2] + e[0];
+                prop = prop.max(if w.lo - ew > 0.0 { 1.5 * (en + ew) / (w.lo - ew) } else { f64::INFINITY });
+            }
+            let ft = fd + 2;
+            let any_active = (0..k).any(|i| r(e1).iv(i).sub(r(e0).iv(i)).hi > 0.0);
+            let local = if any_active { 1.5 * ulp(ft) + half_local(fd, 3 * ft as u32) } else { 0.0 };
+            let _ = x;
+            OpError {
+                internal: Internal::Smoothstep { t_frac: ft },
+                internal_bits: 3 * ft as u32 + 4,
+                ..OpError::simple(prop, local)
+            }
+        }
+        Builtin::Sqrt => {
+            let a = args[0];
+            let ea = e[0];
+            let mut prop: f64 = 0.0;
+            for i in 0..k {
+                let lo = r(a).lo[i];
+                let den = lo.max(0.0).sqrt() + (lo - ea).max(0.0).sqrt();
+                let p = if den > 0.0 { (ea / den).min(ea.sqrt()) } else { ea.sqrt() };
+                prop = prop.max(p);
+            }
+            OpError::simple(prop, ulp(fd))
+        }
+        Builtin::InverseSqrt => {
+            let a = args[0];
+            let lam = ctx.ranges.limits[h.index()].unwrap_or(range::DomainLimits::default().inversesqrt_min);
+            let limit = ((lam * exp2(f(a) as i32)).floor() as i64).max(1);
+            let lam_q = limit as f64 * ulp(f(a));
+            let low = lam_q.min(lam);
+            let prop = 0.5 * low.powf(-1.5) * (e[0] + (lam_q - lam).max(0.0));
+            let bits = 2 * fd as u32 + f(a) as u32 + 1;
+            OpError {
+                internal: Internal::InverseSqrt { limit },
+                internal_bits: bits,
+                ..OpError::simple(prop, ulp(fd))
+            }
+        }
+        Builtin::Pow => {
+            let n = range::exponent(r(args[1])).unwrap_or(0);
+            pow_error(r(args[0]).mag(), e[0], n, f(args[0]), fd)
+        }
+        Builtin::Sin | Builtin::Cos => trig_error(r(args[0]).mag(), e[0], f(args[0]), fd),
+        Builtin::Dot => {
+            let (a, b) = (args[0], args[1]);
+            let n = r(a).components();
+            let root = (n as f64).sqrt();
+            let sum_a = (0..n).map(|i| r(a).mag_i(i)).sum::<f64>().min(root * r(a).len_hi());
+            let sum_b = (0..n).map(|i| r(b).mag_i(i)).sum::<f64>().min(root * r(b).len_hi());
+            let prop = sum_a * e[1] + sum_b * e[0] + n as f64 * e[0] * e[1];
+            OpError::simple(prop, half_local(fd, f(a) as u32 + f(b) as u32))
+        }
+        Builtin::Cross => {
+            let (a, b) = (args[0], args[1]);
+            let prop = 2.0 * (r(a).mag() * e[1] + r(b).mag() * e[0] + e[0] * e[1]);
+            OpError::simple(prop, half_local(fd, f(a) as u32 + f(b) as u32))
+        }
+        Builtin::Length => {
+            let n = r(args[0]).components() as f64;
+            OpError::simple(n.sqrt() * e[0], ulp(fd))
+        }
+        Builtin::Normalize => normalize_error(ctx, h, args[0], e[0], fracs),
+        Builtin::Reflect => {
+            let (i, n) = (args[0], args[1]);
+            let (ei, en) = (e[0], e[1]);
+            let kk = r(i).components();
+            let root = (kk as f64).sqrt();
+            let sum_n = (0..kk).map(|j| r(n).mag_i(j)).sum::<f64>().min(root * r(n).len_hi());
+            let sum_i = (0..kk).map(|j| r(i).mag_i(j)).sum::<f64>().min(root * r(i).len_hi());
+            let ed = sum_n * ei + sum_i * en + kk as f64 * ei * en;
+            let mut dmax = 0.0;
+            for j in 0..kk {
+                dmax += r(n).mag_i(j) * r(i).mag_i(j);
+            }
+            let dmax: f64 = f64::min(dmax, r(n).len_hi() * r(i).len_hi());
+            let nmax = r(n).mag();
+            let prop = ei + 2.0 * (ed * (nmax + en) + dmax * en);
+            let fk = (fd as i32 + 2 + clog2(nmax + en).max(0)) as u8;
+            let k_local = half_local(fk, f(i) as u32 + f(n) as u32);
+            let m = (f(i) as u32).max(fk as u32 + f(n) as u32);
+            let local = (nmax + en) * k_local + half_local(fd, m);
+            OpError {
+                internal: Internal::Reflect { k_frac: fk },
+                internal_bits: m + 4,
+                ..OpError::simple(prop, local)
+            }
+        }
+        Builtin::Sample => OpError::simple(0.0, 0.5 * ulp(fd)),
+    }
+}
+
+fn normalize_error(ctx: &Ctx, h: Handle<Value>, a: Handle<Value>, ea: f64, fracs: &[u8]) -> OpError {
+    let r = &ctx.ranges.ranges[a.index()];
+    let fa = fracs[a.index()];
+    let fd = fracs[h.index()];
+    let k = r.components() as f64;
+    let lam = ctx.ranges.limits[h.index()].unwrap_or(range::DomainLimits::default().normalize_min_length);
+    let limit = ((lam * lam * exp2(2 * fa as i32)).floor() as i128).max(1);
+    let lam_q = (limit as f64).sqrt() * ulp(fa);
+    // Both the exact and the machine's operand are at least r1 long on in-domain pixels.
+    let r1 = lam.max(r.len_lo()) - k.sqrt() * ea;
+    let low = lam_q.min(lam);
+    let lip = 1.0 / low.max(r1);
+    // A quantized limit above the declared one shortens vectors between the two.
+    let extra = if lam_q > lam { 1.0 - lam / lam_q } else { 0.0 };
+    let prop = k.sqrt() * ea * lip + extra;
+    let vmax = r.mag() + ea;
+    let fr = (fd as i32 + 1 + clog2(vmax).max(0)).max(0) as u8;
+    let local = vmax * ulp(fr) + half_local(fd, fa as u32 + fr as u32);
+    OpError {
+        internal: Internal::Normalize { limit, recip_frac: fr },
+        internal_bits: 2 * fr as u32 + 2 * fa as u32 + 3,
+        ..OpError::simple(prop, local)
+    }
+}
+
+/// Error of [`super::fixed::pow`]'s chain relative to `x0^n` for `|x0| ≤ mag`, the input
+/// having error `e0`: the mul rule applied along the chain.
+pub fn pow_chain(mag: f64, e0: f64, n: u64, fx: u8, fp: u8, fd: u8) -> f64 {
+    if n == 0 {
+        return 0.0;
+    }
+    let steps = pow_steps(n);
+    let last = steps.iter().rposition(|s| *s != PowStep::Copy);
+    let mut base = (mag, e0, fx);
+    let mut acc: Option<(f64, f64, u8)> = None;
+    for (i, step) in steps.iter().enumerate() {
+        let to = if Some(i) == last { fd } else { fp };
+        match step {
+            PowStep::Copy => acc = Some(base),
+            PowStep::Square => {
+                let (m, e, fb) = base;
+                base = (m * m, 2.0 * m * e + e * e + half_local(to, 2 * fb as u32), to);
+            }
+            PowStep::Accumulate => {
+                let (ma, ea, fa) = acc.unwrap_or((1.0, 0.0, 0));
+                let (mb, eb, fb) = base;
+                acc = Some((ma * mb, ma * eb + mb * ea + ea * eb + half_local(to, fa as u32 + fb as u32), to));
+            }
+        }
+    }
+    let (_, e, fa) = acc.unwrap_or((1.0, 0.0, fd));
+    e + floor_local(fd, fa)
+}
+
+fn pow_error(mag: f64, ex: f64, n: u64, fx: u8, fd: u8) -> OpError {
+    if n == 0 {
+        return OpError::simple(0.0, 0.0);
+    }
+    // Intermediate fraction bits: the fewest beyond fd that keep the chain's own rounding
+    // within ¾ ulp of the result.
+    let m1 = mag + ex;
+    let mut fp = fd;
+    let mut local = pow_chain(m1, 0.0, n, fx, fp, fd);
+    while local > 0.75 * ulp(fd) && fp < fd + 40 {
+        fp += 1;
+        local = pow_chain(m1, 0.0, n, fx, fp, fd);
+    }
+    let total = pow_chain(mag, ex, n, fx, fp, fd);
+    // Both `total − local` and the mean-value bound `n·|x'|^(n−1)·ex` are valid for `prop`.
+    let mean_value = n as f64 * m1.powi((n - 1).min(i32::MAX as u64) as i32) * ex;
+    let prop = (total - local).max(0.0).min(mean_value);
+    let int = clog2(m1.powi(n.min(i32::MAX as u64) as i32).max(m1).max(1.0)).max(0) as u32;
+    OpError {
+        internal: Internal::Pow { frac: fp },
+        internal_bits: 2 * (fp as u32 + int) + 2,
+        ..OpError::simple(prop.max(0.0), local)
+    }
+}
+
+/// The sin/cos rule: constants of [`super::fixed::sin_cos`] for a result at `fd` bits, and
+/// its error (Lipschitz 1 for `prop`; turn quantization, Taylor remainder, coefficient
+/// quantization, Horner roundings and the final rounding for `local`).
+pub fn trig_error(xmag: f64, ex: f64, fx: u8, fd: u8) -> OpError {
+    use std::f64::consts::{FRAC_PI_2, TAU};
+    let xm = xmag + ex;
+    let ft = fd + 4;
+    let fh = fd + 4;
+    let fc = (ft as i32 + clog2(xm.max(1.0)).max(0) + 3).min(60) as u8;
+    let c_raw = (exp2(fc as i32) / TAU + 0.5).floor() as i64;
+    let dc = (c_raw as f64 * ulp(fc) - 1.0 / TAU).abs();
+    let turn = xm * dc + half_local(ft, fx as u32 + fc as u32);
+    // Terms: the fewest whose Taylor remainder is at most ulp(fd)/8.
+    let mut terms = 1usize;
+    let remainder = |j: usize| {
+        let kk = 2 * j + 1;
+        (1..=kk).fold(1.0, |p, i| p * FRAC_PI_2 / i as f64)
+    };
+    while remainder(terms) > ulp(fd) / 8.0 && terms < 14 {
+        terms += 1;
+    }
+    let mut coeffs = Vec::with_capacity(terms);
+    let mut coef_err = 0.0;
+    for j in 0..terms {
+        let kk = 2 * j + 1;
+        let exact = (if j % 2 == 0 { 1.0 } else { -1.0 }) * (1..=kk).fold(1.0, |p, i| p * TAU / i as f64);
+        let raw = (exact * exp2(fh as i32) + 0.5).floor() as i64;
+        coef_err += (raw as f64 * ulp(fh) - exact).abs() * 0.25f64.powi(kk as i32);
+        coeffs.push(raw);
+    }
+    let zmax = 1.0 / 16.0;
+    let ez = half_local(fh, 2 * ft as u32);
+    let mut hmax = (coeffs[terms - 1] as f64 * ulp(fh)).abs();
+    let mut eh = 0.0;
+    for j in (0..terms - 1).rev() {
+        eh = zmax * eh + hmax * ez + ez * eh + half_local(fh, 2 * fh as u32);
+        hmax = (coeffs[j] as f64 * ulp(fh)).abs() + zmax * hmax;
+    }
+    let local = TAU * turn + remainder(terms) + coef_err + 0.25 * eh + half_local(fd, ft as u32 + fh as u32);
+    let t_int = clog2((xm / TAU).max(1.0) + 1.0).max(0) as u32 + 1;
+    OpError {
+        internal: Internal::Trig(Trig {
+            c_raw,
+            c_frac: fc,
+            t_frac: ft,
+            h_frac: fh,
+            coeffs,
+        }),
+        internal_bits: (fx as u32 + fc as u32 + t_int + 2).max(2 * fh as u32 + 8),
+        ..OpError::simple(ex, local)
+    }
+}
+
+/// Errors of every value under `fracs`.
+pub struct Forward {
+    pub errs: Vec<f64>,
+    pub ops: Vec<OpError>,
+}
+
+pub fn forward(ctx: &Ctx, fracs: &[u8]) -> Forward {
+    let n = ctx.surface.values.len();
+    let mut errs = vec![0.0; n];
+    let mut ops = Vec::with_capacity(n);
+    for h in ctx.surface.values.handles() {
+        let mut oe = op_error(ctx, h, fracs, &|o| errs[o.index()]);
+        if oe.internal_bits > MAX_INTERMEDIATE_BITS {
+            oe.local = f64::INFINITY;
+        }
+        errs[h.index()] = oe.total();
+        ops.push(oe);
+    }
+    Forward { errs, ops }
+}
+
+/// `∂(output error)/∂(error of v)` for every value, by one backward pass over finite-
+/// difference partials of the op rules.
+pub fn gains(ctx: &Ctx, fracs: &[u8], fw: &Forward) -> Vec<f64> {
+    let n = ctx.surface.values.len();
+    let mut g = vec![0.0; n];
+    g[ctx.surface.output.index()] = 1.0;
+    for h in ctx.surface.values.handles().rev() {
+        if g[h.index()] == 0.0 {
+            continue;
+        }
+        let mut operands = ctx.surface.values[h].expr.operands();
+        operands.sort();
+        operands.dedup();
+        let base = fw.ops[h.index()].prop;
+        for o in operands {
+            let e0 = fw.errs[o.index()];
+            let delta = e0 * 1e-3 + 1e-12;
+            let bumped = op_error(ctx, h, fracs, &|x| {
+                if x == o { e0 + delta } else { fw.errs[x.index()] }
+            })
+            .prop;
+            let d = ((bumped - base) / delta).max(0.0);
+            if d.is_finite() {
+                g[o.index()] += g[h.index()] * d;
+            }
+        }
+    }
+    g
+}
+
+/// Clocks per bit of `operand` spent by the op of `user` (the cost model of the heuristic).
+fn clocks_per_bit(surface: &Surface, user: Handle<Value>, operand: Handle<Value>, widths: &[u32]) -> f64 {
+    let v = &surface.values[user];
+    let k = v.ty.components() as f64;
+    let wd = widths[user.index()] as f64;
+    let other = |args: &[Handle<Value>]| {
+        args.iter()
+            .filter(|&&a| a != operand)
+            .map(|a| widths[a.index()] as f64)
+            .fold(1.0, f64::max)
+    };
+    match &v.expr {
+        Expr::Binary { op: BinaryOp::Mul, lhs, rhs } => k * other(&[*lhs, *rhs]),
+        Expr::Binary { op: BinaryOp::Div, .. } => k * 2.0 * wd,
+        Expr::Call { fun, args } => match fun {
+            Builtin::Dot | Builtin::Cross | Builtin::Mix | Builtin::Reflect => 3.0 * other(args),
+            Builtin::Normalize => 6.0 * wd,
+            Builtin::Sqrt | Builtin::Length | Builtin::InverseSqrt => 2.0 * wd,
+            Builtin::Pow | Builtin::Sin | Builtin::Cos | Builtin::Smoothstep => 4.0 * wd,
+            _ => k,
+        },
+        _ => k,
+    }
+}
+
+/// The outcome of the search: fraction bits per value, or the value that keeps the target
+/// out of reach.
+pub enum Choice {
+    Met(Vec<u8>),
+    Unreachable { culprit: Handle<Value>, error: f64 },
+}
+
+fn output_err(ctx: &Ctx, fw: &Forward) -> f64 {
+    fw.errs[ctx.surface.output.index()] + ORACLE_SLACK
+}
+
+/// Chooses fraction bits (see the module doc).
+pub fn choose(ctx: &Ctx, target: &Target, widths_of: &dyn Fn(&[u8], &Forward) -> Vec<u32>) -> Choice {
+    let s = ctx.surface;
+    let n = s.values.len();
+    let budget = target.budget();
+    let fixed: Vec<Option<u8>> = s.values.handles().map(|h| fixed_frac(s, h)).collect();
+    let common = |f: u8| -> Vec<u8> { fixed.iter().map(|x| x.unwrap_or(f)).collect() };
+    let ok = |fr: &[u8]| output_err(ctx, &forward(ctx, fr)) <= budget;
+    // (1) The common fraction count.
+    let mut lo = 0u8;
+    let mut hi = MAX_FRAC;
+    if !ok(&common(hi)) {
+        match (0..MAX_FRAC).find(|&f| ok(&common(f))) {
+            Some(f) => hi = f,
+            None => {
+                let fr = common(MAX_FRAC);
+                let fw = forward(ctx, &fr);
+                return Choice::Unreachable {
+                    culprit: culprit(ctx, &fr, &fw),
+                    error: output_err(ctx, &fw),
+                };
+            }
+        }
+    }
+    while lo < hi {
+        let mid = (lo + hi) / 2;
+        if ok(&common(mid)) {
+            hi = mid;
+        } else {
+            lo = mid + 1;
+        }
+    }
+    let mut fracs = common(hi);
+    // (2) Greedy lowering in rounds.
+    let mut consumers: Vec<Vec<Handle<Value>>> = vec![Vec::new(); n];
+    for (h, v) in s.values.iter() {
+        let mut ops = v.expr.operands();
+        ops.sort();
+        ops.dedup();
+        for o in ops {
+            consumers[o.index()].push(h);
+        }
+    }
+    for _round in 0..64 {
+        let fw = forward(ctx, &fracs);
+        let g = gains(ctx, &fracs, &fw);
+        let widths = widths_of(&fracs, &fw);
+        let mut order: Vec<(f64, Handle<Value>)> = s
+            .values
+            .handles()
+            .filter(|h| fixed[h.index()].is_none() && fracs[h.index()] > 0)
+            .filter(|h| g[h.index()] > 0.0 || *h == s.output || !consumers[h.index()].is_empty())
+            .map(|h| {
+                let k = s.values[h].ty.components() as f64;
+                let memory = if matches!(s.values[h].expr, Expr::Literal(_)) { 0.0 } else { k };
+                let clocks: f64 = consumers[h.index()]
+                    .iter()
+                    .map(|&c| clocks_per_bit(s, c, h, &widths))
+                    .sum();
+                (memory + clocks, h)
+            })
+            .collect();
+        order.sort_by(|a, b| b.0.total_cmp(&a.0));
+        let mut predicted = output_err(ctx, &fw);
+        let mut accepted: Vec<Handle<Value>> = Vec::new();
+        let mut trial = fracs.clone();
+        for &(_, h) in &order {
+            let i = h.index();
+            trial[i] -= 1;
+            let mut delta = 0.0;
+            for &u in std::iter::once(&h).chain(consumers[i].iter()) {
+                let before = fw.ops[u.index()].local;
+                let after = {
+                    let mut oe = op_error(ctx, u, &trial, &|o| fw.errs[o.index()]);
+                    if oe.internal_bits > MAX_INTERMEDIATE_BITS {
+                        oe.local = f64::INFINITY;
+                    }
+                    oe.local
+                };
+                delta += g[u.index()].max(if u == s.output { 1.0 } else { 0.0 }) * (after - before);
+            }
+            if delta.is_finite() && predicted + delta <= budget {
+                predicted += delta.max(0.0);
+                accepted.push(h);
+            } else {
+                trial[i] += 1;
+            }
+        }
+        if accepted.is_empty() {
+            break;
+        }
+        // Verify; undo the latest changes while the bound fails.
+        while !ok(&trial) {
+            match accepted.pop() {
+                Some(h) => trial[h.index()] += 1,
+                None => break,
+            }
+        }
+        if accepted.is_empty() {
+            break;
+        }
+        fracs = trial;
+    }
+    Choice::Met(fracs)
+}
+
+/// The value most responsible for the output error: the first with an infinite error, else
+/// the one whose own error, times its gain, is largest.
+pub fn culprit(ctx: &Ctx, fracs: &[u8], fw: &Forward) -> Handle<Value> {
+    let s = ctx.surface;
+    if let Some(h) = s.values.handles().find(|h| !fw.errs[h.index()].is_finite()) {
+        return h;
+    }
+    let g = gains(ctx, fracs, fw);
+    s.values
+        .handles()
+        .max_by(|a, b| {
+            let ca = g[a.index()] * fw.ops[a.index()].local;
+            let cb = g[b.index()] * fw.ops[b.index()].local;
+            ca.total_cmp(&cb)
+        })
+        .unwrap_or(s.output)
+}
+
+/// Whether a value can take a value outside "exact range ± error" on marginal pixels (it is
+/// a discontinuity, or computed from one other than through a `select`'s condition).
+pub fn tainted(surface: &Surface) -> Vec<bool> {
+    let mut t = vec![false; surface.values.len()];
+    for (h, v) in surface.values.iter() {
+        let own = match &v.expr {
+            Expr::Binary { op, .. } if op.is_comparison() => true,
+            Expr::Call {
+                fun: Builtin::Step | Builtin::Floor | Builtin::Fract | Builtin::Smoothstep,
+                ..
+            } => true,
+            _ => false,
+        };
+        let from_operands = match &v.expr {
+            Expr::Select { accept, reject, .. } => t[accept.index()] || t[reject.index()],
+            e => e.operands().iter().any(|o| t[o.index()]),
+        };
+        t[h.index()] = own || from_operands;
+    }
+    t
+}
+
+/// The formats: integer bits and sign from the bounds the machine's values can take — the
+/// exact range widened by the error, intersected with the range rule applied to the
+/// operands' machine bounds widened by the op's local error (the only bound for values
+/// downstream of a discontinuity).
+pub fn formats(ctx: &Ctx, fracs: &[u8], fw: &Forward) -> (Vec<Format>, Vec<RangeInfo>) {
+    let s = ctx.surface;
+    let taint = tainted(s);
+    let mut machine: Vec<RangeInfo> = Vec::with_capacity(s.values.len());
+    let mut out = Vec::with_capacity(s.values.len());
+    for (h, v) in s.values.iter() {
+        let i = h.index();
+        let exact = &ctx.ranges.ranges[i];
+        let fd = fracs[i];
+        let e = fw.errs[i];
+        let local = fw.ops[i].local;
+        let bounds = match &v.expr {
+            _ if v.ty == Type::Bool => RangeInfo::scalar(0.0, 1.0),
+            _ if v.ty == Type::Texture => RangeInfo::scalar(0.0, 0.0),
+            Expr::Literal(c) => {
+                let q: Vec<f64> = c
+                    .components()
+                    .iter()
+                    .map(|&x| (x * exp2(fd as i32) + 0.5).floor() * ulp(fd))
+                    .collect();
+                RangeInfo::boxed(q.clone(), q)
+            }
+            Expr::Param(_) | Expr::Input(_) | Expr::Derivative { .. } => exact.widened(e),
+            Expr::Call { fun: Builtin::Fract, .. } => {
+                RangeInfo::boxed(vec![0.0; exact.components()], vec![1.0 - ulp(fd); exact.components()])
+            }
+            expr => {
+                let ops: Vec<RangeInfo> = expr.operands().iter().map(|o| machine[o.index()].box_only()).collect();
+                let refs: Vec<&RangeInfo> = ops.iter().collect();
+                // The machine clamps `inversesqrt`'s operand at the quantized limit, which
+                // can lie a little below the exact one.
+                let (limit, rule_only) = match (&fw.ops[i].internal, expr.operands().first()) {
+                    (Internal::InverseSqrt { limit }, Some(a)) => {
+                        (Some(*limit as f64 * ulp(fracs[a.index()])), true)
+                    }
+                    _ => (ctx.ranges.limits[i], taint[i]),
+                };
+                let rule = range::apply(expr, v.ty, &refs, limit).ok().map(|r| r.widened(local));
+                let wide = exact.widened(e);
+                match rule {
+                    Some(b) if rule_only => b,
+                    Some(b) => intersect(&wide, &b),
+                    None => wide,
+                }
+            }
+        };
+        let lo = bounds.lo.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = bounds.hi.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let format = if v.ty == Type::Bool {
+            Format::BOOL
+        } else {
+            Format::for_bounds(lo.min(hi), hi, fd)
+        };
+        out.push(format);
+        machine.push(bounds);
+    }
+    (out, machine)
+}
+
+fn intersect(a: &RangeInfo, b: &RangeInfo) -> RangeInfo {
+    let ivs: Vec<Iv> = (0..a.components()).map(|i| a.iv(i).intersect(b.iv(i))).collect();
+    RangeInfo::boxed(ivs.iter().map(|x| x.lo).collect(), ivs.iter().map(|x| x.hi).collect())
+}
