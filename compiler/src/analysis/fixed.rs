@@ -53,16 +53,27 @@ use crate::ir::{BinaryOp, Builtin, Expr, Handle, Input, Type, UnaryOp, Value};
 pub enum Internal {
     None,
     /// `inversesqrt`: the operand is clamped below at `limit` (raw, in the operand's format).
-    InverseSqrt { limit: i64 },
+    InverseSqrt {
+        limit: i64,
+    },
     /// `normalize`: `Σ vᵢ²` (raw at twice the operand's fraction bits) is clamped below at
     /// `limit`; the reciprocal length has `recip_frac` fraction bits.
-    Normalize { limit: i128, recip_frac: u8 },
+    Normalize {
+        limit: i128,
+        recip_frac: u8,
+    },
     /// `reflect`: `2·dot(n, i)` is rounded to `k_frac` fraction bits.
-    Reflect { k_frac: u8 },
+    Reflect {
+        k_frac: u8,
+    },
     /// `smoothstep`: `t` has `t_frac` fraction bits.
-    Smoothstep { t_frac: u8 },
+    Smoothstep {
+        t_frac: u8,
+    },
     /// `pow`: intermediate products have `frac` fraction bits.
-    Pow { frac: u8 },
+    Pow {
+        frac: u8,
+    },
     /// `sin` / `cos`: see [`sin_cos`].
     Trig(Trig),
 }
@@ -476,12 +487,20 @@ pub fn components<'a>(plan: &Plan, raws: &'a [i64], h: Handle<Value>) -> &'a [i6
     &raws[base..base + plan.surface.values[h].ty.components()]
 }
 
-
-fn eval_value(plan: &Plan, h: Handle<Value>, v: &Value, out: &[i64], inputs: &RawInputs) -> Vec<i128> {
+fn eval_value(
+    plan: &Plan,
+    h: Handle<Value>,
+    v: &Value,
+    out: &[i64],
+    inputs: &RawInputs,
+) -> Vec<i128> {
     let fd = plan.formats[h.index()].frac_bits;
     let k = v.ty.components();
     let get = |o: Handle<Value>| -> Vec<i128> {
-        components(plan, out, o).iter().map(|&r| r as i128).collect()
+        components(plan, out, o)
+            .iter()
+            .map(|&r| r as i128)
+            .collect()
     };
     let fr = |o: Handle<Value>| plan.formats[o.index()].frac_bits;
     let leaf = || -> Vec<i128> {
@@ -496,15 +515,22 @@ fn eval_value(plan: &Plan, h: Handle<Value>, v: &Value, out: &[i64], inputs: &Ra
     match &v.expr {
         Expr::Literal(c) => {
             let f = plan.formats[h.index()];
-            c.components().iter().map(|&x| f.quantize(x) as i128).collect()
+            c.components()
+                .iter()
+                .map(|&x| f.quantize(x) as i128)
+                .collect()
         }
         Expr::Param(_) | Expr::Input(_) | Expr::Derivative { .. } => leaf(),
         Expr::Compose(parts) => parts
             .iter()
             .map(|&p| floor_to(get(p)[0], fr(p), fd))
             .collect(),
-        Expr::Splat { value, size } => vec![floor_to(get(*value)[0], fr(*value), fd); *size as usize],
-        Expr::Extract { vector, index } => vec![floor_to(get(*vector)[*index as usize], fr(*vector), fd)],
+        Expr::Splat { value, size } => {
+            vec![floor_to(get(*value)[0], fr(*value), fd); *size as usize]
+        }
+        Expr::Extract { vector, index } => {
+            vec![floor_to(get(*vector)[*index as usize], fr(*vector), fd)]
+        }
         Expr::Unary { op, arg } => {
             let a = get(*arg);
             match op {
@@ -535,7 +561,10 @@ fn eval_value(plan: &Plan, h: Handle<Value>, v: &Value, out: &[i64], inputs: &Ra
             reject,
         } => {
             let pick = if get(*cond)[0] != 0 { *accept } else { *reject };
-            get(pick).iter().map(|&x| floor_to(x, fr(pick), fd)).collect()
+            get(pick)
+                .iter()
+                .map(|&x| floor_to(x, fr(pick), fd))
+                .collect()
         }
         Expr::Call { fun, args } => {
             let a: Vec<Vec<i128>> = args.iter().map(|&o| get(o)).collect();
@@ -562,7 +591,11 @@ fn eval_call(
         Builtin::Abs => per(&|j| floor_to(a[0][j].abs(), f[0], fd)),
         Builtin::Min | Builtin::Max => per(&|j| {
             let (x, y, m) = align(a[0][j], f[0], a[1][j], f[1]);
-            let r = if fun == Builtin::Min { x.min(y) } else { x.max(y) };
+            let r = if fun == Builtin::Min {
+                x.min(y)
+            } else {
+                x.max(y)
+            };
             floor_to(r, m, fd)
         }),
         Builtin::Clamp => per(&|j| {
@@ -607,7 +640,9 @@ fn eval_call(
         Builtin::Cross => cross(&a[0], f[0], &a[1], f[1], fd).to_vec(),
         Builtin::Length => vec![length(&a[0], f[0], fd)],
         Builtin::Normalize => match internal {
-            Internal::Normalize { limit, recip_frac } => normalize(&a[0], f[0], *limit, *recip_frac, fd),
+            Internal::Normalize { limit, recip_frac } => {
+                normalize(&a[0], f[0], *limit, *recip_frac, fd)
+            }
             _ => vec![0; k],
         },
         Builtin::Reflect => {

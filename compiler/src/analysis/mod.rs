@@ -40,7 +40,10 @@ pub struct ComparisonCheck {
 pub enum CheckKind {
     /// `lhs − rhs` (comparisons; `step(edge, x)` and a degenerate `smoothstep` as
     /// `x − edge`), per component.
-    Difference { lhs: Handle<Value>, rhs: Handle<Value> },
+    Difference {
+        lhs: Handle<Value>,
+        rhs: Handle<Value>,
+    },
     /// The distance of `x` to the nearest integer (`floor`, `fract`), per component.
     Integer { x: Handle<Value> },
 }
@@ -254,7 +257,9 @@ fn comparison_checks(surface: &Surface, errs: &[f64]) -> Vec<ComparisonCheck> {
                     },
                     e(args[0]) + e(args[1]),
                 )),
-                Builtin::Floor | Builtin::Fract => Some((CheckKind::Integer { x: args[0] }, e(args[0]))),
+                Builtin::Floor | Builtin::Fract => {
+                    Some((CheckKind::Integer { x: args[0] }, e(args[0])))
+                }
                 Builtin::Smoothstep => Some((
                     CheckKind::Difference {
                         lhs: args[2],
@@ -290,7 +295,7 @@ impl Plan {
             let x = &oracle[c.operand.index()];
             match c.kind {
                 DomainKind::Length => x.iter().map(|a| a * a).sum::<f64>().sqrt() < c.threshold,
-                DomainKind::Scalar => x.iter().any(|&a| !(a >= c.threshold)),
+                DomainKind::Scalar => x.iter().any(|&a| a < c.threshold || a.is_nan()),
             }
         })
     }
@@ -345,7 +350,12 @@ impl Plan {
             "surface {}: output {} bound {} LSB ({} bits), {} bits of values",
             s.name,
             s.output,
-            self.output.lsb.iter().map(|x| short(*x)).collect::<Vec<_>>().join(", "),
+            self.output
+                .lsb
+                .iter()
+                .map(|x| short(*x))
+                .collect::<Vec<_>>()
+                .join(", "),
             self.output.bits,
             self.total_bits()
         );
@@ -371,7 +381,12 @@ impl Plan {
             );
         }
         for c in &self.comparisons {
-            let _ = writeln!(out, "  marginal if within {} at {}", short(c.error), c.value);
+            let _ = writeln!(
+                out,
+                "  marginal if within {} at {}",
+                short(c.error),
+                c.value
+            );
         }
         for c in &self.domain_checks {
             let what = match c.kind {
@@ -426,11 +441,20 @@ pub fn value_name(surface: &Surface, h: Handle<Value>) -> String {
 }
 
 fn op_text(s: &Surface, v: &Value) -> String {
-    let list = |hs: &[Handle<Value>]| hs.iter().map(|h| h.to_string()).collect::<Vec<_>>().join(", ");
+    let list = |hs: &[Handle<Value>]| {
+        hs.iter()
+            .map(|h| h.to_string())
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
     match &v.expr {
         Expr::Literal(c) => format!(
             "const {}",
-            c.components().iter().map(|x| short(*x)).collect::<Vec<_>>().join(", ")
+            c.components()
+                .iter()
+                .map(|x| short(*x))
+                .collect::<Vec<_>>()
+                .join(", ")
         ),
         Expr::Param(p) => format!("param {}", s.params[*p].name),
         Expr::Input(i) => format!("input {}", i.name()),

@@ -14,6 +14,10 @@
 //! their operand-difference bound is recorded instead, and validation treats pixels within it
 //! as marginal.
 //!
+//! **What must meet the target.** The output's error, and — so that marginal pixels stay
+//! rare — the operand-difference error of every varying discontinuity, both held to the
+//! output's computational budget `(max_error_lsb − ½)/(2^bits − 1)` ([`sinks`]).
+//!
 //! **Heuristic that minimizes bits.** (1) One common fraction count `F` for every free value,
 //! the smallest meeting the target, by binary search (with a linear scan as a fallback when
 //! the search's monotonicity assumption fails). (2) Greedy lowering in rounds: each round
@@ -22,8 +26,9 @@
 //! operand's width for multiplies, twice the result width for divides and square roots, …)
 //! and lowers a value's fraction bits by one when a first-order prediction of the output
 //! error (gains from one backward pass over the op rules' partial derivatives) stays within
-//! the target; after each round a full forward pass verifies, and undoes the round's last
-//! changes while the bound fails. It stops when a round changes nothing. Every pass is linear
+//! the target; after each round a full forward pass verifies, and bisection keeps the
+//! longest prefix of the round's changes that meets the target. Rounds first lower by 4
+//! bits, then 2, then 1; it stops when a 1-bit round changes nothing. Every pass is linear
 //! in the number of values.
 
 use super::fixed::{Internal, PowStep, Trig, pow_steps};
@@ -118,11 +123,25 @@ fn floor_local(to: u8, from: u8) -> f64 {
 
 /// Local error of a half-up rounding of an exact result at `from` bits to `to`.
 fn half_local(to: u8, from: u32) -> f64 {
-    if to as u32 >= from { 0.0 } else { 0.5 * ulp(to) }
+    if to as u32 >= from {
+        0.0
+    } else {
+        0.5 * ulp(to)
+    }
 }
 
+/// `⌈log2 x⌉`, kept within ±200 (so fraction counts derived from it cannot overflow).
 fn clog2(x: f64) -> i32 {
-    if x <= 0.0 { -60 } else { x.log2().ceil() as i32 }
+    if x <= 0.0 || x.is_nan() {
+        -200
+    } else {
+        (x.log2().ceil()).clamp(-200.0, 200.0) as i32
+    }
+}
+
+/// A fraction count from an integer expression, within what formats can hold.
+fn frac_u8(x: i32) -> u8 {
+    x.clamp(0, 250) as u8
 }
 
 /// Fraction bits that a value's op fixes regardless of the target (`None`: free).
@@ -143,7 +162,12 @@ pub fn fixed_frac(surface: &Surface, h: Handle<Value>) -> Option<u8> {
 
 /// The error of value `h` under the fraction counts `fracs`, its operands' errors read
 /// through `err`. Mirrors [`super::fixed`] op by op.
-pub fn op_error(ctx: &Ctx, h: Handle<Value>, fracs: &[u8], err: &dyn Fn(Handle<Value>) -> f64) -> OpError {
+pub fn op_error(
+    ctx: &Ctx,
+    h: Handle<Value>,
+    fracs: &[u8],
+    err: &dyn Fn(Handle<Value>) -> f64,
+) -> OpError {
     let s = ctx.surface;
     let v = &s.values[h];
     let r = |o: Handle<Value>| &ctx.ranges.ranges[o.index()];
@@ -155,7 +179,11 @@ pub fn op_error(ctx: &Ctx, h: Handle<Value>, fracs: &[u8], err: &dyn Fn(Handle<V
             if !v.ty.is_float_like() {
                 return OpError::simple(0.0, 0.0);
             }
-            let fmt = Format { signed: true, int_bits: 62 - fd.min(61), frac_bits: fd };
+            let fmt = Format {
+                signed: true,
+                int_bits: 62 - fd.min(61),
+                frac_bits: fd,
+            };
             let e = c
                 .components()
                 .iter()
@@ -164,23 +192,32 @@ pub fn op_error(ctx: &Ctx, h: Handle<Value>, fracs: &[u8], err: &dyn Fn(Handle<V
             OpError::simple(0.0, e)
         }
         Expr::Input(Input::Screen) => OpError::simple(0.0, 0.0),
-        Expr::Param(_) | Expr::Input(_) | Expr::Derivative { .. } => OpError::simple(0.0, 0.5 * ulp(fd)),
+        Expr::Param(_) | Expr::Input(_) | Expr::Derivative { .. } => {
+            OpError::simple(0.0, 0.5 * ulp(fd))
+        }
         Expr::Compose(parts) => OpError::simple(
             parts.iter().map(|&p| err(p)).fold(0.0, f64::max),
-            parts.iter().map(|&p| floor_local(fd, f(p))).fold(0.0, f64::max),
+            parts
+                .iter()
+                .map(|&p| floor_local(fd, f(p)))
+                .fold(0.0, f64::max),
         ),
         Expr::Splat { value: a, .. } | Expr::Extract { vector: a, .. } => {
             OpError::simple(err(*a), floor_local(fd, f(*a)))
         }
         Expr::Unary { op, arg } => match op {
             UnaryOp::Not => OpError::simple(0.0, 0.0),
-            UnaryOp::Neg | UnaryOp::IntToFloat => OpError::simple(err(*arg), floor_local(fd, f(*arg))),
+            UnaryOp::Neg | UnaryOp::IntToFloat => {
+                OpError::simple(err(*arg), floor_local(fd, f(*arg)))
+            }
         },
         Expr::Binary { op, lhs, rhs } => {
             let (a, b) = (*lhs, *rhs);
             let (ea, eb) = (err(a), err(b));
             match op {
-                BinaryOp::Add | BinaryOp::Sub => OpError::simple(ea + eb, floor_local(fd, f(a).max(f(b)))),
+                BinaryOp::Add | BinaryOp::Sub => {
+                    OpError::simple(ea + eb, floor_local(fd, f(a).max(f(b))))
+                }
                 BinaryOp::Mul => {
                     let prop = (0..k)
                         .map(|i| r(a).mag_i(i) * eb + r(b).mag_i(i) * ea + ea * eb)
@@ -192,10 +229,17 @@ pub fn op_error(ctx: &Ctx, h: Handle<Value>, fracs: &[u8], err: &dyn Fn(Handle<V
                     for i in 0..k {
                         let bmin = r(b).iv(i).dist0() - eb;
                         let q = r(h).mag_i(i);
-                        prop = prop.max(if bmin > 0.0 { (ea + q * eb) / bmin } else { f64::INFINITY });
+                        prop = prop.max(if bmin > 0.0 {
+                            (ea + q * eb) / bmin
+                        } else {
+                            f64::INFINITY
+                        });
                     }
                     let e = fd as i32 + f(b) as i32 - f(a) as i32;
-                    let bits = (r(a).mag() + ea).max(1.0).log2().ceil() as i32 + f(a) as i32 + e.max(0) + 2;
+                    let bits = (r(a).mag() + ea).max(1.0).log2().ceil() as i32
+                        + f(a) as i32
+                        + e.max(0)
+                        + 2;
                     OpError {
                         internal_bits: bits.max(0) as u32,
                         ..OpError::simple(prop, ulp(fd))
@@ -237,11 +281,13 @@ fn call_error(
             let (ea, eb, et) = (e[0], e[1], e[2]);
             let mut prop: f64 = 0.0;
             for i in 0..k {
+                // mix' − mix = (1 − t')(a' − a) + t'(b' − b) + (t' − t)(b − a): the first two
+                // terms are convex in t', so their worst case is at an end of t''s range.
                 let tv = r(t).iv(i);
-                let one_minus = (1.0 - (tv.lo - et)).abs().max((1.0 - (tv.hi + et)).abs());
-                let tmax = tv.mag() + et;
-                let diff = r(b).iv(i).sub(r(a).iv(i)).mag();
-                prop = prop.max(ea * one_minus + eb * tmax + et * diff);
+                let at = |x: f64| (1.0 - x).abs() * ea + x.abs() * eb;
+                let ends = at(tv.lo - et).max(at(tv.hi + et));
+                let diff = r(b).iv(i).minus(r(a).iv(i)).mag();
+                prop = prop.max(ends + et * diff);
             }
             let m = f(a).max(f(b)) as u32 + f(t) as u32;
             OpError::simple(prop, half_local(fd, m))
@@ -252,7 +298,7 @@ fn call_error(
             let (e0, e1, x) = (args[0], args[1], args[2]);
             let mut prop: f64 = 0.0;
             for i in 0..k {
-                let w = r(e1).iv(i).sub(r(e0).iv(i));
+                let w = r(e1).iv(i).minus(r(e0).iv(i));
                 if w.hi <= 0.0 {
                     continue; // a step: exact 0 or 1
                 }
@@ -262,11 +308,19 @@ fn call_error(
                 }
                 let ew = e[0] + e[1];
                 let en = e[2] + e[0];
-                prop = prop.max(if w.lo - ew > 0.0 { 1.5 * (en + ew) / (w.lo - ew) } else { f64::INFINITY });
+                prop = prop.max(if w.lo - ew > 0.0 {
+                    1.5 * (en + ew) / (w.lo - ew)
+                } else {
+                    f64::INFINITY
+                });
             }
-            let ft = fd + 2;
-            let any_active = (0..k).any(|i| r(e1).iv(i).sub(r(e0).iv(i)).hi > 0.0);
-            let local = if any_active { 1.5 * ulp(ft) + half_local(fd, 3 * ft as u32) } else { 0.0 };
+            let ft = fd.saturating_add(2);
+            let any_active = (0..k).any(|i| r(e1).iv(i).minus(r(e0).iv(i)).hi > 0.0);
+            let local = if any_active {
+                1.5 * ulp(ft) + half_local(fd, 3 * ft as u32)
+            } else {
+                0.0
+            };
             let _ = x;
             OpError {
                 internal: Internal::Smoothstep { t_frac: ft },
@@ -281,14 +335,19 @@ fn call_error(
             for i in 0..k {
                 let lo = r(a).lo[i];
                 let den = lo.max(0.0).sqrt() + (lo - ea).max(0.0).sqrt();
-                let p = if den > 0.0 { (ea / den).min(ea.sqrt()) } else { ea.sqrt() };
+                let p = if den > 0.0 {
+                    (ea / den).min(ea.sqrt())
+                } else {
+                    ea.sqrt()
+                };
                 prop = prop.max(p);
             }
             OpError::simple(prop, ulp(fd))
         }
         Builtin::InverseSqrt => {
             let a = args[0];
-            let lam = ctx.ranges.limits[h.index()].unwrap_or(range::DomainLimits::default().inversesqrt_min);
+            let lam = ctx.ranges.limits[h.index()]
+                .unwrap_or(range::DomainLimits::default().inversesqrt_min);
             let limit = ((lam * exp2(f(a) as i32)).floor() as i64).max(1);
             let lam_q = limit as f64 * ulp(f(a));
             let low = lam_q.min(lam);
@@ -309,8 +368,14 @@ fn call_error(
             let (a, b) = (args[0], args[1]);
             let n = r(a).components();
             let root = (n as f64).sqrt();
-            let sum_a = (0..n).map(|i| r(a).mag_i(i)).sum::<f64>().min(root * r(a).len_hi());
-            let sum_b = (0..n).map(|i| r(b).mag_i(i)).sum::<f64>().min(root * r(b).len_hi());
+            let sum_a = (0..n)
+                .map(|i| r(a).mag_i(i))
+                .sum::<f64>()
+                .min(root * r(a).len_hi());
+            let sum_b = (0..n)
+                .map(|i| r(b).mag_i(i))
+                .sum::<f64>()
+                .min(root * r(b).len_hi());
             let prop = sum_a * e[1] + sum_b * e[0] + n as f64 * e[0] * e[1];
             OpError::simple(prop, half_local(fd, f(a) as u32 + f(b) as u32))
         }
@@ -329,8 +394,14 @@ fn call_error(
             let (ei, en) = (e[0], e[1]);
             let kk = r(i).components();
             let root = (kk as f64).sqrt();
-            let sum_n = (0..kk).map(|j| r(n).mag_i(j)).sum::<f64>().min(root * r(n).len_hi());
-            let sum_i = (0..kk).map(|j| r(i).mag_i(j)).sum::<f64>().min(root * r(i).len_hi());
+            let sum_n = (0..kk)
+                .map(|j| r(n).mag_i(j))
+                .sum::<f64>()
+                .min(root * r(n).len_hi());
+            let sum_i = (0..kk)
+                .map(|j| r(i).mag_i(j))
+                .sum::<f64>()
+                .min(root * r(i).len_hi());
             let ed = sum_n * ei + sum_i * en + kk as f64 * ei * en;
             let mut dmax = 0.0;
             for j in 0..kk {
@@ -339,7 +410,7 @@ fn call_error(
             let dmax: f64 = f64::min(dmax, r(n).len_hi() * r(i).len_hi());
             let nmax = r(n).mag();
             let prop = ei + 2.0 * (ed * (nmax + en) + dmax * en);
-            let fk = (fd as i32 + 2 + clog2(nmax + en).max(0)) as u8;
+            let fk = frac_u8(fd as i32 + 2 + clog2(nmax + en).max(0));
             let k_local = half_local(fk, f(i) as u32 + f(n) as u32);
             let m = (f(i) as u32).max(fk as u32 + f(n) as u32);
             let local = (nmax + en) * k_local + half_local(fd, m);
@@ -353,12 +424,19 @@ fn call_error(
     }
 }
 
-fn normalize_error(ctx: &Ctx, h: Handle<Value>, a: Handle<Value>, ea: f64, fracs: &[u8]) -> OpError {
+fn normalize_error(
+    ctx: &Ctx,
+    h: Handle<Value>,
+    a: Handle<Value>,
+    ea: f64,
+    fracs: &[u8],
+) -> OpError {
     let r = &ctx.ranges.ranges[a.index()];
     let fa = fracs[a.index()];
     let fd = fracs[h.index()];
     let k = r.components() as f64;
-    let lam = ctx.ranges.limits[h.index()].unwrap_or(range::DomainLimits::default().normalize_min_length);
+    let lam =
+        ctx.ranges.limits[h.index()].unwrap_or(range::DomainLimits::default().normalize_min_length);
     let limit = ((lam * lam * exp2(2 * fa as i32)).floor() as i128).max(1);
     let lam_q = (limit as f64).sqrt() * ulp(fa);
     // Both the exact and the machine's operand are at least r1 long on in-domain pixels.
@@ -369,10 +447,13 @@ fn normalize_error(ctx: &Ctx, h: Handle<Value>, a: Handle<Value>, ea: f64, fracs
     let extra = if lam_q > lam { 1.0 - lam / lam_q } else { 0.0 };
     let prop = k.sqrt() * ea * lip + extra;
     let vmax = r.mag() + ea;
-    let fr = (fd as i32 + 1 + clog2(vmax).max(0)).max(0) as u8;
+    let fr = frac_u8(fd as i32 + 1 + clog2(vmax).max(0));
     let local = vmax * ulp(fr) + half_local(fd, fa as u32 + fr as u32);
     OpError {
-        internal: Internal::Normalize { limit, recip_frac: fr },
+        internal: Internal::Normalize {
+            limit,
+            recip_frac: fr,
+        },
         internal_bits: 2 * fr as u32 + 2 * fa as u32 + 3,
         ..OpError::simple(prop, local)
     }
@@ -394,12 +475,20 @@ pub fn pow_chain(mag: f64, e0: f64, n: u64, fx: u8, fp: u8, fd: u8) -> f64 {
             PowStep::Copy => acc = Some(base),
             PowStep::Square => {
                 let (m, e, fb) = base;
-                base = (m * m, 2.0 * m * e + e * e + half_local(to, 2 * fb as u32), to);
+                base = (
+                    m * m,
+                    2.0 * m * e + e * e + half_local(to, 2 * fb as u32),
+                    to,
+                );
             }
             PowStep::Accumulate => {
                 let (ma, ea, fa) = acc.unwrap_or((1.0, 0.0, 0));
                 let (mb, eb, fb) = base;
-                acc = Some((ma * mb, ma * eb + mb * ea + ea * eb + half_local(to, fa as u32 + fb as u32), to));
+                acc = Some((
+                    ma * mb,
+                    ma * eb + mb * ea + ea * eb + half_local(to, fa as u32 + fb as u32),
+                    to,
+                ));
             }
         }
     }
@@ -416,7 +505,7 @@ fn pow_error(mag: f64, ex: f64, n: u64, fx: u8, fd: u8) -> OpError {
     let m1 = mag + ex;
     let mut fp = fd;
     let mut local = pow_chain(m1, 0.0, n, fx, fp, fd);
-    while local > 0.75 * ulp(fd) && fp < fd + 40 {
+    while local > 0.75 * ulp(fd) && fp < fd.saturating_add(40) {
         fp += 1;
         local = pow_chain(m1, 0.0, n, fx, fp, fd);
     }
@@ -438,9 +527,9 @@ fn pow_error(mag: f64, ex: f64, n: u64, fx: u8, fd: u8) -> OpError {
 pub fn trig_error(xmag: f64, ex: f64, fx: u8, fd: u8) -> OpError {
     use std::f64::consts::{FRAC_PI_2, TAU};
     let xm = xmag + ex;
-    let ft = fd + 4;
-    let fh = fd + 4;
-    let fc = (ft as i32 + clog2(xm.max(1.0)).max(0) + 3).min(60) as u8;
+    let ft = fd.saturating_add(4);
+    let fh = fd.saturating_add(4);
+    let fc = frac_u8((ft as i32 + clog2(xm.max(1.0)).max(0) + 3).min(60));
     let c_raw = (exp2(fc as i32) / TAU + 0.5).floor() as i64;
     let dc = (c_raw as f64 * ulp(fc) - 1.0 / TAU).abs();
     let turn = xm * dc + half_local(ft, fx as u32 + fc as u32);
@@ -457,7 +546,8 @@ pub fn trig_error(xmag: f64, ex: f64, fx: u8, fd: u8) -> OpError {
     let mut coef_err = 0.0;
     for j in 0..terms {
         let kk = 2 * j + 1;
-        let exact = (if j % 2 == 0 { 1.0 } else { -1.0 }) * (1..=kk).fold(1.0, |p, i| p * TAU / i as f64);
+        let exact =
+            (if j % 2 == 0 { 1.0 } else { -1.0 }) * (1..=kk).fold(1.0, |p, i| p * TAU / i as f64);
         let raw = (exact * exp2(fh as i32) + 0.5).floor() as i64;
         coef_err += (raw as f64 * ulp(fh) - exact).abs() * 0.25f64.powi(kk as i32);
         coeffs.push(raw);
@@ -470,7 +560,11 @@ pub fn trig_error(xmag: f64, ex: f64, fx: u8, fd: u8) -> OpError {
         eh = zmax * eh + hmax * ez + ez * eh + half_local(fh, 2 * fh as u32);
         hmax = (coeffs[j] as f64 * ulp(fh)).abs() + zmax * hmax;
     }
-    let local = TAU * turn + remainder(terms) + coef_err + 0.25 * eh + half_local(fd, ft as u32 + fh as u32);
+    let local = TAU * turn
+        + remainder(terms)
+        + coef_err
+        + 0.25 * eh
+        + half_local(fd, ft as u32 + fh as u32);
     let t_int = clog2((xm / TAU).max(1.0) + 1.0).max(0) as u32 + 1;
     OpError {
         internal: Internal::Trig(Trig {
@@ -506,12 +600,14 @@ pub fn forward(ctx: &Ctx, fracs: &[u8]) -> Forward {
     Forward { errs, ops }
 }
 
-/// `∂(output error)/∂(error of v)` for every value, by one backward pass over finite-
-/// difference partials of the op rules.
-pub fn gains(ctx: &Ctx, fracs: &[u8], fw: &Forward) -> Vec<f64> {
+/// `∂(sink error)/∂(error of v)` for every value (a sink's error is the sum of its values'
+/// errors), by one backward pass over finite-difference partials of the op rules.
+pub fn gains(ctx: &Ctx, fracs: &[u8], fw: &Forward, sink: &[Handle<Value>]) -> Vec<f64> {
     let n = ctx.surface.values.len();
     let mut g = vec![0.0; n];
-    g[ctx.surface.output.index()] = 1.0;
+    for h in sink {
+        g[h.index()] += 1.0;
+    }
     for h in ctx.surface.values.handles().rev() {
         if g[h.index()] == 0.0 {
             continue;
@@ -524,7 +620,11 @@ pub fn gains(ctx: &Ctx, fracs: &[u8], fw: &Forward) -> Vec<f64> {
             let e0 = fw.errs[o.index()];
             let delta = e0 * 1e-3 + 1e-12;
             let bumped = op_error(ctx, h, fracs, &|x| {
-                if x == o { e0 + delta } else { fw.errs[x.index()] }
+                if x == o {
+                    e0 + delta
+                } else {
+                    fw.errs[x.index()]
+                }
             })
             .prop;
             let d = ((bumped - base) / delta).max(0.0);
@@ -537,7 +637,12 @@ pub fn gains(ctx: &Ctx, fracs: &[u8], fw: &Forward) -> Vec<f64> {
 }
 
 /// Clocks per bit of `operand` spent by the op of `user` (the cost model of the heuristic).
-fn clocks_per_bit(surface: &Surface, user: Handle<Value>, operand: Handle<Value>, widths: &[u32]) -> f64 {
+fn clocks_per_bit(
+    surface: &Surface,
+    user: Handle<Value>,
+    operand: Handle<Value>,
+    widths: &[u32],
+) -> f64 {
     let v = &surface.values[user];
     let k = v.ty.components() as f64;
     let wd = widths[user.index()] as f64;
@@ -548,8 +653,14 @@ fn clocks_per_bit(surface: &Surface, user: Handle<Value>, operand: Handle<Value>
             .fold(1.0, f64::max)
     };
     match &v.expr {
-        Expr::Binary { op: BinaryOp::Mul, lhs, rhs } => k * other(&[*lhs, *rhs]),
-        Expr::Binary { op: BinaryOp::Div, .. } => k * 2.0 * wd,
+        Expr::Binary {
+            op: BinaryOp::Mul,
+            lhs,
+            rhs,
+        } => k * other(&[*lhs, *rhs]),
+        Expr::Binary {
+            op: BinaryOp::Div, ..
+        } => k * 2.0 * wd,
         Expr::Call { fun, args } => match fun {
             Builtin::Dot | Builtin::Cross | Builtin::Mix | Builtin::Reflect => 3.0 * other(args),
             Builtin::Normalize => 6.0 * wd,
@@ -568,18 +679,56 @@ pub enum Choice {
     Unreachable { culprit: Handle<Value>, error: f64 },
 }
 
-fn output_err(ctx: &Ctx, fw: &Forward) -> f64 {
+/// What must meet the budget: the output, and the operand difference of every varying
+/// discontinuity (held to the same absolute budget, so that marginal pixels stay as rare as
+/// an output LSB's worth of input movement). A sink's error is the sum of its values' errors.
+pub fn sinks(surface: &Surface) -> Vec<Vec<Handle<Value>>> {
+    let mut out = vec![vec![surface.output]];
+    for (_, v) in surface.values.iter() {
+        if v.uniformity != crate::ir::Uniformity::Varying {
+            continue;
+        }
+        match &v.expr {
+            Expr::Binary { op, lhs, rhs } if op.is_comparison() => out.push(vec![*lhs, *rhs]),
+            Expr::Call { fun, args } => match fun {
+                Builtin::Step => out.push(vec![args[0], args[1]]),
+                Builtin::Floor | Builtin::Fract => out.push(vec![args[0]]),
+                Builtin::Smoothstep => out.push(vec![args[0], args[2]]),
+                _ => {}
+            },
+            _ => {}
+        }
+    }
+    out
+}
+
+fn sink_err(sink: &[Handle<Value>], fw: &Forward) -> f64 {
+    sink.iter().map(|h| fw.errs[h.index()]).sum::<f64>() + ORACLE_SLACK
+}
+
+/// The error of the output (with the oracle slack).
+pub fn output_err(ctx: &Ctx, fw: &Forward) -> f64 {
     fw.errs[ctx.surface.output.index()] + ORACLE_SLACK
 }
 
+/// More sinks than this are merged into one (summed gains: conservative) to keep rounds
+/// linear in the surface's size.
+const MAX_SEPARATE_SINKS: usize = 16;
+
 /// Chooses fraction bits (see the module doc).
-pub fn choose(ctx: &Ctx, target: &Target, widths_of: &dyn Fn(&[u8], &Forward) -> Vec<u32>) -> Choice {
+pub fn choose(
+    ctx: &Ctx,
+    target: &Target,
+    widths_of: &dyn Fn(&[u8], &Forward) -> Vec<u32>,
+) -> Choice {
     let s = ctx.surface;
     let n = s.values.len();
     let budget = target.budget();
+    let all_sinks = sinks(s);
     let fixed: Vec<Option<u8>> = s.values.handles().map(|h| fixed_frac(s, h)).collect();
     let common = |f: u8| -> Vec<u8> { fixed.iter().map(|x| x.unwrap_or(f)).collect() };
-    let ok = |fr: &[u8]| output_err(ctx, &forward(ctx, fr)) <= budget;
+    let meets = |fw: &Forward| all_sinks.iter().all(|k| sink_err(k, fw) <= budget);
+    let ok = |fr: &[u8]| meets(&forward(ctx, fr));
     // (1) The common fraction count.
     let mut lo = 0u8;
     let mut hi = MAX_FRAC;
@@ -589,8 +738,13 @@ pub fn choose(ctx: &Ctx, target: &Target, widths_of: &dyn Fn(&[u8], &Forward) ->
             None => {
                 let fr = common(MAX_FRAC);
                 let fw = forward(ctx, &fr);
+                let worst = all_sinks
+                    .iter()
+                    .max_by(|a, b| sink_err(a, &fw).total_cmp(&sink_err(b, &fw)))
+                    .cloned()
+                    .unwrap_or_else(|| vec![s.output]);
                 return Choice::Unreachable {
-                    culprit: culprit(ctx, &fr, &fw),
+                    culprit: culprit(ctx, &fr, &fw, &worst),
                     error: output_err(ctx, &fw),
                 };
             }
@@ -615,18 +769,35 @@ pub fn choose(ctx: &Ctx, target: &Target, widths_of: &dyn Fn(&[u8], &Forward) ->
             consumers[o.index()].push(h);
         }
     }
+    let grouped: Vec<Vec<Vec<Handle<Value>>>> = if all_sinks.len() <= MAX_SEPARATE_SINKS {
+        all_sinks.iter().map(|k| vec![k.clone()]).collect()
+    } else {
+        vec![all_sinks.clone()]
+    };
+    let widths = widths_of(&fracs, &forward(ctx, &fracs));
+    let mut step = 4u8;
     for _round in 0..64 {
         let fw = forward(ctx, &fracs);
-        let g = gains(ctx, &fracs, &fw);
-        let widths = widths_of(&fracs, &fw);
+        // Per group: its gains and its current (worst) error.
+        let groups: Vec<(Vec<f64>, f64)> = grouped
+            .iter()
+            .map(|group| {
+                let seeds: Vec<Handle<Value>> = group.iter().flatten().copied().collect();
+                let worst = group.iter().map(|k| sink_err(k, &fw)).fold(0.0, f64::max);
+                (gains(ctx, &fracs, &fw, &seeds), worst)
+            })
+            .collect();
         let mut order: Vec<(f64, Handle<Value>)> = s
             .values
             .handles()
-            .filter(|h| fixed[h.index()].is_none() && fracs[h.index()] > 0)
-            .filter(|h| g[h.index()] > 0.0 || *h == s.output || !consumers[h.index()].is_empty())
+            .filter(|h| fixed[h.index()].is_none() && fracs[h.index()] >= step)
             .map(|h| {
                 let k = s.values[h].ty.components() as f64;
-                let memory = if matches!(s.values[h].expr, Expr::Literal(_)) { 0.0 } else { k };
+                let memory = if matches!(s.values[h].expr, Expr::Literal(_)) {
+                    0.0
+                } else {
+                    k
+                };
                 let clocks: f64 = consumers[h.index()]
                     .iter()
                     .map(|&c| clocks_per_bit(s, c, h, &widths))
@@ -635,57 +806,91 @@ pub fn choose(ctx: &Ctx, target: &Target, widths_of: &dyn Fn(&[u8], &Forward) ->
             })
             .collect();
         order.sort_by(|a, b| b.0.total_cmp(&a.0));
-        let mut predicted = output_err(ctx, &fw);
+        let mut predicted: Vec<f64> = groups.iter().map(|g| g.1).collect();
         let mut accepted: Vec<Handle<Value>> = Vec::new();
         let mut trial = fracs.clone();
         for &(_, h) in &order {
             let i = h.index();
-            trial[i] -= 1;
-            let mut delta = 0.0;
-            for &u in std::iter::once(&h).chain(consumers[i].iter()) {
-                let before = fw.ops[u.index()].local;
-                let after = {
+            trial[i] -= step;
+            // The change of every affected op's error with its operands' errors held: this
+            // value's own and its readers' (whose rounding and limits depend on its bits).
+            let changes: Vec<(usize, f64)> = std::iter::once(&h)
+                .chain(consumers[i].iter())
+                .map(|&u| {
                     let mut oe = op_error(ctx, u, &trial, &|o| fw.errs[o.index()]);
                     if oe.internal_bits > MAX_INTERMEDIATE_BITS {
                         oe.local = f64::INFINITY;
                     }
-                    oe.local
-                };
-                delta += g[u.index()].max(if u == s.output { 1.0 } else { 0.0 }) * (after - before);
-            }
-            if delta.is_finite() && predicted + delta <= budget {
-                predicted += delta.max(0.0);
+                    (u.index(), oe.total() - fw.ops[u.index()].total())
+                })
+                .collect();
+            let deltas: Vec<f64> = groups
+                .iter()
+                .map(|(g, _)| {
+                    changes
+                        .iter()
+                        .map(|&(u, d)| if g[u] > 0.0 { g[u] * d } else { 0.0 })
+                        .sum()
+                })
+                .collect();
+            let fits = deltas
+                .iter()
+                .zip(&predicted)
+                .all(|(d, p)| d.is_finite() && p + d <= budget);
+            if fits {
+                for (p, d) in predicted.iter_mut().zip(&deltas) {
+                    *p += d.max(0.0);
+                }
                 accepted.push(h);
             } else {
-                trial[i] += 1;
+                trial[i] += step;
             }
         }
-        if accepted.is_empty() {
-            break;
-        }
-        // Verify; undo the latest changes while the bound fails.
-        while !ok(&trial) {
-            match accepted.pop() {
-                Some(h) => trial[h.index()] += 1,
-                None => break,
+        // Verify: keep the longest prefix of this round's changes that meets the target
+        // (fewer changes never raise the error), found by bisection.
+        let with_prefix = |k: usize| {
+            let mut fr = fracs.clone();
+            for h in &accepted[..k] {
+                fr[h.index()] -= step;
             }
+            fr
+        };
+        let kept = if accepted.is_empty() {
+            0
+        } else if ok(&trial) {
+            accepted.len()
+        } else {
+            let (mut lo, mut hi) = (0usize, accepted.len() - 1);
+            while lo < hi {
+                let mid = (lo + hi).div_ceil(2);
+                if ok(&with_prefix(mid)) {
+                    lo = mid;
+                } else {
+                    hi = mid - 1;
+                }
+            }
+            lo
+        };
+        if kept == 0 {
+            if step == 1 {
+                break;
+            }
+            step /= 2;
+            continue;
         }
-        if accepted.is_empty() {
-            break;
-        }
-        fracs = trial;
+        fracs = with_prefix(kept);
     }
     Choice::Met(fracs)
 }
 
-/// The value most responsible for the output error: the first with an infinite error, else
-/// the one whose own error, times its gain, is largest.
-pub fn culprit(ctx: &Ctx, fracs: &[u8], fw: &Forward) -> Handle<Value> {
+/// The value most responsible for a sink's error: the first with an infinite error, else the
+/// one whose own error, times its gain, is largest.
+pub fn culprit(ctx: &Ctx, fracs: &[u8], fw: &Forward, sink: &[Handle<Value>]) -> Handle<Value> {
     let s = ctx.surface;
     if let Some(h) = s.values.handles().find(|h| !fw.errs[h.index()].is_finite()) {
         return h;
     }
-    let g = gains(ctx, fracs, fw);
+    let g = gains(ctx, fracs, fw, sink);
     s.values
         .handles()
         .max_by(|a, b| {
@@ -744,12 +949,21 @@ pub fn formats(ctx: &Ctx, fracs: &[u8], fw: &Forward) -> (Vec<Format>, Vec<Range
                     .collect();
                 RangeInfo::boxed(q.clone(), q)
             }
-            Expr::Param(_) | Expr::Input(_) | Expr::Derivative { .. } => exact.widened(e),
-            Expr::Call { fun: Builtin::Fract, .. } => {
-                RangeInfo::boxed(vec![0.0; exact.components()], vec![1.0 - ulp(fd); exact.components()])
-            }
+            // Quantization is monotone: the ends of the range, quantized, bound the inputs.
+            Expr::Param(_) | Expr::Input(_) | Expr::Derivative { .. } => snapped(exact, fd),
+            Expr::Call {
+                fun: Builtin::Fract,
+                ..
+            } => RangeInfo::boxed(
+                vec![0.0; exact.components()],
+                vec![1.0 - ulp(fd); exact.components()],
+            ),
             expr => {
-                let ops: Vec<RangeInfo> = expr.operands().iter().map(|o| machine[o.index()].box_only()).collect();
+                let ops: Vec<RangeInfo> = expr
+                    .operands()
+                    .iter()
+                    .map(|o| machine[o.index()].box_only())
+                    .collect();
                 let refs: Vec<&RangeInfo> = ops.iter().collect();
                 // The machine clamps `inversesqrt`'s operand at the quantized limit, which
                 // can lie a little below the exact one.
@@ -759,7 +973,17 @@ pub fn formats(ctx: &Ctx, fracs: &[u8], fw: &Forward) -> (Vec<Format>, Vec<Range
                     }
                     _ => (ctx.ranges.limits[i], taint[i]),
                 };
-                let rule = range::apply(expr, v.ty, &refs, limit).ok().map(|r| r.widened(local));
+                let rule = range::apply(expr, v.ty, &refs, limit).ok().map(|r| {
+                    if single_rounding(expr) {
+                        snapped(&r, fd)
+                    } else if nonnegative_result(expr, &r, &machine) {
+                        let mut w = r.widened(local);
+                        w.lo.iter_mut().for_each(|x| *x = x.max(0.0));
+                        w
+                    } else {
+                        r.widened(local)
+                    }
+                });
                 let wide = exact.widened(e);
                 match rule {
                     Some(b) if rule_only => b,
@@ -781,7 +1005,60 @@ pub fn formats(ctx: &Ctx, fracs: &[u8], fw: &Forward) -> (Vec<Format>, Vec<Range
     (out, machine)
 }
 
+/// Ops whose machine result is one monotone rounding (floor or half-up) of the exact op on
+/// the machine's operands: their result lies between the ends of the rule's range rounded
+/// outward to the destination grid.
+fn single_rounding(expr: &Expr) -> bool {
+    match expr {
+        Expr::Call { fun, .. } => !matches!(
+            fun,
+            Builtin::Normalize
+                | Builtin::Reflect
+                | Builtin::Pow
+                | Builtin::Sin
+                | Builtin::Cos
+                | Builtin::Smoothstep
+                | Builtin::Sample
+        ),
+        _ => true,
+    }
+}
+
+/// Compound ops whose every rounding keeps a non-negative result non-negative: `pow` of a
+/// non-negative operand (or to an even power: squares are non-negative) and `smoothstep`.
+fn nonnegative_result(expr: &Expr, rule: &RangeInfo, machine: &[RangeInfo]) -> bool {
+    match expr {
+        Expr::Call {
+            fun: Builtin::Pow,
+            args,
+        } => {
+            let n = machine[args[1].index()].lo[0];
+            rule.lo.iter().all(|&x| x >= 0.0)
+                && (n % 2.0 == 0.0 || machine[args[0].index()].lo.iter().all(|&x| x >= 0.0))
+        }
+        Expr::Call {
+            fun: Builtin::Smoothstep,
+            ..
+        } => true,
+        _ => false,
+    }
+}
+
+/// A range rounded outward to the grid of `frac` fraction bits.
+fn snapped(r: &RangeInfo, frac: u8) -> RangeInfo {
+    let scale = exp2(frac as i32);
+    RangeInfo::boxed(
+        r.lo.iter().map(|x| (x * scale).floor() / scale).collect(),
+        r.hi.iter().map(|x| (x * scale).ceil() / scale).collect(),
+    )
+}
+
 fn intersect(a: &RangeInfo, b: &RangeInfo) -> RangeInfo {
-    let ivs: Vec<Iv> = (0..a.components()).map(|i| a.iv(i).intersect(b.iv(i))).collect();
-    RangeInfo::boxed(ivs.iter().map(|x| x.lo).collect(), ivs.iter().map(|x| x.hi).collect())
+    let ivs: Vec<Iv> = (0..a.components())
+        .map(|i| a.iv(i).intersect(b.iv(i)))
+        .collect();
+    RangeInfo::boxed(
+        ivs.iter().map(|x| x.lo).collect(),
+        ivs.iter().map(|x| x.hi).collect(),
+    )
 }

@@ -10,8 +10,8 @@
 
 use crate::diag::{Code, Diagnostic, Diagnostics};
 use crate::ir::{
-    BinaryOp, Builtin, ConstValue, Expr, Input, ParamKind, ParamRange, Surface, Type,
-    UnaryOp, Value, View,
+    BinaryOp, Builtin, ConstValue, Expr, Input, ParamKind, ParamRange, Surface, Type, UnaryOp,
+    Value, View,
 };
 
 /// The range of one value: an interval per component (bools: 0 and 1; a known outcome has
@@ -109,8 +109,18 @@ impl RangeInfo {
 
     /// The hull of two ranges of one type.
     pub fn union(&self, other: &RangeInfo) -> RangeInfo {
-        let lo = self.lo.iter().zip(&other.lo).map(|(a, b)| a.min(*b)).collect();
-        let hi = self.hi.iter().zip(&other.hi).map(|(a, b)| a.max(*b)).collect();
+        let lo = self
+            .lo
+            .iter()
+            .zip(&other.lo)
+            .map(|(a, b)| a.min(*b))
+            .collect();
+        let hi = self
+            .hi
+            .iter()
+            .zip(&other.hi)
+            .map(|(a, b)| a.max(*b))
+            .collect();
         match (self.length, other.length) {
             (Some(a), Some(b)) => RangeInfo::with_length(lo, hi, (a.0.min(b.0), a.1.max(b.1))),
             _ => RangeInfo::boxed(lo, hi),
@@ -153,16 +163,16 @@ impl Iv {
     pub fn point(x: f64) -> Self {
         Iv { lo: x, hi: x }
     }
-    pub fn add(self, o: Iv) -> Iv {
+    pub fn plus(self, o: Iv) -> Iv {
         Iv::new(self.lo + o.lo, self.hi + o.hi)
     }
-    pub fn sub(self, o: Iv) -> Iv {
+    pub fn minus(self, o: Iv) -> Iv {
         Iv::new(self.lo - o.hi, self.hi - o.lo)
     }
-    pub fn neg(self) -> Iv {
+    pub fn negated(self) -> Iv {
         Iv::new(-self.hi, -self.lo)
     }
-    pub fn mul(self, o: Iv) -> Iv {
+    pub fn times(self, o: Iv) -> Iv {
         let p = [
             self.lo * o.lo,
             self.lo * o.hi,
@@ -175,20 +185,20 @@ impl Iv {
         )
     }
     pub fn scale(self, k: f64) -> Iv {
-        self.mul(Iv::point(k))
+        self.times(Iv::point(k))
     }
     /// `self / o`; `None` when `o` reaches 0.
-    pub fn div(self, o: Iv) -> Option<Iv> {
+    pub fn over(self, o: Iv) -> Option<Iv> {
         if o.lo <= 0.0 && o.hi >= 0.0 {
             return None;
         }
-        Some(self.mul(Iv::new(1.0 / o.hi, 1.0 / o.lo)))
+        Some(self.times(Iv::new(1.0 / o.hi, 1.0 / o.lo)))
     }
     pub fn abs(self) -> Iv {
         if self.lo >= 0.0 {
             self
         } else if self.hi <= 0.0 {
-            self.neg()
+            self.negated()
         } else {
             Iv::new(0.0, self.mag())
         }
@@ -285,10 +295,17 @@ pub fn input_range(input: Input, view: &View) -> RangeInfo {
             let smin2 = sx.dist0().powi(2) + sy.dist0().powi(2);
             if input == Input::Position {
                 let d = Iv::new(view.near, view.far);
-                let x = sx.mul(d);
-                let y = sy.mul(d);
-                let len = (view.near * (1.0 + smin2).sqrt(), view.far * (1.0 + smax2).sqrt());
-                RangeInfo::with_length(vec![x.lo, y.lo, -view.far], vec![x.hi, y.hi, -view.near], len)
+                let x = sx.times(d);
+                let y = sy.times(d);
+                let len = (
+                    view.near * (1.0 + smin2).sqrt(),
+                    view.far * (1.0 + smax2).sqrt(),
+                );
+                RangeInfo::with_length(
+                    vec![x.lo, y.lo, -view.far],
+                    vec![x.hi, y.hi, -view.near],
+                    len,
+                )
             } else {
                 // I = (sx, sy, −1)/√(1 + sx² + sy²): each of x and y is largest where the
                 // other slope is 0.
@@ -348,7 +365,9 @@ pub fn analyze_ranges(
                     Expr::Call {
                         fun: Builtin::Normalize,
                         ..
-                    } => "declare the vector's length with `length in [a, b]` (a > 0) to set the limit",
+                    } => {
+                        "declare the vector's length with `length in [a, b]` (a > 0) to set the limit"
+                    }
                     _ => "bound the operand away from 0 with a `clamp` or a declared range",
                 };
                 warnings.push(
@@ -417,11 +436,9 @@ fn param_range(surface: &Surface, p: usize) -> Result<RangeInfo, Unbounded> {
             vec![1.0; k],
             (1.0, 1.0),
         )),
-        Some(ParamRange::Length { lo, hi }) => Ok(RangeInfo::with_length(
-            vec![-hi; k],
-            vec![hi; k],
-            (lo, hi),
-        )),
+        Some(ParamRange::Length { lo, hi }) => {
+            Ok(RangeInfo::with_length(vec![-hi; k], vec![hi; k], (lo, hi)))
+        }
         None => match (param.kind, param.default) {
             // A uniform left symbolic still has its default as its only value.
             (ParamKind::Uniform, Some(d)) => Ok(literal_range(&d)),
@@ -502,7 +519,10 @@ pub fn apply(
     let k = ty.components();
     let each = |f: &dyn Fn(usize) -> Iv| {
         let ivs: Vec<Iv> = (0..k).map(f).collect();
-        RangeInfo::boxed(ivs.iter().map(|i| i.lo).collect(), ivs.iter().map(|i| i.hi).collect())
+        RangeInfo::boxed(
+            ivs.iter().map(|i| i.lo).collect(),
+            ivs.iter().map(|i| i.hi).collect(),
+        )
     };
     Ok(match expr {
         Expr::Literal(_) | Expr::Param(_) | Expr::Input(_) | Expr::Derivative { .. } => {
@@ -516,7 +536,11 @@ pub fn apply(
             let s = ops[0].iv(0);
             let n = *size as usize;
             let root = (n as f64).sqrt();
-            RangeInfo::with_length(vec![s.lo; n], vec![s.hi; n], (root * s.dist0(), root * s.mag()))
+            RangeInfo::with_length(
+                vec![s.lo; n],
+                vec![s.hi; n],
+                (root * s.dist0(), root * s.mag()),
+            )
         }
         Expr::Extract { index, .. } => {
             let i = *index as usize;
@@ -524,7 +548,7 @@ pub fn apply(
         }
         Expr::Unary { op, .. } => match op {
             UnaryOp::Neg => {
-                let r = each(&|i| ops[0].iv(i).neg());
+                let r = each(&|i| ops[0].iv(i).negated());
                 keep_length(r, ops[0].length)
             }
             UnaryOp::Not => RangeInfo::bool_known(ops[0].known_bool().map(|b| !b)),
@@ -548,26 +572,37 @@ fn binary(op: BinaryOp, ty: Type, ops: &[&RangeInfo]) -> Result<RangeInfo, Unbou
     let k = ty.components();
     let each = |f: &dyn Fn(Iv, Iv) -> Iv| {
         let ivs: Vec<Iv> = (0..k).map(|i| f(a.iv(i), b.iv(i))).collect();
-        RangeInfo::boxed(ivs.iter().map(|i| i.lo).collect(), ivs.iter().map(|i| i.hi).collect())
+        RangeInfo::boxed(
+            ivs.iter().map(|i| i.lo).collect(),
+            ivs.iter().map(|i| i.hi).collect(),
+        )
     };
     let (x, y) = (a.iv(0), b.iv(0));
     Ok(match op {
         BinaryOp::Add | BinaryOp::Sub => {
-            let r = each(&|p, q| if op == BinaryOp::Add { p.add(q) } else { p.sub(q) });
+            let r = each(&|p, q| {
+                if op == BinaryOp::Add {
+                    p.plus(q)
+                } else {
+                    p.minus(q)
+                }
+            });
             if k > 1 {
                 // |a ± b| ≤ |a| + |b| and ≥ ||a| − |b||.
-                let lo = (a.len_lo() - b.len_hi()).max(b.len_lo() - a.len_hi()).max(0.0);
+                let lo = (a.len_lo() - b.len_hi())
+                    .max(b.len_lo() - a.len_hi())
+                    .max(0.0);
                 keep_length(r, Some((lo, a.len_hi() + b.len_hi())))
             } else {
                 r
             }
         }
-        BinaryOp::Mul => each(&|p, q| p.mul(q)),
+        BinaryOp::Mul => each(&|p, q| p.times(q)),
         BinaryOp::Div => {
             let mut lo = Vec::with_capacity(k);
             let mut hi = Vec::with_capacity(k);
             for i in 0..k {
-                let q = a.iv(i).div(b.iv(i)).ok_or_else(|| {
+                let q = a.iv(i).over(b.iv(i)).ok_or_else(|| {
                     unbounded(
                         format!(
                             "the range of this division cannot be bounded: its denominator lies in [{}, {}], which includes 0",
@@ -643,7 +678,7 @@ pub fn fmt_num(x: f64) -> String {
 /// The range of `sin` over an interval (tight when the interval is shorter than a period).
 pub fn sin_range(x: Iv) -> Iv {
     use std::f64::consts::{FRAC_PI_2, TAU};
-    if !(x.hi - x.lo < TAU) {
+    if x.hi - x.lo >= TAU || x.lo.is_nan() || x.hi.is_nan() {
         return Iv::new(-1.0, 1.0);
     }
     let mut r = Iv::new(x.lo.sin(), x.lo.sin()).hull(Iv::point(x.hi.sin()));
@@ -661,16 +696,24 @@ pub fn sin_range(x: Iv) -> Iv {
     Iv::new(r.lo.max(-1.0), r.hi.min(1.0))
 }
 
-fn call(fun: Builtin, ty: Type, ops: &[&RangeInfo], limit: Option<f64>) -> Result<RangeInfo, Unbounded> {
+fn call(
+    fun: Builtin,
+    ty: Type,
+    ops: &[&RangeInfo],
+    limit: Option<f64>,
+) -> Result<RangeInfo, Unbounded> {
     let k = ty.components();
     let each = |f: &dyn Fn(usize) -> Iv| {
         let ivs: Vec<Iv> = (0..k).map(f).collect();
-        RangeInfo::boxed(ivs.iter().map(|i| i.lo).collect(), ivs.iter().map(|i| i.hi).collect())
+        RangeInfo::boxed(
+            ivs.iter().map(|i| i.lo).collect(),
+            ivs.iter().map(|i| i.hi).collect(),
+        )
     };
     let dot_iv = |a: &RangeInfo, b: &RangeInfo| {
         let mut s = Iv::point(0.0);
         for i in 0..a.components() {
-            s = s.add(a.iv(i).mul(b.iv(i)));
+            s = s.plus(a.iv(i).times(b.iv(i)));
         }
         let cap = a.len_hi() * b.len_hi();
         s.intersect(Iv::new(-cap, cap))
@@ -682,7 +725,7 @@ fn call(fun: Builtin, ty: Type, ops: &[&RangeInfo], limit: Option<f64>) -> Resul
         Builtin::Clamp => each(&|i| ops[0].iv(i).max(ops[1].iv(i)).min(ops[2].iv(i))),
         Builtin::Mix => each(&|i| {
             let (a, b, t) = (ops[0].iv(i), ops[1].iv(i), ops[2].iv(i));
-            let r = a.add(t.mul(b.sub(a)));
+            let r = a.plus(t.times(b.minus(a)));
             if t.lo >= 0.0 && t.hi <= 1.0 {
                 r.intersect(a.hull(b))
             } else {
@@ -700,7 +743,9 @@ fn call(fun: Builtin, ty: Type, ops: &[&RangeInfo], limit: Option<f64>) -> Resul
         Builtin::Smoothstep => each(&|i| {
             let (e0, e1, x) = (ops[0].iv(i), ops[1].iv(i), ops[2].iv(i));
             if e0.lo == e0.hi && e1.lo == e1.hi && e1.lo > e0.lo {
-                let s = |v: f64| crate::ir::builtins::eval(Builtin::Smoothstep, &[&[e0.lo], &[e1.lo], &[v]])[0];
+                let s = |v: f64| {
+                    crate::ir::builtins::eval(Builtin::Smoothstep, &[&[e0.lo], &[e1.lo], &[v]])[0]
+                };
                 Iv::new(s(x.lo), s(x.hi))
             } else {
                 Iv::new(0.0, 1.0)
@@ -715,7 +760,9 @@ fn call(fun: Builtin, ty: Type, ops: &[&RangeInfo], limit: Option<f64>) -> Resul
                 Iv::new(0.0, 1.0)
             }
         }),
-        Builtin::Sqrt => each(&|i| Iv::new(ops[0].lo[i].max(0.0).sqrt(), ops[0].hi[i].max(0.0).sqrt())),
+        Builtin::Sqrt => {
+            each(&|i| Iv::new(ops[0].lo[i].max(0.0).sqrt(), ops[0].hi[i].max(0.0).sqrt()))
+        }
         Builtin::InverseSqrt => {
             let lim = limit.unwrap_or(0.0);
             let mut lo = Vec::with_capacity(k);
@@ -739,17 +786,23 @@ fn call(fun: Builtin, ty: Type, ops: &[&RangeInfo], limit: Option<f64>) -> Resul
             each(&|i| ops[0].iv(i).powi(n))
         }
         Builtin::Sin => each(&|i| sin_range(ops[0].iv(i))),
-        Builtin::Cos => each(&|i| sin_range(ops[0].iv(i).add(Iv::point(std::f64::consts::FRAC_PI_2)))),
+        Builtin::Cos => {
+            each(&|i| sin_range(ops[0].iv(i).plus(Iv::point(std::f64::consts::FRAC_PI_2))))
+        }
         Builtin::Dot => {
             let d = dot_iv(ops[0], ops[1]);
             RangeInfo::scalar(d.lo, d.hi)
         }
         Builtin::Cross => {
             let (a, b) = (ops[0], ops[1]);
-            let c = |i: usize, j: usize| a.iv(i).mul(b.iv(j)).sub(a.iv(j).mul(b.iv(i)));
+            let c = |i: usize, j: usize| a.iv(i).times(b.iv(j)).minus(a.iv(j).times(b.iv(i)));
             let cap = a.len_hi() * b.len_hi();
             let cs = [c(1, 2), c(2, 0), c(0, 1)].map(|x| x.intersect(Iv::new(-cap, cap)));
-            RangeInfo::with_length(cs.iter().map(|x| x.lo).collect(), cs.iter().map(|x| x.hi).collect(), (0.0, cap))
+            RangeInfo::with_length(
+                cs.iter().map(|x| x.lo).collect(),
+                cs.iter().map(|x| x.hi).collect(),
+                (0.0, cap),
+            )
         }
         Builtin::Length => RangeInfo::scalar(ops[0].len_lo(), ops[0].len_hi()),
         Builtin::Normalize => {
@@ -764,14 +817,18 @@ fn call(fun: Builtin, ty: Type, ops: &[&RangeInfo], limit: Option<f64>) -> Resul
             }
             let unit = Iv::new(-1.0, 1.0);
             let ivs: Vec<Iv> = (0..k)
-                .map(|i| v.iv(i).div(len).map_or(unit, |q| q.intersect(unit)))
+                .map(|i| v.iv(i).over(len).map_or(unit, |q| q.intersect(unit)))
                 .collect();
-            RangeInfo::with_length(ivs.iter().map(|x| x.lo).collect(), ivs.iter().map(|x| x.hi).collect(), (1.0, 1.0))
+            RangeInfo::with_length(
+                ivs.iter().map(|x| x.lo).collect(),
+                ivs.iter().map(|x| x.hi).collect(),
+                (1.0, 1.0),
+            )
         }
         Builtin::Reflect => {
             let (i, n) = (ops[0], ops[1]);
             let d = dot_iv(n, i).scale(2.0);
-            let ivs: Vec<Iv> = (0..k).map(|j| i.iv(j).sub(d.mul(n.iv(j)))).collect();
+            let ivs: Vec<Iv> = (0..k).map(|j| i.iv(j).minus(d.times(n.iv(j)))).collect();
             let lo = ivs.iter().map(|x| x.lo).collect();
             let hi = ivs.iter().map(|x| x.hi).collect();
             if n.length == Some((1.0, 1.0)) {
