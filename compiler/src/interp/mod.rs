@@ -9,10 +9,12 @@
 
 mod inputs;
 mod output;
+pub mod random;
 mod texture;
 
 pub use inputs::{InputLayout, PixelInputs};
 pub use output::{error_lsb, quantize};
+pub use random::{InputSampler, PixelSample, Rng};
 pub use texture::{MipLevel, MipTexture, NoTextures, TextureSource, TextureTable};
 
 use crate::ir::binding::Binding;

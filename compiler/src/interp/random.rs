@@ -1,0 +1,303 @@
+//! Per-pixel inputs drawn from a surface's declarations, as validation (DESIGN.md
+//! "Validation") defines them: varyings uniform within their declared ranges (`unit` ones
+//! uniform on the sphere, `length in [a, b]` ones a uniform direction times a length uniform
+//! in `[a, b]`), `screen` uniform over the screen, `depth` uniform in [0, 1], derivatives of
+//! `perspective` varyings small and bounded; plus the corners of the declared ranges. One
+//! generator serves the validator, the backends' tests and the benchmarks, so they all test
+//! on the same distribution. Deterministic for a seed (a SplitMix64 stream: no dependency).
+
+use super::InputLayout;
+use crate::ir::{ParamKind, ParamRange, Surface, View};
+
+/// A varying without a declared range is drawn from this interval (the compiler's machine
+/// backend rejects such a varying; the interpreter and the JIT still run it).
+pub const UNDECLARED_RANGE: (f64, f64) = (-1.0, 1.0);
+
+/// The bound of each drawn derivative component of a `perspective` varying: a texture
+/// coordinate changing by at most this much per pixel.
+pub const DERIVATIVE_BOUND: f64 = 0.01;
+
+/// The most corner pixels [`InputSampler::corners`] makes.
+pub const MAX_CORNERS: usize = 4096;
+
+/// One pixel's inputs, owned (see [`super::PixelInputs`] for the borrowed form).
+#[derive(Debug, Clone, PartialEq)]
+pub struct PixelSample {
+    pub varyings: Vec<f64>,
+    pub screen: [f64; 2],
+    pub depth: f64,
+    pub derivatives: Vec<f64>,
+}
+
+impl PixelSample {
+    pub fn inputs(&self, view: View) -> super::PixelInputs<'_> {
+        super::PixelInputs {
+            varyings: &self.varyings,
+            screen: self.screen,
+            depth: self.depth,
+            view,
+            derivatives: &self.derivatives,
+        }
+    }
+}
+
+/// SplitMix64: small, fast and good enough to spread test inputs.
+#[derive(Debug, Clone)]
+pub struct Rng(u64);
+
+impl Rng {
+    pub fn new(seed: u64) -> Rng {
+        Rng(seed ^ 0x9E37_79B9_7F4A_7C15)
+    }
+
+    pub fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+
+    /// Uniform in [0, 1).
+    pub fn unit(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    /// Uniform in [lo, hi].
+    pub fn range(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * self.unit()
+    }
+
+    /// A direction uniform on the sphere (n = 3) or circle (n = 2).
+    pub fn direction(&mut self, n: usize) -> Vec<f64> {
+        loop {
+            let v: Vec<f64> = (0..n).map(|_| self.range(-1.0, 1.0)).collect();
+            let len2: f64 = v.iter().map(|x| x * x).sum();
+            if len2 > 1e-6 && len2 <= 1.0 {
+                let len = len2.sqrt();
+                return v.into_iter().map(|x| x / len).collect();
+            }
+        }
+    }
+}
+
+/// Draws pixel inputs for one surface.
+#[derive(Debug, Clone)]
+pub struct InputSampler<'s> {
+    surface: &'s Surface,
+    layout: InputLayout,
+    view: View,
+}
+
+impl<'s> InputSampler<'s> {
+    pub fn new(surface: &'s Surface, view: View) -> Self {
+        InputSampler {
+            surface,
+            layout: InputLayout::of(surface),
+            view,
+        }
+    }
+
+    pub fn layout(&self) -> &InputLayout {
+        &self.layout
+    }
+
+    /// One random pixel.
+    pub fn random(&self, rng: &mut Rng) -> PixelSample {
+        let mut varyings = Vec::with_capacity(self.layout.varying_len);
+        for p in &self.surface.params {
+            if p.kind != ParamKind::Varying {
+                continue;
+            }
+            let n = p.ty.components();
+            match p.range {
+                Some(ParamRange::Interval { lo, hi }) => {
+                    varyings.extend((0..n).map(|_| rng.range(lo, hi)))
+                }
+                Some(ParamRange::Unit) if n > 1 => varyings.extend(rng.direction(n)),
+                Some(ParamRange::Length { lo, hi }) if n > 1 => {
+                    let len = rng.range(lo, hi);
+                    varyings.extend(rng.direction(n).into_iter().map(|x| x * len));
+                }
+                _ => {
+                    let (lo, hi) = UNDECLARED_RANGE;
+                    varyings.extend((0..n).map(|_| rng.range(lo, hi)))
+                }
+            }
+        }
+        let derivatives = (0..self.layout.derivative_len)
+            .map(|_| rng.range(-DERIVATIVE_BOUND, DERIVATIVE_BOUND))
+            .collect();
+        PixelSample {
+            varyings,
+            screen: [
+                rng.range(0.0, self.view.width as f64),
+                rng.range(0.0, self.view.height as f64),
+            ],
+            depth: rng.unit(),
+            derivatives,
+        }
+    }
+
+    /// `count` random pixels from `seed`.
+    pub fn random_many(&self, seed: u64, count: usize) -> Vec<PixelSample> {
+        let mut rng = Rng::new(seed);
+        (0..count).map(|_| self.random(&mut rng)).collect()
+    }
+
+    /// The corners of the declared ranges: every combination of each varying component's
+    /// ends (for `unit` vectors the ± axis directions; for `length in [a, b]` the axes at
+    /// both lengths), `depth` at 0 and 1, `screen` at the screen's corner pixel centers.
+    /// Derivatives are zero. At most [`MAX_CORNERS`] pixels: past that, the combinations
+    /// are taken in order and the rest dropped.
+    pub fn corners(&self) -> Vec<PixelSample> {
+        // Per varying parameter, the list of its extreme values.
+        let mut choices: Vec<Vec<Vec<f64>>> = Vec::new();
+        for p in &self.surface.params {
+            if p.kind != ParamKind::Varying {
+                continue;
+            }
+            let n = p.ty.components();
+            let axes = |scale: f64| -> Vec<Vec<f64>> {
+                (0..n)
+                    .flat_map(|i| {
+                        [scale, -scale].map(|s| {
+                            let mut v = vec![0.0; n];
+                            v[i] = s;
+                            v
+                        })
+                    })
+                    .collect()
+            };
+            let options = match p.range {
+                Some(ParamRange::Unit) if n > 1 => axes(1.0),
+                Some(ParamRange::Length { lo, hi }) if n > 1 => {
+                    let mut v = axes(lo);
+                    v.extend(axes(hi));
+                    v
+                }
+                range => {
+                    let (lo, hi) = match range {
+                        Some(ParamRange::Interval { lo, hi }) => (lo, hi),
+                        _ => UNDECLARED_RANGE,
+                    };
+                    (0..1usize << n)
+                        .map(|bits| {
+                            (0..n)
+                                .map(|i| if bits >> i & 1 == 1 { hi } else { lo })
+                                .collect()
+                        })
+                        .collect()
+                }
+            };
+            choices.push(options);
+        }
+        let (w, h) = (self.view.width as f64, self.view.height as f64);
+        let screens = [
+            [0.5, 0.5],
+            [w - 0.5, 0.5],
+            [0.5, h - 0.5],
+            [w - 0.5, h - 0.5],
+        ];
+        let mut out = Vec::new();
+        let mut index = vec![0usize; choices.len()];
+        'outer: loop {
+            for (k, depth) in [0.0, 1.0].into_iter().enumerate() {
+                if out.len() >= MAX_CORNERS {
+                    break 'outer;
+                }
+                let varyings = index.iter().zip(&choices).flat_map(|(&i, c)| c[i].clone());
+                out.push(PixelSample {
+                    varyings: varyings.collect(),
+                    screen: screens[(out.len() / 2 + k) % screens.len()],
+                    depth,
+                    derivatives: vec![0.0; self.layout.derivative_len],
+                });
+            }
+            // The next combination, odometer style.
+            let mut digit = 0;
+            loop {
+                if digit == index.len() {
+                    break 'outer;
+                }
+                index[digit] += 1;
+                if index[digit] < choices[digit].len() {
+                    break;
+                }
+                index[digit] = 0;
+                digit += 1;
+            }
+        }
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ir::builder::Builder;
+    use crate::ir::{Expr, Param, Type};
+    use crate::span::Span;
+
+    fn surface(params: Vec<Param>) -> Surface {
+        let mut b = Builder::new(params);
+        let out = b.emit(Expr::Param(0), Span::default());
+        b.finish("s".into(), Span::default(), Type::Vec3, out)
+    }
+
+    fn varying(ty: Type, range: Option<ParamRange>) -> Param {
+        Param {
+            name: "v".into(),
+            span: Span::default(),
+            kind: ParamKind::Varying,
+            ty,
+            range,
+            perspective: false,
+            default: None,
+        }
+    }
+
+    #[test]
+    fn draws_respect_declared_ranges() {
+        let s = surface(vec![
+            varying(Type::Vec3, Some(ParamRange::Unit)),
+            varying(Type::Vec3, Some(ParamRange::Length { lo: 0.5, hi: 1.5 })),
+            varying(Type::Float, Some(ParamRange::Interval { lo: 2.0, hi: 3.0 })),
+        ]);
+        let sampler = InputSampler::new(&s, View::default());
+        for px in sampler.random_many(7, 2000) {
+            let len = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
+            assert!((len(&px.varyings[0..3]) - 1.0).abs() < 1e-12);
+            let l = len(&px.varyings[3..6]);
+            assert!((0.5..=1.5).contains(&l), "{l}");
+            assert!((2.0..=3.0).contains(&px.varyings[6]));
+            assert!((0.0..=1280.0).contains(&px.screen[0]));
+            assert!((0.0..=1.0).contains(&px.depth));
+        }
+    }
+
+    #[test]
+    fn corners_enumerate_every_combination_of_ends() {
+        let s = surface(vec![
+            varying(Type::Vec2, Some(ParamRange::Interval { lo: -1.0, hi: 1.0 })),
+            varying(Type::Vec3, Some(ParamRange::Unit)),
+        ]);
+        let corners = InputSampler::new(&s, View::default()).corners();
+        // 4 ends of the vec2 × 6 axis directions × 2 depths.
+        assert_eq!(corners.len(), 4 * 6 * 2);
+        assert!(
+            corners
+                .iter()
+                .any(|c| c.varyings == [1.0, -1.0, 0.0, 0.0, -1.0])
+        );
+        assert!(corners.iter().all(|c| c.depth == 0.0 || c.depth == 1.0));
+    }
+
+    #[test]
+    fn a_seed_gives_the_same_pixels() {
+        let s = surface(vec![varying(Type::Vec3, None)]);
+        let sampler = InputSampler::new(&s, View::default());
+        assert_eq!(sampler.random_many(3, 10), sampler.random_many(3, 10));
+        assert_ne!(sampler.random_many(3, 10), sampler.random_many(4, 10));
+    }
+}
