@@ -1,13 +1,13 @@
-//! Unit tests of sema, from source text through the driver (in-memory files), with a tiny
-//! evaluator of the IR so that the meaning of what sema built is checked, not just its shape.
+//! Unit tests of sema, from source text through the driver (in-memory files), run through the
+//! interpreter so that the meaning of what sema built is checked, not just its shape.
 
 use std::collections::HashMap;
 
 use crate::diag::Code;
 use crate::driver::{Compilation, Compiler, MemoryLoader};
-use crate::ir::{
-    self, BinaryOp, ConstValue, Expr, Input, Surface, Type, UnaryOp, Uniformity, View, builtins,
-};
+use crate::interp::{Interpreter, NoTextures, PixelInputs};
+use crate::ir::binding::Binding;
+use crate::ir::{self, BinaryOp, ConstValue, Expr, ParamKind, Surface, Type, Uniformity, View};
 
 fn compile_files(files: &[(&str, &str)]) -> (Compilation, Vec<std::path::PathBuf>) {
     let mut loader = MemoryLoader::new();
@@ -55,81 +55,45 @@ fn first_error(src: &str) -> crate::diag::Diagnostic {
         .unwrap_or_else(|| panic!("no error; diagnostics:\n{}", render(&c)))
 }
 
-/// Evaluates a surface: parameters from `set` (else their defaults), at one pixel.
+/// Evaluates a surface with the interpreter: parameters from `set` (else their defaults), at
+/// one pixel; derivatives are zero.
 fn eval_at(s: &Surface, set: &[(&str, &[f64])], screen: [f64; 2], depth: f64) -> Vec<f64> {
     let set: HashMap<&str, &[f64]> = set.iter().copied().collect();
-    let view = View::default();
-    let mut vals: Vec<Vec<f64>> = Vec::with_capacity(s.values.len());
-    for (_, v) in s.values.iter() {
-        let get = |h: ir::Handle<ir::Value>| vals[h.index()].clone();
-        let x = match &v.expr {
-            Expr::Literal(c) => c.components(),
-            Expr::Param(p) => {
-                let param = &s.params[*p];
-                match set.get(param.name.as_str()) {
-                    Some(x) => x.to_vec(),
-                    None => param.default.expect("a value or default").components(),
-                }
-            }
-            Expr::Input(Input::Screen) => screen.to_vec(),
-            Expr::Input(Input::Depth) => vec![depth],
-            Expr::Input(Input::Position) => view.eye_position(screen, depth).to_vec(),
-            Expr::Input(Input::Incident) => view.incident(screen, depth).to_vec(),
-            Expr::Derivative { .. } => vec![0.0; v.ty.components()],
-            Expr::Compose(parts) => parts.iter().flat_map(|&h| get(h)).collect(),
-            Expr::Splat { value, size } => vec![get(*value)[0]; *size as usize],
-            Expr::Extract { vector, index } => vec![get(*vector)[*index as usize]],
-            Expr::Unary { op, arg } => {
-                let a = get(*arg);
-                match op {
-                    UnaryOp::Neg => a.iter().map(|x| -x).collect(),
-                    UnaryOp::Not => vec![if a[0] == 0.0 { 1.0 } else { 0.0 }],
-                    UnaryOp::IntToFloat => a,
-                }
-            }
-            Expr::Binary { op, lhs, rhs } => {
-                let (a, b) = (get(*lhs), get(*rhs));
-                let int = s.values[*lhs].ty == Type::Int;
-                let bool01 = |c: bool| if c { 1.0 } else { 0.0 };
-                a.iter()
-                    .zip(&b)
-                    .map(|(&x, &y)| match op {
-                        BinaryOp::Add => x + y,
-                        BinaryOp::Sub => x - y,
-                        BinaryOp::Mul => x * y,
-                        BinaryOp::Div if int => (x / y).trunc(),
-                        BinaryOp::Div => x / y,
-                        BinaryOp::Lt => bool01(x < y),
-                        BinaryOp::Le => bool01(x <= y),
-                        BinaryOp::Gt => bool01(x > y),
-                        BinaryOp::Ge => bool01(x >= y),
-                        BinaryOp::Eq => bool01(x == y),
-                        BinaryOp::Ne => bool01(x != y),
-                        BinaryOp::And => bool01(x != 0.0 && y != 0.0),
-                        BinaryOp::Or => bool01(x != 0.0 || y != 0.0),
-                    })
-                    .collect()
-            }
-            Expr::Select {
-                cond,
-                accept,
-                reject,
-            } => {
-                if get(*cond)[0] != 0.0 {
-                    get(*accept)
-                } else {
-                    get(*reject)
-                }
-            }
-            Expr::Call { fun, args } => {
-                let comps: Vec<Vec<f64>> = args.iter().map(|&h| get(h)).collect();
-                let refs: Vec<&[f64]> = comps.iter().map(Vec::as_slice).collect();
-                builtins::eval(*fun, &refs)
-            }
-        };
-        vals.push(x);
-    }
-    vals[s.output.index()].clone()
+    let value_of = |param: &ir::Param| -> ConstValue {
+        match set.get(param.name.as_str()) {
+            Some(x) => match (param.ty, x.len()) {
+                (Type::Int, 1) => ConstValue::Int(x[0] as i64),
+                (Type::Bool, 1) => ConstValue::Bool(x[0] != 0.0),
+                (_, 1) => ConstValue::Float(x[0]),
+                (_, 2) => ConstValue::Vec2([x[0], x[1]]),
+                _ => ConstValue::Vec3([x[0], x[1], x[2]]),
+            },
+            None => param.default.expect("a value or default"),
+        }
+    };
+    let overrides: Vec<(String, ConstValue)> = s
+        .params
+        .iter()
+        .filter(|p| p.kind == ParamKind::Uniform && set.contains_key(p.name.as_str()))
+        .map(|p| (p.name.clone(), value_of(p)))
+        .collect();
+    let binding = Binding::new(s, &overrides).expect("a binding");
+    let varyings: Vec<f64> = s
+        .params
+        .iter()
+        .filter(|p| p.kind == ParamKind::Varying)
+        .flat_map(|p| value_of(p).components())
+        .collect();
+    let interp = Interpreter::new(s);
+    let derivatives = vec![0.0; interp.layout().derivative_len];
+    let pixel = PixelInputs {
+        varyings: &varyings,
+        screen,
+        depth,
+        view: View::default(),
+        derivatives: &derivatives,
+    };
+    interp.eval(&binding, &pixel, &NoTextures)
 }
 
 fn eval(s: &Surface, set: &[(&str, &[f64])]) -> Vec<f64> {
