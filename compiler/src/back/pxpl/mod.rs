@@ -1,0 +1,4 @@
+//! The microcode backend for the modeled Pixel-Planes 5.
+
+#[cfg(test)]
+pub mod fixtures;
