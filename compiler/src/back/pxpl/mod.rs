@@ -2,3 +2,7 @@
 
 #[cfg(test)]
 pub mod fixtures;
+
+pub mod alloc;
+pub mod check;
+pub mod vprog;

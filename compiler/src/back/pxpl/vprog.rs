@@ -1,0 +1,113 @@
+//! The lowering's output before allocation: a microcode [`Program`] whose memory addresses are
+//! *virtual* — every bit of every value, temporary and scratch field the lowering asks for
+//! gets a fresh virtual address that is never reused — plus the table of those fields and
+//! the source span each instruction comes from. Allocation ([`super::alloc`]) maps virtual
+//! bits to the machine's memory bits by their lifetimes; the checker ([`super::check`])
+//! re-verifies the mapping.
+
+use crate::span::Span;
+use crate::target::isa::{Addr, Dst, Instr, Program, SrcB};
+
+/// What a virtual field holds, which fixes its lifetime's ends.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Role {
+    /// A G-buffer input: written by the geometry pass, so live from the program's start.
+    Input,
+    /// A stored result: live to the program's end (the runtime reads it afterwards).
+    Output,
+    /// An IR value or a temporary of the lowering.
+    Value,
+    /// Scratch bits a routine took and gave back.
+    Scratch,
+}
+
+/// One contiguous range of virtual bits.
+#[derive(Debug, Clone, PartialEq)]
+pub struct VField {
+    /// A readable name (`N.x`, `normalize`, `mul scratch`).
+    pub name: String,
+    /// First virtual address.
+    pub start: Addr,
+    pub width: u16,
+    pub signed: bool,
+    pub role: Role,
+    /// The source this field belongs to.
+    pub span: Span,
+}
+
+impl VField {
+    pub fn end(&self) -> u32 {
+        u32::from(self.start) + u32::from(self.width)
+    }
+}
+
+/// A program over virtual addresses.
+#[derive(Debug, Clone, Default)]
+pub struct VProgram {
+    pub program: Program,
+    pub fields: Vec<VField>,
+    /// `(first instruction, span)`: instructions from `at` up to the next entry come from
+    /// `span` (non-decreasing `at`).
+    pub origins: Vec<(u32, Span)>,
+}
+
+impl VProgram {
+    /// Total virtual bits handed out.
+    pub fn virtual_bits(&self) -> u32 {
+        self.fields.last().map_or(0, VField::end)
+    }
+
+    /// For every virtual address, the index of its field.
+    pub fn field_of_addr(&self) -> Vec<u32> {
+        let mut out = vec![u32::MAX; self.virtual_bits() as usize];
+        for (i, f) in self.fields.iter().enumerate() {
+            for a in f.start..f.start + f.width {
+                out[a as usize] = i as u32;
+            }
+        }
+        out
+    }
+
+    /// The span instruction `index` comes from.
+    pub fn origin(&self, index: usize) -> Span {
+        let at = self
+            .origins
+            .partition_point(|(start, _)| *start as usize <= index);
+        if at == 0 {
+            Span::default()
+        } else {
+            self.origins[at - 1].1
+        }
+    }
+}
+
+/// The memory bits one instruction reads and writes.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Access {
+    pub reads: [Option<Addr>; 2],
+    pub write: Option<Addr>,
+}
+
+impl Access {
+    /// What `instr` touches in memory (block moves are reported by the caller).
+    pub fn of(instr: &Instr) -> Access {
+        match instr {
+            Instr::Alu(alu) => {
+                let a = alu.reads_a().then_some(alu.a);
+                let b = match alu.b {
+                    SrcB::Mem(b) if alu.reads_b() => Some(b),
+                    _ => None,
+                };
+                let write = match alu.d {
+                    Dst::Mem(d) => Some(d),
+                    _ => None,
+                };
+                Access {
+                    reads: [a, b],
+                    write,
+                }
+            }
+            _ => Access::default(),
+        }
+    }
+}
