@@ -7,9 +7,14 @@
 pub mod analysis;
 pub mod back;
 pub mod diag;
+pub mod driver;
 pub mod interp;
 pub mod ir;
 pub mod sema;
 pub mod span;
 pub mod syntax;
 pub mod target;
+
+pub use driver::{
+    Compilation, Compiler, FileLoader, FsLoader, MemoryLoader, compile_path, compile_source,
+};
