@@ -91,6 +91,7 @@ codes! {
     // Fitting the machine.
     OutOfMemory = "E0900", Error, "a shader that needs more pixel memory than the machine has";
     TooWide = "E0901", Error, "a value wider than the machine can hold or deliver";
+    NotOnMachine = "E0902", Error, "an operation the microcode backend cannot lower yet";
     // Warnings.
     UnitDefaultNotUnit = "W0001", Warning, "a `unit` default or value whose length is more than 1 % from 1";
     UnreachableCode = "W0002", Warning, "statements after a `return` that can never run";

@@ -1,8 +1,109 @@
-//! The microcode backend for the modeled Pixel-Planes 5.
-
-#[cfg(test)]
-pub mod fixtures;
+//! The microcode backend for the modeled Pixel-Planes 5: a surface, one binding of its
+//! uniforms, a machine and a view → a checked [`MachineProgram`].
+//!
+//! Pipeline: [`specialize`] (uniform work folded: it costs no PE clocks) → analysis (formats,
+//! bounds) → [`lower`] (a program over virtual bit fields) → [`alloc`] (physical bits by
+//! lifetime) → [`check`] (bit-level re-verification, always run) → [`emit`] (listing with
+//! source lines, stats, G-buffer layout, memory map, per-line profile).
 
 pub mod alloc;
 pub mod check;
+pub mod emit;
+pub mod gbuffer;
+pub mod lower;
+pub mod serial;
 pub mod vprog;
+
+#[cfg(test)]
+pub mod fixtures;
+#[cfg(test)]
+mod tests;
+
+pub use emit::{LineProfile, OutputStat, Stats};
+pub use gbuffer::{GBufferEntry, GBufferLayout};
+
+use crate::analysis::{Plan, Target, analyze};
+use crate::diag::{Code, Diagnostic, Diagnostics};
+use crate::ir::binding::{Binding, specialize};
+use crate::ir::{Surface, View};
+use crate::target::Machine;
+use crate::target::isa::Program;
+
+/// Where one stored output channel lives after the program ran.
+#[derive(Debug, Clone, PartialEq)]
+pub struct OutputLayout {
+    pub name: String,
+    pub component: usize,
+    /// Physical memory bits, least significant first (contiguous in practice).
+    pub bits: Vec<u16>,
+}
+
+impl OutputLayout {
+    /// The first bit when the field is one run.
+    pub fn start(&self) -> Option<u16> {
+        let first = *self.bits.first()?;
+        self.bits
+            .iter()
+            .enumerate()
+            .all(|(i, &b)| b as usize == first as usize + i)
+            .then_some(first)
+    }
+}
+
+/// A compiled shading pass.
+#[derive(Debug, Clone)]
+pub struct MachineProgram {
+    pub program: Program,
+    pub plan: Plan,
+    pub gbuffer: GBufferLayout,
+    pub outputs: Vec<OutputLayout>,
+    pub stats: Stats,
+    /// Per instruction: bits live there (for the memory map).
+    pub live_bits: Vec<u32>,
+    /// Which lowered field holds which bits when (for the memory map picture).
+    pub memmap: emit::MemMap,
+    pub profile: Vec<LineProfile>,
+    /// `(first instruction, span)` of the code of each source span.
+    pub origins: Vec<(u32, crate::span::Span)>,
+    pub warnings: Diagnostics,
+}
+
+/// Compiles `surface` for one binding of its uniforms on `machine`.
+pub fn compile_machine(
+    surface: &Surface,
+    binding: &Binding,
+    machine: &Machine,
+    view: &View,
+    target: Target,
+) -> Result<MachineProgram, Diagnostics> {
+    let specialized = specialize(surface, binding);
+    let plan = analyze(&specialized, view, target)?;
+    compile_plan(plan, machine)
+}
+
+/// The backend after analysis.
+pub fn compile_plan(plan: Plan, machine: &Machine) -> Result<MachineProgram, Diagnostics> {
+    let lowered = lower::lower(&plan).map_err(Diagnostics::from)?;
+    let alloc =
+        alloc::allocate(&lowered.vprog, machine).map_err(|oom| Diagnostics::from(oom.to_diagnostic()))?;
+    if let Err(e) = check::check(&lowered.vprog, &alloc, machine) {
+        // A checker failure is a compiler bug; report it rather than emit a wrong program.
+        return Err(Diagnostic::new(
+            Code::OutOfMemory,
+            plan.surface.span,
+            format!("internal error: the allocated program failed its bit-level check: {e}"),
+        )
+        .into());
+    }
+    let gbuffer = gbuffer::layout(&plan, &lowered, &alloc);
+    let outputs = lowered
+        .outputs
+        .iter()
+        .map(|o| OutputLayout {
+            name: o.name.clone(),
+            component: o.component,
+            bits: alloc.placement[o.field].clone(),
+        })
+        .collect();
+    Ok(emit::finish(plan, machine, lowered, alloc, gbuffer, outputs))
+}

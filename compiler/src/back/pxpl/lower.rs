@@ -1,0 +1,736 @@
+//! Lowering: a specialized surface with its analysis [`Plan`] → a [`VProgram`] over virtual
+//! fields that computes, for every value, exactly the raw integers of
+//! [`crate::analysis::fixed`] (the contract; a disagreement with the exact evaluator is a bug
+//! here).
+//!
+//! Each IR value becomes, per component, an operand ([`Src`]): a constant (literals; uniform
+//! work was folded by specialization and costs no clocks), a view of another value's bits
+//! (compose, splat, extract, `float(i)`, floors to fewer fraction bits, `floor` at 0
+//! fraction bits — no clocks), or a field the value's code writes. Products and sums of
+//! products (`*`, `dot`, `cross`, `reflect`, `normalize`, `pow`, `mix`) run in one exact
+//! accumulator per result whose half-up rounding constant is preset, and whose upper bits
+//! *are* the result (its low bits give their memory back after their last use); a factor
+//! known to the controller becomes canonical-signed-digit shifted adds. Varying selects use
+//! the carry as a per-pixel condition (`C ? a : b`, one clock per bit), which costs less than
+//! two enable-masked writes.
+//!
+//! Inputs: varyings and `depth` are G-buffer fields (role [`Role::Input`]); `screen` comes
+//! from the QEE as the exact integer `X·2^F + 2^(F−1)` (the pixel center at `F` fraction
+//! bits), loaded where it is first read. The stored result is the 8-bit (or `output_bits`)
+//! code `round(maxcode · clamp(v, 0, 1))` per channel, in output fields.
+
+use super::serial::{Bit, Serial, Src, Term};
+use super::vprog::{Role, VProgram};
+use crate::analysis::fixed::{Internal, PowStep, pow_steps};
+use crate::analysis::{Format, Plan};
+use crate::diag::{Code, Diagnostic};
+use crate::ir::{BinaryOp, Builtin, ConstValue, Expr, Handle, Input, ParamKind, UnaryOp, Value};
+use crate::target::isa::{Addr, QeeLoad};
+
+/// A G-buffer input the lowering reads.
+#[derive(Debug, Clone, PartialEq)]
+pub struct InputField {
+    /// The varying parameter's name, or `depth`.
+    pub name: String,
+    /// Which value of the plan's surface it is, and its component.
+    pub value: Handle<Value>,
+    pub component: usize,
+    /// Index into the virtual program's fields.
+    pub field: usize,
+    pub format: Format,
+}
+
+/// A stored output channel.
+#[derive(Debug, Clone, PartialEq)]
+pub struct OutputField {
+    pub name: String,
+    pub component: usize,
+    pub field: usize,
+    pub bits: u8,
+}
+
+/// The lowering's result.
+#[derive(Debug, Clone)]
+pub struct Lowered {
+    pub vprog: VProgram,
+    pub inputs: Vec<InputField>,
+    pub outputs: Vec<OutputField>,
+}
+
+/// Lowers `plan`'s surface.
+pub fn lower(plan: &Plan) -> Result<Lowered, Diagnostic> {
+    let mut l = Lowerer {
+        plan,
+        s: Serial::new(),
+        vals: Vec::with_capacity(plan.surface.values.len()),
+        inputs: Vec::new(),
+        qee: Vec::new(),
+    };
+    // G-buffer inputs first, in parameter order, then depth.
+    for (h, v) in plan.surface.values.iter() {
+        if let Expr::Param(p) = v.expr
+            && plan.surface.params[p].kind == ParamKind::Varying
+        {
+            l.input(h, &plan.surface.params[p].name.clone());
+        }
+    }
+    for (h, v) in plan.surface.values.iter() {
+        if v.expr == Expr::Input(Input::Depth) {
+            l.input(h, "depth");
+        }
+    }
+    for (h, v) in plan.surface.values.iter() {
+        l.s.at(plan.surface.values.span(h));
+        let srcs = l.value(h, v)?;
+        if l.s.exhausted() {
+            return Err(Diagnostic::new(
+                Code::OutOfMemory,
+                plan.surface.values.span(h),
+                "the shader is too large for the microcode backend (more than 65,000 bits of values)",
+            ));
+        }
+        l.vals.push(srcs);
+    }
+    let outputs = l.outputs()?;
+    l.s.finish();
+    Ok(Lowered {
+        vprog: l.s.v,
+        inputs: l.inputs,
+        outputs,
+    })
+}
+
+struct Lowerer<'p> {
+    plan: &'p Plan,
+    s: Serial,
+    /// Per lowered value: one operand per component.
+    vals: Vec<Vec<Src>>,
+    inputs: Vec<InputField>,
+    /// Screen components loaded from the QEE so far.
+    qee: Vec<(usize, Src)>,
+}
+
+fn unsupported(plan: &Plan, h: Handle<Value>, what: &str) -> Diagnostic {
+    Diagnostic::new(
+        Code::NotOnMachine,
+        plan.surface.values.span(h),
+        format!("{what} cannot run on the machine yet: the microcode backend does not lower it"),
+    )
+    .with_note("the interpreter and the JIT run this shader; `ppsl build --emit microcode` does not")
+}
+
+impl Lowerer<'_> {
+    fn fmt(&self, h: Handle<Value>) -> Format {
+        self.plan.formats[h.index()]
+    }
+
+    fn frac(&self, h: Handle<Value>) -> i32 {
+        i32::from(self.fmt(h).frac_bits)
+    }
+
+    fn src(&self, h: Handle<Value>) -> &[Src] {
+        &self.vals[h.index()]
+    }
+
+    fn width(&self, h: Handle<Value>) -> u16 {
+        self.fmt(h).width().max(1) as u16
+    }
+
+    fn name(&self, h: Handle<Value>) -> String {
+        let base = crate::analysis::value_name(&self.plan.surface, h);
+        base.trim_start_matches("this ").replace('`', "")
+    }
+
+    fn input(&mut self, h: Handle<Value>, name: &str) {
+        let f = self.fmt(h);
+        let k = self.plan.surface.values[h].ty.components();
+        for c in 0..k {
+            let label = if k == 1 {
+                name.to_string()
+            } else {
+                format!("{name}.{}", ["x", "y", "z"][c])
+            };
+            self.s.field(label.clone(), f.width() as u16, f.signed, Role::Input);
+            self.inputs.push(InputField {
+                name: label,
+                value: h,
+                component: c,
+                field: self.s.v.fields.len() - 1,
+                format: f,
+            });
+        }
+    }
+
+    fn input_src(&self, h: Handle<Value>) -> Vec<Src> {
+        self.inputs
+            .iter()
+            .filter(|i| i.value == h)
+            .map(|i| {
+                let f = &self.s.v.fields[i.field];
+                Src::field(f.start, f.width, f.signed)
+            })
+            .collect()
+    }
+
+    /// A new value field in `h`'s format.
+    fn out_field(&mut self, h: Handle<Value>, label: &str) -> (Addr, u16, bool) {
+        let f = self.fmt(h);
+        let w = self.width(h);
+        let name = format!("{} {label}", self.name(h)).trim().to_string();
+        (self.s.field(name, w, f.signed, Role::Value), w, f.signed)
+    }
+
+    fn value(&mut self, h: Handle<Value>, v: &Value) -> Result<Vec<Src>, Diagnostic> {
+        let plan = self.plan;
+        let fd = self.frac(h);
+        let k = v.ty.components();
+        Ok(match &v.expr {
+            Expr::Literal(c) => {
+                let f = self.fmt(h);
+                match c {
+                    ConstValue::Bool(b) => vec![Src::Const(*b as i128)],
+                    _ => c
+                        .components()
+                        .iter()
+                        .map(|&x| Src::Const(f.quantize(x) as i128))
+                        .collect(),
+                }
+            }
+            Expr::Param(p) => {
+                if plan.surface.params[*p].kind != ParamKind::Varying {
+                    return Err(unsupported(plan, h, "a texture or unbound uniform"));
+                }
+                self.input_src(h)
+            }
+            Expr::Input(Input::Depth) => self.input_src(h),
+            Expr::Input(Input::Screen) => self.screen(h),
+            Expr::Input(_) => return Err(unsupported(plan, h, "the built-in `P` or `I`")),
+            Expr::Derivative { .. } => return Err(unsupported(plan, h, "a derivative")),
+            Expr::Compose(parts) => parts
+                .iter()
+                .map(|&p| self.src(p)[0].shifted(fd - self.frac(p)))
+                .collect(),
+            Expr::Splat { value, size } => {
+                vec![self.src(*value)[0].shifted(fd - self.frac(*value)); *size as usize]
+            }
+            Expr::Extract { vector, index } => {
+                vec![self.src(*vector)[*index as usize].shifted(fd - self.frac(*vector))]
+            }
+            Expr::Unary { op, arg } => {
+                let a = self.src(*arg).to_vec();
+                let fa = self.frac(*arg);
+                match op {
+                    UnaryOp::IntToFloat => a.iter().map(|x| x.shifted(fd - fa)).collect(),
+                    UnaryOp::Not => vec![self.bitwise1(h, a[0], Src::Const(0), |x, _| !x)],
+                    UnaryOp::Neg => (0..k)
+                        .map(|c| self.add(h, Src::Const(0), 0, a[c], fa, true))
+                        .collect(),
+                }
+            }
+            Expr::Binary { op, lhs, rhs } => {
+                let (a, b) = (self.src(*lhs).to_vec(), self.src(*rhs).to_vec());
+                let (fa, fb) = (self.frac(*lhs), self.frac(*rhs));
+                match op {
+                    BinaryOp::Add | BinaryOp::Sub => (0..k)
+                        .map(|c| self.add(h, a[c], fa, b[c], fb, *op == BinaryOp::Sub))
+                        .collect(),
+                    BinaryOp::Mul => (0..k)
+                        .map(|c| {
+                            self.acc(h, &[Term::prod(a[c], b[c], 0)], fa + fb)
+                        })
+                        .collect(),
+                    BinaryOp::Div => return Err(unsupported(plan, h, "a division")),
+                    BinaryOp::And => vec![self.bitwise1(h, a[0], b[0], |x, y| x & y)],
+                    BinaryOp::Or => vec![self.bitwise1(h, a[0], b[0], |x, y| x | y)],
+                    cmp => vec![self.compare(*cmp, a[0], fa, b[0], fb)],
+                }
+            }
+            Expr::Select {
+                cond,
+                accept,
+                reject,
+            } => {
+                let c = self.src(*cond)[0];
+                let (a, b) = (self.src(*accept).to_vec(), self.src(*reject).to_vec());
+                let (fa, fb) = (self.frac(*accept), self.frac(*reject));
+                (0..k)
+                    .map(|i| {
+                        self.s.load_carry(c.bit(0));
+                        let (dst, w, signed) = self.out_field(h, "");
+                        self.s
+                            .select_by_carry(dst, w, a[i].shifted(fd - fa), b[i].shifted(fd - fb));
+                        Src::field(dst, w, signed)
+                    })
+                    .collect()
+            }
+            Expr::Call { fun, args } => self.call(h, *fun, args, k)?,
+        })
+    }
+
+    fn screen(&mut self, h: Handle<Value>) -> Vec<Src> {
+        let f = self.fmt(h);
+        let w = self.width(h);
+        let fr = u32::from(f.frac_bits);
+        let scale = 1i64 << fr;
+        let half = if fr >= 1 { 1i64 << (fr - 1) } else { 1 };
+        (0..2)
+            .map(|c| {
+                if let Some((_, s)) = self.qee.iter().find(|(i, _)| *i == c) {
+                    return *s;
+                }
+                let name = ["screen.x", "screen.y"][c];
+                let dst = self.s.field(name, w, f.signed, Role::Value);
+                let load = if c == 0 {
+                    QeeLoad::linear(scale, 0, half, w as u8)
+                } else {
+                    QeeLoad::linear(0, scale, half, w as u8)
+                };
+                self.s.from_qee(dst, w, load);
+                let s = Src::field(dst, w, f.signed);
+                self.qee.push((c, s));
+                s
+            })
+            .collect()
+    }
+
+    /// `floor_to(x ± y)` at `h`'s format.
+    fn add(&mut self, h: Handle<Value>, x: Src, fx: i32, y: Src, fy: i32, sub: bool) -> Src {
+        let fd = self.frac(h);
+        let base = fx.max(fy).max(fd);
+        let (dst, w, signed) = self.out_field(h, "");
+        self.s.add(
+            dst,
+            w,
+            x.shifted(base - fx),
+            y.shifted(base - fy),
+            sub,
+            i64::from(base - fd),
+        );
+        Src::field(dst, w, signed)
+    }
+
+    /// Half-up of an exact sum of terms at `from` fraction bits, to `h`'s format.
+    fn acc(&mut self, h: Handle<Value>, terms: &[Term], from: i32) -> Src {
+        let f = self.fmt(h);
+        let name = self.name(h);
+        self.acc_to(&name, terms, from, i32::from(f.frac_bits), f.width() as u16, f.signed)
+    }
+
+    fn acc_to(&mut self, name: &str, terms: &[Term], from: i32, to: i32, w: u16, signed: bool) -> Src {
+        let drop = from - to;
+        if drop < 0 {
+            let up: Vec<Term> = terms
+                .iter()
+                .map(|t| Term {
+                    shift: t.shift - i64::from(drop),
+                    ..*t
+                })
+                .collect();
+            return self.s.accumulate(name, &up, 0, w, signed, false);
+        }
+        self.s.accumulate(name, terms, i64::from(drop), w, signed, true)
+    }
+
+    fn bitwise1(&mut self, h: Handle<Value>, x: Src, y: Src, f: fn(bool, bool) -> bool) -> Src {
+        let name = self.name(h);
+        let dst = self.s.field(name, 1, false, Role::Value);
+        self.s.bitwise(dst, 1, x, y, f);
+        Src::field(dst, 1, false)
+    }
+
+    fn compare(&mut self, op: BinaryOp, x: Src, fx: i32, y: Src, fy: i32) -> Src {
+        let m = fx.max(fy);
+        let (x, y) = (x.shifted(m - fx), y.shifted(m - fy));
+        let (first, second, invert) = match op {
+            BinaryOp::Lt => (x, y, false),
+            BinaryOp::Gt => (y, x, false),
+            BinaryOp::Le => (y, x, true),
+            BinaryOp::Ge => (x, y, true),
+            _ => (x, y, false),
+        };
+        let dst = self.s.field("comparison", 1, false, Role::Value);
+        match op {
+            BinaryOp::Eq | BinaryOp::Ne => {
+                self.s.equal_into_carry(x, y);
+                self.s.store_carry(dst, op == BinaryOp::Ne);
+            }
+            _ => {
+                self.s.less_into_carry(first, second);
+                self.s.store_carry(dst, invert);
+            }
+        }
+        Src::field(dst, 1, false)
+    }
+
+    /// `min`/`max` of two aligned operands, read at `to` fraction bits into `h`'s format.
+    fn minmax(&mut self, h: Handle<Value>, x: Src, fx: i32, y: Src, fy: i32, max: bool) -> Src {
+        let fd = self.frac(h);
+        let (dst, w, signed) = self.out_field(h, "");
+        if max && y == Src::Const(0) && fx >= fd {
+            if let Src::Field { signed: true, .. } = x {
+                // max(x, 0): clear every bit where the sign is set (one clock per bit).
+                let sign = x.bit(x.signed_bits() + 4);
+                if let Bit::Mem(s) = sign {
+                    let sx = Src::field(s, 1, true);
+                    self.s.bitwise(dst, w, x.shifted(fd - fx), sx, |a, b| a & !b);
+                    return Src::field(dst, w, signed);
+                }
+            } else if let Src::Field { signed: false, .. } = x {
+                self.s.copy(dst, w, x.shifted(fd - fx));
+                return Src::field(dst, w, signed);
+            }
+        }
+        let m = fx.max(fy);
+        self.s.less_into_carry(x.shifted(m - fx), y.shifted(m - fy));
+        let (a, b) = (x.shifted(fd - fx), y.shifted(fd - fy));
+        // C = x < y: min takes x, max takes y.
+        if max {
+            self.s.select_by_carry(dst, w, b, a);
+        } else {
+            self.s.select_by_carry(dst, w, a, b);
+        }
+        Src::field(dst, w, signed)
+    }
+
+    /// The magnitude bound of a value on the machine.
+    fn mag(&self, h: Handle<Value>) -> f64 {
+        let r = &self.plan.machine_bounds[h.index()];
+        (0..r.components())
+            .map(|i| r.lo[i].abs().max(r.hi[i].abs()))
+            .fold(0.0, f64::max)
+    }
+
+    fn call(
+        &mut self,
+        h: Handle<Value>,
+        fun: Builtin,
+        args: &[Handle<Value>],
+        k: usize,
+    ) -> Result<Vec<Src>, Diagnostic> {
+        let plan = self.plan;
+        let fd = self.frac(h);
+        let a: Vec<Vec<Src>> = args.iter().map(|&x| self.src(x).to_vec()).collect();
+        let f: Vec<i32> = args.iter().map(|&x| self.frac(x)).collect();
+        Ok(match fun {
+            Builtin::Abs => (0..k)
+                .map(|c| {
+                    let neg = self.add(h, Src::Const(0), 0, a[0][c], f[0], true);
+                    let (dst, w, signed) = self.out_field(h, "");
+                    let sign = a[0][c].bit(i64::from(u16::MAX));
+                    self.s.load_carry(sign);
+                    self.s.select_by_carry(dst, w, neg, a[0][c].shifted(fd - f[0]));
+                    Src::field(dst, w, signed)
+                })
+                .collect(),
+            Builtin::Min | Builtin::Max => (0..k)
+                .map(|c| self.minmax(h, a[0][c], f[0], a[1][c], f[1], fun == Builtin::Max))
+                .collect(),
+            Builtin::Clamp => (0..k)
+                .map(|c| {
+                    let m = f[0].max(f[1]).max(f[2]);
+                    // t = max(x, lo) exactly at m, then min(t, hi) to the format.
+                    let hi_bits = a[0][c]
+                        .shifted(m - f[0])
+                        .signed_bits()
+                        .max(a[1][c].shifted(m - f[1]).signed_bits());
+                    let tw = hi_bits as u16;
+                    let t = self.s.field("clamp", tw, true, Role::Value);
+                    self.s.less_into_carry(a[0][c].shifted(m - f[0]), a[1][c].shifted(m - f[1]));
+                    self.s.select_by_carry(
+                        t,
+                        tw,
+                        a[1][c].shifted(m - f[1]),
+                        a[0][c].shifted(m - f[0]),
+                    );
+                    self.minmax(h, Src::field(t, tw, true), m, a[2][c], f[2], false)
+                })
+                .collect(),
+            Builtin::Step => (0..k)
+                .map(|c| self.compare(BinaryOp::Ge, a[1][c], f[1], a[0][c], f[0]))
+                .collect(),
+            Builtin::Floor => (0..k)
+                .map(|c| {
+                    let fl = a[0][c].shifted(-f[0]);
+                    if fd == 0 {
+                        fl
+                    } else {
+                        let (dst, w, signed) = self.out_field(h, "");
+                        self.s.copy(dst, w, fl.shifted(fd));
+                        Src::field(dst, w, signed)
+                    }
+                })
+                .collect(),
+            Builtin::Fract => (0..k)
+                .map(|c| {
+                    let fa = f[0].max(0) as u16;
+                    let low = self.s.field("fract", fa.max(1), false, Role::Value);
+                    self.s.copy(low, fa.max(1), a[0][c]);
+                    Src::field(low, fa, false).shifted(fd - f[0])
+                })
+                .collect(),
+            Builtin::Dot => {
+                let terms: Vec<Term> = (0..a[0].len())
+                    .map(|c| Term::prod(a[0][c], a[1][c], 0))
+                    .collect();
+                vec![self.acc(h, &terms, f[0] + f[1])]
+            }
+            Builtin::Cross => {
+                let t = |i: usize, j: usize| {
+                    [
+                        Term::prod(a[0][i], a[1][j], 0),
+                        Term::prod(a[0][j], a[1][i], 0).negated(),
+                    ]
+                };
+                vec![
+                    self.acc(h, &t(1, 2), f[0] + f[1]),
+                    self.acc(h, &t(2, 0), f[0] + f[1]),
+                    self.acc(h, &t(0, 1), f[0] + f[1]),
+                ]
+            }
+            Builtin::Mix => (0..k)
+                .map(|c| {
+                    let m = f[0].max(f[1]);
+                    let (x, y) = (a[0][c].shifted(m - f[0]), a[1][c].shifted(m - f[1]));
+                    let dw = (x.signed_bits().max(y.signed_bits()) + 1) as u16;
+                    let diff = self.s.field("mix difference", dw, true, Role::Value);
+                    self.s.add(diff, dw, y, x, true, 0);
+                    let terms = [
+                        Term::lin(x, i64::from(f[2])),
+                        Term::prod(a[2][c], Src::field(diff, dw, true), 0),
+                    ];
+                    self.acc(h, &terms, m + f[2])
+                })
+                .collect(),
+            Builtin::Length => {
+                let s = self.sum_of_squares(&a[0]);
+                let (sv, sw) = s;
+                // sqrt(s at 2fa) to fd: isqrt(s · 2^(2fd − 2fa)).
+                let y = sv.shifted(2 * fd - 2 * f[0]);
+                let wy = (i64::from(sw) + i64::from(2 * fd - 2 * f[0])).max(1) as u16;
+                vec![self.s.isqrt(&self.name(h), y, wy)]
+            }
+            Builtin::Sqrt => (0..k)
+                .map(|c| {
+                    let x = a[0][c];
+                    let x = if matches!(x, Src::Field { signed: true, .. }) {
+                        let xw = x.signed_bits() as u16;
+                        let z = self.s.field("sqrt operand", xw, true, Role::Value);
+                        self.minmax_raw(z, xw, x, Src::Const(0));
+                        Src::field(z, xw, true)
+                    } else {
+                        x
+                    };
+                    let e = 2 * fd - f[0];
+                    let wy = (x.signed_bits() + i64::from(e)).max(1) as u16;
+                    self.s.isqrt(&self.name(h), x.shifted(e), wy)
+                })
+                .collect(),
+            Builtin::Normalize => {
+                let Internal::Normalize { limit, recip_frac } = plan.internals[h.index()] else {
+                    return Err(unsupported(plan, h, "this `normalize`"));
+                };
+                let fa = f[0];
+                let (s, sw) = self.sum_of_squares(&a[0]);
+                let lim = limit.max(1);
+                let lw = (128 - lim.leading_zeros()) as u16;
+                let w = sw.max(lw);
+                // s' = max(s, limit).
+                let sc = self.s.field("normalize length²", w, false, Role::Value);
+                self.s.less_into_carry(s, Src::Const(lim));
+                self.s.select_by_carry(sc, w, Src::Const(lim), s);
+                let e = 2 * u32::from(recip_frac) + 2 * fa as u32;
+                let qmax = (1i128 << e) / lim;
+                let wq = (128 - qmax.leading_zeros()) as u16;
+                let q = self.s.div_pow2("normalize", e, Src::field(sc, w, false), w, wq);
+                let r = self.s.isqrt("normalize 1/length", q, wq);
+                let fr = i32::from(recip_frac);
+                (0..k)
+                    .map(|c| self.acc(h, &[Term::prod(a[0][c], r, 0)], fa + fr))
+                    .collect()
+            }
+            Builtin::Reflect => {
+                let Internal::Reflect { k_frac } = plan.internals[h.index()] else {
+                    return Err(unsupported(plan, h, "this `reflect`"));
+                };
+                let (fi, fnn, fk) = (f[0], f[1], i32::from(k_frac));
+                let terms: Vec<Term> = (0..a[0].len())
+                    .map(|c| Term::prod(a[1][c], a[0][c], 1))
+                    .collect();
+                let bound = 2.0 * self.mag(args[0]) * self.mag(args[1]) * a[0].len() as f64;
+                let kw = bits_for(bound, fk) + 1;
+                let kk = self.acc_to("reflect 2·dot", &terms, fi + fnn, fk, kw, true);
+                let m = fi.max(fk + fnn);
+                (0..k)
+                    .map(|c| {
+                        let terms = [
+                            Term::lin(a[0][c], i64::from(m - fi)),
+                            Term::prod(kk, a[1][c], i64::from(m - fk - fnn)).negated(),
+                        ];
+                        self.acc(h, &terms, m)
+                    })
+                    .collect()
+            }
+            Builtin::Pow => {
+                let Src::Const(n) = a[1][0] else {
+                    return Err(unsupported(plan, h, "a `pow` with a varying exponent"));
+                };
+                let n = (n.max(0) >> f[1].max(0)) as u64;
+                let fp = match plan.internals[h.index()] {
+                    Internal::Pow { frac } => i32::from(frac),
+                    _ => fd,
+                };
+                let mag = self.mag(args[0]);
+                let xsigned = plan.machine_bounds[args[0].index()]
+                    .lo
+                    .iter()
+                    .any(|&x| x < 0.0);
+                (0..k)
+                    .map(|c| self.pow(h, a[0][c], f[0], mag, xsigned, n, fp))
+                    .collect()
+            }
+            Builtin::InverseSqrt
+            | Builtin::Sin
+            | Builtin::Cos
+            | Builtin::Smoothstep
+            | Builtin::Sample => {
+                return Err(unsupported(plan, h, &format!("`{}`", fun.name())));
+            }
+        })
+    }
+
+    /// `dst = max(x, 0)` over `w` bits (for operands of sqrt).
+    fn minmax_raw(&mut self, dst: Addr, w: u16, x: Src, zero: Src) {
+        self.s.less_into_carry(x, zero);
+        self.s.select_by_carry(dst, w, zero, x);
+    }
+
+    /// `Σ aᵢ²` exactly, with its width (unsigned).
+    fn sum_of_squares(&mut self, a: &[Src]) -> (Src, u16) {
+        let max: i128 = a
+            .iter()
+            .map(|x| {
+                let b = x.signed_bits() - 1;
+                1i128 << (2 * b).clamp(0, 120)
+            })
+            .sum();
+        let w = (128 - max.leading_zeros()) as u16;
+        let terms: Vec<Term> = a.iter().map(|&x| Term::prod(x, x, 0)).collect();
+        (self.s.accumulate("length²", &terms, 0, w, false, false), w)
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn pow(&mut self, h: Handle<Value>, x: Src, fx: i32, mag: f64, xsigned: bool, n: u64, fp: i32) -> Src {
+        let fmt = self.fmt(h);
+        let fd = i32::from(fmt.frac_bits);
+        if n == 0 {
+            return Src::Const(1i128 << fd);
+        }
+        let steps = pow_steps(n);
+        let last = steps.iter().rposition(|s| *s != PowStep::Copy);
+        let mut base = (x, fx, mag, xsigned);
+        let mut acc: Option<(Src, i32, f64, bool)> = None;
+        for (i, step) in steps.iter().enumerate() {
+            let is_last = Some(i) == last;
+            let to = if is_last { fd } else { fp };
+            match step {
+                PowStep::Copy => acc = Some(base),
+                PowStep::Square => {
+                    let (b, fb, m, _) = base;
+                    let bound = m * m;
+                    let (w, signed) = if is_last {
+                        (fmt.width() as u16, fmt.signed)
+                    } else {
+                        (bits_for(bound, to), false)
+                    };
+                    let r = self.acc_to("pow square", &[Term::prod(b, b, 0)], 2 * fb, to, w, signed);
+                    base = (r, to, bound, false);
+                }
+                PowStep::Accumulate => {
+                    let (ac, fa, ma, sa) = acc.unwrap_or((Src::Const(1), 0, 1.0, false));
+                    let (b, fb, mb, sb) = base;
+                    let bound = ma * mb;
+                    let signed = sa || sb;
+                    let (w, signed) = if is_last {
+                        (fmt.width() as u16, fmt.signed)
+                    } else {
+                        (bits_for(bound, to) + signed as u16, signed)
+                    };
+                    let r = self.acc_to("pow product", &[Term::prod(ac, b, 0)], fa + fb, to, w, signed);
+                    acc = Some((r, to, bound, signed));
+                }
+            }
+        }
+        let (a, fa, _, _) = acc.unwrap_or((Src::Const(1), 0, 1.0, false));
+        a.shifted(fd - fa)
+    }
+
+    /// The stored output code of every channel, in output fields.
+    fn outputs(&mut self) -> Result<Vec<OutputField>, Diagnostic> {
+        let plan = self.plan;
+        let out = plan.surface.output;
+        let f = self.fmt(out);
+        let fo = i32::from(f.frac_bits);
+        let bits = plan.target.output_bits;
+        let maxcode = (1i128 << bits) - 1;
+        let one = 1i128 << fo;
+        let srcs = self.src(out).to_vec();
+        self.s.at(plan.surface.span);
+        let names = if srcs.len() == 1 {
+            vec!["intensity"]
+        } else {
+            vec!["r", "g", "b"]
+        };
+        let mut fields = Vec::new();
+        for (c, raw) in srcs.into_iter().enumerate() {
+            // c = clamp(raw, 0, 2^F), then half-up(c · maxcode) from F to 0.
+            let cw = (fo + 1) as u16 + 1;
+            let mut v = raw;
+            let bounds = &plan.machine_bounds[out.index()];
+            if bounds.lo.iter().any(|&x| x < 0.0) {
+                let t = self.s.field("output ≥ 0", cw, true, Role::Value);
+                self.minmax_raw_max0(t, cw, v);
+                v = Src::field(t, cw, true);
+            }
+            if bounds.hi.iter().any(|&x| x > 1.0) {
+                let t = self.s.field("output ≤ 1", cw, true, Role::Value);
+                self.s.less_into_carry(Src::Const(one), v);
+                self.s.select_by_carry(t, cw, Src::Const(one), v);
+                v = Src::field(t, cw, true);
+            }
+            let code = self.acc_to(
+                "output code",
+                &[Term::prod(v, Src::Const(maxcode), 0)],
+                fo,
+                0,
+                u16::from(bits),
+                false,
+            );
+            let name = names[c].to_string();
+            let dst = self.s.field(name.clone(), u16::from(bits), false, Role::Output);
+            self.s.copy(dst, u16::from(bits), code);
+            fields.push(OutputField {
+                name,
+                component: c,
+                field: self.s.v.fields.len() - 1,
+                bits,
+            });
+        }
+        Ok(fields)
+    }
+
+    /// `dst = max(x, 0)`.
+    fn minmax_raw_max0(&mut self, dst: Addr, w: u16, x: Src) {
+        self.minmax_raw(dst, w, x, Src::Const(0));
+    }
+}
+
+/// Bits of an unsigned field holding `bound` at `frac` fraction bits (with one spare for
+/// rounding up).
+fn bits_for(bound: f64, frac: i32) -> u16 {
+    let max = (bound * 2f64.powi(frac)).ceil() + 1.0;
+    let mut w = 1u16;
+    while 2f64.powi(i32::from(w)) <= max && w < 120 {
+        w += 1;
+    }
+    w
+}

@@ -1,0 +1,181 @@
+//! End-to-end tests of the backend inside the compiler crate: the exact evaluator against a
+//! bit-level interpretation of the emitted program (the simulator lives in the runtime; this
+//! uses the compiler's own small reference interpreter of the instruction set).
+
+use super::*;
+use crate::analysis::fixed::{PixelInputs, eval_pixel, quantize_inputs};
+use crate::ir::{ParamKind, ParamRange};
+use crate::target::isa::{Dst, Instr, SrcB, tt};
+
+/// One pixel's machine state, for a reference run of a program.
+struct Pe {
+    mem: Vec<bool>,
+    c: bool,
+    e: bool,
+}
+
+/// Runs `p` on one pixel at screen (x, y) with memory `mem`.
+fn run_pixel(p: &Program, mem: Vec<bool>, x: i64, y: i64) -> Vec<bool> {
+    let mut pe = Pe { mem, c: false, e: true };
+    let mut qee: Option<(i128, u32)> = None;
+    for instr in &p.instrs {
+        match *instr {
+            Instr::Alu(alu) => {
+                let a = pe.mem[alu.a as usize];
+                let b = match alu.b {
+                    SrcB::Mem(b) => pe.mem[b as usize],
+                    SrcB::Const(k) => k,
+                    SrcB::Qee => {
+                        let (v, k) = qee.as_mut().expect("qee loaded");
+                        let bit = (*v >> *k) & 1 == 1;
+                        *k += 1;
+                        bit
+                    }
+                };
+                let r = tt::eval(alu.f, a, b, pe.c);
+                let g = tt::eval(alu.g, a, b, pe.c);
+                let on = pe.e || alu.unmasked;
+                if on {
+                    match alu.d {
+                        Dst::Mem(d) => pe.mem[d as usize] = r,
+                        Dst::Enable => pe.e = if alu.unmasked { r } else { pe.e & r },
+                        Dst::None => {}
+                    }
+                    pe.c = g;
+                }
+            }
+            Instr::LoadQee(i) => qee = Some((p.qee[i as usize].value(x, y), 0)),
+            _ => panic!("block moves are not expected"),
+        }
+    }
+    pe.mem
+}
+
+fn xorshift(s: &mut u64) -> f64 {
+    *s ^= *s << 13;
+    *s ^= *s >> 7;
+    *s ^= *s << 17;
+    (*s >> 11) as f64 / (1u64 << 53) as f64
+}
+
+/// Random inputs within the declared ranges (and the range corners for the first pixels).
+fn inputs(plan: &Plan, seed: u64, n: usize) -> Vec<PixelInputs> {
+    let s = &plan.surface;
+    let mut state = seed | 1;
+    (0..n)
+        .map(|i| {
+            let params = s
+                .params
+                .iter()
+                .map(|p| {
+                    if p.kind != ParamKind::Varying {
+                        return Vec::new();
+                    }
+                    let (lo, hi) = match p.range {
+                        Some(ParamRange::Interval { lo, hi }) => (lo, hi),
+                        _ => (-1.0, 1.0),
+                    };
+                    (0..p.ty.components())
+                        .map(|_| match i {
+                            0 => lo,
+                            1 => hi,
+                            _ => lo + (hi - lo) * xorshift(&mut state),
+                        })
+                        .collect()
+                })
+                .collect();
+            PixelInputs {
+                params,
+                screen: [
+                    (xorshift(&mut state) * 1280.0).floor() + 0.5,
+                    (xorshift(&mut state) * 1024.0).floor() + 0.5,
+                ],
+                depth: xorshift(&mut state),
+                samples: Vec::new(),
+            }
+        })
+        .collect()
+}
+
+/// Compiles, then checks the machine's output codes against the exact evaluator's.
+fn machine_matches_exact(plan: Plan, pixels: usize) -> MachineProgram {
+    let m = Machine::default();
+    let mp = compile_plan(plan.clone(), &m).expect("compiles");
+    for px in inputs(&plan, 0x5eed, pixels) {
+        let raw = quantize_inputs(&plan, &px);
+        let want = plan.output_codes(&eval_pixel(&plan, &raw));
+        let mut mem = vec![false; m.memory_bits as usize];
+        for e in &mp.gbuffer.entries {
+            let r = raw.leaves[e.value.index()][e.component];
+            for b in 0..e.width {
+                mem[(e.start + b) as usize] = (r >> b) & 1 == 1;
+            }
+        }
+        let (x, y) = (px.screen[0].floor() as i64, px.screen[1].floor() as i64);
+        let out = run_pixel(&mp.program, mem, x, y);
+        let got: Vec<u32> = mp
+            .outputs
+            .iter()
+            .map(|o| {
+                o.bits
+                    .iter()
+                    .enumerate()
+                    .map(|(i, &b)| (out[b as usize] as u32) << i)
+                    .sum()
+            })
+            .collect();
+        assert_eq!(got, want, "inputs {px:?}");
+    }
+    mp
+}
+
+fn plan_of(surface: &crate::ir::Surface) -> Plan {
+    let binding = Binding::new(surface, &[]).expect("defaults");
+    let s = specialize(surface, &binding);
+    analyze(&s, &View::default(), Target::default()).expect("analysis")
+}
+
+fn compile_text(text: &str) -> crate::ir::Surface {
+    let c = crate::driver::compile_source("test.ppsl", text);
+    assert!(!c.has_errors(), "{:?}", c.diagnostics);
+    c.module.unwrap().surfaces.remove(0)
+}
+
+#[test]
+fn products_sums_and_max_match_the_exact_evaluator() {
+    let s = compile_text(
+        "surface s(varying a: float in [0, 1], varying b: float in [-1, 1]) -> float {\n\
+         return max(a * b, 0.0) + a * 0.25 + 0.1;\n}",
+    );
+    let mp = machine_matches_exact(plan_of(&s), 300);
+    assert!(mp.stats.clocks > 0);
+    assert_eq!(mp.stats.gbuffer_bits, mp.gbuffer.entries.iter().map(|e| u32::from(e.width)).sum::<u32>());
+}
+
+#[test]
+fn selects_compares_and_vectors_match() {
+    let s = compile_text(
+        "surface s(varying n: vec3 in [-1, 1], varying t: float in [0, 1]) -> vec3 {\n\
+         let d = dot(n, vec3(0.6, 0.0, 0.8));\n\
+         let c = select(vec3(t), n * 0.5 + 0.5, d > 0.2);\n\
+         return clamp(c, 0.0, 1.0);\n}",
+    );
+    machine_matches_exact(plan_of(&s), 300);
+}
+
+#[test]
+fn screen_from_the_qee_matches() {
+    let s = compile_text(
+        "surface s(varying k: float in [0, 1]) -> float {\n\
+         return fract(screen.x * 0.01) * k;\n}",
+    );
+    machine_matches_exact(plan_of(&s), 200);
+}
+
+#[test]
+fn phong_matches_the_exact_evaluator() {
+    let plan = plan_of(&fixtures::phong());
+    let mp = machine_matches_exact(plan, 200);
+    println!("{}", mp.stats.to_text());
+    assert!(mp.stats.peak_bits <= 208);
+}
