@@ -193,7 +193,7 @@ pub fn allocate(v: &VProgram, machine: &Machine) -> Result<Allocation, Box<OutOf
                 (bits > 0).then(|| (field.name.clone(), bits))
             })
             .collect();
-        live.sort_by(|a, b| b.1.cmp(&a.1));
+        live.sort_by_key(|l| std::cmp::Reverse(l.1));
         return Err(Box::new(OutOfMemory {
             peak_bits,
             memory_bits: machine.memory_bits,
@@ -313,10 +313,22 @@ mod tests {
         let mut p = Program::new();
         for i in 0..8 {
             let f = if i == 0 { tt::XOR } else { tt::SUM };
-            p.alu(Alu::new(f, tt::CARRY, Dst::Mem(16 + i), i, SrcB::Mem(8 + i)));
+            p.alu(Alu::new(
+                f,
+                tt::CARRY,
+                Dst::Mem(16 + i),
+                i,
+                SrcB::Mem(8 + i),
+            ));
         }
         for i in 0..8 {
-            p.alu(Alu::new(tt::A, tt::C, Dst::Mem(24 + i), 16 + i, SrcB::Const(false)));
+            p.alu(Alu::new(
+                tt::A,
+                tt::C,
+                Dst::Mem(24 + i),
+                16 + i,
+                SrcB::Const(false),
+            ));
         }
         VProgram {
             program: p,

@@ -106,7 +106,10 @@ pub fn check(v: &VProgram, alloc: &Allocation, machine: &Machine) -> Result<(), 
             if phys_of(*vb) != Some(*pb) {
                 return err(
                     t,
-                    format!("reads {} at m{pb}, which is not where it was placed", name(*vb)),
+                    format!(
+                        "reads {} at m{pb}, which is not where it was placed",
+                        name(*vb)
+                    ),
                 );
             }
             if holder[*pb as usize] != Some(*vb) {
@@ -123,7 +126,10 @@ pub fn check(v: &VProgram, alloc: &Allocation, machine: &Machine) -> Result<(), 
             if phys_of(vd) != Some(pd) {
                 return err(
                     t,
-                    format!("writes {} at m{pd}, which is not where it was placed", name(vd)),
+                    format!(
+                        "writes {} at m{pd}, which is not where it was placed",
+                        name(vd)
+                    ),
                 );
             }
             holder[pd as usize] = Some(vd);
@@ -172,11 +178,7 @@ pub fn check(v: &VProgram, alloc: &Allocation, machine: &Machine) -> Result<(), 
             if s1 < e0 {
                 return err(
                     s1,
-                    format!(
-                        "{} and {} are live at once in m{p}",
-                        name(a),
-                        name(b)
-                    ),
+                    format!("{} and {} are live at once in m{p}", name(a), name(b)),
                 );
             }
         }
@@ -217,10 +219,22 @@ mod tests {
     fn program() -> VProgram {
         let mut p = Program::new();
         for i in 0..4 {
-            p.alu(Alu::new(tt::NOT_A, tt::C, Dst::Mem(4 + i), i, SrcB::Const(false)));
+            p.alu(Alu::new(
+                tt::NOT_A,
+                tt::C,
+                Dst::Mem(4 + i),
+                i,
+                SrcB::Const(false),
+            ));
         }
         for i in 0..4 {
-            p.alu(Alu::new(tt::AND, tt::C, Dst::Mem(8 + i), 4 + i, SrcB::Mem(i)));
+            p.alu(Alu::new(
+                tt::AND,
+                tt::C,
+                Dst::Mem(8 + i),
+                4 + i,
+                SrcB::Mem(i),
+            ));
         }
         VProgram {
             program: p,

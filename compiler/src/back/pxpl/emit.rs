@@ -183,7 +183,12 @@ pub fn finish(
             .map(|o| OutputStat {
                 name: o.name.clone(),
                 bits: o.bits.len() as u8,
-                error_bound_lsb: plan.output.lsb.get(o.component).copied().unwrap_or(f64::NAN),
+                error_bound_lsb: plan
+                    .output
+                    .lsb
+                    .get(o.component)
+                    .copied()
+                    .unwrap_or(f64::NAN),
             })
             .collect(),
         instructions: program.instrs.len(),

@@ -2,12 +2,16 @@
 //! sema): the LANGUAGE.md Phong, value for value as sema builds it.
 
 use crate::ir::builder::Builder;
-use crate::ir::{
-    BinaryOp, Builtin, ConstValue, Expr, Param, ParamKind, ParamRange, Surface, Type,
-};
+use crate::ir::{BinaryOp, Builtin, ConstValue, Expr, Param, ParamKind, ParamRange, Surface, Type};
 use crate::span::Span;
 
-fn param(name: &str, kind: ParamKind, ty: Type, range: Option<ParamRange>, default: Option<ConstValue>) -> Param {
+fn param(
+    name: &str,
+    kind: ParamKind,
+    ty: Type,
+    range: Option<ParamRange>,
+    default: Option<ConstValue>,
+) -> Param {
     Param {
         name: name.into(),
         span: Span::default(),
@@ -24,13 +28,55 @@ pub fn phong() -> Surface {
     use ParamKind::*;
     let unit_in = Some(ParamRange::Interval { lo: 0.0, hi: 1.0 });
     let params = vec![
-        param("N", Varying, Type::Vec3, Some(ParamRange::Interval { lo: -1.0, hi: 1.0 }), None),
-        param("kd", Varying, Type::Float, unit_in, Some(ConstValue::Float(0.8))),
-        param("ks", Varying, Type::Float, unit_in, Some(ConstValue::Float(0.5))),
-        param("L", Uniform, Type::Vec3, Some(ParamRange::Unit), Some(ConstValue::Vec3([0.0, 0.0, 1.0]))),
-        param("E", Uniform, Type::Vec3, Some(ParamRange::Unit), Some(ConstValue::Vec3([0.0, 0.0, -1.0]))),
-        param("light", Uniform, Type::Float, unit_in, Some(ConstValue::Float(0.9))),
-        param("amb", Uniform, Type::Float, unit_in, Some(ConstValue::Float(0.1))),
+        param(
+            "N",
+            Varying,
+            Type::Vec3,
+            Some(ParamRange::Interval { lo: -1.0, hi: 1.0 }),
+            None,
+        ),
+        param(
+            "kd",
+            Varying,
+            Type::Float,
+            unit_in,
+            Some(ConstValue::Float(0.8)),
+        ),
+        param(
+            "ks",
+            Varying,
+            Type::Float,
+            unit_in,
+            Some(ConstValue::Float(0.5)),
+        ),
+        param(
+            "L",
+            Uniform,
+            Type::Vec3,
+            Some(ParamRange::Unit),
+            Some(ConstValue::Vec3([0.0, 0.0, 1.0])),
+        ),
+        param(
+            "E",
+            Uniform,
+            Type::Vec3,
+            Some(ParamRange::Unit),
+            Some(ConstValue::Vec3([0.0, 0.0, -1.0])),
+        ),
+        param(
+            "light",
+            Uniform,
+            Type::Float,
+            unit_in,
+            Some(ConstValue::Float(0.9)),
+        ),
+        param(
+            "amb",
+            Uniform,
+            Type::Float,
+            unit_in,
+            Some(ConstValue::Float(0.1)),
+        ),
         param("spec", Uniform, Type::Int, None, Some(ConstValue::Int(128))),
     ];
     let s = Span::default();
@@ -60,8 +106,8 @@ pub fn phong() -> Surface {
 mod tests {
     use super::*;
     use crate::analysis::{Target, analyze};
-    use crate::ir::binding::{Binding, specialize};
     use crate::ir::View;
+    use crate::ir::binding::{Binding, specialize};
 
     #[test]
     fn dump_phong_plan() {

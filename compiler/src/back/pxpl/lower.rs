@@ -116,7 +116,9 @@ fn unsupported(plan: &Plan, h: Handle<Value>, what: &str) -> Diagnostic {
         plan.surface.values.span(h),
         format!("{what} cannot run on the machine yet: the microcode backend does not lower it"),
     )
-    .with_note("the interpreter and the JIT run this shader; `ppsl build --emit microcode` does not")
+    .with_note(
+        "the interpreter and the JIT run this shader; `ppsl build --emit microcode` does not",
+    )
 }
 
 impl Lowerer<'_> {
@@ -150,7 +152,8 @@ impl Lowerer<'_> {
             } else {
                 format!("{name}.{}", ["x", "y", "z"][c])
             };
-            self.s.field(label.clone(), f.width() as u16, f.signed, Role::Input);
+            self.s
+                .field(label.clone(), f.width() as u16, f.signed, Role::Input);
             self.inputs.push(InputField {
                 name: label,
                 value: h,
@@ -235,9 +238,7 @@ impl Lowerer<'_> {
                         .map(|c| self.add(h, a[c], fa, b[c], fb, *op == BinaryOp::Sub))
                         .collect(),
                     BinaryOp::Mul => (0..k)
-                        .map(|c| {
-                            self.acc(h, &[Term::prod(a[c], b[c], 0)], fa + fb)
-                        })
+                        .map(|c| self.acc(h, &[Term::prod(a[c], b[c], 0)], fa + fb))
                         .collect(),
                     BinaryOp::Div => return Err(unsupported(plan, h, "a division")),
                     BinaryOp::And => vec![self.bitwise1(h, a[0], b[0], |x, y| x & y)],
@@ -257,8 +258,12 @@ impl Lowerer<'_> {
                     .map(|i| {
                         self.s.load_carry(c.bit(0));
                         let (dst, w, signed) = self.out_field(h, "");
-                        self.s
-                            .select_by_carry(dst, w, a[i].shifted(fd - fa), b[i].shifted(fd - fb));
+                        self.s.select_by_carry(
+                            dst,
+                            w,
+                            a[i].shifted(fd - fa),
+                            b[i].shifted(fd - fb),
+                        );
                         Src::field(dst, w, signed)
                     })
                     .collect()
@@ -313,10 +318,25 @@ impl Lowerer<'_> {
     fn acc(&mut self, h: Handle<Value>, terms: &[Term], from: i32) -> Src {
         let f = self.fmt(h);
         let name = self.name(h);
-        self.acc_to(&name, terms, from, i32::from(f.frac_bits), f.width() as u16, f.signed)
+        self.acc_to(
+            &name,
+            terms,
+            from,
+            i32::from(f.frac_bits),
+            f.width() as u16,
+            f.signed,
+        )
     }
 
-    fn acc_to(&mut self, name: &str, terms: &[Term], from: i32, to: i32, w: u16, signed: bool) -> Src {
+    fn acc_to(
+        &mut self,
+        name: &str,
+        terms: &[Term],
+        from: i32,
+        to: i32,
+        w: u16,
+        signed: bool,
+    ) -> Src {
         let drop = from - to;
         if drop < 0 {
             let up: Vec<Term> = terms
@@ -328,7 +348,8 @@ impl Lowerer<'_> {
                 .collect();
             return self.s.accumulate(name, &up, 0, w, signed, false);
         }
-        self.s.accumulate(name, terms, i64::from(drop), w, signed, true)
+        self.s
+            .accumulate(name, terms, i64::from(drop), w, signed, true)
     }
 
     fn bitwise1(&mut self, h: Handle<Value>, x: Src, y: Src, f: fn(bool, bool) -> bool) -> Src {
@@ -372,7 +393,8 @@ impl Lowerer<'_> {
                 let sign = x.bit(x.signed_bits() + 4);
                 if let Bit::Mem(s) = sign {
                     let sx = Src::field(s, 1, true);
-                    self.s.bitwise(dst, w, x.shifted(fd - fx), sx, |a, b| a & !b);
+                    self.s
+                        .bitwise(dst, w, x.shifted(fd - fx), sx, |a, b| a & !b);
                     return Src::field(dst, w, signed);
                 }
             } else if let Src::Field { signed: false, .. } = x {
@@ -418,7 +440,8 @@ impl Lowerer<'_> {
                     let (dst, w, signed) = self.out_field(h, "");
                     let sign = a[0][c].bit(i64::from(u16::MAX));
                     self.s.load_carry(sign);
-                    self.s.select_by_carry(dst, w, neg, a[0][c].shifted(fd - f[0]));
+                    self.s
+                        .select_by_carry(dst, w, neg, a[0][c].shifted(fd - f[0]));
                     Src::field(dst, w, signed)
                 })
                 .collect(),
@@ -435,7 +458,8 @@ impl Lowerer<'_> {
                         .max(a[1][c].shifted(m - f[1]).signed_bits());
                     let tw = hi_bits as u16;
                     let t = self.s.field("clamp", tw, true, Role::Value);
-                    self.s.less_into_carry(a[0][c].shifted(m - f[0]), a[1][c].shifted(m - f[1]));
+                    self.s
+                        .less_into_carry(a[0][c].shifted(m - f[0]), a[1][c].shifted(m - f[1]));
                     self.s.select_by_carry(
                         t,
                         tw,
@@ -541,7 +565,9 @@ impl Lowerer<'_> {
                 let e = 2 * u32::from(recip_frac) + 2 * fa as u32;
                 let qmax = (1i128 << e) / lim;
                 let wq = (128 - qmax.leading_zeros()) as u16;
-                let q = self.s.div_pow2("normalize", e, Src::field(sc, w, false), w, wq);
+                let q = self
+                    .s
+                    .div_pow2("normalize", e, Src::field(sc, w, false), w, wq);
                 let r = self.s.isqrt("normalize 1/length", q, wq);
                 let fr = i32::from(recip_frac);
                 (0..k)
@@ -619,7 +645,16 @@ impl Lowerer<'_> {
     }
 
     #[allow(clippy::too_many_arguments)]
-    fn pow(&mut self, h: Handle<Value>, x: Src, fx: i32, mag: f64, xsigned: bool, n: u64, fp: i32) -> Src {
+    fn pow(
+        &mut self,
+        h: Handle<Value>,
+        x: Src,
+        fx: i32,
+        mag: f64,
+        xsigned: bool,
+        n: u64,
+        fp: i32,
+    ) -> Src {
         let fmt = self.fmt(h);
         let fd = i32::from(fmt.frac_bits);
         if n == 0 {
@@ -642,7 +677,8 @@ impl Lowerer<'_> {
                     } else {
                         (bits_for(bound, to), false)
                     };
-                    let r = self.acc_to("pow square", &[Term::prod(b, b, 0)], 2 * fb, to, w, signed);
+                    let r =
+                        self.acc_to("pow square", &[Term::prod(b, b, 0)], 2 * fb, to, w, signed);
                     base = (r, to, bound, false);
                 }
                 PowStep::Accumulate => {
@@ -655,7 +691,14 @@ impl Lowerer<'_> {
                     } else {
                         (bits_for(bound, to) + signed as u16, signed)
                     };
-                    let r = self.acc_to("pow product", &[Term::prod(ac, b, 0)], fa + fb, to, w, signed);
+                    let r = self.acc_to(
+                        "pow product",
+                        &[Term::prod(ac, b, 0)],
+                        fa + fb,
+                        to,
+                        w,
+                        signed,
+                    );
                     acc = Some((r, to, bound, signed));
                 }
             }
@@ -706,7 +749,9 @@ impl Lowerer<'_> {
                 false,
             );
             let name = names[c].to_string();
-            let dst = self.s.field(name.clone(), u16::from(bits), false, Role::Output);
+            let dst = self
+                .s
+                .field(name.clone(), u16::from(bits), false, Role::Output);
             self.s.copy(dst, u16::from(bits), code);
             fields.push(OutputField {
                 name,

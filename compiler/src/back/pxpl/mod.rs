@@ -84,8 +84,8 @@ pub fn compile_machine(
 /// The backend after analysis.
 pub fn compile_plan(plan: Plan, machine: &Machine) -> Result<MachineProgram, Diagnostics> {
     let lowered = lower::lower(&plan).map_err(Diagnostics::from)?;
-    let alloc =
-        alloc::allocate(&lowered.vprog, machine).map_err(|oom| Diagnostics::from(oom.to_diagnostic()))?;
+    let alloc = alloc::allocate(&lowered.vprog, machine)
+        .map_err(|oom| Diagnostics::from(oom.to_diagnostic()))?;
     if let Err(e) = check::check(&lowered.vprog, &alloc, machine) {
         // A checker failure is a compiler bug; report it rather than emit a wrong program.
         return Err(Diagnostic::new(
@@ -105,5 +105,7 @@ pub fn compile_plan(plan: Plan, machine: &Machine) -> Result<MachineProgram, Dia
             bits: alloc.placement[o.field].clone(),
         })
         .collect();
-    Ok(emit::finish(plan, machine, lowered, alloc, gbuffer, outputs))
+    Ok(emit::finish(
+        plan, machine, lowered, alloc, gbuffer, outputs,
+    ))
 }

@@ -222,11 +222,6 @@ impl Serial {
         start
     }
 
-    /// Instructions so far.
-    pub fn len(&self) -> usize {
-        self.v.program.instrs.len()
-    }
-
     /// Appends one instruction computing `(r, g) = fun(x, y, carry)` with `r` to `dst`; the
     /// tables are specialized to constant operands and a known carry. No instruction when
     /// nothing observable happens.
@@ -332,7 +327,12 @@ impl Serial {
     /// Writes 0 to `dst` bits below `upto` (relative), which a chain starting late skipped.
     fn zero_fill(&mut self, dst: Addr, w: u16, upto: i64) {
         for j in 0..upto.clamp(0, i64::from(w)) {
-            self.op(Bit::K(false), Bit::K(false), Some(dst + j as u16), |_, _, c| (false, c));
+            self.op(
+                Bit::K(false),
+                Bit::K(false),
+                Some(dst + j as u16),
+                |_, _, c| (false, c),
+            );
         }
     }
 
@@ -365,19 +365,25 @@ impl Serial {
     pub fn select_by_carry(&mut self, dst: Addr, w: u16, x: Src, y: Src) {
         for j in 0..i64::from(w) {
             let (xb, yb) = (x.bit(j), y.bit(j));
-            self.op(xb, yb, Some(dst + j as u16), |a, b, c| (if c { a } else { b }, c));
+            self.op(xb, yb, Some(dst + j as u16), |a, b, c| {
+                (if c { a } else { b }, c)
+            });
         }
     }
 
     /// `dst = C` (one bit).
     pub fn store_carry(&mut self, dst: Addr, invert: bool) {
-        self.op(Bit::K(false), Bit::K(false), Some(dst), move |_, _, c| (c ^ invert, c));
+        self.op(Bit::K(false), Bit::K(false), Some(dst), move |_, _, c| {
+            (c ^ invert, c)
+        });
     }
 
     /// `dst[0..w) = f(x_j, y_j)` bit by bit.
     pub fn bitwise(&mut self, dst: Addr, w: u16, x: Src, y: Src, f: fn(bool, bool) -> bool) {
         for j in 0..i64::from(w) {
-            self.op(x.bit(j), y.bit(j), Some(dst + j as u16), move |a, b, c| (f(a, b), c));
+            self.op(x.bit(j), y.bit(j), Some(dst + j as u16), move |a, b, c| {
+                (f(a, b), c)
+            });
         }
     }
 
@@ -393,7 +399,13 @@ impl Serial {
             return v;
         }
         let v = self.field("enable at entry", 1, false, Role::Value);
-        self.op_to(Bit::K(false), Bit::K(false), Dst::Mem(v), true, |_, _, c| (false, c));
+        self.op_to(
+            Bit::K(false),
+            Bit::K(false),
+            Dst::Mem(v),
+            true,
+            |_, _, c| (false, c),
+        );
         self.op(Bit::K(false), Bit::K(false), Some(v), |_, _, c| (true, c));
         self.vis = Some(v);
         v
@@ -401,12 +413,24 @@ impl Serial {
 
     /// `E = E & M[bit]` (masked write to the enable register).
     fn narrow_enable(&mut self, bit: Addr) {
-        self.op_to(Bit::Mem(bit), Bit::K(false), Dst::Enable, false, |a, _, c| (a, c));
+        self.op_to(
+            Bit::Mem(bit),
+            Bit::K(false),
+            Dst::Enable,
+            false,
+            |a, _, c| (a, c),
+        );
     }
 
     /// `E = M[vis]` (unmasked).
     fn restore_enable(&mut self, vis: Addr) {
-        self.op_to(Bit::Mem(vis), Bit::K(false), Dst::Enable, true, |a, _, c| (a, c));
+        self.op_to(
+            Bit::Mem(vis),
+            Bit::K(false),
+            Dst::Enable,
+            true,
+            |a, _, c| (a, c),
+        );
     }
 
     /// Every later instruction reads the vis bit at the end, so it stays live: the lowering
@@ -442,7 +466,11 @@ impl Serial {
                 (Src::Const(a), Some(Src::Const(b))) => {
                     constant += shift_const(if t.neg { -(a * b) } else { a * b }, sh)
                 }
-                (x @ Src::Field { .. }, None) => passes.push(Pass::Lin { x, pos: sh, neg: t.neg }),
+                (x @ Src::Field { .. }, None) => passes.push(Pass::Lin {
+                    x,
+                    pos: sh,
+                    neg: t.neg,
+                }),
                 (x @ Src::Field { .. }, Some(Src::Const(k)))
                 | (Src::Const(k), Some(x @ Src::Field { .. })) => {
                     for (p, neg) in csd_digits(k) {
@@ -455,7 +483,11 @@ impl Serial {
                 }
                 (x @ Src::Field { .. }, Some(y @ Src::Field { .. })) => {
                     // The narrower operand supplies the rows.
-                    let (x, y) = if x.rows().len() <= y.rows().len() { (y, x) } else { (x, y) };
+                    let (x, y) = if x.rows().len() <= y.rows().len() {
+                        (y, x)
+                    } else {
+                        (x, y)
+                    };
                     for (bit, p, negw) in y.rows() {
                         passes.push(Pass::Row {
                             x,
@@ -476,7 +508,13 @@ impl Serial {
             Pass::Lin { x, pos, .. } => x.low() + pos,
             Pass::Row { x, pos, .. } => x.low() + pos,
         };
-        let lo = passes.iter().map(low_of).min().unwrap_or(0).min(drop).max(0);
+        let lo = passes
+            .iter()
+            .map(low_of)
+            .min()
+            .unwrap_or(0)
+            .min(drop)
+            .max(0);
         let width = (top - lo).max(1) as u16;
         let acc = self.field(name, width, signed, Role::Value);
         let accb = |j: i64| Bit::Mem(acc + (j - lo) as u16);
@@ -494,10 +532,15 @@ impl Serial {
                             let kb = Bit::K((constant >> j.clamp(0, 127)) & 1 == 1);
                             // acc = constant ± term: A = term bit, constant folded.
                             let Bit::K(kv) = kb else { unreachable!() };
-                            self.op(xb, Bit::K(false), Some(acc + (j - lo) as u16), move |a, _, c| {
-                                let a = a ^ neg;
-                                sum3(a, kv, c)
-                            });
+                            self.op(
+                                xb,
+                                Bit::K(false),
+                                Some(acc + (j - lo) as u16),
+                                move |a, _, c| {
+                                    let a = a ^ neg;
+                                    sum3(a, kv, c)
+                                },
+                            );
                         } else {
                             self.op(accb(j), xb, Some(acc + (j - lo) as u16), move |a, b, c| {
                                 sum3(a, b ^ neg, c)
@@ -512,9 +555,12 @@ impl Serial {
                         for j in lo..top {
                             let kv = (constant >> j.clamp(0, 127)) & 1 == 1;
                             let xb = x.bit(j - pos);
-                            self.op(xb, Bit::Mem(bit), Some(acc + (j - lo) as u16), move |a, b, c| {
-                                sum3((a & b) ^ neg, kv, c)
-                            });
+                            self.op(
+                                xb,
+                                Bit::Mem(bit),
+                                Some(acc + (j - lo) as u16),
+                                move |a, b, c| sum3((a & b) ^ neg, kv, c),
+                            );
                         }
                     } else {
                         let vis = self.vis();
@@ -590,8 +636,17 @@ impl Term {
 
 #[derive(Debug, Clone, Copy)]
 enum Pass {
-    Lin { x: Src, pos: i64, neg: bool },
-    Row { x: Src, bit: Addr, pos: i64, neg: bool },
+    Lin {
+        x: Src,
+        pos: i64,
+        neg: bool,
+    },
+    Row {
+        x: Src,
+        bit: Addr,
+        pos: i64,
+        neg: bool,
+    },
 }
 
 fn sum3(a: bool, b: bool, c: bool) -> (bool, bool) {
@@ -617,25 +672,6 @@ pub fn wrap(v: i128, w: u16, signed: bool) -> i128 {
         low - (1i128 << w)
     } else {
         low
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn csd_digits_sum_to_k() {
-        for k in [-77i128, -1, 0, 1, 3, 7, 255, 1000, 12345] {
-            let s: i128 = csd_digits(k)
-                .iter()
-                .map(|&(p, n)| if n { -(1i128 << p) } else { 1i128 << p })
-                .sum();
-            assert_eq!(s, k);
-            let d = csd_digits(k);
-            assert!(d.windows(2).all(|w| w[1].0 > w[0].0 + 1), "non-adjacent: {k}");
-        }
-        assert_eq!(csd_digits(255).len(), 2);
     }
 }
 
@@ -674,9 +710,12 @@ impl Serial {
             if i > 0 {
                 let nr = self.field(format!("{name} remainder"), wd, false, Role::Value);
                 for j in 0..i64::from(wd) {
-                    self.op(Bit::Mem(dt + j as u16), t(j, &r), Some(nr + j as u16), |a, b, c| {
-                        (if c { a } else { b }, c)
-                    });
+                    self.op(
+                        Bit::Mem(dt + j as u16),
+                        t(j, &r),
+                        Some(nr + j as u16),
+                        |a, b, c| (if c { a } else { b }, c),
+                    );
                 }
                 r = Src::field(nr, wd, false);
             }
@@ -713,19 +752,46 @@ impl Serial {
             let d = self.field(format!("{name} remainder"), wx, false, Role::Value);
             self.set_carry(true);
             for j in 0..i64::from(wx) {
-                self.op(x(j, &rem), tb(j), Some(d + j as u16), |a, b, c| sum3(a, !b, c));
+                self.op(x(j, &rem), tb(j), Some(d + j as u16), |a, b, c| {
+                    sum3(a, !b, c)
+                });
             }
             self.store_carry(root + k, false);
             if k > 0 {
                 let nr = self.field(format!("{name} remainder"), wx, false, Role::Value);
                 for j in 0..i64::from(wx) {
-                    self.op(Bit::Mem(d + j as u16), x(j, &rem), Some(nr + j as u16), |a, b, c| {
-                        (if c { a } else { b }, c)
-                    });
+                    self.op(
+                        Bit::Mem(d + j as u16),
+                        x(j, &rem),
+                        Some(nr + j as u16),
+                        |a, b, c| (if c { a } else { b }, c),
+                    );
                 }
                 rem = Src::field(nr, wx, false);
             }
         }
         Src::field(root, wr, false)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn csd_digits_sum_to_k() {
+        for k in [-77i128, -1, 0, 1, 3, 7, 255, 1000, 12345] {
+            let s: i128 = csd_digits(k)
+                .iter()
+                .map(|&(p, n)| if n { -(1i128 << p) } else { 1i128 << p })
+                .sum();
+            assert_eq!(s, k);
+            let d = csd_digits(k);
+            assert!(
+                d.windows(2).all(|w| w[1].0 > w[0].0 + 1),
+                "non-adjacent: {k}"
+            );
+        }
+        assert_eq!(csd_digits(255).len(), 2);
     }
 }
