@@ -32,7 +32,7 @@
 //! | sqrt | `isqrt(⌊max(a, 0)·2^(2fd−fa)⌋)` = `⌊√a·2^fd⌋` (digit recurrence) |
 //! | inversesqrt | `isqrt(⌊2^(2fd+fa) / max(a, λ)⌋)` = `⌊2^fd/√max(a, λ)⌋`, `λ` the plan's limit (raw) |
 //! | length | `s = Σ aᵢ²` exact (at `2fa`), then sqrt of `s` |
-//! | normalize | `s = Σ aᵢ²` exact; `r = isqrt(⌊2^(2fr+2fa) / max(s, λ)⌋)` (at `fr`); `dᵢ = half-up(aᵢ·r)` |
+//! | normalize | `s = Σ aᵢ²` exact; `ℓ = isqrt(max(s, λ)·2^(2fl−2fa))` (the length at `fl ≥ fa`); `dᵢ = sign(aᵢ)·⌊\|aᵢ\|·2^(fd+fl−fa) / ℓ⌋` (a digit-recurrence divide per component, truncated toward 0) |
 //! | reflect | `k = half-up(2·Σ nⱼiⱼ)` at `fk`; `dⱼ = half-up(iⱼ − k·nⱼ)` (exact difference) |
 //! | mix | `half-up(a + t·(b − a))` with `b − a`, the product and the sum exact |
 //! | smoothstep | see [`smoothstep`]: a floor division for `t`, then `t²(3 − 2t)` exact, half-up |
@@ -57,10 +57,10 @@ pub enum Internal {
         limit: i64,
     },
     /// `normalize`: `Σ vᵢ²` (raw at twice the operand's fraction bits) is clamped below at
-    /// `limit`; the reciprocal length has `recip_frac` fraction bits.
+    /// `limit`; the length has `len_frac` fraction bits (at least the operand's).
     Normalize {
         limit: i128,
-        recip_frac: u8,
+        len_frac: u8,
     },
     /// `reflect`: `2·dot(n, i)` is rounded to `k_frac` fraction bits.
     Reflect {
@@ -223,13 +223,22 @@ pub fn length(a: &[i128], fa: u8, fd: u8) -> i128 {
     sqrt(s, 2 * fa, fd)
 }
 
-/// normalize: `s = Σ aᵢ²` (at `2fa`), `r = ⌊2^fr / √max(s, limit)⌋` (at `fr`, by the
-/// inverse-square-root recurrence), `dᵢ = half-up(aᵢ·r)` at `fd`. A zero vector gives zero.
-pub fn normalize(a: &[i128], fa: u8, limit: i128, fr: u8, fd: u8) -> Vec<i128> {
+/// normalize: `s = Σ aᵢ²` (at `2fa`), `ℓ = ⌊√max(s, limit)·2^(fl−fa)⌋` (the length at
+/// `fl ≥ fa` fraction bits, by the square-root recurrence), then per component
+/// `dᵢ = sign(aᵢ)·⌊|aᵢ|·2^(fd+fl−fa) / ℓ⌋` at `fd` (a divide by digit recurrence, truncated
+/// toward 0). Because `ℓ ≥ |aᵢ|·2^(fl−fa)` exactly, `|dᵢ| ≤ 2^fd`. A zero vector gives zero.
+pub fn normalize(a: &[i128], fa: u8, limit: i128, fl: u8, fd: u8) -> Vec<i128> {
     let s: i128 = a.iter().map(|x| x * x).sum();
     let s = s.max(limit.max(1));
-    let r = isqrt((1i128 << (2 * fr as u32 + 2 * fa as u32)) / s);
-    a.iter().map(|&x| half_up_to(x * r, fa + fr, fd)).collect()
+    let up = 2 * (fl as u32).saturating_sub(fa as u32);
+    let len = isqrt(s << up).max(1);
+    let e = fd as u32 + (fl as u32).saturating_sub(fa as u32);
+    a.iter()
+        .map(|&x| {
+            let q = (x.abs() << e) / len;
+            if x < 0 { -q } else { q }
+        })
+        .collect()
 }
 
 /// reflect: `k = half-up(2·Σ nⱼiⱼ)` at `fk`; `dⱼ = half-up(iⱼ − k·nⱼ)` at `fd`, the
@@ -640,8 +649,8 @@ fn eval_call(
         Builtin::Cross => cross(&a[0], f[0], &a[1], f[1], fd).to_vec(),
         Builtin::Length => vec![length(&a[0], f[0], fd)],
         Builtin::Normalize => match internal {
-            Internal::Normalize { limit, recip_frac } => {
-                normalize(&a[0], f[0], *limit, *recip_frac, fd)
+            Internal::Normalize { limit, len_frac } => {
+                normalize(&a[0], f[0], *limit, *len_frac, fd)
             }
             _ => vec![0; k],
         },

@@ -5,6 +5,12 @@
 //! the output's bound in LSBs, the operand-difference bound of every discontinuity (for
 //! marginal pixels) and the accuracy limits of ill-conditioned built-ins (for out-of-domain
 //! pixels). Entry point: [`analyze`].
+//!
+//! Accuracy limits (see [`range::DomainLimits`]): where a vector's range does not bound its
+//! length away from 0, `normalize` is held to the output's bound only for lengths of at least
+//! 2^-2 (interpolated unit normals rarely get shorter than about half), and `inversesqrt` for
+//! operands of at least 2^-12; a declared `length in [a, b]` sets the limit instead. Shorter
+//! inputs draw W0800 and are counted out of domain by validation.
 
 pub mod fixed;
 pub mod format;

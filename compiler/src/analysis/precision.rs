@@ -446,15 +446,21 @@ fn normalize_error(
     // A quantized limit above the declared one shortens vectors between the two.
     let extra = if lam_q > lam { 1.0 - lam / lam_q } else { 0.0 };
     let prop = k.sqrt() * ea * lip + extra;
-    let vmax = r.mag() + ea;
-    let fr = frac_u8(fd as i32 + 1 + clog2(vmax).max(0));
-    let local = vmax * ulp(fr) + half_local(fd, fa as u32 + fr as u32);
+    // The length is floored at `fl` bits: its relative error `ulp(fl)/ℓ` moves every
+    // component by at most that (|aᵢ|/ℓ ≤ 1); `fl` keeps it within ½ ulp of the result.
+    let fl = frac_u8((fd as i32 + 1 + clog2(1.0 / low.max(1e-30)).max(0)).max(fa as i32));
+    let len_min = (low - ulp(fl)).max(ulp(fl));
+    // Then the divide truncates toward 0: less than one ulp.
+    let local = ulp(fl) / len_min + ulp(fd);
+    let int = clog2(r.mag() + ea).max(0) as u32 + 1;
+    let dividend = int + fa as u32 + fd as u32 + (fl - fa) as u32;
+    let square = 2 * (int + fa as u32) + 2 + 2 * (fl - fa) as u32;
     OpError {
         internal: Internal::Normalize {
             limit,
-            recip_frac: fr,
+            len_frac: fl,
         },
-        internal_bits: 2 * fr as u32 + 2 * fa as u32 + 3,
+        internal_bits: dividend.max(square) + 2,
         ..OpError::simple(prop, local)
     }
 }

@@ -249,7 +249,10 @@ impl Iv {
 /// range does not bound it away from 0 (the warning W0800 names them).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DomainLimits {
-    /// `normalize(v)` is accurate for `|v| ≥` this (default 2^-6).
+    /// `normalize(v)` is accurate for `|v| ≥` this (default 2^-2: interpolated unit normals
+    /// rarely get shorter than about half — the midpoint of two unit normals 120° apart has
+    /// length 0.5 — and each halving of the limit costs about one more fraction bit in the
+    /// vector and everything computed from it).
     pub normalize_min_length: f64,
     /// `inversesqrt(x)` is accurate for `x ≥` this (default 2^-12).
     pub inversesqrt_min: f64,
@@ -258,7 +261,7 @@ pub struct DomainLimits {
 impl Default for DomainLimits {
     fn default() -> Self {
         DomainLimits {
-            normalize_min_length: 1.0 / 64.0,
+            normalize_min_length: 0.25,
             inversesqrt_min: 1.0 / 4096.0,
         }
     }
@@ -478,7 +481,7 @@ fn domain_limit(
                 Some((
                     default,
                     Some(format!(
-                        "`normalize` is accurate only for vectors of length at least {} (2^{}); this vector's length can be smaller, and shorter ones are out of its domain",
+                        "`normalize` is accurate only for vectors of length at least {} (2^{}, the documented default, chosen for interpolated unit normals); this vector's length can be smaller, and shorter ones are out of its domain",
                         default,
                         default.log2().round()
                     )),

@@ -589,14 +589,18 @@ fn unit_and_length_facts() {
             (-1.0, 1.0)
         );
     }
-    // normalize of N in [-1, 1]³ reaches length 0: limit 2^-6 and one warning.
+    // normalize of N in [-1, 1]³ reaches length 0: the default limit 2^-2 and one warning.
     let nn = call(Builtin::Normalize, 0);
-    assert_eq!(r.limits[nn.index()], Some(1.0 / 64.0));
+    assert_eq!(r.limits[nn.index()], Some(0.25));
     assert_eq!(r.warnings.iter().count(), 1);
     let w = r.warnings.iter().next().unwrap();
     assert_eq!(w.code, Code::IllConditioned);
     assert_eq!(w.span(), s.values.span(nn));
-    assert!(w.message.contains("0.015625"), "{}", w.message);
+    assert!(
+        w.message.contains("0.25 (2^-2, the documented default"),
+        "{}",
+        w.message
+    );
     // dot of two unit vectors is in [-1, 1] (the box alone would give [-3, 3]).
     let d = call(Builtin::Dot, 0);
     assert_eq!(
@@ -808,7 +812,7 @@ fn phong_plan_meets_one_lsb() {
     // normalize(N) with N in [-1, 1]³ draws the W0800 warning and a domain check.
     assert_eq!(plan.warnings.iter().count(), 1);
     assert_eq!(plan.domain_checks.len(), 1);
-    assert_eq!(plan.domain_checks[0].threshold, 1.0 / 64.0);
+    assert_eq!(plan.domain_checks[0].threshold, 0.25);
     let tally = check_pixels(&plan, 0x9e3779b97f4a7c15, 3000);
     assert!(tally.checked > 2500, "{tally:?}");
     eprintln!(
@@ -842,7 +846,7 @@ fn output_bits_are_a_parameter() {
 #[test]
 fn marginal_and_out_of_domain_bookkeeping() {
     // select(0.2, 0.8, a < 0.5): a pixel with a within the comparison's error of 0.5 is
-    // marginal; one with |N| below 2^-6 is out of domain.
+    // marginal; one with |N| below the default 2^-2 is out of domain.
     let mut b = B::new(vec![
         varying("a", Type::Float, iv(0.0, 1.0)),
         varying("N", Type::Vec3, iv(-1.0, 1.0)),
@@ -901,7 +905,7 @@ fn describe_lists_every_value() {
         plan.surface.values.len()
     );
     assert!(text.contains("normalize %"), "{text}");
-    assert!(text.contains("out of domain if |%0| < 0.0156"), "{text}");
+    assert!(text.contains("out of domain if |%0| < 0.25"), "{text}");
 }
 
 proptest! {

@@ -65,6 +65,8 @@ pub fn lower(plan: &Plan) -> Result<Lowered, Diagnostic> {
         vals: Vec::with_capacity(plan.surface.values.len()),
         inputs: Vec::new(),
         qee: Vec::new(),
+        demand: demand(&plan.surface),
+        dm: 0,
     };
     // G-buffer inputs first, in parameter order, then depth.
     for (h, v) in plan.surface.values.iter() {
@@ -81,7 +83,15 @@ pub fn lower(plan: &Plan) -> Result<Lowered, Diagnostic> {
     }
     for (h, v) in plan.surface.values.iter() {
         l.s.at(plan.surface.values.span(h));
-        let srcs = l.value(h, v)?;
+        l.dm = l.demand[h.index()];
+        let k = v.ty.components();
+        let computed = !matches!(v.expr, Expr::Literal(_) | Expr::Param(_) | Expr::Input(_));
+        let srcs = if computed && l.dm == 0 {
+            vec![Src::Const(0); k]
+        } else {
+            let r = l.value(h, v)?;
+            l.spread(k, r)
+        };
         if l.s.exhausted() {
             return Err(Diagnostic::new(
                 Code::OutOfMemory,
@@ -108,6 +118,80 @@ struct Lowerer<'p> {
     inputs: Vec<InputField>,
     /// Screen components loaded from the QEE so far.
     qee: Vec<(usize, Src)>,
+    /// Per value: the components something reads (bit `c` for component `c`).
+    demand: Vec<u8>,
+    /// The demand of the value being lowered.
+    dm: u8,
+}
+
+/// Which components of every value the output depends on (bit `c` for component `c`): a
+/// backward pass over the surface. After specialization uniforms are literals, so a
+/// component that only meets a zero constant (`dot(vec3(0, 0, 1), n)` reads `n.z` only) is
+/// never computed: its operand is `0` and nothing reads it.
+pub fn demand(surface: &crate::ir::Surface) -> Vec<u8> {
+    let vals = &surface.values;
+    let mut d = vec![0u8; vals.len()];
+    let all = |h: Handle<Value>| ((1u16 << vals[h].ty.components()) - 1) as u8;
+    let zero_at = |h: Handle<Value>, c: usize| match &vals[h].expr {
+        Expr::Literal(k) => k.components().get(c).is_some_and(|&x| x == 0.0),
+        _ => false,
+    };
+    d[surface.output.index()] = all(surface.output);
+    for (h, v) in vals.iter().rev() {
+        let m = d[h.index()];
+        if m == 0 {
+            continue;
+        }
+        let mut want = |o: Handle<Value>, bits: u8| d[o.index()] |= bits & all(o);
+        match &v.expr {
+            Expr::Compose(parts) => {
+                for (c, &p) in parts.iter().enumerate() {
+                    if m >> c & 1 == 1 {
+                        want(p, 1);
+                    }
+                }
+            }
+            Expr::Extract { vector, index } => want(*vector, 1 << index),
+            Expr::Call {
+                fun: Builtin::Dot,
+                args,
+            } => {
+                let k = vals[args[0]].ty.components();
+                let live: u8 = (0..k)
+                    .filter(|&c| !zero_at(args[0], c) && !zero_at(args[1], c))
+                    .fold(0, |b, c| b | 1 << c);
+                want(args[0], live);
+                want(args[1], live);
+            }
+            Expr::Call {
+                fun: Builtin::Reflect,
+                args,
+            } => {
+                // r = i − 2·dot(n, i)·n: the dot reads the components where `i` is not 0.
+                let k = vals[args[0]].ty.components();
+                let live: u8 = (0..k)
+                    .filter(|&c| !zero_at(args[0], c))
+                    .fold(0, |b, c| b | 1 << c);
+                want(args[0], live | m);
+                want(args[1], live | m);
+            }
+            Expr::Call {
+                fun: Builtin::Cross | Builtin::Length | Builtin::Normalize,
+                args,
+            } => {
+                for &o in args {
+                    want(o, 0xff);
+                }
+            }
+            e => {
+                // Componentwise (scalar operands, like conditions and exponents, whole).
+                for o in e.operands() {
+                    want(o, if vals[o].ty.components() == 1 { 1 } else { m });
+                }
+            }
+        }
+    }
+    d
 }
 
 fn unsupported(plan: &Plan, h: Handle<Value>, what: &str) -> Diagnostic {
@@ -122,6 +206,29 @@ fn unsupported(plan: &Plan, h: Handle<Value>, what: &str) -> Diagnostic {
 }
 
 impl Lowerer<'_> {
+    /// The components of the current value to compute.
+    fn comps(&self, k: usize) -> Vec<usize> {
+        (0..k).filter(|&c| self.dm >> c & 1 == 1).collect()
+    }
+
+    /// Puts the computed components (one per demanded component, or all `k`) in place; the
+    /// others are `0`, which nothing reads.
+    fn spread(&self, k: usize, r: Vec<Src>) -> Vec<Src> {
+        if r.len() == k {
+            return r;
+        }
+        let mut it = r.into_iter();
+        (0..k)
+            .map(|c| {
+                if self.dm >> c & 1 == 1 {
+                    it.next().unwrap_or(Src::Const(0))
+                } else {
+                    Src::Const(0)
+                }
+            })
+            .collect()
+    }
+
     fn fmt(&self, h: Handle<Value>) -> Format {
         self.plan.formats[h.index()]
     }
@@ -225,7 +332,9 @@ impl Lowerer<'_> {
                 match op {
                     UnaryOp::IntToFloat => a.iter().map(|x| x.shifted(fd - fa)).collect(),
                     UnaryOp::Not => vec![self.bitwise1(h, a[0], Src::Const(0), |x, _| !x)],
-                    UnaryOp::Neg => (0..k)
+                    UnaryOp::Neg => self
+                        .comps(k)
+                        .into_iter()
                         .map(|c| self.add(h, Src::Const(0), 0, a[c], fa, true))
                         .collect(),
                 }
@@ -234,10 +343,14 @@ impl Lowerer<'_> {
                 let (a, b) = (self.src(*lhs).to_vec(), self.src(*rhs).to_vec());
                 let (fa, fb) = (self.frac(*lhs), self.frac(*rhs));
                 match op {
-                    BinaryOp::Add | BinaryOp::Sub => (0..k)
+                    BinaryOp::Add | BinaryOp::Sub => self
+                        .comps(k)
+                        .into_iter()
                         .map(|c| self.add(h, a[c], fa, b[c], fb, *op == BinaryOp::Sub))
                         .collect(),
-                    BinaryOp::Mul => (0..k)
+                    BinaryOp::Mul => self
+                        .comps(k)
+                        .into_iter()
                         .map(|c| self.acc(h, &[Term::prod(a[c], b[c], 0)], fa + fb))
                         .collect(),
                     BinaryOp::Div => return Err(unsupported(plan, h, "a division")),
@@ -254,7 +367,8 @@ impl Lowerer<'_> {
                 let c = self.src(*cond)[0];
                 let (a, b) = (self.src(*accept).to_vec(), self.src(*reject).to_vec());
                 let (fa, fb) = (self.frac(*accept), self.frac(*reject));
-                (0..k)
+                self.comps(k)
+                    .into_iter()
                     .map(|i| {
                         self.s.load_carry(c.bit(0));
                         let (dst, w, signed) = self.out_field(h, "");
@@ -434,7 +548,9 @@ impl Lowerer<'_> {
         let a: Vec<Vec<Src>> = args.iter().map(|&x| self.src(x).to_vec()).collect();
         let f: Vec<i32> = args.iter().map(|&x| self.frac(x)).collect();
         Ok(match fun {
-            Builtin::Abs => (0..k)
+            Builtin::Abs => self
+                .comps(k)
+                .into_iter()
                 .map(|c| {
                     let neg = self.add(h, Src::Const(0), 0, a[0][c], f[0], true);
                     let (dst, w, signed) = self.out_field(h, "");
@@ -445,10 +561,14 @@ impl Lowerer<'_> {
                     Src::field(dst, w, signed)
                 })
                 .collect(),
-            Builtin::Min | Builtin::Max => (0..k)
+            Builtin::Min | Builtin::Max => self
+                .comps(k)
+                .into_iter()
                 .map(|c| self.minmax(h, a[0][c], f[0], a[1][c], f[1], fun == Builtin::Max))
                 .collect(),
-            Builtin::Clamp => (0..k)
+            Builtin::Clamp => self
+                .comps(k)
+                .into_iter()
                 .map(|c| {
                     let m = f[0].max(f[1]).max(f[2]);
                     // t = max(x, lo) exactly at m, then min(t, hi) to the format.
@@ -469,10 +589,14 @@ impl Lowerer<'_> {
                     self.minmax(h, Src::field(t, tw, true), m, a[2][c], f[2], false)
                 })
                 .collect(),
-            Builtin::Step => (0..k)
+            Builtin::Step => self
+                .comps(k)
+                .into_iter()
                 .map(|c| self.compare(BinaryOp::Ge, a[1][c], f[1], a[0][c], f[0]))
                 .collect(),
-            Builtin::Floor => (0..k)
+            Builtin::Floor => self
+                .comps(k)
+                .into_iter()
                 .map(|c| {
                     let fl = a[0][c].shifted(-f[0]);
                     if fd == 0 {
@@ -484,7 +608,9 @@ impl Lowerer<'_> {
                     }
                 })
                 .collect(),
-            Builtin::Fract => (0..k)
+            Builtin::Fract => self
+                .comps(k)
+                .into_iter()
                 .map(|c| {
                     let fa = f[0].max(0) as u16;
                     let low = self.s.field("fract", fa.max(1), false, Role::Value);
@@ -505,13 +631,15 @@ impl Lowerer<'_> {
                         Term::prod(a[0][j], a[1][i], 0).negated(),
                     ]
                 };
-                vec![
-                    self.acc(h, &t(1, 2), f[0] + f[1]),
-                    self.acc(h, &t(2, 0), f[0] + f[1]),
-                    self.acc(h, &t(0, 1), f[0] + f[1]),
-                ]
+                let pairs = [(1, 2), (2, 0), (0, 1)];
+                self.comps(k)
+                    .into_iter()
+                    .map(|c| self.acc(h, &t(pairs[c].0, pairs[c].1), f[0] + f[1]))
+                    .collect()
             }
-            Builtin::Mix => (0..k)
+            Builtin::Mix => self
+                .comps(k)
+                .into_iter()
                 .map(|c| {
                     let m = f[0].max(f[1]);
                     let (x, y) = (a[0][c].shifted(m - f[0]), a[1][c].shifted(m - f[1]));
@@ -533,7 +661,9 @@ impl Lowerer<'_> {
                 let wy = (i64::from(sw) + i64::from(2 * fd - 2 * f[0])).max(1) as u16;
                 vec![self.s.isqrt(&self.name(h), y, wy)]
             }
-            Builtin::Sqrt => (0..k)
+            Builtin::Sqrt => self
+                .comps(k)
+                .into_iter()
                 .map(|c| {
                     let x = a[0][c];
                     let x = if matches!(x, Src::Field { signed: true, .. }) {
@@ -550,10 +680,11 @@ impl Lowerer<'_> {
                 })
                 .collect(),
             Builtin::Normalize => {
-                let Internal::Normalize { limit, recip_frac } = plan.internals[h.index()] else {
+                let Internal::Normalize { limit, len_frac } = plan.internals[h.index()] else {
                     return Err(unsupported(plan, h, "this `normalize`"));
                 };
                 let fa = f[0];
+                let fl = i32::from(len_frac);
                 let (s, sw) = self.sum_of_squares(&a[0]);
                 let lim = limit.max(1);
                 let lw = (128 - lim.leading_zeros()) as u16;
@@ -562,17 +693,49 @@ impl Lowerer<'_> {
                 let sc = self.s.field("normalize length²", w, false, Role::Value);
                 self.s.less_into_carry(s, Src::Const(lim));
                 self.s.select_by_carry(sc, w, Src::Const(lim), s);
-                let e = 2 * u32::from(recip_frac) + 2 * fa as u32;
-                let qmax = (1i128 << e) / lim;
-                let wq = (128 - qmax.leading_zeros()) as u16;
-                let q = self
-                    .s
-                    .div_pow2("normalize", e, Src::field(sc, w, false), w, wq);
-                let r = self.s.isqrt("normalize 1/length", q, wq);
-                let fr = i32::from(recip_frac);
-                (0..k)
-                    .map(|c| self.acc(h, &[Term::prod(a[0][c], r, 0)], fa + fr))
-                    .collect()
+                // ℓ = isqrt(s'·2^(2fl − 2fa)).
+                let up = 2 * (fl - fa).max(0);
+                let len = self.s.isqrt(
+                    "normalize length",
+                    Src::field(sc, w, false).shifted(up),
+                    w + up as u16,
+                );
+                let Src::Field { width: lw, .. } = len else {
+                    unreachable!("isqrt returns a field")
+                };
+                // dᵢ = sign(aᵢ)·⌊|aᵢ|·2^(fd + fl − fa) / ℓ⌋, |dᵢ| ≤ 2^fd.
+                let e = fd + (fl - fa).max(0);
+                let wq = (fd + 1) as u16;
+                let name = self.name(h);
+                let x = a[0].clone();
+                let comps = self.comps(k);
+                let mut out = Vec::new();
+                for c in comps {
+                    let l = &mut *self;
+                    let xc = x[c];
+                    let sign = xc.bit(i64::from(u16::MAX));
+                    let mag = match (xc, sign) {
+                        (Src::Const(v), _) => Src::Const(v.abs()),
+                        (_, Bit::K(false)) => xc,
+                        _ => {
+                            let mw = xc.signed_bits() as u16;
+                            let m =
+                                l.s.field(format!("{name} |operand|"), mw, false, Role::Value);
+                            l.s.cond_negate(m, mw, xc, sign);
+                            Src::field(m, mw, false)
+                        }
+                    };
+                    let q = l.s.div_floor(&name, mag.shifted(e), len, lw, wq);
+                    out.push(match sign {
+                        Bit::K(false) => q,
+                        _ => {
+                            let (dst, dw, signed) = l.out_field(h, "");
+                            l.s.cond_negate(dst, dw, q, sign);
+                            Src::field(dst, dw, signed)
+                        }
+                    });
+                }
+                out
             }
             Builtin::Reflect => {
                 let Internal::Reflect { k_frac } = plan.internals[h.index()] else {
@@ -586,7 +749,8 @@ impl Lowerer<'_> {
                 let kw = bits_for(bound, fk) + 1;
                 let kk = self.acc_to("reflect 2·dot", &terms, fi + fnn, fk, kw, true);
                 let m = fi.max(fk + fnn);
-                (0..k)
+                self.comps(k)
+                    .into_iter()
                     .map(|c| {
                         let terms = [
                             Term::lin(a[0][c], i64::from(m - fi)),
@@ -610,7 +774,8 @@ impl Lowerer<'_> {
                     .lo
                     .iter()
                     .any(|&x| x < 0.0);
-                (0..k)
+                self.comps(k)
+                    .into_iter()
                     .map(|c| self.pow(h, a[0][c], f[0], mag, xsigned, n, fp))
                     .collect()
             }

@@ -690,16 +690,18 @@ impl Serial {
         }
     }
 
-    /// `q = floor(2^e / d)` for an unsigned divisor field `d` (`d ≥ 1`), by restoring
-    /// division from quotient bit `wq − 1` down (the caller guarantees `q < 2^wq`). About
-    /// `wq·(2·wd + 2)` clocks.
-    pub fn div_pow2(&mut self, name: &str, e: u32, d: Src, wd: u16, wq: u16) -> Src {
-        let n: i128 = 1i128 << e;
+    /// `q = floor(n / d)` for a non-negative operand `n` and an unsigned divisor field `d`
+    /// (`d ≥ 1`, `d < 2^wd`), by restoring division from quotient bit `wq − 1` down (the
+    /// caller guarantees `q < 2^wq`, so `n / 2^wq < d`: the first partial remainder is a view
+    /// of `n`'s upper bits). Each step subtracts (`wd + 1` clocks) and selects the new
+    /// remainder into the difference's own bits (`wd` clocks), so two remainders are live at
+    /// most.
+    pub fn div_floor(&mut self, name: &str, n: Src, d: Src, wd: u16, wq: u16) -> Src {
         let q = self.field(format!("{name} quotient"), wq, false, Role::Value);
-        let mut r = Src::Const(if u32::from(wq) >= 127 { 0 } else { n >> wq });
+        let mut r = n.shifted(-i32::from(wq));
         for i in (0..wq).rev() {
-            let ni = (n >> i) & 1 == 1;
-            let t = |j: i64, r: &Src| if j == 0 { Bit::K(ni) } else { r.bit(j - 1) };
+            let ni = n.bit(i64::from(i));
+            let t = |j: i64, r: &Src| if j == 0 { ni } else { r.bit(j - 1) };
             let dt = self.field(format!("{name} remainder"), wd, false, Role::Value);
             self.set_carry(true);
             for j in 0..=i64::from(wd) {
@@ -708,19 +710,30 @@ impl Serial {
             }
             self.store_carry(q + i, false);
             if i > 0 {
-                let nr = self.field(format!("{name} remainder"), wd, false, Role::Value);
+                // No borrow: keep the difference; else restore `t` into the same bits.
                 for j in 0..i64::from(wd) {
                     self.op(
                         Bit::Mem(dt + j as u16),
                         t(j, &r),
-                        Some(nr + j as u16),
+                        Some(dt + j as u16),
                         |a, b, c| (if c { a } else { b }, c),
                     );
                 }
-                r = Src::field(nr, wd, false);
+                r = Src::field(dt, wd, false);
             }
         }
         Src::field(q, wq, false)
+    }
+
+    /// `dst[0..w) = sign ? −x : x` (two's complement), one clock per bit plus one to load
+    /// the sign into the carry: `(x ⊕ s) + s`.
+    pub fn cond_negate(&mut self, dst: Addr, w: u16, x: Src, sign: Bit) {
+        self.load_carry(sign);
+        for j in 0..i64::from(w) {
+            self.op(x.bit(j), sign, Some(dst + j as u16), |a, s, c| {
+                (a ^ s ^ c, (a ^ s) & c)
+            });
+        }
     }
 
     /// `r = floor(sqrt(y))` for a non-negative operand with `wy` significant bits, by the
@@ -758,16 +771,16 @@ impl Serial {
             }
             self.store_carry(root + k, false);
             if k > 0 {
-                let nr = self.field(format!("{name} remainder"), wx, false, Role::Value);
+                // No borrow: keep the difference; else restore into the same bits.
                 for j in 0..i64::from(wx) {
                     self.op(
                         Bit::Mem(d + j as u16),
                         x(j, &rem),
-                        Some(nr + j as u16),
+                        Some(d + j as u16),
                         |a, b, c| (if c { a } else { b }, c),
                     );
                 }
-                rem = Src::field(nr, wx, false);
+                rem = Src::field(d, wx, false);
             }
         }
         Src::field(root, wr, false)

@@ -187,32 +187,79 @@ fn screen_from_the_qee_matches() {
 }
 
 #[test]
-fn phong_matches_the_exact_evaluator_with_more_memory() {
-    // With the analysis's current formats (N at s1.24, a 57-bit quotient in normalize) Phong
-    // needs more than 208 bits; on a 512-bit machine the lowering is checked bit for bit.
+fn phong_fits_the_machine_and_matches_the_exact_evaluator() {
+    // Issue 4's goal: the LANGUAGE.md Phong in 208 bits without spilling, a G-buffer of at
+    // most the paper's 100 bits, within the paper's 18,480 clocks, bit-exact.
     let plan = plan_of(&fixtures::phong());
-    let m = Machine {
-        memory_bits: 512,
-        ..Machine::default()
-    };
-    let mp = machine_matches_exact_on(plan, 120, m);
-    println!("{}", mp.stats.to_text());
-    for p in &mp.profile {
-        println!(
-            "span {:?}: {} clocks, {} bits",
-            p.span, p.clocks, p.peak_bits
-        );
-    }
-    assert!(mp.stats.peak_bits <= 512);
+    let mp = machine_matches_exact(plan, 200);
+    assert!(mp.stats.peak_bits <= 208, "{}", mp.stats.to_text());
+    assert!(mp.stats.gbuffer_bits <= 100, "{}", mp.stats.to_text());
+    assert!(mp.stats.clocks <= 18_480, "{}", mp.stats.to_text());
+    assert_eq!(mp.stats.spill_blocks, 0);
 }
 
 #[test]
-fn phong_on_208_bits_names_the_peak() {
+fn phong_at_another_binding_fits_and_matches() {
+    // A light off the axis needs two components of n and r, a lower exponent other formats.
+    let s = fixtures::phong();
+    let sets: Vec<_> = ["spec=32", "L=0,0.6,0.8"]
+        .iter()
+        .map(|t| crate::ir::binding::parse_set(&s, t).expect("parses"))
+        .collect();
+    let binding = Binding::new(&s, &sets).expect("binds");
+    let plan = analyze(
+        &specialize(&s, &binding),
+        &View::default(),
+        Target::default(),
+    )
+    .expect("analysis");
+    let mp = machine_matches_exact(plan, 200);
+    assert!(mp.stats.peak_bits <= 208, "{}", mp.stats.to_text());
+    assert!(mp.stats.clocks <= 18_480, "{}", mp.stats.to_text());
+}
+
+#[test]
+fn only_the_components_the_output_reads_are_computed() {
+    // With L = (0, 0, 1) and E = (0, 0, −1) after specialization, Phong reads n.z and r.z.
     let plan = plan_of(&fixtures::phong());
-    let e = compile_plan(plan, &Machine::default()).unwrap_err();
+    let d = lower::demand(&plan.surface);
+    let of = |fun: crate::ir::Builtin| {
+        let (h, _) = plan
+            .surface
+            .values
+            .iter()
+            .find(|(_, v)| matches!(v.expr, crate::ir::Expr::Call { fun: f, .. } if f == fun))
+            .expect("present");
+        d[h.index()]
+    };
+    assert_eq!(of(crate::ir::Builtin::Normalize), 0b100);
+    assert_eq!(of(crate::ir::Builtin::Reflect), 0b100);
+    // normalize reads every component of N for the length.
+    let n = plan
+        .surface
+        .values
+        .iter()
+        .find(|(_, v)| matches!(v.expr, crate::ir::Expr::Param(_)))
+        .unwrap()
+        .0;
+    assert_eq!(d[n.index()], 0b111);
+}
+
+#[test]
+fn phong_on_too_little_memory_names_the_peak() {
+    let plan = plan_of(&fixtures::phong());
+    let m = Machine {
+        memory_bits: 96,
+        ..Machine::default()
+    };
+    let e = compile_plan(plan, &m).unwrap_err();
     let d = e.iter().next().unwrap();
     assert_eq!(d.code, Code::OutOfMemory);
-    assert!(d.notes.iter().any(|n| n.contains("normalize")), "{d:?}");
+    assert!(
+        d.message.contains("more than the machine's 96"),
+        "{}",
+        d.message
+    );
 }
 
 #[test]
@@ -221,11 +268,7 @@ fn phong_from_source_profiles_per_line() {
     let c = crate::driver::compile_path(path);
     assert!(!c.has_errors(), "{:?}", c.diagnostics);
     let s = c.module.as_ref().unwrap().surfaces[0].clone();
-    let m = Machine {
-        memory_bits: 512,
-        ..Machine::default()
-    };
-    let mp = machine_matches_exact_on(plan_of(&s), 60, m);
+    let mp = machine_matches_exact(plan_of(&s), 60);
     let mut lines: Vec<(usize, u64, u32)> = Vec::new();
     for p in &mp.profile {
         let file = c.sources.get(p.span.file);
