@@ -481,6 +481,36 @@ impl Serial {
                         });
                     }
                 }
+                (x @ Src::Field { .. }, Some(y)) if x == y => {
+                    // A square: x² = Σᵢ bᵢ·(2^(2pᵢ) + 2^(pᵢ+1)·Σ_{j>i} bⱼwⱼ) — each product of
+                    // two different bits once, doubled, and bᵢ² = bᵢ — so row i starts at bit
+                    // 2pᵢ: about half the clocks of a general product.
+                    // The sign bit's row is its own square, positive: (−2^p)² = 2^(2p).
+                    for (bit, p, _) in x.rows() {
+                        let above = match x {
+                            Src::Field {
+                                width,
+                                signed,
+                                start,
+                                ..
+                            } if bit + 1 < start + width => Src::Field {
+                                start: bit + 1,
+                                width: start + width - bit - 1,
+                                signed,
+                                // Σ_{j>i} bⱼwⱼ at its own positions.
+                                shift: (p + 1) as i32,
+                            },
+                            _ => Src::Const(0),
+                        };
+                        passes.push(Pass::Row {
+                            x: above.shifted((p + 1) as i32),
+                            bit,
+                            pos: sh,
+                            neg: t.neg,
+                            one: Some(2 * p),
+                        });
+                    }
+                }
                 (x @ Src::Field { .. }, Some(y @ Src::Field { .. })) => {
                     // The narrower operand supplies the rows.
                     let (x, y) = if x.rows().len() <= y.rows().len() {
@@ -494,6 +524,7 @@ impl Serial {
                             bit,
                             pos: sh + p,
                             neg: negw ^ t.neg,
+                            one: None,
                         });
                     }
                 }
@@ -506,7 +537,7 @@ impl Serial {
         }
         let low_of = |p: &Pass| match p {
             Pass::Lin { x, pos, .. } => x.low() + pos,
-            Pass::Row { x, pos, .. } => x.low() + pos,
+            Pass::Row { x, pos, one, .. } => x.low().min(one.unwrap_or(i64::MAX / 4)) + pos,
         };
         let lo = passes
             .iter()
@@ -548,13 +579,27 @@ impl Serial {
                         }
                     }
                 }
-                Pass::Row { x, bit, pos, neg } => {
+                Pass::Row {
+                    x,
+                    bit,
+                    pos,
+                    neg,
+                    one,
+                } => {
+                    // The row's operand bit j: x's, or the constant 1 of a square's row.
+                    let xbit = |j: i64| {
+                        if one == Some(j - pos) {
+                            Bit::K(true)
+                        } else {
+                            x.bit(j - pos)
+                        }
+                    };
                     if i == 0 {
                         // acc = constant ± (x·bit)·2^pos, unmasked by the bit: AND it in.
                         self.set_carry(neg);
                         for j in lo..top {
                             let kv = (constant >> j.clamp(0, 127)) & 1 == 1;
-                            let xb = x.bit(j - pos);
+                            let xb = xbit(j);
                             self.op(
                                 xb,
                                 Bit::Mem(bit),
@@ -565,10 +610,11 @@ impl Serial {
                     } else {
                         let vis = self.vis();
                         self.narrow_enable(bit);
-                        let start = (x.low() + pos).max(lo);
+                        let low = x.low().min(one.unwrap_or(i64::MAX / 4));
+                        let start = (low + pos).max(lo);
                         self.set_carry(neg);
                         for j in start..top {
-                            let xb = x.bit(j - pos);
+                            let xb = xbit(j);
                             self.op(accb(j), xb, Some(acc + (j - lo) as u16), move |a, b, c| {
                                 sum3(a, b ^ neg, c)
                             });
@@ -646,6 +692,8 @@ enum Pass {
         bit: Addr,
         pos: i64,
         neg: bool,
+        /// A constant 1 added at this position of the row (a square's `2^(2p)`).
+        one: Option<i64>,
     },
 }
 
