@@ -1,0 +1,261 @@
+//! Shading passes on the real bit-plane simulator (`ppsl_runtime::machine::Simulator`):
+//! for every library shader that compiles on the machine, one whole 128×128 region of random
+//! inputs within the declared ranges (the range corners first) runs through the compiled
+//! program, and
+//!
+//! * the stored codes equal the exact fixed-point evaluator's at every pixel (a mismatch is a
+//!   lowering bug), and
+//! * at every pixel that is neither marginal nor out of domain, `|q − 255·clamp(v, 0, 1)|` is
+//!   within the compiler's stated bound, `v` the f64 interpreter's value (marginal pixels are
+//!   re-evaluated with the machine's comparison outcomes and must meet it too).
+//!
+//! The observed maximum error next to the stated bound is snapshotted, so slack is visible.
+//! The bit-level allocation checker runs inside every compile.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use ppsl_compiler::analysis::fixed::{components, eval_pixel};
+use ppsl_compiler::analysis::{PixelInputs, Plan, RawInputs, Target, quantize_inputs};
+use ppsl_compiler::back::pxpl::{MachineProgram, compile_machine};
+use ppsl_compiler::diag::Code;
+use ppsl_compiler::interp::{self, Interpreter, NoTextures, error_lsb};
+use ppsl_compiler::ir::binding::{Binding, parse_set};
+use ppsl_compiler::ir::{ParamKind, ParamRange, Surface, View};
+use ppsl_compiler::target::Machine;
+use ppsl_runtime::machine::Simulator;
+use ppsl_runtime::machine::pass::shade_region;
+
+fn shaders_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../shaders")
+}
+
+fn xorshift(s: &mut u64) -> f64 {
+    *s ^= *s << 13;
+    *s ^= *s >> 7;
+    *s ^= *s << 17;
+    (*s >> 11) as f64 / (1u64 << 53) as f64
+}
+
+/// A value of one varying: uniform in its box (`in [lo, hi]`), on the sphere (`unit`), or a
+/// direction times a length (`length in [a, b]`); `corner` picks the box's low/high corner.
+fn varying_value(
+    range: Option<ParamRange>,
+    k: usize,
+    corner: Option<bool>,
+    s: &mut u64,
+) -> Vec<f64> {
+    let direction = |s: &mut u64| loop {
+        let v: Vec<f64> = (0..k).map(|_| 2.0 * xorshift(s) - 1.0).collect();
+        let n = v.iter().map(|x| x * x).sum::<f64>().sqrt();
+        if n > 0.1 && n <= 1.0 {
+            return v.iter().map(|x| x / n).collect::<Vec<_>>();
+        }
+    };
+    match range {
+        Some(ParamRange::Interval { lo, hi }) => (0..k)
+            .map(|_| match corner {
+                Some(false) => lo,
+                Some(true) => hi,
+                None => lo + (hi - lo) * xorshift(s),
+            })
+            .collect(),
+        Some(ParamRange::Unit) => direction(s),
+        Some(ParamRange::Length { lo, hi }) => {
+            let len = lo + (hi - lo) * xorshift(s);
+            direction(s).iter().map(|x| x * len).collect()
+        }
+        None => (0..k).map(|_| xorshift(s)).collect(),
+    }
+}
+
+/// One pixel's inputs for the exact evaluator (by parameter) and the interpreter (flat).
+fn pixel_inputs(plan: &Plan, p: usize, origin: (i64, i64), s: &mut u64) -> PixelInputs {
+    let corner = match p {
+        0 => Some(false),
+        1 => Some(true),
+        _ => None,
+    };
+    let params = plan
+        .surface
+        .params
+        .iter()
+        .map(|q| {
+            if q.kind == ParamKind::Varying {
+                varying_value(q.range, q.ty.components(), corner, s)
+            } else {
+                Vec::new()
+            }
+        })
+        .collect();
+    let (x, y) = ((p % 128) as i64 + origin.0, (p / 128) as i64 + origin.1);
+    PixelInputs {
+        params,
+        screen: [x as f64 + 0.5, y as f64 + 0.5],
+        depth: xorshift(s),
+        samples: Vec::new(),
+    }
+}
+
+/// What one region showed.
+struct Tally {
+    max_error: Vec<f64>,
+    marginal: usize,
+    out_of_domain: usize,
+}
+
+/// Runs `mp` on one region of random inputs and checks both properties.
+fn check_region(name: &str, mp: &MachineProgram, machine: &Machine, seed: u64) -> Tally {
+    let plan = &mp.plan;
+    let origin = (384, 256);
+    let mut state = seed | 1;
+    let pixels: Vec<PixelInputs> = (0..machine.pixels())
+        .map(|p| pixel_inputs(plan, p, origin, &mut state))
+        .collect();
+    let raws: Vec<RawInputs> = pixels.iter().map(|px| quantize_inputs(plan, px)).collect();
+    let mut sim = Simulator::new(machine);
+    sim.set_origin(origin.0, origin.1);
+    let (codes, clocks) = shade_region(&mut sim, mp, &raws).expect("the pass runs");
+    assert_eq!(clocks, mp.stats.clocks, "{name}: the simulator's clocks");
+    let interp = Interpreter::new(&plan.surface);
+    let layout = interp.layout().clone();
+    let binding = Binding::new(&plan.surface, &[]).expect("the specialized surface binds");
+    let bits = u32::from(plan.target.output_bits);
+    let mut tally = Tally {
+        max_error: vec![0.0; mp.outputs.len()],
+        marginal: 0,
+        out_of_domain: 0,
+    };
+    for (p, (px, raw)) in pixels.iter().zip(&raws).enumerate() {
+        let exact_raws = eval_pixel(plan, raw);
+        let want = plan.output_codes(&exact_raws);
+        let got: Vec<u32> = codes.iter().map(|c| c[p]).collect();
+        assert_eq!(
+            got, want,
+            "{name}: simulator vs exact evaluator at pixel {p}: {px:?}"
+        );
+        let mut flat = vec![0.0; layout.varying_len];
+        for (id, values) in px.params.iter().enumerate() {
+            if let Some(off) = layout.varying_offsets[id] {
+                flat[off..off + values.len()].copy_from_slice(values);
+            }
+        }
+        let ipx = interp::PixelInputs {
+            varyings: &flat,
+            screen: px.screen,
+            depth: px.depth,
+            view: plan.view,
+            derivatives: &[],
+        };
+        let trace = interp.trace(&binding, &ipx, &NoTextures);
+        let oracle: Vec<Vec<f64>> = plan
+            .surface
+            .values
+            .handles()
+            .map(|h| trace.value(h).to_vec())
+            .collect();
+        if plan.out_of_domain(&oracle) {
+            tally.out_of_domain += 1;
+            continue;
+        }
+        let marginal = plan.marginal(&oracle);
+        let v = if marginal.is_empty() {
+            trace.output().to_vec()
+        } else {
+            tally.marginal += 1;
+            let forced: Vec<_> = marginal
+                .iter()
+                .map(|&h| (h, components(plan, &exact_raws, h)[0] != 0))
+                .collect();
+            interp.eval_forced(&binding, &ipx, &NoTextures, &forced)
+        };
+        for (c, (&q, &x)) in got.iter().zip(&v).enumerate() {
+            let e = error_lsb(q, x, bits);
+            assert!(
+                e <= plan.output.lsb[c] + 1e-9,
+                "{name}: error {e} LSB above the bound {} at pixel {p}: {px:?}",
+                plan.output.lsb[c]
+            );
+            tally.max_error[c] = tally.max_error[c].max(e);
+        }
+    }
+    tally
+}
+
+fn compile(surface: &Surface, sets: &[&str]) -> Result<MachineProgram, Code> {
+    let overrides: Vec<_> = sets
+        .iter()
+        .map(|t| parse_set(surface, t).expect("the setting parses"))
+        .collect();
+    let binding = Binding::new(surface, &overrides).expect("binds");
+    compile_machine(
+        surface,
+        &binding,
+        &Machine::default(),
+        &View::default(),
+        Target::default(),
+    )
+    .map_err(|d| d.iter().next().map_or(Code::NotOnMachine, |d| d.code))
+}
+
+#[test]
+fn every_machine_shader_matches_the_exact_evaluator_and_meets_its_bound() {
+    let machine = Machine::default();
+    let mut files: Vec<PathBuf> = std::fs::read_dir(shaders_dir())
+        .expect("shaders/")
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "ppsl"))
+        .collect();
+    files.sort();
+    let mut report = String::new();
+    let mut ran = Vec::new();
+    for file in &files {
+        let c = ppsl_compiler::compile_path(file);
+        assert!(!c.has_errors(), "{}: {:?}", file.display(), c.diagnostics);
+        let Some(module) = c.module.as_ref() else {
+            continue;
+        };
+        for surface in &module.surfaces {
+            let bindings: &[&[&str]] = if surface.name == "phong" {
+                &[&[], &["spec=32", "L=0,0.6,0.8"]]
+            } else {
+                &[&[]]
+            };
+            for sets in bindings {
+                let label = format!("{} {}", surface.name, sets.join(" "));
+                match compile(surface, sets) {
+                    Ok(mp) => {
+                        let t = check_region(&label, &mp, &machine, 0x5eed_0004);
+                        let _ = writeln!(
+                            report,
+                            "{:<28} bound {} LSB, observed max {} LSB, marginal {}, out of domain {}",
+                            label.trim(),
+                            fmt_list(&mp.plan.output.lsb),
+                            fmt_list(&t.max_error),
+                            t.marginal,
+                            t.out_of_domain
+                        );
+                        ran.push(surface.name.clone());
+                    }
+                    Err(code) => {
+                        let _ = writeln!(
+                            report,
+                            "{:<28} not on the machine ({})",
+                            label.trim(),
+                            code.as_str()
+                        );
+                    }
+                }
+            }
+        }
+    }
+    assert!(ran.iter().any(|n| n == "phong"), "{report}");
+    insta::assert_snapshot!(report);
+}
+
+fn fmt_list(xs: &[f64]) -> String {
+    xs.iter()
+        .map(|x| format!("{x:.3}"))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
