@@ -77,3 +77,71 @@ fn build_emits_the_ir_of_the_chosen_surface() {
     assert_eq!(code, 1);
     assert!(err.contains("E0208"), "{err}");
 }
+
+#[test]
+fn build_emits_stats_gbuffer_and_microcode_of_the_machine_program() {
+    let (code, out, err) = ppsl(&[
+        "build",
+        "shaders/phong.ppsl",
+        "--emit",
+        "stats",
+        "--format",
+        "json",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(out.trim()).expect("one JSON document");
+    assert_eq!(v["surface"], "phong");
+    assert_eq!(v["memory_bits"], 208);
+    assert!(v["peak_bits"].as_u64().unwrap() <= 208, "{v}");
+    assert!(v["gbuffer_bits"].as_u64().unwrap() <= 100, "{v}");
+    assert!(v["clocks"].as_u64().unwrap() <= 18_480, "{v}");
+    assert_eq!(v["spill_blocks"], 0);
+    assert!(
+        v["outputs"][0]["error_bound_lsb"].as_f64().unwrap() <= 1.0,
+        "{v}"
+    );
+    assert!(err.contains("warning[W0800]"), "{err}");
+
+    // --set and the machine flags apply: another binding, and too little memory.
+    let (code, other, err) = ppsl(&[
+        "build",
+        "shaders/phong.ppsl",
+        "--emit",
+        "stats",
+        "--format",
+        "json",
+        "--set",
+        "spec=32",
+        "--set",
+        "L=0,0.6,0.8",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert_ne!(other, out);
+    let (code, _, err) = ppsl(&[
+        "build",
+        "shaders/phong.ppsl",
+        "--emit",
+        "stats",
+        "--bits",
+        "64",
+    ]);
+    assert_eq!(code, 1);
+    assert!(err.contains("error[E0900]"), "{err}");
+    let (code, _, err) = ppsl(&[
+        "build",
+        "shaders/phong.ppsl",
+        "--emit",
+        "stats",
+        "--set",
+        "spec=1.5",
+    ]);
+    assert_eq!(code, 1, "{err}");
+
+    let (code, out, err) = ppsl(&["build", "shaders/phong.ppsl", "--emit", "gbuffer,microcode"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("N.x"), "{out}");
+    assert!(
+        out.contains("; shaders/phong.ppsl:12: let n = normalize(N);"),
+        "{out}"
+    );
+}

@@ -1,17 +1,24 @@
-//! `ppsl build FILE [--surface NAME] --emit KINDS [-o PATH]`: compiles one surface and writes
-//! what is asked for. Only `--emit ir` (the IR's text form, with source lines) exists so far;
-//! the other kinds report that they are not built yet.
+//! `ppsl build FILE [--surface NAME] --emit KINDS [-o PATH] [--format text|json]`: compiles
+//! one surface and writes what is asked for: `ir` (the IR's text form, with source lines);
+//! `microcode` (the listing, which re-assembles, with each source line before its code),
+//! `stats` (CLI.md's fields) and `gbuffer` (the G-buffer layout) from the machine program
+//! made for the uniforms' defaults or `--set` values on the `--machine`/`--bits`/... machine
+//! at `--output-bits`. `clif` and `memmap` report that they are not built yet.
 
 use std::path::Path;
 
 use ppsl_compiler::Compilation;
+use ppsl_compiler::analysis::Target;
+use ppsl_compiler::back::pxpl::{MachineProgram, compile_machine};
 use ppsl_compiler::diag::{Code, Diagnostic};
 use ppsl_compiler::ir::Surface;
+use ppsl_compiler::ir::View;
+use ppsl_compiler::ir::binding::{Binding, parse_set};
 use ppsl_compiler::ir::print::print_surface;
 use ppsl_compiler::span::{FileId, Span};
 
 use super::diagnostics::{Reporter, compile_file};
-use super::{BuildArgs, EXIT_INPUT, EXIT_OK, EXIT_USAGE, EmitKind, GlobalArgs};
+use super::{BuildArgs, EXIT_INPUT, EXIT_OK, EXIT_USAGE, EmitKind, GlobalArgs, OutputFormat};
 
 pub fn run(args: &BuildArgs, global: &GlobalArgs) -> u8 {
     let reporter = Reporter::new(global);
@@ -33,17 +40,133 @@ pub fn run(args: &BuildArgs, global: &GlobalArgs) -> u8 {
             return EXIT_INPUT;
         }
     };
+    let needs_machine = args
+        .emit
+        .iter()
+        .any(|k| matches!(k, EmitKind::Microcode | EmitKind::Stats | EmitKind::Gbuffer));
+    let program = if needs_machine {
+        match machine_program(surface, &c, &reporter, global) {
+            Ok(p) => Some(p),
+            Err(code) => return code,
+        }
+    } else {
+        None
+    };
+    let json = args.format == OutputFormat::Json;
     let mut out = String::new();
+    let mut doc = serde_json::Map::new();
     for kind in &args.emit {
-        match kind {
-            EmitKind::Ir => out.push_str(&print_surface(surface, Some(&c.sources))),
-            other => {
+        match (kind, &program) {
+            (EmitKind::Ir, _) => {
+                let text = print_surface(surface, Some(&c.sources));
+                if json {
+                    doc.insert("ir".into(), text.into());
+                } else {
+                    out.push_str(&text);
+                }
+            }
+            (EmitKind::Microcode, Some(mp)) => {
+                let text = mp.listing(Some(&c.sources));
+                if json {
+                    doc.insert("microcode".into(), text.into());
+                } else {
+                    out.push_str(&text);
+                }
+            }
+            (EmitKind::Stats, Some(mp)) => {
+                if json {
+                    if let serde_json::Value::Object(m) = mp.stats.to_json() {
+                        doc.extend(m);
+                    }
+                } else {
+                    out.push_str(&mp.stats.to_text());
+                }
+            }
+            (EmitKind::Gbuffer, Some(mp)) => {
+                if json {
+                    doc.insert("gbuffer".into(), mp.gbuffer.to_json(&surface.name));
+                } else {
+                    out.push_str(&mp.gbuffer.to_text(&surface.name));
+                }
+            }
+            (other, _) => {
                 eprintln!("ppsl: `--emit {}` is not built yet", emit_name(*other));
                 return EXIT_USAGE;
             }
         }
     }
+    if json {
+        out = format!("{}\n", serde_json::Value::Object(doc));
+    }
     write_output(args.output.as_deref(), &out)
+}
+
+/// The machine program for the `--set` values (or defaults), the machine flags and
+/// `--output-bits`; diagnostics are reported here.
+fn machine_program(
+    surface: &Surface,
+    c: &Compilation,
+    reporter: &Reporter,
+    global: &GlobalArgs,
+) -> Result<MachineProgram, u8> {
+    let machine = super::machine(global)?;
+    let mut overrides = Vec::new();
+    let mut bad = false;
+    for text in &global.set {
+        match parse_set(surface, text) {
+            Ok(o) => overrides.push(o),
+            Err(e) => {
+                report_binding(c, reporter, &e);
+                bad = true;
+            }
+        }
+    }
+    if bad {
+        return Err(EXIT_INPUT);
+    }
+    let binding = Binding::new(surface, &overrides).map_err(|errors| {
+        for e in &errors {
+            report_binding(c, reporter, e);
+        }
+        EXIT_INPUT
+    })?;
+    let Ok(output_bits) = u8::try_from(global.output_bits) else {
+        eprintln!("ppsl: `--output-bits {}` is too large", global.output_bits);
+        return Err(EXIT_USAGE);
+    };
+    if !(1..=16).contains(&output_bits) {
+        eprintln!("ppsl: `--output-bits` must be between 1 and 16");
+        return Err(EXIT_USAGE);
+    }
+    let target = Target {
+        output_bits,
+        ..Target::default()
+    };
+    match compile_machine(surface, &binding, &machine, &View::default(), target) {
+        Ok(mp) => {
+            for w in mp.warnings.iter() {
+                reporter.emit(&c.sources, w);
+            }
+            Ok(mp)
+        }
+        Err(diags) => {
+            for d in diags.iter() {
+                reporter.emit(&c.sources, d);
+            }
+            Err(EXIT_INPUT)
+        }
+    }
+}
+
+fn report_binding(
+    c: &Compilation,
+    reporter: &Reporter,
+    e: &ppsl_compiler::ir::binding::BindingError,
+) {
+    match e.to_diagnostic() {
+        Some(d) => reporter.emit(&c.sources, &d),
+        None => eprintln!("error[{}]: {e}", e.code().as_str()),
+    }
 }
 
 /// The surface `--surface` names, or the only one.
@@ -89,8 +212,15 @@ fn choose_surface<'m>(
 fn write_output(path: Option<&Path>, text: &str) -> u8 {
     match path {
         None => {
-            print!("{text}");
-            EXIT_OK
+            use std::io::Write as _;
+            // A closed pipe (`| head`) is not an error of ours.
+            match std::io::stdout().lock().write_all(text.as_bytes()) {
+                Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => {
+                    eprintln!("ppsl: cannot write the output: {e}");
+                    EXIT_USAGE
+                }
+                _ => EXIT_OK,
+            }
         }
         Some(p) => match std::fs::write(p, text) {
             Ok(()) => EXIT_OK,
