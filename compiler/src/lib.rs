@@ -4,6 +4,7 @@
 //! Cranelift JIT); `interp` is the f64 oracle; `target` describes the modeled machine; `diag`
 //! renders diagnostics. See `src/README.md` for the module map.
 
+pub mod back;
 pub mod diag;
 pub mod interp;
 pub mod ir;
