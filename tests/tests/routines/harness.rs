@@ -6,7 +6,7 @@
 
 use ppsl_compiler::back::pxpl::routines::{BumpScratch, Emitter, Loc};
 use ppsl_compiler::target::Machine;
-use ppsl_compiler::target::isa::Program;
+use ppsl_compiler::target::isa::{Program, QeeLoad};
 use ppsl_runtime::machine::{NaiveSimulator, Simulator};
 
 /// A small deterministic generator (tests must not depend on ambient randomness).
@@ -36,7 +36,13 @@ impl Rng {
             0 => lo as i64,
             1 => hi as i64,
             2 => 0,
-            3 => if loc.signed { -1 } else { 1 },
+            3 => {
+                if loc.signed {
+                    -1
+                } else {
+                    1
+                }
+            }
             _ => wrap(self.next() as i64 as i128, loc) as i64,
         }
     }
@@ -52,7 +58,11 @@ pub fn wrap(v: i128, loc: Loc) -> i128 {
         return 0;
     }
     let m = v.rem_euclid(1i128 << w);
-    if loc.signed && m >= 1i128 << (w - 1) { m - (1i128 << w) } else { m }
+    if loc.signed && m >= 1i128 << (w - 1) {
+        m - (1i128 << w)
+    } else {
+        m
+    }
 }
 
 /// What one run produced.
@@ -74,6 +84,21 @@ pub struct Run<'a> {
     pub seed: u64,
     /// Other fields the emitted code may write (like the destination, in enabled pixels).
     pub extra: Vec<Loc>,
+}
+
+/// Fills all memory with per-pixel garbage, fast: QEE quadratics with random coefficients
+/// streamed into 32-bit slices (the routines must not depend on what they find there).
+pub fn fill_garbage(sim: &mut Simulator, m: &Machine, seed: u64) {
+    let mut rng = Rng::new(seed);
+    let mut p = Program::new();
+    let mut scratch = BumpScratch::new(0, 0);
+    let mut e = Emitter::new(&mut p, m, &mut scratch);
+    for s in (0..m.memory_bits).step_by(32) {
+        let width = (m.memory_bits - s).min(32) as u16;
+        let coeffs = [(); 6].map(|_| (rng.next() >> 20) as i64 - (1 << 43));
+        e.mov_from_qee(Loc::unsigned(s as u16, width), QeeLoad { coeffs, bits: 32 });
+    }
+    sim.run(&p).unwrap();
 }
 
 fn snapshot(sim: &Simulator, mem: u32) -> Vec<Vec<i64>> {
@@ -103,19 +128,18 @@ impl Run<'_> {
         let mem = m.memory_bits;
         let n = m.pixels();
         let mut sim = Simulator::new(m);
-        let mut rng = Rng::new(self.seed);
-        for s in (0..mem).step_by(64) {
-            let vals: Vec<i64> = (0..n).map(|_| rng.next() as i64).collect();
-            sim.write_field(s, (mem - s).min(64), &vals).unwrap();
-        }
+        fill_garbage(&mut sim, m, self.seed);
         for (loc, vals) in &self.inputs {
             if loc.width > 0 {
-                sim.write_field(u32::from(loc.start), u32::from(loc.width), vals).unwrap();
+                sim.write_field(u32::from(loc.start), u32::from(loc.width), vals)
+                    .unwrap();
             }
         }
         let enable = self.enable.clone().unwrap_or_else(|| vec![true; n]);
         sim.write_enable(&enable).unwrap();
-        let before = snapshot(&sim, mem);
+        // Bits from `scratch_from` up may change; only those below are compared.
+        let kept = u32::from(self.scratch_from);
+        let before = snapshot(&sim, kept);
 
         let mut program = Program::new();
         let mut scratch = BumpScratch::new(self.scratch_from, mem);
@@ -129,18 +153,22 @@ impl Run<'_> {
         let ran = sim.run(&program).unwrap();
         assert_eq!(ran, clocks);
 
-        let after = snapshot(&sim, mem);
+        let after = snapshot(&sim, kept);
         let d = self.dst;
         for (c, (b, a)) in before.iter().zip(&after).enumerate() {
             let c = c as u32;
-            let scratch_mask = bit_mask(u32::from(self.scratch_from), mem, c);
+            let scratch_mask = bit_mask(kept, mem, c);
             let dst_mask = self
                 .extra
                 .iter()
                 .chain(std::iter::once(&d))
                 .fold(0, |m, l| m | bit_mask(u32::from(l.start), l.end(), c));
             for p in 0..n {
-                let free = if enable[p] { scratch_mask | dst_mask } else { scratch_mask };
+                let free = if enable[p] {
+                    scratch_mask | dst_mask
+                } else {
+                    scratch_mask
+                };
                 let diff = (b[p] ^ a[p]) as u64 & !free;
                 assert!(
                     diff == 0,
@@ -152,7 +180,8 @@ impl Run<'_> {
         }
         assert_eq!(sim.read_enable(), enable, "enable register not restored");
         let vals = if d.width > 0 {
-            sim.read_field(u32::from(d.start), u32::from(d.width), d.signed).unwrap()
+            sim.read_field(u32::from(d.start), u32::from(d.width), d.signed)
+                .unwrap()
         } else {
             vec![0; n]
         };
@@ -162,7 +191,11 @@ impl Run<'_> {
                 .zip(&enable)
                 .map(|(&v, &e)| {
                     // a 64-bit unsigned field comes back as its bit pattern
-                    let v = if d.signed { i128::from(v) } else { i128::from(v as u64) };
+                    let v = if d.signed {
+                        i128::from(v)
+                    } else {
+                        i128::from(v as u64)
+                    };
                     e.then_some(v)
                 })
                 .collect(),
@@ -188,7 +221,10 @@ pub fn check(out: &Outcome, dst: Loc, what: &str, expect: impl Fn(usize) -> Opti
 /// Every combination of the values of some fields, in batches of at most `per_run`.
 pub fn exhaustive(locs: &[Loc], per_run: usize) -> Vec<Vec<Vec<i64>>> {
     let ranges: Vec<(i128, i128)> = locs.iter().map(Loc::range).collect();
-    let total: usize = ranges.iter().map(|(lo, hi)| (hi - lo + 1) as usize).product();
+    let total: usize = ranges
+        .iter()
+        .map(|(lo, hi)| (hi - lo + 1) as usize)
+        .product();
     let mut batches = Vec::new();
     let mut i = 0;
     while i < total {

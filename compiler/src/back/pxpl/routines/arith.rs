@@ -116,7 +116,15 @@ impl Emitter<'_> {
         );
     }
 
-    fn two_op(&mut self, dst: Loc, (f, g): (u8, u8), x: Operand, y: Operand, carry: Carry, drop: u32) {
+    fn two_op(
+        &mut self,
+        dst: Loc,
+        (f, g): (u8, u8),
+        x: Operand,
+        y: Operand,
+        carry: Carry,
+        drop: u32,
+    ) {
         check_op(x);
         check_op(y);
         let (xb, yb) = (op_bits(x), op_bits(y));
@@ -296,7 +304,14 @@ impl Emitter<'_> {
     /// `dst = !x` (bitwise; for a 1-bit flag, logical not). Clocks: `dst.width`.
     pub fn not(&mut self, dst: Loc, x: Operand) -> u64 {
         let m = self.begin(|| format!("not {x} → {dst}"));
-        self.two_op(dst, (tt::NOT_A, KEEP), x, Operand::Const(0), Carry::Unknown, 0);
+        self.two_op(
+            dst,
+            (tt::NOT_A, KEEP),
+            x,
+            Operand::Const(0),
+            Carry::Unknown,
+            0,
+        );
         self.end(m)
     }
 
@@ -449,5 +464,9 @@ fn sh(loc: Loc, s: u32) -> Operand {
 }
 
 fn shr_text(r: u32) -> String {
-    if r == 0 { String::new() } else { format!(" >> {r}") }
+    if r == 0 {
+        String::new()
+    } else {
+        format!(" >> {r}")
+    }
 }

@@ -78,7 +78,10 @@ impl Bits {
             Bits::new(low, self.high)
         } else {
             let d = s.unsigned_abs() as usize;
-            Bits::new(self.low.get(d..).map_or(Vec::new(), <[Bit]>::to_vec), self.high)
+            Bits::new(
+                self.low.get(d..).map_or(Vec::new(), <[Bit]>::to_vec),
+                self.high,
+            )
         }
     }
 

@@ -146,9 +146,9 @@ pub fn mul_const(dst: Loc, a: Loc, k: i128, shift: u32) -> u64 {
     }
     let (alo, ahi) = a.range();
     let need = |i: usize| {
-        digits
-            .get(i)
-            .map_or(0, |&(j, _)| j + usize::from(a.width) + usize::from(!a.signed))
+        digits.get(i).map_or(0, |&(j, _)| {
+            j + usize::from(a.width) + usize::from(!a.signed)
+        })
     };
     let pass_width = |c: i128, j: usize, next: usize| {
         let (p, q) = (alo * c, ahi * c);

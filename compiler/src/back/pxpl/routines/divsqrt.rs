@@ -17,15 +17,19 @@ use crate::target::isa::{Addr, Alu, Dst, SrcB, tt};
 impl Emitter<'_> {
     /// `dst = trunc(a·2^shift / b)`, rounding toward zero, for `b ≠ 0` (any signedness).
     ///
-    /// The quotient magnitude is computed in `Q = dst.width − 1` bits for a signed `dst`
-    /// (`dst.width` for an unsigned one), then given the sign of `a·b`, modulo 2^dst.width:
+    /// The quotient magnitude is computed in `Q = min(dst.width − 1, a.width + shift)` bits
+    /// for a signed `dst` (`min(dst.width, a.width + shift)` for an unsigned one), then given
+    /// the sign of `a·b` (negative iff exactly one of `a`, `b` is), modulo 2^dst.width:
     /// exact whenever `|q| ≤ 2^Q − 1`. When the magnitude does not fit, the result is
     /// deterministic but unspecified, except **`b = 0`**, which gives magnitude `2^Q − 1`
     /// with the sign of `a` (signed `dst`: `+max` for `a ≥ 0`, `−max` for `a < 0`).
     /// Clocks: exactly [`super::cost::div`], about `Q·(2m + 2) + n + shift + m + w + 4`.
     pub fn div(&mut self, dst: Loc, a: Loc, b: Loc, shift: u32) -> u64 {
         let m = self.begin(|| format!("div {a} << {shift} / {b} → {dst}"));
-        assert!(a.width <= 64 && b.width <= 64 && shift <= 64, "div operands too wide");
+        assert!(
+            a.width <= 64 && b.width <= 64 && shift <= 64,
+            "div operands too wide"
+        );
         self.div_raw(dst, a, b, shift as usize);
         self.end(m)
     }

@@ -47,7 +47,13 @@ impl Emitter<'_> {
     pub fn push_enable(&mut self, flag: Loc) -> Saved {
         let m = self.begin(|| format!("if {flag}"));
         let s = self.save_enable();
-        self.push(Alu::new(tt::A, tt::C, Dst::Enable, flag.start, SrcB::Const(false)));
+        self.push(Alu::new(
+            tt::A,
+            tt::C,
+            Dst::Enable,
+            flag.start,
+            SrcB::Const(false),
+        ));
         self.end(m);
         Saved(Loc::unsigned(s, 1))
     }
@@ -56,7 +62,13 @@ impl Emitter<'_> {
     pub fn push_enable_not(&mut self, flag: Loc) -> Saved {
         let m = self.begin(|| format!("if !{flag}"));
         let s = self.save_enable();
-        self.push(Alu::new(tt::NOT_A, tt::C, Dst::Enable, flag.start, SrcB::Const(false)));
+        self.push(Alu::new(
+            tt::NOT_A,
+            tt::C,
+            Dst::Enable,
+            flag.start,
+            SrcB::Const(false),
+        ));
         self.end(m);
         Saved(Loc::unsigned(s, 1))
     }
@@ -65,8 +77,14 @@ impl Emitter<'_> {
     pub fn invert_enable_within(&mut self, saved: &Saved, flag: Loc) -> u64 {
         let m = self.begin(|| format!("else {flag}"));
         self.push(
-            Alu::new(tt::ANDN, tt::C, Dst::Enable, saved.0.start, SrcB::Mem(flag.start))
-                .unmasked(),
+            Alu::new(
+                tt::ANDN,
+                tt::C,
+                Dst::Enable,
+                saved.0.start,
+                SrcB::Mem(flag.start),
+            )
+            .unmasked(),
         );
         self.end(m)
     }

@@ -250,7 +250,10 @@ impl Emitter<'_> {
     /// [`super::cost::mul`].
     pub fn mul(&mut self, dst: Loc, a: Loc, b: Loc, shift: u32) -> u64 {
         let m = self.begin(|| format!("mul {a} × {b} >> {shift} → {dst}"));
-        assert!(a.width <= 64 && b.width <= 64 && shift <= 128, "mul operands too wide");
+        assert!(
+            a.width <= 64 && b.width <= 64 && shift <= 128,
+            "mul operands too wide"
+        );
         if dst.width > 0 {
             if a.width == 0 || b.width == 0 {
                 self.copy_bits(dst, &Bits::zero());
@@ -402,9 +405,9 @@ impl Emitter<'_> {
         let abits = Bits::of_loc(a);
         // a signed accumulator must reach above the next pass's memory reads
         let need = |i: usize| {
-            digits
-                .get(i)
-                .map_or(0, |&(j, _)| j + usize::from(a.width) + usize::from(!a.signed))
+            digits.get(i).map_or(0, |&(j, _)| {
+                j + usize::from(a.width) + usize::from(!a.signed)
+            })
         };
         // One pass: acc' = x ± a·2^j into positions j.. of the store.
         // The accumulator is kept at least as wide as the next pass's memory reads reach,
@@ -437,7 +440,11 @@ impl Emitter<'_> {
             let low = (0..ws)
                 .map(|p| if p < j { x.at(p) } else { Bit::Mem(store[p]) })
                 .collect();
-            let high = if lo < 0 { Bit::Mem(store[ws - 1]) } else { ZERO };
+            let high = if lo < 0 {
+                Bit::Mem(store[ws - 1])
+            } else {
+                ZERO
+            };
             Bits::new(low, high)
         };
         let (j0, d0) = digits[0];
@@ -447,7 +454,10 @@ impl Emitter<'_> {
             (_, Some(&(j1, 1))) => {
                 // a·2^j1 − a·2^j0 in one pass.
                 c += 1i128 << j1;
-                (pass(self, &abits.shifted(j1 as i64), j0, true, c, need(2)), &digits[2..])
+                (
+                    pass(self, &abits.shifted(j1 as i64), j0, true, c, need(2)),
+                    &digits[2..],
+                )
             }
             _ => {
                 let acc = pass(self, &Bits::zero(), j0, true, c, need(1));

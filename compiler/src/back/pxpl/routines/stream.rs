@@ -141,10 +141,10 @@ impl Builder {
         let a = s.a.unwrap_or(0);
         let mut b = s.b.map_or(SrcB::Const(false), SrcB::Mem);
         let mut d = d;
-        if let Dst::Mem(m) = d {
-            if (s.a == Some(m) && fp == tt::A) || (s.b == Some(m) && fp == tt::B) {
-                d = Dst::None;
-            }
+        if let Dst::Mem(m) = d
+            && ((s.a == Some(m) && fp == tt::A) || (s.b == Some(m) && fp == tt::B))
+        {
+            d = Dst::None;
         }
         let after = match gp {
             0x00 => Carry::Known(false),
@@ -161,13 +161,14 @@ impl Builder {
         }
         let reads_c = depends_on(fp, 1) && d != Dst::None || depends_on(gp, 1);
         let mut after = after;
-        if let Some(m) = ldc {
-            if reads_c {
-                let load = Alu::new(tt::ZERO, tt::A, Dst::None, m, SrcB::Const(false));
-                self.alus.push(if unmasked { load.unmasked() } else { load });
-                if gp == KEEP {
-                    after = Carry::Unknown;
-                }
+        if let Some(m) = ldc
+            && reads_c
+        {
+            let load = Alu::new(tt::ZERO, tt::A, Dst::None, m, SrcB::Const(false));
+            self.alus
+                .push(if unmasked { load.unmasked() } else { load });
+            if gp == KEEP {
+                after = Carry::Unknown;
             }
         }
         // A constant result reads better as `mov d, #k`.
@@ -314,6 +315,7 @@ impl Stream<'_> {
             }
             _ => self.unmasked,
         };
+        #[allow(clippy::needless_range_loop)] // p also indexes the operands
         for p in spec.start..end.min(t + 1) {
             let g = if p == t && need_ext {
                 self.ext_table(t, top)
@@ -384,10 +386,11 @@ pub(crate) fn conflicts(alus: &[Alu]) -> bool {
         if alu.reads_a() && written.contains(&alu.a) {
             return true;
         }
-        if let SrcB::Mem(b) = alu.b {
-            if alu.reads_b() && written.contains(&b) {
-                return true;
-            }
+        if let SrcB::Mem(b) = alu.b
+            && alu.reads_b()
+            && written.contains(&b)
+        {
+            return true;
         }
         if let Dst::Mem(d) = alu.d {
             written.insert(d);
