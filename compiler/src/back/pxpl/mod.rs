@@ -5,12 +5,18 @@
 //! bounds) → [`lower`] (a program over virtual bit fields) → [`alloc`] (physical bits by
 //! lifetime) → [`check`] (bit-level re-verification, always run) → [`emit`] (listing with
 //! source lines, stats, G-buffer layout, memory map, per-line profile).
+//!
+//! Two layers of bit-serial primitives exist today: [`serial`], which the lowering uses, and
+//! [`routines`], a general library (any widths, signedness, shifts, enable masks) with
+//! exhaustive simulator tests. They overlap; folding the lowering onto one set — the cheaper
+//! routine for each operation — is open work.
 
 pub mod alloc;
 pub mod check;
 pub mod emit;
 pub mod gbuffer;
 pub mod lower;
+pub mod routines;
 pub mod serial;
 pub mod vprog;
 
