@@ -10,21 +10,21 @@
 //!   re-evaluated with the machine's comparison outcomes and must meet it too).
 //!
 //! The observed maximum error next to the stated bound is snapshotted, so slack is visible.
-//! The bit-level allocation checker runs inside every compile.
+//! The bit-level allocation checker runs inside every compile. The judging is
+//! `ppsl_runtime::validate::machine::MachineJudge`, the one `ppsl validate` uses.
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use ppsl_compiler::analysis::fixed::{components, eval_pixel};
 use ppsl_compiler::analysis::{PixelInputs, Plan, RawInputs, Target, quantize_inputs};
 use ppsl_compiler::back::pxpl::{MachineProgram, compile_machine};
 use ppsl_compiler::diag::Code;
-use ppsl_compiler::interp::{self, Interpreter, NoTextures, error_lsb};
 use ppsl_compiler::ir::binding::{Binding, parse_set};
 use ppsl_compiler::ir::{ParamKind, ParamRange, Surface, View};
 use ppsl_compiler::target::Machine;
 use ppsl_runtime::machine::Simulator;
 use ppsl_runtime::machine::pass::shade_region;
+use ppsl_runtime::validate::machine::MachineJudge;
 
 fn shaders_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../shaders")
@@ -117,60 +117,26 @@ fn check_region(name: &str, mp: &MachineProgram, machine: &Machine, seed: u64) -
     sim.set_origin(origin.0, origin.1);
     let (codes, clocks) = shade_region(&mut sim, mp, &raws).expect("the pass runs");
     assert_eq!(clocks, mp.stats.clocks, "{name}: the simulator's clocks");
-    let interp = Interpreter::new(&plan.surface);
-    let layout = interp.layout().clone();
-    let binding = Binding::new(&plan.surface, &[]).expect("the specialized surface binds");
-    let bits = u32::from(plan.target.output_bits);
+    let judge = MachineJudge::new(mp).expect("the specialized surface binds");
     let mut tally = Tally {
         max_error: vec![0.0; mp.outputs.len()],
         marginal: 0,
         out_of_domain: 0,
     };
     for (p, (px, raw)) in pixels.iter().zip(&raws).enumerate() {
-        let exact_raws = eval_pixel(plan, raw);
-        let want = plan.output_codes(&exact_raws);
-        let got: Vec<u32> = codes.iter().map(|c| c[p]).collect();
-        assert_eq!(
-            got, want,
+        let v = judge.judge(px, raw, &codes, p);
+        assert!(
+            v.exact,
             "{name}: simulator vs exact evaluator at pixel {p}: {px:?}"
         );
-        let mut flat = vec![0.0; layout.varying_len];
-        for (id, values) in px.params.iter().enumerate() {
-            if let Some(off) = layout.varying_offsets[id] {
-                flat[off..off + values.len()].copy_from_slice(values);
-            }
-        }
-        let ipx = interp::PixelInputs {
-            varyings: &flat,
-            screen: px.screen,
-            depth: px.depth,
-            view: plan.view,
-            derivatives: &[],
-        };
-        let trace = interp.trace(&binding, &ipx, &NoTextures);
-        let oracle: Vec<Vec<f64>> = plan
-            .surface
-            .values
-            .handles()
-            .map(|h| trace.value(h).to_vec())
-            .collect();
-        if plan.out_of_domain(&oracle) {
+        if v.out_of_domain {
             tally.out_of_domain += 1;
             continue;
         }
-        let marginal = plan.marginal(&oracle);
-        let v = if marginal.is_empty() {
-            trace.output().to_vec()
-        } else {
+        if v.marginal {
             tally.marginal += 1;
-            let forced: Vec<_> = marginal
-                .iter()
-                .map(|&h| (h, components(plan, &exact_raws, h)[0] != 0))
-                .collect();
-            interp.eval_forced(&binding, &ipx, &NoTextures, &forced)
-        };
-        for (c, (&q, &x)) in got.iter().zip(&v).enumerate() {
-            let e = error_lsb(q, x, bits);
+        }
+        for (c, &e) in v.error_lsb.iter().enumerate() {
             assert!(
                 e <= plan.output.lsb[c] + 1e-9,
                 "{name}: error {e} LSB above the bound {} at pixel {p}: {px:?}",

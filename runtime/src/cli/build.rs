@@ -110,38 +110,8 @@ fn machine_program(
     global: &GlobalArgs,
 ) -> Result<MachineProgram, u8> {
     let machine = super::machine(global)?;
-    let mut overrides = Vec::new();
-    let mut bad = false;
-    for text in &global.set {
-        match parse_set(surface, text) {
-            Ok(o) => overrides.push(o),
-            Err(e) => {
-                report_binding(c, reporter, &e);
-                bad = true;
-            }
-        }
-    }
-    if bad {
-        return Err(EXIT_INPUT);
-    }
-    let binding = Binding::new(surface, &overrides).map_err(|errors| {
-        for e in &errors {
-            report_binding(c, reporter, e);
-        }
-        EXIT_INPUT
-    })?;
-    let Ok(output_bits) = u8::try_from(global.output_bits) else {
-        eprintln!("ppsl: `--output-bits {}` is too large", global.output_bits);
-        return Err(EXIT_USAGE);
-    };
-    if !(1..=16).contains(&output_bits) {
-        eprintln!("ppsl: `--output-bits` must be between 1 and 16");
-        return Err(EXIT_USAGE);
-    }
-    let target = Target {
-        output_bits,
-        ..Target::default()
-    };
+    let binding = binding(surface, c, reporter, global)?;
+    let target = target(global)?;
     match compile_machine(surface, &binding, &machine, &View::default(), target) {
         Ok(mp) => {
             for w in mp.warnings.iter() {
@@ -158,6 +128,51 @@ fn machine_program(
     }
 }
 
+/// The binding of the `--set` values (or the defaults); errors are reported here.
+pub(super) fn binding(
+    surface: &Surface,
+    c: &Compilation,
+    reporter: &Reporter,
+    global: &GlobalArgs,
+) -> Result<Binding, u8> {
+    let mut overrides = Vec::new();
+    let mut bad = false;
+    for text in &global.set {
+        match parse_set(surface, text) {
+            Ok(o) => overrides.push(o),
+            Err(e) => {
+                report_binding(c, reporter, &e);
+                bad = true;
+            }
+        }
+    }
+    if bad {
+        return Err(EXIT_INPUT);
+    }
+    Binding::new(surface, &overrides).map_err(|errors| {
+        for e in &errors {
+            report_binding(c, reporter, e);
+        }
+        EXIT_INPUT
+    })
+}
+
+/// The compile target of `--output-bits`.
+pub(super) fn target(global: &GlobalArgs) -> Result<Target, u8> {
+    let Ok(output_bits) = u8::try_from(global.output_bits) else {
+        eprintln!("ppsl: `--output-bits {}` is too large", global.output_bits);
+        return Err(EXIT_USAGE);
+    };
+    if !(1..=16).contains(&output_bits) {
+        eprintln!("ppsl: `--output-bits` must be between 1 and 16");
+        return Err(EXIT_USAGE);
+    }
+    Ok(Target {
+        output_bits,
+        ..Target::default()
+    })
+}
+
 fn report_binding(
     c: &Compilation,
     reporter: &Reporter,
@@ -170,7 +185,7 @@ fn report_binding(
 }
 
 /// The surface `--surface` names, or the only one.
-fn choose_surface<'m>(
+pub(super) fn choose_surface<'m>(
     c: &Compilation,
     surfaces: &'m [Surface],
     name: Option<&str>,
@@ -209,7 +224,7 @@ fn choose_surface<'m>(
     }
 }
 
-fn write_output(path: Option<&Path>, text: &str) -> u8 {
+pub(super) fn write_output(path: Option<&Path>, text: &str) -> u8 {
     match path {
         None => {
             use std::io::Write as _;

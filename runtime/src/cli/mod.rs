@@ -4,6 +4,7 @@
 mod build;
 mod check;
 mod diagnostics;
+mod validate;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -234,6 +235,7 @@ pub fn run(cli: &Cli) -> u8 {
     match &cli.command {
         Command::Check(args) => check::run(args, &cli.global),
         Command::Build(args) => build::run(args, &cli.global),
+        Command::Validate(args) => validate::run(args, &cli.global),
         Command::Asm(args) => match machine(&cli.global) {
             Ok(m) => asm::run(&m, args),
             Err(code) => code,

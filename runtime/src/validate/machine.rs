@@ -1,0 +1,130 @@
+//! The machine oracle comparison, shared by `ppsl validate` and the tests: a region's inputs
+//! run on the simulator, and each pixel's stored codes are judged against the exact
+//! fixed-point evaluator (bit for bit) and the f64 interpreter (within the compiler's stated
+//! bound, with marginal pixels re-evaluated at the machine's comparison outcomes and
+//! out-of-domain pixels counted apart; DESIGN.md "Validation").
+
+use ppsl_compiler::analysis::fixed::{components, eval_pixel};
+use ppsl_compiler::analysis::{PixelInputs, Plan, RawInputs, quantize_inputs};
+use ppsl_compiler::back::pxpl::MachineProgram;
+use ppsl_compiler::interp::{self, Interpreter, NoTextures, error_lsb};
+use ppsl_compiler::ir::binding::Binding;
+
+/// What one pixel showed.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PixelVerdict {
+    /// The stored codes equal the exact evaluator's.
+    pub exact: bool,
+    /// Some ill-conditioned built-in's operand lies below its accuracy limit: not judged.
+    pub out_of_domain: bool,
+    /// Some comparison lay within its stated error (judged with forced outcomes).
+    pub marginal: bool,
+    /// Per output channel, `|q − 2^bits·clamp(v)|` in LSBs (empty when out of domain).
+    pub error_lsb: Vec<f64>,
+}
+
+impl PixelVerdict {
+    /// Whether some channel's error exceeds the plan's bound.
+    pub fn violates(&self, plan: &Plan) -> bool {
+        self.error_lsb
+            .iter()
+            .zip(&plan.output.lsb)
+            .any(|(e, b)| *e > b + 1e-9)
+    }
+}
+
+/// Judges machine results against the oracles for one compiled program.
+pub struct MachineJudge<'p> {
+    program: &'p MachineProgram,
+    interp: Interpreter,
+    binding: Binding,
+}
+
+impl<'p> MachineJudge<'p> {
+    /// `None` when the specialized surface does not bind with its defaults (it always
+    /// should: specialization folded every uniform).
+    pub fn new(program: &'p MachineProgram) -> Option<Self> {
+        let binding = Binding::new(&program.plan.surface, &[]).ok()?;
+        Some(MachineJudge {
+            program,
+            interp: Interpreter::new(&program.plan.surface),
+            binding,
+        })
+    }
+
+    pub fn plan(&self) -> &Plan {
+        &self.program.plan
+    }
+
+    /// The raw integers the geometry pass would store for each pixel.
+    pub fn quantize(&self, pixels: &[PixelInputs]) -> Vec<RawInputs> {
+        pixels
+            .iter()
+            .map(|px| quantize_inputs(&self.program.plan, px))
+            .collect()
+    }
+
+    /// Judges pixel `p` of the stored `codes` (outer: channel; inner: pixel).
+    pub fn judge(
+        &self,
+        px: &PixelInputs,
+        raw: &RawInputs,
+        codes: &[Vec<u32>],
+        p: usize,
+    ) -> PixelVerdict {
+        let plan = &self.program.plan;
+        let exact_raws = eval_pixel(plan, raw);
+        let want = plan.output_codes(&exact_raws);
+        let got: Vec<u32> = codes.iter().map(|c| c[p]).collect();
+        let layout = self.interp.layout();
+        let mut flat = vec![0.0; layout.varying_len];
+        for (id, values) in px.params.iter().enumerate() {
+            if let Some(off) = layout.varying_offsets.get(id).copied().flatten() {
+                flat[off..off + values.len()].copy_from_slice(values);
+            }
+        }
+        let ipx = interp::PixelInputs {
+            varyings: &flat,
+            screen: px.screen,
+            depth: px.depth,
+            view: plan.view,
+            derivatives: &[],
+        };
+        let trace = self.interp.trace(&self.binding, &ipx, &NoTextures);
+        let oracle: Vec<Vec<f64>> = plan
+            .surface
+            .values
+            .handles()
+            .map(|h| trace.value(h).to_vec())
+            .collect();
+        let mut verdict = PixelVerdict {
+            exact: got == want,
+            out_of_domain: false,
+            marginal: false,
+            error_lsb: Vec::new(),
+        };
+        if plan.out_of_domain(&oracle) {
+            verdict.out_of_domain = true;
+            return verdict;
+        }
+        let marginal = plan.marginal(&oracle);
+        let v = if marginal.is_empty() {
+            trace.output().to_vec()
+        } else {
+            verdict.marginal = true;
+            let forced: Vec<_> = marginal
+                .iter()
+                .map(|&h| (h, components(plan, &exact_raws, h)[0] != 0))
+                .collect();
+            self.interp
+                .eval_forced(&self.binding, &ipx, &NoTextures, &forced)
+        };
+        let bits = u32::from(plan.target.output_bits);
+        verdict.error_lsb = got
+            .iter()
+            .zip(&v)
+            .map(|(&q, &x)| error_lsb(q, x, bits))
+            .collect();
+        verdict
+    }
+}

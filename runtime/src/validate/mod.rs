@@ -1,0 +1,511 @@
+//! Validation (DESIGN.md "Validation", `ppsl validate`): one surface on the same inputs
+//! through every oracle. Inputs are the range corners then N random pixels
+//! ([`InputSampler`]), laid out region by region across the screen (each pixel's `screen` is
+//! its pixel center there, so the machine, which knows `screen` from its position, sees what
+//! the other oracles see). The JIT runs in f32 against the f64 interpreter within its own
+//! rounding bound; the machine program runs on the simulator, must equal the exact
+//! fixed-point evaluator bit for bit, and must meet the compiler's stated bound against the
+//! interpreter ([`machine::MachineJudge`]). A surface the machine backend rejects is still
+//! validated on the JIT; the report says why the machine was skipped.
+
+pub mod diff;
+pub mod machine;
+
+use ppsl_compiler::analysis::{PixelInputs, Target};
+use ppsl_compiler::back::jit::{InputPlane, JitFunction, f32_error_bound};
+use ppsl_compiler::back::pxpl::{MachineProgram, compile_machine};
+use ppsl_compiler::diag::Diagnostics;
+use ppsl_compiler::interp::{InputLayout, InputSampler, Interpreter, NoTextures, PixelSample};
+use ppsl_compiler::ir::binding::Binding;
+use ppsl_compiler::ir::{Input, ParamKind, Surface, View};
+use ppsl_compiler::target::Machine;
+use serde_json::json;
+
+use self::machine::{MachineJudge, PixelVerdict};
+use crate::machine::Simulator;
+use crate::machine::pass::shade_region;
+
+/// How many random pixels, and from which seed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Options {
+    pub random: usize,
+    pub seed: u64,
+}
+
+impl Default for Options {
+    /// One region's worth (16,384) from seed 1.
+    fn default() -> Self {
+        Options {
+            random: 16_384,
+            seed: 1,
+        }
+    }
+}
+
+/// One output channel's figures on the machine.
+#[derive(Debug, Clone, PartialEq)]
+pub struct OutputReport {
+    pub name: String,
+    pub max_error_lsb: f64,
+    pub bound_lsb: f64,
+    /// Judged (neither marginal-failing nor out-of-domain) pixels over the bound.
+    pub violations: usize,
+    pub marginal: usize,
+    pub out_of_domain: usize,
+    /// Against the full code range; infinite when every code was exact.
+    pub psnr_db: f64,
+}
+
+/// Why the machine oracle did not run.
+#[derive(Debug, Clone)]
+pub struct Skipped {
+    /// The diagnostics of the machine compile (or a message), for the caller to render.
+    pub diagnostics: Diagnostics,
+    pub reason: String,
+}
+
+/// Everything validation found.
+#[derive(Debug, Clone)]
+pub struct Report {
+    pub surface: String,
+    pub pixels: usize,
+    pub passed: bool,
+    /// Pixels where the simulator's codes differ from the exact evaluator's.
+    pub exact_mismatches: usize,
+    /// The largest `|jit − interpreter|` over bounded pixels, any component.
+    pub jit_max_abs_error: f64,
+    /// Bounded pixels where the JIT exceeded its f32 bound.
+    pub jit_violations: usize,
+    /// Pixels the f32 bound does not cover (a decision within rounding error).
+    pub jit_marginal: usize,
+    /// The machine program's clocks per region, when it ran.
+    pub clocks: Option<u64>,
+    pub outputs: Vec<OutputReport>,
+    pub machine_skipped: Option<Skipped>,
+    /// Per pixel (in input order) the machine's verdict, when it ran.
+    pub verdicts: Vec<PixelVerdict>,
+    /// Per channel, the stated bound in LSBs (for the difference image).
+    pub bounds: Vec<f64>,
+    /// The region's width and height (for the difference image).
+    pub region: (u32, u32),
+}
+
+impl Report {
+    /// `ppsl validate`'s exit status: 0 passed, 3 a violation or mismatch.
+    pub fn exit_code(&self) -> u8 {
+        if self.passed { 0 } else { 3 }
+    }
+
+    /// CLI.md's JSON (plus `surface`, `clocks`, the JIT's counts and `machine_skipped`).
+    pub fn to_json(&self) -> serde_json::Value {
+        let outputs: Vec<_> = self
+            .outputs
+            .iter()
+            .map(|o| {
+                json!({
+                    "name": o.name, "max_error_lsb": o.max_error_lsb, "bound_lsb": o.bound_lsb,
+                    "violations": o.violations, "marginal": o.marginal,
+                    "out_of_domain": o.out_of_domain,
+                    "psnr_db": if o.psnr_db.is_finite() { json!(o.psnr_db) } else { json!(null) },
+                })
+            })
+            .collect();
+        json!({
+            "surface": self.surface,
+            "pixels": self.pixels,
+            "passed": self.passed,
+            "exact_mismatches": self.exact_mismatches,
+            "jit_max_abs_error": self.jit_max_abs_error,
+            "jit_violations": self.jit_violations,
+            "jit_marginal": self.jit_marginal,
+            "clocks": self.clocks,
+            "machine_skipped": self.machine_skipped.as_ref().map(|s| s.reason.clone()),
+            "outputs": outputs,
+        })
+    }
+
+    /// A readable summary.
+    pub fn to_text(&self) -> String {
+        use std::fmt::Write as _;
+        let mut s = String::new();
+        let _ = writeln!(
+            s,
+            "validate `{}`: {} pixels (range corners + random)",
+            self.surface, self.pixels
+        );
+        let _ = writeln!(
+            s,
+            "  jit (f32) vs interpreter (f64): max |error| {:.3e}, {} over the f32 bound, {} marginal",
+            self.jit_max_abs_error, self.jit_violations, self.jit_marginal
+        );
+        match &self.machine_skipped {
+            Some(skip) => {
+                let _ = writeln!(s, "  machine: skipped ({})", skip.reason);
+            }
+            None => {
+                let _ = writeln!(
+                    s,
+                    "  machine: {} clocks per region; simulator vs exact evaluator: {} mismatching pixels",
+                    self.clocks.unwrap_or(0),
+                    self.exact_mismatches
+                );
+                let _ = writeln!(
+                    s,
+                    "  {:<12} {:>9} {:>9} {:>10} {:>8} {:>13} {:>9}",
+                    "output",
+                    "max LSB",
+                    "bound",
+                    "violations",
+                    "marginal",
+                    "out of domain",
+                    "PSNR dB"
+                );
+                for o in &self.outputs {
+                    let psnr = if o.psnr_db.is_finite() {
+                        format!("{:.1}", o.psnr_db)
+                    } else {
+                        "inf".to_string()
+                    };
+                    let _ = writeln!(
+                        s,
+                        "  {:<12} {:>9.3} {:>9.3} {:>10} {:>8} {:>13} {:>9}",
+                        o.name,
+                        o.max_error_lsb,
+                        o.bound_lsb,
+                        o.violations,
+                        o.marginal,
+                        o.out_of_domain,
+                        psnr
+                    );
+                }
+            }
+        }
+        let _ = writeln!(s, "{}", if self.passed { "passed" } else { "FAILED" });
+        s
+    }
+}
+
+/// The validation inputs: corners, then `options.random` random pixels, with `screen` set to
+/// the pixel center each takes in the region-by-region layout.
+pub fn samples(
+    surface: &Surface,
+    view: View,
+    machine: &Machine,
+    options: Options,
+) -> Vec<PixelSample> {
+    let sampler = InputSampler::new(surface, view);
+    let mut all = sampler.corners();
+    all.extend(sampler.random_many(options.seed, options.random));
+    for (i, px) in all.iter_mut().enumerate() {
+        px.screen = screen_of(i, view, machine);
+    }
+    all
+}
+
+/// Region `k` of the layout (pixels `k·n ..`): its origin, regions tiled over the screen
+/// row by row (wrapping around when there are more than fit).
+pub fn region_origin(k: usize, view: View, machine: &Machine) -> (i64, i64) {
+    let (w, h) = (machine.array_width.max(1), machine.array_height.max(1));
+    let cols = (view.width / w).max(1) as usize;
+    let rows = (view.height / h).max(1) as usize;
+    let k = k % (cols * rows);
+    (
+        (k % cols) as i64 * i64::from(w),
+        (k / cols) as i64 * i64::from(h),
+    )
+}
+
+fn screen_of(i: usize, view: View, machine: &Machine) -> [f64; 2] {
+    let n = machine.pixels().max(1);
+    let (ox, oy) = region_origin(i / n, view, machine);
+    let p = i % n;
+    let w = machine.array_width.max(1) as usize;
+    [
+        (ox + (p % w) as i64) as f64 + 0.5,
+        (oy + (p / w) as i64) as f64 + 0.5,
+    ]
+}
+
+/// Validates `surface` at `binding` on `machine` at `target`.
+pub fn validate(
+    surface: &Surface,
+    binding: &Binding,
+    machine: &Machine,
+    target: Target,
+    options: Options,
+) -> Report {
+    let view = View::default();
+    let samples = samples(surface, view, machine, options);
+    let mut report = Report {
+        surface: surface.name.clone(),
+        pixels: samples.len(),
+        passed: true,
+        exact_mismatches: 0,
+        jit_max_abs_error: 0.0,
+        jit_violations: 0,
+        jit_marginal: 0,
+        clocks: None,
+        outputs: Vec::new(),
+        machine_skipped: None,
+        verdicts: Vec::new(),
+        bounds: Vec::new(),
+        region: (machine.array_width, machine.array_height),
+    };
+    check_jit(surface, binding, &samples, view, &mut report);
+    match compile_machine(surface, binding, machine, &view, target) {
+        Ok(mp) => match machine_codes(&mp, machine, &samples, view) {
+            Ok((pixels, codes, clocks)) => {
+                report.clocks = Some(clocks);
+                judge_machine(&mp, &pixels, &codes, &mut report);
+            }
+            Err(reason) => {
+                report.machine_skipped = Some(Skipped {
+                    diagnostics: Diagnostics::default(),
+                    reason,
+                })
+            }
+        },
+        Err(diagnostics) => {
+            let reason = diagnostics
+                .iter()
+                .next()
+                .map(|d| format!("{}: {}", d.code.as_str(), d.message))
+                .unwrap_or_else(|| "the machine backend rejected the surface".into());
+            report.machine_skipped = Some(Skipped {
+                diagnostics,
+                reason,
+            });
+        }
+    }
+    report.passed = report.jit_violations == 0
+        && report.exact_mismatches == 0
+        && report.outputs.iter().all(|o| o.violations == 0);
+    report
+}
+
+/// What [`machine_codes`] gives: the machine's inputs by parameter, the stored codes
+/// (outer: channel; inner: pixel in input order) and the clocks of one region.
+pub type MachineRun = (Vec<PixelInputs>, Vec<Vec<u32>>, u64);
+
+/// The machine's view of the samples (parameters by id) and its codes for all of them, run
+/// region by region on one simulator. `Err` says why the machine could not run them.
+pub fn machine_codes(
+    mp: &MachineProgram,
+    machine: &Machine,
+    samples: &[PixelSample],
+    view: View,
+) -> Result<MachineRun, String> {
+    let plan = &mp.plan;
+    let layout = InputLayout::of(&plan.surface);
+    let pixels: Vec<PixelInputs> = samples
+        .iter()
+        .map(|s| PixelInputs {
+            params: plan
+                .surface
+                .params
+                .iter()
+                .enumerate()
+                .map(
+                    |(id, q)| match layout.varying_offsets.get(id).copied().flatten() {
+                        Some(off) if q.kind == ParamKind::Varying => {
+                            s.varyings[off..off + q.ty.components()].to_vec()
+                        }
+                        _ => Vec::new(),
+                    },
+                )
+                .collect(),
+            screen: s.screen,
+            depth: s.depth,
+            samples: Vec::new(),
+        })
+        .collect();
+    let judge = MachineJudge::new(mp).ok_or("the specialized surface does not bind")?;
+    let n = machine.pixels().max(1);
+    let mut sim = Simulator::new(machine);
+    let mut codes = vec![Vec::with_capacity(pixels.len()); mp.outputs.len()];
+    let mut clocks = 0;
+    for (k, chunk) in pixels.chunks(n).enumerate() {
+        let (ox, oy) = region_origin(k, view, machine);
+        sim.set_origin(ox, oy);
+        let raws = judge.quantize(chunk);
+        let (region, c) =
+            shade_region(&mut sim, mp, &raws).map_err(|e| format!("the simulator stopped: {e}"))?;
+        clocks = c;
+        for (all, part) in codes.iter_mut().zip(region) {
+            all.extend_from_slice(&part[..chunk.len()]);
+        }
+    }
+    Ok((pixels, codes, clocks))
+}
+
+/// Judges the machine's `codes` for `pixels` and fills the report's machine figures.
+pub fn judge_machine(
+    mp: &MachineProgram,
+    pixels: &[PixelInputs],
+    codes: &[Vec<u32>],
+    report: &mut Report,
+) {
+    let Some(judge) = MachineJudge::new(mp) else {
+        return;
+    };
+    let plan = judge.plan();
+    let raws = judge.quantize(pixels);
+    let bits = u32::from(plan.target.output_bits);
+    let peak = f64::from((1u32 << bits) - 1);
+    let mut outputs: Vec<OutputReport> = mp
+        .outputs
+        .iter()
+        .enumerate()
+        .map(|(c, o)| OutputReport {
+            name: o.name.clone(),
+            max_error_lsb: 0.0,
+            bound_lsb: plan.output.lsb.get(c).copied().unwrap_or(0.0),
+            violations: 0,
+            marginal: 0,
+            out_of_domain: 0,
+            psnr_db: f64::INFINITY,
+        })
+        .collect();
+    let mut squares = vec![0.0; outputs.len()];
+    let mut judged = 0usize;
+    report.verdicts.clear();
+    report.exact_mismatches = 0;
+    for (p, (px, raw)) in pixels.iter().zip(&raws).enumerate() {
+        let v = judge.judge(px, raw, codes, p);
+        if !v.exact {
+            report.exact_mismatches += 1;
+        }
+        if !v.error_lsb.is_empty() {
+            judged += 1;
+        }
+        for (c, o) in outputs.iter_mut().enumerate() {
+            if v.out_of_domain {
+                o.out_of_domain += 1;
+                continue;
+            }
+            if v.marginal {
+                o.marginal += 1;
+            }
+            let e = v.error_lsb.get(c).copied().unwrap_or(0.0);
+            o.max_error_lsb = o.max_error_lsb.max(e);
+            squares[c] += e * e;
+            if e > o.bound_lsb + 1e-9 {
+                o.violations += 1;
+            }
+        }
+        report.verdicts.push(v);
+    }
+    for (o, sq) in outputs.iter_mut().zip(&squares) {
+        if judged > 0 && *sq > 0.0 {
+            o.psnr_db = 10.0 * (peak * peak / (sq / judged as f64)).log10();
+        }
+    }
+    report.bounds = outputs.iter().map(|o| o.bound_lsb).collect();
+    report.outputs = outputs;
+    report.passed = report.jit_violations == 0
+        && report.exact_mismatches == 0
+        && report.outputs.iter().all(|o| o.violations == 0);
+}
+
+/// The JIT against the interpreter on the samples rounded to f32 (as its planes hold them),
+/// within its f32 bound (twice the first-order bound, as the JIT's tests allow).
+fn check_jit(
+    surface: &Surface,
+    binding: &Binding,
+    samples: &[PixelSample],
+    view: View,
+    report: &mut Report,
+) {
+    let Ok(f) = JitFunction::compile(surface) else {
+        report.jit_violations = samples.len();
+        return;
+    };
+    let Ok(uniforms) = f.uniforms(binding) else {
+        report.jit_violations = samples.len();
+        return;
+    };
+    let rounded: Vec<PixelSample> = samples.iter().map(round_to_f32).collect();
+    let layout = InputLayout::of(surface);
+    let planes: Vec<Vec<f32>> = f
+        .layout()
+        .inputs
+        .iter()
+        .map(|plane| {
+            rounded
+                .iter()
+                .map(|px| plane_value(surface, &layout, view, px, *plane) as f32)
+                .collect()
+        })
+        .collect();
+    let inputs: Vec<&[f32]> = planes.iter().map(Vec::as_slice).collect();
+    let mut outs = vec![vec![f32::NAN; rounded.len()]; f.layout().outputs];
+    let mut out_refs: Vec<&mut [f32]> = outs.iter_mut().map(Vec::as_mut_slice).collect();
+    if f.run(&uniforms, &inputs, &mut out_refs, &NoTextures)
+        .is_err()
+    {
+        report.jit_violations = samples.len();
+        return;
+    }
+    let interp = Interpreter::new(surface);
+    for (i, px) in rounded.iter().enumerate() {
+        let trace = interp.trace(binding, &px.inputs(view), &NoTextures);
+        let bound = f32_error_bound(surface, &trace);
+        if bound.marginal || bound.output.iter().any(|b| !b.is_finite()) {
+            report.jit_marginal += 1;
+            continue;
+        }
+        for (c, (&want, &b)) in trace.output().iter().zip(&bound.output).enumerate() {
+            let got = f64::from(outs[c][i]);
+            if want.is_nan() && got.is_nan() {
+                continue;
+            }
+            let err = (got - want).abs();
+            if err.is_nan() || err > 2.0 * b + 2f64.powi(-100) {
+                report.jit_violations += 1;
+            }
+            if err.is_finite() {
+                report.jit_max_abs_error = report.jit_max_abs_error.max(err);
+            }
+        }
+    }
+}
+
+fn round_to_f32(px: &PixelSample) -> PixelSample {
+    let r = |x: f64| x as f32 as f64;
+    PixelSample {
+        varyings: px.varyings.iter().copied().map(r).collect(),
+        screen: px.screen.map(r),
+        depth: r(px.depth),
+        derivatives: px.derivatives.iter().copied().map(r).collect(),
+    }
+}
+
+fn plane_value(
+    surface: &Surface,
+    layout: &InputLayout,
+    view: View,
+    px: &PixelSample,
+    plane: InputPlane,
+) -> f64 {
+    match plane {
+        InputPlane::Varying { param, component } => {
+            layout.varying_offsets[param].map_or(0.0, |off| px.varyings[off + component as usize])
+        }
+        InputPlane::Derivative {
+            param,
+            axis,
+            component,
+        } => layout
+            .derivative_offset(surface, param, axis)
+            .map_or(0.0, |off| px.derivatives[off + component as usize]),
+        InputPlane::Input { input, component } => {
+            let c = component as usize;
+            match input {
+                Input::Screen => px.screen[c],
+                Input::Depth => px.depth,
+                Input::Position => view.eye_position(px.screen, px.depth)[c],
+                Input::Incident => view.incident(px.screen, px.depth)[c],
+            }
+        }
+    }
+}

@@ -1,0 +1,153 @@
+//! `ppsl validate` end to end (exit codes, CLI.md's JSON fields, the difference image, the
+//! machine-skipped path) and the library's violation path: corrupting one stored code must
+//! show as a mismatch and a violation, and fail the report with exit status 3.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+use ppsl_compiler::analysis::Target;
+use ppsl_compiler::back::pxpl::compile_machine;
+use ppsl_compiler::ir::View;
+use ppsl_compiler::ir::binding::Binding;
+use ppsl_compiler::target::Machine;
+use ppsl_runtime::validate::{Options, Report, judge_machine, machine_codes, samples, validate};
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+fn ppsl(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_ppsl"))
+        .current_dir(root())
+        .args(args)
+        .output()
+        .unwrap();
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into(),
+        String::from_utf8_lossy(&out.stderr).into(),
+    )
+}
+
+fn json(text: &str) -> serde_json::Value {
+    serde_json::from_str(text.trim()).unwrap_or_else(|e| panic!("{e}: {text}"))
+}
+
+#[test]
+fn phong_passes_with_every_field_and_writes_the_difference_image() {
+    let diff = std::env::temp_dir().join(format!("ppsl-validate-{}.png", std::process::id()));
+    let (code, out, err) = ppsl(&[
+        "validate",
+        "shaders/phong.ppsl",
+        "--format",
+        "json",
+        "--diff",
+        diff.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{out}{err}");
+    let v = json(&out);
+    assert_eq!(v["passed"], true, "{v}");
+    assert_eq!(v["exact_mismatches"], 0, "{v}");
+    // One region of random pixels plus the range corners.
+    let pixels = v["pixels"].as_u64().unwrap();
+    assert!(pixels > 16_384, "{v}");
+    let jit = v["jit_max_abs_error"].as_f64().unwrap();
+    assert!(jit > 0.0 && jit < 1e-3, "{v}");
+    let outputs = v["outputs"].as_array().unwrap();
+    assert_eq!(outputs.len(), 1, "{v}");
+    let o = &outputs[0];
+    assert_eq!(o["name"], "intensity");
+    let (max, bound) = (
+        o["max_error_lsb"].as_f64().unwrap(),
+        o["bound_lsb"].as_f64().unwrap(),
+    );
+    assert!(max > 0.0 && max <= bound && bound <= 1.0, "{v}");
+    assert_eq!(o["violations"], 0);
+    for field in ["marginal", "out_of_domain"] {
+        assert!(o[field].is_u64(), "{field}: {v}");
+    }
+    assert!(o["psnr_db"].as_f64().unwrap() > 40.0, "{v}");
+    let img = image::open(&diff).expect("the difference image").to_rgb8();
+    let _ = std::fs::remove_file(&diff);
+    assert_eq!(img.dimensions(), (128, 128));
+    // Errors are under the bound: gray levels, and not all black.
+    assert!(img.pixels().any(|p| p.0[0] > 0 && p.0[0] == p.0[1]));
+    assert!(!img.pixels().any(|p| p.0 == [255, 0, 0]));
+}
+
+#[test]
+fn text_output_is_a_readable_table() {
+    let (code, out, err) = ppsl(&["validate", "shaders/phong.ppsl", "--random", "300"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("intensity"), "{out}");
+    assert!(out.contains("0 mismatching pixels"), "{out}");
+    assert!(out.trim_end().ends_with("passed"), "{out}");
+}
+
+#[test]
+fn a_surface_off_the_machine_validates_on_the_jit_and_says_why() {
+    let (code, out, err) = ppsl(&[
+        "validate",
+        "shaders/toon.ppsl",
+        "--random",
+        "500",
+        "--format",
+        "json",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(err.contains("skipped") && err.contains("E0902"), "{err}");
+    let v = json(&out);
+    assert_eq!(v["passed"], true);
+    assert!(
+        v["machine_skipped"].as_str().unwrap().contains("E0902"),
+        "{v}"
+    );
+    assert_eq!(v["outputs"].as_array().unwrap().len(), 0);
+}
+
+#[test]
+fn scenes_and_bad_settings_are_refused() {
+    let (code, _, err) = ppsl(&["validate", "scenes/none.toml"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("not supported yet"), "{err}");
+    let (code, _, err) = ppsl(&["validate", "shaders/phong.ppsl", "--set", "nosuch=1"]);
+    assert_eq!(code, 1, "{err}");
+}
+
+#[test]
+fn a_corrupted_code_is_a_mismatch_and_a_violation() {
+    let c = ppsl_compiler::compile_path(root().join("shaders/phong.ppsl"));
+    let surface = &c.module.as_ref().unwrap().surfaces[0];
+    let binding = Binding::new(surface, &[]).unwrap();
+    let machine = Machine::default();
+    let view = View::default();
+    let mp = compile_machine(surface, &binding, &machine, &view, Target::default()).unwrap();
+    let options = Options {
+        random: 400,
+        seed: 9,
+    };
+    let honest = validate(surface, &binding, &machine, Target::default(), options);
+    assert!(honest.passed, "{}", honest.to_text());
+
+    let inputs = samples(surface, view, &machine, options);
+    let (pixels, mut codes, _) = machine_codes(&mp, &machine, &inputs, view).unwrap();
+    let mut report: Report = honest.clone();
+    judge_machine(&mp, &pixels, &codes, &mut report);
+    assert!(report.passed);
+    // A judged pixel (not out of domain), its code moved by 3 LSB: over the ≤ 1 LSB bound.
+    let p = (0..pixels.len())
+        .rev()
+        .find(|&p| !report.verdicts[p].out_of_domain)
+        .unwrap();
+    codes[0][p] = if codes[0][p] >= 128 {
+        codes[0][p] - 3
+    } else {
+        codes[0][p] + 3
+    };
+    judge_machine(&mp, &pixels, &codes, &mut report);
+    assert_eq!(report.exact_mismatches, 1, "{}", report.to_text());
+    assert_eq!(report.outputs[0].violations, 1, "{}", report.to_text());
+    assert!(!report.passed);
+    assert_eq!(report.exit_code(), 3);
+    assert!(report.to_text().contains("FAILED"));
+}
