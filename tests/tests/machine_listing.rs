@@ -1,0 +1,68 @@
+//! The machine code of the shader library, snapshotted so that a change that moves clocks or
+//! bits shows in review: for every surface in `shaders/` (at its uniforms' defaults on
+//! Pixel-Planes 5, 8-bit outputs) that compiles on the machine, its microcode listing (with
+//! source lines) and its stats (`ppsl build --emit stats`); for every one that does not, the
+//! rendered diagnostics of the refusal.
+
+use std::path::{Path, PathBuf};
+
+use ppsl_compiler::analysis::Target;
+use ppsl_compiler::back::pxpl::compile_machine;
+use ppsl_compiler::diag::render;
+use ppsl_compiler::ir::View;
+use ppsl_compiler::ir::binding::Binding;
+use ppsl_compiler::target::Machine;
+
+/// The library's files, relative to this crate (the test's working directory), so rendered
+/// paths do not depend on where the workspace lives.
+fn shader_files() -> Vec<PathBuf> {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shaders");
+    let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
+        .expect("shaders/")
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "ppsl"))
+        .map(|p| Path::new("../shaders").join(p.file_name().unwrap()))
+        .collect();
+    files.sort();
+    files
+}
+
+#[test]
+fn every_library_shader_snapshots_its_microcode_and_stats_or_its_refusal() {
+    let mut on_machine = Vec::new();
+    for file in shader_files() {
+        let c = ppsl_compiler::compile_path(&file);
+        assert!(!c.has_errors(), "{}: {:?}", file.display(), c.diagnostics);
+        let module = c.module.as_ref().expect("a module");
+        let stem = file.file_stem().unwrap().to_string_lossy().to_string();
+        for surface in &module.surfaces {
+            let binding = Binding::new(surface, &[]).expect("defaults bind");
+            let name = format!("{stem}__{}", surface.name);
+            match compile_machine(
+                surface,
+                &binding,
+                &Machine::default(),
+                &View::default(),
+                Target::default(),
+            ) {
+                Ok(mp) => {
+                    insta::assert_snapshot!(format!("{name}__stats"), mp.stats.to_text());
+                    insta::assert_snapshot!(
+                        format!("{name}__listing"),
+                        mp.listing(Some(&c.sources))
+                    );
+                    on_machine.push(surface.name.clone());
+                }
+                Err(diags) => {
+                    let text: String = diags
+                        .iter()
+                        .map(|d| render::to_text(&c.sources, d))
+                        .collect();
+                    assert!(!text.is_empty(), "{name}: refused without a diagnostic");
+                    insta::assert_snapshot!(format!("{name}__refused"), text);
+                }
+            }
+        }
+    }
+    assert!(on_machine.iter().any(|n| n == "phong"), "{on_machine:?}");
+}
