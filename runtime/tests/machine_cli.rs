@@ -167,5 +167,35 @@ fn bench_sim_json_fields() {
     ] {
         assert!(v[k].as_f64().is_some_and(|x| x > 0.0), "{k} in {out}");
     }
-    assert!(v["program"].as_str().unwrap().contains("stand-in"));
+    // The compiled Phong pass is what is measured.
+    assert_eq!(v["phong"], true, "{out}");
+    assert!(
+        v["program"].as_str().unwrap().contains("Phong pass"),
+        "{out}"
+    );
+    assert_eq!(v["regions"], 2, "{out}");
+
+    // On a machine too small for Phong, the stand-in mix, and the reason.
+    let (code, out, err) = ppsl(&[
+        "--machine",
+        small.to_str().unwrap(),
+        "--bits",
+        "40",
+        "bench",
+        "sim",
+        "--format",
+        "json",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["phong"], false, "{out}");
+    let program = v["program"].as_str().unwrap();
+    assert!(
+        program.contains("stand-in") && program.contains("E09"),
+        "{out}"
+    );
+    assert!(
+        v["phong_frame_ms"].as_f64().is_some_and(|x| x > 0.0),
+        "{out}"
+    );
 }

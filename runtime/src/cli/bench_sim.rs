@@ -44,8 +44,11 @@ pub fn run(machine: &Machine, format: OutputFormat) -> u8 {
             );
             println!("ratio:                   {:>14.2}", r.ratio);
             println!(
-                "frame ({} regions, {} threads): {:.1} ms wall (phong_frame_ms, stand-in mix)",
-                r.regions, r.threads, r.phong_frame_ms
+                "frame ({} regions, {} threads): {:.1} ms wall (phong_frame_ms: G-buffer writes, the pass, output reads{})",
+                r.regions,
+                r.threads,
+                r.phong_frame_ms,
+                if r.phong { "" } else { "; stand-in mix" }
             );
         }
     }

@@ -2,18 +2,34 @@
 //! loop (for each instruction, combine two planes into a third over a region's words) over
 //! the same memory and the same instruction count, measured in the same run.
 //!
-//! Until the compiler can compile the Phong pass, the program measured is a stand-in: a
-//! fixed mix typical of arithmetic (adds with carries, subtract-compares, masked moves,
-//! enable updates, QEE reads) sized like the paper's 18,480-clock Phong pass.
+//! The program measured is LANGUAGE.md's Phong pass (`shaders/phong.ppsl`, embedded) as the
+//! microcode backend compiles it for the machine at the uniforms' defaults. Should that fail
+//! (a machine too small for it), a stand-in is measured instead: a fixed mix typical of
+//! arithmetic (adds with carries, subtract-compares, masked moves, enable updates, QEE reads)
+//! sized like the paper's 18,480-clock Phong pass.
+//!
+//! The frame figure is a whole shading pass per region, as the machine would run it: write the
+//! region's G-buffer fields, run the program, read the output codes, for every region of the
+//! screen, with one simulator per thread that the regions stream through.
 
 use std::hint::black_box;
 use std::time::{Duration, Instant};
 
+use ppsl_compiler::analysis::{RawInputs, Target, quantize_inputs};
+use ppsl_compiler::back::pxpl::{MachineProgram, compile_machine};
+use ppsl_compiler::interp::{InputLayout, InputSampler};
+use ppsl_compiler::ir::binding::Binding;
+use ppsl_compiler::ir::{ParamKind, View};
 use ppsl_compiler::target::Machine;
 use ppsl_compiler::target::isa::{Alu, Dst, Instr, Program, QeeLoad, SrcB, tt};
+use rayon::prelude::*;
 use serde::Serialize;
 
-use super::{Code, Simulator};
+use super::pass::{load_gbuffer, read_outputs};
+use super::{Code, SimError, Simulator};
+
+/// LANGUAGE.md's Phong, the program measured.
+pub const PHONG_SOURCE: &str = include_str!("../../../shaders/phong.ppsl");
 
 /// Clocks of the paper's Phong pass (one infinite light + ambient) per region.
 pub const PHONG_CLOCKS: u64 = 18_480;
@@ -23,6 +39,8 @@ pub const PHONG_CLOCKS: u64 = 18_480;
 pub struct SimBench {
     /// What was measured.
     pub program: String,
+    /// Whether that is the compiled Phong pass (else the stand-in mix).
+    pub phong: bool,
     /// Operations in the program (ALU instructions plus controller operations).
     pub instructions: usize,
     /// Clocks of the program on the model.
@@ -35,7 +53,8 @@ pub struct SimBench {
     pub ratio: f64,
     /// Pixel-bit operations per second (instructions × pixels of a region), one thread.
     pub pixel_bit_ops_per_s: f64,
-    /// Wall time to run the program over a full frame's regions on all cores.
+    /// Wall time to shade a full frame's regions on all cores (G-buffer writes, the
+    /// program, output reads per region).
     pub phong_frame_ms: f64,
     /// Regions in the frame.
     pub regions: u32,
@@ -143,12 +162,124 @@ fn yardstick(planes: &mut [u64], words: usize, ops: &[(usize, usize, usize)]) {
     }
 }
 
+/// The Phong pass compiled for `machine` (uniforms at their defaults, 8-bit output), or why
+/// not.
+pub fn phong_program(machine: &Machine) -> Result<MachineProgram, String> {
+    let c = ppsl_compiler::compile_source("phong.ppsl", PHONG_SOURCE);
+    let surface = c
+        .module
+        .as_ref()
+        .and_then(|m| m.surfaces.first())
+        .ok_or("the embedded Phong does not compile")?;
+    let binding = Binding::new(surface, &[]).map_err(|_| "the Phong defaults do not bind")?;
+    compile_machine(
+        surface,
+        &binding,
+        machine,
+        &View::default(),
+        Target::default(),
+    )
+    .map_err(|d| {
+        d.iter()
+            .next()
+            .map_or("the machine backend refused Phong".into(), |d| {
+                format!("{}: {}", d.code.as_str(), d.message)
+            })
+    })
+}
+
+/// One region of random Phong inputs (within the declared ranges) as the G-buffer holds them.
+fn region_inputs(mp: &MachineProgram, machine: &Machine) -> Vec<RawInputs> {
+    let plan = &mp.plan;
+    let sampler = InputSampler::new(&plan.surface, plan.view);
+    let layout = InputLayout::of(&plan.surface);
+    sampler
+        .random_many(7, machine.pixels())
+        .iter()
+        .map(|s| {
+            let params = plan
+                .surface
+                .params
+                .iter()
+                .enumerate()
+                .map(
+                    |(id, q)| match layout.varying_offsets.get(id).copied().flatten() {
+                        Some(off) if q.kind == ParamKind::Varying => {
+                            s.varyings[off..off + q.ty.components()].to_vec()
+                        }
+                        _ => Vec::new(),
+                    },
+                )
+                .collect();
+            let px = ppsl_compiler::analysis::PixelInputs {
+                params,
+                screen: s.screen,
+                depth: s.depth,
+                samples: Vec::new(),
+            };
+            quantize_inputs(plan, &px)
+        })
+        .collect()
+}
+
+/// One whole frame's shading pass: every region streams through one of `sims` (one per
+/// thread): its G-buffer written, the program run, its outputs read.
+fn shade_frame(
+    sims: &mut [Simulator],
+    machine: &Machine,
+    mp: Option<&MachineProgram>,
+    code: &Code,
+    inputs: &[RawInputs],
+) -> Result<(), SimError> {
+    let regions = machine.regions() as usize;
+    let per = regions.div_ceil(sims.len().max(1)).max(1);
+    let across = machine.screen_width.div_ceil(machine.array_width).max(1);
+    sims.par_iter_mut()
+        .enumerate()
+        .try_for_each(|(t, sim)| -> Result<(), SimError> {
+            for r in (t * per..regions).take(per) {
+                let r = r as u32;
+                sim.set_origin(
+                    i64::from(r % across * machine.array_width),
+                    i64::from(r / across * machine.array_height),
+                );
+                if let Some(mp) = mp {
+                    load_gbuffer(sim, mp, inputs)?;
+                }
+                black_box(sim.run_code(code)?);
+                if let Some(mp) = mp {
+                    black_box(read_outputs(sim, mp)?);
+                }
+            }
+            Ok(())
+        })
+}
+
 /// Runs the benchmark on `machine` (each timing lasts at least `min_time`).
-pub fn run(machine: &Machine, min_time: Duration) -> Result<SimBench, super::SimError> {
-    let program = stand_in_mix(machine, PHONG_CLOCKS);
+pub fn run(machine: &Machine, min_time: Duration) -> Result<SimBench, SimError> {
+    let phong = phong_program(machine);
+    let (program, label) = match &phong {
+        Ok(mp) => (
+            mp.program.clone(),
+            format!(
+                "the Phong pass of LANGUAGE.md (shaders/phong.ppsl, uniforms at their defaults, 8-bit output) as compiled for this machine: {} clocks",
+                mp.stats.clocks
+            ),
+        ),
+        Err(why) => {
+            let p = stand_in_mix(machine, PHONG_CLOCKS);
+            let clocks = machine.program_clocks(&p);
+            (
+                p,
+                format!(
+                    "stand-in mix (adds with carry, compares, masked moves, enable updates, QEE reads) of {clocks} clocks, sized like the paper's {PHONG_CLOCKS}-clock Phong pass, because Phong does not compile here ({why})"
+                ),
+            )
+        }
+    };
+    let phong = phong.ok();
     let code = Code::new(machine, &program)?;
     let n_instr = program.instrs.len();
-
     let words = machine.pixels().div_ceil(64);
     let mut planes = vec![0u64; machine.memory_bits as usize * words];
     let mut seed = 0x2545_f491_4f6c_dd1du64;
@@ -203,32 +334,28 @@ pub fn run(machine: &Machine, min_time: Duration) -> Result<SimBench, super::Sim
     let instructions_per_s = n_instr as f64 / best_sim;
     let bitplane_limit_per_s = n_instr as f64 / best_yard;
 
+    // The frame: one simulator per thread, the regions streamed through them.
     let regions = machine.regions();
-    let mut sims: Vec<Simulator> = (0..regions)
-        .map(|r| {
-            let mut s = Simulator::new(machine);
-            let across = machine.screen_width.div_ceil(machine.array_width);
-            s.set_origin(
-                i64::from(r % across * machine.array_width),
-                i64::from(r / across * machine.array_height),
-            );
-            s
-        })
+    let threads = rayon::current_num_threads().max(1);
+    let mut sims: Vec<Simulator> = (0..threads.min(regions as usize).max(1))
+        .map(|_| Simulator::new(machine))
         .collect();
-    Simulator::run_many_code(&mut sims, &code)?; // warm up (page in memory)
-    let mut frame_times = Vec::new();
+    let inputs = phong
+        .as_ref()
+        .map(|mp| region_inputs(mp, machine))
+        .unwrap_or_default();
+    let mp = phong.as_ref();
+    shade_frame(&mut sims, machine, mp, &code, &inputs)?; // warm up (page in memory)
+    let mut phong_frame_ms = f64::INFINITY;
     for _ in 0..5 {
         let t = Instant::now();
-        Simulator::run_many_code(&mut sims, &code)?;
-        frame_times.push(t.elapsed().as_secs_f64() * 1e3);
+        shade_frame(&mut sims, machine, mp, &code, &inputs)?;
+        phong_frame_ms = phong_frame_ms.min(t.elapsed().as_secs_f64() * 1e3);
     }
-    let phong_frame_ms = frame_times.iter().copied().fold(f64::INFINITY, f64::min);
 
     Ok(SimBench {
-        program: format!(
-            "stand-in mix (adds with carry, compares, masked moves, enable updates, QEE reads) of {} clocks, sized like the {PHONG_CLOCKS}-clock Phong pass; the Phong shader itself once the microcode backend exists",
-            code.clocks()
-        ),
+        program: label,
+        phong: mp.is_some(),
         instructions: n_instr,
         clocks: code.clocks(),
         instructions_per_s,
@@ -237,13 +364,27 @@ pub fn run(machine: &Machine, min_time: Duration) -> Result<SimBench, super::Sim
         pixel_bit_ops_per_s: instructions_per_s * machine.pixels() as f64,
         phong_frame_ms,
         regions,
-        threads: rayon::current_num_threads(),
+        threads: sims.len(),
     })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn phong_compiles_on_pixel_planes_5_and_not_on_a_tiny_machine() {
+        let mp = phong_program(&Machine::default()).expect("Phong on the machine");
+        assert_eq!(
+            mp.stats.clocks,
+            Machine::default().program_clocks(&mp.program)
+        );
+        let tiny = Machine {
+            memory_bits: 20,
+            ..Machine::default()
+        };
+        assert!(phong_program(&tiny).is_err());
+    }
 
     #[test]
     fn stand_in_mix_is_valid_and_phong_sized() {
