@@ -103,7 +103,7 @@ pub fn run(args: &BuildArgs, global: &GlobalArgs) -> u8 {
 
 /// The machine program for the `--set` values (or defaults), the machine flags and
 /// `--output-bits`; diagnostics are reported here.
-fn machine_program(
+pub(super) fn machine_program(
     surface: &Surface,
     c: &Compilation,
     reporter: &Reporter,

@@ -4,6 +4,7 @@
 mod build;
 mod check;
 mod diagnostics;
+mod profile;
 mod validate;
 
 use std::path::PathBuf;
@@ -236,6 +237,7 @@ pub fn run(cli: &Cli) -> u8 {
         Command::Check(args) => check::run(args, &cli.global),
         Command::Build(args) => build::run(args, &cli.global),
         Command::Validate(args) => validate::run(args, &cli.global),
+        Command::Profile(args) => profile::run(args, &cli.global),
         Command::Asm(args) => match machine(&cli.global) {
             Ok(m) => asm::run(&m, args),
             Err(code) => code,
