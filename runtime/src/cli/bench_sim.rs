@@ -50,6 +50,10 @@ pub fn run(machine: &Machine, format: OutputFormat) -> u8 {
                 r.phong_frame_ms,
                 if r.phong { "" } else { "; stand-in mix" }
             );
+            println!(
+                "  of which G-buffer writes and output reads: {:.1} ms",
+                r.frame_io_ms
+            );
         }
     }
     EXIT_OK

@@ -25,7 +25,7 @@ use ppsl_compiler::target::isa::{Alu, Dst, Instr, Program, QeeLoad, SrcB, tt};
 use rayon::prelude::*;
 use serde::Serialize;
 
-use super::pass::{load_gbuffer, read_outputs};
+use super::pass::read_outputs;
 use super::{Code, SimError, Simulator};
 
 /// LANGUAGE.md's Phong, the program measured.
@@ -56,6 +56,8 @@ pub struct SimBench {
     /// Wall time to shade a full frame's regions on all cores (G-buffer writes, the
     /// program, output reads per region).
     pub phong_frame_ms: f64,
+    /// Of that frame, the G-buffer writes and output reads alone (no program run).
+    pub frame_io_ms: f64,
     /// Regions in the frame.
     pub regions: u32,
     /// Threads used for the frame.
@@ -188,6 +190,32 @@ pub fn phong_program(machine: &Machine) -> Result<MachineProgram, String> {
     })
 }
 
+/// A region's G-buffer fields: `(start bit, width, value per pixel)`.
+type Fields = Vec<(u32, u32, Vec<i64>)>;
+
+/// One region of random Phong inputs (within the declared ranges), field by field as the
+/// geometry pass leaves them in pixel memory.
+fn region_fields(mp: &MachineProgram, machine: &Machine) -> Fields {
+    let raws = region_inputs(mp, machine);
+    mp.gbuffer
+        .entries
+        .iter()
+        .map(|e| {
+            let values = raws
+                .iter()
+                .map(|raw| {
+                    raw.leaves
+                        .get(e.value.index())
+                        .and_then(|l| l.get(e.component))
+                        .copied()
+                        .unwrap_or(0)
+                })
+                .collect();
+            (u32::from(e.start), u32::from(e.width), values)
+        })
+        .collect()
+}
+
 /// One region of random Phong inputs (within the declared ranges) as the G-buffer holds them.
 fn region_inputs(mp: &MachineProgram, machine: &Machine) -> Vec<RawInputs> {
     let plan = &mp.plan;
@@ -223,13 +251,13 @@ fn region_inputs(mp: &MachineProgram, machine: &Machine) -> Vec<RawInputs> {
 }
 
 /// One whole frame's shading pass: every region streams through one of `sims` (one per
-/// thread): its G-buffer written, the program run, its outputs read.
+/// thread): its G-buffer written, the program run (when `code` is given), its outputs read.
 fn shade_frame(
     sims: &mut [Simulator],
     machine: &Machine,
     mp: Option<&MachineProgram>,
-    code: &Code,
-    inputs: &[RawInputs],
+    code: Option<&Code>,
+    fields: &Fields,
 ) -> Result<(), SimError> {
     let regions = machine.regions() as usize;
     let per = regions.div_ceil(sims.len().max(1)).max(1);
@@ -243,10 +271,12 @@ fn shade_frame(
                     i64::from(r % across * machine.array_width),
                     i64::from(r / across * machine.array_height),
                 );
-                if let Some(mp) = mp {
-                    load_gbuffer(sim, mp, inputs)?;
+                for (start, width, values) in fields {
+                    sim.write_field(*start, *width, values)?;
                 }
-                black_box(sim.run_code(code)?);
+                if let Some(code) = code {
+                    black_box(sim.run_code(code)?);
+                }
                 if let Some(mp) = mp {
                     black_box(read_outputs(sim, mp)?);
                 }
@@ -340,17 +370,21 @@ pub fn run(machine: &Machine, min_time: Duration) -> Result<SimBench, SimError> 
     let mut sims: Vec<Simulator> = (0..threads.min(regions as usize).max(1))
         .map(|_| Simulator::new(machine))
         .collect();
-    let inputs = phong
+    let fields = phong
         .as_ref()
-        .map(|mp| region_inputs(mp, machine))
+        .map(|mp| region_fields(mp, machine))
         .unwrap_or_default();
     let mp = phong.as_ref();
-    shade_frame(&mut sims, machine, mp, &code, &inputs)?; // warm up (page in memory)
+    shade_frame(&mut sims, machine, mp, Some(&code), &fields)?; // warm up (page in memory)
     let mut phong_frame_ms = f64::INFINITY;
+    let mut frame_io_ms = f64::INFINITY;
     for _ in 0..5 {
         let t = Instant::now();
-        shade_frame(&mut sims, machine, mp, &code, &inputs)?;
+        shade_frame(&mut sims, machine, mp, Some(&code), &fields)?;
         phong_frame_ms = phong_frame_ms.min(t.elapsed().as_secs_f64() * 1e3);
+        let t = Instant::now();
+        shade_frame(&mut sims, machine, mp, None, &fields)?;
+        frame_io_ms = frame_io_ms.min(t.elapsed().as_secs_f64() * 1e3);
     }
 
     Ok(SimBench {
@@ -363,6 +397,7 @@ pub fn run(machine: &Machine, min_time: Duration) -> Result<SimBench, SimError> 
         ratio: instructions_per_s / bitplane_limit_per_s,
         pixel_bit_ops_per_s: instructions_per_s * machine.pixels() as f64,
         phong_frame_ms,
+        frame_io_ms,
         regions,
         threads: sims.len(),
     })

@@ -408,11 +408,22 @@ impl Simulator {
         self.check_field(start, width, self.machine.memory_bits, "memory")?;
         self.check_len(values.len())?;
         let cw = self.layout.chunk_words();
-        for (pixel, &v) in values.iter().enumerate() {
-            let (c, k, i) = self.locate(pixel);
+        // A word (64 pixels) at a time: gather each bit plane's 64 lanes, then store the
+        // word once (a G-buffer load is a whole-region write, so this is the hot path).
+        for (w, lanes) in values.chunks(64).enumerate() {
+            let (c, k, _) = self.locate(w * 64);
+            let mask = if lanes.len() == 64 {
+                !0u64
+            } else {
+                (1u64 << lanes.len()) - 1
+            };
             for bit in 0..width {
-                let w = &mut self.planes[c * cw + (start + bit) as usize * K + k];
-                *w = (*w & !(1 << i)) | (((v as u64) >> bit & 1) << i);
+                let word = lanes
+                    .iter()
+                    .enumerate()
+                    .fold(0u64, |acc, (i, &v)| acc | (((v as u64) >> bit & 1) << i));
+                let plane = &mut self.planes[c * cw + (start + bit) as usize * K + k];
+                *plane = (*plane & !mask) | word;
             }
         }
         Ok(())
