@@ -32,7 +32,7 @@ enum Raw {
     },
 }
 
-const COMMON: [(u8, u8); 16] = [
+const COMMON: [(u8, u8); 21] = [
     (tt::SUM, tt::CARRY),
     (tt::DIFF, tt::NO_BORROW),
     (tt::AND, tt::C),
@@ -49,6 +49,12 @@ const COMMON: [(u8, u8); 16] = [
     (tt::ZERO, tt::B),
     (0x33, tt::C),
     (tt::A, tt::CARRY),
+    // The carry-propagation and bookkeeping pairs the microcode backend emits most.
+    (0x5a, 0xa0),
+    (0xa5, 0xfa),
+    (tt::NOT_A, tt::A),
+    (0x50, tt::C),
+    (tt::C, tt::C),
 ];
 
 fn raw(m: &Machine) -> impl Strategy<Value = Raw> + use<> {

@@ -59,6 +59,17 @@ enum Kernel {
     CarryA,
     /// Carry only: C = B.
     CarryB,
+    /// Half adder on A and the carry: r = A ⊕ C, C = A ∧ C (carry propagation into the
+    /// upper bits of a sum, as the lowering emits it).
+    HalfAdd,
+    /// Half subtracter on A and the carry: r = ¬(A ⊕ C), C = A ∨ C (borrow propagation).
+    HalfSub,
+    /// r = ¬A, C = A.
+    NotACarryA,
+    /// r = A ∧ ¬C, carry unchanged.
+    AndNotC,
+    /// r = C (the carry stored), carry unchanged.
+    MovC,
     /// Any other pair of tables; `carry` false when g keeps C.
     Generic {
         f: u8,
@@ -192,6 +203,11 @@ fn decode_alu(alu: &Alu, a: u32, b: u32, layout: &Layout) -> Option<Step> {
         (tt::B, tt::C) => Kernel::MovB,
         (tt::NOT_A, tt::C) => Kernel::NotA,
         (tt::SEL, tt::C) => Kernel::Sel,
+        (0x5a, 0xa0) => Kernel::HalfAdd,
+        (0xa5, 0xfa) => Kernel::HalfSub,
+        (tt::NOT_A, tt::A) => Kernel::NotACarryA,
+        (0x50, tt::C) => Kernel::AndNotC,
+        (tt::C, tt::C) => Kernel::MovC,
         (_, tt::ZERO) if d == Target::None => Kernel::SetCarry(false),
         (_, tt::ONE) if d == Target::None => Kernel::SetCarry(true),
         (_, tt::A) if d == Target::None => Kernel::CarryA,
@@ -588,16 +604,13 @@ fn alu<const MASKED: bool, const CARRY: bool, const DST: u8>(
 /// A 3-input truth table on words: the OR of the minterms whose table bit is set.
 #[inline(always)]
 fn table(t: u8, a: u64, b: u64, c: u64) -> u64 {
-    let mut r = 0;
-    for i in 0..8 {
-        if t >> i & 1 == 1 {
-            let x = if i & 4 != 0 { a } else { !a };
-            let y = if i & 2 != 0 { b } else { !b };
-            let z = if i & 1 != 0 { c } else { !c };
-            r |= x & y & z;
-        }
-    }
-    r
+    // Branch-free: split on A, then B, then C, selecting between the table's bits as
+    // all-ones or all-zeros words (a mux tree over the 8 entries).
+    let bit = |i: u8| 0u64.wrapping_sub((t >> i & 1) as u64);
+    let mux = |s: u64, one: u64, zero: u64| zero ^ ((zero ^ one) & s);
+    let c0 = |i: u8| mux(c, bit(i + 1), bit(i));
+    let b0 = |i: u8| mux(b, c0(i + 2), c0(i));
+    mux(a, b0(4), b0(0))
 }
 
 impl ChunkContext<'_> {
@@ -726,6 +739,11 @@ fn exec_to<const MASKED: bool, const DST: u8>(
         }
         Kernel::CarryA => alu::<MASKED, true, TO_NONE>(p, c, e, a, b, d, |a, _, _| (0, a)),
         Kernel::CarryB => alu::<MASKED, true, TO_NONE>(p, c, e, a, b, d, |_, b, _| (0, b)),
+        Kernel::HalfAdd => alu::<MASKED, true, DST>(p, c, e, a, b, d, |a, _, c| (a ^ c, a & c)),
+        Kernel::HalfSub => alu::<MASKED, true, DST>(p, c, e, a, b, d, |a, _, c| (!(a ^ c), a | c)),
+        Kernel::NotACarryA => alu::<MASKED, true, DST>(p, c, e, a, b, d, |a, _, _| (!a, a)),
+        Kernel::AndNotC => alu::<MASKED, false, DST>(p, c, e, a, b, d, |a, _, c| (a & !c, 0)),
+        Kernel::MovC => alu::<MASKED, false, DST>(p, c, e, a, b, d, |_, _, c| (c, 0)),
         Kernel::Generic { f, g, carry: true } => {
             alu::<MASKED, true, DST>(p, c, e, a, b, d, |a, b, c| {
                 (table(f, a, b, c), table(g, a, b, c))
