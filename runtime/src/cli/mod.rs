@@ -12,6 +12,7 @@ use clap::{Args, Parser, Subcommand, ValueEnum};
 use ppsl_compiler::target::{Machine, MachineOverrides};
 
 pub mod asm;
+pub mod bench_jit;
 pub mod bench_sim;
 
 /// Exit status for success (warnings allowed).
@@ -238,6 +239,10 @@ pub fn run(cli: &Cli) -> u8 {
             Ok(m) => asm::run(&m, args),
             Err(code) => code,
         },
+        Command::Bench(BenchArgs {
+            which: BenchKind::Jit,
+            format,
+        }) => bench_jit::run(*format),
         Command::Bench(BenchArgs {
             which: BenchKind::Sim,
             format,

@@ -38,9 +38,19 @@ impl Default for PhongUniforms {
     }
 }
 
+/// Pixels per block of the hand-written Rust: two SSE vectors per operation, enough to hide
+/// the latency of the divides and square roots.
+const BLOCK: usize = 8;
+
 /// LANGUAGE.md's Phong in Rust: `n = normalize(N)`, `r = reflect(E, n)`,
 /// `diffuse = max(dot(L, n), 0)`, `highlight = pow(max(dot(L, r), 0), spec)`,
 /// `out = (amb + diffuse·light)·kd + highlight·light·ks`.
+///
+/// Written the way one writes such a loop for speed in Rust without `target-cpu` flags or
+/// intrinsics: blocks of [`BLOCK`] pixels in fixed-size arrays, branch-free per pixel so that
+/// LLVM vectorizes every inner loop, and `pow` with the exponent's bits (the same for every
+/// pixel) in the outer loop and the pixels in the inner one. The same formulas in the same
+/// order as the IR's meaning, no fast-math.
 pub fn phong_native(
     normal: [&[f32]; 3],
     kd: &[f32],
@@ -52,10 +62,52 @@ pub fn phong_native(
     // Re-slicing to one length lets the compiler drop the bounds checks in the loop.
     let (nx, ny, nz) = (&normal[0][..n], &normal[1][..n], &normal[2][..n]);
     let (kd, ks) = (&kd[..n], &ks[..n]);
+    let full = n - n % BLOCK;
+    let (body, tail) = out.split_at_mut(full);
+    fn block(p: &[f32], b: usize) -> &[f32; BLOCK] {
+        p[b..b + BLOCK].try_into().expect("a block is BLOCK pixels")
+    }
+    for (k, o) in body.chunks_exact_mut(BLOCK).enumerate() {
+        let b = k * BLOCK;
+        let o: &mut [f32; BLOCK] = o.try_into().expect("a block is BLOCK pixels");
+        let planes = [
+            block(nx, b),
+            block(ny, b),
+            block(nz, b),
+            block(kd, b),
+            block(ks, b),
+        ];
+        phong_block(planes, o, u);
+    }
+    if !tail.is_empty() {
+        // The last pixels, padded to a block with zeros (a zero normal is defined).
+        let pad = |p: &[f32]| {
+            let mut a = [0.0f32; BLOCK];
+            a[..tail.len()].copy_from_slice(&p[full..]);
+            a
+        };
+        let planes = [pad(nx), pad(ny), pad(nz), pad(kd), pad(ks)];
+        let mut o = [0.0f32; BLOCK];
+        phong_block(
+            [&planes[0], &planes[1], &planes[2], &planes[3], &planes[4]],
+            &mut o,
+            u,
+        );
+        let m = tail.len();
+        tail.copy_from_slice(&o[..m]);
+    }
+}
+
+/// [`BLOCK`] pixels of [`phong_native`] (planes `N.x N.y N.z kd ks`).
+#[inline(always)]
+fn phong_block(planes: [&[f32; BLOCK]; 5], out: &mut [f32; BLOCK], u: &PhongUniforms) {
+    let [nx, ny, nz, kd, ks] = planes;
     let [lx, ly, lz] = u.light_dir;
     let [ex, ey, ez] = u.eye;
-    for i in 0..n {
-        let (x, y, z) = (nx[i], ny[i], nz[i]);
+    let mut lit = [0.0f32; BLOCK];
+    let mut base = [0.0f32; BLOCK];
+    for j in 0..BLOCK {
+        let (x, y, z) = (nx[j], ny[j], nz[j]);
         let len = (x * x + y * y + z * z).sqrt();
         let (x, y, z) = if len > 0.0 {
             (x / len, y / len, z / len)
@@ -65,26 +117,41 @@ pub fn phong_native(
         let d = 2.0 * (x * ex + y * ey + z * ez);
         let (rx, ry, rz) = (ex - d * x, ey - d * y, ez - d * z);
         let diffuse = max(lx * x + ly * y + lz * z, 0.0);
-        let highlight = powi(max(lx * rx + ly * ry + lz * rz, 0.0), u.spec);
-        out[i] = (u.amb + diffuse * u.light) * kd[i] + highlight * u.light * ks[i];
+        lit[j] = (u.amb + diffuse * u.light) * kd[j];
+        base[j] = max(lx * rx + ly * ry + lz * rz, 0.0);
+    }
+    // pow(base, spec) by repeated squaring; 1 · b is b exactly, and the last squaring is
+    // unused, so both are skipped.
+    let mut highlight = [1.0f32; BLOCK];
+    let mut first = true;
+    let mut k = u.spec;
+    while k > 0 {
+        if k & 1 == 1 {
+            if first {
+                highlight = base;
+                first = false;
+            } else {
+                for j in 0..BLOCK {
+                    highlight[j] *= base[j];
+                }
+            }
+        }
+        k >>= 1;
+        if k > 0 {
+            for b in &mut base {
+                *b *= *b;
+            }
+        }
+    }
+    for j in 0..BLOCK {
+        out[j] = lit[j] + highlight[j] * u.light * ks[j];
     }
 }
 
 /// `max` as the IR means it (a NaN operand yields the other).
+#[inline(always)]
 fn max(a: f32, b: f32) -> f32 {
     if a > b || b.is_nan() { a } else { b }
-}
-
-fn powi(x: f32, mut n: u32) -> f32 {
-    let (mut result, mut base) = (1.0f32, x);
-    while n > 0 {
-        if n & 1 == 1 {
-            result *= base;
-        }
-        base *= base;
-        n >>= 1;
-    }
-    result
 }
 
 /// LANGUAGE.md's Phong as IR (parameters N, kd, ks varying; L, E, light, amb, spec uniform).
@@ -197,71 +264,149 @@ pub fn pixels_per_second(
 #[derive(Debug, Clone, PartialEq)]
 pub struct PhongBench {
     pub pixels: usize,
+    /// Best of the timed runs.
     pub jit_mpix_s: f64,
     pub native_rust_mpix_s: f64,
     pub interp_mpix_s: f64,
+    /// `jit_mpix_s / native_rust_mpix_s`.
     pub ratio_jit_native: f64,
+    /// The medians of the same runs (the machine is shared: the best is the least disturbed
+    /// run, the median says how typical it is).
+    pub jit_median_mpix_s: f64,
+    pub native_rust_median_mpix_s: f64,
+    /// How many times each of the JIT and the Rust reference ran (alternately).
+    pub runs: usize,
     /// A cold compile (no cache).
     pub compile_ms: f64,
     /// The largest difference between the JIT's and the Rust reference's results.
     pub max_abs_difference: f32,
 }
 
-/// Times Phong over `pixels` pseudo-random pixels: JIT, native Rust, interpreter (the
-/// interpreter on at most 65,536 of them, scaled).
-pub fn bench_phong(pixels: usize) -> Result<PhongBench, JitError> {
-    let surface = phong_surface();
-    let start = Instant::now();
-    let f = JitFunction::compile(&surface)?;
-    let compile_ms = start.elapsed().as_secs_f64() * 1e3;
-    let mut state = 0x2545_F491_4F6C_DD1Du64;
+/// A pseudo-random Phong G-buffer of `pixels` pixels in the declared ranges: planes `N.x`,
+/// `N.y`, `N.z` uniform in [-1, 1], `kd`, `ks` uniform in [0, 1] (the JIT's plane order).
+pub fn phong_gbuffer(pixels: usize, seed: u64) -> Vec<Vec<f32>> {
+    let mut state = seed | 1;
     let mut next = |lo: f32, hi: f32| {
         state ^= state << 13;
         state ^= state >> 7;
         state ^= state << 17;
         lo + (hi - lo) * ((state >> 40) as f32 / (1u64 << 24) as f32)
     };
-    let planes: Vec<Vec<f32>> = (0..5)
+    (0..5)
         .map(|k| {
-            (0..pixels)
-                .map(|_| {
-                    if k < 3 {
-                        next(-1.0, 1.0)
-                    } else {
-                        next(0.0, 1.0)
-                    }
-                })
-                .collect()
+            let (lo, hi) = if k < 3 { (-1.0, 1.0) } else { (0.0, 1.0) };
+            (0..pixels).map(|_| next(lo, hi)).collect()
         })
-        .collect();
-    let inputs: Vec<&[f32]> = planes.iter().map(Vec::as_slice).collect();
-    let binding = Binding::new(&surface, &[]).map_err(|e| JitError::Layout(format!("{e:?}")))?;
-    let uniforms = f.uniforms(&binding)?;
-    let mut jit_out = vec![0.0f32; pixels];
-    let jit = pixels_per_second(&f, &uniforms, &inputs, &mut [&mut jit_out], 3)?;
+        .collect()
+}
 
-    let u = PhongUniforms::default();
+/// The hand-written Rust's uniforms from a binding of a Phong surface (`L`, `E`, `light`,
+/// `amb`, `spec` by name).
+pub fn phong_uniforms(surface: &Surface, binding: &Binding) -> Result<PhongUniforms, JitError> {
+    let value = |name: &str| {
+        surface
+            .param_index(name)
+            .and_then(|p| binding.value(p))
+            .ok_or_else(|| JitError::Mismatch(format!("the surface has no bound uniform `{name}`")))
+    };
+    let vec3 = |name: &str| match value(name)? {
+        ConstValue::Vec3(v) => Ok(v.map(|c| c as f32)),
+        _ => Err(JitError::Mismatch(format!("`{name}` is not a vec3"))),
+    };
+    let float = |name: &str| match value(name)? {
+        ConstValue::Float(x) => Ok(x as f32),
+        _ => Err(JitError::Mismatch(format!("`{name}` is not a float"))),
+    };
+    let spec = match value("spec")? {
+        ConstValue::Int(i) => u32::try_from(i)
+            .map_err(|_| JitError::Mismatch(format!("`spec` = {i} is not a u32")))?,
+        _ => return Err(JitError::Mismatch("`spec` is not an int".into())),
+    };
+    Ok(PhongUniforms {
+        light_dir: vec3("L")?,
+        eye: vec3("E")?,
+        light: float("light")?,
+        amb: float("amb")?,
+        spec,
+    })
+}
+
+/// Checks that `surface` reads Phong's planes (`N.x N.y N.z kd ks`) and writes one.
+fn check_phong_layout(f: &JitFunction) -> Result<(), JitError> {
+    let names: Vec<String> = f
+        .layout()
+        .inputs
+        .iter()
+        .map(|p| p.name(f.surface()))
+        .collect();
+    if names != ["N.x", "N.y", "N.z", "kd", "ks"] || f.layout().outputs != 1 {
+        return Err(JitError::Mismatch(format!(
+            "`{}` does not read Phong's planes N, kd, ks (it reads {})",
+            f.surface().name,
+            names.join(", ")
+        )));
+    }
+    Ok(())
+}
+
+/// Times `surface` (Phong, from the source or [`phong_surface`]) at its default binding over
+/// `pixels` pseudo-random pixels: a cold JIT compile; then JIT and the hand-written Rust,
+/// alternately, `runs` times each (best and median); then the interpreter on at most 65,536
+/// of the pixels, scaled. One thread each.
+pub fn bench_phong_surface(
+    surface: &Surface,
+    pixels: usize,
+    runs: usize,
+) -> Result<PhongBench, JitError> {
+    let start = Instant::now();
+    let f = JitFunction::compile(surface)?;
+    let compile_ms = start.elapsed().as_secs_f64() * 1e3;
+    check_phong_layout(&f)?;
+    let planes = phong_gbuffer(pixels, 0x2545_F491_4F6C_DD1D);
+    let inputs: Vec<&[f32]> = planes.iter().map(Vec::as_slice).collect();
+    let binding = Binding::new(surface, &[]).map_err(|e| {
+        JitError::Layout(
+            e.iter()
+                .map(ToString::to_string)
+                .collect::<Vec<_>>()
+                .join("; "),
+        )
+    })?;
+    let uniforms = f.uniforms(&binding)?;
+    let u = phong_uniforms(surface, &binding)?;
+    let mut jit_out = vec![0.0f32; pixels];
     let mut native_out = vec![0.0f32; pixels];
-    let mut best = f64::INFINITY;
-    for _ in 0..3 {
+    let runs = runs.max(1);
+    let (mut jit_times, mut native_times) = (Vec::with_capacity(runs), Vec::with_capacity(runs));
+    // One untimed run of each first: page in the outputs, warm the caches and the code.
+    for timed in std::iter::once(false).chain(std::iter::repeat_n(true, runs)) {
+        let start = Instant::now();
+        f.run(&uniforms, &inputs, &mut [&mut jit_out], &NoTextures)?;
+        let jit = start.elapsed().as_secs_f64();
         let start = Instant::now();
         phong_native(
             [inputs[0], inputs[1], inputs[2]],
             inputs[3],
             inputs[4],
-            &mut native_out,
-            &u,
+            std::hint::black_box(&mut native_out),
+            std::hint::black_box(&u),
         );
-        best = best.min(start.elapsed().as_secs_f64());
+        let native = start.elapsed().as_secs_f64();
+        if timed {
+            jit_times.push(jit);
+            native_times.push(native);
+        }
     }
-    let native = pixels as f64 / best.max(1e-9);
     let max_abs_difference = jit_out
         .iter()
         .zip(&native_out)
         .map(|(a, b)| (a - b).abs())
         .fold(0.0, f32::max);
+    let rate = |t: f64| pixels as f64 / t.max(1e-9) / 1e6;
+    let (jit_best, jit_median) = best_and_median(&mut jit_times);
+    let (native_best, native_median) = best_and_median(&mut native_times);
 
-    let interp = Interpreter::new(&surface);
+    let interp = Interpreter::new(surface);
     let sample = pixels.min(65_536);
     let start = Instant::now();
     let mut varyings = [0.0f64; 5];
@@ -278,14 +423,104 @@ pub fn bench_phong(pixels: usize) -> Result<PhongBench, JitError> {
         };
         std::hint::black_box(interp.eval(&binding, &px, &NoTextures));
     }
-    let interp_rate = sample as f64 / start.elapsed().as_secs_f64().max(1e-9);
+    let interp_mpix_s = sample as f64 / start.elapsed().as_secs_f64().max(1e-9) / 1e6;
     Ok(PhongBench {
         pixels,
-        jit_mpix_s: jit / 1e6,
-        native_rust_mpix_s: native / 1e6,
-        interp_mpix_s: interp_rate / 1e6,
-        ratio_jit_native: jit / native,
+        jit_mpix_s: rate(jit_best),
+        native_rust_mpix_s: rate(native_best),
+        interp_mpix_s,
+        ratio_jit_native: native_best / jit_best.max(1e-12),
+        jit_median_mpix_s: rate(jit_median),
+        native_rust_median_mpix_s: rate(native_median),
+        runs,
         compile_ms,
         max_abs_difference,
     })
+}
+
+/// The smallest and the median time.
+fn best_and_median(times: &mut [f64]) -> (f64, f64) {
+    times.sort_by(f64::total_cmp);
+    (times[0], times[times.len() / 2])
+}
+
+/// [`bench_phong_surface`] on the hand-built [`phong_surface`].
+pub fn bench_phong(pixels: usize) -> Result<PhongBench, JitError> {
+    bench_phong_surface(&phong_surface(), pixels, 5)
+}
+
+/// How `surface` (Phong compiled from source) and the hand-built [`phong_surface`] agree on
+/// `pixels` pseudo-random pixels at their default bindings.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FixtureAgreement {
+    pub pixels: usize,
+    /// The largest difference of the two surfaces' JIT results.
+    pub jit_max_abs_difference: f32,
+    /// The largest difference of their interpreter results.
+    pub interp_max_abs_difference: f64,
+}
+
+/// Runs `surface` and [`phong_surface`] through the JIT and the interpreter on the same
+/// pixels.
+pub fn agreement_with_fixture(
+    surface: &Surface,
+    pixels: usize,
+) -> Result<FixtureAgreement, JitError> {
+    let fixture = phong_surface();
+    let planes = phong_gbuffer(pixels, 0x9E37_79B9_7F4A_7C15);
+    let inputs: Vec<&[f32]> = planes.iter().map(Vec::as_slice).collect();
+    let mut results = Vec::new();
+    for s in [surface, &fixture] {
+        let f = JitFunction::compile(s)?;
+        check_phong_layout(&f)?;
+        let binding = Binding::new(s, &[])
+            .map_err(|_| JitError::Layout(format!("`{}` has uniforms without values", s.name)))?;
+        let mut out = vec![0.0f32; pixels];
+        f.run(
+            &f.uniforms(&binding)?,
+            &inputs,
+            &mut [&mut out],
+            &NoTextures,
+        )?;
+        let interp = Interpreter::new(s);
+        let oracle: Vec<f64> = (0..pixels)
+            .map(|i| {
+                let varyings: Vec<f64> = planes.iter().map(|p| p[i] as f64).collect();
+                let px = PixelInputs {
+                    varyings: &varyings,
+                    screen: [0.5, 0.5],
+                    depth: 0.5,
+                    view: View::default(),
+                    derivatives: &[],
+                };
+                interp.eval(&binding, &px, &NoTextures)[0]
+            })
+            .collect();
+        results.push((out, oracle));
+    }
+    let (a, b) = (&results[0], &results[1]);
+    Ok(FixtureAgreement {
+        pixels,
+        jit_max_abs_difference: a
+            .0
+            .iter()
+            .zip(&b.0)
+            .map(|(x, y)| (x - y).abs())
+            .fold(0.0, f32::max),
+        interp_max_abs_difference: a
+            .1
+            .iter()
+            .zip(&b.1)
+            .map(|(x, y)| (x - y).abs())
+            .fold(0.0, f64::max),
+    })
+}
+
+/// A cold compile of `surface`: a fresh module, no cache. Milliseconds.
+pub fn cold_compile_ms(surface: &Surface) -> Result<f64, JitError> {
+    let start = Instant::now();
+    let f = JitFunction::compile(surface)?;
+    let ms = start.elapsed().as_secs_f64() * 1e3;
+    std::hint::black_box(&f);
+    Ok(ms)
 }

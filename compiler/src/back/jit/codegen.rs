@@ -29,8 +29,24 @@ use crate::ir::{
     Value,
 };
 
-/// Pixels per vector iteration.
+/// Pixels per SIMD value.
 const LANES: i64 = 4;
+
+/// SIMD values per varying component in one vector iteration: the loop is unrolled by two,
+/// so that two independent chains hide the latency of divides, square roots and `pow`'s
+/// squarings. The values of one IR value are emitted together for both groups.
+const GROUPS: usize = 2;
+
+/// How vector code reads a uniform value.
+#[derive(Debug, Clone)]
+enum Splat {
+    /// Float components: byte offsets of their splatted vectors in the uniform-vector slot.
+    F(Vec<i32>),
+    /// A bool: the byte offset of its lane mask.
+    B(i32),
+    /// An int or a texture index: the scalar itself.
+    Scalar(Jv),
+}
 
 /// Scalar code (the uniform prelude and the tail loop) or four pixels per instruction.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -101,16 +117,25 @@ struct Gen<'a, 'f> {
     ptr: CType,
     /// Which values the output depends on.
     live: Vec<bool>,
+    /// Per value: the index of its last live user (`usize::MAX` for the output).
+    last_use: Vec<usize>,
     /// Scalar lowering of uniform and constant values (computed in the entry block).
     uni: Vec<Option<Jv>>,
-    /// Vector lowering of the uniform values that vector code reads.
-    splat: Vec<Option<Jv>>,
+    /// Where vector code finds the uniform values it reads: float and bool values splatted
+    /// into the uniform-vector stack slot (see [`Gen::prelude`]), ints and textures as
+    /// their scalars.
+    splat: Vec<Option<Splat>>,
+    /// The splatted uniform vectors, 16 bytes each.
+    vector_slot: Option<StackSlot>,
     planes: Vec<CValue>,
     outputs: Vec<CValue>,
     uniforms: CValue,
     textures: CValue,
-    /// The byte offset of the current pixel (or first of four) in every plane.
+    /// The byte offset of the current pixel (or first of a vector iteration's pixels) in
+    /// every plane.
     offset: Option<CValue>,
+    /// In vector code, which group of [`LANES`] pixels of the iteration is being emitted.
+    group: usize,
     sample: Option<FuncRef>,
     sample_slot: Option<StackSlot>,
 }
@@ -134,6 +159,15 @@ pub(super) fn build(
             }
         }
     }
+    let mut last_use = vec![0usize; n];
+    for (h, v) in surface.values.iter() {
+        if live[h.index()] {
+            for op in v.expr.operands() {
+                last_use[op.index()] = last_use[op.index()].max(h.index());
+            }
+        }
+    }
+    last_use[surface.output.index()] = usize::MAX;
     let word = ptr.bytes() as i32;
     let flags = MemFlagsData::trusted();
     let planes = (0..layout.inputs.len())
@@ -148,13 +182,16 @@ pub(super) fn build(
         layout,
         ptr,
         live,
+        last_use,
         uni: vec![None; n],
         splat: vec![None; n],
+        vector_slot: None,
         planes,
         outputs,
         uniforms: entry.uniforms,
         textures: entry.textures,
         offset: None,
+        group: 0,
         sample,
         sample_slot: None,
     };
@@ -168,6 +205,11 @@ impl Gen<'_, '_> {
     }
 
     /// Computes the uniform values, then the vector forms of those vector code reads.
+    ///
+    /// The vector forms are stored in a stack slot and loaded where vector code uses them
+    /// (x86 folds such a load into the instruction that uses it). Splats kept as SSA values
+    /// would be sunk into the loop by Cranelift's optimizer, one broadcast per use per
+    /// iteration, and would compete for the sixteen vector registers.
     fn prelude(&mut self) {
         for (h, v) in self.surface.values.iter() {
             if self.live[h.index()] && v.uniformity != Uniformity::Varying {
@@ -176,6 +218,7 @@ impl Gen<'_, '_> {
             }
         }
         let output = self.surface.output;
+        let mut wanted = Vec::new();
         for (h, v) in self.surface.values.iter() {
             let mut operands = if self.live[h.index()] && v.uniformity == Uniformity::Varying {
                 v.expr.operands()
@@ -187,12 +230,49 @@ impl Gen<'_, '_> {
                 operands.push(h);
             }
             for op in operands {
-                if !self.is_varying(op) && self.splat[op.index()].is_none() {
-                    let scalar = self.uni[op.index()].clone().expect("computed above");
-                    let wide = self.widen(scalar);
-                    self.splat[op.index()] = Some(wide);
+                if !self.is_varying(op) && !wanted.contains(&op) {
+                    wanted.push(op);
                 }
             }
+        }
+        let mut bytes = 0i32;
+        let mut stores: Vec<(i32, CValue)> = Vec::new();
+        for op in wanted {
+            let scalar = self.uni[op.index()].clone().expect("computed above");
+            let splat = match scalar {
+                Jv::F(components) => Splat::F(
+                    components
+                        .into_iter()
+                        .map(|x| {
+                            let wide = self.fb.ins().splat(F32X4, x);
+                            stores.push((bytes, wide));
+                            bytes += 16;
+                            bytes - 16
+                        })
+                        .collect(),
+                ),
+                Jv::B(c) => {
+                    let ones = self.fb.ins().iconst(I32, -1);
+                    let zero = self.fb.ins().iconst(I32, 0);
+                    let m = self.fb.ins().select(c, ones, zero);
+                    stores.push((bytes, self.fb.ins().splat(I32X4, m)));
+                    bytes += 16;
+                    Splat::B(bytes - 16)
+                }
+                other => Splat::Scalar(other),
+            };
+            self.splat[op.index()] = Some(splat);
+        }
+        if bytes > 0 {
+            let slot = self.fb.create_sized_stack_slot(StackSlotData::new(
+                StackSlotKind::ExplicitSlot,
+                bytes as u32,
+                4,
+            ));
+            for (offset, v) in stores {
+                self.fb.ins().stack_store(self.ptr, v, slot, offset);
+            }
+            self.vector_slot = Some(slot);
         }
         if self.sample.is_some() {
             self.sample_slot = Some(self.fb.create_sized_stack_slot(StackSlotData::new(
@@ -200,23 +280,6 @@ impl Gen<'_, '_> {
                 (3 * LANES * 4) as u32,
                 4,
             )));
-        }
-    }
-
-    fn widen(&mut self, jv: Jv) -> Jv {
-        match jv {
-            Jv::F(v) => Jv::F(
-                v.into_iter()
-                    .map(|x| self.fb.ins().splat(F32X4, x))
-                    .collect(),
-            ),
-            Jv::B(c) => {
-                let ones = self.fb.ins().iconst(I32, -1);
-                let zero = self.fb.ins().iconst(I32, 0);
-                let m = self.fb.ins().select(c, ones, zero);
-                Jv::B(self.fb.ins().splat(I32X4, m))
-            }
-            other => other,
         }
     }
 
@@ -242,7 +305,7 @@ impl Gen<'_, '_> {
     ) {
         let step = match width {
             Width::One => 1,
-            Width::Four => LANES,
+            Width::Four => LANES * GROUPS as i64,
         };
         let header = self.fb.create_block();
         let body = self.fb.create_block();
@@ -273,33 +336,192 @@ impl Gen<'_, '_> {
         }
     }
 
-    /// The varying values of one iteration, and the output stores.
+    /// The varying values of one iteration, and the output stores. Vector code emits each
+    /// IR value for every group before the next value, so that the groups' independent
+    /// instructions interleave.
     fn shade(&mut self, width: Width) {
-        let mut cur: Vec<Option<Jv>> = vec![None; self.surface.values.len()];
+        let groups = match width {
+            Width::One => 1,
+            Width::Four => GROUPS,
+        };
+        let n = self.surface.values.len();
+        let mut cur: Vec<Vec<Option<Jv>>> = vec![vec![None; n]; groups];
+        let output = self.surface.output;
         for (h, v) in self.surface.values.iter() {
-            if self.live[h.index()] && v.uniformity == Uniformity::Varying {
-                cur[h.index()] = Some(self.emit(h, width, &cur));
+            if !self.live[h.index()] || v.uniformity != Uniformity::Varying || self.is_plane_read(h)
+            {
+                continue;
+            }
+            self.load_operands(h, width, &mut cur);
+            if groups > 1 && self.is_uniform_pow(h) {
+                // One exponent loop for every group.
+                let results = self.pow_groups(h, &mut cur);
+                for (g, r) in results.into_iter().enumerate() {
+                    cur[g][h.index()] = Some(r);
+                }
+                continue;
+            }
+            for (g, cur) in cur.iter_mut().enumerate() {
+                self.group = g;
+                let jv = self.emit(h, width, cur);
+                cur[h.index()] = Some(jv);
             }
         }
-        let out = self.get(self.surface.output, width, &cur);
         let offset = self.offset.expect("inside a loop");
-        for (k, &c) in out.floats().iter().enumerate() {
-            let addr = self.fb.ins().iadd(self.outputs[k], offset);
-            self.fb
-                .ins()
-                .store(MemFlagsData::new().with_notrap(), c, addr, 0);
+        for (g, cur) in cur.iter_mut().enumerate() {
+            self.group = g;
+            if self.is_plane_read(output) && cur[output.index()].is_none() {
+                let jv = self.emit(output, width, cur);
+                cur[output.index()] = Some(jv);
+            }
+            let out = self.get(output, width, cur);
+            let at = self.group_bytes();
+            for (k, &c) in out.floats().iter().enumerate() {
+                let addr = self.fb.ins().iadd(self.outputs[k], offset);
+                self.fb
+                    .ins()
+                    .store(MemFlagsData::new().with_notrap(), c, addr, at);
+            }
+        }
+        self.group = 0;
+    }
+
+    /// A value that is a read of input planes (a varying parameter, a built-in input, a
+    /// derivative). Vector code loads these at their first use, not in arena order, so that
+    /// they do not occupy registers from the top of the loop on.
+    fn is_plane_read(&self, h: Handle<Value>) -> bool {
+        let v = &self.surface.values[h];
+        v.uniformity == Uniformity::Varying
+            && matches!(
+                v.expr,
+                Expr::Param(_) | Expr::Input(_) | Expr::Derivative { .. }
+            )
+    }
+
+    /// Loads the plane reads among `h`'s operands that are not loaded yet, in every group.
+    fn load_operands(&mut self, h: Handle<Value>, width: Width, cur: &mut [Vec<Option<Jv>>]) {
+        for op in self.surface.values[h].expr.operands() {
+            if self.is_plane_read(op) {
+                for (g, cur) in cur.iter_mut().enumerate() {
+                    if cur[op.index()].is_none() {
+                        self.group = g;
+                        let jv = self.emit(op, width, cur);
+                        cur[op.index()] = Some(jv);
+                    }
+                }
+            }
+        }
+        self.group = 0;
+    }
+
+    /// The byte offset of the current group within the iteration's pixels.
+    fn group_bytes(&self) -> i32 {
+        (self.group as i64 * LANES * 4) as i32
+    }
+
+    /// A varying `pow` whose exponent is not a literal (a uniform: a loop over its bits).
+    fn is_uniform_pow(&self, h: Handle<Value>) -> bool {
+        match &self.surface.values[h].expr {
+            Expr::Call {
+                fun: Builtin::Pow,
+                args,
+            } => !matches!(
+                self.surface.values[args[1]].expr,
+                Expr::Literal(ConstValue::Int(_))
+            ),
+            _ => false,
         }
     }
 
-    fn get(&self, h: Handle<Value>, width: Width, cur: &[Option<Jv>]) -> Jv {
-        let slot = if self.is_varying(h) {
-            &cur[h.index()]
-        } else if width == Width::One {
-            &self.uni[h.index()]
-        } else {
-            &self.splat[h.index()]
+    /// A uniform-exponent `pow` for every group at once: one loop over the exponent's bits
+    /// whose body squares and multiplies every group's components.
+    ///
+    /// The varying values that are used after the `pow` are stored to a stack slot before the
+    /// loop and loaded after it (plane reads are simply read again later): nothing but the
+    /// loop's own values is live across the loop, so the register allocator has no reason to
+    /// shuffle them inside it.
+    fn pow_groups(&mut self, h: Handle<Value>, cur: &mut [Vec<Option<Jv>>]) -> Vec<Jv> {
+        let Expr::Call { args, .. } = &self.surface.values[h].expr else {
+            unreachable!("checked by is_uniform_pow")
         };
-        slot.clone().expect("operands precede their users")
+        let (base, exponent) = (args[0], args[1]);
+        let mut xs = Vec::new();
+        for (g, cur) in cur.iter().enumerate() {
+            self.group = g;
+            xs.extend_from_slice(self.get(base, Width::Four, cur).floats());
+        }
+        self.group = 0;
+        let n = self.get(exponent, Width::Four, &cur[0]).scalar();
+        let mut spilled: Vec<(usize, usize, Jv)> = Vec::new();
+        for (g, cur) in cur.iter_mut().enumerate() {
+            for (v, slot) in cur.iter_mut().enumerate() {
+                if slot.is_some() && self.last_use[v] > h.index() {
+                    let jv = slot.take().expect("checked");
+                    if !self.is_plane_read(Handle::new(v)) {
+                        spilled.push((g, v, jv));
+                    }
+                }
+            }
+        }
+        let vectors: usize = spilled.iter().map(|(_, _, jv)| jv_vectors(jv)).sum();
+        let spill_slot = (vectors > 0).then(|| {
+            self.fb.create_sized_stack_slot(StackSlotData::new(
+                StackSlotKind::ExplicitSlot,
+                (vectors * 16) as u32,
+                4,
+            ))
+        });
+        let mut at = 0i32;
+        for (_, _, jv) in &spilled {
+            for v in jv_values(jv) {
+                let slot = spill_slot.expect("made above");
+                self.fb.ins().stack_store(self.ptr, v, slot, at);
+                at += 16;
+            }
+        }
+        let m = xs.len() / cur.len();
+        let all = self.pow_loop(Width::Four, &xs, n);
+        let mut at = 0i32;
+        for (g, v, jv) in spilled {
+            let slot = spill_slot.expect("made above");
+            let mut load = |g: &mut Self, ty: CType| {
+                at += 16;
+                g.fb.ins().stack_load(g.ptr, ty, slot, at - 16)
+            };
+            let reloaded = match jv {
+                Jv::F(c) => Jv::F(c.iter().map(|_| load(self, F32X4)).collect()),
+                Jv::B(_) => Jv::B(load(self, I32X4)),
+                other => other,
+            };
+            cur[g][v] = Some(reloaded);
+        }
+        all.chunks(m).map(|c| Jv::F(c.to_vec())).collect()
+    }
+
+    fn get(&mut self, h: Handle<Value>, width: Width, cur: &[Option<Jv>]) -> Jv {
+        if self.is_varying(h) {
+            return cur[h.index()]
+                .clone()
+                .expect("operands precede their users");
+        }
+        if width == Width::One {
+            return self.uni[h.index()]
+                .clone()
+                .expect("computed in the prelude");
+        }
+        let slot = self.vector_slot;
+        let load = |g: &mut Self, ty: CType, offset: i32| {
+            let slot = slot.expect("the prelude made the uniform-vector slot");
+            g.fb.ins().stack_load(g.ptr, ty, slot, offset)
+        };
+        match self.splat[h.index()]
+            .clone()
+            .expect("the prelude splatted it")
+        {
+            Splat::F(offsets) => Jv::F(offsets.iter().map(|&o| load(self, F32X4, o)).collect()),
+            Splat::B(offset) => Jv::B(load(self, I32X4, offset)),
+            Splat::Scalar(jv) => jv,
+        }
     }
 
     fn fconst(&mut self, width: Width, x: f32) -> CValue {
@@ -343,16 +565,17 @@ impl Gen<'_, '_> {
             .fb
             .ins()
             .iadd(self.planes[k], self.offset.expect("in a loop"));
+        let at = self.group_bytes();
         self.fb
             .ins()
-            .load(width.float(), MemFlagsData::new().with_notrap(), addr, 0)
+            .load(width.float(), MemFlagsData::new().with_notrap(), addr, at)
     }
 
     fn emit(&mut self, h: Handle<Value>, width: Width, cur: &[Option<Jv>]) -> Jv {
         let surface = self.surface;
         let value = &surface.values[h];
         let ty = value.ty;
-        let op = |g: &Self, x: Handle<Value>| g.get(x, width, cur);
+        let op = |g: &mut Self, x: Handle<Value>| g.get(x, width, cur);
         match &value.expr {
             Expr::Literal(c) => self.literal(c),
             Expr::Param(p) => {
@@ -457,6 +680,7 @@ impl Gen<'_, '_> {
                 }
             }
             Expr::Call { fun, args } => {
+                let never_nan: Vec<bool> = args.iter().map(|&a| self.never_nan(a)).collect();
                 let args: Vec<Jv> = args.iter().map(|a| op(self, *a)).collect();
                 let exponent = match &value.expr {
                     Expr::Call { args: a, .. } if *fun == Builtin::Pow => {
@@ -467,7 +691,7 @@ impl Gen<'_, '_> {
                     }
                     _ => None,
                 };
-                Jv::F(self.call(width, *fun, &args, exponent))
+                Jv::F(self.call(width, *fun, &args, &never_nan, exponent))
             }
         }
     }
@@ -586,20 +810,40 @@ impl Gen<'_, '_> {
         fb.ins().select(is_zero, zero, q)
     }
 
-    /// `min` with f64 semantics: a NaN operand yields the other one.
-    fn fmin(&mut self, width: Width, a: CValue, b: CValue) -> CValue {
+    /// `min` with f64 semantics: a NaN operand yields the other one. When `b` is never NaN
+    /// that is `a < b ? a : b`, which x86 has as one instruction (`minps`/`minss`).
+    fn fmin(&mut self, width: Width, a: CValue, b: CValue, b_never_nan: bool) -> CValue {
         let lt = self.fcmp(FloatCC::LessThan, a, b);
+        if b_never_nan {
+            return self.fsel(width, lt, a, b);
+        }
         let b_nan = self.fcmp(FloatCC::Unordered, b, b);
         let pick_a = self.fb.ins().bor(lt, b_nan);
         self.fsel(width, pick_a, a, b)
     }
 
-    /// `max` with f64 semantics: a NaN operand yields the other one.
-    fn fmax(&mut self, width: Width, a: CValue, b: CValue) -> CValue {
+    /// `max` with f64 semantics: a NaN operand yields the other one. When `b` is never NaN
+    /// that is `b < a ? a : b` (`maxps`/`maxss`).
+    fn fmax(&mut self, width: Width, a: CValue, b: CValue, b_never_nan: bool) -> CValue {
+        if b_never_nan {
+            let lt = self.fcmp(FloatCC::LessThan, b, a);
+            return self.fsel(width, lt, a, b);
+        }
         let gt = self.fcmp(FloatCC::GreaterThan, a, b);
         let b_nan = self.fcmp(FloatCC::Unordered, b, b);
         let pick_a = self.fb.ins().bor(gt, b_nan);
         self.fsel(width, pick_a, a, b)
+    }
+
+    /// Whether `h` is NaN in no pixel: a literal, or splats and components of literals.
+    fn never_nan(&self, h: Handle<Value>) -> bool {
+        match &self.surface.values[h].expr {
+            Expr::Literal(c) => c.components().iter().all(|x| !x.is_nan()),
+            Expr::Splat { value, .. } => self.never_nan(*value),
+            Expr::Extract { vector, .. } => self.never_nan(*vector),
+            Expr::Compose(parts) => parts.iter().all(|&p| self.never_nan(p)),
+            _ => false,
+        }
     }
 
     fn dot(&mut self, a: &[CValue], b: &[CValue]) -> CValue {
@@ -616,6 +860,7 @@ impl Gen<'_, '_> {
         width: Width,
         fun: Builtin,
         args: &[Jv],
+        never_nan: &[bool],
         exponent: Option<i64>,
     ) -> Vec<CValue> {
         let f = |k: usize| args[k].floats().to_vec();
@@ -642,8 +887,8 @@ impl Gen<'_, '_> {
                 a.iter()
                     .zip(&b)
                     .map(|(&x, &y)| match fun {
-                        Builtin::Min => self.fmin(width, x, y),
-                        Builtin::Max => self.fmax(width, x, y),
+                        Builtin::Min => self.fmin(width, x, y, never_nan[1]),
+                        Builtin::Max => self.fmax(width, x, y, never_nan[1]),
                         _ => {
                             // step(edge = x, value = y)
                             let below = self.fcmp(FloatCC::LessThan, y, x);
@@ -658,8 +903,8 @@ impl Gen<'_, '_> {
                 let (x, lo, hi) = (f(0), f(1), f(2));
                 (0..x.len())
                     .map(|k| {
-                        let m = self.fmax(width, x[k], lo[k]);
-                        self.fmin(width, m, hi[k])
+                        let m = self.fmax(width, x[k], lo[k], never_nan[1]);
+                        self.fmin(width, m, hi[k], never_nan[2])
                     })
                     .collect()
             }
@@ -795,49 +1040,93 @@ impl Gen<'_, '_> {
             .collect()
     }
 
-    /// `x^n` for a uniform `n`: a loop over the exponent's bits (the same for every lane).
+    /// `x^n` for a uniform `n` (the same for every lane): the squarings and multiplies of
+    /// [`pow_const`](Self::pow_const) in loops over the exponent's bits.
+    ///
+    /// The trailing zero bits of `n` cost only squarings, so they run first in a loop of
+    /// nothing else (a power of two, the usual specular exponent, is all of it); the first
+    /// set bit makes the result the current power (`1 · b` is `b` exactly), and every further
+    /// bit squares and, when set, multiplies, with one uniform branch for all components.
     fn pow_loop(&mut self, width: Width, x: &[CValue], n: CValue) -> Vec<CValue> {
         let ft = width.float();
         let m = x.len();
-        let header = self.fb.create_block();
+        let params = |g: &mut Self, block, count: usize, int: bool| {
+            for _ in 0..count {
+                g.fb.append_block_param(block, ft);
+            }
+            if int {
+                g.fb.append_block_param(block, I64);
+            }
+        };
+        let args = |vs: &[CValue]| vs.iter().map(|&v| BlockArg::from(v)).collect::<Vec<_>>();
+        let start = self.fb.create_block();
+        let square_head = self.fb.create_block();
+        let square_body = self.fb.create_block();
+        let first = self.fb.create_block();
+        let head = self.fb.create_block();
         let body = self.fb.create_block();
+        let multiply = self.fb.create_block();
         let done = self.fb.create_block();
-        for _ in 0..2 * m {
-            self.fb.append_block_param(header, ft);
-        }
-        self.fb.append_block_param(header, I64);
-        for _ in 0..m {
-            self.fb.append_block_param(done, ft);
-        }
-        let zero = self.fb.ins().iconst(I64, 0);
-        let negative = self.fb.ins().icmp_imm_s(IntCC::SignedLessThan, n, 0);
-        let k0 = self.fb.ins().select(negative, zero, n);
+        params(self, square_head, m, true);
+        params(self, head, 2 * m, true);
+        params(self, multiply, 2 * m, true);
+        params(self, done, m, false);
+
+        // n ≤ 0: the result is 1 (a negative uniform exponent is treated as 0).
+        let positive = self.fb.ins().icmp_imm_s(IntCC::SignedGreaterThan, n, 0);
         let one = self.fconst(width, 1.0);
-        let mut start: Vec<BlockArg> = vec![BlockArg::from(one); m];
-        start.extend(x.iter().map(|&b| BlockArg::from(b)));
-        start.push(BlockArg::from(k0));
-        self.fb.ins().jump(header, &start);
+        let ones = args(&vec![one; m]);
+        self.fb.ins().brif(positive, start, &[], done, &ones);
 
-        self.fb.switch_to_block(header);
-        let params = self.fb.block_params(header).to_vec();
-        let (result, base, k) = (&params[..m], &params[m..2 * m], params[2 * m]);
-        let results: Vec<BlockArg> = result.iter().map(|&r| BlockArg::from(r)).collect();
-        self.fb.ins().brif(k, body, &[], done, &results);
+        self.fb.switch_to_block(start);
+        self.fb.seal_block(start);
+        let zeros = self.fb.ins().ctz(n);
+        let mut init = args(x);
+        init.push(BlockArg::from(zeros));
+        self.fb.ins().jump(square_head, &init);
 
+        // The trailing zero bits: squarings only.
+        self.fb.switch_to_block(square_head);
+        let p = self.fb.block_params(square_head).to_vec();
+        let (base, left) = (&p[..m], p[m]);
+        self.fb.ins().brif(left, square_body, &[], first, &[]);
+        self.fb.switch_to_block(square_body);
+        self.fb.seal_block(square_body);
+        let mut next: Vec<CValue> = base.iter().map(|&b| self.fb.ins().fmul(b, b)).collect();
+        next.push(self.fb.ins().iadd_imm_s(left, -1));
+        self.fb.ins().jump(square_head, &args(&next));
+        self.fb.seal_block(square_head);
+
+        // The lowest set bit: the result is the power reached.
+        self.fb.switch_to_block(first);
+        self.fb.seal_block(first);
+        let shift = self.fb.ins().iadd_imm_s(zeros, 1);
+        let rest = self.fb.ins().ushr(n, shift);
+        let mut state: Vec<CValue> = base.to_vec();
+        state.extend_from_slice(base);
+        state.push(rest);
+        self.fb.ins().jump(head, &args(&state));
+
+        // The remaining bits: square, and multiply where the bit is set.
+        self.fb.switch_to_block(head);
+        let p = self.fb.block_params(head).to_vec();
+        let (result, base, k) = (&p[..m], &p[m..2 * m], p[2 * m]);
+        self.fb.ins().brif(k, body, &[], done, &args(result));
         self.fb.switch_to_block(body);
         self.fb.seal_block(body);
+        let mut state: Vec<CValue> = result.to_vec();
+        state.extend(base.iter().map(|&b| self.fb.ins().fmul(b, b)));
         let bit = self.fb.ins().band_imm_s(k, 1);
-        let mut next: Vec<BlockArg> = Vec::with_capacity(2 * m + 1);
-        for j in 0..m {
-            let product = self.fb.ins().fmul(result[j], base[j]);
-            next.push(self.fb.ins().select(bit, product, result[j]).into());
-        }
-        for &b in base {
-            next.push(self.fb.ins().fmul(b, b).into());
-        }
-        next.push(self.fb.ins().ushr_imm_u(k, 1).into());
-        self.fb.ins().jump(header, &next);
-        self.fb.seal_block(header);
+        state.push(self.fb.ins().ushr_imm_u(k, 1));
+        let carried = args(&state);
+        self.fb.ins().brif(bit, multiply, &carried, head, &carried);
+        self.fb.switch_to_block(multiply);
+        self.fb.seal_block(multiply);
+        let p = self.fb.block_params(multiply).to_vec();
+        let mut state: Vec<CValue> = (0..m).map(|j| self.fb.ins().fmul(p[j], p[m + j])).collect();
+        state.extend_from_slice(&p[m..]);
+        self.fb.ins().jump(head, &args(&state));
+        self.fb.seal_block(head);
 
         self.fb.switch_to_block(done);
         self.fb.seal_block(done);
@@ -973,4 +1262,17 @@ fn half_pi_parts() -> [f32; 3] {
     let p2 = f32::from_bits(rest.to_bits() & 0xFFFF_F000);
     let p3 = (pi2 - p1 as f64 - p2 as f64) as f32;
     [p1, p2, p3]
+}
+
+/// The SIMD values of a varying lowered value.
+fn jv_values(jv: &Jv) -> Vec<CValue> {
+    match jv {
+        Jv::F(c) => c.clone(),
+        Jv::B(m) => vec![*m],
+        Jv::I(_) | Jv::Tex(_) => Vec::new(),
+    }
+}
+
+fn jv_vectors(jv: &Jv) -> usize {
+    jv_values(jv).len()
 }

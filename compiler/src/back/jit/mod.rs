@@ -15,7 +15,11 @@ mod codegen;
 mod layout;
 mod sample;
 
-pub use bench::{PhongUniforms, bench_phong, phong_native, phong_surface, pixels_per_second};
+pub use bench::{
+    FixtureAgreement, PhongBench, PhongUniforms, agreement_with_fixture, bench_phong,
+    bench_phong_surface, cold_compile_ms, phong_gbuffer, phong_native, phong_surface,
+    phong_uniforms, pixels_per_second,
+};
 pub use bound::{ErrorBound, U as F32_UNIT_ROUNDOFF, f32_error_bound};
 pub use cache::JitCache;
 pub use layout::{InputPlane, JitLayout};
@@ -229,11 +233,43 @@ pub fn clif_text(surface: &Surface) -> Result<String, JitError> {
     Ok(text)
 }
 
+/// The machine code Cranelift makes of the surface's function, in Cranelift's own assembly
+/// notation (after optimization and register allocation): for looking at what the vector
+/// loop costs.
+pub fn machine_code_text(surface: &Surface) -> Result<String, JitError> {
+    let layout = JitLayout::of(surface);
+    let mut builder =
+        JITBuilder::with_isa(native_isa()?, cranelift_module::default_libcall_names());
+    builder.symbol(sample::SYMBOL, sample::ppsl_jit_sample as *const u8);
+    let mut module = JITModule::new(builder);
+    let (id, mut ctx) = generate(&mut module, surface, &layout)?;
+    ctx.set_disasm(true);
+    module
+        .define_function(id, &mut ctx)
+        .map_err(|e| JitError::Codegen(format!("{e:?}")))?;
+    let text = ctx
+        .compiled_code()
+        .and_then(|c| c.vcode.clone())
+        .unwrap_or_default();
+    if std::env::var_os("PPSL_OPT_CLIF").is_some() {
+        eprintln!("{}", ctx.func.display());
+        for lp in ctx.loop_analysis.loops() {
+            eprintln!("loop header {}", ctx.loop_analysis.loop_header(lp));
+        }
+    }
+    Ok(format!("; surface {}\n{text}", surface.name))
+}
+
 /// The host's ISA with `opt_level = speed`, and the verifier in debug builds.
 fn native_isa() -> Result<OwnedTargetIsa, JitError> {
     let err = |e: &dyn std::fmt::Display| JitError::Codegen(e.to_string());
     let mut flags = settings::builder();
-    flags.set("opt_level", "speed").map_err(|e| err(&e))?;
+    flags
+        .set(
+            "opt_level",
+            &std::env::var("PPSL_OPT").unwrap_or("speed".into()),
+        )
+        .map_err(|e| err(&e))?;
     let verify = if cfg!(debug_assertions) {
         "true"
     } else {
@@ -241,6 +277,12 @@ fn native_isa() -> Result<OwnedTargetIsa, JitError> {
     };
     flags.set("enable_verifier", verify).map_err(|e| err(&e))?;
     flags.set("is_pic", "false").map_err(|e| err(&e))?;
+    // Redundant-load elimination would merge the loads of splatted uniforms into one value
+    // per iteration, which then competes for registers (see `codegen::Gen::prelude`); the
+    // generated code has no other redundant loads.
+    flags
+        .set("enable_alias_analysis", "false")
+        .map_err(|e| err(&e))?;
     let isa = cranelift_native::builder().map_err(|e| err(&e))?;
     isa.finish(settings::Flags::new(flags)).map_err(|e| err(&e))
 }
