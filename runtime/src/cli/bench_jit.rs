@@ -7,7 +7,7 @@
 use std::path::{Path, PathBuf};
 
 use ppsl_compiler::back::jit::{
-    agreement_with_fixture, bench_phong_surface, cold_compile_ms, phong_surface,
+    COMPILE_RUNS, agreement_with_fixture, bench_phong_surface, cold_compile_ms, phong_surface,
 };
 use ppsl_compiler::ir::Surface;
 use serde::Serialize;
@@ -42,7 +42,11 @@ pub struct LibraryCompile {
     /// The file, relative to the library folder (`phong.ppsl`).
     pub shader: String,
     pub surface: String,
+    /// The median of [`COMPILE_RUNS`] cold compiles.
     pub ms: f64,
+    /// The first of them (the text report shows it).
+    #[serde(skip)]
+    pub first_ms: f64,
 }
 
 /// What the text report says besides the JSON fields.
@@ -54,6 +58,7 @@ pub struct Details {
     pub jit_median_mpix_s: f64,
     pub native_rust_median_mpix_s: f64,
     pub max_abs_difference: f32,
+    pub first_compile_ms: f64,
     /// The source-built Phong against the hand-built fixture (JIT, interpreter).
     pub fixture_difference: Option<(f32, f64)>,
     /// Library files that did not compile, with the reason.
@@ -153,11 +158,12 @@ pub fn report(
         match compile_surfaces(&file) {
             Ok(surfaces) => {
                 for s in surfaces {
-                    match cold_compile_ms(&s) {
-                        Ok(ms) => library_compile_ms.push(LibraryCompile {
+                    match cold_compile_ms(&s, COMPILE_RUNS) {
+                        Ok(t) => library_compile_ms.push(LibraryCompile {
                             shader: name.clone(),
                             surface: s.name.clone(),
-                            ms,
+                            ms: t.median_ms,
+                            first_ms: t.first_ms,
                         }),
                         Err(e) => details.failures.push(format!("{name}: {}: {e}", s.name)),
                     }
@@ -171,6 +177,7 @@ pub fn report(
     details.jit_median_mpix_s = b.jit_median_mpix_s;
     details.native_rust_median_mpix_s = b.native_rust_median_mpix_s;
     details.max_abs_difference = b.max_abs_difference;
+    details.first_compile_ms = b.first_compile_ms;
     Ok(BenchJitReport {
         shader: phong.name.clone(),
         pixels: b.pixels,
@@ -248,11 +255,15 @@ fn print_text(r: &BenchJitReport) {
         "JIT / interpreter:       {:>9.1}",
         r.jit_mpix_s / r.interp_mpix_s.max(1e-12)
     );
-    println!("cold compile of {}:    {:>9.2} ms", r.shader, r.compile_ms);
-    if !r.library_compile_ms.is_empty() {
-        println!("cold compile of the library:");
-        for c in &r.library_compile_ms {
-            println!("  {:<18} {:<16} {:>7.2} ms", c.shader, c.surface, c.ms);
-        }
+    println!("cold JIT compile (no cache), median / first of {COMPILE_RUNS}:");
+    println!(
+        "  {:<18} {:<16} {:>7.2} / {:>5.2} ms",
+        "(timed Phong)", r.shader, r.compile_ms, d.first_compile_ms
+    );
+    for c in &r.library_compile_ms {
+        println!(
+            "  {:<18} {:<16} {:>7.2} / {:>5.2} ms",
+            c.shader, c.surface, c.ms, c.first_ms
+        );
     }
 }

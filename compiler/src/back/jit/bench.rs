@@ -276,8 +276,10 @@ pub struct PhongBench {
     pub native_rust_median_mpix_s: f64,
     /// How many times each of the JIT and the Rust reference ran (alternately).
     pub runs: usize,
-    /// A cold compile (no cache).
+    /// Cold compiles (no cache): the median of [`COMPILE_RUNS`].
     pub compile_ms: f64,
+    /// The first of them.
+    pub first_compile_ms: f64,
     /// The largest difference between the JIT's and the Rust reference's results.
     pub max_abs_difference: f32,
 }
@@ -350,7 +352,7 @@ fn check_phong_layout(f: &JitFunction) -> Result<(), JitError> {
 }
 
 /// Times `surface` (Phong, from the source or [`phong_surface`]) at its default binding over
-/// `pixels` pseudo-random pixels: a cold JIT compile; then JIT and the hand-written Rust,
+/// `pixels` pseudo-random pixels: cold JIT compiles ([`COMPILE_RUNS`]); then JIT and the hand-written Rust,
 /// alternately, `runs` times each (best and median); then the interpreter on at most 65,536
 /// of the pixels, scaled. One thread each.
 pub fn bench_phong_surface(
@@ -358,9 +360,8 @@ pub fn bench_phong_surface(
     pixels: usize,
     runs: usize,
 ) -> Result<PhongBench, JitError> {
-    let start = Instant::now();
+    let compile = cold_compile_ms(surface, COMPILE_RUNS)?;
     let f = JitFunction::compile(surface)?;
-    let compile_ms = start.elapsed().as_secs_f64() * 1e3;
     check_phong_layout(&f)?;
     let planes = phong_gbuffer(pixels, 0x2545_F491_4F6C_DD1D);
     let inputs: Vec<&[f32]> = planes.iter().map(Vec::as_slice).collect();
@@ -433,10 +434,14 @@ pub fn bench_phong_surface(
         jit_median_mpix_s: rate(jit_median),
         native_rust_median_mpix_s: rate(native_median),
         runs,
-        compile_ms,
+        compile_ms: compile.median_ms,
+        first_compile_ms: compile.first_ms,
         max_abs_difference,
     })
 }
+
+/// How many cold compiles a compile time is the median of.
+pub const COMPILE_RUNS: usize = 5;
 
 /// The smallest and the median time.
 fn best_and_median(times: &mut [f64]) -> (f64, f64) {
@@ -516,11 +521,29 @@ pub fn agreement_with_fixture(
     })
 }
 
-/// A cold compile of `surface`: a fresh module, no cache. Milliseconds.
-pub fn cold_compile_ms(surface: &Surface) -> Result<f64, JitError> {
-    let start = Instant::now();
-    let f = JitFunction::compile(surface)?;
-    let ms = start.elapsed().as_secs_f64() * 1e3;
-    std::hint::black_box(&f);
-    Ok(ms)
+/// Cold compiles of one surface: each a fresh module, no cache.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CompileTimes {
+    /// The first compile, milliseconds.
+    pub first_ms: f64,
+    /// The median of all, milliseconds (the machine is shared: one compile can be
+    /// descheduled).
+    pub median_ms: f64,
+}
+
+/// Compiles `surface` `runs` times from scratch (no cache) and times each.
+pub fn cold_compile_ms(surface: &Surface, runs: usize) -> Result<CompileTimes, JitError> {
+    let mut times = Vec::with_capacity(runs.max(1));
+    for _ in 0..runs.max(1) {
+        let start = Instant::now();
+        let f = JitFunction::compile(surface)?;
+        times.push(start.elapsed().as_secs_f64() * 1e3);
+        std::hint::black_box(&f);
+    }
+    let first_ms = times[0];
+    times.sort_by(f64::total_cmp);
+    Ok(CompileTimes {
+        first_ms,
+        median_ms: times[times.len() / 2],
+    })
 }

@@ -5,11 +5,14 @@
 //!    textures: *const c_void)
 //! ```
 //!
-//! The entry block loads the plane pointers and computes every uniform and constant value
-//! once, in scalar f32 (and i64 for `int`s); then a loop shades four pixels per iteration with
-//! `f32x4` lanes, and a scalar loop shades the remaining `n mod 4`. Each pixel index is below
-//! `n`, which the safe caller checked against every plane's length. Varying conditions are lane
-//! masks and a `Select` on them is a `bitselect`; uniform conditions stay scalar.
+//! The entry block loads the plane pointers, computes every uniform and constant value once,
+//! in scalar f32 (and i64 for `int`s), and stores the splatted vectors that the loop reads in
+//! a stack slot; then a loop shades `4 · groups` pixels per iteration with `f32x4` lanes (the
+//! body unrolled into two to four independent groups, [`groups_for`]), and a scalar loop
+//! shades the rest. Each pixel index is below `n`, which the safe caller checked against every
+//! plane's length. Varying conditions are lane masks and a `Select` on them is a `bitselect`;
+//! uniform conditions stay scalar. A `pow` with a uniform exponent is a loop over the
+//! exponent's bits inside the pixel loop, shared by all groups.
 //!
 //! Every built-in computes its f64 meaning ([`crate::ir::builtins::eval`]) with the same
 //! formula in f32 (no fused multiply-adds, no reassociation), except `sin` and `cos`, which are
@@ -32,10 +35,17 @@ use crate::ir::{
 /// Pixels per SIMD value.
 const LANES: i64 = 4;
 
-/// SIMD values per varying component in one vector iteration: the loop is unrolled by two,
-/// so that two independent chains hide the latency of divides, square roots and `pow`'s
-/// squarings. The values of one IR value are emitted together for both groups.
-const GROUPS: usize = 2;
+/// SIMD values per varying component in one vector iteration, by the size of the loop body:
+/// the loop is unrolled so that independent chains hide the latency of divides, square roots
+/// and `pow`'s squarings (the values of one IR value are emitted together for every group).
+/// Small bodies unroll by four, large ones by two, to bound code size and compile time.
+fn groups_for(varying_values: usize) -> usize {
+    match varying_values {
+        0..=32 => 4,
+        33..=64 => 3,
+        _ => 2,
+    }
+}
 
 /// How vector code reads a uniform value.
 #[derive(Debug, Clone)]
@@ -136,6 +146,8 @@ struct Gen<'a, 'f> {
     offset: Option<CValue>,
     /// In vector code, which group of [`LANES`] pixels of the iteration is being emitted.
     group: usize,
+    /// Groups per vector iteration ([`groups_for`]).
+    groups: usize,
     sample: Option<FuncRef>,
     sample_slot: Option<StackSlot>,
 }
@@ -168,6 +180,11 @@ pub(super) fn build(
         }
     }
     last_use[surface.output.index()] = usize::MAX;
+    let varying_values = surface
+        .values
+        .iter()
+        .filter(|(h, v)| live[h.index()] && v.uniformity == Uniformity::Varying)
+        .count();
     let word = ptr.bytes() as i32;
     let flags = MemFlagsData::trusted();
     let planes = (0..layout.inputs.len())
@@ -192,6 +209,7 @@ pub(super) fn build(
         textures: entry.textures,
         offset: None,
         group: 0,
+        groups: groups_for(varying_values),
         sample,
         sample_slot: None,
     };
@@ -230,7 +248,9 @@ impl Gen<'_, '_> {
                 operands.push(h);
             }
             for op in operands {
-                if !self.is_varying(op) && !wanted.contains(&op) {
+                // Float literals are constant-pool vectors where they are used (see `get`).
+                let literal = matches!(self.surface.values[op].expr, Expr::Literal(c) if c.ty().is_float_like());
+                if !self.is_varying(op) && !literal && !wanted.contains(&op) {
                     wanted.push(op);
                 }
             }
@@ -305,7 +325,7 @@ impl Gen<'_, '_> {
     ) {
         let step = match width {
             Width::One => 1,
-            Width::Four => LANES * GROUPS as i64,
+            Width::Four => LANES * self.groups as i64,
         };
         let header = self.fb.create_block();
         let body = self.fb.create_block();
@@ -342,7 +362,7 @@ impl Gen<'_, '_> {
     fn shade(&mut self, width: Width) {
         let groups = match width {
             Width::One => 1,
-            Width::Four => GROUPS,
+            Width::Four => self.groups,
         };
         let n = self.surface.values.len();
         let mut cur: Vec<Vec<Option<Jv>>> = vec![vec![None; n]; groups];
@@ -509,6 +529,17 @@ impl Gen<'_, '_> {
                 .clone()
                 .expect("computed in the prelude");
         }
+        if let Expr::Literal(c) = self.surface.values[h].expr
+            && c.ty().is_float_like()
+        {
+            let components = c.components();
+            return Jv::F(
+                components
+                    .iter()
+                    .map(|&x| self.fconst(width, x as f32))
+                    .collect(),
+            );
+        }
         let slot = self.vector_slot;
         let load = |g: &mut Self, ty: CType, offset: i32| {
             let slot = slot.expect("the prelude made the uniform-vector slot");
@@ -524,11 +555,18 @@ impl Gen<'_, '_> {
         }
     }
 
+    /// A float constant; in vector code a constant-pool vector, which x86 reads as a memory
+    /// operand of the instruction that uses it (emit one per use: no register is held).
     fn fconst(&mut self, width: Width, x: f32) -> CValue {
-        let c = self.fb.ins().f32const(x);
         match width {
-            Width::One => c,
-            Width::Four => self.fb.ins().splat(F32X4, c),
+            Width::One => self.fb.ins().f32const(x),
+            Width::Four => {
+                let bytes: Vec<u8> = std::iter::repeat_n(x.to_le_bytes(), LANES as usize)
+                    .flatten()
+                    .collect();
+                let c = self.fb.func.dfg.constants.insert(bytes.into());
+                self.fb.ins().vconst(F32X4, c)
+            }
         }
     }
 
@@ -547,6 +585,20 @@ impl Gen<'_, '_> {
             Width::Four => {
                 let mask = self.fb.ins().bitcast(F32X4, MemFlagsData::new(), cond);
                 self.fb.ins().bitselect(mask, a, b)
+            }
+        }
+    }
+
+    /// `cond ? a : 0`: in vector code one `and` with the lane mask.
+    fn fmask(&mut self, width: Width, cond: CValue, a: CValue) -> CValue {
+        match width {
+            Width::One => {
+                let zero = self.fconst(width, 0.0);
+                self.fb.ins().select(cond, a, zero)
+            }
+            Width::Four => {
+                let mask = self.fb.ins().bitcast(F32X4, MemFlagsData::new(), cond);
+                self.fb.ins().band(mask, a)
             }
         }
     }
@@ -952,7 +1004,7 @@ impl Gen<'_, '_> {
                 a.iter()
                     .map(|&x| {
                         let q = self.fb.ins().fdiv(x, len);
-                        self.fsel(width, positive, q, zero)
+                        self.fmask(width, positive, q)
                     })
                     .collect()
             }
@@ -987,7 +1039,7 @@ impl Gen<'_, '_> {
         let zero = self.fconst(width, 0.0);
         let positive = self.fcmp(FloatCC::GreaterThan, x, zero);
         let s = self.fb.ins().sqrt(x);
-        self.fsel(width, positive, s, zero)
+        self.fmask(width, positive, s)
     }
 
     fn smoothstep(&mut self, width: Width, e0: CValue, e1: CValue, x: CValue) -> CValue {

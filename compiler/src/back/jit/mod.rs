@@ -16,9 +16,9 @@ mod layout;
 mod sample;
 
 pub use bench::{
-    FixtureAgreement, PhongBench, PhongUniforms, agreement_with_fixture, bench_phong,
-    bench_phong_surface, cold_compile_ms, phong_gbuffer, phong_native, phong_surface,
-    phong_uniforms, pixels_per_second,
+    COMPILE_RUNS, CompileTimes, FixtureAgreement, PhongBench, PhongUniforms,
+    agreement_with_fixture, bench_phong, bench_phong_surface, cold_compile_ms, phong_gbuffer,
+    phong_native, phong_surface, phong_uniforms, pixels_per_second,
 };
 pub use bound::{ErrorBound, U as F32_UNIT_ROUNDOFF, f32_error_bound};
 pub use cache::JitCache;
@@ -251,25 +251,15 @@ pub fn machine_code_text(surface: &Surface) -> Result<String, JitError> {
         .compiled_code()
         .and_then(|c| c.vcode.clone())
         .unwrap_or_default();
-    if std::env::var_os("PPSL_OPT_CLIF").is_some() {
-        eprintln!("{}", ctx.func.display());
-        for lp in ctx.loop_analysis.loops() {
-            eprintln!("loop header {}", ctx.loop_analysis.loop_header(lp));
-        }
-    }
     Ok(format!("; surface {}\n{text}", surface.name))
 }
 
-/// The host's ISA with `opt_level = speed`, and the verifier in debug builds.
+/// The host's ISA with `opt_level = speed` (`none` is no faster to compile: without GVN the
+/// register allocator gets more values), and the verifier in debug builds only.
 fn native_isa() -> Result<OwnedTargetIsa, JitError> {
     let err = |e: &dyn std::fmt::Display| JitError::Codegen(e.to_string());
     let mut flags = settings::builder();
-    flags
-        .set(
-            "opt_level",
-            &std::env::var("PPSL_OPT").unwrap_or("speed".into()),
-        )
-        .map_err(|e| err(&e))?;
+    flags.set("opt_level", "speed").map_err(|e| err(&e))?;
     let verify = if cfg!(debug_assertions) {
         "true"
     } else {
