@@ -1,10 +1,13 @@
 //! `ppsl build FILE [--surface NAME] --emit KINDS [-o PATH]`: compiles one surface and writes
-//! what is asked for. Only `--emit ir` (the IR's text form, with source lines) exists so far;
-//! the other kinds report that they are not built yet.
+//! what is asked for: `--emit ir` (the IR's text form, with source lines) and `--emit clif`
+//! (the Cranelift IR of the JIT's shading function, before Cranelift's optimizer, headed by
+//! its plane layout; uniforms are arguments, so it is the same for every `--set`). The other
+//! kinds report that they are not built yet.
 
 use std::path::Path;
 
 use ppsl_compiler::Compilation;
+use ppsl_compiler::back::jit::clif_text;
 use ppsl_compiler::diag::{Code, Diagnostic};
 use ppsl_compiler::ir::Surface;
 use ppsl_compiler::ir::print::print_surface;
@@ -37,6 +40,15 @@ pub fn run(args: &BuildArgs, global: &GlobalArgs) -> u8 {
     for kind in &args.emit {
         match kind {
             EmitKind::Ir => out.push_str(&print_surface(surface, Some(&c.sources))),
+            EmitKind::Clif => match clif_text(surface) {
+                Ok(text) => out.push_str(&text),
+                Err(e) => {
+                    // The front end's IR failed the JIT's checks: a compiler bug, not the
+                    // user's; say what failed rather than panic.
+                    eprintln!("ppsl: cannot generate CLIF for `{}`: {e}", surface.name);
+                    return EXIT_INPUT;
+                }
+            },
             other => {
                 eprintln!("ppsl: `--emit {}` is not built yet", emit_name(*other));
                 return EXIT_USAGE;

@@ -6,11 +6,16 @@
 //! (inputs exact), uniforms and literals rounded to f32, and `P`, `I` planes filled from the
 //! view in f64 and rounded.
 //!
+//! An operation on exactly known operands whose result f32 represents exactly (small
+//! integers, halves, powers of two) is exact in the JIT too, and gets no rounding term: that
+//! keeps `floor` and `fract` of such values decidable.
+//!
 //! Discontinuities have no finite bound: a comparison, `step`, `floor`/`fract` or a
 //! degenerate `smoothstep` whose decision lies within the error of its operands makes the
 //! pixel *marginal* (DESIGN.md, "Validation"), and so does a division or `inversesqrt` whose
 //! operand's error reaches zero. Texture lookups count one rounding for exact coordinates
-//! and are unbounded otherwise (the slope of an image is unknown).
+//! plus what a footprint error can do to the level of detail (texels in [0, 1]); inexact
+//! coordinates are unbounded (the slope of an image is unknown).
 
 use crate::interp::Trace;
 use crate::ir::{BinaryOp, Builtin, ConstValue, Expr, Input, ParamKind, Surface, Type, UnaryOp};
@@ -48,8 +53,9 @@ pub fn f32_error_bound(surface: &Surface, trace: &Trace) -> ErrorBound {
             Expr::Literal(c) => literal_error(c),
             Expr::Param(p) => match surface.params[*p].kind {
                 ParamKind::Varying => vec![0.0; v.len()],
+                // The uniform block holds the value rounded to f32: exactly that error.
                 ParamKind::Uniform if value.ty == Type::Float || value.ty.components() > 1 => {
-                    round(v)
+                    v.iter().map(|&c| ((c as f32) as f64 - c).abs()).collect()
                 }
                 ParamKind::Uniform => vec![0.0],
             },
@@ -75,7 +81,16 @@ pub fn f32_error_bound(surface: &Surface, trace: &Trace) -> ErrorBound {
                     vec![0.0]
                 } else {
                     (0..v.len())
-                        .map(|k| arith(*op, a[k], b[k], ea[k], eb[k], v[k]))
+                        .map(|k| {
+                            // Exact operands and a result that f32 holds exactly: f32
+                            // arithmetic returns it (the f64 result of f32 operands is exact
+                            // for + − ×, and within far less than half an f32 ulp for ÷).
+                            if ea[k] == 0.0 && eb[k] == 0.0 && (v[k] as f32) as f64 == v[k] {
+                                0.0
+                            } else {
+                                arith(*op, a[k], b[k], ea[k], eb[k], v[k])
+                            }
+                        })
                         .collect()
                 }
             }
@@ -140,7 +155,8 @@ pub fn f32_error_bound(surface: &Surface, trace: &Trace) -> ErrorBound {
                         .map(|k| {
                             let xv = x(0)[k];
                             near(xv - xv.round(), e(0)[k]);
-                            if *fun == Builtin::Floor {
+                            if *fun == Builtin::Floor || e(0)[k] == 0.0 {
+                                // x − floor(x) of an f32 x is exact in f32.
                                 0.0
                             } else {
                                 e(0)[k] + U * (xv.abs() + 1.0)
@@ -228,13 +244,14 @@ pub fn f32_error_bound(surface: &Surface, trace: &Trace) -> ErrorBound {
                             .collect()
                     }
                     Builtin::Sample => {
-                        let exact = ops[1..]
-                            .iter()
-                            .all(|h| errors[h.index()].iter().all(|&c| c == 0.0));
-                        if exact {
-                            round(v).iter().map(|c| c + U).collect()
-                        } else {
-                            vec![f64::INFINITY; 3]
+                        let uv_exact = errors[ops[1].index()].iter().all(|&c| c == 0.0);
+                        let lod = match ops.get(2) {
+                            None => Some(0.0),
+                            Some(f) => lod_error(trace.value(*f), &errors[f.index()]),
+                        };
+                        match (uv_exact, lod) {
+                            (true, Some(lod)) => round(v).iter().map(|c| c + U + lod).collect(),
+                            _ => vec![f64::INFINITY; 3],
                         }
                     }
                 }
@@ -246,6 +263,25 @@ pub fn f32_error_bound(surface: &Surface, trace: &Trace) -> ErrorBound {
         output: errors[surface.output.index()].clone(),
         marginal,
     }
+}
+
+/// How far a texture lookup's color can move when its footprint is off by `error`: the level
+/// of detail is `log2(max(fu · width, fv · height))`, so a relative footprint error `ρ` moves
+/// it by at most `ρ / ln 2` levels, and the color changes by at most the difference of two
+/// levels' filtered colors per level, at most 1 for texels in [0, 1] (images: 8-bit PNGs).
+/// `None` (unbounded) when a footprint component is within twice its error of zero.
+fn lod_error(footprint: &[f64], error: &[f64]) -> Option<f64> {
+    let mut rho: f64 = 0.0;
+    for (&f, &e) in footprint.iter().zip(error) {
+        if e == 0.0 {
+            continue;
+        }
+        if f.abs() <= 2.0 * e {
+            return None;
+        }
+        rho = rho.max(e / (f.abs() - e));
+    }
+    Some(rho / std::f64::consts::LN_2)
 }
 
 /// The error of `min(a, b)` or `max(a, b)`: the chosen operand's when the choice is clear,
