@@ -3,12 +3,14 @@
 //! `microcode` (the listing, which re-assembles, with each source line before its code),
 //! `stats` (CLI.md's fields) and `gbuffer` (the G-buffer layout) from the machine program
 //! made for the uniforms' defaults or `--set` values on the `--machine`/`--bits`/... machine
-//! at `--output-bits`. `clif` and `memmap` report that they are not built yet.
+//! at `--output-bits`. `clif` (the Cranelift IR of the JIT's shading function, headed by its plane layout; the same
+//! for every `--set`, since uniforms are arguments). `memmap` reports that it is not built yet.
 
 use std::path::Path;
 
 use ppsl_compiler::Compilation;
 use ppsl_compiler::analysis::Target;
+use ppsl_compiler::back::jit::clif_text;
 use ppsl_compiler::back::pxpl::{MachineProgram, compile_machine};
 use ppsl_compiler::diag::{Code, Diagnostic};
 use ppsl_compiler::ir::Surface;
@@ -89,6 +91,21 @@ pub fn run(args: &BuildArgs, global: &GlobalArgs) -> u8 {
                     out.push_str(&mp.gbuffer.to_text(&surface.name));
                 }
             }
+            (EmitKind::Clif, _) => match clif_text(surface) {
+                Ok(text) => {
+                    if json {
+                        doc.insert("clif".into(), text.into());
+                    } else {
+                        out.push_str(&text);
+                    }
+                }
+                Err(e) => {
+                    // The front end's IR failed the JIT's checks: a compiler bug, not the
+                    // user's; say what failed rather than panic.
+                    eprintln!("ppsl: cannot generate CLIF for `{}`: {e}", surface.name);
+                    return EXIT_INPUT;
+                }
+            },
             (other, _) => {
                 eprintln!("ppsl: `--emit {}` is not built yet", emit_name(*other));
                 return EXIT_USAGE;
