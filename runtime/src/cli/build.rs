@@ -3,8 +3,9 @@
 //! `microcode` (the listing, which re-assembles, with each source line before its code),
 //! `stats` (CLI.md's fields) and `gbuffer` (the G-buffer layout) from the machine program
 //! made for the uniforms' defaults or `--set` values on the `--machine`/`--bits`/... machine
-//! at `--output-bits`. `clif` (the Cranelift IR of the JIT's shading function, headed by its plane layout; the same
-//! for every `--set`, since uniforms are arguments). `memmap` reports that it is not built yet.
+//! at `--output-bits`; `clif` (the Cranelift IR of the JIT's shading function, headed by its
+//! plane layout: the same for every `--set`, since uniforms are arguments). `memmap` reports
+//! that it is not built yet.
 
 use std::path::Path;
 
