@@ -20,35 +20,22 @@ use ppsl_compiler::ir::binding::{Binding, parse_set};
 use ppsl_compiler::ir::print::print_surface;
 use ppsl_compiler::span::{FileId, Span};
 
-use super::diagnostics::{Reporter, compile_file};
+use super::diagnostics::{Reporter, compile_and_choose};
 use super::{BuildArgs, EXIT_INPUT, EXIT_OK, EXIT_USAGE, EmitKind, GlobalArgs, OutputFormat};
 
 pub fn run(args: &BuildArgs, global: &GlobalArgs) -> u8 {
     let reporter = Reporter::new(global);
-    let c = match compile_file(&args.file) {
-        Ok(c) => c,
-        Err(message) => {
-            eprintln!("{message}");
-            return EXIT_USAGE;
-        }
+    let chosen = match compile_and_choose(&args.file, args.surface.as_deref(), &reporter) {
+        Ok(chosen) => chosen,
+        Err(code) => return code,
     };
-    reporter.emit_all(&c);
-    let Some(module) = &c.module else {
-        return EXIT_INPUT;
-    };
-    let surface = match choose_surface(&c, &module.surfaces, args.surface.as_deref()) {
-        Ok(s) => s,
-        Err(d) => {
-            reporter.emit(&c.sources, &d);
-            return EXIT_INPUT;
-        }
-    };
+    let (c, surface) = (&chosen.compilation, chosen.surface());
     let needs_machine = args
         .emit
         .iter()
         .any(|k| matches!(k, EmitKind::Microcode | EmitKind::Stats | EmitKind::Gbuffer));
     let program = if needs_machine {
-        match machine_program(surface, &c, &reporter, global) {
+        match machine_program(surface, c, &reporter, global) {
             Ok(p) => Some(p),
             Err(code) => return code,
         }

@@ -61,3 +61,52 @@ pub fn plural(n: usize, thing: &str) -> String {
         format!("{n} {thing}s")
     }
 }
+
+/// A compiled file and the surface a command works on.
+pub struct ChosenSurface {
+    pub compilation: Compilation,
+    index: usize,
+}
+
+impl ChosenSurface {
+    pub fn surface(&self) -> &ppsl_compiler::ir::Surface {
+        // `compile_and_choose` only builds this from a compilation that has a module.
+        &self
+            .compilation
+            .module
+            .as_ref()
+            .expect("a compiled module")
+            .surfaces[self.index]
+    }
+}
+
+/// What `build`, `profile` and `validate` start with: compiles `path`, prints its
+/// diagnostics, and picks the surface `wanted` (or the file's only one). On failure, the exit
+/// status: 2 when the file cannot be read, 1 for errors in it.
+pub fn compile_and_choose(
+    path: &Path,
+    wanted: Option<&str>,
+    reporter: &Reporter,
+) -> Result<ChosenSurface, u8> {
+    let c = compile_file(path).map_err(|message| {
+        eprintln!("{message}");
+        super::EXIT_USAGE
+    })?;
+    reporter.emit_all(&c);
+    let Some(module) = &c.module else {
+        return Err(super::EXIT_INPUT);
+    };
+    match super::build::choose_surface(&c, &module.surfaces, wanted) {
+        Ok(chosen) => {
+            let index = module.surfaces.iter().position(|s| std::ptr::eq(s, chosen));
+            Ok(ChosenSurface {
+                index: index.unwrap_or(0),
+                compilation: c,
+            })
+        }
+        Err(d) => {
+            reporter.emit(&c.sources, &d);
+            Err(super::EXIT_INPUT)
+        }
+    }
+}

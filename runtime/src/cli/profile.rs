@@ -10,31 +10,18 @@ use std::fmt::Write as _;
 use ppsl_compiler::back::pxpl::MachineProgram;
 use ppsl_compiler::span::{FileId, SourceMap};
 
-use super::build::{choose_surface, machine_program, write_output};
-use super::diagnostics::{Reporter, compile_file};
-use super::{EXIT_INPUT, EXIT_USAGE, GlobalArgs, ProfileArgs};
+use super::build::{machine_program, write_output};
+use super::diagnostics::{Reporter, compile_and_choose};
+use super::{GlobalArgs, ProfileArgs};
 
 pub fn run(args: &ProfileArgs, global: &GlobalArgs) -> u8 {
     let reporter = Reporter::new(global);
-    let c = match compile_file(&args.file) {
-        Ok(c) => c,
-        Err(message) => {
-            eprintln!("{message}");
-            return EXIT_USAGE;
-        }
+    let chosen = match compile_and_choose(&args.file, args.surface.as_deref(), &reporter) {
+        Ok(chosen) => chosen,
+        Err(code) => return code,
     };
-    reporter.emit_all(&c);
-    let Some(module) = &c.module else {
-        return EXIT_INPUT;
-    };
-    let surface = match choose_surface(&c, &module.surfaces, args.surface.as_deref()) {
-        Ok(s) => s,
-        Err(d) => {
-            reporter.emit(&c.sources, &d);
-            return EXIT_INPUT;
-        }
-    };
-    let mp = match machine_program(surface, &c, &reporter, global) {
+    let (c, surface) = (&chosen.compilation, chosen.surface());
+    let mp = match machine_program(surface, c, &reporter, global) {
         Ok(mp) => mp,
         Err(code) => return code,
     };

@@ -7,9 +7,9 @@
 
 use ppsl_compiler::diag::Severity;
 
-use super::build::{binding, choose_surface, target, write_output};
-use super::diagnostics::{Reporter, compile_file};
-use super::{EXIT_INPUT, EXIT_OK, EXIT_USAGE, GlobalArgs, OutputFormat, ValidateArgs};
+use super::build::{binding, target, write_output};
+use super::diagnostics::{Reporter, compile_and_choose};
+use super::{EXIT_OK, EXIT_USAGE, GlobalArgs, OutputFormat, ValidateArgs};
 use crate::validate::{Options, diff, validate};
 
 pub fn run(args: &ValidateArgs, global: &GlobalArgs) -> u8 {
@@ -21,29 +21,16 @@ pub fn run(args: &ValidateArgs, global: &GlobalArgs) -> u8 {
         return EXIT_USAGE;
     }
     let reporter = Reporter::new(global);
-    let c = match compile_file(&args.input) {
-        Ok(c) => c,
-        Err(message) => {
-            eprintln!("{message}");
-            return EXIT_USAGE;
-        }
+    let chosen = match compile_and_choose(&args.input, args.surface.as_deref(), &reporter) {
+        Ok(chosen) => chosen,
+        Err(code) => return code,
     };
-    reporter.emit_all(&c);
-    let Some(module) = &c.module else {
-        return EXIT_INPUT;
-    };
-    let surface = match choose_surface(&c, &module.surfaces, args.surface.as_deref()) {
-        Ok(s) => s,
-        Err(d) => {
-            reporter.emit(&c.sources, &d);
-            return EXIT_INPUT;
-        }
-    };
+    let (c, surface) = (&chosen.compilation, chosen.surface());
     let machine = match super::machine(global) {
         Ok(m) => m,
         Err(code) => return code,
     };
-    let binding = match binding(surface, &c, &reporter, global) {
+    let binding = match binding(surface, c, &reporter, global) {
         Ok(b) => b,
         Err(code) => return code,
     };
