@@ -2,22 +2,8 @@
 //! stderr (human and JSON), and the exit codes of CLI.md (1 for errors in the input, 2 for a
 //! file on the command line that cannot be read).
 
-use std::path::PathBuf;
-use std::process::Command;
-
-fn ppsl(args: &[&str]) -> (i32, String, String) {
-    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
-    let out = Command::new(env!("CARGO_BIN_EXE_ppsl"))
-        .current_dir(root)
-        .args(args)
-        .output()
-        .unwrap();
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into(),
-        String::from_utf8_lossy(&out.stderr).into(),
-    )
-}
+mod common;
+use common::ppsl;
 
 #[test]
 fn check_summarizes_and_sets_the_exit_code() {

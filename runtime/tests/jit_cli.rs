@@ -2,27 +2,10 @@
 //! call on a small G-buffer: the command itself times 1280×1024 pixels, too slow for a debug
 //! test run).
 
-use std::path::PathBuf;
-use std::process::Command;
+mod common;
+use common::{ppsl, root};
 
 use ppsl_runtime::cli::bench_jit;
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
-}
-
-fn ppsl(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_ppsl"))
-        .current_dir(root())
-        .args(args)
-        .output()
-        .unwrap();
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into(),
-        String::from_utf8_lossy(&out.stderr).into(),
-    )
-}
 
 #[test]
 fn build_emits_the_clif_of_the_jit_function() {

@@ -1,22 +1,8 @@
 //! `ppsl asm` and `ppsl bench sim` end to end: the shipped examples compute what their
 //! comments say, errors carry file:line:col, and exit codes follow CLI.md.
 
-use std::path::PathBuf;
-use std::process::Command;
-
-fn ppsl(args: &[&str]) -> (i32, String, String) {
-    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
-    let out = Command::new(env!("CARGO_BIN_EXE_ppsl"))
-        .current_dir(root)
-        .args(args)
-        .output()
-        .unwrap();
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into(),
-        String::from_utf8_lossy(&out.stderr).into(),
-    )
-}
+mod common;
+use common::ppsl;
 
 #[test]
 fn examples_compute_what_they_say() {

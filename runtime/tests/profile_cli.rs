@@ -1,21 +1,10 @@
 //! `ppsl profile` end to end: every source line of Phong with its clocks and bits, the
 //! per-line clocks adding up to the pass's total; a surface off the machine is an error.
 
-use std::path::PathBuf;
-use std::process::Command;
+mod common;
+use common::ppsl;
 
-fn ppsl(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_ppsl"))
-        .current_dir(PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(".."))
-        .args(args)
-        .output()
-        .unwrap();
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into(),
-        String::from_utf8_lossy(&out.stderr).into(),
-    )
-}
+use std::path::PathBuf;
 
 #[test]
 fn phong_profile_lists_every_line_and_adds_up() {

@@ -2,8 +2,8 @@
 //! machine-skipped path) and the library's violation path: corrupting one stored code must
 //! show as a mismatch and a violation, and fail the report with exit status 3.
 
-use std::path::PathBuf;
-use std::process::Command;
+mod common;
+use common::{ppsl, root};
 
 use ppsl_compiler::analysis::Target;
 use ppsl_compiler::back::pxpl::compile_machine;
@@ -11,23 +11,6 @@ use ppsl_compiler::ir::View;
 use ppsl_compiler::ir::binding::Binding;
 use ppsl_compiler::target::Machine;
 use ppsl_runtime::validate::{Options, Report, judge_machine, machine_codes, samples, validate};
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
-}
-
-fn ppsl(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_ppsl"))
-        .current_dir(root())
-        .args(args)
-        .output()
-        .unwrap();
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into(),
-        String::from_utf8_lossy(&out.stderr).into(),
-    )
-}
 
 fn json(text: &str) -> serde_json::Value {
     serde_json::from_str(text.trim()).unwrap_or_else(|e| panic!("{e}: {text}"))
