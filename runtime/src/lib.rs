@@ -3,4 +3,5 @@
 
 pub mod cli;
 pub mod machine;
+pub mod memmap;
 pub mod validate;

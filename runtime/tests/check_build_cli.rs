@@ -131,3 +131,31 @@ fn build_emits_stats_gbuffer_and_microcode_of_the_machine_program() {
         "{out}"
     );
 }
+
+#[test]
+fn build_draws_the_memory_map_as_a_png() {
+    let path = std::env::temp_dir().join(format!("ppsl-memmap-{}.png", std::process::id()));
+    let out = path.to_str().unwrap();
+    let (code, _, err) = ppsl(&["build", "shaders/phong.ppsl", "--emit", "memmap", "-o", out]);
+    assert_eq!(code, 0, "{err}");
+    let img = image::open(&path).unwrap().to_rgb8();
+    // 208 memory bits, three rows each; time across.
+    assert_eq!(img.height(), 208 * 3);
+    assert!(img.width() > 100);
+    let colors: std::collections::HashSet<_> = img.pixels().map(|p| p.0).collect();
+    assert!(colors.len() > 10, "one color per value: {}", colors.len());
+    std::fs::remove_file(&path).unwrap();
+    // A PNG needs a file of its own.
+    let (code, _, err) = ppsl(&["build", "shaders/phong.ppsl", "--emit", "memmap"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("-o FILE.png"), "{err}");
+    let (code, _, _) = ppsl(&[
+        "build",
+        "shaders/phong.ppsl",
+        "--emit",
+        "memmap,stats",
+        "-o",
+        out,
+    ]);
+    assert_eq!(code, 2);
+}

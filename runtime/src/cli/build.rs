@@ -4,8 +4,8 @@
 //! `stats` (CLI.md's fields) and `gbuffer` (the G-buffer layout) from the machine program
 //! made for the uniforms' defaults or `--set` values on the `--machine`/`--bits`/... machine
 //! at `--output-bits`; `clif` (the Cranelift IR of the JIT's shading function, headed by its
-//! plane layout: the same for every `--set`, since uniforms are arguments). `memmap` reports
-//! that it is not built yet.
+//! plane layout: the same for every `--set`, since uniforms are arguments). `memmap` (a PNG of pixel
+//! memory, bits × time, one color per value; alone, with `-o FILE.png`).
 
 use std::path::Path;
 
@@ -30,10 +30,16 @@ pub fn run(args: &BuildArgs, global: &GlobalArgs) -> u8 {
         Err(code) => return code,
     };
     let (c, surface) = (&chosen.compilation, chosen.surface());
-    let needs_machine = args
-        .emit
-        .iter()
-        .any(|k| matches!(k, EmitKind::Microcode | EmitKind::Stats | EmitKind::Gbuffer));
+    if args.emit.contains(&EmitKind::Memmap) && (args.emit.len() > 1 || args.output.is_none()) {
+        eprintln!("ppsl: `--emit memmap` writes a PNG: give it alone, with `-o FILE.png`");
+        return EXIT_USAGE;
+    }
+    let needs_machine = args.emit.iter().any(|k| {
+        matches!(
+            k,
+            EmitKind::Microcode | EmitKind::Stats | EmitKind::Gbuffer | EmitKind::Memmap
+        )
+    });
     let program = if needs_machine {
         match machine_program(surface, c, &reporter, global) {
             Ok(p) => Some(p),
@@ -78,6 +84,16 @@ pub fn run(args: &BuildArgs, global: &GlobalArgs) -> u8 {
                 } else {
                     out.push_str(&mp.gbuffer.to_text(&surface.name));
                 }
+            }
+            (EmitKind::Memmap, Some(mp)) => {
+                let path = args.output.as_deref().unwrap_or(Path::new("memmap.png"));
+                return match crate::memmap::render(&mp.memmap).save(path) {
+                    Ok(()) => EXIT_OK,
+                    Err(e) => {
+                        eprintln!("ppsl: cannot write `{}`: {e}", path.display());
+                        EXIT_USAGE
+                    }
+                };
             }
             (EmitKind::Clif, _) => match clif_text(surface) {
                 Ok(text) => {
