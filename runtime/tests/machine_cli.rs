@@ -185,3 +185,34 @@ fn bench_sim_json_fields() {
         "{out}"
     );
 }
+
+#[test]
+fn bench_paper_reports_the_rows_of_cli_md() {
+    let (code, out, err) = ppsl(&["bench", "paper", "--format", "json"]);
+    assert_eq!(code, 0, "{err}");
+    let doc: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let rows = doc["rows"].as_array().unwrap();
+    assert!(rows.len() >= 4);
+    for row in rows {
+        for field in [
+            "stage",
+            "paper_us",
+            "ppsl_us",
+            "ratio",
+            "bits",
+            "error_bound_lsb",
+        ] {
+            assert!(!row[field].is_null(), "{field} missing in {row}");
+        }
+        let (paper, ppsl) = (
+            row["paper_us"].as_f64().unwrap(),
+            row["ppsl_us"].as_f64().unwrap(),
+        );
+        assert!((row["ratio"].as_f64().unwrap() - ppsl / paper).abs() < 1e-9);
+    }
+    let phong = rows
+        .iter()
+        .find(|r| r["stage"].as_str().unwrap().starts_with("Phong"))
+        .unwrap();
+    assert_eq!(phong["paper_us"].as_f64(), Some(462.0));
+}

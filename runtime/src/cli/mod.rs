@@ -15,6 +15,7 @@ use ppsl_compiler::target::{Machine, MachineOverrides};
 
 pub mod asm;
 pub mod bench_jit;
+pub mod bench_paper;
 pub mod bench_sim;
 
 /// Exit status for success (warnings allowed).
@@ -247,6 +248,13 @@ pub fn run(cli: &Cli) -> u8 {
             which: BenchKind::Jit,
             format,
         }) => bench_jit::run(*format),
+        Command::Bench(BenchArgs {
+            which: BenchKind::Paper,
+            format,
+        }) => match machine(&cli.global) {
+            Ok(m) => bench_paper::run(&m, *format),
+            Err(code) => code,
+        },
         Command::Bench(BenchArgs {
             which: BenchKind::Sim,
             format,

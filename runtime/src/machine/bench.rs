@@ -15,6 +15,7 @@
 use std::hint::black_box;
 use std::time::{Duration, Instant};
 
+use ppsl_compiler::Compilation;
 use ppsl_compiler::analysis::{RawInputs, Target, quantize_inputs};
 use ppsl_compiler::back::pxpl::{MachineProgram, compile_machine};
 use ppsl_compiler::interp::{InputLayout, InputSampler};
@@ -167,6 +168,12 @@ fn yardstick(planes: &mut [u64], words: usize, ops: &[(usize, usize, usize)]) {
 /// The Phong pass compiled for `machine` (uniforms at their defaults, 8-bit output), or why
 /// not.
 pub fn phong_program(machine: &Machine) -> Result<MachineProgram, String> {
+    phong_compiled(machine).map(|(_, mp)| mp)
+}
+
+/// [`phong_program`] with the compilation it came from (its sources map the program's
+/// spans to lines).
+pub fn phong_compiled(machine: &Machine) -> Result<(Compilation, MachineProgram), String> {
     let c = ppsl_compiler::compile_source("phong.ppsl", PHONG_SOURCE);
     let surface = c
         .module
@@ -174,7 +181,7 @@ pub fn phong_program(machine: &Machine) -> Result<MachineProgram, String> {
         .and_then(|m| m.surfaces.first())
         .ok_or("the embedded Phong does not compile")?;
     let binding = Binding::new(surface, &[]).map_err(|_| "the Phong defaults do not bind")?;
-    compile_machine(
+    let mp = compile_machine(
         surface,
         &binding,
         machine,
@@ -187,7 +194,8 @@ pub fn phong_program(machine: &Machine) -> Result<MachineProgram, String> {
             .map_or("the machine backend refused Phong".into(), |d| {
                 format!("{}: {}", d.code.as_str(), d.message)
             })
-    })
+    })?;
+    Ok((c, mp))
 }
 
 /// A region's G-buffer fields: `(start bit, width, value per pixel)`.

@@ -5,6 +5,7 @@
 
 pub mod bench;
 pub mod naive;
+pub mod paper;
 pub mod pass;
 pub mod qee;
 mod sim;

@@ -1,0 +1,50 @@
+//! `ppsl bench paper`: the paper's timing table beside the compiled programs' (logic in
+//! [`crate::machine::paper`]), as text or one JSON document.
+
+use ppsl_compiler::target::Machine;
+
+use super::{EXIT_INPUT, EXIT_OK, OutputFormat};
+use crate::machine::paper;
+
+pub fn run(machine: &Machine, format: OutputFormat) -> u8 {
+    let t = match paper::table(machine) {
+        Ok(t) => t,
+        Err(e) => {
+            eprintln!("ppsl: bench paper: {e}");
+            return EXIT_INPUT;
+        }
+    };
+    match format {
+        OutputFormat::Json => match serde_json::to_string_pretty(&t) {
+            Ok(s) => println!("{s}"),
+            Err(e) => {
+                eprintln!("ppsl: {e}");
+                return EXIT_INPUT;
+            }
+        },
+        OutputFormat::Text => {
+            println!(
+                "TR92-034's Pixel-Planes 5 figures per 128×128 region against ppsl's compiled \
+                 microcode at {} MHz (8-bit output)",
+                machine.clock_mhz
+            );
+            println!(
+                "{:<66} {:>9} {:>9} {:>6} {:>5} {:>9}",
+                "stage", "paper µs", "ppsl µs", "ratio", "bits", "bound LSB"
+            );
+            for r in &t.rows {
+                println!(
+                    "{:<66} {:>9.1} {:>9.1} {:>6.2} {:>5} {:>9.3}",
+                    r.stage, r.paper_us, r.ppsl_us, r.ratio, r.bits, r.error_bound_lsb
+                );
+            }
+            for s in &t.skipped {
+                println!(
+                    "{:<66} {:>9.1}   not measured: {}",
+                    s.stage, s.paper_us, s.reason
+                );
+            }
+        }
+    }
+    EXIT_OK
+}
