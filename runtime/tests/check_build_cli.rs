@@ -24,9 +24,13 @@ fn check_summarizes_and_sets_the_exit_code() {
     assert!(out.contains("1 error"), "{out}");
     assert!(err.contains("E0207-assign-to-let.ppsl:5:9"), "{err}");
 
-    let (code, _, err) = ppsl(&["check", "shaders/phong.ppsl", "no/such/file.ppsl"]);
+    let (code, out, err) = ppsl(&["check", "shaders/phong.ppsl", "no/such/file.ppsl"]);
     assert_eq!(code, 2);
     assert!(err.contains("no/such/file.ppsl"), "{err}");
+    assert_eq!(
+        out.trim(),
+        "checked 1 file (1 file could not be read): 1 surface, 0 errors, 0 warnings"
+    );
 }
 
 #[test]

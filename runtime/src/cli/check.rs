@@ -7,12 +7,12 @@ use super::{CheckArgs, EXIT_INPUT, EXIT_OK, EXIT_USAGE, GlobalArgs};
 
 pub fn run(args: &CheckArgs, global: &GlobalArgs) -> u8 {
     let reporter = Reporter::new(global);
-    let (mut surfaces, mut errors, mut warnings, mut unreadable) = (0, 0, 0, false);
+    let (mut surfaces, mut errors, mut warnings, mut unreadable) = (0, 0, 0, 0);
     for path in &args.files {
         match compile_file(path) {
             Err(message) => {
                 eprintln!("{message}");
-                unreadable = true;
+                unreadable += 1;
             }
             Ok(c) => {
                 reporter.emit_all(&c);
@@ -22,14 +22,20 @@ pub fn run(args: &CheckArgs, global: &GlobalArgs) -> u8 {
             }
         }
     }
+    let checked = args.files.len() - unreadable;
+    let not_read = if unreadable > 0 {
+        format!(" ({} could not be read)", plural(unreadable, "file"))
+    } else {
+        String::new()
+    };
     println!(
-        "checked {}: {}, {}, {}",
-        plural(args.files.len(), "file"),
+        "checked {}{not_read}: {}, {}, {}",
+        plural(checked, "file"),
         plural(surfaces, "surface"),
         plural(errors, "error"),
         plural(warnings, "warning"),
     );
-    if unreadable {
+    if unreadable > 0 {
         EXIT_USAGE
     } else if errors > 0 {
         EXIT_INPUT
