@@ -13,10 +13,12 @@ mod common;
 
 use common::{PixelData, Rng, random_surface, uniform, varying};
 use ppsl_compiler::back::jit::{
-    InputPlane, JitCache, JitError, JitFunction, PhongUniforms, clif_text, f32_error_bound,
-    phong_native, phong_surface,
+    JitCache, JitError, JitFunction, PhongUniforms, clif_text, f32_error_bound, phong_native,
+    phong_surface,
 };
-use ppsl_compiler::interp::{Interpreter, MipTexture, NoTextures, TextureSource, TextureTable};
+use ppsl_compiler::interp::{
+    Interpreter, MipTexture, NoTextures, PixelInputs, TextureSource, TextureTable,
+};
 use ppsl_compiler::ir::binding::Binding;
 use ppsl_compiler::ir::builder::Builder;
 use ppsl_compiler::ir::print::print_surface;
@@ -44,29 +46,14 @@ fn planes(f: &JitFunction, surface: &Surface, pixels: &[PixelData]) -> Vec<Vec<f
             pixels
                 .iter()
                 .map(|px| {
-                    let v = match *plane {
-                        InputPlane::Varying { param, component } => {
-                            px.varyings[layout.varying_offsets[param].unwrap() + component as usize]
-                        }
-                        InputPlane::Derivative {
-                            param,
-                            axis,
-                            component,
-                        } => {
-                            px.derivatives[layout.derivative_offset(surface, param, axis).unwrap()
-                                + component as usize]
-                        }
-                        InputPlane::Input { input, component } => {
-                            let c = component as usize;
-                            match input {
-                                Input::Screen => px.screen[c],
-                                Input::Depth => px.depth,
-                                Input::Position => view.eye_position(px.screen, px.depth)[c],
-                                Input::Incident => view.incident(px.screen, px.depth)[c],
-                            }
-                        }
+                    let inputs = PixelInputs {
+                        varyings: &px.varyings,
+                        screen: px.screen,
+                        depth: px.depth,
+                        view,
+                        derivatives: &px.derivatives,
                     };
-                    v as f32
+                    plane.value(surface, &layout, &inputs) as f32
                 })
                 .collect()
         })

@@ -30,13 +30,13 @@
 
 use std::path::PathBuf;
 
-use ppsl_compiler::back::jit::{InputPlane, JitFunction, f32_error_bound};
+use ppsl_compiler::back::jit::{JitFunction, f32_error_bound};
 use ppsl_compiler::interp::{
     InputLayout, Interpreter, MipTexture, PixelInputs, TextureSource, TextureTable,
 };
 use ppsl_compiler::ir::binding::{Binding, parse_set};
 use ppsl_compiler::ir::print::print_surface;
-use ppsl_compiler::ir::{Input, ParamRange, Surface, View};
+use ppsl_compiler::ir::{ParamRange, Surface, View};
 
 const SCREEN: [f64; 2] = [1280.0, 1024.0];
 
@@ -222,29 +222,14 @@ fn planes(f: &JitFunction, surface: &Surface, pixels: &[Pixel]) -> Vec<Vec<f32>>
             pixels
                 .iter()
                 .map(|px| {
-                    let v = match *plane {
-                        InputPlane::Varying { param, component } => {
-                            px.varyings[layout.varying_offsets[param].unwrap() + component as usize]
-                        }
-                        InputPlane::Derivative {
-                            param,
-                            axis,
-                            component,
-                        } => {
-                            px.derivatives[layout.derivative_offset(surface, param, axis).unwrap()
-                                + component as usize]
-                        }
-                        InputPlane::Input { input, component } => {
-                            let c = component as usize;
-                            match input {
-                                Input::Screen => px.screen[c],
-                                Input::Depth => px.depth,
-                                Input::Position => view.eye_position(px.screen, px.depth)[c],
-                                Input::Incident => view.incident(px.screen, px.depth)[c],
-                            }
-                        }
+                    let inputs = PixelInputs {
+                        varyings: &px.varyings,
+                        screen: px.screen,
+                        depth: px.depth,
+                        view,
+                        derivatives: &px.derivatives,
                     };
-                    v as f32
+                    plane.value(surface, &layout, &inputs) as f32
                 })
                 .collect()
         })

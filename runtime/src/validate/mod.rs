@@ -12,12 +12,12 @@ pub mod diff;
 pub mod machine;
 
 use ppsl_compiler::analysis::{PixelInputs, Target};
-use ppsl_compiler::back::jit::{InputPlane, JitFunction, f32_error_bound};
+use ppsl_compiler::back::jit::{JitFunction, f32_error_bound};
 use ppsl_compiler::back::pxpl::{MachineProgram, compile_machine};
 use ppsl_compiler::diag::Diagnostics;
 use ppsl_compiler::interp::{InputLayout, InputSampler, Interpreter, NoTextures, PixelSample};
 use ppsl_compiler::ir::binding::Binding;
-use ppsl_compiler::ir::{Input, ParamKind, Surface, View};
+use ppsl_compiler::ir::{ParamKind, Surface, View};
 use ppsl_compiler::target::Machine;
 use serde_json::json;
 
@@ -433,7 +433,7 @@ fn check_jit(
         .map(|plane| {
             rounded
                 .iter()
-                .map(|px| plane_value(surface, &layout, view, px, *plane) as f32)
+                .map(|px| plane.value(surface, &layout, &px.inputs(view)) as f32)
                 .collect()
         })
         .collect();
@@ -477,35 +477,5 @@ fn round_to_f32(px: &PixelSample) -> PixelSample {
         screen: px.screen.map(r),
         depth: r(px.depth),
         derivatives: px.derivatives.iter().copied().map(r).collect(),
-    }
-}
-
-fn plane_value(
-    surface: &Surface,
-    layout: &InputLayout,
-    view: View,
-    px: &PixelSample,
-    plane: InputPlane,
-) -> f64 {
-    match plane {
-        InputPlane::Varying { param, component } => {
-            layout.varying_offsets[param].map_or(0.0, |off| px.varyings[off + component as usize])
-        }
-        InputPlane::Derivative {
-            param,
-            axis,
-            component,
-        } => layout
-            .derivative_offset(surface, param, axis)
-            .map_or(0.0, |off| px.derivatives[off + component as usize]),
-        InputPlane::Input { input, component } => {
-            let c = component as usize;
-            match input {
-                Input::Screen => px.screen[c],
-                Input::Depth => px.depth,
-                Input::Position => view.eye_position(px.screen, px.depth)[c],
-                Input::Incident => view.incident(px.screen, px.depth)[c],
-            }
-        }
     }
 }

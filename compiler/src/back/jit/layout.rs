@@ -13,7 +13,7 @@
 //! components as f32 bits (`float`, `vec2`, `vec3`), an i32 (`int`), 0 or 1 (`bool`) or the
 //! texture table index (`texture`).
 
-use crate::interp::InputLayout;
+use crate::interp::{InputLayout, PixelInputs};
 use crate::ir::binding::{Binding, Bound};
 use crate::ir::{Axis, ConstValue, Input, ParamId, ParamKind, Surface, Type};
 
@@ -35,6 +35,32 @@ pub enum InputPlane {
 }
 
 impl InputPlane {
+    /// What this plane holds for one pixel (in f64; the plane stores it rounded to f32):
+    /// the one definition that every filler of JIT planes shares. `P` and `I` come from the
+    /// pixel's view; a plane the layout does not know reads 0.
+    pub fn value(&self, surface: &Surface, layout: &InputLayout, px: &PixelInputs) -> f64 {
+        match *self {
+            InputPlane::Varying { param, component } => layout.varying_offsets[param]
+                .map_or(0.0, |off| px.varyings[off + component as usize]),
+            InputPlane::Derivative {
+                param,
+                axis,
+                component,
+            } => layout
+                .derivative_offset(surface, param, axis)
+                .map_or(0.0, |off| px.derivatives[off + component as usize]),
+            InputPlane::Input { input, component } => {
+                let c = component as usize;
+                match input {
+                    Input::Screen => px.screen[c],
+                    Input::Depth => px.depth,
+                    Input::Position => px.view.eye_position(px.screen, px.depth)[c],
+                    Input::Incident => px.view.incident(px.screen, px.depth)[c],
+                }
+            }
+        }
+    }
+
     /// A readable name: `N.x`, `ddy(uv).y`, `screen.x`, `depth`.
     pub fn name(&self, surface: &Surface) -> String {
         let letter = |c: u8| ["x", "y", "z"][c as usize];
