@@ -353,7 +353,23 @@ impl Lowerer<'_> {
                         .into_iter()
                         .map(|c| self.acc(h, &[Term::prod(a[c], b[c], 0)], fa + fb))
                         .collect(),
-                    BinaryOp::Div => return Err(unsupported(plan, h, "a division")),
+                    BinaryOp::Div => {
+                        let positive = plan.machine_bounds[rhs.index()].lo.iter().all(|&x| x > 0.0);
+                        if !positive {
+                            return Err(unsupported(
+                                plan,
+                                h,
+                                "a division by a value that may be zero or negative",
+                            ));
+                        }
+                        self.comps(k)
+                            .into_iter()
+                            .map(|c| {
+                                let y = b[c.min(b.len() - 1)];
+                                self.div(h, a[c.min(a.len() - 1)], fa, y, fb)
+                            })
+                            .collect()
+                    }
                     BinaryOp::And => vec![self.bitwise1(h, a[0], b[0], |x, y| x & y)],
                     BinaryOp::Or => vec![self.bitwise1(h, a[0], b[0], |x, y| x | y)],
                     cmp => vec![self.compare(*cmp, a[0], fa, b[0], fb)],
@@ -410,6 +426,52 @@ impl Lowerer<'_> {
                 s
             })
             .collect()
+    }
+
+    /// `⌊x·2^(fd+fy−fx) / y⌋` at `h`'s format for a divisor known positive (fixed.rs's `div`):
+    /// the numerator's sign `s` folds in as `s ⊕ ⌊(n ⊕ s) / y⌋` — for `n < 0`, `n ⊕ s` is
+    /// `|n| − 1` and `¬⌊(|n| − 1)/y⌋` is the floor of the negative quotient — around one
+    /// restoring digit recurrence over the magnitude.
+    fn div(&mut self, h: Handle<Value>, x: Src, fx: i32, y: Src, fy: i32) -> Src {
+        let fd = self.frac(h);
+        let e = fd + fy - fx;
+        if let (Src::Const(n), Src::Const(d)) = (x, y) {
+            let q = crate::analysis::fixed::div(n, fx as u8, d, fy as u8, fd as u8);
+            return Src::Const(q);
+        }
+        let n = x.shifted(e);
+        let sign = n.bit(i64::from(u16::MAX));
+        let name = self.name(h);
+        let m = match (n, sign) {
+            (_, Bit::K(false)) => n,
+            _ => {
+                let mw = n.signed_bits() as u16;
+                let m = self
+                    .s
+                    .field(format!("{name} |numerator|"), mw, false, Role::Value);
+                for j in 0..mw {
+                    self.s
+                        .op(n.bit(i64::from(j)), sign, Some(m + j), |a, s, c| (a ^ s, c));
+                }
+                Src::field(m, mw, false)
+            }
+        };
+        let wd = y.signed_bits().max(1) as u16;
+        let wq = bits_for(self.mag(h), fd);
+        let q = self.s.div_floor(&name, m, y, wd, wq);
+        match sign {
+            Bit::K(false) => q,
+            _ => {
+                let (dst, w, signed) = self.out_field(h, "");
+                for j in 0..w {
+                    self.s
+                        .op(q.bit(i64::from(j)), sign, Some(dst + j), |a, s, c| {
+                            (a ^ s, c)
+                        });
+                }
+                Src::field(dst, w, signed)
+            }
+        }
     }
 
     /// `floor_to(x ± y)` at `h`'s format.

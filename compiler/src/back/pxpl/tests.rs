@@ -178,6 +178,40 @@ fn selects_compares_and_vectors_match() {
 }
 
 #[test]
+fn varying_divisions_with_signed_numerators_match() {
+    // A negative numerator goes through the sign fold `s ⊕ ⌊(n ⊕ s)/d⌋`; the divisor varies.
+    let s = compile_text(
+        "surface s(varying a: float in [-1, 1], varying b: float in [0.5, 2]) -> float {\n\
+         return clamp(a / b * 0.25 + 0.5, 0.0, 1.0);\n}",
+    );
+    machine_matches_exact(plan_of(&s), 400);
+}
+
+#[test]
+fn divisions_by_a_uniform_match() {
+    let s = compile_text(
+        "surface s(varying a: vec3 in [-1, 1], uniform n: int in [1, 6] = 3) -> vec3 {\n\
+         return clamp((a + 1.0) / float(n) - a / (float(n) + 0.5), vec3(0.0), vec3(1.0));\n}",
+    );
+    machine_matches_exact(plan_of(&s), 300);
+}
+
+#[test]
+fn a_division_by_a_value_that_may_be_negative_is_refused() {
+    let s = compile_text(
+        "surface s(varying a: float in [0, 1], varying b: float in [-2, -0.5]) -> float {\n\
+         return clamp(a / b + 1.0, 0.0, 1.0);\n}",
+    );
+    let plan = plan_of(&s);
+    let Err(d) = compile_plan(plan, &Machine::default()) else {
+        panic!("a division by a negative divisor compiled");
+    };
+    let text = format!("{d:?}");
+    assert!(text.contains("NotOnMachine"), "{text}");
+    assert!(text.contains("zero or negative"), "{text}");
+}
+
+#[test]
 fn screen_from_the_qee_matches() {
     let s = compile_text(
         "surface s(varying k: float in [0, 1]) -> float {\n\
