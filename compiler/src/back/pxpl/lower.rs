@@ -12,7 +12,8 @@
 //! *are* the result (its low bits give their memory back after their last use); a factor
 //! known to the controller becomes canonical-signed-digit shifted adds. Varying selects use
 //! the carry as a per-pixel condition (`C ? a : b`, one clock per bit), which costs less than
-//! two enable-masked writes.
+//! two enable-masked writes. A division (by a divisor whose range is positive) is the
+//! restoring digit recurrence over the numerator's magnitude, its sign folded in by xor.
 //!
 //! Inputs: varyings and `depth` are G-buffer fields (role [`Role::Input`]); `screen` comes
 //! from the QEE as the exact integer `X·2^F + 2^(F−1)` (the pixel center at `F` fraction
@@ -79,6 +80,15 @@ pub fn lower(plan: &Plan) -> Result<Lowered, Diagnostic> {
     for (h, v) in plan.surface.values.iter() {
         if v.expr == Expr::Input(Input::Depth) {
             l.input(h, "depth");
+        }
+    }
+    // `P` and `I` are not derived per pixel yet: the geometry pass loads them (the exact
+    // evaluator quantizes them as inputs too), and the G-buffer layout says so.
+    for input in [Input::Position, Input::Incident] {
+        for (h, v) in plan.surface.values.iter() {
+            if v.expr == Expr::Input(input) {
+                l.input(h, input.name());
+            }
         }
     }
     for (h, v) in plan.surface.values.iter() {
@@ -312,9 +322,8 @@ impl Lowerer<'_> {
                 }
                 self.input_src(h)
             }
-            Expr::Input(Input::Depth) => self.input_src(h),
             Expr::Input(Input::Screen) => self.screen(h),
-            Expr::Input(_) => return Err(unsupported(plan, h, "the built-in `P` or `I`")),
+            Expr::Input(_) => self.input_src(h),
             Expr::Derivative { .. } => return Err(unsupported(plan, h, "a derivative")),
             Expr::Compose(parts) => parts
                 .iter()

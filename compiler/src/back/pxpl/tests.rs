@@ -212,6 +212,28 @@ fn a_division_by_a_value_that_may_be_negative_is_refused() {
 }
 
 #[test]
+fn p_and_i_are_g_buffer_inputs_and_match() {
+    let s = compile_text(
+        "surface s(varying n: vec3 in [-1, 1]) -> float {\n\
+         return clamp(dot(n, I) * 0.5 + 0.5 + P.z * 0.001, 0.0, 1.0);\n}",
+    );
+    let m = Machine {
+        memory_bits: 512,
+        ..Machine::default()
+    };
+    let mp = machine_matches_exact_on(plan_of(&s), 300, m);
+    let builtins: Vec<&str> = mp
+        .gbuffer
+        .entries
+        .iter()
+        .filter(|e| e.builtin)
+        .map(|e| e.name.as_str())
+        .collect();
+    assert_eq!(builtins, ["P.x", "P.y", "P.z", "I.x", "I.y", "I.z"]);
+    assert!(mp.gbuffer.to_text("s").contains("P and I are loaded"));
+}
+
+#[test]
 fn screen_from_the_qee_matches() {
     let s = compile_text(
         "surface s(varying k: float in [0, 1]) -> float {\n\
