@@ -12,7 +12,8 @@
 //! *are* the result (its low bits give their memory back after their last use); a factor
 //! known to the controller becomes canonical-signed-digit shifted adds. Varying selects use
 //! the carry as a per-pixel condition (`C ? a : b`, one clock per bit), which costs less than
-//! two enable-masked writes.
+//! two enable-masked writes. A division (by a divisor whose range is positive) is the
+//! restoring digit recurrence over the numerator's magnitude, its sign folded in by xor.
 //!
 //! Inputs: varyings and `depth` are G-buffer fields (role [`Role::Input`]); `screen` comes
 //! from the QEE as the exact integer `X·2^F + 2^(F−1)` (the pixel center at `F` fraction
@@ -79,6 +80,15 @@ pub fn lower(plan: &Plan) -> Result<Lowered, Diagnostic> {
     for (h, v) in plan.surface.values.iter() {
         if v.expr == Expr::Input(Input::Depth) {
             l.input(h, "depth");
+        }
+    }
+    // `P` and `I` are not derived per pixel yet: the geometry pass loads them (the exact
+    // evaluator quantizes them as inputs too), and the G-buffer layout says so.
+    for input in [Input::Position, Input::Incident] {
+        for (h, v) in plan.surface.values.iter() {
+            if v.expr == Expr::Input(input) {
+                l.input(h, input.name());
+            }
         }
     }
     for (h, v) in plan.surface.values.iter() {
@@ -312,9 +322,8 @@ impl Lowerer<'_> {
                 }
                 self.input_src(h)
             }
-            Expr::Input(Input::Depth) => self.input_src(h),
             Expr::Input(Input::Screen) => self.screen(h),
-            Expr::Input(_) => return Err(unsupported(plan, h, "the built-in `P` or `I`")),
+            Expr::Input(_) => self.input_src(h),
             Expr::Derivative { .. } => return Err(unsupported(plan, h, "a derivative")),
             Expr::Compose(parts) => parts
                 .iter()
@@ -353,7 +362,23 @@ impl Lowerer<'_> {
                         .into_iter()
                         .map(|c| self.acc(h, &[Term::prod(a[c], b[c], 0)], fa + fb))
                         .collect(),
-                    BinaryOp::Div => return Err(unsupported(plan, h, "a division")),
+                    BinaryOp::Div => {
+                        let positive = plan.machine_bounds[rhs.index()].lo.iter().all(|&x| x > 0.0);
+                        if !positive {
+                            return Err(unsupported(
+                                plan,
+                                h,
+                                "a division by a value that may be zero or negative",
+                            ));
+                        }
+                        self.comps(k)
+                            .into_iter()
+                            .map(|c| {
+                                let y = b[c.min(b.len() - 1)];
+                                self.div(h, a[c.min(a.len() - 1)], fa, y, fb)
+                            })
+                            .collect()
+                    }
                     BinaryOp::And => vec![self.bitwise1(h, a[0], b[0], |x, y| x & y)],
                     BinaryOp::Or => vec![self.bitwise1(h, a[0], b[0], |x, y| x | y)],
                     cmp => vec![self.compare(*cmp, a[0], fa, b[0], fb)],
@@ -410,6 +435,52 @@ impl Lowerer<'_> {
                 s
             })
             .collect()
+    }
+
+    /// `⌊x·2^(fd+fy−fx) / y⌋` at `h`'s format for a divisor known positive (fixed.rs's `div`):
+    /// the numerator's sign `s` folds in as `s ⊕ ⌊(n ⊕ s) / y⌋` — for `n < 0`, `n ⊕ s` is
+    /// `|n| − 1` and `¬⌊(|n| − 1)/y⌋` is the floor of the negative quotient — around one
+    /// restoring digit recurrence over the magnitude.
+    fn div(&mut self, h: Handle<Value>, x: Src, fx: i32, y: Src, fy: i32) -> Src {
+        let fd = self.frac(h);
+        let e = fd + fy - fx;
+        if let (Src::Const(n), Src::Const(d)) = (x, y) {
+            let q = crate::analysis::fixed::div(n, fx as u8, d, fy as u8, fd as u8);
+            return Src::Const(q);
+        }
+        let n = x.shifted(e);
+        let sign = n.bit(i64::from(u16::MAX));
+        let name = self.name(h);
+        let m = match (n, sign) {
+            (_, Bit::K(false)) => n,
+            _ => {
+                let mw = n.signed_bits() as u16;
+                let m = self
+                    .s
+                    .field(format!("{name} |numerator|"), mw, false, Role::Value);
+                for j in 0..mw {
+                    self.s
+                        .op(n.bit(i64::from(j)), sign, Some(m + j), |a, s, c| (a ^ s, c));
+                }
+                Src::field(m, mw, false)
+            }
+        };
+        let wd = y.signed_bits().max(1) as u16;
+        let wq = bits_for(self.mag(h), fd);
+        let q = self.s.div_floor(&name, m, y, wd, wq);
+        match sign {
+            Bit::K(false) => q,
+            _ => {
+                let (dst, w, signed) = self.out_field(h, "");
+                for j in 0..w {
+                    self.s
+                        .op(q.bit(i64::from(j)), sign, Some(dst + j), |a, s, c| {
+                            (a ^ s, c)
+                        });
+                }
+                Src::field(dst, w, signed)
+            }
+        }
     }
 
     /// `floor_to(x ± y)` at `h`'s format.
