@@ -71,7 +71,7 @@ fn text_output_is_a_readable_table() {
 fn a_surface_off_the_machine_validates_on_the_jit_and_says_why() {
     let (code, out, err) = ppsl(&[
         "validate",
-        "shaders/toon.ppsl",
+        "shaders/checker.ppsl",
         "--random",
         "500",
         "--format",
