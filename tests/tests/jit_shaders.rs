@@ -32,7 +32,7 @@ use std::path::PathBuf;
 
 use ppsl_compiler::back::jit::{JitFunction, f32_error_bound};
 use ppsl_compiler::interp::{
-    InputLayout, Interpreter, MipTexture, PixelInputs, TextureSource, TextureTable,
+    InputLayout, Interpreter, MipTexture, PixelInputs, Rng, TextureSource, TextureTable,
 };
 use ppsl_compiler::ir::binding::{Binding, parse_set};
 use ppsl_compiler::ir::print::print_surface;
@@ -56,32 +56,6 @@ fn extra_bindings(surface: &str) -> &'static [&'static [&'static str]] {
         "gardner" => &[&["base_freq=16", "contrast=1"]],
         "textured" => &[&["amb=0", "L=0,0,1"]],
         _ => &[],
-    }
-}
-
-struct Rng(u64);
-
-impl Rng {
-    fn next(&mut self) -> f64 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        (self.0 >> 11) as f64 / (1u64 << 53) as f64
-    }
-
-    fn range(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * self.next()
-    }
-
-    /// A direction uniform on the unit sphere (circle for `n = 2`).
-    fn direction(&mut self, n: usize) -> Vec<f64> {
-        loop {
-            let v: Vec<f64> = (0..n).map(|_| self.range(-1.0, 1.0)).collect();
-            let len = v.iter().map(|c| c * c).sum::<f64>().sqrt();
-            if (0.05..=1.0).contains(&len) {
-                return v.iter().map(|c| c / len).collect();
-            }
-        }
     }
 }
 
@@ -174,14 +148,14 @@ fn random_pixel(surface: &Surface, rng: &mut Rng) -> Pixel {
             .map(|_| rng.range(-0.02, 0.02))
             .collect(),
         screen: [rng.range(0.0, SCREEN[0]), rng.range(0.0, SCREEN[1])],
-        depth: rng.next(),
+        depth: rng.unit(),
     }
     .rounded()
 }
 
 /// Random pixels, then every varying at every corner of its range, then the screen corners.
 fn test_pixels(surface: &Surface, seed: u64) -> Vec<Pixel> {
-    let mut rng = Rng(seed | 1);
+    let mut rng = Rng::new(seed);
     let mut pixels: Vec<Pixel> = (0..RANDOM_PIXELS)
         .map(|_| random_pixel(surface, &mut rng))
         .collect();

@@ -5,6 +5,7 @@
 use super::fixed::{self, PixelInputs};
 use super::*;
 use crate::diag::Code;
+use crate::interp::Rng;
 use crate::ir::builder::Builder;
 use crate::ir::{
     BinaryOp, Builtin, ConstValue, Expr, Handle, Input, Param, ParamKind, ParamRange, Surface,
@@ -158,36 +159,13 @@ fn oracle(plan: &Plan, inputs: &PixelInputs) -> Vec<Vec<f64>> {
     out
 }
 
-/// A tiny deterministic generator (tests draw pixels from a proptest seed).
-struct Rng(u64);
-impl Rng {
-    fn next(&mut self) -> f64 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        (self.0 >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * self.next()
-    }
-    fn direction(&mut self, k: usize) -> Vec<f64> {
-        loop {
-            let v: Vec<f64> = (0..k).map(|_| self.uniform(-1.0, 1.0)).collect();
-            let l = v.iter().map(|x| x * x).sum::<f64>().sqrt();
-            if l > 0.1 && l <= 1.0 {
-                return v.iter().map(|x| x / l).collect();
-            }
-        }
-    }
-}
-
 /// Random inputs within the declared ranges; `corner` draws from the ends of the intervals.
 fn random_inputs(s: &Surface, view: &View, rng: &mut Rng, corner: bool) -> PixelInputs {
     let pick = |rng: &mut Rng, lo: f64, hi: f64| {
         if corner {
-            if rng.next() < 0.5 { lo } else { hi }
+            if rng.unit() < 0.5 { lo } else { hi }
         } else {
-            rng.uniform(lo, hi)
+            rng.range(lo, hi)
         }
     };
     let params = s
@@ -208,10 +186,10 @@ fn random_inputs(s: &Surface, view: &View, rng: &mut Rng, corner: bool) -> Pixel
             }
         })
         .collect();
-    let col = (rng.next() * view.width as f64)
+    let col = (rng.unit() * view.width as f64)
         .floor()
         .min(view.width as f64 - 1.0);
-    let row = (rng.next() * view.height as f64)
+    let row = (rng.unit() * view.height as f64)
         .floor()
         .min(view.height as f64 - 1.0);
     PixelInputs {
@@ -233,7 +211,7 @@ struct Tally {
 /// Runs `pixels` random pixels through the exact evaluator and the f64 oracle and asserts
 /// the analysis's promises. Returns the tally.
 fn check_pixels(plan: &Plan, seed: u64, pixels: usize) -> Tally {
-    let mut rng = Rng(seed | 1);
+    let mut rng = Rng::new(seed);
     let mut tally = Tally::default();
     for p in 0..pixels {
         let inputs = random_inputs(&plan.surface, &plan.view, &mut rng, p % 8 == 7);
