@@ -5,14 +5,14 @@
 
 mod common;
 
-use common::{PixelData, Rng, random_surface, varying};
-use ppsl_compiler::interp::{Interpreter, NoTextures};
+use common::{Rng, random_surface, varying};
+use ppsl_compiler::interp::{InputSampler, Interpreter, NoTextures};
 use ppsl_compiler::ir::binding::{Binding, specialize};
 use ppsl_compiler::ir::builder::Builder;
 use ppsl_compiler::ir::print::print_surface;
 use ppsl_compiler::ir::validate::validate;
 use ppsl_compiler::ir::{
-    Axis, BinaryOp, Builtin, ConstValue, Expr, Handle, Surface, Type, Uniformity,
+    Axis, BinaryOp, Builtin, ConstValue, Expr, Handle, Surface, Type, Uniformity, View,
 };
 use ppsl_compiler::span::Span;
 
@@ -67,10 +67,11 @@ fn specialize_preserves_results_bit_for_bit() {
         }
         let (a, b) = (Interpreter::new(&surface), Interpreter::new(&special));
         let special_binding = Binding::new(&special, &[]).unwrap();
+        let sampler = InputSampler::new(&surface, View::default());
         for _ in 0..8 {
-            let px = PixelData::random(&surface, &mut rng);
-            let want = a.eval(&binding, &px.inputs(), &NoTextures);
-            let got = b.eval(&special_binding, &px.inputs(), &NoTextures);
+            let px = sampler.random(&mut rng);
+            let want = a.eval(&binding, &px.inputs(View::default()), &NoTextures);
+            let got = b.eval(&special_binding, &px.inputs(View::default()), &NoTextures);
             assert_eq!(bits(&got), bits(&want), "seed {seed}");
         }
     }

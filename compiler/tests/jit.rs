@@ -11,13 +11,13 @@
 
 mod common;
 
-use common::{PixelData, Rng, random_surface, uniform, varying};
+use common::{Rng, random_surface, uniform, varying};
 use ppsl_compiler::back::jit::{
     JitCache, JitError, JitFunction, PhongUniforms, clif_text, f32_error_bound, phong_native,
     phong_surface,
 };
 use ppsl_compiler::interp::{
-    Interpreter, MipTexture, NoTextures, PixelInputs, TextureSource, TextureTable,
+    InputSampler, Interpreter, MipTexture, NoTextures, PixelSample, TextureSource, TextureTable,
 };
 use ppsl_compiler::ir::binding::Binding;
 use ppsl_compiler::ir::builder::Builder;
@@ -25,39 +25,11 @@ use ppsl_compiler::ir::print::print_surface;
 use ppsl_compiler::ir::{Axis, Builtin, ConstValue, Expr, Input, Surface, Type, View};
 use ppsl_compiler::span::Span;
 
-/// One pixel's inputs, rounded to f32 as the planes hold them.
-fn rounded(mut px: PixelData) -> PixelData {
-    let r = |x: &mut f64| *x = *x as f32 as f64;
-    px.varyings.iter_mut().for_each(r);
-    px.derivatives.iter_mut().for_each(r);
-    px.screen.iter_mut().for_each(r);
-    r(&mut px.depth);
-    px
-}
-
 /// The planes of `f`'s layout for these pixels.
-fn planes(f: &JitFunction, surface: &Surface, pixels: &[PixelData]) -> Vec<Vec<f32>> {
-    let layout = ppsl_compiler::interp::InputLayout::of(surface);
+fn planes(f: &JitFunction, surface: &Surface, pixels: &[PixelSample]) -> Vec<Vec<f32>> {
     let view = View::default();
     f.layout()
-        .inputs
-        .iter()
-        .map(|plane| {
-            pixels
-                .iter()
-                .map(|px| {
-                    let inputs = PixelInputs {
-                        varyings: &px.varyings,
-                        screen: px.screen,
-                        depth: px.depth,
-                        view,
-                        derivatives: &px.derivatives,
-                    };
-                    plane.value(surface, &layout, &inputs) as f32
-                })
-                .collect()
-        })
-        .collect()
+        .planes(surface, pixels.iter().map(|px| px.inputs(view)))
 }
 
 #[derive(Debug, Default)]
@@ -72,7 +44,7 @@ struct Tally {
 fn compare(
     surface: &Surface,
     binding: &Binding,
-    pixels: &[PixelData],
+    pixels: &[PixelSample],
     textures: &dyn TextureSource,
     tally: &mut Tally,
 ) {
@@ -86,7 +58,7 @@ fn compare(
     f.run(&uniforms, &inputs, &mut out_refs, textures).unwrap();
     let interp = Interpreter::new(surface);
     for (i, px) in pixels.iter().enumerate() {
-        let inputs = px.inputs();
+        let inputs = px.inputs(View::default());
         let trace = interp.trace(binding, &inputs, textures);
         let bound = f32_error_bound(surface, &trace);
         let want = trace.output();
@@ -114,9 +86,10 @@ fn compare(
     }
 }
 
-fn random_pixels(surface: &Surface, rng: &mut Rng, n: usize) -> Vec<PixelData> {
+fn random_pixels(surface: &Surface, rng: &mut Rng, n: usize) -> Vec<PixelSample> {
+    let sampler = InputSampler::new(surface, View::default());
     (0..n)
-        .map(|_| rounded(PixelData::random(surface, rng)))
+        .map(|_| sampler.random(rng).rounded_to_f32())
         .collect()
 }
 
@@ -203,9 +176,9 @@ fn run_cases(
 ) -> Vec<Vec<f32>> {
     let surface = builtin_surface(fun, tys, int_arg);
     let f = JitFunction::compile(&surface).unwrap();
-    let pixels: Vec<PixelData> = cases
+    let pixels: Vec<PixelSample> = cases
         .iter()
-        .map(|c| PixelData {
+        .map(|c| PixelSample {
             varyings: c.clone(),
             derivatives: vec![],
             screen: [0.5, 0.5],
@@ -220,7 +193,7 @@ fn run_cases(
     // Also check against the interpreter within the bound.
     let binding = Binding::new(&surface, &[]).unwrap();
     let mut tally = Tally::default();
-    let rounded_pixels: Vec<PixelData> = pixels.into_iter().map(rounded).collect();
+    let rounded_pixels: Vec<PixelSample> = pixels.iter().map(PixelSample::rounded_to_f32).collect();
     compare(&surface, &binding, &rounded_pixels, &NoTextures, &mut tally);
     (0..cases.len())
         .map(|i| outs.iter().map(|o| o[i]).collect())

@@ -4,12 +4,13 @@
 //! those ranges; and the vector loop against its scalar tail for pixel counts around the
 //! vector width.
 //!
-//! Inputs: unit varyings uniform on the sphere (the circle for `vec2`), `length in [a, b]`
-//! varyings a random direction times a length uniform in `[a, b]`, interval varyings uniform
-//! per component, `screen` uniform over the 1280×1024 screen, `depth` uniform in [0, 1],
-//! derivatives of perspective varyings uniform in [-0.02, 0.02]. Corners: each varying at each
-//! corner of its range (interval bounds per component; the ± axes for unit and length ranges,
-//! at both lengths), with the others random; and the screen's corner pixels at depth 0 and 1.
+//! Inputs come from `interp::InputSampler`, the validator's distribution: unit varyings
+//! uniform on the sphere (the circle for `vec2`), `length in [a, b]` varyings a random
+//! direction times a length uniform in `[a, b]`, interval varyings uniform per component,
+//! `screen` uniform over the 1280×1024 screen, `depth` uniform in [0, 1], derivatives of
+//! perspective varyings small and bounded. Corners: each varying at each corner of its range
+//! (interval bounds per component; the ± axes for unit and length ranges, at both lengths),
+//! with the others random; and the screen's corner pixels at depth 0 and 1.
 //! Every input is finite (NaN-free) and is rounded to f32 before either side sees it, so
 //! both compute from the same values.
 //!
@@ -32,13 +33,11 @@ use std::path::PathBuf;
 
 use ppsl_compiler::back::jit::{JitFunction, f32_error_bound};
 use ppsl_compiler::interp::{
-    InputLayout, Interpreter, MipTexture, PixelInputs, Rng, TextureSource, TextureTable,
+    InputSampler, Interpreter, MipTexture, PixelSample, Rng, TextureSource, TextureTable,
 };
 use ppsl_compiler::ir::binding::{Binding, parse_set};
 use ppsl_compiler::ir::print::print_surface;
-use ppsl_compiler::ir::{ParamRange, Surface, View};
-
-const SCREEN: [f64; 2] = [1280.0, 1024.0];
+use ppsl_compiler::ir::{Surface, View};
 
 /// Random pixels per surface and binding: not a multiple of any vector iteration's width.
 const RANDOM_PIXELS: usize = 1013;
@@ -59,155 +58,16 @@ fn extra_bindings(surface: &str) -> &'static [&'static [&'static str]] {
     }
 }
 
-/// One pixel's inputs, already rounded to f32 values.
-#[derive(Debug, Clone)]
-struct Pixel {
-    varyings: Vec<f64>,
-    derivatives: Vec<f64>,
-    screen: [f64; 2],
-    depth: f64,
-}
-
-impl Pixel {
-    fn inputs(&self) -> PixelInputs<'_> {
-        PixelInputs {
-            varyings: &self.varyings,
-            screen: self.screen,
-            depth: self.depth,
-            view: View::default(),
-            derivatives: &self.derivatives,
-        }
-    }
-
-    fn rounded(mut self) -> Pixel {
-        let r = |x: &mut f64| *x = *x as f32 as f64;
-        self.varyings.iter_mut().for_each(r);
-        self.derivatives.iter_mut().for_each(r);
-        self.screen.iter_mut().for_each(r);
-        r(&mut self.depth);
-        self
-    }
-}
-
-/// A random value of a varying parameter within its declared range.
-fn random_value(range: Option<ParamRange>, n: usize, rng: &mut Rng) -> Vec<f64> {
-    match range {
-        Some(ParamRange::Interval { lo, hi }) => (0..n).map(|_| rng.range(lo, hi)).collect(),
-        Some(ParamRange::Unit) if n > 1 => rng.direction(n),
-        Some(ParamRange::Length { lo, hi }) if n > 1 => {
-            let len = rng.range(lo, hi);
-            rng.direction(n).iter().map(|c| c * len).collect()
-        }
-        _ => (0..n).map(|_| rng.range(-1.0, 1.0)).collect(),
-    }
-}
-
-/// The corners of a varying's range.
-fn corners(range: Option<ParamRange>, n: usize) -> Vec<Vec<f64>> {
-    let axes = |len: f64| {
-        let mut out = Vec::new();
-        for k in 0..n {
-            for sign in [-1.0, 1.0] {
-                let mut v = vec![0.0; n];
-                v[k] = sign * len;
-                out.push(v);
-            }
-        }
-        out
-    };
-    match range {
-        Some(ParamRange::Interval { lo, hi }) => (0..1usize << n)
-            .map(|bits| {
-                (0..n)
-                    .map(|k| if bits >> k & 1 == 1 { hi } else { lo })
-                    .collect()
-            })
-            .collect(),
-        Some(ParamRange::Unit) if n > 1 => axes(1.0),
-        Some(ParamRange::Length { lo, hi }) if n > 1 => {
-            let mut v = axes(lo);
-            v.extend(axes(hi));
-            v
-        }
-        _ => vec![vec![-1.0; n], vec![1.0; n]],
-    }
-}
-
-fn random_pixel(surface: &Surface, rng: &mut Rng) -> Pixel {
-    let layout = InputLayout::of(surface);
-    let mut varyings = vec![0.0; layout.varying_len];
-    for (p, offset) in surface.params.iter().zip(&layout.varying_offsets) {
-        if let Some(at) = *offset {
-            let n = p.ty.components();
-            varyings[at..at + n].copy_from_slice(&random_value(p.range, n, rng));
-        }
-    }
-    Pixel {
-        varyings,
-        derivatives: (0..layout.derivative_len)
-            .map(|_| rng.range(-0.02, 0.02))
-            .collect(),
-        screen: [rng.range(0.0, SCREEN[0]), rng.range(0.0, SCREEN[1])],
-        depth: rng.unit(),
-    }
-    .rounded()
-}
-
-/// Random pixels, then every varying at every corner of its range, then the screen corners.
-fn test_pixels(surface: &Surface, seed: u64) -> Vec<Pixel> {
+/// Random pixels, then each varying at each corner of its range with the others random,
+/// then the screen's corner pixels at depth 0 and 1; every input rounded to f32.
+fn test_pixels(surface: &Surface, seed: u64) -> Vec<PixelSample> {
+    let sampler = InputSampler::new(surface, View::default());
     let mut rng = Rng::new(seed);
-    let mut pixels: Vec<Pixel> = (0..RANDOM_PIXELS)
-        .map(|_| random_pixel(surface, &mut rng))
+    let mut pixels: Vec<PixelSample> = (0..RANDOM_PIXELS)
+        .map(|_| sampler.random(&mut rng))
         .collect();
-    let layout = InputLayout::of(surface);
-    for (p, offset) in surface.params.iter().zip(&layout.varying_offsets) {
-        let Some(at) = *offset else { continue };
-        let n = p.ty.components();
-        for corner in corners(p.range, n) {
-            let mut px = random_pixel(surface, &mut rng);
-            px.varyings[at..at + n].copy_from_slice(&corner);
-            pixels.push(px.rounded());
-        }
-    }
-    for screen in [
-        [0.5, 0.5],
-        [SCREEN[0] - 0.5, SCREEN[1] - 0.5],
-        [0.5, 1023.5],
-    ] {
-        for depth in [0.0, 1.0] {
-            let mut px = random_pixel(surface, &mut rng);
-            px.screen = screen;
-            px.depth = depth;
-            pixels.push(px.rounded());
-        }
-    }
-    pixels
-}
-
-/// The f32 planes of `f`'s layout for `pixels` (`P` and `I` from the view in f64, rounded,
-/// as the runtime fills them).
-fn planes(f: &JitFunction, surface: &Surface, pixels: &[Pixel]) -> Vec<Vec<f32>> {
-    let layout = InputLayout::of(surface);
-    let view = View::default();
-    f.layout()
-        .inputs
-        .iter()
-        .map(|plane| {
-            pixels
-                .iter()
-                .map(|px| {
-                    let inputs = PixelInputs {
-                        varyings: &px.varyings,
-                        screen: px.screen,
-                        depth: px.depth,
-                        view,
-                        derivatives: &px.derivatives,
-                    };
-                    plane.value(surface, &layout, &inputs) as f32
-                })
-                .collect()
-        })
-        .collect()
+    pixels.extend(sampler.corners_one_at_a_time(&mut rng));
+    pixels.iter().map(PixelSample::rounded_to_f32).collect()
 }
 
 /// Runs the JIT over `pixels`; one plane per output component.
@@ -215,10 +75,13 @@ fn run_jit(
     f: &JitFunction,
     surface: &Surface,
     binding: &Binding,
-    pixels: &[Pixel],
+    pixels: &[PixelSample],
     textures: &dyn TextureSource,
 ) -> Vec<Vec<f32>> {
-    let planes = planes(f, surface, pixels);
+    let view = View::default();
+    let planes = f
+        .layout()
+        .planes(surface, pixels.iter().map(|px| px.inputs(view)));
     let inputs: Vec<&[f32]> = planes.iter().map(Vec::as_slice).collect();
     let mut outs = vec![vec![f32::NAN; pixels.len()]; f.layout().outputs];
     let mut refs: Vec<&mut [f32]> = outs.iter_mut().map(Vec::as_mut_slice).collect();
@@ -258,7 +121,7 @@ struct Tally {
 fn compare(
     surface: &Surface,
     binding: &Binding,
-    pixels: &[Pixel],
+    pixels: &[PixelSample],
     textures: &dyn TextureSource,
     context: &str,
 ) -> Tally {
@@ -270,7 +133,7 @@ fn compare(
         ..Tally::default()
     };
     for (i, px) in pixels.iter().enumerate() {
-        let trace = interp.trace(binding, &px.inputs(), textures);
+        let trace = interp.trace(binding, &px.inputs(View::default()), textures);
         let bound = f32_error_bound(surface, &trace);
         if bound.marginal || bound.output.iter().any(|b| !b.is_finite()) {
             tally.marginal += 1;

@@ -39,6 +39,18 @@ impl PixelSample {
             derivatives: &self.derivatives,
         }
     }
+
+    /// This pixel with every input rounded to the nearest f32, as the JIT's planes hold it:
+    /// comparing a backend that reads f32 with the f64 oracle starts from the same values.
+    pub fn rounded_to_f32(&self) -> PixelSample {
+        let r = |x: f64| x as f32 as f64;
+        PixelSample {
+            varyings: self.varyings.iter().copied().map(r).collect(),
+            screen: self.screen.map(r),
+            depth: r(self.depth),
+            derivatives: self.derivatives.iter().copied().map(r).collect(),
+        }
+    }
 }
 
 /// SplitMix64: small, fast and good enough to spread test inputs.
@@ -66,6 +78,16 @@ impl Rng {
     /// Uniform in [lo, hi].
     pub fn range(&mut self, lo: f64, hi: f64) -> f64 {
         lo + (hi - lo) * self.unit()
+    }
+
+    /// Uniform in `0..n` (`n > 0`; the modulo bias is negligible for test-sized `n`).
+    pub fn below(&mut self, n: usize) -> usize {
+        (self.next_u64() % n.max(1) as u64) as usize
+    }
+
+    /// True with probability `p`.
+    pub fn chance(&mut self, p: f64) -> bool {
+        self.unit() < p
     }
 
     /// A direction uniform on the sphere (n = 3) or circle (n = 2).
@@ -152,46 +174,13 @@ impl<'s> InputSampler<'s> {
     /// are taken in order and the rest dropped.
     pub fn corners(&self) -> Vec<PixelSample> {
         // Per varying parameter, the list of its extreme values.
-        let mut choices: Vec<Vec<Vec<f64>>> = Vec::new();
-        for p in &self.surface.params {
-            if p.kind != ParamKind::Varying {
-                continue;
-            }
-            let n = p.ty.components();
-            let axes = |scale: f64| -> Vec<Vec<f64>> {
-                (0..n)
-                    .flat_map(|i| {
-                        [scale, -scale].map(|s| {
-                            let mut v = vec![0.0; n];
-                            v[i] = s;
-                            v
-                        })
-                    })
-                    .collect()
-            };
-            let options = match p.range {
-                Some(ParamRange::Unit) if n > 1 => axes(1.0),
-                Some(ParamRange::Length { lo, hi }) if n > 1 => {
-                    let mut v = axes(lo);
-                    v.extend(axes(hi));
-                    v
-                }
-                range => {
-                    let (lo, hi) = match range {
-                        Some(ParamRange::Interval { lo, hi }) => (lo, hi),
-                        _ => UNDECLARED_RANGE,
-                    };
-                    (0..1usize << n)
-                        .map(|bits| {
-                            (0..n)
-                                .map(|i| if bits >> i & 1 == 1 { hi } else { lo })
-                                .collect()
-                        })
-                        .collect()
-                }
-            };
-            choices.push(options);
-        }
+        let choices: Vec<Vec<Vec<f64>>> = self
+            .surface
+            .params
+            .iter()
+            .filter(|p| p.kind == ParamKind::Varying)
+            .map(|p| extremes(p.range, p.ty.components()))
+            .collect();
         let (w, h) = (self.view.width as f64, self.view.height as f64);
         let screens = [
             [0.5, 0.5],
@@ -229,6 +218,71 @@ impl<'s> InputSampler<'s> {
             }
         }
         out
+    }
+
+    /// Corners one varying at a time: each varying at each of its extreme values (as in
+    /// [`InputSampler::corners`]) with every other input random; then the screen's corner
+    /// pixel centers at `depth` 0 and 1. Linear in the number of varyings, where
+    /// [`InputSampler::corners`] is their product.
+    pub fn corners_one_at_a_time(&self, rng: &mut Rng) -> Vec<PixelSample> {
+        let mut out = Vec::new();
+        for (p, offset) in self.surface.params.iter().zip(&self.layout.varying_offsets) {
+            let Some(at) = *offset else { continue };
+            let n = p.ty.components();
+            for corner in extremes(p.range, n) {
+                let mut px = self.random(rng);
+                px.varyings[at..at + n].copy_from_slice(&corner);
+                out.push(px);
+            }
+        }
+        let (w, h) = (self.view.width as f64, self.view.height as f64);
+        for screen in [[0.5, 0.5], [w - 0.5, h - 0.5], [0.5, h - 0.5]] {
+            for depth in [0.0, 1.0] {
+                let mut px = self.random(rng);
+                px.screen = screen;
+                px.depth = depth;
+                out.push(px);
+            }
+        }
+        out
+    }
+}
+
+/// The extreme values of a varying of `n` components with this declared range: every
+/// combination of each component's ends; for `unit` vectors the ± axis directions; for
+/// `length in [a, b]` the axes at both lengths.
+fn extremes(range: Option<ParamRange>, n: usize) -> Vec<Vec<f64>> {
+    let axes = |scale: f64| -> Vec<Vec<f64>> {
+        (0..n)
+            .flat_map(|i| {
+                [scale, -scale].map(|s| {
+                    let mut v = vec![0.0; n];
+                    v[i] = s;
+                    v
+                })
+            })
+            .collect()
+    };
+    match range {
+        Some(ParamRange::Unit) if n > 1 => axes(1.0),
+        Some(ParamRange::Length { lo, hi }) if n > 1 => {
+            let mut v = axes(lo);
+            v.extend(axes(hi));
+            v
+        }
+        range => {
+            let (lo, hi) = match range {
+                Some(ParamRange::Interval { lo, hi }) => (lo, hi),
+                _ => UNDECLARED_RANGE,
+            };
+            (0..1usize << n)
+                .map(|bits| {
+                    (0..n)
+                        .map(|i| if bits >> i & 1 == 1 { hi } else { lo })
+                        .collect()
+                })
+                .collect()
+        }
     }
 }
 
@@ -291,6 +345,46 @@ mod tests {
                 .any(|c| c.varyings == [1.0, -1.0, 0.0, 0.0, -1.0])
         );
         assert!(corners.iter().all(|c| c.depth == 0.0 || c.depth == 1.0));
+    }
+
+    #[test]
+    fn one_at_a_time_corners_put_each_varying_at_each_end() {
+        let s = surface(vec![
+            varying(Type::Vec2, Some(ParamRange::Interval { lo: -1.0, hi: 2.0 })),
+            varying(Type::Vec3, Some(ParamRange::Length { lo: 0.5, hi: 1.5 })),
+        ]);
+        let sampler = InputSampler::new(&s, View::default());
+        let corners = sampler.corners_one_at_a_time(&mut Rng::new(1));
+        // 4 ends of the vec2 + 12 axis points of the vec3, then 3 screen corners × 2 depths.
+        assert_eq!(corners.len(), 4 + 12 + 6);
+        assert!(corners[..4].iter().any(|c| c.varyings[..2] == [2.0, -1.0]));
+        // While the vec2 sits at its ends, the vec3 is a random draw of its declared length.
+        let len = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
+        assert!(
+            corners[..4]
+                .iter()
+                .all(|c| (0.5..=1.5).contains(&len(&c.varyings[2..])))
+        );
+        assert!(
+            corners[4..16]
+                .iter()
+                .any(|c| c.varyings[2..] == [0.0, -1.5, 0.0])
+        );
+        assert_eq!(corners[16].screen, [0.5, 0.5]);
+        assert_eq!(
+            (corners[20].screen, corners[21].depth),
+            ([0.5, 1023.5], 1.0)
+        );
+    }
+
+    #[test]
+    fn rounding_to_f32_rounds_every_input() {
+        let s = surface(vec![varying(Type::Vec3, None)]);
+        let px = InputSampler::new(&s, View::default()).random(&mut Rng::new(9));
+        let r = px.rounded_to_f32();
+        assert_ne!(r, px);
+        assert_eq!(r.rounded_to_f32(), r);
+        assert_eq!(r.depth, px.depth as f32 as f64);
     }
 
     #[test]

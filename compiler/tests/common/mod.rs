@@ -3,11 +3,10 @@
 
 #![allow(dead_code)]
 
-use ppsl_compiler::interp::{InputLayout, PixelInputs};
 use ppsl_compiler::ir::builder::Builder;
 use ppsl_compiler::ir::{
     BinaryOp, Builtin, ConstValue, Expr, Handle, Input, Param, ParamKind, ParamRange, Surface,
-    Type, UnaryOp, Value, View,
+    Type, UnaryOp, Value,
 };
 use ppsl_compiler::span::Span;
 
@@ -35,83 +34,7 @@ pub fn varying(name: &str, ty: Type, lo: f64, hi: f64) -> Param {
     p
 }
 
-/// A small xorshift generator: deterministic, dependency-free.
-#[derive(Debug, Clone)]
-pub struct Rng(u64);
-
-impl Rng {
-    pub fn new(seed: u64) -> Rng {
-        Rng(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1)
-    }
-
-    pub fn next_u64(&mut self) -> u64 {
-        let mut x = self.0;
-        x ^= x << 13;
-        x ^= x >> 7;
-        x ^= x << 17;
-        self.0 = x;
-        x
-    }
-
-    pub fn below(&mut self, n: usize) -> usize {
-        (self.next_u64() % n as u64) as usize
-    }
-
-    /// Uniform in [lo, hi].
-    pub fn range(&mut self, lo: f64, hi: f64) -> f64 {
-        let t = (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64;
-        lo + t * (hi - lo)
-    }
-
-    pub fn chance(&mut self, p: f64) -> bool {
-        self.range(0.0, 1.0) < p
-    }
-}
-
-/// Random inputs for one pixel of `surface`: varyings within their declared intervals.
-pub struct PixelData {
-    pub varyings: Vec<f64>,
-    pub derivatives: Vec<f64>,
-    pub screen: [f64; 2],
-    pub depth: f64,
-}
-
-impl PixelData {
-    pub fn random(surface: &Surface, rng: &mut Rng) -> PixelData {
-        let layout = InputLayout::of(surface);
-        let mut varyings = vec![0.0; layout.varying_len];
-        for (p, off) in surface.params.iter().zip(&layout.varying_offsets) {
-            if let Some(off) = off {
-                let (lo, hi) = match p.range {
-                    Some(ParamRange::Interval { lo, hi }) => (lo, hi),
-                    _ => (-1.0, 1.0),
-                };
-                for c in 0..p.ty.components() {
-                    varyings[off + c] = rng.range(lo, hi);
-                }
-            }
-        }
-        let derivatives = (0..layout.derivative_len)
-            .map(|_| rng.range(-0.01, 0.01))
-            .collect();
-        PixelData {
-            varyings,
-            derivatives,
-            screen: [rng.range(0.0, 1280.0), rng.range(0.0, 1024.0)],
-            depth: rng.range(0.0, 1.0),
-        }
-    }
-
-    pub fn inputs(&self) -> PixelInputs<'_> {
-        PixelInputs {
-            varyings: &self.varyings,
-            screen: self.screen,
-            depth: self.depth,
-            view: View::default(),
-            derivatives: &self.derivatives,
-        }
-    }
-}
+pub use ppsl_compiler::interp::Rng;
 
 /// The parameters of random surfaces: varyings of every type (one perspective), uniforms of
 /// every type.

@@ -424,19 +424,10 @@ fn check_jit(
         report.jit_violations = samples.len();
         return;
     };
-    let rounded: Vec<PixelSample> = samples.iter().map(round_to_f32).collect();
-    let layout = InputLayout::of(surface);
-    let planes: Vec<Vec<f32>> = f
+    let rounded: Vec<PixelSample> = samples.iter().map(PixelSample::rounded_to_f32).collect();
+    let planes = f
         .layout()
-        .inputs
-        .iter()
-        .map(|plane| {
-            rounded
-                .iter()
-                .map(|px| plane.value(surface, &layout, &px.inputs(view)) as f32)
-                .collect()
-        })
-        .collect();
+        .planes(surface, rounded.iter().map(|px| px.inputs(view)));
     let inputs: Vec<&[f32]> = planes.iter().map(Vec::as_slice).collect();
     let mut outs = vec![vec![f32::NAN; rounded.len()]; f.layout().outputs];
     let mut out_refs: Vec<&mut [f32]> = outs.iter_mut().map(Vec::as_mut_slice).collect();
@@ -467,15 +458,5 @@ fn check_jit(
                 report.jit_max_abs_error = report.jit_max_abs_error.max(err);
             }
         }
-    }
-}
-
-fn round_to_f32(px: &PixelSample) -> PixelSample {
-    let r = |x: f64| x as f32 as f64;
-    PixelSample {
-        varyings: px.varyings.iter().copied().map(r).collect(),
-        screen: px.screen.map(r),
-        depth: r(px.depth),
-        derivatives: px.derivatives.iter().copied().map(r).collect(),
     }
 }

@@ -111,6 +111,23 @@ pub struct JitLayout {
 }
 
 impl JitLayout {
+    /// The input planes for `pixels`, in this layout's order: each plane one f32 per pixel,
+    /// from [`InputPlane::value`] (the one filler every caller shares).
+    pub fn planes<'a>(
+        &self,
+        surface: &Surface,
+        pixels: impl IntoIterator<Item = PixelInputs<'a>>,
+    ) -> Vec<Vec<f32>> {
+        let layout = InputLayout::of(surface);
+        let mut planes = vec![Vec::new(); self.inputs.len()];
+        for px in pixels {
+            for (plane, out) in self.inputs.iter().zip(&mut planes) {
+                out.push(plane.value(surface, &layout, &px) as f32);
+            }
+        }
+        planes
+    }
+
     pub fn of(surface: &Surface) -> JitLayout {
         let interp = InputLayout::of(surface);
         let mut inputs = Vec::new();
