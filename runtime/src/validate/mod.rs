@@ -17,7 +17,7 @@ use ppsl_compiler::back::pxpl::{MachineProgram, compile_machine};
 use ppsl_compiler::diag::Diagnostics;
 use ppsl_compiler::interp::{InputLayout, InputSampler, Interpreter, NoTextures, PixelSample};
 use ppsl_compiler::ir::binding::Binding;
-use ppsl_compiler::ir::{ParamKind, Surface, View};
+use ppsl_compiler::ir::{Surface, View};
 use ppsl_compiler::target::Machine;
 use serde_json::json;
 
@@ -296,24 +296,13 @@ pub fn machine_codes(
     view: View,
 ) -> Result<MachineRun, String> {
     let plan = &mp.plan;
+    // The samples were drawn for the surface before its perspective varyings were expanded:
+    // the parameters it has in common with the plan's surface keep their ids and layout.
     let layout = InputLayout::of(&plan.surface);
     let pixels: Vec<PixelInputs> = samples
         .iter()
         .map(|s| PixelInputs {
-            params: plan
-                .surface
-                .params
-                .iter()
-                .enumerate()
-                .map(
-                    |(id, q)| match layout.varying_offsets.get(id).copied().flatten() {
-                        Some(off) if q.kind == ParamKind::Varying => {
-                            s.varyings[off..off + q.ty.components()].to_vec()
-                        }
-                        _ => Vec::new(),
-                    },
-                )
-                .collect(),
+            params: mp.perspective.params_of(&plan.surface, &layout, s),
             screen: s.screen,
             depth: s.depth,
             samples: Vec::new(),

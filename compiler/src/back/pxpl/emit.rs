@@ -196,6 +196,7 @@ pub fn finish(
     let mut origins = v.origins.clone();
     origins.dedup_by_key(|o| o.1);
     MachineProgram {
+        perspective: super::perspective::Expansion::identity(plan.surface.params.len()),
         live_bits: alloc.live_bits.clone(),
         program,
         warnings: plan.warnings.clone(),

@@ -16,6 +16,7 @@ pub mod check;
 pub mod emit;
 pub mod gbuffer;
 pub mod lower;
+pub mod perspective;
 pub mod routines;
 pub mod serial;
 pub mod vprog;
@@ -72,6 +73,9 @@ pub struct MachineProgram {
     /// `(first instruction, span)` of the code of each source span.
     pub origins: Vec<(u32, crate::span::Span)>,
     pub warnings: Diagnostics,
+    /// How the surface's perspective varyings became G-buffer numerators, denominator and
+    /// derivative numerators ([`perspective`]); the identity when it has none.
+    pub perspective: perspective::Expansion,
 }
 
 /// Compiles `surface` for one binding of its uniforms on `machine`.
@@ -83,8 +87,11 @@ pub fn compile_machine(
     target: Target,
 ) -> Result<MachineProgram, Diagnostics> {
     let specialized = specialize(surface, binding);
-    let plan = analyze(&specialized, view, target)?;
-    compile_plan(plan, machine)
+    let (expanded, expansion) = perspective::expand(&specialized);
+    let plan = analyze(&expanded, view, target)?;
+    let mut mp = compile_plan(plan, machine)?;
+    mp.perspective = expansion;
+    Ok(mp)
 }
 
 /// The backend after analysis.

@@ -1,0 +1,334 @@
+//! Perspective-correct varyings on the machine (LANGUAGE.md "Parameters", DESIGN.md "the
+//! paper's figures": `u = (Ax+By+C)/(Gx+Hy+I)`, divides deferred to the shading pass).
+//!
+//! Before analysis, every `perspective` varying with a declared `in [lo, hi]` range is
+//! rewritten into arithmetic on quantities that are *linear in screen space*, so the geometry
+//! pass can load them with the QEE like any plane equation, and the divides run in the shading
+//! pass on visible pixels only:
+//!
+//! - `uv/num` = `u·q` per component (the numerators `Ax+By+C`), and one shared denominator
+//!   `persp.q` = `q` (`Gx+Hy+I`), scaled by the geometry pass per primitive so that its
+//!   largest value over the primitive is 1. A primitive whose depth ratio (far vertex over near
+//!   vertex, in eye space) exceeds [`DEPTH_RATIO`] is split, so `q ∈ [1/DEPTH_RATIO, 1]`:
+//!   that is the bound away from 0 the divide needs;
+//! - the derivative numerators `uv/ddx` = `∂u/∂x · q²` and `uv/ddy` = `∂u/∂y · q²`. These
+//!   are linear too: with `n = Ax+By+C`, `∂(n/q)/∂x = (A·q − n·G)/q² = ((AH − BG)·y +
+//!   (AI − CG))/q²`, the same for `y` with `x`. Their range is `±DERIVATIVE_BOUND`
+//!   ([`DERIVATIVE_BOUND`], the bound the validator draws derivatives from): the geometry
+//!   pass clamps them there (a texture coordinate changing faster than that is fully
+//!   minified for every use the library makes of `fwidth`).
+//!
+//! The shading pass then computes `r = 1/q` once (a digit-recurrence divide), `u =
+//! clamp(num·r, lo, hi)` (the clamp only on the sides the interval of `num·r` exceeds) and
+//! `∂u = dd·r²`. The rewritten surface is ordinary IR, so the analysis bounds it, the exact
+//! evaluator defines it and the lowering emits it like any other arithmetic; the f64 oracle
+//! runs the same rewritten surface on the decoded G-buffer (what the machine holds).
+//!
+//! [`Expansion::params_of`] turns the oracle's per-pixel inputs (`u` and its derivatives)
+//! into the G-buffer quantities: `q` follows the pixel's `depth` across its whole range
+//! (`q = 1/DEPTH_RATIO + (1 − 1/DEPTH_RATIO)·depth`), so the range corners reach both ends.
+
+use crate::interp::{InputLayout, PixelSample};
+pub use crate::interp::random::DERIVATIVE_BOUND;
+use crate::ir::builder::Builder;
+use crate::ir::specialize::remap;
+use crate::ir::{
+    Axis, BinaryOp, Builtin, Expr, Handle, Param, ParamId, ParamKind, ParamRange, Surface, Type,
+    Value,
+};
+use crate::span::Span;
+
+/// The largest ratio of eye-space depths within one primitive the geometry pass lets through
+/// (it splits deeper ones): the shared denominator lies in `[1/DEPTH_RATIO, 1]`.
+pub const DEPTH_RATIO: f64 = 4.0;
+
+/// Where one parameter of the expanded surface comes from.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Source {
+    /// Parameter `id` of the surface before expansion, unchanged.
+    Same(ParamId),
+    /// The numerators `u·q` of perspective varying `id`.
+    Numerator(ParamId),
+    /// The shared denominator `q`.
+    Denominator,
+    /// The derivative numerators `∂u/∂axis · q²` of perspective varying `id`.
+    Slope(ParamId, Axis),
+}
+
+/// How a surface's parameters were expanded: per parameter of the expanded surface, its
+/// source.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Expansion {
+    pub sources: Vec<Source>,
+}
+
+impl Expansion {
+    /// No perspective varying was expanded: every parameter is itself.
+    pub fn identity(params: usize) -> Expansion {
+        Expansion {
+            sources: (0..params).map(Source::Same).collect(),
+        }
+    }
+
+    /// Whether some parameter was expanded.
+    pub fn is_identity(&self) -> bool {
+        self.sources.iter().all(|s| matches!(s, Source::Same(_)))
+    }
+
+    /// The expanded surface's varyings for one pixel drawn for the surface before expansion
+    /// (`layout` is that surface's input layout), by parameter id; empty for uniforms.
+    pub fn params_of(
+        &self,
+        expanded: &Surface,
+        layout: &InputLayout,
+        s: &PixelSample,
+    ) -> Vec<Vec<f64>> {
+        let q = denominator_of(s.depth);
+        self.sources
+            .iter()
+            .zip(&expanded.params)
+            .map(|(src, p)| {
+                if p.kind != ParamKind::Varying {
+                    return Vec::new();
+                }
+                let n = p.ty.components();
+                let varying = |id: ParamId| match layout.varying_offsets.get(id).copied().flatten()
+                {
+                    Some(off) => s.varyings[off..off + n].to_vec(),
+                    None => vec![0.0; n],
+                };
+                match *src {
+                    Source::Same(id) => varying(id),
+                    Source::Numerator(id) => varying(id).into_iter().map(|u| u * q).collect(),
+                    Source::Denominator => vec![q],
+                    Source::Slope(id, axis) => {
+                        match layout.derivative_offsets.get(id).copied().flatten() {
+                            Some(off) => {
+                                let at = off + if axis == Axis::Y { n } else { 0 };
+                                s.derivatives[at..at + n].iter().map(|d| d * q * q).collect()
+                            }
+                            None => vec![0.0; n],
+                        }
+                    }
+                }
+            })
+            .collect()
+    }
+}
+
+/// The denominator a test pixel at `depth` gets: the whole range `[1/DEPTH_RATIO, 1]`.
+pub fn denominator_of(depth: f64) -> f64 {
+    let lo = 1.0 / DEPTH_RATIO;
+    lo + (1.0 - lo) * depth.clamp(0.0, 1.0)
+}
+
+/// The added parameters of one expanded varying.
+struct Expanded {
+    num: ParamId,
+    ddx: ParamId,
+    ddy: ParamId,
+    lo: f64,
+    hi: f64,
+}
+
+/// `surface` with its perspective varyings expanded (see the module doc), and the record of
+/// where each parameter comes from. A surface without one is returned unchanged.
+pub fn expand(surface: &Surface) -> (Surface, Expansion) {
+    let mut params = surface.params.clone();
+    let mut sources: Vec<Source> = (0..params.len()).map(Source::Same).collect();
+    let mut expanded: Vec<Option<Expanded>> = (0..params.len()).map(|_| None).collect();
+    let mut q_param = None;
+    for (id, p) in surface.params.iter().enumerate() {
+        let Some(ParamRange::Interval { lo, hi }) = p.range else {
+            continue;
+        };
+        if p.kind != ParamKind::Varying || !p.perspective {
+            continue;
+        }
+        let q_lo = 1.0 / DEPTH_RATIO;
+        // u·q for u in [lo, hi] and q in [q_lo, 1].
+        let (n_lo, n_hi) = (lo.min(lo * q_lo), hi.max(hi * q_lo));
+        let mut add = |name: String, range: (f64, f64), src: Source| {
+            params.push(Param {
+                name,
+                span: p.span,
+                kind: ParamKind::Varying,
+                ty: p.ty,
+                range: Some(ParamRange::Interval {
+                    lo: range.0,
+                    hi: range.1,
+                }),
+                perspective: false,
+                default: None,
+            });
+            sources.push(src);
+            params.len() - 1
+        };
+        let num = add(format!("{}/num", p.name), (n_lo, n_hi), Source::Numerator(id));
+        let b = (-DERIVATIVE_BOUND, DERIVATIVE_BOUND);
+        let ddx = add(format!("{}/ddx", p.name), b, Source::Slope(id, Axis::X));
+        let ddy = add(format!("{}/ddy", p.name), b, Source::Slope(id, Axis::Y));
+        expanded[id] = Some(Expanded {
+            num,
+            ddx,
+            ddy,
+            lo,
+            hi,
+        });
+        if q_param.is_none() {
+            params.push(Param {
+                name: "persp.q".into(),
+                span: p.span,
+                kind: ParamKind::Varying,
+                ty: Type::Float,
+                range: Some(ParamRange::Interval { lo: q_lo, hi: 1.0 }),
+                perspective: false,
+                default: None,
+            });
+            sources.push(Source::Denominator);
+            q_param = Some(params.len() - 1);
+        }
+    }
+    let Some(q_param) = q_param else {
+        return (surface.clone(), Expansion::identity(surface.params.len()));
+    };
+    let mut rw = Rewriter {
+        b: Builder::new(params),
+        q_param,
+        recip: None,
+        recip_sq: None,
+    };
+    let mut map: Vec<Handle<Value>> = Vec::with_capacity(surface.values.len());
+    for (h, value) in surface.values.iter() {
+        let span = surface.values.span(h);
+        let new = match value.expr {
+            Expr::Param(p) if expanded[p].is_some() => {
+                let e = expanded[p].as_ref().expect("checked");
+                rw.value(e, value.ty, span)
+            }
+            Expr::Derivative { param, axis } if expanded[param].is_some() => {
+                let e = expanded[param].as_ref().expect("checked");
+                let dd = if axis == Axis::X { e.ddx } else { e.ddy };
+                rw.derivative(dd, value.ty, span)
+            }
+            _ => rw.b.emit(remap(&value.expr, &map), span),
+        };
+        map.push(new);
+    }
+    let output = map[surface.output.index()];
+    let out = rw
+        .b
+        .finish(surface.name.clone(), surface.span, surface.result, output);
+    (out, Expansion { sources })
+}
+
+struct Rewriter {
+    b: Builder,
+    q_param: ParamId,
+    /// `1/q` and `1/q²`, made on first use.
+    recip: Option<Handle<Value>>,
+    recip_sq: Option<Handle<Value>>,
+}
+
+impl Rewriter {
+    fn recip(&mut self, span: Span) -> Handle<Value> {
+        if let Some(r) = self.recip {
+            return r;
+        }
+        let one = self.b.float(1.0, span);
+        let q = self.b.emit(Expr::Param(self.q_param), span);
+        let r = self.binary(BinaryOp::Div, one, q, span);
+        self.recip = Some(r);
+        r
+    }
+
+    fn recip_sq(&mut self, span: Span) -> Handle<Value> {
+        if let Some(r) = self.recip_sq {
+            return r;
+        }
+        let r = self.recip(span);
+        let r2 = self.binary(BinaryOp::Mul, r, r, span);
+        self.recip_sq = Some(r2);
+        r2
+    }
+
+    fn binary(
+        &mut self,
+        op: BinaryOp,
+        lhs: Handle<Value>,
+        rhs: Handle<Value>,
+        span: Span,
+    ) -> Handle<Value> {
+        self.b.emit(Expr::Binary { op, lhs, rhs }, span)
+    }
+
+    /// `f(component)` for every component of parameter `param` (of type `ty`), composed.
+    fn per_component(
+        &mut self,
+        param: ParamId,
+        ty: Type,
+        span: Span,
+        mut f: impl FnMut(&mut Self, Handle<Value>) -> Handle<Value>,
+    ) -> Handle<Value> {
+        let whole = self.b.emit(Expr::Param(param), span);
+        let n = ty.components();
+        if n == 1 {
+            return f(self, whole);
+        }
+        let parts: Vec<Handle<Value>> = (0..n)
+            .map(|i| {
+                let c = self.b.emit(
+                    Expr::Extract {
+                        vector: whole,
+                        index: i as u8,
+                    },
+                    span,
+                );
+                f(self, c)
+            })
+            .collect();
+        self.b.emit(Expr::Compose(parts), span)
+    }
+
+    /// `clamp(num·(1/q), lo, hi)`, each side of the clamp only where `num·(1/q)` can pass it.
+    fn value(&mut self, e: &Expanded, ty: Type, span: Span) -> Handle<Value> {
+        let r = self.recip(span);
+        let (lo, hi) = (e.lo, e.hi);
+        let n_lo = lo.min(lo / DEPTH_RATIO);
+        let n_hi = hi.max(hi / DEPTH_RATIO);
+        // num·r with num in [n_lo, n_hi] and r in [1, DEPTH_RATIO].
+        let ends = [n_lo, n_lo * DEPTH_RATIO, n_hi, n_hi * DEPTH_RATIO];
+        let p_lo = ends.iter().copied().fold(f64::INFINITY, f64::min);
+        let p_hi = ends.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        self.per_component(e.num, ty, span, |rw, n| {
+            let mut u = rw.binary(BinaryOp::Mul, n, r, span);
+            if p_lo < lo {
+                let l = rw.b.float(lo, span);
+                u = rw.b.emit(
+                    Expr::Call {
+                        fun: Builtin::Max,
+                        args: vec![u, l],
+                    },
+                    span,
+                );
+            }
+            if p_hi > hi {
+                let h = rw.b.float(hi, span);
+                u = rw.b.emit(
+                    Expr::Call {
+                        fun: Builtin::Min,
+                        args: vec![u, h],
+                    },
+                    span,
+                );
+            }
+            u
+        })
+    }
+
+    /// `dd·(1/q)²`.
+    fn derivative(&mut self, dd: ParamId, ty: Type, span: Span) -> Handle<Value> {
+        let r2 = self.recip_sq(span);
+        self.per_component(dd, ty, span, |rw, d| rw.binary(BinaryOp::Mul, d, r2, span))
+    }
+}
