@@ -296,13 +296,11 @@ pub fn machine_codes(
     view: View,
 ) -> Result<MachineRun, String> {
     let plan = &mp.plan;
-    // The samples were drawn for the surface before its perspective varyings were expanded:
-    // the parameters it has in common with the plan's surface keep their ids and layout.
-    let layout = InputLayout::of(&plan.surface);
+    // The samples were drawn for the surface before its perspective varyings were expanded.
     let pixels: Vec<PixelInputs> = samples
         .iter()
         .map(|s| PixelInputs {
-            params: mp.perspective.params_of(&plan.surface, &layout, s),
+            params: mp.perspective.params_of(&plan.surface, s),
             screen: s.screen,
             depth: s.depth,
             samples: Vec::new(),

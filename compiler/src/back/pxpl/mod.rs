@@ -17,6 +17,7 @@ pub mod emit;
 pub mod gbuffer;
 pub mod lower;
 pub mod perspective;
+pub mod recip;
 pub mod routines;
 pub mod serial;
 pub mod vprog;
@@ -87,6 +88,7 @@ pub fn compile_machine(
     target: Target,
 ) -> Result<MachineProgram, Diagnostics> {
     let specialized = specialize(surface, binding);
+    let specialized = recip::divisions_by_constants(&specialized);
     let (expanded, expansion) = perspective::expand(&specialized);
     let plan = analyze(&expanded, view, target)?;
     let mut mp = compile_plan(plan, machine)?;

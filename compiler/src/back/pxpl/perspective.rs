@@ -11,16 +11,17 @@
 //!   largest value over the primitive is 1. A primitive whose depth ratio (far vertex over near
 //!   vertex, in eye space) exceeds [`DEPTH_RATIO`] is split, so `q ∈ [1/DEPTH_RATIO, 1]`:
 //!   that is the bound away from 0 the divide needs;
-//! - the derivative numerators `uv/ddx` = `∂u/∂x · q²` and `uv/ddy` = `∂u/∂y · q²`. These
+//! - the derivative numerators `uv/ddx` = `∂u/∂x · q² / SLOPE_SCALE` and `uv/ddy` (the
+//!   same for `y`; [`SLOPE_SCALE`] a power of two that keeps the fields narrow). These
 //!   are linear too: with `n = Ax+By+C`, `∂(n/q)/∂x = (A·q − n·G)/q² = ((AH − BG)·y +
-//!   (AI − CG))/q²`, the same for `y` with `x`. Their range is `±DERIVATIVE_BOUND`
+//!   (AI − CG))/q²`, the same for `y` with `x`. Their range is `±DERIVATIVE_BOUND` before scaling
 //!   ([`DERIVATIVE_BOUND`], the bound the validator draws derivatives from): the geometry
 //!   pass clamps them there (a texture coordinate changing faster than that is fully
 //!   minified for every use the library makes of `fwidth`).
 //!
 //! The shading pass then computes `r = 1/q` once (a digit-recurrence divide), `u =
 //! clamp(num·r, lo, hi)` (the clamp only on the sides the interval of `num·r` exceeds) and
-//! `∂u = dd·r²`. The rewritten surface is ordinary IR, so the analysis bounds it, the exact
+//! `∂u = dd·(r²·SLOPE_SCALE)`. The rewritten surface is ordinary IR, so the analysis bounds it, the exact
 //! evaluator defines it and the lowering emits it like any other arithmetic; the f64 oracle
 //! runs the same rewritten surface on the decoded G-buffer (what the machine holds).
 //!
@@ -42,6 +43,11 @@ use crate::span::Span;
 /// (it splits deeper ones): the shared denominator lies in `[1/DEPTH_RATIO, 1]`.
 pub const DEPTH_RATIO: f64 = 4.0;
 
+/// The derivative numerators are stored divided by this power of two (the smallest one at
+/// least [`DERIVATIVE_BOUND`]), so their fields spend no bits on leading sign copies; the
+/// shading pass multiplies it back into `1/q²` once.
+pub const SLOPE_SCALE: f64 = 1.0 / 64.0;
+
 /// Where one parameter of the expanded surface comes from.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Source {
@@ -60,6 +66,8 @@ pub enum Source {
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Expansion {
     pub sources: Vec<Source>,
+    /// The input layout of the surface before expansion (what the oracle's samples follow).
+    pub layout: Option<InputLayout>,
 }
 
 impl Expansion {
@@ -67,6 +75,7 @@ impl Expansion {
     pub fn identity(params: usize) -> Expansion {
         Expansion {
             sources: (0..params).map(Source::Same).collect(),
+            layout: None,
         }
     }
 
@@ -76,13 +85,16 @@ impl Expansion {
     }
 
     /// The expanded surface's varyings for one pixel drawn for the surface before expansion
-    /// (`layout` is that surface's input layout), by parameter id; empty for uniforms.
-    pub fn params_of(
-        &self,
-        expanded: &Surface,
-        layout: &InputLayout,
-        s: &PixelSample,
-    ) -> Vec<Vec<f64>> {
+    /// (by that surface's input layout), by parameter id; empty for uniforms.
+    pub fn params_of(&self, expanded: &Surface, s: &PixelSample) -> Vec<Vec<f64>> {
+        let own;
+        let layout = match &self.layout {
+            Some(l) => l,
+            None => {
+                own = InputLayout::of(expanded);
+                &own
+            }
+        };
         let q = denominator_of(s.depth);
         self.sources
             .iter()
@@ -105,7 +117,10 @@ impl Expansion {
                         match layout.derivative_offsets.get(id).copied().flatten() {
                             Some(off) => {
                                 let at = off + if axis == Axis::Y { n } else { 0 };
-                                s.derivatives[at..at + n].iter().map(|d| d * q * q).collect()
+                                s.derivatives[at..at + n]
+                                    .iter()
+                                    .map(|d| d * q * q / SLOPE_SCALE)
+                                    .collect()
                             }
                             None => vec![0.0; n],
                         }
@@ -134,6 +149,7 @@ struct Expanded {
 /// `surface` with its perspective varyings expanded (see the module doc), and the record of
 /// where each parameter comes from. A surface without one is returned unchanged.
 pub fn expand(surface: &Surface) -> (Surface, Expansion) {
+    let layout = InputLayout::of(surface);
     let mut params = surface.params.clone();
     let mut sources: Vec<Source> = (0..params.len()).map(Source::Same).collect();
     let mut expanded: Vec<Option<Expanded>> = (0..params.len()).map(|_| None).collect();
@@ -165,7 +181,7 @@ pub fn expand(surface: &Surface) -> (Surface, Expansion) {
             params.len() - 1
         };
         let num = add(format!("{}/num", p.name), (n_lo, n_hi), Source::Numerator(id));
-        let b = (-DERIVATIVE_BOUND, DERIVATIVE_BOUND);
+        let b = (-DERIVATIVE_BOUND / SLOPE_SCALE, DERIVATIVE_BOUND / SLOPE_SCALE);
         let ddx = add(format!("{}/ddx", p.name), b, Source::Slope(id, Axis::X));
         let ddy = add(format!("{}/ddy", p.name), b, Source::Slope(id, Axis::Y));
         expanded[id] = Some(Expanded {
@@ -192,6 +208,12 @@ pub fn expand(surface: &Surface) -> (Surface, Expansion) {
     let Some(q_param) = q_param else {
         return (surface.clone(), Expansion::identity(surface.params.len()));
     };
+    // The expanded varyings are no longer read; their derivatives are not inputs any more.
+    for (p, e) in params.iter_mut().zip(&expanded) {
+        if e.is_some() {
+            p.perspective = false;
+        }
+    }
     let mut rw = Rewriter {
         b: Builder::new(params),
         q_param,
@@ -219,7 +241,13 @@ pub fn expand(surface: &Surface) -> (Surface, Expansion) {
     let out = rw
         .b
         .finish(surface.name.clone(), surface.span, surface.result, output);
-    (out, Expansion { sources })
+    (
+        out,
+        Expansion {
+            sources,
+            layout: Some(layout),
+        },
+    )
 }
 
 struct Rewriter {
@@ -248,6 +276,8 @@ impl Rewriter {
         }
         let r = self.recip(span);
         let r2 = self.binary(BinaryOp::Mul, r, r, span);
+        let scale = self.b.float(SLOPE_SCALE, span);
+        let r2 = self.binary(BinaryOp::Mul, r2, scale, span);
         self.recip_sq = Some(r2);
         r2
     }
