@@ -5,9 +5,13 @@
 //! reciprocal is a literal of the rewritten surface, so the analysis chooses its format and
 //! counts its quantization in the bound like any other constant; the f64 oracle runs the same
 //! rewritten surface (it differs from `x / c` by an f64 rounding, far below any bound).
+//!
+//! A product of a scalar by a constant whose other factor is itself such a product folds the
+//! two constants into one (`(π·y)·(1/2π)` becomes `y·0.5`, a free shift), and values nothing
+//! reads any more are dropped.
 
 use crate::ir::builder::Builder;
-use crate::ir::specialize::remap;
+use crate::ir::specialize::{remap, remove_dead};
 use crate::ir::{BinaryOp, ConstValue, Expr, Handle, Surface, Value};
 
 /// The reciprocal of a nonzero float literal (per component), if `c` is one.
@@ -21,8 +25,8 @@ fn reciprocal(c: &ConstValue) -> Option<ConstValue> {
     })
 }
 
-/// `surface` with every division by a nonzero literal made a multiplication; unchanged (a
-/// clone) when it has none.
+/// `surface` with every division by a nonzero literal made a multiplication (constant factors
+/// folded, dead values dropped); unchanged (a clone) when it has none.
 pub fn divisions_by_constants(surface: &Surface) -> Surface {
     let literal = |h: Handle<Value>| match &surface.values[h].expr {
         Expr::Literal(c) => reciprocal(c),
@@ -34,6 +38,26 @@ pub fn divisions_by_constants(surface: &Surface) -> Surface {
     if !any {
         return surface.clone();
     }
+    // A float constant factor of a scalar product, and the other factor.
+    fn scaled(b: &Builder, h: Handle<Value>) -> Option<(Handle<Value>, f64)> {
+        let Expr::Binary {
+            op: BinaryOp::Mul,
+            lhs,
+            rhs,
+        } = b.values[h].expr
+        else {
+            return None;
+        };
+        let lit = |x: Handle<Value>| match b.values[x].expr {
+            Expr::Literal(ConstValue::Float(c)) => Some(c),
+            _ => None,
+        };
+        match (lit(lhs), lit(rhs)) {
+            (_, Some(c)) if b.values[lhs].ty == crate::ir::Type::Float => Some((lhs, c)),
+            (Some(c), _) if b.values[rhs].ty == crate::ir::Type::Float => Some((rhs, c)),
+            _ => None,
+        }
+    }
     let mut b = Builder::new(surface.params.clone());
     let mut map: Vec<Handle<Value>> = Vec::with_capacity(surface.values.len());
     for (h, value) in surface.values.iter() {
@@ -44,11 +68,20 @@ pub fn divisions_by_constants(surface: &Surface) -> Surface {
                 lhs,
                 rhs,
             } if literal(rhs).is_some() => {
-                let inv = b.literal(literal(rhs).expect("checked"), surface.values.span(rhs));
+                let inv = literal(rhs).expect("checked");
+                let mut x = map[lhs.index()];
+                let inv = match (inv, scaled(&b, x)) {
+                    (ConstValue::Float(k), Some((y, c))) if (k * c).is_finite() => {
+                        x = y;
+                        ConstValue::Float(k * c)
+                    }
+                    (inv, _) => inv,
+                };
+                let inv = b.literal(inv, surface.values.span(rhs));
                 b.emit(
                     Expr::Binary {
                         op: BinaryOp::Mul,
-                        lhs: map[lhs.index()],
+                        lhs: x,
                         rhs: inv,
                     },
                     span,
@@ -59,5 +92,13 @@ pub fn divisions_by_constants(surface: &Surface) -> Surface {
         map.push(new);
     }
     let output = map[surface.output.index()];
-    b.finish(surface.name.clone(), surface.span, surface.result, output)
+    let (values, output) = remove_dead(&b.values, output);
+    Surface {
+        name: surface.name.clone(),
+        span: surface.span,
+        params: surface.params.clone(),
+        result: surface.result,
+        values,
+        output,
+    }
 }

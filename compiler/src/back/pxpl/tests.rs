@@ -4,7 +4,7 @@
 
 use super::*;
 use crate::analysis::fixed::{PixelInputs, eval_pixel, quantize_inputs};
-use crate::ir::{ParamKind, ParamRange};
+use crate::ir::{BinaryOp, ConstValue, Expr, ParamKind, ParamRange};
 use crate::target::isa::{Dst, Instr, SrcB, tt};
 
 /// One pixel's machine state, for a reference run of a program.
@@ -350,4 +350,99 @@ fn phong_from_source_profiles_per_line() {
     );
     let reparsed = crate::target::asm::parse_program(&listing).expect("the listing assembles");
     assert_eq!(reparsed.instrs, mp.program.instrs);
+}
+
+/// The plan the machine path makes: reciprocals of constant divisors, then the perspective
+/// expansion, then analysis.
+fn machine_plan_of(surface: &crate::ir::Surface) -> (Plan, perspective::Expansion) {
+    let binding = Binding::new(surface, &[]).expect("defaults");
+    let s = recip::divisions_by_constants(&specialize(surface, &binding));
+    let (s, expansion) = perspective::expand(&s);
+    let plan = analyze(&s, &View::default(), Target::default()).expect("analysis");
+    (plan, expansion)
+}
+
+const PERSPECTIVE: &str = "surface s(varying uv: vec2 in [0, 1] perspective, varying k: float in [0, 1]) -> float {\n\
+     let w = fwidth(uv);\n\
+     return clamp(0.5 * uv.x + 0.25 * uv.y * k + 8.0 * (w.x + w.y), 0.0, 1.0);\n}";
+
+#[test]
+fn perspective_division_and_derivatives_match_the_exact_evaluator() {
+    let s = compile_text(PERSPECTIVE);
+    let (plan, expansion) = machine_plan_of(&s);
+    assert!(!expansion.is_identity());
+    // The G-buffer holds the numerators, the shared denominator and the derivative
+    // numerators, never `uv` itself.
+    let mp = machine_matches_exact(plan, 400);
+    let mut names: Vec<String> = Vec::new();
+    for e in &mp.gbuffer.entries {
+        let base = e.name.rsplit_once('.').map_or(e.name.as_str(), |(b, _)| b);
+        if !names.iter().any(|n| n == base) {
+            names.push(base.to_string());
+        }
+    }
+    names.sort();
+    assert_eq!(names, ["k", "persp", "uv/ddx", "uv/ddy", "uv/num"]);
+}
+
+#[test]
+fn the_expanded_surface_computes_what_the_original_does() {
+    // The oracle runs the expanded surface on the G-buffer quantities `params_of` makes from
+    // a pixel drawn for the original: both must agree (to f64 rounding).
+    use crate::interp::{InputSampler, Interpreter, NoTextures, Rng};
+    let s = compile_text(PERSPECTIVE);
+    let (plan, expansion) = machine_plan_of(&s);
+    let view = View::default();
+    let sampler = InputSampler::new(&s, view);
+    let (orig, expanded) = (Interpreter::new(&s), Interpreter::new(&plan.surface));
+    let b0 = Binding::new(&s, &[]).unwrap();
+    let b1 = Binding::new(&plan.surface, &[]).unwrap();
+    let mut rng = Rng::new(7);
+    let mut samples = sampler.corners();
+    samples.extend((0..200).map(|_| sampler.random(&mut rng)));
+    for px in &samples {
+        let want = orig.eval(&b0, &px.inputs(view), &NoTextures);
+        let params = expansion.params_of(&plan.surface, px);
+        let layout = expanded.layout();
+        let mut flat = vec![0.0; layout.varying_len];
+        for (id, v) in params.iter().enumerate() {
+            if let Some(off) = layout.varying_offsets[id] {
+                flat[off..off + v.len()].copy_from_slice(v);
+            }
+        }
+        let epx = crate::interp::PixelInputs {
+            varyings: &flat,
+            screen: px.screen,
+            depth: px.depth,
+            view,
+            derivatives: &[],
+        };
+        let got = expanded.eval(&b1, &epx, &NoTextures);
+        assert!((want[0] - got[0]).abs() < 1e-12, "{want:?} vs {got:?} at {px:?}");
+    }
+}
+
+#[test]
+fn divisions_by_constants_become_products() {
+    let s = compile_text(
+        "surface s(varying a: float in [0, 1]) -> float {\n\
+         return fract((a * 3.14159) / 6.28318) + a / 3.0;\n}",
+    );
+    let (plan, _) = machine_plan_of(&s);
+    let divides = plan
+        .surface
+        .values
+        .iter()
+        .filter(|(_, v)| matches!(v.expr, Expr::Binary { op: BinaryOp::Div, .. }))
+        .count();
+    assert_eq!(divides, 0);
+    // `(a·π)/(2π)` folded to one product by ½.
+    let halves = plan
+        .surface
+        .values
+        .iter()
+        .filter(|(_, v)| matches!(v.expr, Expr::Literal(ConstValue::Float(x)) if (x - 0.5).abs() < 1e-5))
+        .count();
+    assert_eq!(halves, 1);
+    machine_matches_exact(plan, 300);
 }
