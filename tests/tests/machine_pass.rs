@@ -225,3 +225,46 @@ fn fmt_list(xs: &[f64]) -> String {
         .collect::<Vec<_>>()
         .join(", ")
 }
+
+/// Gardner's texture (perspective `uv`: numerators, a shared denominator and derivative
+/// numerators in the G-buffer, one divide in the shading pass) does not fit 208 bits yet; on a
+/// machine with more memory it runs through `ppsl validate`'s own path (samples drawn for the
+/// source surface, mapped through the perspective expansion), matches the exact evaluator at
+/// every pixel and meets its stated bound. The figures are snapshotted.
+#[test]
+fn gardner_runs_with_more_memory_and_meets_its_bound() {
+    let c = ppsl_compiler::compile_path(&shaders_dir().join("gardner.ppsl"));
+    let surface = &c.module.as_ref().expect("compiles").surfaces[0];
+    let binding = Binding::new(surface, &[]).expect("binds");
+    assert_eq!(
+        compile(surface, &[]).err(),
+        Some(Code::OutOfMemory),
+        "gardner fits 208 bits now: move it into the library-wide test"
+    );
+    let machine = Machine {
+        memory_bits: 400,
+        ..Machine::default()
+    };
+    let options = ppsl_runtime::validate::Options {
+        random: 2000,
+        seed: 4,
+    };
+    let report =
+        ppsl_runtime::validate::validate(surface, &binding, &machine, Target::default(), options);
+    assert!(report.machine_skipped.is_none(), "{}", report.to_text());
+    assert_eq!(report.exact_mismatches, 0);
+    assert!(report.passed, "{}", report.to_text());
+    let mut text = format!(
+        "gardner on {} bits: {} clocks per region\n",
+        machine.memory_bits,
+        report.clocks.unwrap_or(0)
+    );
+    for o in &report.outputs {
+        let _ = writeln!(
+            text,
+            "{}: bound {:.3} LSB, observed max {:.3} LSB, marginal {}, out of domain {}",
+            o.name, o.bound_lsb, o.max_error_lsb, o.marginal, o.out_of_domain
+        );
+    }
+    insta::assert_snapshot!(text);
+}
