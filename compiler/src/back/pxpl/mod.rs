@@ -20,6 +20,7 @@ pub mod perspective;
 pub mod recip;
 pub mod routines;
 pub mod serial;
+pub mod texture;
 pub mod vprog;
 
 #[cfg(test)]
@@ -88,6 +89,9 @@ pub fn compile_machine(
     target: Target,
 ) -> Result<MachineProgram, Diagnostics> {
     let specialized = specialize(surface, binding);
+    if let Some(d) = texture::refuse(&specialized) {
+        return Err(d.into());
+    }
     let specialized = recip::divisions_by_constants(&specialized);
     let (expanded, expansion) = perspective::expand(&specialized);
     let plan = analyze(&expanded, view, target)?;

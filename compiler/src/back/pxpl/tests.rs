@@ -446,13 +446,3 @@ fn divisions_by_constants_become_products() {
     assert_eq!(halves, 1);
     machine_matches_exact(plan, 300);
 }
-
-#[test]
-#[ignore]
-fn tmp_describe_gardner() {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shaders/gardner.ppsl");
-    let c = crate::driver::compile_path(&path);
-    let s = c.module.unwrap().surfaces.remove(0);
-    let (plan, _) = machine_plan_of(&s);
-    println!("{}", plan.describe());
-}
