@@ -233,7 +233,7 @@ fn fmt_list(xs: &[f64]) -> String {
 /// every pixel and meets its stated bound. The figures are snapshotted.
 #[test]
 fn gardner_runs_with_more_memory_and_meets_its_bound() {
-    let c = ppsl_compiler::compile_path(&shaders_dir().join("gardner.ppsl"));
+    let c = ppsl_compiler::compile_path(shaders_dir().join("gardner.ppsl"));
     let surface = &c.module.as_ref().expect("compiles").surfaces[0];
     let binding = Binding::new(surface, &[]).expect("binds");
     assert_eq!(

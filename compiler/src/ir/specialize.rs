@@ -111,7 +111,10 @@ pub(crate) fn remap(expr: &Expr, map: &[Handle<Value>]) -> Expr {
 }
 
 /// Keeps only the values `output` depends on, renumbered in their order.
-pub(crate) fn remove_dead(values: &Arena<Value>, output: Handle<Value>) -> (Arena<Value>, Handle<Value>) {
+pub(crate) fn remove_dead(
+    values: &Arena<Value>,
+    output: Handle<Value>,
+) -> (Arena<Value>, Handle<Value>) {
     let mut live = vec![false; values.len()];
     live[output.index()] = true;
     for (handle, value) in values.iter().rev() {

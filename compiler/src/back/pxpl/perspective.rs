@@ -29,8 +29,8 @@
 //! into the G-buffer quantities: `q` follows the pixel's `depth` across its whole range
 //! (`q = 1/DEPTH_RATIO + (1 − 1/DEPTH_RATIO)·depth`), so the range corners reach both ends.
 
-use crate::interp::{InputLayout, PixelSample};
 pub use crate::interp::random::DERIVATIVE_BOUND;
+use crate::interp::{InputLayout, PixelSample};
 use crate::ir::builder::Builder;
 use crate::ir::specialize::remap;
 use crate::ir::{
@@ -180,8 +180,15 @@ pub fn expand(surface: &Surface) -> (Surface, Expansion) {
             sources.push(src);
             params.len() - 1
         };
-        let num = add(format!("{}/num", p.name), (n_lo, n_hi), Source::Numerator(id));
-        let b = (-DERIVATIVE_BOUND / SLOPE_SCALE, DERIVATIVE_BOUND / SLOPE_SCALE);
+        let num = add(
+            format!("{}/num", p.name),
+            (n_lo, n_hi),
+            Source::Numerator(id),
+        );
+        let b = (
+            -DERIVATIVE_BOUND / SLOPE_SCALE,
+            DERIVATIVE_BOUND / SLOPE_SCALE,
+        );
         let ddx = add(format!("{}/ddx", p.name), b, Source::Slope(id, Axis::X));
         let ddy = add(format!("{}/ddy", p.name), b, Source::Slope(id, Axis::Y));
         expanded[id] = Some(Expanded {
@@ -238,9 +245,8 @@ pub fn expand(surface: &Surface) -> (Surface, Expansion) {
         map.push(new);
     }
     let output = map[surface.output.index()];
-    let out = rw
-        .b
-        .finish(surface.name.clone(), surface.span, surface.result, output);
+    let out =
+        rw.b.finish(surface.name.clone(), surface.span, surface.result, output);
     (
         out,
         Expansion {

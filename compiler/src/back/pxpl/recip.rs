@@ -1,4 +1,5 @@
-//! Division by a constant becomes multiplication by its reciprocal, before analysis. A
+//! Division by a constant becomes multiplication by its reciprocal, before analysis (see
+//! [`reciprocal`] for the whole divisors that keep their division). A
 //! divisor known to the controller (a literal once uniforms are folded) needs no digit
 //! recurrence on the PEs: `x / c` runs as `x · (1/c)`, whose factor the lowering turns into
 //! canonical-signed-digit shifted adds (about a tenth of the clocks of a divide). The
@@ -14,9 +15,16 @@ use crate::ir::builder::Builder;
 use crate::ir::specialize::{remap, remove_dead};
 use crate::ir::{BinaryOp, ConstValue, Expr, Handle, Surface, Value};
 
-/// The reciprocal of a nonzero float literal (per component), if `c` is one.
+/// The reciprocal of a nonzero float literal (per component), if `c` is one worth it.
+///
+/// Whole divisors other than powers of two keep their division: they go with whole-valued
+/// numerators (counts, levels: toon's `(level + 1.0) / float(bands)`), whose quotient a short
+/// digit recurrence gives exactly, where a product with a rounded `1/n` needs more bits.
 fn reciprocal(c: &ConstValue) -> Option<ConstValue> {
-    let inv = |x: f64| (x != 0.0 && (1.0 / x).is_finite()).then(|| 1.0 / x);
+    let inv = |x: f64| {
+        let whole = x.fract() == 0.0 && !(x.abs() as u64).is_power_of_two();
+        (x != 0.0 && !whole && (1.0 / x).is_finite()).then(|| 1.0 / x)
+    };
     Some(match *c {
         ConstValue::Float(x) => ConstValue::Float(inv(x)?),
         ConstValue::Vec2(v) => ConstValue::Vec2([inv(v[0])?, inv(v[1])?]),

@@ -418,7 +418,10 @@ fn the_expanded_surface_computes_what_the_original_does() {
             derivatives: &[],
         };
         let got = expanded.eval(&b1, &epx, &NoTextures);
-        assert!((want[0] - got[0]).abs() < 1e-12, "{want:?} vs {got:?} at {px:?}");
+        assert!(
+            (want[0] - got[0]).abs() < 1e-12,
+            "{want:?} vs {got:?} at {px:?}"
+        );
     }
 }
 
@@ -426,16 +429,25 @@ fn the_expanded_surface_computes_what_the_original_does() {
 fn divisions_by_constants_become_products() {
     let s = compile_text(
         "surface s(varying a: float in [0, 1]) -> float {\n\
-         return fract((a * 3.14159) / 6.28318) + a / 3.0;\n}",
+         return fract((a * 3.14159) / 6.28318) + a / 2.5 + a / 3.0;\n}",
     );
     let (plan, _) = machine_plan_of(&s);
     let divides = plan
         .surface
         .values
         .iter()
-        .filter(|(_, v)| matches!(v.expr, Expr::Binary { op: BinaryOp::Div, .. }))
+        .filter(|(_, v)| {
+            matches!(
+                v.expr,
+                Expr::Binary {
+                    op: BinaryOp::Div,
+                    ..
+                }
+            )
+        })
         .count();
-    assert_eq!(divides, 0);
+    // `a / 3.0` keeps its division (a whole divisor); the others are products.
+    assert_eq!(divides, 1);
     // `(a·π)/(2π)` folded to one product by ½.
     let halves = plan
         .surface
