@@ -70,7 +70,7 @@ pub fn specialize(surface: &Surface, binding: &Binding) -> Surface {
 }
 
 /// `expr` with every operand replaced by its image under `map`.
-fn remap(expr: &Expr, map: &[Handle<Value>]) -> Expr {
+pub(crate) fn remap(expr: &Expr, map: &[Handle<Value>]) -> Expr {
     let m = |h: &Handle<Value>| map[h.index()];
     match expr {
         Expr::Literal(_) | Expr::Param(_) | Expr::Input(_) | Expr::Derivative { .. } => {
@@ -111,7 +111,10 @@ fn remap(expr: &Expr, map: &[Handle<Value>]) -> Expr {
 }
 
 /// Keeps only the values `output` depends on, renumbered in their order.
-fn remove_dead(values: &Arena<Value>, output: Handle<Value>) -> (Arena<Value>, Handle<Value>) {
+pub(crate) fn remove_dead(
+    values: &Arena<Value>,
+    output: Handle<Value>,
+) -> (Arena<Value>, Handle<Value>) {
     let mut live = vec![false; values.len()];
     live[output.index()] = true;
     for (handle, value) in values.iter().rev() {
