@@ -1,6 +1,8 @@
 //! The fast simulator against the naive reference model: random programs (every kind of
 //! operation, masked and unmasked, QEE operands, backing-store moves) on random state must
-//! leave identical memory, carry, enable and store, on several machine shapes.
+//! leave identical memory, carry, enable and store, on several machine shapes. Runs of one
+//! kind of instruction over strided planes (multi-bit arithmetic, as the fast simulator
+//! fuses it) come in every kernel, with the enable mask all ones and not.
 
 use ppsl_compiler::target::Machine;
 use ppsl_compiler::target::isa::{Alu, Dst, Instr, Program, QeeLoad, SrcB, tt};
@@ -17,6 +19,17 @@ enum Raw {
         b: (u8, u16),
         d: (u8, u16),
         unmasked: bool,
+    },
+    /// `n` instructions of one kind, operands `i·stride` on (modulo memory) for the `i`-th.
+    Run {
+        f: u8,
+        g: u8,
+        a: u16,
+        b: (u8, u16),
+        d: (u8, u16),
+        unmasked: bool,
+        n: u16,
+        strides: (i16, i16, i16),
     },
     Qee {
         coeffs: [i64; 6],
@@ -67,7 +80,22 @@ fn raw(m: &Machine) -> impl Strategy<Value = Raw> + use<> {
         1 => (any::<u8>(), any::<u8>()),
     ];
     let coeff = prop_oneof![3 => -300i64..300, 1 => any::<i64>()];
+    let stride = prop_oneof![4 => Just(1i16), 1 => Just(0i16), 1 => -2i16..=3];
     prop_oneof![
+        4 => (
+            (tables.clone(), 0..nb, (0u8..4, 0..nb), (0u8..3, 0..nb)),
+            (proptest::bool::weighted(0.2), 2u16..24, (stride.clone(), stride.clone(), stride)),
+        )
+            .prop_map(|((fg, a, b, d), (unmasked, n, strides))| Raw::Run {
+                f: fg.0,
+                g: fg.1,
+                a,
+                b,
+                d,
+                unmasked,
+                n,
+                strides,
+            }),
         12 => (tables, 0..nb, (0u8..4, 0..nb), (0u8..3, 0..nb), proptest::bool::weighted(0.2)).prop_map(
             |((f, g), a, b, d, unmasked)| Raw::Alu { f, g, a, b, d, unmasked }
         ),
@@ -85,11 +113,40 @@ fn raw(m: &Machine) -> impl Strategy<Value = Raw> + use<> {
 }
 
 /// Builds a valid program: a QEE read with no bits left becomes a constant operand.
-fn build(raws: &[Raw]) -> Program {
+fn build(raws: &[Raw], nb: u16) -> Program {
     let mut p = Program::new();
     let mut left = 0u32;
+    let mut expanded = Vec::new();
     for r in raws {
         match *r {
+            Raw::Run {
+                f,
+                g,
+                a,
+                b,
+                d,
+                unmasked,
+                n,
+                strides: (sa, sb, sd),
+            } => {
+                let at = |x: u16, s: i16, i: u16| {
+                    (i32::from(x) + i32::from(s) * i32::from(i)).rem_euclid(i32::from(nb)) as u16
+                };
+                expanded.extend((0..n).map(|i| Raw::Alu {
+                    f,
+                    g,
+                    a: at(a, sa, i),
+                    b: (b.0, at(b.1, sb, i)),
+                    d: (d.0, at(d.1, sd, i)),
+                    unmasked,
+                }))
+            }
+            _ => expanded.push(r.clone()),
+        }
+    }
+    for r in &expanded {
+        match *r {
+            Raw::Run { .. } => {}
             Raw::Alu {
                 f,
                 g,
@@ -197,7 +254,7 @@ fn check_machine(m: Machine, cases: u32, max_len: usize) {
     );
     runner
         .run(&strategy, |(raws, seed, ox, oy)| {
-            let program = build(&raws);
+            let program = build(&raws, m.memory_bits as u16);
             let mut fast = Simulator::new(&m);
             let mut naive = NaiveSimulator::new(&m);
             fast.set_origin(ox, oy);

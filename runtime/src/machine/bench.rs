@@ -279,9 +279,9 @@ fn shade_frame(
                     i64::from(r % across * machine.array_width),
                     i64::from(r / across * machine.array_height),
                 );
-                for (start, width, values) in fields {
-                    sim.write_field(*start, *width, values)?;
-                }
+                let fields: Vec<(u32, u32, &[i64])> =
+                    fields.iter().map(|(s, w, v)| (*s, *w, &v[..])).collect();
+                sim.write_fields(&fields)?;
                 if let Some(code) = code {
                     black_box(sim.run_code(code)?);
                 }

@@ -88,12 +88,21 @@ enum Target {
 /// One decoded operation; operand fields are word offsets inside a chunk.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Step {
+    /// `n` instructions of one kernel in a row, instruction `i` on planes `a + i·sa`,
+    /// `b + i·sb` into `d + i·sd` (word offsets and strides; a single instruction has
+    /// `n = 1`). Multi-bit arithmetic is exactly such runs (an add of 16 bits is 16 adds
+    /// on consecutive planes), and running a run as one step keeps the carry words in
+    /// registers and pays the dispatch once, not once per bit.
     Alu {
         kernel: Kernel,
         masked: bool,
         a: u32,
         b: u32,
         d: Target,
+        n: u32,
+        sa: i32,
+        sb: i32,
+        sd: i32,
     },
     Qee(u32),
     Store {
@@ -140,7 +149,14 @@ impl Code {
                         }
                     };
                     match decode_alu(&alu, layout.plane(alu.a as u32), b, &layout) {
-                        Some(step) => step,
+                        Some(step) => {
+                            if let Some(last) = steps.last_mut()
+                                && extend_run(last, &step)
+                            {
+                                continue;
+                            }
+                            step
+                        }
                         None => continue,
                     }
                 }
@@ -224,7 +240,61 @@ fn decode_alu(alu: &Alu, a: u32, b: u32, layout: &Layout) -> Option<Step> {
         a,
         b,
         d,
+        n: 1,
+        sa: 0,
+        sb: 0,
+        sd: 0,
     })
+}
+
+/// Appends the single instruction `next` to the run `last` when it is the run's next
+/// instruction: same kernel and masking, operands one stride on (the first two instructions
+/// fix the strides). Enable writes stay alone: they change the mask the run would be using.
+fn extend_run(last: &mut Step, next: &Step) -> bool {
+    let (
+        Step::Alu {
+            kernel,
+            masked,
+            a,
+            b,
+            d,
+            n,
+            sa,
+            sb,
+            sd,
+        },
+        &Step::Alu {
+            kernel: k2,
+            masked: m2,
+            a: a2,
+            b: b2,
+            d: d2,
+            ..
+        },
+    ) = (last, next)
+    else {
+        return false;
+    };
+    if *kernel != k2 || *masked != m2 || *n >= 1 << 16 {
+        return false;
+    }
+    let (d1, d2) = match (*d, d2) {
+        (Target::Mem(x), Target::Mem(y)) => (x as i64, y as i64),
+        (Target::None, Target::None) => (0, 0),
+        _ => return false,
+    };
+    // Where instruction `n` of the run would read and write.
+    let m = *n as i64;
+    let (da, db, dd) = (a2 as i64 - *a as i64, b2 as i64 - *b as i64, d2 - d1);
+    if *n == 1 {
+        *sa = da as i32;
+        *sb = db as i32;
+        *sd = dd as i32;
+    } else if da != m * *sa as i64 || db != m * *sb as i64 || dd != m * *sd as i64 {
+        return false;
+    }
+    *n += 1;
+    true
 }
 
 /// Where things live inside one chunk: memory planes, then a zero and a ones plane (constant
@@ -407,39 +477,111 @@ impl Simulator {
     /// `signed`), in row-major pixel order.
     pub fn read_field(&self, start: u32, width: u32, signed: bool) -> Result<Vec<i64>, SimError> {
         self.check_field(start, width, self.machine.memory_bits, "memory")?;
+        let bits: Vec<u32> = (start..start + width).collect();
+        let mut values = self.read_bits(&bits)?;
+        Ok(values.drain(..).map(|v| extend(v, width, signed)).collect())
+    }
+
+    /// Gathers up to 64 arbitrary memory bits of every pixel: bit `j` of pixel `p`'s value is
+    /// memory bit `bits[j]` (row-major pixel order). One 64×64 bit transpose per 64 pixels,
+    /// so reading a pass's outputs costs a fraction of a bit-by-bit walk.
+    pub fn read_bits(&self, bits: &[u32]) -> Result<Vec<u64>, SimError> {
+        if bits.len() > 64 {
+            return Err(SimError::Inspect(format!(
+                "{} bits asked for at once; at most 64",
+                bits.len()
+            )));
+        }
+        for &b in bits {
+            self.check_field(b, 1, self.machine.memory_bits, "memory")?;
+        }
         let cw = self.layout.chunk_words();
-        Ok(read_planes(
+        let offsets: Vec<usize> = bits.iter().map(|&b| b as usize * K).collect();
+        Ok(gather(
             self.machine.pixels(),
-            width,
-            signed,
-            |pixel, bit| {
-                let (c, k, i) = self.locate(pixel);
-                self.planes[c * cw + (start + bit) as usize * K + k] >> i & 1
+            |w, j| {
+                let (c, k) = (w / K, w % K);
+                self.planes[c * cw + offsets[j] + k]
             },
+            bits.len(),
         ))
     }
 
     /// Writes the low `width` bits of each value to bits `start..` of every pixel.
     pub fn write_field(&mut self, start: u32, width: u32, values: &[i64]) -> Result<(), SimError> {
-        self.check_field(start, width, self.machine.memory_bits, "memory")?;
-        self.check_len(values.len())?;
+        self.write_fields(&[(start, width, values)])
+    }
+
+    /// Writes several fields at once, `(start, width, value per pixel)` each, in order (a
+    /// later field wins where two overlap): the G-buffer load of a shading pass. Per 64
+    /// pixels and per 64 memory bits that any field touches, the fields' bits are packed
+    /// into one row per pixel and turned into bit-plane words by one 64×64 bit transpose.
+    pub fn write_fields(&mut self, fields: &[(u32, u32, &[i64])]) -> Result<(), SimError> {
+        for &(start, width, values) in fields {
+            self.check_field(start, width, self.machine.memory_bits, "memory")?;
+            self.check_len(values.len())?;
+        }
+        // Per group of 64 memory bits: the fields touching it, each with its shift into the
+        // group's rows and the mask of the row bits it covers.
+        struct Part<'v> {
+            values: &'v [i64],
+            width_mask: u64,
+            shift: i32,
+            cover: u64,
+        }
+        let groups = self.machine.memory_bits.div_ceil(64);
+        let mut plan: Vec<(u32, u64, Vec<Part>)> = Vec::new();
+        for g in 0..groups {
+            let base = g * 64;
+            let mut cover = 0u64;
+            let mut parts = Vec::new();
+            for &(start, width, values) in fields {
+                let (lo, hi) = (start.max(base), (start + width).min(base + 64));
+                if lo >= hi {
+                    continue;
+                }
+                let part_cover = field_mask(hi - lo) << (lo - base);
+                cover |= part_cover;
+                parts.push(Part {
+                    values,
+                    width_mask: field_mask(width),
+                    shift: start as i32 - base as i32,
+                    cover: part_cover,
+                });
+            }
+            if cover != 0 {
+                plan.push((base, cover, parts));
+            }
+        }
         let cw = self.layout.chunk_words();
-        // A word (64 pixels) at a time: gather each bit plane's 64 lanes, then store the
-        // word once (a G-buffer load is a whole-region write, so this is the hot path).
-        for (w, lanes) in values.chunks(64).enumerate() {
-            let (c, k, _) = self.locate(w * 64);
-            let mask = if lanes.len() == 64 {
-                !0u64
-            } else {
-                (1u64 << lanes.len()) - 1
-            };
-            for bit in 0..width {
-                let word = lanes
-                    .iter()
-                    .enumerate()
-                    .fold(0u64, |acc, (i, &v)| acc | (((v as u64) >> bit & 1) << i));
-                let plane = &mut self.planes[c * cw + (start + bit) as usize * K + k];
-                *plane = (*plane & !mask) | word;
+        let pixels = self.machine.pixels();
+        for w in 0..pixels.div_ceil(64) {
+            let first = w * 64;
+            let n = (pixels - first).min(64);
+            let lanes = field_mask(n as u32);
+            let (c, k) = (w / K, w % K);
+            for (base, cover, parts) in &plan {
+                let mut rows = [0u64; 64];
+                for part in parts {
+                    let vals = &part.values[first..first + n];
+                    for (row, &v) in rows.iter_mut().zip(vals) {
+                        let v = v as u64 & part.width_mask;
+                        let v = if part.shift >= 0 {
+                            v << part.shift
+                        } else {
+                            v >> -part.shift
+                        };
+                        *row = (*row & !part.cover) | (v & part.cover);
+                    }
+                }
+                transpose64(&mut rows);
+                let mut left = *cover;
+                while left != 0 {
+                    let bit = left.trailing_zeros();
+                    left &= left - 1;
+                    let plane = &mut self.planes[c * cw + (base + bit) as usize * K + k];
+                    *plane = (*plane & !lanes) | (rows[bit as usize] & lanes);
+                }
             }
         }
         Ok(())
@@ -459,17 +601,21 @@ impl Simulator {
             "backing store",
         )?;
         let sw = self.machine.backing_store_bits as usize * K;
-        Ok(read_planes(
+        let values = gather(
             self.machine.pixels(),
-            width,
-            signed,
-            |pixel, bit| {
-                let (c, k, i) = self.locate(pixel);
+            |w, j| {
+                let (c, k) = (w / K, w % K);
                 self.store
-                    .get(c * sw + (start + bit) as usize * K + k)
-                    .map_or(0, |w| w >> i & 1)
+                    .get(c * sw + (start as usize + j) * K + k)
+                    .copied()
+                    .unwrap_or(0)
             },
-        ))
+            width as usize,
+        );
+        Ok(values
+            .into_iter()
+            .map(|v| extend(v, width, signed))
+            .collect())
     }
 
     fn check_len(&self, n: usize) -> Result<(), SimError> {
@@ -528,25 +674,53 @@ impl Simulator {
     }
 }
 
-/// Reads `width` bits per pixel through `bit(pixel, bit) -> 0 | 1` into integers.
-fn read_planes(
-    pixels: usize,
-    width: u32,
-    signed: bool,
-    bit: impl Fn(usize, u32) -> u64,
-) -> Vec<i64> {
-    (0..pixels)
-        .map(|p| {
-            let mut v = 0u64;
-            for b in 0..width {
-                v |= bit(p, b) << b;
+/// The low `width` bits set (`width` ≤ 64).
+fn field_mask(width: u32) -> u64 {
+    if width >= 64 { !0 } else { (1u64 << width) - 1 }
+}
+
+/// Sign-extends the low `width` bits of `v` when `signed`.
+fn extend(v: u64, width: u32, signed: bool) -> i64 {
+    if signed && width < 64 && v >> (width - 1) & 1 == 1 {
+        (v | !0u64 << width) as i64
+    } else {
+        v as i64
+    }
+}
+
+/// Per pixel, the integer whose bit `j` (`j < n`, `n` ≤ 64) is that pixel's lane of
+/// `word(w, j)`, the bit-plane word `w` (pixels `64w..`) of the `j`-th bit asked for.
+fn gather(pixels: usize, word: impl Fn(usize, usize) -> u64, n: usize) -> Vec<u64> {
+    let mut out = Vec::with_capacity(pixels);
+    for w in 0..pixels.div_ceil(64) {
+        let mut rows = [0u64; 64];
+        for (j, row) in rows.iter_mut().enumerate().take(n) {
+            *row = word(w, j);
+        }
+        transpose64(&mut rows);
+        out.extend_from_slice(&rows[..(pixels - w * 64).min(64)]);
+    }
+    out
+}
+
+/// Transposes a 64×64 bit matrix in place: bit `j` of `m[i]` trades places with bit `i` of
+/// `m[j]`. Six rounds of block swaps (32×32 blocks, then 16×16, ... 1×1, Hacker's Delight
+/// §7-3); the inner loops run over contiguous rows, so they vectorize.
+pub fn transpose64(m: &mut [u64; 64]) {
+    let mut j = 32;
+    let mut mask = 0x0000_0000_ffff_ffffu64;
+    while j != 0 {
+        for base in (0..64).step_by(2 * j) {
+            let (lo, hi) = m[base..base + 2 * j].split_at_mut(j);
+            for (x, y) in lo.iter_mut().zip(hi.iter_mut()) {
+                let t = ((*x >> j) ^ *y) & mask;
+                *x ^= t << j;
+                *y ^= t;
             }
-            if signed && width < 64 && v >> (width - 1) & 1 == 1 {
-                v |= !0u64 << width;
-            }
-            v as i64
-        })
-        .collect()
+        }
+        j >>= 1;
+        mask ^= mask << j;
+    }
 }
 
 /// What a chunk's run needs besides its own words.
@@ -564,40 +738,90 @@ const TO_MEM: u8 = 0;
 const TO_ENABLE: u8 = 1;
 const TO_NONE: u8 = 2;
 
-/// One ALU instruction over one chunk, one fused loop over its words. `MASKED`: gate writes
-/// by `e`; `CARRY`: write the carry; `DST`: where `r` goes (`TO_MEM` at word offset `d`).
-/// `op(a, b, c) -> (r, g)` is the kernel, inlined into the loop.
+/// Operands of a run of ALU instructions: word offsets of instruction 0 and strides.
+#[derive(Clone, Copy)]
+struct Operands {
+    a: usize,
+    b: usize,
+    d: usize,
+    n: usize,
+    sa: isize,
+    sb: isize,
+    sd: isize,
+}
+
+impl Operands {
+    /// Whether every plane the run touches (`d` too when `dst`) lies inside `len` words.
+    fn inside(&self, len: usize, dst: bool) -> bool {
+        let last = (self.n - 1) as isize;
+        let fits = |o: usize, s: isize| {
+            let end = o as isize + last * s;
+            end >= 0 && o.max(end as usize) + K <= len
+        };
+        self.n > 0
+            && fits(self.a, self.sa)
+            && fits(self.b, self.sb)
+            && (!dst || fits(self.d, self.sd))
+    }
+}
+
+/// A run of ALU instructions over one chunk: per instruction, one fused loop over the
+/// chunk's words. `MASKED`: gate writes by `e`; `CARRY`: write the carry; `DST`: where `r`
+/// goes (`TO_MEM` at the run's `d` planes). `op(a, b, c) -> (r, g)` is the kernel, inlined
+/// into the loop. The carry words live in a local across the run.
 #[inline(always)]
-#[allow(clippy::too_many_arguments)]
 fn alu<const MASKED: bool, const CARRY: bool, const DST: u8>(
     planes: &mut [u64],
     c: &mut [u64; K],
     e: &mut [u64; K],
-    a: u32,
-    b: u32,
-    d: u32,
+    o: Operands,
     op: impl Fn(u64, u64, u64) -> (u64, u64),
 ) {
-    let (a, b, d) = (a as usize, b as usize, d as usize);
-    // Decoding put every offset inside the chunk; this check lets the compiler drop the
-    // per-word bounds checks.
-    if a.max(b).max(d) + K > planes.len() {
+    // Decoding put every offset inside the chunk; checking once lets the loops below
+    // index without surprises.
+    if !o.inside(planes.len(), DST == TO_MEM) {
         return;
     }
-    for k in 0..K {
-        let (r, g) = op(planes[a + k], planes[b + k], c[k]);
-        let m = if MASKED { e[k] } else { !0 };
+    let mut cw = *c;
+    let m = *e;
+    for i in 0..o.n as isize {
+        let at = |base: usize, s: isize| (base as isize + i * s) as usize;
+        let (a, b, d) = (at(o.a, o.sa), at(o.b, o.sb), at(o.d, o.sd));
+        let av: [u64; K] = planes[a..a + K].try_into().unwrap_or([0; K]);
+        let bv: [u64; K] = planes[b..b + K].try_into().unwrap_or([0; K]);
+        let mut r = [0u64; K];
+        for k in 0..K {
+            let (rk, g) = op(av[k], bv[k], cw[k]);
+            r[k] = rk;
+            if CARRY {
+                cw[k] = if MASKED {
+                    cw[k] ^ ((cw[k] ^ g) & m[k])
+                } else {
+                    g
+                };
+            }
+        }
         match DST {
             TO_MEM => {
-                let old = planes[d + k];
-                planes[d + k] = if MASKED { old ^ ((old ^ r) & m) } else { r };
+                let out = &mut planes[d..d + K];
+                for k in 0..K {
+                    out[k] = if MASKED {
+                        out[k] ^ ((out[k] ^ r[k]) & m[k])
+                    } else {
+                        r[k]
+                    };
+                }
             }
-            TO_ENABLE => e[k] = if MASKED { e[k] & r } else { r },
+            TO_ENABLE => {
+                for k in 0..K {
+                    e[k] = if MASKED { e[k] & r[k] } else { r[k] };
+                }
+            }
             _ => {}
         }
-        if CARRY {
-            c[k] = if MASKED { c[k] ^ ((c[k] ^ g) & m) } else { g };
-        }
+    }
+    if CARRY {
+        *c = cw;
     }
 }
 
@@ -632,11 +856,29 @@ impl ChunkContext<'_> {
                     a,
                     b,
                     d,
+                    n,
+                    sa,
+                    sb,
+                    sd,
                 } => {
+                    let (dst, od) = match d {
+                        Target::Mem(d) => (TO_MEM, d),
+                        Target::Enable => (TO_ENABLE, 0),
+                        Target::None => (TO_NONE, 0),
+                    };
+                    let o = Operands {
+                        a: a as usize,
+                        b: b as usize,
+                        d: od as usize,
+                        n: n as usize,
+                        sa: sa as isize,
+                        sb: sb as isize,
+                        sd: sd as isize,
+                    };
                     if masked && !e_full {
-                        exec::<true>(kernel, planes, c, e, a, b, d);
+                        exec::<true>(kernel, planes, c, e, o, dst);
                     } else {
-                        exec::<false>(kernel, planes, c, e, a, b, d);
+                        exec::<false>(kernel, planes, c, e, o, dst);
                     }
                     if d == Target::Enable {
                         e_full = e.iter().all(|&w| w == !0);
@@ -693,14 +935,13 @@ fn exec<const MASKED: bool>(
     p: &mut [u64],
     c: &mut [u64; K],
     e: &mut [u64; K],
-    a: u32,
-    b: u32,
-    d: Target,
+    o: Operands,
+    dst: u8,
 ) {
-    match d {
-        Target::Mem(d) => exec_to::<MASKED, TO_MEM>(kernel, p, c, e, a, b, d),
-        Target::Enable => exec_to::<MASKED, TO_ENABLE>(kernel, p, c, e, a, b, 0),
-        Target::None => exec_to::<MASKED, TO_NONE>(kernel, p, c, e, a, b, 0),
+    match dst {
+        TO_MEM => exec_to::<MASKED, TO_MEM>(kernel, p, c, e, o),
+        TO_ENABLE => exec_to::<MASKED, TO_ENABLE>(kernel, p, c, e, o),
+        _ => exec_to::<MASKED, TO_NONE>(kernel, p, c, e, o),
     }
 }
 
@@ -710,47 +951,95 @@ fn exec_to<const MASKED: bool, const DST: u8>(
     p: &mut [u64],
     c: &mut [u64; K],
     e: &mut [u64; K],
-    a: u32,
-    b: u32,
-    d: u32,
+    o: Operands,
 ) {
     match kernel {
-        Kernel::Add => alu::<MASKED, true, DST>(p, c, e, a, b, d, |a, b, c| {
+        Kernel::Add => alu::<MASKED, true, DST>(p, c, e, o, |a, b, c| {
             let h = a ^ b;
             (h ^ c, (a & b) | (c & h))
         }),
-        Kernel::Sub => alu::<MASKED, true, DST>(p, c, e, a, b, d, |a, b, c| {
+        Kernel::Sub => alu::<MASKED, true, DST>(p, c, e, o, |a, b, c| {
             let h = a ^ !b;
             (h ^ c, (a & !b) | (c & h))
         }),
-        Kernel::And => alu::<MASKED, false, DST>(p, c, e, a, b, d, |a, b, _| (a & b, 0)),
-        Kernel::Or => alu::<MASKED, false, DST>(p, c, e, a, b, d, |a, b, _| (a | b, 0)),
-        Kernel::Xor => alu::<MASKED, false, DST>(p, c, e, a, b, d, |a, b, _| (a ^ b, 0)),
-        Kernel::Andn => alu::<MASKED, false, DST>(p, c, e, a, b, d, |a, b, _| (a & !b, 0)),
-        Kernel::MovA => alu::<MASKED, false, DST>(p, c, e, a, b, d, |a, _, _| (a, 0)),
-        Kernel::MovB => alu::<MASKED, false, DST>(p, c, e, a, b, d, |_, b, _| (b, 0)),
-        Kernel::NotA => alu::<MASKED, false, DST>(p, c, e, a, b, d, |a, _, _| (!a, 0)),
-        Kernel::Sel => {
-            alu::<MASKED, false, DST>(p, c, e, a, b, d, |a, b, c| (b ^ ((a ^ b) & c), 0))
-        }
+        Kernel::And => alu::<MASKED, false, DST>(p, c, e, o, |a, b, _| (a & b, 0)),
+        Kernel::Or => alu::<MASKED, false, DST>(p, c, e, o, |a, b, _| (a | b, 0)),
+        Kernel::Xor => alu::<MASKED, false, DST>(p, c, e, o, |a, b, _| (a ^ b, 0)),
+        Kernel::Andn => alu::<MASKED, false, DST>(p, c, e, o, |a, b, _| (a & !b, 0)),
+        Kernel::MovA => alu::<MASKED, false, DST>(p, c, e, o, |a, _, _| (a, 0)),
+        Kernel::MovB => alu::<MASKED, false, DST>(p, c, e, o, |_, b, _| (b, 0)),
+        Kernel::NotA => alu::<MASKED, false, DST>(p, c, e, o, |a, _, _| (!a, 0)),
+        Kernel::Sel => alu::<MASKED, false, DST>(p, c, e, o, |a, b, c| (b ^ ((a ^ b) & c), 0)),
         Kernel::SetCarry(v) => {
             let v = if v { !0 } else { 0 };
-            alu::<MASKED, true, TO_NONE>(p, c, e, a, b, d, |_, _, _| (0, v))
+            alu::<MASKED, true, TO_NONE>(p, c, e, o, |_, _, _| (0, v))
         }
-        Kernel::CarryA => alu::<MASKED, true, TO_NONE>(p, c, e, a, b, d, |a, _, _| (0, a)),
-        Kernel::CarryB => alu::<MASKED, true, TO_NONE>(p, c, e, a, b, d, |_, b, _| (0, b)),
-        Kernel::HalfAdd => alu::<MASKED, true, DST>(p, c, e, a, b, d, |a, _, c| (a ^ c, a & c)),
-        Kernel::HalfSub => alu::<MASKED, true, DST>(p, c, e, a, b, d, |a, _, c| (!(a ^ c), a | c)),
-        Kernel::NotACarryA => alu::<MASKED, true, DST>(p, c, e, a, b, d, |a, _, _| (!a, a)),
-        Kernel::AndNotC => alu::<MASKED, false, DST>(p, c, e, a, b, d, |a, _, c| (a & !c, 0)),
-        Kernel::MovC => alu::<MASKED, false, DST>(p, c, e, a, b, d, |_, _, c| (c, 0)),
+        Kernel::CarryA => alu::<MASKED, true, TO_NONE>(p, c, e, o, |a, _, _| (0, a)),
+        Kernel::CarryB => alu::<MASKED, true, TO_NONE>(p, c, e, o, |_, b, _| (0, b)),
+        Kernel::HalfAdd => alu::<MASKED, true, DST>(p, c, e, o, |a, _, c| (a ^ c, a & c)),
+        Kernel::HalfSub => alu::<MASKED, true, DST>(p, c, e, o, |a, _, c| (!(a ^ c), a | c)),
+        Kernel::NotACarryA => alu::<MASKED, true, DST>(p, c, e, o, |a, _, _| (!a, a)),
+        Kernel::AndNotC => alu::<MASKED, false, DST>(p, c, e, o, |a, _, c| (a & !c, 0)),
+        Kernel::MovC => alu::<MASKED, false, DST>(p, c, e, o, |_, _, c| (c, 0)),
         Kernel::Generic { f, g, carry: true } => {
-            alu::<MASKED, true, DST>(p, c, e, a, b, d, |a, b, c| {
-                (table(f, a, b, c), table(g, a, b, c))
-            })
+            alu::<MASKED, true, DST>(p, c, e, o, |a, b, c| (table(f, a, b, c), table(g, a, b, c)))
         }
         Kernel::Generic {
             f, carry: false, ..
-        } => alu::<MASKED, false, DST>(p, c, e, a, b, d, |a, b, c| (table(f, a, b, c), 0)),
+        } => alu::<MASKED, false, DST>(p, c, e, o, |a, b, c| (table(f, a, b, c), 0)),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn transpose64_swaps_rows_and_columns() {
+        let mut s = 0x9e37_79b9_7f4a_7c15u64;
+        let mut m = [0u64; 64];
+        for row in m.iter_mut() {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            *row = s;
+        }
+        let mut t = m;
+        transpose64(&mut t);
+        for i in 0..64 {
+            for j in 0..64 {
+                assert_eq!(t[i] >> j & 1, m[j] >> i & 1, "bit ({i}, {j})");
+            }
+        }
+    }
+
+    #[test]
+    fn write_fields_in_order_and_read_bits_gather() {
+        let m = Machine {
+            array_width: 10,
+            array_height: 9,
+            memory_bits: 140,
+            ..Machine::default()
+        };
+        let mut sim = Simulator::new(&m);
+        let n = m.pixels();
+        let a: Vec<i64> = (0..n as i64).map(|p| p * 0x1234_5677 - 99).collect();
+        let b: Vec<i64> = (0..n as i64).map(|p| -p).collect();
+        // Spans the 64-bit groups; the second overlaps the first and wins there.
+        sim.write_fields(&[(50, 40, &a), (60, 20, &b)]).unwrap();
+        let lo = sim.read_field(50, 10, false).unwrap();
+        let mid = sim.read_field(60, 20, true).unwrap();
+        let hi = sim.read_field(80, 10, false).unwrap();
+        for p in 0..n {
+            assert_eq!(lo[p], a[p] & 0x3ff);
+            assert_eq!(mid[p], b[p]);
+            assert_eq!(hi[p], a[p] >> 30 & 0x3ff);
+        }
+        assert_eq!(sim.read_field(0, 50, false).unwrap(), vec![0; n]);
+        let got = sim.read_bits(&[61, 50, 139]).unwrap();
+        for p in 0..n {
+            let want = (b[p] as u64 >> 1 & 1) | (a[p] as u64 & 1) << 1;
+            assert_eq!(got[p], want);
+        }
     }
 }
