@@ -24,16 +24,19 @@ pub fn value_bits(load: &QeeLoad, x: i64, y: i64) -> u64 {
 
 /// Transposes a 64×64 bit matrix in place: afterwards bit `i` of `rows[j]` is what bit `j`
 /// of `rows[i]` was (block swaps of 32, 16, ..., 1; 6 × 32 swaps instead of 4,096 bit moves).
+/// The inner loops run over contiguous rows, so they vectorize.
+#[inline]
 pub fn transpose64(rows: &mut [u64; 64]) {
     let mut j = 32usize;
     let mut m: u64 = 0x0000_0000_ffff_ffff;
     while j != 0 {
-        let mut k = 0;
-        while k < 64 {
-            let t = ((rows[k] >> j) ^ rows[k + j]) & m;
-            rows[k] ^= t << j;
-            rows[k + j] ^= t;
-            k = (k + j + 1) & !j;
+        for base in (0..64).step_by(2 * j) {
+            let (lo, hi) = rows[base..base + 2 * j].split_at_mut(j);
+            for (x, y) in lo.iter_mut().zip(hi.iter_mut()) {
+                let t = ((*x >> j) ^ *y) & m;
+                *x ^= t << j;
+                *y ^= t;
+            }
         }
         j >>= 1;
         m ^= m << j;

@@ -5,13 +5,15 @@
 //! partial; its extra bits are phantom pixels that compute along but are never read out).
 //!
 //! Execution does not sweep the whole region once per instruction (the yardstick loop of
-//! DESIGN.md). The words are grouped into chunks of [`CHUNK_WORDS`] words (1,024 pixels),
-//! each chunk stores all its planes contiguously (≈ 30 KB for 208 bits, so it stays in L1),
+//! DESIGN.md). The words are grouped into chunks of [`CHUNK_WORDS`] words (2,048 pixels),
+//! each chunk stores all its planes contiguously (≈ 58 KB for 208 bits: L1 and L2; 32 words
+//! measured faster than 16, fewer dispatches per instruction, and than 64),
 //! and the whole program runs over one chunk before the next, with the chunk's carry and
 //! enable words held in locals. Pixels are independent, so the order is free. Programs are
 //! first decoded into [`Code`]: each (f, g) pair is classified once into a dedicated word
 //! kernel (add, subtract, logic, copies, carry set, ...; a generic 3-input evaluator for the
-//! rest), addresses become plane offsets, and each QEE read knows which bit it takes. Masked
+//! rest), addresses become plane offsets, and each QEE read knows which bit it takes; runs of
+//! one kernel over strided planes (multi-bit arithmetic) become one step. Masked
 //! instructions run the unmasked kernel while a chunk's enable words are all ones.
 
 use ppsl_compiler::target::Machine;
@@ -20,10 +22,10 @@ use ppsl_compiler::target::isa::{
 };
 use rayon::prelude::*;
 
-use super::qee;
+use super::qee::{self, transpose64};
 
 /// Words (of 64 pixels) per execution chunk.
-pub const CHUNK_WORDS: usize = 16;
+pub const CHUNK_WORDS: usize = 32;
 const K: usize = CHUNK_WORDS;
 
 /// An error from running or inspecting the simulator.
@@ -555,35 +557,38 @@ impl Simulator {
         }
         let cw = self.layout.chunk_words();
         let pixels = self.machine.pixels();
-        for w in 0..pixels.div_ceil(64) {
-            let first = w * 64;
-            let n = (pixels - first).min(64);
-            let lanes = field_mask(n as u32);
-            let (c, k) = (w / K, w % K);
-            for (base, cover, parts) in &plan {
-                let mut rows = [0u64; 64];
-                for part in parts {
-                    let vals = &part.values[first..first + n];
-                    for (row, &v) in rows.iter_mut().zip(vals) {
-                        let v = v as u64 & part.width_mask;
-                        let v = if part.shift >= 0 {
-                            v << part.shift
-                        } else {
-                            v >> -part.shift
-                        };
-                        *row = (*row & !part.cover) | (v & part.cover);
+        let planes = &mut self.planes;
+        widest(|| {
+            for w in 0..pixels.div_ceil(64) {
+                let first = w * 64;
+                let n = (pixels - first).min(64);
+                let lanes = field_mask(n as u32);
+                let (c, k) = (w / K, w % K);
+                for (base, cover, parts) in &plan {
+                    let mut rows = [0u64; 64];
+                    for part in parts {
+                        let vals = &part.values[first..first + n];
+                        for (row, &v) in rows.iter_mut().zip(vals) {
+                            let v = v as u64 & part.width_mask;
+                            let v = if part.shift >= 0 {
+                                v << part.shift
+                            } else {
+                                v >> -part.shift
+                            };
+                            *row = (*row & !part.cover) | (v & part.cover);
+                        }
+                    }
+                    transpose64(&mut rows);
+                    let mut left = *cover;
+                    while left != 0 {
+                        let bit = left.trailing_zeros();
+                        left &= left - 1;
+                        let plane = &mut planes[c * cw + (base + bit) as usize * K + k];
+                        *plane = (*plane & !lanes) | (rows[bit as usize] & lanes);
                     }
                 }
-                transpose64(&mut rows);
-                let mut left = *cover;
-                while left != 0 {
-                    let bit = left.trailing_zeros();
-                    left &= left - 1;
-                    let plane = &mut self.planes[c * cw + (base + bit) as usize * K + k];
-                    *plane = (*plane & !lanes) | (rows[bit as usize] & lanes);
-                }
             }
-        }
+        });
         Ok(())
     }
 
@@ -692,35 +697,35 @@ fn extend(v: u64, width: u32, signed: bool) -> i64 {
 /// `word(w, j)`, the bit-plane word `w` (pixels `64w..`) of the `j`-th bit asked for.
 fn gather(pixels: usize, word: impl Fn(usize, usize) -> u64, n: usize) -> Vec<u64> {
     let mut out = Vec::with_capacity(pixels);
-    for w in 0..pixels.div_ceil(64) {
-        let mut rows = [0u64; 64];
-        for (j, row) in rows.iter_mut().enumerate().take(n) {
-            *row = word(w, j);
+    widest(|| {
+        for w in 0..pixels.div_ceil(64) {
+            let mut rows = [0u64; 64];
+            for (j, row) in rows.iter_mut().enumerate().take(n) {
+                *row = word(w, j);
+            }
+            transpose64(&mut rows);
+            out.extend_from_slice(&rows[..(pixels - w * 64).min(64)]);
         }
-        transpose64(&mut rows);
-        out.extend_from_slice(&rows[..(pixels - w * 64).min(64)]);
-    }
+    });
     out
 }
 
-/// Transposes a 64×64 bit matrix in place: bit `j` of `m[i]` trades places with bit `i` of
-/// `m[j]`. Six rounds of block swaps (32×32 blocks, then 16×16, ... 1×1, Hacker's Delight
-/// §7-3); the inner loops run over contiguous rows, so they vectorize.
-pub fn transpose64(m: &mut [u64; 64]) {
-    let mut j = 32;
-    let mut mask = 0x0000_0000_ffff_ffffu64;
-    while j != 0 {
-        for base in (0..64).step_by(2 * j) {
-            let (lo, hi) = m[base..base + 2 * j].split_at_mut(j);
-            for (x, y) in lo.iter_mut().zip(hi.iter_mut()) {
-                let t = ((*x >> j) ^ *y) & mask;
-                *x ^= t << j;
-                *y ^= t;
-            }
+/// Runs `f` compiled with AVX-512 when the processor has it, as [`ChunkContext::run_chunk`]
+/// does the kernels: `f` is inlined into a copy built with the feature (the bit transposes
+/// of field I/O vectorize four times as wide).
+#[inline(always)]
+fn widest<R>(f: impl FnOnce() -> R) -> R {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx512f") {
+        #[target_feature(enable = "avx512f")]
+        fn wide<R>(f: impl FnOnce() -> R) -> R {
+            f()
         }
-        j >>= 1;
-        mask ^= mask << j;
+        // SAFETY: the processor has AVX-512F (checked just above), the one requirement of
+        // calling a function compiled with it enabled.
+        return unsafe { wide(f) };
     }
+    f()
 }
 
 /// What a chunk's run needs besides its own words.
@@ -838,7 +843,47 @@ fn table(t: u8, a: u64, b: u64, c: u64) -> u64 {
 }
 
 impl ChunkContext<'_> {
+    /// Runs `steps` over one chunk, with the widest vector instructions this processor has.
+    /// The binary is built for the baseline x86-64 (SSE2; it must run anywhere), so the
+    /// kernels are compiled a second time with AVX-512 enabled and that copy is picked at
+    /// run time when the processor has it: the same code, the word loops four times as wide,
+    /// and 32 vector registers hold a chunk's carry words across a run. (An AVX2 copy was
+    /// measured too: no faster than the baseline at this chunk size, its 16 registers spill.)
     fn run_chunk(
+        &self,
+        chunk: usize,
+        steps: &[Step],
+        planes: &mut [u64],
+        store: &mut [u64],
+        c: &mut [u64; K],
+        e: &mut [u64; K],
+    ) {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            // SAFETY: the processor has AVX-512F (checked just above), the one requirement of
+            // calling a function compiled with it enabled.
+            unsafe { self.run_chunk_avx512(chunk, steps, planes, store, c, e) };
+            return;
+        }
+        self.run_chunk_body(chunk, steps, planes, store, c, e);
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f")]
+    fn run_chunk_avx512(
+        &self,
+        chunk: usize,
+        steps: &[Step],
+        planes: &mut [u64],
+        store: &mut [u64],
+        c: &mut [u64; K],
+        e: &mut [u64; K],
+    ) {
+        self.run_chunk_body(chunk, steps, planes, store, c, e);
+    }
+
+    #[inline(always)]
+    fn run_chunk_body(
         &self,
         chunk: usize,
         steps: &[Step],
@@ -993,25 +1038,6 @@ fn exec_to<const MASKED: bool, const DST: u8>(
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn transpose64_swaps_rows_and_columns() {
-        let mut s = 0x9e37_79b9_7f4a_7c15u64;
-        let mut m = [0u64; 64];
-        for row in m.iter_mut() {
-            s ^= s << 13;
-            s ^= s >> 7;
-            s ^= s << 17;
-            *row = s;
-        }
-        let mut t = m;
-        transpose64(&mut t);
-        for i in 0..64 {
-            for j in 0..64 {
-                assert_eq!(t[i] >> j & 1, m[j] >> i & 1, "bit ({i}, {j})");
-            }
-        }
-    }
 
     #[test]
     fn write_fields_in_order_and_read_bits_gather() {
