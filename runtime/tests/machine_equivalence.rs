@@ -2,7 +2,8 @@
 //! operation, masked and unmasked, QEE operands, backing-store moves) on random state must
 //! leave identical memory, carry, enable and store, on several machine shapes. Runs of one
 //! kind of instruction over strided planes (multi-bit arithmetic, as the fast simulator
-//! fuses it) come in every kernel, with the enable mask all ones and not.
+//! fuses it) come in every kernel, with the enable mask all ones and not, on both copies of
+//! the fast simulator's kernels (AVX-512 where the processor has it, and the baseline).
 
 use ppsl_compiler::target::Machine;
 use ppsl_compiler::target::isa::{Alu, Dst, Instr, Program, QeeLoad, SrcB, tt};
@@ -256,6 +257,9 @@ fn check_machine(m: Machine, cases: u32, max_len: usize) {
         .run(&strategy, |(raws, seed, ox, oy)| {
             let program = build(&raws, m.memory_bits as u16);
             let mut fast = Simulator::new(&m);
+            // Both copies of the kernels and field I/O: the AVX-512 one (where the processor
+            // has it) and the baseline one.
+            fast.set_wide(seed % 2 == 0);
             let mut naive = NaiveSimulator::new(&m);
             fast.set_origin(ox, oy);
             naive.set_origin(ox, oy);

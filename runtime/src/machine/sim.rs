@@ -346,6 +346,8 @@ pub struct Simulator {
     /// region: too much to hold for 80 regions that never spill).
     store: Vec<u64>,
     clocks: u64,
+    /// Whether to run the AVX-512 copy of the kernels and field I/O ([`wide_available`]).
+    wide: bool,
 }
 
 impl Simulator {
@@ -365,6 +367,7 @@ impl Simulator {
             enable: vec![!0; chunks * K],
             store: Vec::new(),
             clocks: 0,
+            wide: wide_available(),
         };
         let ones = layout.plane(layout.const_plane(true)) as usize;
         for c in 0..chunks {
@@ -372,6 +375,14 @@ impl Simulator {
             sim.planes[base..base + K].fill(!0);
         }
         sim
+    }
+
+    /// Chooses between the AVX-512 copy of the kernels and field I/O (the default where the
+    /// processor has it) and the baseline one; the results are the same bit for bit, and
+    /// the tests run both. Asking for the wide copy without the processor support keeps the
+    /// baseline.
+    pub fn set_wide(&mut self, on: bool) {
+        self.wide = on && wide_available();
     }
 
     /// The machine this region belongs to.
@@ -428,6 +439,7 @@ impl Simulator {
             let mut carry: [u64; K] = self.carry[c * K..(c + 1) * K].try_into().unwrap_or([0; K]);
             let mut enable: [u64; K] = self.enable[c * K..(c + 1) * K].try_into().unwrap_or([0; K]);
             ctx.run_chunk(
+                self.wide,
                 c,
                 &code.steps,
                 &mut self.planes[c * cw..(c + 1) * cw],
@@ -500,6 +512,7 @@ impl Simulator {
         let cw = self.layout.chunk_words();
         let offsets: Vec<usize> = bits.iter().map(|&b| b as usize * K).collect();
         Ok(gather(
+            self.wide,
             self.machine.pixels(),
             |w, j| {
                 let (c, k) = (w / K, w % K);
@@ -557,8 +570,8 @@ impl Simulator {
         }
         let cw = self.layout.chunk_words();
         let pixels = self.machine.pixels();
-        let planes = &mut self.planes;
-        widest(|| {
+        let (planes, wide) = (&mut self.planes, self.wide);
+        widest(wide, || {
             for w in 0..pixels.div_ceil(64) {
                 let first = w * 64;
                 let n = (pixels - first).min(64);
@@ -607,6 +620,7 @@ impl Simulator {
         )?;
         let sw = self.machine.backing_store_bits as usize * K;
         let values = gather(
+            self.wide,
             self.machine.pixels(),
             |w, j| {
                 let (c, k) = (w / K, w % K);
@@ -695,9 +709,9 @@ fn extend(v: u64, width: u32, signed: bool) -> i64 {
 
 /// Per pixel, the integer whose bit `j` (`j < n`, `n` ≤ 64) is that pixel's lane of
 /// `word(w, j)`, the bit-plane word `w` (pixels `64w..`) of the `j`-th bit asked for.
-fn gather(pixels: usize, word: impl Fn(usize, usize) -> u64, n: usize) -> Vec<u64> {
+fn gather(wide: bool, pixels: usize, word: impl Fn(usize, usize) -> u64, n: usize) -> Vec<u64> {
     let mut out = Vec::with_capacity(pixels);
-    widest(|| {
+    widest(wide, || {
         for w in 0..pixels.div_ceil(64) {
             let mut rows = [0u64; 64];
             for (j, row) in rows.iter_mut().enumerate().take(n) {
@@ -710,20 +724,29 @@ fn gather(pixels: usize, word: impl Fn(usize, usize) -> u64, n: usize) -> Vec<u6
     out
 }
 
-/// Runs `f` compiled with AVX-512 when the processor has it, as [`ChunkContext::run_chunk`]
-/// does the kernels: `f` is inlined into a copy built with the feature (the bit transposes
-/// of field I/O vectorize four times as wide).
-#[inline(always)]
-fn widest<R>(f: impl FnOnce() -> R) -> R {
+/// Whether this processor runs the AVX-512 copies (x86-64 with AVX-512F).
+fn wide_available() -> bool {
     #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx512f") {
+    return std::arch::is_x86_feature_detected!("avx512f");
+    #[cfg(not(target_arch = "x86_64"))]
+    false
+}
+
+/// Runs `f` compiled with AVX-512 when `wide` (which [`Simulator::set_wide`] only lets be
+/// true where the processor has it), as [`ChunkContext::run_chunk`] does the kernels: `f`
+/// is inlined into a copy built with the feature (the bit transposes of field I/O
+/// vectorize four times as wide).
+#[inline(always)]
+fn widest<R>(wide: bool, f: impl FnOnce() -> R) -> R {
+    #[cfg(target_arch = "x86_64")]
+    if wide {
         #[target_feature(enable = "avx512f")]
-        fn wide<R>(f: impl FnOnce() -> R) -> R {
+        fn wide_copy<R>(f: impl FnOnce() -> R) -> R {
             f()
         }
-        // SAFETY: the processor has AVX-512F (checked just above), the one requirement of
-        // calling a function compiled with it enabled.
-        return unsafe { wide(f) };
+        // SAFETY: `wide` is true only where the processor has AVX-512F, the one requirement
+        // of calling a function compiled with it enabled.
+        return unsafe { wide_copy(f) };
     }
     f()
 }
@@ -849,8 +872,10 @@ impl ChunkContext<'_> {
     /// run time when the processor has it: the same code, the word loops four times as wide,
     /// and 32 vector registers hold a chunk's carry words across a run. (An AVX2 copy was
     /// measured too: no faster than the baseline at this chunk size, its 16 registers spill.)
+    #[allow(clippy::too_many_arguments)]
     fn run_chunk(
         &self,
+        wide: bool,
         chunk: usize,
         steps: &[Step],
         planes: &mut [u64],
@@ -859,8 +884,9 @@ impl ChunkContext<'_> {
         e: &mut [u64; K],
     ) {
         #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx512f") {
-            // SAFETY: the processor has AVX-512F (checked just above), the one requirement of
+        if wide {
+            // SAFETY: `wide` is true only where the processor has AVX-512F
+            // ([`Simulator::set_wide`], [`wide_available`]), the one requirement of
             // calling a function compiled with it enabled.
             unsafe { self.run_chunk_avx512(chunk, steps, planes, store, c, e) };
             return;
@@ -1047,7 +1073,14 @@ mod tests {
             memory_bits: 140,
             ..Machine::default()
         };
-        let mut sim = Simulator::new(&m);
+        for wide in [false, true] {
+            fields_round_trip(&m, wide);
+        }
+    }
+
+    fn fields_round_trip(m: &Machine, wide: bool) {
+        let mut sim = Simulator::new(m);
+        sim.set_wide(wide);
         let n = m.pixels();
         let a: Vec<i64> = (0..n as i64).map(|p| p * 0x1234_5677 - 99).collect();
         let b: Vec<i64> = (0..n as i64).map(|p| -p).collect();
