@@ -10,9 +10,11 @@
 //!
 //! The frame figure is a whole shading pass per region, as the machine would run it: write the
 //! region's G-buffer fields, run the program, read the output codes, for every region of the
-//! screen, with one simulator per thread that the regions stream through.
+//! screen, with one simulator per thread that the regions stream through (each takes the
+//! next region left).
 
 use std::hint::black_box;
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::{Duration, Instant};
 
 use ppsl_compiler::Compilation;
@@ -268,19 +270,23 @@ fn shade_frame(
     fields: &Fields,
 ) -> Result<(), SimError> {
     let regions = machine.regions() as usize;
-    let per = regions.div_ceil(sims.len().max(1)).max(1);
     let across = machine.screen_width.div_ceil(machine.array_width).max(1);
+    // Each simulator takes the next region not yet taken, so a thread the operating system
+    // holds back does not leave the other idle at the end of a fixed share.
+    let next = AtomicUsize::new(0);
+    let fields: Vec<(u32, u32, &[i64])> = fields.iter().map(|(s, w, v)| (*s, *w, &v[..])).collect();
     sims.par_iter_mut()
-        .enumerate()
-        .try_for_each(|(t, sim)| -> Result<(), SimError> {
-            for r in (t * per..regions).take(per) {
+        .try_for_each(|sim| -> Result<(), SimError> {
+            loop {
+                let r = next.fetch_add(1, Ordering::Relaxed);
+                if r >= regions {
+                    break;
+                }
                 let r = r as u32;
                 sim.set_origin(
                     i64::from(r % across * machine.array_width),
                     i64::from(r / across * machine.array_height),
                 );
-                let fields: Vec<(u32, u32, &[i64])> =
-                    fields.iter().map(|(s, w, v)| (*s, *w, &v[..])).collect();
                 sim.write_fields(&fields)?;
                 if let Some(code) = code {
                     black_box(sim.run_code(code)?);
