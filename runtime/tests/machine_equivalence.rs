@@ -2,12 +2,12 @@
 //! operation, masked and unmasked, QEE operands, backing-store moves) on random state must
 //! leave identical memory, carry, enable and store, on several machine shapes. Runs of one
 //! kind of instruction over strided planes (multi-bit arithmetic, as the fast simulator
-//! fuses it) come in every kernel, with the enable mask all ones and not, on both copies of
-//! the fast simulator's kernels (AVX-512 where the processor has it, and the baseline).
+//! fuses it) come in every kernel, with the enable mask all ones and not, on every copy of
+//! the fast simulator's kernels the processor runs (baseline, AVX2, AVX-512).
 
 use ppsl_compiler::target::Machine;
 use ppsl_compiler::target::isa::{Alu, Dst, Instr, Program, QeeLoad, SrcB, tt};
-use ppsl_runtime::machine::{NaiveSimulator, Simulator};
+use ppsl_runtime::machine::{NaiveSimulator, Simulator, Vector};
 use proptest::prelude::*;
 use proptest::test_runner::{Config, TestRunner};
 
@@ -257,9 +257,8 @@ fn check_machine(m: Machine, cases: u32, max_len: usize) {
         .run(&strategy, |(raws, seed, ox, oy)| {
             let program = build(&raws, m.memory_bits as u16);
             let mut fast = Simulator::new(&m);
-            // Both copies of the kernels and field I/O: the AVX-512 one (where the processor
-            // has it) and the baseline one.
-            fast.set_wide(seed % 2 == 0);
+            // Every copy of the kernels the processor runs.
+            fast.set_vector([Vector::Baseline, Vector::Avx2, Vector::Avx512][seed as usize % 3]);
             let mut naive = NaiveSimulator::new(&m);
             fast.set_origin(ox, oy);
             naive.set_origin(ox, oy);

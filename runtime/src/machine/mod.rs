@@ -11,4 +11,4 @@ pub mod qee;
 mod sim;
 
 pub use naive::NaiveSimulator;
-pub use sim::{CHUNK_WORDS, Code, SimError, Simulator};
+pub use sim::{CHUNK_WORDS, Code, SimError, Simulator, Vector};

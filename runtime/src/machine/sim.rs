@@ -346,8 +346,8 @@ pub struct Simulator {
     /// region: too much to hold for 80 regions that never spill).
     store: Vec<u64>,
     clocks: u64,
-    /// Whether to run the AVX-512 copy of the kernels and field I/O ([`wide_available`]).
-    wide: bool,
+    /// Which copy of the kernels runs.
+    vector: Vector,
 }
 
 impl Simulator {
@@ -367,7 +367,7 @@ impl Simulator {
             enable: vec![!0; chunks * K],
             store: Vec::new(),
             clocks: 0,
-            wide: wide_available(),
+            vector: Vector::best(),
         };
         let ones = layout.plane(layout.const_plane(true)) as usize;
         for c in 0..chunks {
@@ -377,12 +377,11 @@ impl Simulator {
         sim
     }
 
-    /// Chooses between the AVX-512 copy of the kernels and field I/O (the default where the
-    /// processor has it) and the baseline one; the results are the same bit for bit, and
-    /// the tests run both. Asking for the wide copy without the processor support keeps the
-    /// baseline.
-    pub fn set_wide(&mut self, on: bool) {
-        self.wide = on && wide_available();
+    /// Chooses which copy of the kernels runs (default: the widest this
+    /// processor has). The results are the same bit for bit, and the tests run every copy;
+    /// one the processor lacks falls back to the baseline.
+    pub fn set_vector(&mut self, v: Vector) {
+        self.vector = if v.available() { v } else { Vector::Baseline };
     }
 
     /// The machine this region belongs to.
@@ -439,7 +438,7 @@ impl Simulator {
             let mut carry: [u64; K] = self.carry[c * K..(c + 1) * K].try_into().unwrap_or([0; K]);
             let mut enable: [u64; K] = self.enable[c * K..(c + 1) * K].try_into().unwrap_or([0; K]);
             ctx.run_chunk(
-                self.wide,
+                self.vector,
                 c,
                 &code.steps,
                 &mut self.planes[c * cw..(c + 1) * cw],
@@ -512,7 +511,6 @@ impl Simulator {
         let cw = self.layout.chunk_words();
         let offsets: Vec<usize> = bits.iter().map(|&b| b as usize * K).collect();
         Ok(gather(
-            self.wide,
             self.machine.pixels(),
             |w, j| {
                 let (c, k) = (w / K, w % K);
@@ -570,8 +568,8 @@ impl Simulator {
         }
         let cw = self.layout.chunk_words();
         let pixels = self.machine.pixels();
-        let (planes, wide) = (&mut self.planes, self.wide);
-        widest(wide, || {
+        let planes = &mut self.planes;
+        {
             for w in 0..pixels.div_ceil(64) {
                 let first = w * 64;
                 let n = (pixels - first).min(64);
@@ -601,7 +599,7 @@ impl Simulator {
                     }
                 }
             }
-        });
+        }
         Ok(())
     }
 
@@ -620,7 +618,6 @@ impl Simulator {
         )?;
         let sw = self.machine.backing_store_bits as usize * K;
         let values = gather(
-            self.wide,
             self.machine.pixels(),
             |w, j| {
                 let (c, k) = (w / K, w % K);
@@ -709,46 +706,55 @@ fn extend(v: u64, width: u32, signed: bool) -> i64 {
 
 /// Per pixel, the integer whose bit `j` (`j < n`, `n` ≤ 64) is that pixel's lane of
 /// `word(w, j)`, the bit-plane word `w` (pixels `64w..`) of the `j`-th bit asked for.
-fn gather(wide: bool, pixels: usize, word: impl Fn(usize, usize) -> u64, n: usize) -> Vec<u64> {
+fn gather(pixels: usize, word: impl Fn(usize, usize) -> u64, n: usize) -> Vec<u64> {
     let mut out = Vec::with_capacity(pixels);
-    widest(wide, || {
-        for w in 0..pixels.div_ceil(64) {
-            let mut rows = [0u64; 64];
-            for (j, row) in rows.iter_mut().enumerate().take(n) {
-                *row = word(w, j);
-            }
-            transpose64(&mut rows);
-            out.extend_from_slice(&rows[..(pixels - w * 64).min(64)]);
+    for w in 0..pixels.div_ceil(64) {
+        let mut rows = [0u64; 64];
+        for (j, row) in rows.iter_mut().enumerate().take(n) {
+            *row = word(w, j);
         }
-    });
+        transpose64(&mut rows);
+        out.extend_from_slice(&rows[..(pixels - w * 64).min(64)]);
+    }
     out
 }
 
-/// Whether this processor runs the AVX-512 copies (x86-64 with AVX-512F).
-fn wide_available() -> bool {
-    #[cfg(target_arch = "x86_64")]
-    return std::arch::is_x86_feature_detected!("avx512f");
-    #[cfg(not(target_arch = "x86_64"))]
-    false
+/// The copies of the simulator's kernels. The binary is built for the baseline x86-64
+/// (SSE2: it must run anywhere, no `target-cpu`), so the same code is compiled again with
+/// AVX2 and with AVX-512 enabled, and the widest copy the processor has is picked at run
+/// time. Measured on the Phong pass (`ppsl bench sim`, single thread): AVX-512 about 2.7×
+/// the baseline (its 32 registers hold a chunk's carry words across a run), AVX2 about
+/// 1.4× (its 16 registers spill them).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Vector {
+    /// SSE2 (every x86-64), or whatever the target has elsewhere.
+    Baseline,
+    /// x86-64 with AVX2.
+    Avx2,
+    /// x86-64 with AVX-512F.
+    Avx512,
 }
 
-/// Runs `f` compiled with AVX-512 when `wide` (which [`Simulator::set_wide`] only lets be
-/// true where the processor has it), as [`ChunkContext::run_chunk`] does the kernels: `f`
-/// is inlined into a copy built with the feature (the bit transposes of field I/O
-/// vectorize four times as wide).
-#[inline(always)]
-fn widest<R>(wide: bool, f: impl FnOnce() -> R) -> R {
-    #[cfg(target_arch = "x86_64")]
-    if wide {
-        #[target_feature(enable = "avx512f")]
-        fn wide_copy<R>(f: impl FnOnce() -> R) -> R {
-            f()
-        }
-        // SAFETY: `wide` is true only where the processor has AVX-512F, the one requirement
-        // of calling a function compiled with it enabled.
-        return unsafe { wide_copy(f) };
+impl Vector {
+    /// The widest copy this processor runs.
+    pub fn best() -> Vector {
+        [Vector::Avx512, Vector::Avx2]
+            .into_iter()
+            .find(|v| v.available())
+            .unwrap_or(Vector::Baseline)
     }
-    f()
+
+    /// Whether this processor runs this copy.
+    pub fn available(self) -> bool {
+        #[cfg(target_arch = "x86_64")]
+        return match self {
+            Vector::Baseline => true,
+            Vector::Avx2 => std::arch::is_x86_feature_detected!("avx2"),
+            Vector::Avx512 => std::arch::is_x86_feature_detected!("avx512f"),
+        };
+        #[cfg(not(target_arch = "x86_64"))]
+        return self == Vector::Baseline;
+    }
 }
 
 /// What a chunk's run needs besides its own words.
@@ -866,16 +872,11 @@ fn table(t: u8, a: u64, b: u64, c: u64) -> u64 {
 }
 
 impl ChunkContext<'_> {
-    /// Runs `steps` over one chunk, with the widest vector instructions this processor has.
-    /// The binary is built for the baseline x86-64 (SSE2; it must run anywhere), so the
-    /// kernels are compiled a second time with AVX-512 enabled and that copy is picked at
-    /// run time when the processor has it: the same code, the word loops four times as wide,
-    /// and 32 vector registers hold a chunk's carry words across a run. (An AVX2 copy was
-    /// measured too: no faster than the baseline at this chunk size, its 16 registers spill.)
+    /// Runs `steps` over one chunk in the `vector` copy of the kernels ([`Vector`]).
     #[allow(clippy::too_many_arguments)]
     fn run_chunk(
         &self,
-        wide: bool,
+        vector: Vector,
         chunk: usize,
         steps: &[Step],
         planes: &mut [u64],
@@ -884,19 +885,42 @@ impl ChunkContext<'_> {
         e: &mut [u64; K],
     ) {
         #[cfg(target_arch = "x86_64")]
-        if wide {
-            // SAFETY: `wide` is true only where the processor has AVX-512F
-            // ([`Simulator::set_wide`], [`wide_available`]), the one requirement of
-            // calling a function compiled with it enabled.
-            unsafe { self.run_chunk_avx512(chunk, steps, planes, store, c, e) };
-            return;
+        match vector {
+            // SAFETY: `vector` names only a copy the processor runs (`set_vector`,
+            // `Vector::best`), the one requirement of calling a function compiled with it.
+            Vector::Avx512 => {
+                return unsafe { self.run_chunk_avx512(chunk, steps, planes, store, c, e) };
+            }
+            // SAFETY: as above.
+            Vector::Avx2 => {
+                return unsafe { self.run_chunk_avx2(chunk, steps, planes, store, c, e) };
+            }
+            Vector::Baseline => {}
         }
+        let _ = vector;
+        self.run_chunk_body(chunk, steps, planes, store, c, e);
+    }
+
+    // The wide copies: the body is `inline(always)`, so each is compiled with its feature.
+    // (A closure handed to such a function is not inlined into it: measured, it ran at the
+    // baseline's speed.)
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f")]
+    fn run_chunk_avx512(
+        &self,
+        chunk: usize,
+        steps: &[Step],
+        planes: &mut [u64],
+        store: &mut [u64],
+        c: &mut [u64; K],
+        e: &mut [u64; K],
+    ) {
         self.run_chunk_body(chunk, steps, planes, store, c, e);
     }
 
     #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx512f")]
-    fn run_chunk_avx512(
+    #[target_feature(enable = "avx2")]
+    fn run_chunk_avx2(
         &self,
         chunk: usize,
         steps: &[Step],
@@ -1073,14 +1097,14 @@ mod tests {
             memory_bits: 140,
             ..Machine::default()
         };
-        for wide in [false, true] {
-            fields_round_trip(&m, wide);
+        for v in [Vector::Baseline, Vector::Avx2, Vector::Avx512] {
+            fields_round_trip(&m, v);
         }
     }
 
-    fn fields_round_trip(m: &Machine, wide: bool) {
+    fn fields_round_trip(m: &Machine, v: Vector) {
         let mut sim = Simulator::new(m);
-        sim.set_wide(wide);
+        sim.set_vector(v);
         let n = m.pixels();
         let a: Vec<i64> = (0..n as i64).map(|p| p * 0x1234_5677 - 99).collect();
         let b: Vec<i64> = (0..n as i64).map(|p| -p).collect();
