@@ -557,8 +557,28 @@ pub fn apply(
             UnaryOp::Not => RangeInfo::bool_known(ops[0].known_bool().map(|b| !b)),
             UnaryOp::IntToFloat => ops[0].clone(),
         },
+        // A value times itself is a square: never negative (`th * th`), so `1 − th²` is at
+        // most 1 and a later `max(…, 0)` bounds it on both sides.
+        Expr::Binary {
+            op: BinaryOp::Mul,
+            lhs,
+            rhs,
+        } if lhs == rhs => each(&|i| ops[0].iv(i).powi(2)),
         Expr::Binary { op, .. } => binary(*op, ty, ops)?,
         Expr::Select { .. } => ops[1].union(ops[2]),
+        // `dot(v, v)` is `|v|²`: the length facts bound it, and it is never negative.
+        Expr::Call {
+            fun: Builtin::Dot,
+            args,
+        } if args.len() == 2 && args[0] == args[1] => {
+            let v = ops[0];
+            let sum = (0..v.components())
+                .map(|i| v.iv(i).powi(2))
+                .fold(Iv::point(0.0), |a, b| a.plus(b));
+            let len = Iv::new(v.len_lo() * v.len_lo(), v.len_hi() * v.len_hi());
+            let d = sum.intersect(len);
+            RangeInfo::scalar(d.lo, d.hi)
+        }
         Expr::Call { fun, .. } => call(*fun, ty, ops, limit)?,
     })
 }

@@ -204,7 +204,7 @@ pub fn demand(surface: &crate::ir::Surface) -> Vec<u8> {
     d
 }
 
-fn unsupported(plan: &Plan, h: Handle<Value>, what: &str) -> Diagnostic {
+pub(super) fn unsupported(plan: &Plan, h: Handle<Value>, what: &str) -> Diagnostic {
     Diagnostic::new(
         Code::NotOnMachine,
         plan.surface.values.span(h),
@@ -850,11 +850,17 @@ impl Lowerer<'_> {
                     .map(|c| self.pow(h, a[0][c], f[0], mag, xsigned, n, fp))
                     .collect()
             }
-            Builtin::InverseSqrt
-            | Builtin::Sin
-            | Builtin::Cos
-            | Builtin::Smoothstep
-            | Builtin::Sample => {
+            Builtin::InverseSqrt | Builtin::Sin | Builtin::Cos | Builtin::Smoothstep => {
+                let call = super::transcendental::Call {
+                    plan,
+                    h,
+                    args,
+                    a: &a,
+                    comps: self.comps(k),
+                };
+                super::transcendental::lower(&mut self.s, &call, fun)?
+            }
+            Builtin::Sample => {
                 return Err(unsupported(plan, h, &format!("`{}`", fun.name())));
             }
         })

@@ -18,6 +18,7 @@ pub mod gbuffer;
 pub mod lower;
 pub mod routines;
 pub mod serial;
+mod transcendental;
 pub mod vprog;
 
 #[cfg(test)]

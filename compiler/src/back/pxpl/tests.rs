@@ -107,8 +107,14 @@ fn machine_matches_exact(plan: Plan, pixels: usize) -> MachineProgram {
 }
 
 fn machine_matches_exact_on(plan: Plan, pixels: usize, m: Machine) -> MachineProgram {
+    let px = inputs(&plan, 0x5eed, pixels);
+    machine_matches_exact_at(plan, px, m)
+}
+
+/// [`machine_matches_exact`] on the given pixels.
+fn machine_matches_exact_at(plan: Plan, pixels: Vec<PixelInputs>, m: Machine) -> MachineProgram {
     let mp = compile_plan(plan.clone(), &m).expect("compiles");
-    for px in inputs(&plan, 0x5eed, pixels) {
+    for px in pixels {
         let raw = quantize_inputs(&plan, &px);
         let want = plan.output_codes(&eval_pixel(&plan, &raw));
         let mut mem = vec![false; m.memory_bits as usize];
@@ -350,4 +356,86 @@ fn phong_from_source_profiles_per_line() {
     );
     let reparsed = crate::target::asm::parse_program(&listing).expect("the listing assembles");
     assert_eq!(reparsed.instrs, mp.program.instrs);
+}
+
+/// Random pixels, then pixels whose first varying (a scalar) takes each of `values`.
+fn with_values(plan: &Plan, n: usize, values: &[f64]) -> Vec<PixelInputs> {
+    let mut px = inputs(plan, 0x7717, n);
+    let base = px[2].clone();
+    for &v in values {
+        let mut p = base.clone();
+        let i = plan
+            .surface
+            .params
+            .iter()
+            .position(|q| q.kind == ParamKind::Varying)
+            .expect("a varying");
+        p.params[i][0] = v;
+        px.push(p);
+    }
+    px
+}
+
+#[test]
+fn smoothstep_with_uniform_edges_matches() {
+    // The division by the constant width is a multiply by a rounded reciprocal: exact on
+    // every pixel, below, inside and above the edges.
+    let s = compile_text(
+        "surface s(varying x: float in [0, 1], uniform e1: float in [0, 1] = 0.95) -> float {\n\
+         return smoothstep(0.5, e1, x);\n}",
+    );
+    let plan = plan_of(&s);
+    let px = with_values(&plan, 400, &[0.0, 0.5, 0.5001, 0.7, 0.9499, 0.95, 1.0]);
+    machine_matches_exact_at(plan, px, Machine::default());
+}
+
+#[test]
+fn smoothstep_with_varying_edges_and_a_degenerate_one_match() {
+    // Varying edges divide by digit recurrence; coinciding constant edges are a step.
+    let s = compile_text(
+        "surface s(varying x: float in [-1, 2], varying a: float in [0, 0.2], varying b: float in [0.5, 1]) -> float {\n\
+         return 0.5 * smoothstep(a, b, x) + 0.5 * smoothstep(0.3, 0.3, x);\n}",
+    );
+    let plan = plan_of(&s);
+    let px = with_values(&plan, 400, &[-1.0, 0.0, 0.3, 0.2999, 1.0, 2.0]);
+    machine_matches_exact_at(plan, px, Machine::default());
+}
+
+#[test]
+fn inversesqrt_matches_at_random_and_corner_operands() {
+    // Below the accuracy limit the operand is clamped to it, exactly as the evaluator does.
+    let s = compile_text(
+        "surface s(varying x: float in [0, 4]) -> float {\n\
+         return min(inversesqrt(x) * 0.125, 1.0);\n}",
+    );
+    let plan = plan_of(&s);
+    let px = with_values(&plan, 300, &[0.0, 1e-6, 0.015625, 0.25, 1.0, 3.9999, 4.0]);
+    machine_matches_exact_at(plan, px, Machine::default());
+    let s = compile_text(
+        "surface s(varying x: float in [0.25, 2.25]) -> float {\n\
+         return inversesqrt(x) * 0.5;\n}",
+    );
+    let plan = plan_of(&s);
+    let px = with_values(&plan, 300, &[0.25, 1.0, 2.25]);
+    machine_matches_exact_at(plan, px, Machine::default());
+}
+
+#[test]
+fn sin_and_cos_match_across_the_range_reduction() {
+    // Multiples of π/2 sit on the fold's quadrant edges; 0 and 2π on the turn's wrap.
+    use std::f64::consts::{FRAC_PI_2, PI, TAU};
+    let edges: Vec<f64> = (-8..=8)
+        .map(|k| f64::from(k) * FRAC_PI_2)
+        .chain([0.0, TAU, -TAU, PI, 1e-6, TAU - 1e-6, 12.0, -12.0])
+        .collect();
+    for src in [
+        "surface s(varying a: float in [-12.6, 12.6]) -> float {\n return sin(a) * 0.5 + 0.5;\n}",
+        "surface s(varying a: float in [-12.6, 12.6]) -> float {\n return cos(a) * 0.5 + 0.5;\n}",
+        "surface s(varying a: float in [0, 6.2832]) -> vec3 {\n return vec3(cos(a), sin(a), 0.0) * 0.5 + 0.5;\n}",
+    ] {
+        let plan = plan_of(&compile_text(src));
+        let px = with_values(&plan, 300, &edges);
+        let mp = machine_matches_exact_at(plan, px, Machine::default());
+        assert!(mp.stats.clocks > 0);
+    }
 }
