@@ -47,6 +47,10 @@ impl Src {
     }
 
     /// The same value times `2^by` (floor for negative `by`).
+    ///
+    /// A floor is kept as a narrower view of the upper bits (the start moves up), never as a
+    /// negative shift: a floored view shifted up again (`floor(uv * 8.0) / 8.0`) must read
+    /// the dropped bits as zeros, not bring them back.
     pub fn shifted(self, by: i32) -> Src {
         match self {
             Src::Field {
@@ -54,12 +58,36 @@ impl Src {
                 width,
                 signed,
                 shift,
-            } => Src::Field {
-                start,
-                width,
-                signed,
-                shift: shift + by,
-            },
+            } => {
+                let shift = shift + by;
+                if shift >= 0 {
+                    return Src::Field {
+                        start,
+                        width,
+                        signed,
+                        shift,
+                    };
+                }
+                let cut = (-shift) as u32;
+                if cut < u32::from(width) {
+                    Src::Field {
+                        start: start + cut as u16,
+                        width: width - cut as u16,
+                        signed,
+                        shift: 0,
+                    }
+                } else if signed {
+                    // Only the sign is left: −1 or 0.
+                    Src::Field {
+                        start: start + width - 1,
+                        width: 1,
+                        signed,
+                        shift: 0,
+                    }
+                } else {
+                    Src::Const(0)
+                }
+            }
             Src::Const(k) => Src::Const(if by >= 0 {
                 k << by.min(100)
             } else {

@@ -439,3 +439,24 @@ fn sin_and_cos_match_across_the_range_reduction() {
         assert!(mp.stats.clocks > 0);
     }
 }
+
+#[test]
+fn a_floored_view_shifted_up_reads_its_dropped_bits_as_zeros() {
+    // `floor` at 0 fraction bits is a view of the integer bits; reading it at more fraction
+    // bits again (the division's aligned numerator) must not bring the fraction back.
+    let s = compile_text(
+        "surface s(varying uv: vec2 in [0, 1]) -> vec3 {\n\
+         let cell = floor(uv * 8.0);\n\
+         return vec3(cell.x / 8.0, cell.y / 8.0, fract((cell.x + cell.y) * 0.5));\n}",
+    );
+    machine_matches_exact(plan_of(&s), 300);
+}
+
+#[test]
+fn the_checker_shader_matches() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../shaders/checker.ppsl");
+    let c = crate::driver::compile_path(path);
+    assert!(!c.has_errors(), "{:?}", c.diagnostics);
+    let s = c.module.as_ref().unwrap().surfaces[0].clone();
+    machine_matches_exact(plan_of(&s), 300);
+}
