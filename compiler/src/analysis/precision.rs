@@ -361,7 +361,11 @@ fn call_error(
         }
         Builtin::Pow => {
             let n = range::exponent(r(args[1])).unwrap_or(0);
-            pow_error(r(args[0]).mag(), e[0], n, f(args[0]), fd)
+            let mut oe = pow_error(r(args[0]).mag(), e[0], n, f(args[0]), fd);
+            if let Some(p) = pow_of_sqrt(ctx, args[0], n, fracs, err) {
+                oe.prop = oe.prop.min(p);
+            }
+            oe
         }
         Builtin::Sin | Builtin::Cos => trig_error(r(args[0]).mag(), e[0], f(args[0]), fd),
         Builtin::Dot => {
@@ -500,6 +504,40 @@ pub fn pow_chain(mag: f64, e0: f64, n: u64, fx: u8, fp: u8, fd: u8) -> f64 {
     }
     let (_, e, fa) = acc.unwrap_or((1.0, 0.0, fd));
     e + floor_local(fd, fa)
+}
+
+/// `prop` of `pow(sqrt(y), n)` for an even `n` and `y ≥ 0`, through `y` instead of the
+/// square root's error: the square root is not Lipschitz at 0 (its error bound there is
+/// `√e_y`, which `pow` would multiply by `n`), yet `sqrt(y)^n = y^(n/2)` is. With `x' =
+/// √max(y', 0) − δ` the machine's root (`0 ≤ δ <` its ulp, the floor of the digit
+/// recurrence) and `X ≥ x', √y'`, `Y ≥ y, y'`:
+/// `|x'^n − y^(n/2)| ≤ n·X^(n−1)·δ + (n/2)·Y^(n/2−1)·e_y`.
+fn pow_of_sqrt(
+    ctx: &Ctx,
+    x: Handle<Value>,
+    n: u64,
+    fracs: &[u8],
+    err: &dyn Fn(Handle<Value>) -> f64,
+) -> Option<f64> {
+    let Expr::Call {
+        fun: Builtin::Sqrt,
+        args,
+    } = &ctx.surface.values[x].expr
+    else {
+        return None;
+    };
+    let y = args[0];
+    let ry = &ctx.ranges.ranges[y.index()];
+    if n < 2 || n % 2 == 1 || ry.lo.iter().any(|&v| v < 0.0) {
+        return None;
+    }
+    let ey = err(y);
+    let ymax = ry.mag() + ey;
+    let xmax = ymax.sqrt();
+    let delta = ulp(fracs[x.index()]);
+    let half = (n / 2).min(i32::MAX as u64) as i32;
+    let m = n.min(i32::MAX as u64) as i32;
+    Some(n as f64 * xmax.powi(m - 1) * delta + half as f64 * ymax.powi(half - 1) * ey)
 }
 
 fn pow_error(mag: f64, ex: f64, n: u64, fx: u8, fd: u8) -> OpError {

@@ -10,8 +10,8 @@
 
 use crate::diag::{Code, Diagnostic, Diagnostics};
 use crate::ir::{
-    BinaryOp, Builtin, ConstValue, Expr, Input, ParamKind, ParamRange, Surface, Type, UnaryOp,
-    Value, View,
+    BinaryOp, Builtin, ConstValue, Expr, Handle, Input, ParamKind, ParamRange, Surface, Type,
+    UnaryOp, Value, View,
 };
 
 /// The range of one value: an interval per component (bools: 0 and 1; a known outcome has
@@ -391,7 +391,12 @@ pub fn analyze_ranges(
                 ),
                 "clamp the `fwidth` result, e.g. `clamp(fwidth(uv), vec2(0.0), vec2(1.0))`",
             )),
-            expr => apply(expr, value.ty, &ops, limit_of[h.index()]),
+            expr => apply(expr, value.ty, &ops, limit_of[h.index()]).map(|r| {
+                match self_scaled(surface, h) {
+                    Some(len) => scaled_to(r, len),
+                    None => r,
+                }
+            }),
         };
         match result {
             Ok(r) => ranges.push(r),
@@ -581,6 +586,64 @@ pub fn apply(
         }
         Expr::Call { fun, .. } => call(*fun, ty, ops, limit)?,
     })
+}
+
+/// A vector divided by at least its own length, or times `inversesqrt` of its own squared
+/// length: `v / max(length(v), k)`, `v / length(v)`, `v * inversesqrt(dot(v, v))` (the
+/// scalar splat or not). Returns the length bound of the result: at most 1 (the machine's
+/// `inversesqrt` clamps its operand from below, which only shortens the result).
+fn self_scaled(surface: &Surface, h: Handle<Value>) -> Option<f64> {
+    let vals = &surface.values;
+    let unsplat = |x: Handle<Value>| match vals[x].expr {
+        Expr::Splat { value, .. } => value,
+        _ => x,
+    };
+    let is_length_of = |x: Handle<Value>, v: Handle<Value>| match &vals[x].expr {
+        Expr::Call {
+            fun: Builtin::Length,
+            args,
+        } => args[0] == v,
+        Expr::Call {
+            fun: Builtin::Max,
+            args,
+        } => args.iter().any(
+            |&a| matches!(&vals[a].expr, Expr::Call { fun: Builtin::Length, args: l } if l[0] == v),
+        ),
+        _ => false,
+    };
+    let is_rsqrt_of = |x: Handle<Value>, v: Handle<Value>| match &vals[x].expr {
+        Expr::Call {
+            fun: Builtin::InverseSqrt,
+            args,
+        } => {
+            matches!(&vals[args[0]].expr, Expr::Call { fun: Builtin::Dot, args: d } if d[0] == v && d[1] == v)
+        }
+        _ => false,
+    };
+    if vals[h].ty.components() < 2 {
+        return None;
+    }
+    match vals[h].expr {
+        Expr::Binary {
+            op: BinaryOp::Div,
+            lhs,
+            rhs,
+        } if is_length_of(unsplat(rhs), lhs) => Some(1.0),
+        Expr::Binary {
+            op: BinaryOp::Mul,
+            lhs,
+            rhs,
+        } if is_rsqrt_of(unsplat(rhs), lhs) || is_rsqrt_of(unsplat(lhs), rhs) => Some(1.0),
+        _ => None,
+    }
+}
+
+/// `r` with its length at most `len` (components within `[−len, len]`).
+fn scaled_to(r: RangeInfo, len: f64) -> RangeInfo {
+    let lo: Vec<f64> = r.lo.iter().map(|&x| x.max(-len)).collect();
+    let hi: Vec<f64> = r.hi.iter().map(|&x| x.min(len)).collect();
+    let (l0, _) = r.length.unwrap_or((0.0, len));
+    RangeInfo::with_length(lo, hi, (l0.min(len), len))
 }
 
 fn keep_length(mut r: RangeInfo, length: Option<(f64, f64)>) -> RangeInfo {
