@@ -71,18 +71,20 @@ fn text_output_is_a_readable_table() {
 fn a_surface_off_the_machine_validates_on_the_jit_and_says_why() {
     let (code, out, err) = ppsl(&[
         "validate",
-        "shaders/checker.ppsl",
+        "shaders/textured.ppsl",
         "--random",
         "500",
         "--format",
         "json",
     ]);
+    // `textured` reads `fwidth` and samples a texture: not on the machine (yet), whichever
+    // refusal comes first.
     assert_eq!(code, 0, "{err}");
-    assert!(err.contains("skipped") && err.contains("E0902"), "{err}");
+    assert!(err.contains("skipped") && err.contains("error[E0"), "{err}");
     let v = json(&out);
     assert_eq!(v["passed"], true);
     assert!(
-        v["machine_skipped"].as_str().unwrap().contains("E0902"),
+        v["machine_skipped"].as_str().unwrap().starts_with("E0"),
         "{v}"
     );
     assert_eq!(v["outputs"].as_array().unwrap().len(), 0);

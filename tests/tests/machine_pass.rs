@@ -182,10 +182,11 @@ fn every_machine_shader_matches_the_exact_evaluator_and_meets_its_bound() {
             continue;
         };
         for surface in &module.surfaces {
-            let bindings: &[&[&str]] = if surface.name == "phong" {
-                &[&[], &["spec=32", "L=0,0.6,0.8"]]
-            } else {
-                &[&[]]
+            let bindings: &[&[&str]] = match surface.name.as_str() {
+                "phong" => &[&[], &["spec=32", "L=0,0.6,0.8"]],
+                "checker" => &[&[], &["fog_start=0.5", "L=0,0.6,0.8"]],
+                "brushed" => &[&[], &["rough=0.9", "L=0.6,0,0.8"]],
+                _ => &[&[]],
             };
             for sets in bindings {
                 let label = format!("{} {}", surface.name, sets.join(" "));

@@ -96,15 +96,16 @@ impl Interpreter {
         self.trace_forced(binding, pixel, textures, &[])
     }
 
-    /// [`Interpreter::trace`] with the `bool` values listed in `overrides` (comparisons,
-    /// usually) forced to the given outcomes: a marginal pixel re-evaluated with the
-    /// machine's decisions (DESIGN.md, "Validation").
+    /// [`Interpreter::trace`] with the values listed in `overrides` forced to the given
+    /// components: a marginal pixel re-evaluated with the machine's decisions (DESIGN.md,
+    /// "Validation") — a comparison's outcome (`1.0` or `0.0`), or every component of a
+    /// `floor`, `fract` or `step`.
     pub fn trace_forced(
         &self,
         binding: &Binding,
         pixel: &PixelInputs,
         textures: &dyn TextureSource,
-        overrides: &[(Handle<Value>, bool)],
+        overrides: &[(Handle<Value>, Vec<f64>)],
     ) -> Trace<'_> {
         let mut buffer = vec![0.0; self.total];
         self.run(binding, pixel, textures, overrides, &mut buffer);
@@ -120,7 +121,7 @@ impl Interpreter {
         binding: &Binding,
         pixel: &PixelInputs,
         textures: &dyn TextureSource,
-        overrides: &[(Handle<Value>, bool)],
+        overrides: &[(Handle<Value>, Vec<f64>)],
     ) -> Vec<f64> {
         self.trace_forced(binding, pixel, textures, overrides)
             .output()
@@ -138,7 +139,7 @@ impl Interpreter {
         binding: &Binding,
         pixel: &PixelInputs,
         textures: &dyn TextureSource,
-        overrides: &[(Handle<Value>, bool)],
+        overrides: &[(Handle<Value>, Vec<f64>)],
         buffer: &mut [f64],
     ) {
         assert_eq!(
@@ -162,8 +163,10 @@ impl Interpreter {
             let n = value.ty.components();
             let (done, rest) = buffer.split_at_mut(start);
             let out = &mut rest[..n];
-            if let Some(&(_, forced)) = overrides.iter().find(|(h, _)| *h == handle) {
-                out[0] = if forced { 1.0 } else { 0.0 };
+            if let Some((_, forced)) = overrides.iter().find(|(h, _)| *h == handle) {
+                for (o, &x) in out.iter_mut().zip(forced) {
+                    *o = x;
+                }
                 continue;
             }
             let operand = |h: Handle<Value>| self.slice(done, h);

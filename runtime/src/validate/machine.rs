@@ -114,7 +114,13 @@ impl<'p> MachineJudge<'p> {
             verdict.marginal = true;
             let forced: Vec<_> = marginal
                 .iter()
-                .map(|&h| (h, components(plan, &exact_raws, h)[0] != 0))
+                .map(|&h| {
+                    // The machine's value: a comparison's outcome, or every component of a
+                    // `floor`, `fract` or `step` (a bool's format has no fraction bits).
+                    let f = plan.formats[h.index()];
+                    let raws = components(plan, &exact_raws, h);
+                    (h, raws.iter().map(|&r| f.value(r)).collect::<Vec<f64>>())
+                })
                 .collect();
             self.interp
                 .eval_forced(&self.binding, &ipx, &NoTextures, &forced)
