@@ -962,3 +962,69 @@ fn big_surface_within_bounds() {
     let t = check_pixels(&plan, 42, 200);
     assert!(t.checked > 150, "{t:?}");
 }
+
+/// A library shader's surface at its defaults, specialized.
+fn library_plan(file: &str) -> Plan {
+    let path = format!("{}/../shaders/{file}", env!("CARGO_MANIFEST_DIR"));
+    let c = crate::driver::compile_path(&path);
+    assert!(!c.has_errors(), "{:?}", c.diagnostics);
+    let s = c.module.unwrap().surfaces.remove(0);
+    let binding = crate::ir::binding::Binding::new(&s, &[]).expect("defaults bind");
+    analyze_default(&crate::ir::binding::specialize(&s, &binding))
+}
+
+#[test]
+fn squares_and_self_scaled_vectors_have_tight_ranges() {
+    // brushed: `N * inversesqrt(dot(N, N))` and `t0 / max(length(t0), 0.1)` are at most unit
+    // long, `dot(N, N)` lies in [0.25, 2.25] and `th * th` is never negative, so `aniso`
+    // stays in [0, 1] and `pow(aniso, 16)` gets a finite format.
+    let plan = library_plan("brushed.ppsl");
+    let s = &plan.surface;
+    let find = |pred: &dyn Fn(&Expr) -> bool| {
+        s.values
+            .iter()
+            .filter(|(_, v)| pred(&v.expr))
+            .map(|(h, _)| plan.ranges[h.index()].clone())
+            .collect::<Vec<_>>()
+    };
+    let dots = find(&|e| matches!(e, Expr::Call { fun: Builtin::Dot, args } if args[0] == args[1]));
+    assert_eq!((dots[0].lo[0], dots[0].hi[0]), (0.25, 2.25));
+    let squares =
+        find(&|e| matches!(e, Expr::Binary { op: BinaryOp::Mul, lhs, rhs } if lhs == rhs));
+    assert!(squares[0].lo[0] >= 0.0, "{:?}", squares[0]);
+    let div = find(&|e| {
+        matches!(
+            e,
+            Expr::Binary {
+                op: BinaryOp::Div,
+                ..
+            }
+        )
+    });
+    assert!(
+        div[0].len_hi() <= 1.0 && div[0].hi.iter().all(|&x| x <= 1.0),
+        "{:?}",
+        div[0]
+    );
+    let pow = find(&|e| {
+        matches!(
+            e,
+            Expr::Call {
+                fun: Builtin::Pow,
+                ..
+            }
+        )
+    });
+    assert_eq!((pow[0].lo[0], pow[0].hi[0]), (0.0, 1.0));
+}
+
+#[test]
+fn brushed_and_checker_plans_meet_their_bounds() {
+    // Every value within its stated bound against the f64 oracle, including `pow(sqrt(y),
+    // 16)`, whose error goes through `y` (the square root is not Lipschitz at 0).
+    for file in ["brushed.ppsl", "checker.ppsl"] {
+        let plan = library_plan(file);
+        let t = check_pixels(&plan, 0xb0b, 3000);
+        assert!(t.checked > 1000, "{file}: {t:?}");
+    }
+}
