@@ -86,11 +86,15 @@ pub struct Trig {
     pub c_frac: u8,
     /// Fraction bits of the angle in turns.
     pub t_frac: u8,
-    /// Fraction bits of `s²` and of every Horner partial result.
+    /// Fraction bits of `s²` (and of the lowest-order Horner result).
     pub h_frac: u8,
-    /// The polynomial's coefficients `a₁, a₃, a₅, …` of `sin(2πs) ≈ s·Σ aₖ s^(k−1)`, raw at
-    /// `h_frac` (`aₖ = (−1)^j (2π)^k / k!`, `k = 2j + 1`).
+    /// The polynomial's coefficients `a₁, a₃, a₅, …` of `sin(2πs) ≈ s·Σ aₖ s^(k−1)`, each raw
+    /// at its own `step_fracs[j]` (`aₖ = (−1)^j (2π)^k / k!`, `k = 2j + 1`).
     pub coeffs: Vec<i64>,
+    /// Fraction bits of the Horner partial result `h_j` (the one that adds `a_{2j+1}`): the
+    /// higher the order, the fewer (its error is multiplied by `s^(2j)`, `|s| ≤ ¼`), so the
+    /// high-order steps multiply narrow operands. `step_fracs[j] ≤ h_frac + step_fracs[j+1]`.
+    pub step_fracs: Vec<u8>,
 }
 
 /// `raw` at `from` fraction bits, re-expressed at `to`: exact when `to ≥ from`, else floor.
@@ -346,9 +350,9 @@ pub fn pow_steps(n: u64) -> Vec<PowStep> {
 /// 3. fold: `s = u` if `u < q`; `2q − u` if `u < 3q`; else `u − 4q` (so `s ∈ [−q, q]` and
 ///    `sin(2πu) = sin(2πs)`);
 /// 4. `z = half-up(s²)` from `2·t_frac` to `h_frac`;
-/// 5. Horner: `h = a_last`; for the other coefficients from the highest, `h = half-up(aₖ +
-///    z·h)` (exact at `2·h_frac`) to `h_frac`;
-/// 6. `d = half-up(s·h)` from `t_frac + h_frac` to `fd`.
+/// 5. Horner: `h = a_last` (at `step_fracs[last]`); for the other coefficients from the
+///    highest, `h = half-up(a_j + z·h)` (exact at `h_frac + f_{j+1}`) to `f_j = step_fracs[j]`;
+/// 6. `d = half-up(s·h)` from `t_frac + f_0` to `fd`.
 pub fn sin_cos(x: i128, fx: u8, trig: &Trig, cos: bool, fd: u8) -> i128 {
     let ft = trig.t_frac;
     let fh = trig.h_frac;
@@ -367,12 +371,17 @@ pub fn sin_cos(x: i128, fx: u8, trig: &Trig, cos: bool, fd: u8) -> i128 {
         u - one
     };
     let z = half_up_to(s * s, 2 * ft, fh);
-    let mut coeffs = trig.coeffs.iter().rev();
-    let mut h = coeffs.next().copied().unwrap_or(0) as i128;
-    for &a in coeffs {
-        h = half_up_to(((a as i128) << fh) + z * h, 2 * fh, fh);
+    let f = |j: usize| trig.step_fracs.get(j).copied().unwrap_or(fh);
+    let last = trig.coeffs.len().saturating_sub(1);
+    let mut h = trig.coeffs.last().copied().unwrap_or(0) as i128;
+    let mut fr = f(last);
+    for j in (0..last).rev() {
+        let fj = f(j);
+        let a = (trig.coeffs[j] as i128) << (fh + fr - fj);
+        h = half_up_to(a + z * h, fh + fr, fj);
+        fr = fj;
     }
-    half_up_to(s * h, ft + fh, fd)
+    half_up_to(s * h, ft + fr, fd)
 }
 
 /// Per-pixel inputs in the oracle's terms: the value of every varying parameter (by

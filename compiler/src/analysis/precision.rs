@@ -586,29 +586,36 @@ pub fn trig_error(xmag: f64, ex: f64, fx: u8, fd: u8) -> OpError {
     while remainder(terms) > ulp(fd) / 8.0 && terms < 14 {
         terms += 1;
     }
+    // Step j's result is multiplied by z^j·s (|z| ≤ 1/16, |s| ≤ ¼) on its way to the
+    // result: 4 fewer fraction bits per order keep every step's rounding at the same weight.
+    let step_fracs: Vec<u8> = (0..terms)
+        .map(|j| fh.saturating_sub((4 * j).min(255) as u8).max(4.min(fh)))
+        .collect();
     let mut coeffs = Vec::with_capacity(terms);
     let mut coef_err = 0.0;
     for j in 0..terms {
         let kk = 2 * j + 1;
         let exact =
             (if j % 2 == 0 { 1.0 } else { -1.0 }) * (1..=kk).fold(1.0, |p, i| p * TAU / i as f64);
-        let raw = (exact * exp2(fh as i32) + 0.5).floor() as i64;
-        coef_err += (raw as f64 * ulp(fh) - exact).abs() * 0.25f64.powi(kk as i32);
+        let fj = step_fracs[j];
+        let raw = (exact * exp2(fj as i32) + 0.5).floor() as i64;
+        coef_err += (raw as f64 * ulp(fj) - exact).abs() * 0.25f64.powi(kk as i32);
         coeffs.push(raw);
     }
     let zmax = 1.0 / 16.0;
     let ez = half_local(fh, 2 * ft as u32);
-    let mut hmax = (coeffs[terms - 1] as f64 * ulp(fh)).abs();
+    let mut hmax = (coeffs[terms - 1] as f64 * ulp(step_fracs[terms - 1])).abs();
     let mut eh = 0.0;
     for j in (0..terms - 1).rev() {
-        eh = zmax * eh + hmax * ez + ez * eh + half_local(fh, 2 * fh as u32);
-        hmax = (coeffs[j] as f64 * ulp(fh)).abs() + zmax * hmax;
+        let (fj, fr) = (step_fracs[j], step_fracs[j + 1]);
+        eh = zmax * eh + hmax * ez + ez * eh + half_local(fj, fh as u32 + fr as u32);
+        hmax = (coeffs[j] as f64 * ulp(fj)).abs() + zmax * hmax;
     }
     let local = TAU * turn
         + remainder(terms)
         + coef_err
         + 0.25 * eh
-        + half_local(fd, ft as u32 + fh as u32);
+        + half_local(fd, ft as u32 + step_fracs[0] as u32);
     let t_int = clog2((xm / TAU).max(1.0) + 1.0).max(0) as u32 + 1;
     OpError {
         internal: Internal::Trig(Trig {
@@ -617,6 +624,7 @@ pub fn trig_error(xmag: f64, ex: f64, fx: u8, fd: u8) -> OpError {
             t_frac: ft,
             h_frac: fh,
             coeffs,
+            step_fracs,
         }),
         internal_bits: (fx as u32 + fc as u32 + t_int + 2).max(2 * fh as u32 + 8),
         ..OpError::simple(ex, local)

@@ -20,7 +20,9 @@
 //!   bits (the integer turns wrap away for free); the quarter-wave fold is one xor of the two
 //!   top bits and one conditional `2q − u` pass (`(u ⊕ x) + x·(2q + 1)`, one clock per bit);
 //!   then `s²` and an odd polynomial by Horner, each step one accumulator with its
-//!   coefficient as the preset constant. The polynomial's error is in the analysis's bound.
+//!   coefficient as the preset constant and fewer fraction bits the higher its order (its
+//!   rounding is multiplied by `s^(2j)`), so the high-order steps multiply narrow operands.
+//!   The polynomial's error is in the analysis's bound.
 
 use super::lower::unsupported;
 use super::serial::{Bit, Serial, Src, Term};
@@ -383,27 +385,36 @@ fn sin_cos(s: &mut Serial, call: &Call, c: usize, trig: &Trig, cos: bool) -> Src
     );
     // 4. Horner from the highest coefficient; bounds of every partial result in raw units.
     let coeffs: Vec<i128> = trig.coeffs.iter().map(|&k| i128::from(k)).collect();
-    let mut h = Src::Const(*coeffs.last().unwrap_or(&0));
+    let fj = |j: usize| i32::from(trig.step_fracs.get(j).copied().unwrap_or(trig.h_frac));
+    let last = coeffs.len().saturating_sub(1);
+    let mut h = Src::Const(coeffs.last().copied().unwrap_or(0));
     let mut hmax = coeffs.last().copied().unwrap_or(0).abs();
-    for &a in coeffs.iter().rev().skip(1) {
-        hmax = ((a.abs() << fh) + zmax * hmax + (1i128 << fh)) >> fh;
+    let mut fr = fj(last);
+    for j in (0..last).rev() {
+        let (a, f) = (coeffs[j], fj(j));
+        let drop = fh + fr - f;
+        hmax = ((a.abs() << drop) + zmax * hmax + (1i128 << drop)) >> drop;
         let w = ubits(hmax) + 1;
         h = round_to(
             s,
             &format!("{name} polynomial"),
-            &[Term::lin(Src::Const(a), i64::from(fh)), Term::prod(z, h, 0)],
-            fh,
+            &[
+                Term::lin(Src::Const(a), i64::from(drop)),
+                Term::prod(z, h, 0),
+            ],
+            drop,
             w,
             true,
         );
+        fr = f;
     }
-    // 5. d = half-up(s·h) from ft + fh to fd.
+    // 5. d = half-up(s·h) from ft + f_0 to fd.
     let f = call.plan.formats[call.h.index()];
     round_to(
         s,
         &name,
         &[Term::prod(sv, h, 0)],
-        ft + fh - fd,
+        ft + fr - fd,
         f.width().max(1) as u16,
         f.signed,
     )
