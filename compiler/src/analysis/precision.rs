@@ -593,11 +593,10 @@ pub fn trig_error(xmag: f64, ex: f64, fx: u8, fd: u8) -> OpError {
         .collect();
     let mut coeffs = Vec::with_capacity(terms);
     let mut coef_err = 0.0;
-    for j in 0..terms {
+    for (j, &fj) in step_fracs.iter().enumerate() {
         let kk = 2 * j + 1;
         let exact =
             (if j % 2 == 0 { 1.0 } else { -1.0 }) * (1..=kk).fold(1.0, |p, i| p * TAU / i as f64);
-        let fj = step_fracs[j];
         let raw = (exact * exp2(fj as i32) + 0.5).floor() as i64;
         coef_err += (raw as f64 * ulp(fj) - exact).abs() * 0.25f64.powi(kk as i32);
         coeffs.push(raw);
