@@ -361,7 +361,11 @@ fn call_error(
         }
         Builtin::Pow => {
             let n = range::exponent(r(args[1])).unwrap_or(0);
-            pow_error(r(args[0]).mag(), e[0], n, f(args[0]), fd)
+            let mut oe = pow_error(r(args[0]).mag(), e[0], n, f(args[0]), fd);
+            if let Some(p) = pow_of_sqrt(ctx, args[0], n, fracs, err) {
+                oe.prop = oe.prop.min(p);
+            }
+            oe
         }
         Builtin::Sin | Builtin::Cos => trig_error(r(args[0]).mag(), e[0], f(args[0]), fd),
         Builtin::Dot => {
@@ -502,6 +506,40 @@ pub fn pow_chain(mag: f64, e0: f64, n: u64, fx: u8, fp: u8, fd: u8) -> f64 {
     e + floor_local(fd, fa)
 }
 
+/// `prop` of `pow(sqrt(y), n)` for an even `n` and `y ≥ 0`, through `y` instead of the
+/// square root's error: the square root is not Lipschitz at 0 (its error bound there is
+/// `√e_y`, which `pow` would multiply by `n`), yet `sqrt(y)^n = y^(n/2)` is. With `x' =
+/// √max(y', 0) − δ` the machine's root (`0 ≤ δ <` its ulp, the floor of the digit
+/// recurrence) and `X ≥ x', √y'`, `Y ≥ y, y'`:
+/// `|x'^n − y^(n/2)| ≤ n·X^(n−1)·δ + (n/2)·Y^(n/2−1)·e_y`.
+fn pow_of_sqrt(
+    ctx: &Ctx,
+    x: Handle<Value>,
+    n: u64,
+    fracs: &[u8],
+    err: &dyn Fn(Handle<Value>) -> f64,
+) -> Option<f64> {
+    let Expr::Call {
+        fun: Builtin::Sqrt,
+        args,
+    } = &ctx.surface.values[x].expr
+    else {
+        return None;
+    };
+    let y = args[0];
+    let ry = &ctx.ranges.ranges[y.index()];
+    if n < 2 || n % 2 == 1 || ry.lo.iter().any(|&v| v < 0.0) {
+        return None;
+    }
+    let ey = err(y);
+    let ymax = ry.mag() + ey;
+    let xmax = ymax.sqrt();
+    let delta = ulp(fracs[x.index()]);
+    let half = (n / 2).min(i32::MAX as u64) as i32;
+    let m = n.min(i32::MAX as u64) as i32;
+    Some(n as f64 * xmax.powi(m - 1) * delta + half as f64 * ymax.powi(half - 1) * ey)
+}
+
 fn pow_error(mag: f64, ex: f64, n: u64, fx: u8, fd: u8) -> OpError {
     if n == 0 {
         return OpError::simple(0.0, 0.0);
@@ -548,29 +586,35 @@ pub fn trig_error(xmag: f64, ex: f64, fx: u8, fd: u8) -> OpError {
     while remainder(terms) > ulp(fd) / 8.0 && terms < 14 {
         terms += 1;
     }
+    // Step j's result is multiplied by z^j·s (|z| ≤ 1/16, |s| ≤ ¼) on its way to the
+    // result: 4 fewer fraction bits per order keep every step's rounding at the same weight.
+    let step_fracs: Vec<u8> = (0..terms)
+        .map(|j| fh.saturating_sub((4 * j).min(255) as u8).max(4.min(fh)))
+        .collect();
     let mut coeffs = Vec::with_capacity(terms);
     let mut coef_err = 0.0;
-    for j in 0..terms {
+    for (j, &fj) in step_fracs.iter().enumerate() {
         let kk = 2 * j + 1;
         let exact =
             (if j % 2 == 0 { 1.0 } else { -1.0 }) * (1..=kk).fold(1.0, |p, i| p * TAU / i as f64);
-        let raw = (exact * exp2(fh as i32) + 0.5).floor() as i64;
-        coef_err += (raw as f64 * ulp(fh) - exact).abs() * 0.25f64.powi(kk as i32);
+        let raw = (exact * exp2(fj as i32) + 0.5).floor() as i64;
+        coef_err += (raw as f64 * ulp(fj) - exact).abs() * 0.25f64.powi(kk as i32);
         coeffs.push(raw);
     }
     let zmax = 1.0 / 16.0;
     let ez = half_local(fh, 2 * ft as u32);
-    let mut hmax = (coeffs[terms - 1] as f64 * ulp(fh)).abs();
+    let mut hmax = (coeffs[terms - 1] as f64 * ulp(step_fracs[terms - 1])).abs();
     let mut eh = 0.0;
     for j in (0..terms - 1).rev() {
-        eh = zmax * eh + hmax * ez + ez * eh + half_local(fh, 2 * fh as u32);
-        hmax = (coeffs[j] as f64 * ulp(fh)).abs() + zmax * hmax;
+        let (fj, fr) = (step_fracs[j], step_fracs[j + 1]);
+        eh = zmax * eh + hmax * ez + ez * eh + half_local(fj, fh as u32 + fr as u32);
+        hmax = (coeffs[j] as f64 * ulp(fj)).abs() + zmax * hmax;
     }
     let local = TAU * turn
         + remainder(terms)
         + coef_err
         + 0.25 * eh
-        + half_local(fd, ft as u32 + fh as u32);
+        + half_local(fd, ft as u32 + step_fracs[0] as u32);
     let t_int = clog2((xm / TAU).max(1.0) + 1.0).max(0) as u32 + 1;
     OpError {
         internal: Internal::Trig(Trig {
@@ -579,6 +623,7 @@ pub fn trig_error(xmag: f64, ex: f64, fx: u8, fd: u8) -> OpError {
             t_frac: ft,
             h_frac: fh,
             coeffs,
+            step_fracs,
         }),
         internal_bits: (fx as u32 + fc as u32 + t_int + 2).max(2 * fh as u32 + 8),
         ..OpError::simple(ex, local)

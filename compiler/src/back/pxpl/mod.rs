@@ -21,6 +21,7 @@ pub mod recip;
 pub mod routines;
 pub mod serial;
 pub mod texture;
+mod transcendental;
 pub mod vprog;
 
 #[cfg(test)]
