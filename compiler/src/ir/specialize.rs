@@ -70,7 +70,7 @@ pub fn specialize(surface: &Surface, binding: &Binding) -> Surface {
 }
 
 /// `expr` with every operand replaced by its image under `map`.
-pub fn remap(expr: &Expr, map: &[Handle<Value>]) -> Expr {
+fn remap(expr: &Expr, map: &[Handle<Value>]) -> Expr {
     let m = |h: &Handle<Value>| map[h.index()];
     match expr {
         Expr::Literal(_) | Expr::Param(_) | Expr::Input(_) | Expr::Derivative { .. } => {

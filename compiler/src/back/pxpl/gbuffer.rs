@@ -2,15 +2,19 @@
 //! the shading pass, where (bit offsets) and in which fixed-point format. Only the inputs the
 //! shader reads appear; `screen` is not among them (the QEE delivers it). The layout is the
 //! placement the allocator gave the input fields: one run from bit 0, in parameter order,
-//! then `depth`. `P` and `I` are never G-buffer fields: the machine derives them from
-//! `screen` and `depth` ([`super::eye`]), so a shader reading them loads `depth` instead.
+//! then `depth`, then the built-ins `P` and `I`.
+//!
+//! `P` and `I` are not derived per pixel on the machine yet: the geometry pass must compute
+//! them (from `screen` and `depth` by the view's inverse projection, `ir::view::View`) and
+//! store them quantized like any varying; the exact evaluator quantizes them the same way.
+//! Such entries are marked [`GBufferEntry::builtin`] and the text form says so.
 
 use std::fmt::Write as _;
 
 use super::alloc::Allocation;
 use super::lower::Lowered;
-use crate::analysis::Format;
-use crate::ir::{Handle, Value};
+use crate::analysis::{Format, Plan};
+use crate::ir::{Expr, Handle, Input, Value};
 
 /// One G-buffer field.
 #[derive(Debug, Clone, PartialEq)]
@@ -22,6 +26,8 @@ pub struct GBufferEntry {
     pub start: u16,
     pub width: u16,
     pub format: Format,
+    /// A built-in (`P`, `I`) the geometry pass must compute and store, not a parameter.
+    pub builtin: bool,
 }
 
 /// Every G-buffer field, and their total width.
@@ -32,7 +38,7 @@ pub struct GBufferLayout {
 }
 
 /// The layout of `lowered`'s inputs as `alloc` placed them.
-pub fn layout(lowered: &Lowered, alloc: &Allocation) -> GBufferLayout {
+pub fn layout(plan: &Plan, lowered: &Lowered, alloc: &Allocation) -> GBufferLayout {
     let mut entries = Vec::new();
     for i in &lowered.inputs {
         let start = alloc.contiguous_start(i.field).unwrap_or(0);
@@ -43,6 +49,10 @@ pub fn layout(lowered: &Lowered, alloc: &Allocation) -> GBufferLayout {
             start,
             width: i.format.width() as u16,
             format: i.format,
+            builtin: matches!(
+                plan.surface.values[i.value].expr,
+                Expr::Input(Input::Position | Input::Incident)
+            ),
         });
     }
     let bits = entries.iter().map(|e| u32::from(e.width)).sum();
@@ -60,6 +70,12 @@ impl GBufferLayout {
                 e.name, e.start, e.width, e.format, e.format.frac_bits
             );
         }
+        if self.entries.iter().any(|e| e.builtin) {
+            out.push_str(
+                "; P and I are loaded, not derived on the machine: the geometry pass computes them \
+                 from screen and depth by the view's inverse projection and stores them here\n",
+            );
+        }
         out
     }
 
@@ -75,6 +91,7 @@ impl GBufferLayout {
                 "signed": e.format.signed,
                 "int_bits": e.format.int_bits,
                 "frac_bits": e.format.frac_bits,
+                "builtin": e.builtin,
             })).collect::<Vec<_>>(),
         })
     }

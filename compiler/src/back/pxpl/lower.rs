@@ -15,8 +15,7 @@
 //! two enable-masked writes. A division (by a divisor whose range is positive) is the
 //! restoring digit recurrence over the numerator's magnitude, its sign folded in by xor.
 //!
-//! Inputs: varyings and `depth` are G-buffer fields (`P` and `I` were derived from `screen` and
-//! `depth` before analysis, [`super::eye`]) (role [`Role::Input`]); `screen` comes
+//! Inputs: varyings and `depth` are G-buffer fields (role [`Role::Input`]); `screen` comes
 //! from the QEE as the exact integer `X·2^F + 2^(F−1)` (the pixel center at `F` fraction
 //! bits), loaded where it is first read. The stored result is the 8-bit (or `output_bits`)
 //! code `round(maxcode · clamp(v, 0, 1))` per channel, in output fields.
@@ -83,8 +82,15 @@ pub fn lower(plan: &Plan) -> Result<Lowered, Diagnostic> {
             l.input(h, "depth");
         }
     }
-    // `P` and `I` never reach here: `eye::derive` rewrote them into arithmetic on `screen`
-    // and `depth` before analysis.
+    // `P` and `I` are not derived per pixel yet: the geometry pass loads them (the exact
+    // evaluator quantizes them as inputs too), and the G-buffer layout says so.
+    for input in [Input::Position, Input::Incident] {
+        for (h, v) in plan.surface.values.iter() {
+            if v.expr == Expr::Input(input) {
+                l.input(h, input.name());
+            }
+        }
+    }
     for (h, v) in plan.surface.values.iter() {
         l.s.at(plan.surface.values.span(h));
         l.dm = l.demand[h.index()];
@@ -317,8 +323,7 @@ impl Lowerer<'_> {
                 self.input_src(h)
             }
             Expr::Input(Input::Screen) => self.screen(h),
-            Expr::Input(Input::Depth) => self.input_src(h),
-            Expr::Input(_) => return Err(unsupported(plan, h, "an underived `P` or `I`")),
+            Expr::Input(_) => self.input_src(h),
             Expr::Derivative { .. } => return Err(unsupported(plan, h, "a derivative")),
             Expr::Compose(parts) => parts
                 .iter()

@@ -1,8 +1,7 @@
 //! The microcode backend for the modeled Pixel-Planes 5: a surface, one binding of its
 //! uniforms, a machine and a view → a checked [`MachineProgram`].
 //!
-//! Pipeline: [`specialize`] (uniform work folded: it costs no PE clocks) → [`eye`] (`P` and `I`
-//! derived from `screen` and `depth` where read) → analysis (formats,
+//! Pipeline: [`specialize`] (uniform work folded: it costs no PE clocks) → analysis (formats,
 //! bounds) → [`lower`] (a program over virtual bit fields) → [`alloc`] (physical bits by
 //! lifetime) → [`check`] (bit-level re-verification, always run) → [`emit`] (listing with
 //! source lines, stats, G-buffer layout, memory map, per-line profile).
@@ -15,7 +14,6 @@
 pub mod alloc;
 pub mod check;
 pub mod emit;
-pub mod eye;
 pub mod gbuffer;
 pub mod lower;
 pub mod routines;
@@ -84,19 +82,9 @@ pub fn compile_machine(
     view: &View,
     target: Target,
 ) -> Result<MachineProgram, Diagnostics> {
-    compile_plan(plan_machine(surface, binding, view, target)?, machine)
-}
-
-/// The analysis plan the machine program is made from: `surface` specialized for `binding`,
-/// with `P` and `I` derived from `screen` and `depth` where read ([`eye`]).
-pub fn plan_machine(
-    surface: &Surface,
-    binding: &Binding,
-    view: &View,
-    target: Target,
-) -> Result<Plan, Diagnostics> {
-    let specialized = eye::derive(&specialize(surface, binding), view);
-    analyze(&specialized, view, target)
+    let specialized = specialize(surface, binding);
+    let plan = analyze(&specialized, view, target)?;
+    compile_plan(plan, machine)
 }
 
 /// The backend after analysis.
@@ -113,7 +101,7 @@ pub fn compile_plan(plan: Plan, machine: &Machine) -> Result<MachineProgram, Dia
         )
         .into());
     }
-    let gbuffer = gbuffer::layout(&lowered, &alloc);
+    let gbuffer = gbuffer::layout(&plan, &lowered, &alloc);
     let outputs = lowered
         .outputs
         .iter()

@@ -138,7 +138,8 @@ fn machine_matches_exact_on(plan: Plan, pixels: usize, m: Machine) -> MachinePro
 
 fn plan_of(surface: &crate::ir::Surface) -> Plan {
     let binding = Binding::new(surface, &[]).expect("defaults");
-    plan_machine(surface, &binding, &View::default(), Target::default()).expect("analysis")
+    let s = specialize(surface, &binding);
+    analyze(&s, &View::default(), Target::default()).expect("analysis")
 }
 
 fn compile_text(text: &str) -> crate::ir::Surface {
@@ -211,7 +212,7 @@ fn a_division_by_a_value_that_may_be_negative_is_refused() {
 }
 
 #[test]
-fn p_and_i_are_derived_from_screen_and_depth_and_match() {
+fn p_and_i_are_g_buffer_inputs_and_match() {
     let s = compile_text(
         "surface s(varying n: vec3 in [-1, 1]) -> float {\n\
          return clamp(dot(n, I) * 0.5 + 0.5 + P.z * 0.001, 0.0, 1.0);\n}",
@@ -220,43 +221,16 @@ fn p_and_i_are_derived_from_screen_and_depth_and_match() {
         memory_bits: 512,
         ..Machine::default()
     };
-    let plan = plan_of(&s);
-    assert!(!eye::reads_eye(&plan.surface), "P and I are rewritten before analysis");
-    let mp = machine_matches_exact_on(plan, 300, m);
-    // The geometry pass loads only n and depth; P and I come from the QEE's screen and depth.
-    let names: Vec<&str> = mp.gbuffer.entries.iter().map(|e| e.name.as_str()).collect();
-    assert_eq!(names, ["n.x", "n.y", "n.z", "depth"]);
-    assert!(mp.program.qee.len() >= 2, "screen.x and screen.y come from the QEE");
-}
-
-#[test]
-fn derived_p_and_i_follow_the_view() {
-    // The rewritten surface's f64 values are the view's P and I.
-    let s = compile_text(
-        "surface s(varying k: float in [0, 1]) -> vec3 {\n\
-         return P * 0.001 + I * k;\n}",
-    );
-    let view = View::default();
-    let d = eye::derive(&s, &view);
-    assert!(!eye::reads_eye(&d));
-    let binding = Binding::new(&s, &[]).expect("defaults");
-    let (a, b) = (crate::interp::Interpreter::new(&s), crate::interp::Interpreter::new(&d));
-    for (screen, depth) in [([0.5, 0.5], 0.0), ([1279.5, 1023.5], 1.0), ([640.5, 300.5], 0.37)] {
-        let px = crate::interp::PixelInputs {
-            varyings: &[0.25],
-            screen,
-            depth,
-            view,
-            derivatives: &[],
-        };
-        let (x, y) = (
-            a.eval(&binding, &px, &crate::interp::NoTextures),
-            b.eval(&binding, &px, &crate::interp::NoTextures),
-        );
-        for (x, y) in x.iter().zip(&y) {
-            assert!((x - y).abs() < 1e-12, "{screen:?} {depth}: {x} vs {y}");
-        }
-    }
+    let mp = machine_matches_exact_on(plan_of(&s), 300, m);
+    let builtins: Vec<&str> = mp
+        .gbuffer
+        .entries
+        .iter()
+        .filter(|e| e.builtin)
+        .map(|e| e.name.as_str())
+        .collect();
+    assert_eq!(builtins, ["P.x", "P.y", "P.z", "I.x", "I.y", "I.z"]);
+    assert!(mp.gbuffer.to_text("s").contains("P and I are loaded"));
 }
 
 #[test]
