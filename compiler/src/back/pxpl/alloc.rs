@@ -15,9 +15,9 @@
 //! dying at `t` are freed after `t`'s births, so a result never shares a bit with an operand
 //! of its own instruction.
 //!
-//! A program whose peak exceeds memory is an error (E0900) naming the source line where
-//! memory peaks and the values live there with their sizes. (Spilling to the backing store is
-//! not implemented yet: its clocks would be reported in the stats when it is.)
+//! A program whose peak exceeds memory is spilled to the backing store ([`super::spill`],
+//! [`allocate_spilling`]); one that does not fit even so is an error (E0900) naming the
+//! source line where memory peaks and the values live there with their sizes.
 
 use super::vprog::{Access, Role, VProgram};
 use crate::diag::{Code, Diagnostic};
@@ -155,14 +155,41 @@ pub fn lifetimes(v: &VProgram) -> Lifetimes {
     Lifetimes { birth, death }
 }
 
-/// Maps `v` onto `machine`'s memory.
+/// Maps `v` onto `machine`'s memory, spilling to the backing store ([`super::spill`]) when
+/// its peak exceeds memory: then `v` becomes the rewritten program.
+pub fn allocate_spilling(
+    v: &mut VProgram,
+    machine: &Machine,
+) -> Result<Allocation, Box<OutOfMemory>> {
+    match allocate(v, machine) {
+        Ok(a) => Ok(a),
+        Err(oom) => {
+            let spilled = super::spill::spill(v, machine).ok_or(oom.clone())?;
+            let a = allocate(&spilled, machine).map_err(|_| oom)?;
+            *v = spilled;
+            Ok(a)
+        }
+    }
+}
+
+/// Maps `v` onto `machine`'s memory. A program with spill windows ([`Role::Window`]) has them
+/// pinned to the top `block_bits` of memory and the rest allocated below.
 pub fn allocate(v: &VProgram, machine: &Machine) -> Result<Allocation, Box<OutOfMemory>> {
     let n = v.program.instrs.len();
     let lt = lifetimes(v);
-    let mem = machine.memory_bits as usize;
+    let windowed = v.fields.iter().any(|f| f.role == Role::Window);
+    let window = if windowed {
+        machine.block_bits.min(machine.memory_bits) as usize
+    } else {
+        0
+    };
+    let mem = machine.memory_bits as usize - window;
     // Pressure per instruction (a difference array over reserved intervals).
     let mut diff = vec![0i64; n + 1];
     for (f, field) in v.fields.iter().enumerate() {
+        if field.role == Role::Window {
+            continue;
+        }
         let Some(b) = lt.birth[f] else { continue };
         for bit in field.start as usize..field.end() as usize {
             diff[b] += 1;
@@ -173,14 +200,14 @@ pub fn allocate(v: &VProgram, machine: &Machine) -> Result<Allocation, Box<OutOf
     let mut run = 0i64;
     for d in diff.iter().take(n) {
         run += d;
-        live_bits.push(run as u32);
+        live_bits.push((run as usize + window) as u32);
     }
     let (peak_at, peak_bits) = live_bits
         .iter()
         .enumerate()
         .max_by_key(|&(i, &b)| (b, std::cmp::Reverse(i)))
         .map_or((0, 0), |(i, &b)| (i, b));
-    if peak_bits as usize > mem {
+    if peak_bits as usize > mem + window {
         let mut live: Vec<(String, u32)> = v
             .fields
             .iter()
@@ -229,9 +256,15 @@ pub fn allocate(v: &VProgram, machine: &Machine) -> Result<Allocation, Box<OutOf
         for &f in &born_at[t] {
             let field = &v.fields[f];
             let w = field.width as usize;
-            let bits = first_fit(&free, w).unwrap_or_else(|| scattered(&free, w));
+            let bits = if field.role == Role::Window {
+                (mem..mem + w.min(window)).map(|a| a as Addr).collect()
+            } else {
+                first_fit(&free, w).unwrap_or_else(|| scattered(&free, w))
+            };
             for (i, &p) in bits.iter().enumerate() {
-                free[p as usize] = false;
+                if let Some(slot) = free.get_mut(p as usize) {
+                    *slot = false;
+                }
                 phys[field.start as usize + i] = p;
             }
             placement[f] = bits;
@@ -246,14 +279,20 @@ pub fn allocate(v: &VProgram, machine: &Machine) -> Result<Allocation, Box<OutOf
     let map = |a: Addr| phys.get(a as usize).copied().filter(|&p| p != Addr::MAX);
     let mut program = v.program.clone();
     for instr in &mut program.instrs {
-        if let Instr::Alu(alu) = instr {
-            alu.a = map(alu.a).unwrap_or(0);
-            if let SrcB::Mem(b) = alu.b {
-                alu.b = SrcB::Mem(map(b).unwrap_or(0));
+        match instr {
+            Instr::Alu(alu) => {
+                alu.a = map(alu.a).unwrap_or(0);
+                if let SrcB::Mem(b) = alu.b {
+                    alu.b = SrcB::Mem(map(b).unwrap_or(0));
+                }
+                if let Dst::Mem(d) = alu.d {
+                    alu.d = Dst::Mem(map(d).unwrap_or(0));
+                }
             }
-            if let Dst::Mem(d) = alu.d {
-                alu.d = Dst::Mem(map(d).unwrap_or(0));
+            Instr::StoreBlock { base, .. } | Instr::LoadBlock { base, .. } => {
+                *base = mem as Addr;
             }
+            Instr::LoadQee(_) => {}
         }
     }
     Ok(Allocation {

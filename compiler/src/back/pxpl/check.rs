@@ -9,7 +9,12 @@
 //!   inputs count as written at the start) and no other value overwrote it in between;
 //! * no two virtual bits that share a physical bit have overlapping lifetimes (first to last
 //!   access; inputs from the start, outputs to the end);
-//! * at the end, every output bit still holds its value.
+//! * at the end, every output bit still holds its value;
+//! * block moves ([`super::spill`]) happen at their window's place; a store remembers which
+//!   virtual bit each memory bit held, and a load writes all `block_bits` bits, restoring a
+//!   window bit only where the block holds the matching bit of the window stored there — so
+//!   a reloaded value equals what was stored, and whatever else the load overwrote is gone
+//!   (a later read of it fails).
 //!
 //! Every test that compiles a program runs it.
 
@@ -74,6 +79,10 @@ pub fn check(v: &VProgram, alloc: &Allocation, machine: &Machine) -> Result<(), 
             }
         }
     }
+    // Per backing-store block: the start of the window stored there and what it held.
+    let mut stored: std::collections::HashMap<u16, (u32, Vec<Option<Addr>>)> =
+        std::collections::HashMap::new();
+    let block_bits = machine.block_bits;
     // Lifetimes per virtual bit for the overlap check.
     let mut life: Vec<Option<(usize, usize)>> = vec![None; v.virtual_bits() as usize];
     for (t, (vi, pi)) in v
@@ -85,6 +94,65 @@ pub fn check(v: &VProgram, alloc: &Allocation, machine: &Machine) -> Result<(), 
     {
         let (va, pa) = match (vi, pi) {
             (Instr::Alu(va), Instr::Alu(pa)) => (va, pa),
+            (
+                &Instr::StoreBlock { base: vb, block },
+                &Instr::StoreBlock {
+                    base: pb,
+                    block: pblock,
+                },
+            )
+            | (
+                &Instr::LoadBlock { base: vb, block },
+                &Instr::LoadBlock {
+                    base: pb,
+                    block: pblock,
+                },
+            ) if block == pblock => {
+                let window = v.block_bits(vb);
+                let at = |k: u32| pb as usize + k as usize;
+                let misplaced = window.is_empty()
+                    || window
+                        .clone()
+                        .any(|b| phys_of(b as Addr).map(usize::from) != Some(at(b - window.start)));
+                if misplaced {
+                    return err(
+                        t,
+                        format!("a block move at m{pb} is not where its window was placed"),
+                    );
+                }
+                if matches!(vi, Instr::StoreBlock { .. }) {
+                    // The block keeps, per bit, which virtual bit the memory held.
+                    let content: Vec<Option<Addr>> = (0..block_bits)
+                        .map(|k| holder.get(at(k)).copied().flatten())
+                        .collect();
+                    for b in window.clone() {
+                        if content[(b - window.start) as usize] == Some(b as Addr) {
+                            stretch(&mut life, b as Addr, t);
+                        }
+                    }
+                    stored.insert(block, (window.start, content));
+                } else {
+                    // All block_bits bits are written; a window bit holds its value only if
+                    // the block stored the matching bit of a store window.
+                    for k in 0..block_bits {
+                        let Some(slot) = holder.get_mut(at(k)) else {
+                            continue;
+                        };
+                        let vbit = window.start + k;
+                        let restored = match stored.get(&block) {
+                            Some((s, content)) if window.contains(&vbit) => {
+                                content[k as usize] == Some((s + k) as Addr)
+                            }
+                            _ => false,
+                        };
+                        *slot = restored.then_some(vbit as Addr);
+                        if restored {
+                            stretch(&mut life, vbit as Addr, t);
+                        }
+                    }
+                }
+                continue;
+            }
             (a, b) if a == b => continue,
             _ => return err(t, "the physical instruction is not the virtual one".into()),
         };

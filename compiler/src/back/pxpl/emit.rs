@@ -176,7 +176,11 @@ pub fn finish(
         memory_bits: machine.memory_bits,
         peak_bits: alloc.peak_bits,
         gbuffer_bits: gbuffer.bits,
-        spill_blocks: 0,
+        spill_blocks: program
+            .instrs
+            .iter()
+            .filter(|i| matches!(i, crate::target::isa::Instr::StoreBlock { .. }))
+            .count() as u32,
         warnings: plan.warnings.warning_count(),
         outputs: outputs
             .iter()

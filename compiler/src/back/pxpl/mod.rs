@@ -2,8 +2,8 @@
 //! uniforms, a machine and a view → a checked [`MachineProgram`].
 //!
 //! Pipeline: [`specialize`] (uniform work folded: it costs no PE clocks) → analysis (formats,
-//! bounds) → [`lower`] (a program over virtual bit fields) → [`alloc`] (physical bits by
-//! lifetime) → [`check`] (bit-level re-verification, always run) → [`emit`] (listing with
+//! bounds) → [`lower`] (a program over virtual bit fields) → [`spill`] (block moves to the
+//! backing store, only when memory does not suffice) → [`alloc`] (physical bits by lifetime) → [`check`] (bit-level re-verification, always run) → [`emit`] (listing with
 //! source lines, stats, G-buffer layout, memory map, per-line profile).
 //!
 //! Two layers of bit-serial primitives exist today: [`serial`], which the lowering uses, and
@@ -18,6 +18,7 @@ pub mod gbuffer;
 pub mod lower;
 pub mod routines;
 pub mod serial;
+pub mod spill;
 pub mod vprog;
 
 #[cfg(test)]
@@ -89,8 +90,8 @@ pub fn compile_machine(
 
 /// The backend after analysis.
 pub fn compile_plan(plan: Plan, machine: &Machine) -> Result<MachineProgram, Diagnostics> {
-    let lowered = lower::lower(&plan).map_err(Diagnostics::from)?;
-    let alloc = alloc::allocate(&lowered.vprog, machine)
+    let mut lowered = lower::lower(&plan).map_err(Diagnostics::from)?;
+    let alloc = alloc::allocate_spilling(&mut lowered.vprog, machine)
         .map_err(|oom| Diagnostics::from(oom.to_diagnostic()))?;
     if let Err(e) = check::check(&lowered.vprog, &alloc, machine) {
         // A checker failure is a compiler bug; report it rather than emit a wrong program.

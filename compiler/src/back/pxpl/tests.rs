@@ -22,6 +22,7 @@ fn run_pixel(p: &Program, mem: Vec<bool>, x: i64, y: i64) -> Vec<bool> {
         e: true,
     };
     let mut qee: Option<(i128, u32)> = None;
+    let mut store: std::collections::HashMap<u16, Vec<bool>> = std::collections::HashMap::new();
     for instr in &p.instrs {
         match *instr {
             Instr::Alu(alu) => {
@@ -49,7 +50,16 @@ fn run_pixel(p: &Program, mem: Vec<bool>, x: i64, y: i64) -> Vec<bool> {
                 }
             }
             Instr::LoadQee(i) => qee = Some((p.qee[i as usize].value(x, y), 0)),
-            _ => panic!("block moves are not expected"),
+            // Block moves are not gated by the enable register (32-bit blocks by default).
+            Instr::StoreBlock { base, block } => {
+                let b = base as usize;
+                store.insert(block, pe.mem[b..b + 32].to_vec());
+            }
+            Instr::LoadBlock { base, block } => {
+                let b = base as usize;
+                let data = store.get(&block).cloned().unwrap_or_else(|| vec![false; 32]);
+                pe.mem[b..b + 32].copy_from_slice(&data);
+            }
         }
     }
     pe.mem
@@ -350,4 +360,92 @@ fn phong_from_source_profiles_per_line() {
     );
     let reparsed = crate::target::asm::parse_program(&listing).expect("the listing assembles");
     assert_eq!(reparsed.instrs, mp.program.instrs);
+}
+
+/// Phong on a machine too small for it: spilled to the backing store, still bit-exact.
+#[test]
+fn a_program_forced_to_spill_matches_the_exact_evaluator() {
+    let plan = plan_of(&fixtures::phong());
+    let roomy = compile_plan(plan.clone(), &Machine::default()).expect("fits");
+    assert_eq!(roomy.stats.spill_blocks, 0);
+    let bits = roomy.stats.peak_bits - 8;
+    let m = Machine {
+        memory_bits: bits,
+        ..Machine::default()
+    };
+    let mp = machine_matches_exact_on(plan, 200, m.clone());
+    assert!(mp.stats.spill_blocks > 0, "{}", mp.stats.to_text());
+    assert!(mp.stats.peak_bits <= bits, "{}", mp.stats.to_text());
+    let moves = mp
+        .program
+        .instrs
+        .iter()
+        .filter(|i| matches!(i, Instr::StoreBlock { .. } | Instr::LoadBlock { .. }))
+        .count() as u64;
+    assert_eq!(moves, 2 * u64::from(mp.stats.spill_blocks));
+    // Every transfer's clocks are in the count, beside the copies through the window.
+    assert!(
+        mp.stats.clocks >= roomy.stats.clocks + moves * u64::from(m.block_transfer_clocks),
+        "{} vs {}",
+        mp.stats.clocks,
+        roomy.stats.clocks
+    );
+}
+
+#[test]
+fn the_checker_rejects_a_corrupted_spill() {
+    let plan = plan_of(&fixtures::phong());
+    let m = Machine {
+        memory_bits: 136,
+        ..Machine::default()
+    };
+    let lowered = lower::lower(&plan).expect("lowers");
+    let mut v = lowered.vprog;
+    let a = alloc::allocate_spilling(&mut v, &m).expect("fits by spilling");
+    check::check(&v, &a, &m).expect("the spilled program is right");
+    // Drop the first copy into a store window (in both programs): the block then stores a
+    // stale bit, and the copy out of the reload window reads nothing written.
+    let window: Vec<u16> = v
+        .fields
+        .iter()
+        .filter(|f| f.role == vprog::Role::Window)
+        .map(|f| f.start)
+        .collect();
+    let at = v
+        .program
+        .instrs
+        .iter()
+        .position(|i| matches!(i, Instr::Alu(alu) if matches!(alu.d, Dst::Mem(d) if window.contains(&d))))
+        .expect("a copy into a window");
+    let (mut v2, mut a2) = (v.clone(), a.clone());
+    for p in [&mut v2.program, &mut a2.program] {
+        if let Instr::Alu(alu) = &mut p.instrs[at] {
+            alu.d = Dst::None;
+        }
+    }
+    let e = check::check(&v2, &a2, &m).unwrap_err();
+    assert!(e.message.contains("nothing was written"), "{e}");
+    // A load at the wrong place of memory is caught too.
+    let mut a3 = a.clone();
+    for i in &mut a3.program.instrs {
+        if let Instr::LoadBlock { base, .. } = i {
+            *base -= 1;
+            break;
+        }
+    }
+    let e = check::check(&v, &a3, &m).unwrap_err();
+    assert!(e.message.contains("not where its window"), "{e}");
+}
+
+#[test]
+fn too_little_memory_even_with_the_backing_store_names_the_peak() {
+    let plan = plan_of(&fixtures::phong());
+    let m = Machine {
+        memory_bits: 40,
+        ..Machine::default()
+    };
+    let e = compile_plan(plan, &m).unwrap_err();
+    let d = e.iter().next().expect("a diagnostic");
+    assert_eq!(d.code, crate::diag::Code::OutOfMemory);
+    assert!(d.message.contains("more than the machine's 40"), "{}", d.message);
 }

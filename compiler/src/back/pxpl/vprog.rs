@@ -19,6 +19,9 @@ pub enum Role {
     Value,
     /// Scratch bits a routine took and gave back.
     Scratch,
+    /// A spill window ([`super::spill`]): 32 bits pinned to the top block of memory, through
+    /// which a spilled value goes to and comes back from the backing store.
+    Window,
 }
 
 /// One contiguous range of virtual bits.
@@ -68,6 +71,14 @@ impl VProgram {
         out
     }
 
+    /// The virtual bits a block move at `base` touches: the window field starting there.
+    pub fn block_bits(&self, base: Addr) -> std::ops::Range<u32> {
+        match self.fields.iter().find(|f| f.start == base) {
+            Some(f) => u32::from(f.start)..f.end(),
+            None => 0..0,
+        }
+    }
+
     /// The span instruction `index` comes from.
     pub fn origin(&self, index: usize) -> Span {
         let at = self
@@ -89,7 +100,7 @@ pub struct Access {
 }
 
 impl Access {
-    /// What `instr` touches in memory (block moves are reported by the caller).
+    /// What `instr`'s ALU part touches in memory (block moves: [`VProgram::block_bits`]).
     pub fn of(instr: &Instr) -> Access {
         match instr {
             Instr::Alu(alu) => {
