@@ -215,7 +215,13 @@ fn every_machine_shader_matches_the_exact_evaluator_and_meets_its_bound() {
             }
         }
     }
-    assert!(ran.iter().any(|n| n == "phong"), "{report}");
+    // Phong and toon fit in 208 bits; the P/I shaders run by spilling to the backing store.
+    for name in ["phong", "toon", "phong_true_eye", "positional"] {
+        assert!(
+            ran.iter().any(|n| n == name),
+            "{name} did not run:\n{report}"
+        );
+    }
     insta::assert_snapshot!(report);
 }
 

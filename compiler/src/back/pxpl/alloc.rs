@@ -140,6 +140,8 @@ pub fn lifetimes(v: &VProgram) -> Lifetimes {
         let first = bits.clone().filter_map(|b| life[b].map(|l| l.0)).min();
         let born = match f.role {
             Role::Input => Some(0),
+            // A window is pinned; one only a block move touches still has its place.
+            Role::Window => Some(first.unwrap_or(0)),
             _ => first,
         };
         birth.push(born);
@@ -187,7 +189,7 @@ pub fn allocate(v: &VProgram, machine: &Machine) -> Result<Allocation, Box<OutOf
     // Pressure per instruction (a difference array over reserved intervals).
     let mut diff = vec![0i64; n + 1];
     for (f, field) in v.fields.iter().enumerate() {
-        if field.role == Role::Window {
+        if field.role == Role::Window || v.pinned(f).is_some() {
             continue;
         }
         let Some(b) = lt.birth[f] else { continue };
@@ -258,6 +260,10 @@ pub fn allocate(v: &VProgram, machine: &Machine) -> Result<Allocation, Box<OutOf
             let w = field.width as usize;
             let bits = if field.role == Role::Window {
                 (mem..mem + w.min(window)).map(|a| a as Addr).collect()
+            } else if let Some((_, at)) = v.pinned(f) {
+                (mem + at as usize..mem + at as usize + w)
+                    .map(|a| a as Addr)
+                    .collect()
             } else {
                 first_fit(&free, w).unwrap_or_else(|| scattered(&free, w))
             };
@@ -378,6 +384,7 @@ mod tests {
                 field("w", 24, 8, Role::Output),
             ],
             origins: Vec::new(),
+            pins: Vec::new(),
         }
     }
 

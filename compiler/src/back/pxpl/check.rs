@@ -80,8 +80,7 @@ pub fn check(v: &VProgram, alloc: &Allocation, machine: &Machine) -> Result<(), 
         }
     }
     // Per backing-store block: the start of the window stored there and what it held.
-    let mut stored: std::collections::HashMap<u16, (u32, Vec<Option<Addr>>)> =
-        std::collections::HashMap::new();
+    let mut stored: std::collections::HashMap<u16, Vec<bool>> = std::collections::HashMap::new();
     let block_bits = machine.block_bits;
     // Lifetimes per virtual bit for the overlap check.
     let mut life: Vec<Option<(usize, usize)>> = vec![None; v.virtual_bits() as usize];
@@ -121,30 +120,35 @@ pub fn check(v: &VProgram, alloc: &Allocation, machine: &Machine) -> Result<(), 
                     );
                 }
                 if matches!(vi, Instr::StoreBlock { .. }) {
-                    // The block keeps, per bit, which virtual bit the memory held.
+                    // The block keeps, per bit, which virtual bit the memory held, beside the
+                    // bit the virtual program means to save there.
                     let content: Vec<Option<Addr>> = (0..block_bits)
                         .map(|k| holder.get(at(k)).copied().flatten())
                         .collect();
-                    for b in window.clone() {
-                        if content[(b - window.start) as usize] == Some(b as Addr) {
-                            stretch(&mut life, b as Addr, t);
+                    let meant = v.stored_bits(vb, block_bits);
+                    for (c, m) in content.iter().zip(&meant) {
+                        if let Some(b) = m
+                            && c == m
+                        {
+                            stretch(&mut life, *b, t);
                         }
                     }
-                    stored.insert(block, (window.start, content));
+                    let ok: Vec<bool> = content
+                        .iter()
+                        .zip(&meant)
+                        .map(|(c, m)| m.is_some() && c == m)
+                        .collect();
+                    stored.insert(block, ok);
                 } else {
                     // All block_bits bits are written; a window bit holds its value only if
-                    // the block stored the matching bit of a store window.
+                    // the block saved what the virtual program meant to save there.
                     for k in 0..block_bits {
                         let Some(slot) = holder.get_mut(at(k)) else {
                             continue;
                         };
                         let vbit = window.start + k;
-                        let restored = match stored.get(&block) {
-                            Some((s, content)) if window.contains(&vbit) => {
-                                content[k as usize] == Some((s + k) as Addr)
-                            }
-                            _ => false,
-                        };
+                        let restored = window.contains(&vbit)
+                            && stored.get(&block).is_some_and(|ok| ok[k as usize]);
                         *slot = restored.then_some(vbit as Addr);
                         if restored {
                             stretch(&mut life, vbit as Addr, t);
@@ -312,6 +316,7 @@ mod tests {
                 field("o", 8, 4, Role::Output),
             ],
             origins: Vec::new(),
+            pins: Vec::new(),
         }
     }
 

@@ -14,7 +14,9 @@
 //! overlap. Transfers cost `block_transfer_clocks` each in the clocks like any instruction.
 //!
 //! A program that cannot be brought under the budget (every live field is used at the peak,
-//! or the store runs out of blocks) is the allocator's E0900 for the original peak.
+//! or the store runs out of blocks) is the allocator's E0900 for the original peak. Spills are
+//! numbered in the order they are made; [`number_blocks`] then gives each the lowest block
+//! free at its store, so blocks are reused once reloaded.
 
 use super::vprog::{Access, Role, VField, VProgram};
 use crate::target::Machine;
@@ -32,20 +34,22 @@ pub fn spill(v: &VProgram, machine: &Machine) -> Option<VProgram> {
     // Per instruction: the spill sequence it belongs to (0: none).
     let mut seq: Vec<u32> = vec![0; v.program.instrs.len()];
     let mut blocks = 0u32;
+    // Spills are inserted after this position (past the start's store of pinned inputs).
+    let first = pin_inputs(&mut v, &mut seq, &mut blocks, budget, machine)?;
     loop {
         let lt = super::alloc::lifetimes(&v);
         let live = pressure(&v, &lt);
         let Some(t) = live.iter().position(|&b| b > budget) else {
-            return Some(v);
+            return number_blocks(&mut v, machine).then_some(v);
         };
-        if blocks >= machine.store_blocks() {
+        if blocks >= MAX_SPILLS {
             return None;
         }
         let uses = accesses(&v);
         // Candidates: (next use, bits, field, store position, load position).
         let mut best: Option<(usize, usize, usize, usize, usize)> = None;
         for (f, field) in v.fields.iter().enumerate() {
-            if matches!(field.role, Role::Output | Role::Window) {
+            if matches!(field.role, Role::Output | Role::Window) || v.pinned(f).is_some() {
                 continue;
             }
             let Some(born) = lt.birth[f] else { continue };
@@ -67,7 +71,7 @@ pub fn spill(v: &VProgram, machine: &Machine) -> Option<VProgram> {
             }
             // Store right after the last use before t (the program's start for an input not
             // read yet), load right before the next use, outside other spill sequences.
-            let mut store = if after == 0 { 0 } else { u[after - 1] + 1 };
+            let mut store = if after == 0 { first } else { u[after - 1] + 1 };
             while store > 0 && store < seq.len() && seq[store] != 0 && seq[store] == seq[store - 1]
             {
                 store += 1;
@@ -79,9 +83,11 @@ pub fn spill(v: &VProgram, machine: &Machine) -> Option<VProgram> {
             if store > t || load <= t {
                 continue;
             }
-            let key = (next, bits);
-            if best.is_none_or(|b| key > (b.0, b.1)) {
-                best = Some((next, bits, f, store, load));
+            // Belady's farthest next use, weighed by the bits it frees (a one-bit flag used
+            // at the end is not worth a block transfer while a wide value waits nearer).
+            let key = (next - t) * bits;
+            if best.is_none_or(|b| key > b.0) {
+                best = Some((key, bits, f, store, load));
             }
         }
         let (_, _, f, store, load) = best?;
@@ -91,8 +97,57 @@ pub fn spill(v: &VProgram, machine: &Machine) -> Option<VProgram> {
             .take(block)
             .collect();
         blocks += 1;
-        insert_spill(&mut v, &mut seq, &field, &bits, store, load, blocks, machine);
+        insert_spill(
+            &mut v,
+            &mut seq,
+            &field,
+            &bits,
+            Some(store),
+            load,
+            blocks,
+            machine,
+        );
     }
+}
+
+/// A bound on the spills of one program, so a hopeless one ends (each spill moves at least
+/// one bit out of the over-full instruction).
+const MAX_SPILLS: u32 = 4096;
+
+/// Gives each spill a backing-store block: the lowest one free at its store (a block is free
+/// again after its load). `false` when the store has too few blocks.
+fn number_blocks(v: &mut VProgram, machine: &Machine) -> bool {
+    let mut last_load: std::collections::HashMap<u16, usize> = std::collections::HashMap::new();
+    for (i, instr) in v.program.instrs.iter().enumerate() {
+        if let Instr::LoadBlock { block, .. } = instr {
+            last_load.insert(*block, i);
+        }
+    }
+    let mut free: Vec<bool> = vec![true; machine.store_blocks() as usize];
+    let mut given: std::collections::HashMap<u16, u16> = std::collections::HashMap::new();
+    for (i, instr) in v.program.instrs.iter_mut().enumerate() {
+        match instr {
+            Instr::StoreBlock { block, .. } => {
+                let Some(k) = free.iter().position(|&f| f) else {
+                    return false;
+                };
+                free[k] = false;
+                given.insert(*block, k as u16);
+                *block = k as u16;
+            }
+            Instr::LoadBlock { block, .. } => {
+                let Some(&k) = given.get(block) else {
+                    return false;
+                };
+                if last_load.get(block) == Some(&i) {
+                    free[k as usize] = true;
+                }
+                *block = k;
+            }
+            _ => {}
+        }
+    }
+    true
 }
 
 /// Bits reserved per instruction outside the window (windows are pinned apart).
@@ -100,7 +155,7 @@ fn pressure(v: &VProgram, lt: &super::alloc::Lifetimes) -> Vec<u32> {
     let n = v.program.instrs.len();
     let mut diff = vec![0i64; n + 1];
     for (f, field) in v.fields.iter().enumerate() {
-        if field.role == Role::Window {
+        if field.role == Role::Window || v.pinned(f).is_some() {
             continue;
         }
         let Some(b) = lt.birth[f] else { continue };
@@ -150,7 +205,7 @@ fn insert_spill(
     seq: &mut Vec<u32>,
     field: &VField,
     bits: &[Addr],
-    store: usize,
+    store: Option<usize>,
     load: usize,
     block: u32,
     machine: &Machine,
@@ -168,7 +223,10 @@ fn insert_spill(
         });
         start
     };
-    let out = new_field(v, format!("spill {}", field.name), wb, Role::Window);
+    let out = match store {
+        Some(_) => new_field(v, format!("spill {}", field.name), wb, Role::Window),
+        None => 0,
+    };
     let inw = new_field(v, format!("reload {}", field.name), wb, Role::Window);
     let reloaded = new_field(v, field.name.clone(), bits.len() as u16, Role::Value);
     let block = (block - 1) as u16;
@@ -179,9 +237,7 @@ fn insert_spill(
         .collect();
     store_seq.push(Instr::StoreBlock { base: out, block });
     let mut load_seq = vec![Instr::LoadBlock { base: inw, block }];
-    load_seq.extend(
-        (0..bits.len()).map(|i| copy(inw + i as Addr, reloaded + i as Addr)),
-    );
+    load_seq.extend((0..bits.len()).map(|i| copy(inw + i as Addr, reloaded + i as Addr)));
     // Later accesses of the spilled bits read the reloaded field.
     let rename = |a: Addr| match bits.iter().position(|&b| b == a) {
         Some(i) => reloaded + i as Addr,
@@ -199,29 +255,123 @@ fn insert_spill(
         }
     }
     let id = seq.iter().copied().max().unwrap_or(0) + 1;
-    let (ns, nl) = (store_seq.len(), load_seq.len());
+    let nl = load_seq.len();
     // Load first (the later position), so the store position stays valid.
     v.program.instrs.splice(load..load, load_seq);
     seq.splice(load..load, std::iter::repeat_n(id + 1, nl));
-    v.program.instrs.splice(store..store, store_seq);
-    seq.splice(store..store, std::iter::repeat_n(id, ns));
+    shift(v, load, nl);
+    if let Some(store) = store {
+        let ns = store_seq.len();
+        v.program.instrs.splice(store..store, store_seq);
+        seq.splice(store..store, std::iter::repeat_n(id, ns));
+        shift(v, store, ns);
+    }
+}
+
+/// Keeps origins and notes in step with `count` instructions inserted at `at` (they belong to
+/// the code before them).
+fn shift(v: &mut VProgram, at: usize, count: usize) {
     for o in &mut v.origins {
-        let at = o.0 as usize;
-        if at > load || (at == load && load > 0) {
-            o.0 += nl as u32;
-        }
-        if at > store || (at == store && store > 0) {
-            o.0 += ns as u32;
+        let start = o.0 as usize;
+        if start > at || (start == at && at > 0) {
+            o.0 += count as u32;
         }
     }
-    // Keep the notes' instruction indices in step (labels and comments of the lowering).
     for n in &mut v.program.notes {
-        let at = n.at as usize;
-        if at > load {
-            n.at += nl as u32;
-        }
-        if at > store {
-            n.at += ns as u32;
+        if n.at as usize > at {
+            n.at += count as u32;
         }
     }
+}
+
+/// When the G-buffer alone exceeds the budget: the inputs used last (Belady), up to one
+/// block, are pinned into the window by the geometry pass, stored at the program's start and
+/// each reloaded before its first use. Returns the first position later spills may use.
+fn pin_inputs(
+    v: &mut VProgram,
+    seq: &mut Vec<u32>,
+    blocks: &mut u32,
+    budget: u32,
+    machine: &Machine,
+) -> Option<usize> {
+    let total: u32 = v
+        .fields
+        .iter()
+        .filter(|f| f.role == Role::Input)
+        .map(|f| u32::from(f.width))
+        .sum();
+    if total <= budget {
+        return Some(0);
+    }
+    let uses = accesses(v);
+    let mut inputs: Vec<usize> = (0..v.fields.len())
+        .filter(|&f| v.fields[f].role == Role::Input && !uses[f].is_empty())
+        .collect();
+    inputs.sort_by_key(|&f| std::cmp::Reverse(uses[f][0]));
+    let (mut used, mut over) = (0u16, total - budget);
+    let mut chosen = Vec::new();
+    for f in inputs {
+        let w = v.fields[f].width;
+        if over == 0 {
+            break;
+        }
+        if used + w <= machine.block_bits as u16 {
+            chosen.push((f, used));
+            used += w;
+            over = over.saturating_sub(u32::from(w));
+        }
+    }
+    if over > 0 {
+        return None;
+    }
+    let wb = machine.block_bits as u16;
+    let start = v.virtual_bits() as Addr;
+    let window = v.fields.len();
+    v.fields.push(VField {
+        name: "G-buffer block".into(),
+        start,
+        width: wb,
+        signed: false,
+        role: Role::Window,
+        span: v.fields[chosen[0].0].span,
+    });
+    *blocks += 1;
+    v.program.instrs.insert(
+        0,
+        Instr::StoreBlock {
+            base: start,
+            block: (*blocks - 1) as u16,
+        },
+    );
+    seq.insert(0, 1);
+    shift(v, 0, 1);
+    if let Some(o) = v.origins.first_mut() {
+        o.0 = 0;
+    }
+    for &(f, at) in &chosen {
+        v.pins.push((window, f, at));
+    }
+    // Reload each before its first use (later inputs first, so earlier positions hold).
+    let mut order = chosen.clone();
+    order.sort_by_key(|&(f, _)| std::cmp::Reverse(accesses(v)[f][0]));
+    for (f, _) in order {
+        let field = v.fields[f].clone();
+        let first = accesses(v)[f][0];
+        let bits: Vec<Addr> = (field.start..field.start + field.width).collect();
+        insert_reload_of_pinned(v, seq, &field, &bits, first, machine);
+    }
+    Some(1)
+}
+
+/// The reload half of a spill for a pinned input: the block of the start's store.
+fn insert_reload_of_pinned(
+    v: &mut VProgram,
+    seq: &mut Vec<u32>,
+    field: &VField,
+    bits: &[Addr],
+    load: usize,
+    machine: &Machine,
+) {
+    // The start's store is the first spill: block 1 in spill numbering.
+    insert_spill(v, seq, field, bits, None, load, 1, machine);
 }

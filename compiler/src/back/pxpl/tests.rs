@@ -57,7 +57,10 @@ fn run_pixel(p: &Program, mem: Vec<bool>, x: i64, y: i64) -> Vec<bool> {
             }
             Instr::LoadBlock { base, block } => {
                 let b = base as usize;
-                let data = store.get(&block).cloned().unwrap_or_else(|| vec![false; 32]);
+                let data = store
+                    .get(&block)
+                    .cloned()
+                    .unwrap_or_else(|| vec![false; 32]);
                 pe.mem[b..b + 32].copy_from_slice(&data);
             }
         }
@@ -415,7 +418,9 @@ fn the_checker_rejects_a_corrupted_spill() {
         .program
         .instrs
         .iter()
-        .position(|i| matches!(i, Instr::Alu(alu) if matches!(alu.d, Dst::Mem(d) if window.contains(&d))))
+        .position(
+            |i| matches!(i, Instr::Alu(alu) if matches!(alu.d, Dst::Mem(d) if window.contains(&d))),
+        )
         .expect("a copy into a window");
     let (mut v2, mut a2) = (v.clone(), a.clone());
     for p in [&mut v2.program, &mut a2.program] {
@@ -447,5 +452,24 @@ fn too_little_memory_even_with_the_backing_store_names_the_peak() {
     let e = compile_plan(plan, &m).unwrap_err();
     let d = e.iter().next().expect("a diagnostic");
     assert_eq!(d.code, crate::diag::Code::OutOfMemory);
-    assert!(d.message.contains("more than the machine's 40"), "{}", d.message);
+    assert!(
+        d.message.contains("more than the machine's 40"),
+        "{}",
+        d.message
+    );
+}
+
+/// The library's P/I shaders need more than 208 bits: they spill (positional pins part of its
+/// G-buffer into the window and stores it at the start) and stay bit-exact. (Spot's G-buffer
+/// alone is more than 208 bits: it stays E0900.)
+#[test]
+fn the_p_and_i_shaders_spill_and_match_the_exact_evaluator() {
+    for file in ["true_eye", "positional"] {
+        let path = format!("../shaders/{file}.ppsl");
+        let c = crate::compile_path(std::path::Path::new(&path));
+        let s = c.module.expect("compiles").surfaces.remove(0);
+        let mp = machine_matches_exact(plan_of(&s), 100);
+        assert!(mp.stats.spill_blocks > 0, "{file}: {}", mp.stats.to_text());
+        assert!(mp.stats.peak_bits <= 208, "{file}: {}", mp.stats.to_text());
+    }
 }

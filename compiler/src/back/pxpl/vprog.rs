@@ -52,6 +52,10 @@ pub struct VProgram {
     /// `(first instruction, span)`: instructions from `at` up to the next entry come from
     /// `span` (non-decreasing `at`).
     pub origins: Vec<(u32, Span)>,
+    /// G-buffer inputs that the geometry pass writes into a spill window, stored to the
+    /// backing store at the program's start ([`super::spill`]): `(window field, input field,
+    /// first bit within the window)`.
+    pub pins: Vec<(usize, usize, u16)>,
 }
 
 impl VProgram {
@@ -77,6 +81,39 @@ impl VProgram {
             Some(f) => u32::from(f.start)..f.end(),
             None => 0..0,
         }
+    }
+
+    /// The virtual bits a store of the window starting at `base` means to save, per bit of
+    /// the block: the pinned inputs there, or else the window's own bits.
+    pub fn stored_bits(&self, base: Addr, block_bits: u32) -> Vec<Option<Addr>> {
+        let mut out = vec![None; block_bits as usize];
+        let Some(w) = self.fields.iter().position(|f| f.start == base) else {
+            return out;
+        };
+        let pinned: Vec<_> = self.pins.iter().filter(|p| p.0 == w).collect();
+        if pinned.is_empty() {
+            for (k, slot) in out
+                .iter_mut()
+                .enumerate()
+                .take(self.fields[w].width as usize)
+            {
+                *slot = Some(base + k as Addr);
+            }
+        }
+        for &&(_, f, at) in &pinned {
+            let field = &self.fields[f];
+            for i in 0..field.width {
+                if let Some(slot) = out.get_mut((at + i) as usize) {
+                    *slot = Some(field.start + i);
+                }
+            }
+        }
+        out
+    }
+
+    /// Whether field `f` is pinned into a window.
+    pub fn pinned(&self, f: usize) -> Option<(usize, u16)> {
+        self.pins.iter().find(|p| p.1 == f).map(|p| (p.0, p.2))
     }
 
     /// The span instruction `index` comes from.
