@@ -1,11 +1,17 @@
 //! `ppsl bench paper`: the stages of TR92-034's timing table that the shipped shaders cover on
 //! the machine, measured in clocks of the compiled program beside the paper's hand-coded
 //! microseconds. A stage's clocks are those of the source lines that compute it (the
-//! backend's per-line profile of `shaders/phong.ppsl`); every row is at the program's output
+//! backend's per-line profile of `shaders/phong.ppsl`, and of the library's P/I shaders for their
+//! stages); every row is at the program's output
 //! quality (8-bit channels, the stated bound in LSBs).
 
 use serde::Serialize;
 
+use ppsl_compiler::Compilation;
+use ppsl_compiler::analysis::Target;
+use ppsl_compiler::back::pxpl::{MachineProgram, compile_machine};
+use ppsl_compiler::ir::View;
+use ppsl_compiler::ir::binding::Binding;
 use ppsl_compiler::target::Machine;
 
 use super::bench::phong_compiled;
@@ -56,15 +62,32 @@ const PHONG_STAGES: [Stage; 3] = [
     ),
 ];
 
-/// Stages the library has shaders for but the machine backend does not compile yet.
-const NOT_YET: [(&str, f64, &str); 5] = [
+/// Stages measured on a library shader of their own (the whole shader's source lines that
+/// compute the stage: its file, relative to the workspace root, and a line predicate). The
+/// true-eye row reads `I` from the G-buffer, so it counts the reflection only.
+const SHADER_STAGES: [(&str, f64, &str, fn(&str) -> bool); 3] = [
     (
-        "eye and reflection vector, true eye vector",
+        "eye and reflection vector, true eye vector (I loaded)",
         310.0,
         "shaders/true_eye.ppsl",
+        |l| l.contains("reflect("),
     ),
-    ("positional source", 504.0, "shaders/positional.ppsl"),
-    ("spot source", 640.0, "shaders/spot.ppsl"),
+    (
+        "positional source (light vector, diffuse, specular)",
+        504.0,
+        "shaders/positional.ppsl",
+        |l| !l.contains("normalize(N)") && !l.contains("reflect("),
+    ),
+    (
+        "spot source (light vector, falloff, diffuse, specular)",
+        640.0,
+        "shaders/spot.ppsl",
+        |l| !l.contains("normalize(N)") && !l.contains("reflect("),
+    ),
+];
+
+/// Stages the library has shaders for but the machine backend does not compile yet.
+const NOT_YET: [(&str, f64, &str); 2] = [
     (
         "Gardner procedural texture, 5 cosine terms per set",
         500.0,
@@ -77,6 +100,52 @@ const NOT_YET: [(&str, f64, &str); 5] = [
     ),
 ];
 
+/// Compiles a library shader (at its defaults) from the workspace's `shaders/`.
+fn library_compiled(
+    machine: &Machine,
+    file: &str,
+) -> Result<(Compilation, MachineProgram), String> {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("..")
+        .join(file);
+    let c = ppsl_compiler::compile_path(&path);
+    let surface = c
+        .module
+        .as_ref()
+        .and_then(|m| m.surfaces.first())
+        .ok_or(format!("{file} does not compile"))?;
+    let binding =
+        Binding::new(surface, &[]).map_err(|_| format!("{file}: defaults do not bind"))?;
+    let mp = compile_machine(
+        surface,
+        &binding,
+        machine,
+        &View::default(),
+        Target::default(),
+    )
+    .map_err(|d| {
+        d.iter().next().map_or(format!("{file}: refused"), |d| {
+            format!("{}: {}", d.code.as_str(), d.message)
+        })
+    })?;
+    Ok((c, mp))
+}
+
+/// Clocks and the most live bits of the profile lines of `mp` that `belongs` picks.
+fn stage_of(c: &Compilation, mp: &MachineProgram, belongs: fn(&str) -> bool) -> (u64, u32) {
+    let (mut clocks, mut bits) = (0u64, 0u32);
+    for p in &mp.profile {
+        let file = c.sources.get(p.span.file);
+        let (line, _) = file.line_col(p.span.start as usize);
+        let text = file.text.lines().nth(line.saturating_sub(1)).unwrap_or("");
+        if belongs(text) {
+            clocks += p.clocks;
+            bits = bits.max(p.peak_bits);
+        }
+    }
+    (clocks, bits)
+}
+
 /// Measures the table on `machine`.
 pub fn table(machine: &Machine) -> Result<PaperTable, String> {
     let (c, mp) = phong_compiled(machine)?;
@@ -88,16 +157,7 @@ pub fn table(machine: &Machine) -> Result<PaperTable, String> {
     let us = |clocks: u64| machine.clocks_to_us(clocks);
     let mut rows = Vec::new();
     for (stage, paper_us, belongs) in PHONG_STAGES {
-        let (mut clocks, mut bits) = (0u64, 0u32);
-        for p in &mp.profile {
-            let file = c.sources.get(p.span.file);
-            let (line, _) = file.line_col(p.span.start as usize);
-            let text = file.text.lines().nth(line - 1).unwrap_or("");
-            if belongs(text) {
-                clocks += p.clocks;
-                bits = bits.max(p.peak_bits);
-            }
-        }
+        let (clocks, bits) = stage_of(&c, &mp, belongs);
         let ppsl_us = us(clocks);
         rows.push(PaperRow {
             stage: stage.into(),
@@ -125,7 +185,7 @@ pub fn table(machine: &Machine) -> Result<PaperTable, String> {
         2310.0,
         total * per_renderer,
     ));
-    let skipped = NOT_YET
+    let mut skipped: Vec<Skipped> = NOT_YET
         .iter()
         .map(|&(stage, paper_us, shader)| Skipped {
             stage: stage.into(),
@@ -133,6 +193,31 @@ pub fn table(machine: &Machine) -> Result<PaperTable, String> {
             reason: format!("not measured by this table yet ({shader})"),
         })
         .collect();
+    for (stage, paper_us, file, belongs) in SHADER_STAGES {
+        match library_compiled(machine, file) {
+            Ok((c, mp)) => {
+                let (clocks, bits) = stage_of(&c, &mp, belongs);
+                let ppsl_us = us(clocks);
+                rows.push(PaperRow {
+                    stage: stage.into(),
+                    paper_us,
+                    ppsl_us,
+                    ratio: ppsl_us / paper_us,
+                    bits,
+                    error_bound_lsb: mp
+                        .stats
+                        .outputs
+                        .first()
+                        .map_or(f64::NAN, |o| o.error_bound_lsb),
+                });
+            }
+            Err(reason) => skipped.push(Skipped {
+                stage: stage.into(),
+                paper_us,
+                reason: format!("{file}: {reason}"),
+            }),
+        }
+    }
     Ok(PaperTable { rows, skipped })
 }
 
@@ -154,5 +239,13 @@ mod tests {
         );
         assert!(t.rows.iter().all(|r| r.ppsl_us > 0.0 && r.bits <= 208));
         assert_eq!(t.rows[4].ppsl_us, 5.0 * whole);
+        // The P/I stages that run on the machine (spilled) have rows of their own.
+        for stage in ["true eye vector", "positional source"] {
+            assert!(
+                t.rows.iter().any(|r| r.stage.contains(stage)),
+                "{stage}: {:?}",
+                t.skipped
+            );
+        }
     }
 }
