@@ -65,7 +65,10 @@ const PHONG_STAGES: [Stage; 3] = [
 /// Stages measured on a library shader of their own (the whole shader's source lines that
 /// compute the stage: its file, relative to the workspace root, and a line predicate). The
 /// true-eye row reads `I` from the G-buffer, so it counts the reflection only.
-const SHADER_STAGES: [(&str, f64, &str, fn(&str) -> bool); 3] = [
+/// A stage measured on its own shader: name, the paper's µs, file, line predicate.
+type ShaderStage = (&'static str, f64, &'static str, fn(&str) -> bool);
+
+const SHADER_STAGES: [ShaderStage; 3] = [
     (
         "eye and reflection vector, true eye vector (I loaded)",
         310.0,

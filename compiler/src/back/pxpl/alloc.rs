@@ -61,6 +61,8 @@ pub struct OutOfMemory {
     pub span: Span,
     /// `(field name, live bits)` at the peak, largest first.
     pub live: Vec<(String, u32)>,
+    /// Spilling to the backing store was tried and did not make it fit.
+    pub spilled: bool,
 }
 
 impl OutOfMemory {
@@ -90,6 +92,11 @@ impl OutOfMemory {
                 String::new()
             }
         ));
+        if self.spilled {
+            d = d.with_note(
+                "spilling to the backing store does not make it fit: the values used together here (or the G-buffer) need more than the memory outside the 32-bit transfer window",
+            );
+        }
         d = d.with_note(
             "use fewer or narrower values here (a tighter declared range needs fewer bits), or a machine with more memory (--bits N)",
         );
@@ -166,8 +173,12 @@ pub fn allocate_spilling(
     match allocate(v, machine) {
         Ok(a) => Ok(a),
         Err(oom) => {
-            let spilled = super::spill::spill(v, machine).ok_or(oom.clone())?;
-            let a = allocate(&spilled, machine).map_err(|_| oom)?;
+            let failed = Box::new(OutOfMemory {
+                spilled: true,
+                ..*oom
+            });
+            let spilled = super::spill::spill(v, machine).ok_or(failed.clone())?;
+            let a = allocate(&spilled, machine).map_err(|_| failed)?;
             *v = spilled;
             Ok(a)
         }
@@ -229,6 +240,7 @@ pub fn allocate(v: &VProgram, machine: &Machine) -> Result<Allocation, Box<OutOf
             at: peak_at,
             span: v.origin(peak_at),
             live,
+            spilled: false,
         }));
     }
 
