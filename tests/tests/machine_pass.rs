@@ -216,7 +216,7 @@ fn every_machine_shader_matches_the_exact_evaluator_and_meets_its_bound() {
         }
     }
     // Phong and toon fit in 208 bits; the P/I shaders run by spilling to the backing store.
-    for name in ["phong", "toon", "phong_true_eye", "positional"] {
+    for name in ["phong", "toon", "phong_true_eye", "positional", "spot"] {
         assert!(
             ran.iter().any(|n| n == name),
             "{name} did not run:\n{report}"

@@ -243,7 +243,7 @@ mod tests {
         assert!(t.rows.iter().all(|r| r.ppsl_us > 0.0 && r.bits <= 208));
         assert_eq!(t.rows[4].ppsl_us, 5.0 * whole);
         // The P/I stages that run on the machine (spilled) have rows of their own.
-        for stage in ["true eye vector", "positional source"] {
+        for stage in ["true eye vector", "positional source", "spot source"] {
             assert!(
                 t.rows.iter().any(|r| r.stage.contains(stage)),
                 "{stage}: {:?}",

@@ -1,11 +1,13 @@
 //! A shading pass on the simulator: writes one region's G-buffer into pixel memory by the
 //! compiled program's layout, runs the [`MachineProgram`], and reads the stored output
-//! codes back. The inputs are the raw fixed-point integers the geometry pass would store
-//! ([`RawInputs`], one per pixel in row-major order: what `analysis::fixed` quantizes), so
-//! the exact evaluator, given the same raws, must produce the same codes bit for bit.
+//! codes back (G-buffer fields the program reloads from the backing store are stored there
+//! first, block by block through the top of memory, as the geometry pass would). The inputs
+//! are the raw fixed-point integers the geometry pass would store ([`RawInputs`], one per
+//! pixel in row-major order: what `analysis::fixed` quantizes), so the exact evaluator, given the same raws, must produce the same codes bit for bit.
 
 use ppsl_compiler::analysis::RawInputs;
-use ppsl_compiler::back::pxpl::MachineProgram;
+use ppsl_compiler::back::pxpl::{GBufferEntry, MachineProgram};
+use ppsl_compiler::target::isa::{Instr, Program};
 
 use super::{SimError, Simulator};
 
@@ -17,8 +19,8 @@ pub fn load_gbuffer(
     pixels: &[RawInputs],
 ) -> Result<(), SimError> {
     let n = sim.machine().pixels();
-    for e in &program.gbuffer.entries {
-        let values: Vec<i64> = (0..n)
+    let values = |e: &GBufferEntry| -> Vec<i64> {
+        (0..n)
             .map(|p| {
                 pixels
                     .get(p)
@@ -27,8 +29,37 @@ pub fn load_gbuffer(
                     .copied()
                     .unwrap_or(0)
             })
-            .collect();
-        sim.write_field(u32::from(e.start), u32::from(e.width), &values)?;
+            .collect()
+    };
+    // Fields the program reloads from the backing store: the geometry pass writes each block
+    // through the top of memory and stores it, before the on-chip fields.
+    let top = sim.machine().memory_bits - sim.machine().block_bits;
+    let mut blocks: Vec<u16> = program
+        .gbuffer
+        .entries
+        .iter()
+        .filter_map(|e| e.block)
+        .collect();
+    blocks.sort_unstable();
+    blocks.dedup();
+    for block in blocks {
+        for e in program
+            .gbuffer
+            .entries
+            .iter()
+            .filter(|e| e.block == Some(block))
+        {
+            sim.write_field(top + u32::from(e.start), u32::from(e.width), &values(e))?;
+        }
+        let mut store = Program::new();
+        store.instrs.push(Instr::StoreBlock {
+            base: top as u16,
+            block,
+        });
+        sim.run(&store)?;
+    }
+    for e in program.gbuffer.entries.iter().filter(|e| e.block.is_none()) {
+        sim.write_field(u32::from(e.start), u32::from(e.width), &values(e))?;
     }
     Ok(())
 }

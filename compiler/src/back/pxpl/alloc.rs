@@ -272,10 +272,9 @@ pub fn allocate(v: &VProgram, machine: &Machine) -> Result<Allocation, Box<OutOf
             let w = field.width as usize;
             let bits = if field.role == Role::Window {
                 (mem..mem + w.min(window)).map(|a| a as Addr).collect()
-            } else if let Some((_, at)) = v.pinned(f) {
-                (mem + at as usize..mem + at as usize + w)
-                    .map(|a| a as Addr)
-                    .collect()
+            } else if v.pinned(f).is_some() {
+                // In the backing store from the start, not in memory.
+                Vec::new()
             } else {
                 first_fit(&free, w).unwrap_or_else(|| scattered(&free, w))
             };
@@ -397,6 +396,7 @@ mod tests {
             ],
             origins: Vec::new(),
             pins: Vec::new(),
+            prestored: Vec::new(),
         }
     }
 

@@ -82,6 +82,11 @@ pub fn check(v: &VProgram, alloc: &Allocation, machine: &Machine) -> Result<(), 
     // Per backing-store block: the start of the window stored there and what it held.
     let mut stored: std::collections::HashMap<u16, Vec<bool>> = std::collections::HashMap::new();
     let block_bits = machine.block_bits;
+    // The geometry pass's blocks hold the pinned inputs' bits from the start.
+    for &(w, block) in &v.prestored {
+        let meant = v.stored_bits(v.fields[w].start, block_bits);
+        stored.insert(block, meant.iter().map(Option::is_some).collect());
+    }
     // Lifetimes per virtual bit for the overlap check.
     let mut life: Vec<Option<(usize, usize)>> = vec![None; v.virtual_bits() as usize];
     for (t, (vi, pi)) in v
@@ -317,6 +322,7 @@ mod tests {
             ],
             origins: Vec::new(),
             pins: Vec::new(),
+            prestored: Vec::new(),
         }
     }
 

@@ -109,6 +109,7 @@ pub fn finish(
     program.fields = gbuffer
         .entries
         .iter()
+        .filter(|e| e.block.is_none())
         .map(|e| crate::target::isa::Field {
             name: e.name.replace('.', "_"),
             start: e.start,
@@ -176,11 +177,13 @@ pub fn finish(
         memory_bits: machine.memory_bits,
         peak_bits: alloc.peak_bits,
         gbuffer_bits: gbuffer.bits,
-        spill_blocks: program
+        // Blocks the program stores, and those the geometry pass stores for it.
+        spill_blocks: (program
             .instrs
             .iter()
             .filter(|i| matches!(i, crate::target::isa::Instr::StoreBlock { .. }))
-            .count() as u32,
+            .count()
+            + v.prestored.len()) as u32,
         warnings: plan.warnings.warning_count(),
         outputs: outputs
             .iter()

@@ -28,6 +28,9 @@ pub struct GBufferEntry {
     pub format: Format,
     /// A built-in (`P`, `I`) the geometry pass must compute and store, not a parameter.
     pub builtin: bool,
+    /// The backing-store block the geometry pass stores the field in, `start` being its
+    /// first bit there; `None` for a field in pixel memory (spilling, [`super::spill`]).
+    pub block: Option<u16>,
 }
 
 /// Every G-buffer field, and their total width.
@@ -41,7 +44,11 @@ pub struct GBufferLayout {
 pub fn layout(plan: &Plan, lowered: &Lowered, alloc: &Allocation) -> GBufferLayout {
     let mut entries = Vec::new();
     for i in &lowered.inputs {
-        let start = alloc.contiguous_start(i.field).unwrap_or(0);
+        let pinned = lowered.vprog.pinned(i.field);
+        let start = match pinned {
+            Some((_, at)) => at,
+            None => alloc.contiguous_start(i.field).unwrap_or(0),
+        };
         entries.push(GBufferEntry {
             name: i.name.clone(),
             value: i.value,
@@ -53,6 +60,7 @@ pub fn layout(plan: &Plan, lowered: &Lowered, alloc: &Allocation) -> GBufferLayo
                 plan.surface.values[i.value].expr,
                 Expr::Input(Input::Position | Input::Incident)
             ),
+            block: pinned.map(|p| p.0),
         });
     }
     let bits = entries.iter().map(|e| u32::from(e.width)).sum();
@@ -64,10 +72,14 @@ impl GBufferLayout {
     pub fn to_text(&self, surface: &str) -> String {
         let mut out = format!("; G-buffer of `{surface}`: {} bits\n", self.bits);
         for e in &self.entries {
+            let place = match e.block {
+                Some(b) => format!("store block {b} bit {}", e.start),
+                None => format!("m{:<4}", e.start),
+            };
             let _ = writeln!(
                 out,
-                "{:<10} m{:<4} {:>2} bits  {}  (value = raw · 2^-{})",
-                e.name, e.start, e.width, e.format, e.format.frac_bits
+                "{:<10} {place} {:>2} bits  {}  (value = raw · 2^-{})",
+                e.name, e.width, e.format, e.format.frac_bits
             );
         }
         if self.entries.iter().any(|e| e.builtin) {
@@ -87,6 +99,7 @@ impl GBufferLayout {
             "fields": self.entries.iter().map(|e| serde_json::json!({
                 "name": e.name,
                 "start": e.start,
+                "store_block": e.block,
                 "width": e.width,
                 "signed": e.format.signed,
                 "int_bits": e.format.int_bits,

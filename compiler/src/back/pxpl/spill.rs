@@ -4,7 +4,8 @@
 //! When spilling is needed, the top `block_bits` (32) of memory become the *window*, reserved
 //! for block moves, and the other bits must hold everything else. While some instruction has
 //! more live bits than that, the first such instruction `t` picks, among the fields live
-//! across `t` but not touched there, the one whose next use is farthest (Belady), and spills
+//! across `t` but not touched there, the one whose next use is farthest (Belady, weighed by
+//! the bits freed), and spills
 //! up to 32 of its live bits: after their last use before `t` they are copied into the window
 //! (one unmasked clock per bit, carry untouched) and stored as one block; before their next
 //! use the block is loaded back into the window (a `LoadBlock` writes all 32 window bits) and
@@ -12,6 +13,11 @@
 //! role [`Role::Window`] and are pinned to the window by allocation; a store or a load and its
 //! copies form one sequence that no other spill is inserted into, so window contents never
 //! overlap. Transfers cost `block_transfer_clocks` each in the clocks like any instruction.
+//!
+//! A G-buffer larger than the budget does not fit in memory before the program starts: the
+//! inputs used last are then packed into 32-bit blocks that the geometry pass stores in the
+//! backing store ([`VProgram::prestored`]; the G-buffer layout says which block and bit), and
+//! each is reloaded before its first use like a spilled value.
 //!
 //! A program that cannot be brought under the budget (every live field is used at the peak,
 //! or the store runs out of blocks) is the allocator's E0900 for the original peak. Spills are
@@ -125,6 +131,15 @@ fn number_blocks(v: &mut VProgram, machine: &Machine) -> bool {
     }
     let mut free: Vec<bool> = vec![true; machine.store_blocks() as usize];
     let mut given: std::collections::HashMap<u16, u16> = std::collections::HashMap::new();
+    // The geometry pass's blocks first: they are in the store from the start.
+    for (_, block) in &mut v.prestored {
+        let Some(k) = free.iter().position(|&f| f) else {
+            return false;
+        };
+        free[k] = false;
+        given.insert(*block, k as u16);
+        *block = k as u16;
+    }
     for (i, instr) in v.program.instrs.iter_mut().enumerate() {
         match instr {
             Instr::StoreBlock { block, .. } => {
@@ -210,6 +225,23 @@ fn insert_spill(
     block: u32,
     machine: &Machine,
 ) {
+    insert_spill_at(v, seq, field, bits, store, load, block, 0, machine);
+}
+
+/// A spill of `bits` (stored at `store`, when given, from window bit 0 on) reloaded at
+/// `load` from window bits `at..`.
+#[allow(clippy::too_many_arguments)]
+fn insert_spill_at(
+    v: &mut VProgram,
+    seq: &mut Vec<u32>,
+    field: &VField,
+    bits: &[Addr],
+    store: Option<usize>,
+    load: usize,
+    block: u32,
+    at: u16,
+    machine: &Machine,
+) {
     let wb = machine.block_bits as u16;
     let new_field = |v: &mut VProgram, name: String, width: u16, role: Role| -> Addr {
         let start = v.virtual_bits() as Addr;
@@ -237,7 +269,7 @@ fn insert_spill(
         .collect();
     store_seq.push(Instr::StoreBlock { base: out, block });
     let mut load_seq = vec![Instr::LoadBlock { base: inw, block }];
-    load_seq.extend((0..bits.len()).map(|i| copy(inw + i as Addr, reloaded + i as Addr)));
+    load_seq.extend((0..bits.len()).map(|i| copy(inw + at + i as Addr, reloaded + i as Addr)));
     // Later accesses of the spilled bits read the reloaded field.
     let rename = |a: Addr| match bits.iter().position(|&b| b == a) {
         Some(i) => reloaded + i as Addr,
@@ -284,9 +316,10 @@ fn shift(v: &mut VProgram, at: usize, count: usize) {
     }
 }
 
-/// When the G-buffer alone exceeds the budget: the inputs used last (Belady), up to one
-/// block, are pinned into the window by the geometry pass, stored at the program's start and
-/// each reloaded before its first use. Returns the first position later spills may use.
+/// When the G-buffer alone exceeds the budget: the inputs used last (Belady) go to the
+/// backing store instead of memory — the geometry pass stores them there, packed into
+/// 32-bit blocks — and each is reloaded before its first use. Returns the first position
+/// later spills may use.
 fn pin_inputs(
     v: &mut VProgram,
     seq: &mut Vec<u32>,
@@ -308,70 +341,77 @@ fn pin_inputs(
         .filter(|&f| v.fields[f].role == Role::Input && !uses[f].is_empty())
         .collect();
     inputs.sort_by_key(|&f| std::cmp::Reverse(uses[f][0]));
-    let (mut used, mut over) = (0u16, total - budget);
-    let mut chosen = Vec::new();
+    let wb = machine.block_bits as u16;
+    let mut over = total - budget;
+    // Per block: (window field, bits used); first fit.
+    let mut packed: Vec<(usize, u16)> = Vec::new();
     for f in inputs {
-        let w = v.fields[f].width;
         if over == 0 {
             break;
         }
-        if used + w <= machine.block_bits as u16 {
-            chosen.push((f, used));
-            used += w;
-            over = over.saturating_sub(u32::from(w));
+        let w = v.fields[f].width;
+        if w > wb {
+            continue;
         }
+        let k = match packed.iter().position(|&(_, used)| used + w <= wb) {
+            Some(k) => k,
+            None => {
+                let start = v.virtual_bits() as Addr;
+                let window = v.fields.len();
+                v.fields.push(VField {
+                    name: format!("G-buffer block {}", packed.len()),
+                    start,
+                    width: wb,
+                    signed: false,
+                    role: Role::Window,
+                    span: v.fields[f].span,
+                });
+                *blocks += 1;
+                v.prestored.push((window, (*blocks - 1) as u16));
+                packed.push((window, 0));
+                packed.len() - 1
+            }
+        };
+        v.pins.push((packed[k].0, f, packed[k].1));
+        packed[k].1 += w;
+        over = over.saturating_sub(u32::from(w));
     }
     if over > 0 {
         return None;
     }
-    let wb = machine.block_bits as u16;
-    let start = v.virtual_bits() as Addr;
-    let window = v.fields.len();
-    v.fields.push(VField {
-        name: "G-buffer block".into(),
-        start,
-        width: wb,
-        signed: false,
-        role: Role::Window,
-        span: v.fields[chosen[0].0].span,
-    });
-    *blocks += 1;
-    v.program.instrs.insert(
-        0,
-        Instr::StoreBlock {
-            base: start,
-            block: (*blocks - 1) as u16,
-        },
-    );
-    seq.insert(0, 1);
-    shift(v, 0, 1);
-    if let Some(o) = v.origins.first_mut() {
-        o.0 = 0;
-    }
-    for &(f, at) in &chosen {
-        v.pins.push((window, f, at));
-    }
     // Reload each before its first use (later inputs first, so earlier positions hold).
-    let mut order = chosen.clone();
+    let mut order: Vec<(usize, u16)> = v.pins.iter().map(|p| (p.1, 0)).collect();
     order.sort_by_key(|&(f, _)| std::cmp::Reverse(accesses(v)[f][0]));
     for (f, _) in order {
         let field = v.fields[f].clone();
         let first = accesses(v)[f][0];
-        let bits: Vec<Addr> = (field.start..field.start + field.width).collect();
-        insert_reload_of_pinned(v, seq, &field, &bits, first, machine);
+        let (block, at) = v.pinned(f)?;
+        insert_reload_of_pinned(v, seq, &field, block, at, first, machine);
     }
-    Some(1)
+    Some(0)
 }
 
-/// The reload half of a spill for a pinned input: the block of the start's store.
+/// The reload half of a spill, for an input the geometry pass stored in `block` at `at`.
 fn insert_reload_of_pinned(
     v: &mut VProgram,
     seq: &mut Vec<u32>,
     field: &VField,
-    bits: &[Addr],
+    block: u16,
+    at: u16,
     load: usize,
     machine: &Machine,
 ) {
-    // The start's store is the first spill: block 1 in spill numbering.
-    insert_spill(v, seq, field, bits, None, load, 1, machine);
+    // The block's bits `at..at + width` are the input's: the reload copies those out.
+    let bits: Vec<Addr> = (field.start..field.start + field.width).collect();
+    insert_spill_at(
+        v,
+        seq,
+        field,
+        &bits,
+        None,
+        load,
+        u32::from(block) + 1,
+        at,
+        machine,
+    );
 }

@@ -15,14 +15,19 @@ struct Pe {
 }
 
 /// Runs `p` on one pixel at screen (x, y) with memory `mem`.
-fn run_pixel(p: &Program, mem: Vec<bool>, x: i64, y: i64) -> Vec<bool> {
+fn run_pixel(
+    p: &Program,
+    mem: Vec<bool>,
+    mut store: std::collections::HashMap<u16, Vec<bool>>,
+    x: i64,
+    y: i64,
+) -> Vec<bool> {
     let mut pe = Pe {
         mem,
         c: false,
         e: true,
     };
     let mut qee: Option<(i128, u32)> = None;
-    let mut store: std::collections::HashMap<u16, Vec<bool>> = std::collections::HashMap::new();
     for instr in &p.instrs {
         match *instr {
             Instr::Alu(alu) => {
@@ -125,14 +130,19 @@ fn machine_matches_exact_on(plan: Plan, pixels: usize, m: Machine) -> MachinePro
         let raw = quantize_inputs(&plan, &px);
         let want = plan.output_codes(&eval_pixel(&plan, &raw));
         let mut mem = vec![false; m.memory_bits as usize];
+        let mut store: std::collections::HashMap<u16, Vec<bool>> = Default::default();
         for e in &mp.gbuffer.entries {
             let r = raw.leaves[e.value.index()][e.component];
+            let bits = match e.block {
+                Some(k) => store.entry(k).or_insert_with(|| vec![false; 32]),
+                None => &mut mem,
+            };
             for b in 0..e.width {
-                mem[(e.start + b) as usize] = (r >> b) & 1 == 1;
+                bits[(e.start + b) as usize] = (r >> b) & 1 == 1;
             }
         }
         let (x, y) = (px.screen[0].floor() as i64, px.screen[1].floor() as i64);
-        let out = run_pixel(&mp.program, mem, x, y);
+        let out = run_pixel(&mp.program, mem, store, x, y);
         let got: Vec<u32> = mp
             .outputs
             .iter()
@@ -385,6 +395,7 @@ fn a_program_forced_to_spill_matches_the_exact_evaluator() {
         .iter()
         .filter(|i| matches!(i, Instr::StoreBlock { .. } | Instr::LoadBlock { .. }))
         .count() as u64;
+    // Phong's G-buffer fits: every block is stored and loaded by the program.
     assert_eq!(moves, 2 * u64::from(mp.stats.spill_blocks));
     // Every transfer's clocks are in the count, beside the copies through the window.
     assert!(
@@ -459,12 +470,12 @@ fn too_little_memory_even_with_the_backing_store_names_the_peak() {
     );
 }
 
-/// The library's P/I shaders need more than 208 bits: they spill (positional pins part of its
-/// G-buffer into the window and stores it at the start) and stay bit-exact. (Spot's G-buffer
-/// alone is more than 208 bits: it stays E0900.)
+/// The library's P/I shaders need more than 208 bits: they spill (positional and spot, whose
+/// G-buffers alone exceed the budget, have the geometry pass store part of them in the backing
+/// store) and stay bit-exact.
 #[test]
 fn the_p_and_i_shaders_spill_and_match_the_exact_evaluator() {
-    for file in ["true_eye", "positional"] {
+    for file in ["true_eye", "positional", "spot"] {
         let path = format!("../shaders/{file}.ppsl");
         let c = crate::compile_path(std::path::Path::new(&path));
         let s = c.module.expect("compiles").surfaces.remove(0);

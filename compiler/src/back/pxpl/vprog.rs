@@ -52,10 +52,12 @@ pub struct VProgram {
     /// `(first instruction, span)`: instructions from `at` up to the next entry come from
     /// `span` (non-decreasing `at`).
     pub origins: Vec<(u32, Span)>,
-    /// G-buffer inputs that the geometry pass writes into a spill window, stored to the
-    /// backing store at the program's start ([`super::spill`]): `(window field, input field,
-    /// first bit within the window)`.
+    /// G-buffer inputs that the geometry pass leaves in the backing store, not in memory
+    /// ([`super::spill`]): `(window field, input field, first bit within the block)`.
     pub pins: Vec<(usize, usize, u16)>,
+    /// The blocks of those inputs: `(window field, backing-store block)`, stored before the
+    /// program starts.
+    pub prestored: Vec<(usize, u16)>,
 }
 
 impl VProgram {
@@ -111,9 +113,11 @@ impl VProgram {
         out
     }
 
-    /// Whether field `f` is pinned into a window.
-    pub fn pinned(&self, f: usize) -> Option<(usize, u16)> {
-        self.pins.iter().find(|p| p.1 == f).map(|p| (p.0, p.2))
+    /// Whether input field `f` starts in the backing store: `(block, first bit in it)`.
+    pub fn pinned(&self, f: usize) -> Option<(u16, u16)> {
+        let &(w, _, at) = self.pins.iter().find(|p| p.1 == f)?;
+        let &(_, block) = self.prestored.iter().find(|p| p.0 == w)?;
+        Some((block, at))
     }
 
     /// The span instruction `index` comes from.
