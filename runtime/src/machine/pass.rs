@@ -1,11 +1,13 @@
 //! A shading pass on the simulator: writes one region's G-buffer into pixel memory by the
 //! compiled program's layout, runs the [`MachineProgram`], and reads the stored output
-//! codes back. The inputs are the raw fixed-point integers the geometry pass would store
-//! ([`RawInputs`], one per pixel in row-major order: what `analysis::fixed` quantizes), so
-//! the exact evaluator, given the same raws, must produce the same codes bit for bit.
+//! codes back (G-buffer fields the program reloads from the backing store are stored there
+//! first, block by block through the top of memory, as the geometry pass would). The inputs
+//! are the raw fixed-point integers the geometry pass would store ([`RawInputs`], one per
+//! pixel in row-major order: what `analysis::fixed` quantizes), so the exact evaluator, given the same raws, must produce the same codes bit for bit.
 
 use ppsl_compiler::analysis::RawInputs;
-use ppsl_compiler::back::pxpl::MachineProgram;
+use ppsl_compiler::back::pxpl::{GBufferEntry, MachineProgram};
+use ppsl_compiler::target::isa::{Instr, Program};
 
 use super::{SimError, Simulator};
 
@@ -34,14 +36,39 @@ pub fn load_gbuffer(
                 .collect()
         })
         .collect();
-    let fields: Vec<(u32, u32, &[i64])> = program
+    // The fields in one place (a backing-store block, or on-chip memory when `None`), at
+    // their addresses offset by `base`.
+    let fields_of = |block: Option<u16>, base: u32| -> Vec<(u32, u32, &[i64])> {
+        program
+            .gbuffer
+            .entries
+            .iter()
+            .zip(&values)
+            .filter(|(e, _)| e.block == block)
+            .map(|(e, v)| (base + u32::from(e.start), u32::from(e.width), &v[..]))
+            .collect()
+    };
+    // Fields the program reloads from the backing store: the geometry pass writes each block
+    // through the top of memory and stores it, before the on-chip fields.
+    let top = sim.machine().memory_bits - sim.machine().block_bits;
+    let mut blocks: Vec<u16> = program
         .gbuffer
         .entries
         .iter()
-        .zip(&values)
-        .map(|(e, v)| (u32::from(e.start), u32::from(e.width), &v[..]))
+        .filter_map(|e| e.block)
         .collect();
-    sim.write_fields(&fields)
+    blocks.sort_unstable();
+    blocks.dedup();
+    for block in blocks {
+        sim.write_fields(&fields_of(Some(block), top))?;
+        let mut store = Program::new();
+        store.instrs.push(Instr::StoreBlock {
+            base: top as u16,
+            block,
+        });
+        sim.run(&store)?;
+    }
+    sim.write_fields(&fields_of(None, 0))
 }
 
 /// The stored codes of every output channel (outer: channel in the program's order; inner:

@@ -9,7 +9,12 @@
 //!   inputs count as written at the start) and no other value overwrote it in between;
 //! * no two virtual bits that share a physical bit have overlapping lifetimes (first to last
 //!   access; inputs from the start, outputs to the end);
-//! * at the end, every output bit still holds its value.
+//! * at the end, every output bit still holds its value;
+//! * block moves ([`super::spill`]) happen at their window's place; a store remembers which
+//!   virtual bit each memory bit held, and a load writes all `block_bits` bits, restoring a
+//!   window bit only where the block holds the matching bit of the window stored there — so
+//!   a reloaded value equals what was stored, and whatever else the load overwrote is gone
+//!   (a later read of it fails).
 //!
 //! Every test that compiles a program runs it.
 
@@ -74,6 +79,14 @@ pub fn check(v: &VProgram, alloc: &Allocation, machine: &Machine) -> Result<(), 
             }
         }
     }
+    // Per backing-store block: the start of the window stored there and what it held.
+    let mut stored: std::collections::HashMap<u16, Vec<bool>> = std::collections::HashMap::new();
+    let block_bits = machine.block_bits;
+    // The geometry pass's blocks hold the pinned inputs' bits from the start.
+    for &(w, block) in &v.prestored {
+        let meant = v.stored_bits(v.fields[w].start, block_bits);
+        stored.insert(block, meant.iter().map(Option::is_some).collect());
+    }
     // Lifetimes per virtual bit for the overlap check.
     let mut life: Vec<Option<(usize, usize)>> = vec![None; v.virtual_bits() as usize];
     for (t, (vi, pi)) in v
@@ -85,6 +98,70 @@ pub fn check(v: &VProgram, alloc: &Allocation, machine: &Machine) -> Result<(), 
     {
         let (va, pa) = match (vi, pi) {
             (Instr::Alu(va), Instr::Alu(pa)) => (va, pa),
+            (
+                &Instr::StoreBlock { base: vb, block },
+                &Instr::StoreBlock {
+                    base: pb,
+                    block: pblock,
+                },
+            )
+            | (
+                &Instr::LoadBlock { base: vb, block },
+                &Instr::LoadBlock {
+                    base: pb,
+                    block: pblock,
+                },
+            ) if block == pblock => {
+                let window = v.block_bits(vb);
+                let at = |k: u32| pb as usize + k as usize;
+                let misplaced = window.is_empty()
+                    || window
+                        .clone()
+                        .any(|b| phys_of(b as Addr).map(usize::from) != Some(at(b - window.start)));
+                if misplaced {
+                    return err(
+                        t,
+                        format!("a block move at m{pb} is not where its window was placed"),
+                    );
+                }
+                if matches!(vi, Instr::StoreBlock { .. }) {
+                    // The block keeps, per bit, which virtual bit the memory held, beside the
+                    // bit the virtual program means to save there.
+                    let content: Vec<Option<Addr>> = (0..block_bits)
+                        .map(|k| holder.get(at(k)).copied().flatten())
+                        .collect();
+                    let meant = v.stored_bits(vb, block_bits);
+                    for (c, m) in content.iter().zip(&meant) {
+                        if let Some(b) = m
+                            && c == m
+                        {
+                            stretch(&mut life, *b, t);
+                        }
+                    }
+                    let ok: Vec<bool> = content
+                        .iter()
+                        .zip(&meant)
+                        .map(|(c, m)| m.is_some() && c == m)
+                        .collect();
+                    stored.insert(block, ok);
+                } else {
+                    // All block_bits bits are written; a window bit holds its value only if
+                    // the block saved what the virtual program meant to save there.
+                    for k in 0..block_bits {
+                        let Some(slot) = holder.get_mut(at(k)) else {
+                            continue;
+                        };
+                        let vbit = window.start + k;
+                        let restored = window.contains(&vbit)
+                            && stored.get(&block).is_some_and(|ok| ok[k as usize]);
+                        *slot = restored.then_some(vbit as Addr);
+                        if restored {
+                            stretch(&mut life, vbit as Addr, t);
+                        }
+                    }
+                }
+                continue;
+            }
             (a, b) if a == b => continue,
             _ => return err(t, "the physical instruction is not the virtual one".into()),
         };
@@ -244,6 +321,8 @@ mod tests {
                 field("o", 8, 4, Role::Output),
             ],
             origins: Vec::new(),
+            pins: Vec::new(),
+            prestored: Vec::new(),
         }
     }
 

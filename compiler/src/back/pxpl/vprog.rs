@@ -19,6 +19,9 @@ pub enum Role {
     Value,
     /// Scratch bits a routine took and gave back.
     Scratch,
+    /// A spill window ([`super::spill`]): 32 bits pinned to the top block of memory, through
+    /// which a spilled value goes to and comes back from the backing store.
+    Window,
 }
 
 /// One contiguous range of virtual bits.
@@ -49,6 +52,12 @@ pub struct VProgram {
     /// `(first instruction, span)`: instructions from `at` up to the next entry come from
     /// `span` (non-decreasing `at`).
     pub origins: Vec<(u32, Span)>,
+    /// G-buffer inputs that the geometry pass leaves in the backing store, not in memory
+    /// ([`super::spill`]): `(window field, input field, first bit within the block)`.
+    pub pins: Vec<(usize, usize, u16)>,
+    /// The blocks of those inputs: `(window field, backing-store block)`, stored before the
+    /// program starts.
+    pub prestored: Vec<(usize, u16)>,
 }
 
 impl VProgram {
@@ -66,6 +75,49 @@ impl VProgram {
             }
         }
         out
+    }
+
+    /// The virtual bits a block move at `base` touches: the window field starting there.
+    pub fn block_bits(&self, base: Addr) -> std::ops::Range<u32> {
+        match self.fields.iter().find(|f| f.start == base) {
+            Some(f) => u32::from(f.start)..f.end(),
+            None => 0..0,
+        }
+    }
+
+    /// The virtual bits a store of the window starting at `base` means to save, per bit of
+    /// the block: the pinned inputs there, or else the window's own bits.
+    pub fn stored_bits(&self, base: Addr, block_bits: u32) -> Vec<Option<Addr>> {
+        let mut out = vec![None; block_bits as usize];
+        let Some(w) = self.fields.iter().position(|f| f.start == base) else {
+            return out;
+        };
+        let pinned: Vec<_> = self.pins.iter().filter(|p| p.0 == w).collect();
+        if pinned.is_empty() {
+            for (k, slot) in out
+                .iter_mut()
+                .enumerate()
+                .take(self.fields[w].width as usize)
+            {
+                *slot = Some(base + k as Addr);
+            }
+        }
+        for &&(_, f, at) in &pinned {
+            let field = &self.fields[f];
+            for i in 0..field.width {
+                if let Some(slot) = out.get_mut((at + i) as usize) {
+                    *slot = Some(field.start + i);
+                }
+            }
+        }
+        out
+    }
+
+    /// Whether input field `f` starts in the backing store: `(block, first bit in it)`.
+    pub fn pinned(&self, f: usize) -> Option<(u16, u16)> {
+        let &(w, _, at) = self.pins.iter().find(|p| p.1 == f)?;
+        let &(_, block) = self.prestored.iter().find(|p| p.0 == w)?;
+        Some((block, at))
     }
 
     /// The span instruction `index` comes from.
@@ -89,7 +141,7 @@ pub struct Access {
 }
 
 impl Access {
-    /// What `instr` touches in memory (block moves are reported by the caller).
+    /// What `instr`'s ALU part touches in memory (block moves: [`VProgram::block_bits`]).
     pub fn of(instr: &Instr) -> Access {
         match instr {
             Instr::Alu(alu) => {
