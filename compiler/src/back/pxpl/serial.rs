@@ -281,6 +281,10 @@ impl Serial {
             self.carry = new_carry;
             return;
         }
+        if d == Dst::None && known.is_none() && g == crate::target::isa::tt::C {
+            // Nothing changes at all (a carry chain over constant bits that keeps C).
+            return;
+        }
         let mut alu = Alu::new(f, g, d, a, b);
         if new_carry.is_some() {
             // Leave the register alone; the emitter remembers the value.
@@ -336,19 +340,23 @@ impl Serial {
         }
     }
 
-    /// `C = (x < y)` exactly (any signs, widths and shifts).
+    /// `C = (x < y)` exactly (any signs, widths and shifts): the sign of the difference,
+    /// one clock per bit position up to the higher operand's top memory bit (the sign
+    /// extension above it is folded into that position's carry table).
     pub fn less_into_carry(&mut self, x: Src, y: Src) {
         let top = x.signed_bits().max(y.signed_bits());
         let start = x.low().min(y.low()).min(top);
         self.set_carry(true);
-        for j in start..top {
-            self.op(x.bit(j), y.bit(j), None, |a, b, c| {
-                let b = !b;
-                (false, (a & b) | (c & (a ^ b)))
-            });
-        }
-        // Bit `top` of the (top + 1)-bit difference is its sign: x < y.
-        self.op(x.bit(top), y.bit(top), None, |a, b, c| (false, a ^ !b ^ c));
+        self.chain(
+            |j| x.bit(j),
+            |j| y.bit(j),
+            start,
+            top,
+            |_| None,
+            |a, b, c| (false, (a & !b) | (c & (a ^ !b))),
+            // Bit `top` of the (top + 1)-bit difference is its sign: x < y.
+            |a, b, c| a ^ !b ^ c,
+        );
     }
 
     /// `C = (x == y)`.
@@ -356,9 +364,72 @@ impl Serial {
         let top = x.signed_bits().max(y.signed_bits());
         let start = x.low().min(y.low()).min(top);
         self.set_carry(true);
-        for j in start..=top {
-            self.op(x.bit(j), y.bit(j), None, |a, b, c| (false, c & (a == b)));
+        let eq = |a: bool, b: bool, c: bool| c & (a == b);
+        self.chain(
+            |j| x.bit(j),
+            |j| y.bit(j),
+            start,
+            top,
+            |_| None,
+            move |a, b, c| (false, eq(a, b, c)),
+            eq,
+        );
+    }
+
+    /// A carry chain over positions `start..=top`: `step` gives `(result, carry)` at every
+    /// position (the result written to `dst(j)` where that is an address), `last` the carry
+    /// left after `top`. Positions above the last one that reads a new memory bit (and
+    /// writes nothing) only repeat its bits or constants, so they are folded into that
+    /// position's carry table: a sign extension costs no clock (the fold the `routines`
+    /// library's stream engine did).
+    #[allow(clippy::too_many_arguments)]
+    fn chain(
+        &mut self,
+        xb: impl Fn(i64) -> Bit,
+        yb: impl Fn(i64) -> Bit,
+        start: i64,
+        top: i64,
+        dst: impl Fn(i64) -> Option<Addr>,
+        step: impl Fn(bool, bool, bool) -> (bool, bool) + Copy,
+        last: impl Fn(bool, bool, bool) -> bool + Copy,
+    ) {
+        if start > top {
+            return;
         }
+        // Whether every position above `p` reads only constants or the bits read at `p`.
+        let foldable = |p: i64| {
+            let (xp, yp) = (xb(p), yb(p));
+            (p + 1..=top).all(|q| {
+                dst(q).is_none()
+                    && [xb(q), yb(q)]
+                        .iter()
+                        .all(|&b| matches!(b, Bit::K(_)) || b == xp || b == yp)
+            })
+        };
+        let mut t = top;
+        while t > start && foldable(t - 1) {
+            t -= 1;
+        }
+        for j in start..t {
+            self.op(xb(j), yb(j), dst(j), step);
+        }
+        let (xt, yt) = (xb(t), yb(t));
+        let rest: Vec<(Bit, Bit)> = (t..=top).map(|q| (xb(q), yb(q))).collect();
+        self.op(xt, yt, dst(t), move |a, b, c| {
+            let val = |bit: Bit| match bit {
+                Bit::K(k) => k,
+                m if m == xt => a,
+                _ => b,
+            };
+            let r = step(a, b, c).0;
+            let mut c = c;
+            let n = rest.len();
+            for &(qx, qy) in &rest[..n - 1] {
+                c = step(val(qx), val(qy), c).1;
+            }
+            let (qx, qy) = rest[n - 1];
+            (r, last(val(qx), val(qy), c))
+        });
     }
 
     /// `dst[0..w) = C ? x : y` bits `shift..shift + w` of the operands (carry kept).
@@ -409,17 +480,6 @@ impl Serial {
         self.op(Bit::K(false), Bit::K(false), Some(v), |_, _, c| (true, c));
         self.vis = Some(v);
         v
-    }
-
-    /// `E = E & M[bit]` (masked write to the enable register).
-    fn narrow_enable(&mut self, bit: Addr) {
-        self.op_to(
-            Bit::Mem(bit),
-            Bit::K(false),
-            Dst::Enable,
-            false,
-            |a, _, c| (a, c),
-        );
     }
 
     /// `E = M[vis]` (unmasked).
@@ -546,36 +606,67 @@ impl Serial {
             .unwrap_or(0)
             .min(drop)
             .max(0);
-        let width = (top - lo).max(1) as u16;
-        let acc = self.field(name, width, signed, Role::Value);
+        // The accumulator grows with the exact range of the partial sum (the `routines`
+        // multiply's scheme): pass `i` computes positions up to `widths[i]` only, and the
+        // bits above are the sign extension of the top one.
+        let (widths, range_signed) = pass_widths(&passes, constant, lo, top, drop, signed);
+        let wtop = widths.last().expect("passes").0;
+        let acc = self.field(name, (wtop - lo).max(1) as u16, signed, Role::Value);
         let accb = |j: i64| Bit::Mem(acc + (j - lo) as u16);
+        // `Some(vis)` while the enable register is narrowed to a row's bit.
+        let mut narrowed: Option<Addr> = None;
+        let (mut wprev, mut sprev) = (lo, false);
         // The first pass also writes the constant into every accumulator bit. A row pass
         // can be first when its bit is ANDed in (unmasked), so any pass can.
         for (i, pass) in passes.iter().enumerate() {
+            let (wi, si) = widths[i];
             match *pass {
                 Pass::Lin { x, pos, neg } => {
-                    let first = i == 0;
-                    let start = if first { lo } else { (x.low() + pos).max(lo) };
+                    if let Some(vis) = narrowed.take() {
+                        self.restore_enable(vis);
+                    }
                     self.set_carry(neg);
-                    for j in start..top {
-                        let xb = x.bit(j - pos);
-                        if first {
-                            let kb = Bit::K((constant >> j.clamp(0, 127)) & 1 == 1);
+                    if i == 0 {
+                        for j in lo..wi {
+                            let kv = (constant >> j.clamp(0, 127)) & 1 == 1;
                             // acc = constant ± term: A = term bit, constant folded.
-                            let Bit::K(kv) = kb else { unreachable!() };
                             self.op(
-                                xb,
+                                x.bit(j - pos),
                                 Bit::K(false),
                                 Some(acc + (j - lo) as u16),
-                                move |a, _, c| {
-                                    let a = a ^ neg;
-                                    sum3(a, kv, c)
-                                },
+                                move |a, _, c| sum3(a ^ neg, kv, c),
                             );
+                        }
+                    } else {
+                        let start = (x.low() + pos).max(lo);
+                        let add = move |a: bool, b: bool, c: bool| sum3(a, b ^ neg, c);
+                        if wi == wprev {
+                            for j in start..wi {
+                                self.op(accb(j), x.bit(j - pos), Some(acc + (j - lo) as u16), add);
+                            }
                         } else {
-                            self.op(accb(j), xb, Some(acc + (j - lo) as u16), move |a, b, c| {
-                                sum3(a, b ^ neg, c)
+                            // Growing: from the position `u` where both operands are
+                            // their extensions (the old top `t` when the old sum's top bit
+                            // is its sign, else `t + 1`, where it reads 0; the widths put
+                            // the addend's memory bits below), every new bit equals bit
+                            // `u + 1`: the step at `u` leaves that in the carry, and the new
+                            // bits above copy the carry (no read of an overwritten bit).
+                            let t = wprev - 1;
+                            let u = if sprev { t } else { wprev };
+                            debug_assert!(start <= t);
+                            for j in start..u {
+                                self.op(accb(j), x.bit(j - pos), Some(acc + (j - lo) as u16), add);
+                            }
+                            let (xu, x1) = (x.bit(u - pos), x.bit(u + 1 - pos));
+                            debug_assert!(matches!(x1, Bit::K(_)) || x1 == xu);
+                            let au = if sprev { accb(t) } else { Bit::K(false) };
+                            self.op(au, xu, Some(acc + (u - lo) as u16), move |a, b, c| {
+                                let (r, c1) = add(a, b, c);
+                                (r, add(a, b, c1).0)
                             });
+                            for q in u + 1..wi {
+                                self.store_carry(acc + (q - lo) as u16, false);
+                            }
                         }
                     }
                 }
@@ -597,7 +688,7 @@ impl Serial {
                     if i == 0 {
                         // acc = constant ± (x·bit)·2^pos, unmasked by the bit: AND it in.
                         self.set_carry(neg);
-                        for j in lo..top {
+                        for j in lo..wi {
                             let kv = (constant >> j.clamp(0, 127)) & 1 == 1;
                             let xb = xbit(j);
                             self.op(
@@ -608,32 +699,53 @@ impl Serial {
                             );
                         }
                     } else {
+                        // Rows after the first run at the full width (the widths make it
+                        // so), under `E = entry ∧ bit`: one unmasked write from the saved
+                        // entry mask, no restore between rows.
+                        debug_assert_eq!(wi, top);
                         let vis = self.vis();
-                        self.narrow_enable(bit);
+                        self.op_to(
+                            Bit::Mem(vis),
+                            Bit::Mem(bit),
+                            Dst::Enable,
+                            true,
+                            |a, b, c| (a & b, c),
+                        );
+                        narrowed = Some(vis);
                         let low = x.low().min(one.unwrap_or(i64::MAX / 4));
                         let start = (low + pos).max(lo);
                         self.set_carry(neg);
-                        for j in start..top {
+                        for j in start..wi {
                             let xb = xbit(j);
                             self.op(accb(j), xb, Some(acc + (j - lo) as u16), move |a, b, c| {
                                 sum3(a, b ^ neg, c)
                             });
                         }
-                        self.restore_enable(vis);
                     }
                 }
             }
             if i == 0 {
                 constant = 0;
             }
+            (wprev, sprev) = (wi, si);
+        }
+        if let Some(vis) = narrowed {
+            self.restore_enable(vis);
         }
         if constant != 0 {
             // Only reachable when the constant was folded after the first pass (never).
             unreachable!("accumulator constant left over");
         }
+        let (width, signed) = if wtop < top {
+            // The exact sum fits below `top` and the requested format: a narrower window,
+            // extended by the range's sign.
+            ((wtop - drop) as u16, range_signed)
+        } else {
+            (w, signed)
+        };
         Src::Field {
             start: acc + (drop - lo) as u16,
-            width: w,
+            width,
             signed,
             shift: 0,
         }
@@ -697,6 +809,115 @@ enum Pass {
     },
 }
 
+/// Bits needed to hold every integer in `lo..=hi` (two's complement when `lo < 0`).
+pub(crate) fn width_for(lo: i128, hi: i128) -> i64 {
+    let len = |v: i128| i64::from(128 - (v as u128).leading_zeros());
+    if lo >= 0 {
+        len(hi)
+    } else {
+        1 + len(!lo).max(len(hi.max(0)))
+    }
+}
+
+/// The values an operand can take.
+fn src_range(x: Src) -> (i128, i128) {
+    match x {
+        Src::Const(k) => (k, k),
+        Src::Field {
+            width,
+            signed,
+            shift,
+            ..
+        } => {
+            let w = u32::from(width).min(100);
+            let (lo, hi) = match (w, signed) {
+                (0, _) => (0, 0),
+                (_, true) => (-(1i128 << (w - 1)), (1i128 << (w - 1)) - 1),
+                (_, false) => (0, (1i128 << w) - 1),
+            };
+            let s = i64::from(shift);
+            (floor_shift(lo, -s), floor_shift(hi, -s))
+        }
+    }
+}
+
+/// `(lo, hi)` scaled by `±2^pos`, `None` when that would not fit comfortably in `i128`.
+fn scaled(r: (i128, i128), pos: i64, neg: bool) -> Option<(i128, i128)> {
+    let bits = width_for(r.0.min(0), r.1.max(0));
+    if !(0..=100).contains(&pos) || bits + pos > 110 {
+        return None;
+    }
+    let (a, b) = (r.0 << pos, r.1 << pos);
+    Some(if neg { (-b, -a) } else { (a, b) })
+}
+
+/// The accumulator's stored top (exclusive) after each pass of [`Serial::accumulate`] with
+/// whether the partial sum can be negative there (its top bit is a sign), and whether the
+/// final sum can be. A pass's width is the exact range's, widened so
+/// that the next pass's operand is all extension above the old top (its memory bits lie
+/// below), non-decreasing, capped at `top`. Masked rows after the first run at `top`
+/// (their new high bits would have to be written where the row is masked off too), and a
+/// sum that may not fit the requested format below `top` keeps the full window.
+fn pass_widths(
+    passes: &[Pass],
+    constant: i128,
+    lo: i64,
+    top: i64,
+    drop: i64,
+    signed: bool,
+) -> (Vec<(i64, bool)>, bool) {
+    let full = (vec![(top, true); passes.len()], signed);
+    let need = |p: &Pass| match *p {
+        // The addend is its extension from the old top bit on: its sign bit, or 0 above it.
+        Pass::Lin { x, pos, .. } => match x {
+            Src::Field {
+                width,
+                shift,
+                signed,
+                ..
+            } => (pos + i64::from(shift) + i64::from(width) + i64::from(!signed))
+                .max(pos + x.low() + 1),
+            Src::Const(_) => lo + 1,
+        },
+        Pass::Row { .. } => top,
+    };
+    let (mut l, mut h) = (constant, constant);
+    let mut widths = Vec::with_capacity(passes.len());
+    let mut wprev = lo + 1;
+    for (i, p) in passes.iter().enumerate() {
+        let contribution = match *p {
+            Pass::Lin { x, pos, neg } => scaled(src_range(x), pos, neg),
+            Pass::Row {
+                x, pos, neg, one, ..
+            } => {
+                let (a, b) = src_range(x);
+                let k = one.map_or(0, |o| if (0..100).contains(&o) { 1i128 << o } else { 0 });
+                if one.is_some_and(|o| !(0..100).contains(&o)) {
+                    None
+                } else {
+                    scaled((a + k, b + k), pos, neg).map(|(a, b)| (a.min(0), b.max(0)))
+                }
+            }
+        };
+        let Some((cl, ch)) = contribution else {
+            return full;
+        };
+        l += cl;
+        h += ch;
+        if width_for(l, h) > 115 {
+            return full;
+        }
+        let next = passes.get(i + 1).map_or(0, need);
+        let wi = width_for(l, h).max(next).max(wprev).min(top);
+        widths.push((wi, l < 0));
+        wprev = wi;
+    }
+    let fits = signed || l >= 0;
+    let last = widths.last_mut().expect("passes");
+    last.0 = if fits { last.0.max(drop + 1).min(top) } else { top };
+    (widths, l < 0)
+}
+
 fn sum3(a: bool, b: bool, c: bool) -> (bool, bool) {
     (a ^ b ^ c, (a & b) | (c & (a ^ b)))
 }
@@ -741,43 +962,71 @@ impl Serial {
     /// `q = floor(n / d)` for a non-negative operand `n` and an unsigned divisor field `d`
     /// (`d ≥ 1`, `d < 2^wd`), by restoring division from quotient bit `wq − 1` down (the
     /// caller guarantees `q < 2^wq`, so `n / 2^wq < d`: the first partial remainder is a view
-    /// of `n`'s upper bits). Each step subtracts (`wd + 1` clocks) and selects the new
-    /// remainder into the difference's own bits (`wd` clocks), so two remainders are live at
-    /// most.
+    /// of `n`'s upper bits). Each step subtracts for the borrow (`wd + 1` positions, the
+    /// constant top folded: `wd` clocks when `d` is a field), stores the quotient bit (1)
+    /// and selects the new remainder into the difference's own bits — only the bits a
+    /// remainder can have there, `min(wd, bits of n above the step)` — so two remainders are
+    /// live at most and the top steps are short. The last step keeps no remainder.
     pub fn div_floor(&mut self, name: &str, n: Src, d: Src, wd: u16, wq: u16) -> Src {
         let q = self.field(format!("{name} quotient"), wq, false, Role::Value);
+        // n < 2^nbits (n ≥ 0).
+        let nbits = n.signed_bits() - 1;
         let mut r = n.shifted(-i32::from(wq));
         for i in (0..wq).rev() {
             let ni = n.bit(i64::from(i));
-            let t = |j: i64, r: &Src| if j == 0 { ni } else { r.bit(j - 1) };
-            let dt = self.field(format!("{name} remainder"), wd, false, Role::Value);
+            let t = move |j: i64, r: &Src| if j == 0 { ni } else { r.bit(j - 1) };
+            // The new remainder is at most t = floor(n / 2^i) and below d.
+            let rw = (nbits - i64::from(i)).clamp(0, i64::from(wd)) as u16;
+            let rw = if i > 0 { rw } else { 0 };
+            let dt = (rw > 0).then(|| self.field(format!("{name} remainder"), rw, false, Role::Value));
             self.set_carry(true);
-            for j in 0..=i64::from(wd) {
-                let dst = (j < i64::from(wd)).then(|| dt + j as u16);
-                self.op(t(j, &r), d.bit(j), dst, |a, b, c| sum3(a, !b, c));
-            }
+            let rr = r;
+            self.chain(
+                |j| t(j, &rr),
+                |j| d.bit(j),
+                0,
+                i64::from(wd),
+                |j| dt.filter(|_| j < i64::from(rw)).map(|dt| dt + j as u16),
+                |a, b, c| sum3(a, !b, c),
+                |a, b, c| sum3(a, !b, c).1,
+            );
             self.store_carry(q + i, false);
-            if i > 0 {
-                // No borrow: keep the difference; else restore `t` into the same bits.
-                for j in 0..i64::from(wd) {
-                    self.op(
-                        Bit::Mem(dt + j as u16),
-                        t(j, &r),
-                        Some(dt + j as u16),
-                        |a, b, c| (if c { a } else { b }, c),
-                    );
+            match dt {
+                Some(dt) => {
+                    // No borrow: keep the difference; else restore `t` into the same bits.
+                    for j in 0..i64::from(rw) {
+                        self.op(
+                            Bit::Mem(dt + j as u16),
+                            t(j, &r),
+                            Some(dt + j as u16),
+                            |a, b, c| (if c { a } else { b }, c),
+                        );
+                    }
+                    r = Src::field(dt, rw, false);
                 }
-                r = Src::field(dt, wd, false);
+                None => r = Src::Const(0),
             }
         }
         Src::field(q, wq, false)
     }
 
-    /// `dst[0..w) = sign ? −x : x` (two's complement), one clock per bit plus one to load
-    /// the sign into the carry: `(x ⊕ s) + s`.
+    /// `dst[0..w) = sign ? −x : x` (two's complement), one clock per bit: `(x ⊕ s) + s`,
+    /// where the first position reads the sign as an operand instead of loading it into the
+    /// carry (there `c = s`, so the sum bit is `x₀` and the carry `¬x₀ ∧ s`).
     pub fn cond_negate(&mut self, dst: Addr, w: u16, x: Src, sign: Bit) {
-        self.load_carry(sign);
-        for j in 0..i64::from(w) {
+        if w == 0 {
+            return;
+        }
+        match sign {
+            Bit::K(s) => {
+                self.set_carry(s);
+                self.op(x.bit(0), sign, Some(dst), |a, s, c| {
+                    (a ^ s ^ c, (a ^ s) & c)
+                });
+            }
+            Bit::Mem(_) => self.op(x.bit(0), sign, Some(dst), |a, s, _| (a, !a & s)),
+        }
+        for j in 1..i64::from(w) {
             self.op(x.bit(j), sign, Some(dst + j as u16), |a, s, c| {
                 (a ^ s ^ c, (a ^ s) & c)
             });
@@ -785,7 +1034,11 @@ impl Serial {
     }
 
     /// `r = floor(sqrt(y))` for a non-negative operand with `wy` significant bits, by the
-    /// restoring digit recurrence, one root bit per step from the top.
+    /// restoring digit recurrence, one root bit per step from the top: subtract `4·root + 1`
+    /// from the remainder with the next two radicand bits for the borrow (the constant top
+    /// folded), store the root bit, select the new remainder — which has at most
+    /// `min(R − k + 1, wy − 2k)` bits at step `k` of `R` — into the difference's bits. The
+    /// last step keeps no remainder.
     pub fn isqrt(&mut self, name: &str, y: Src, wy: u16) -> Src {
         let wr = wy.div_ceil(2).max(1);
         let root = self.field(format!("{name} root"), wr, false, Role::Value);
@@ -793,7 +1046,7 @@ impl Serial {
         for k in (0..wr).rev() {
             let wx = wr - k + 2;
             let kk = i64::from(k);
-            let x = |j: i64, rem: &Src| match j {
+            let x = move |j: i64, rem: &Src| match j {
                 0 => y.bit(2 * kk),
                 1 => y.bit(2 * kk + 1),
                 _ => rem.bit(j - 2),
@@ -805,30 +1058,43 @@ impl Serial {
                 signed: false,
                 shift: -(i32::from(k) + 1),
             };
-            let tb = |j: i64| match j {
+            let tb = move |j: i64| match j {
                 0 => Bit::K(true),
                 1 => Bit::K(false),
                 _ => so_far.bit(j - 2),
             };
-            let d = self.field(format!("{name} remainder"), wx, false, Role::Value);
+            let rw = if k > 0 {
+                (i64::from(wr - k) + 1).min(i64::from(wy) - 2 * kk).max(0) as u16
+            } else {
+                0
+            };
+            let d = (rw > 0).then(|| self.field(format!("{name} remainder"), rw, false, Role::Value));
             self.set_carry(true);
-            for j in 0..i64::from(wx) {
-                self.op(x(j, &rem), tb(j), Some(d + j as u16), |a, b, c| {
-                    sum3(a, !b, c)
-                });
-            }
+            let rr = rem;
+            self.chain(
+                |j| x(j, &rr),
+                tb,
+                0,
+                i64::from(wx) - 1,
+                |j| d.filter(|_| j < i64::from(rw)).map(|d| d + j as u16),
+                |a, b, c| sum3(a, !b, c),
+                |a, b, c| sum3(a, !b, c).1,
+            );
             self.store_carry(root + k, false);
-            if k > 0 {
-                // No borrow: keep the difference; else restore into the same bits.
-                for j in 0..i64::from(wx) {
-                    self.op(
-                        Bit::Mem(d + j as u16),
-                        x(j, &rem),
-                        Some(d + j as u16),
-                        |a, b, c| (if c { a } else { b }, c),
-                    );
+            match d {
+                Some(d) => {
+                    // No borrow: keep the difference; else restore into the same bits.
+                    for j in 0..i64::from(rw) {
+                        self.op(
+                            Bit::Mem(d + j as u16),
+                            x(j, &rem),
+                            Some(d + j as u16),
+                            |a, b, c| (if c { a } else { b }, c),
+                        );
+                    }
+                    rem = Src::field(d, rw, false);
                 }
-                rem = Src::field(d, wx, false);
+                None => rem = Src::Const(0),
             }
         }
         Src::field(root, wr, false)
