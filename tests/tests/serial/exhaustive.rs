@@ -54,7 +54,11 @@ fn sh(v: i128, s: i32) -> i128 {
 
 #[test]
 fn add_and_subtract_with_shifts_and_drops() {
-    for fields in [[(7, true), (7, true)], [(7, false), (6, true)], [(5, true), (8, false)]] {
+    for fields in [
+        [(7, true), (7, true)],
+        [(7, false), (6, true)],
+        [(5, true), (8, false)],
+    ] {
         for (sa, sb, drop) in [(0, 0, 0), (2, 0, 1), (0, 3, 2), (1, -1, 4), (-2, 0, 0)] {
             for (w, signed) in [(12, true), (5, false), (3, true)] {
                 for subtract in [false, true] {
@@ -134,7 +138,11 @@ fn comparisons_with_shifts_and_constants() {
 
 #[test]
 fn selects_min_max_negate_copy_and_logic() {
-    for fields in [[(7, true), (7, true)], [(7, false), (6, true)], [(4, true), (7, false)]] {
+    for fields in [
+        [(7, true), (7, true)],
+        [(7, false), (6, true)],
+        [(4, true), (7, false)],
+    ] {
         for (w, signed) in [(9, true), (6, false)] {
             let c = all(
                 "min",
@@ -172,7 +180,13 @@ fn selects_min_max_negate_copy_and_logic() {
                         s.cond_negate(d, w, x[0], sign);
                         Src::field(d, w, signed)
                     },
-                    |v| Some(if v[usize::from(by_other)] < 0 { -v[0] } else { v[0] }),
+                    |v| {
+                        Some(if v[usize::from(by_other)] < 0 {
+                            -v[0]
+                        } else {
+                            v[0]
+                        })
+                    },
                 );
             }
             all(
@@ -214,7 +228,11 @@ fn selects_min_max_negate_copy_and_logic() {
 
 /// `floor((Σ + 2^(drop−1)·half_up) / 2^drop)`.
 fn rounded(v: i128, drop: i64, half_up: bool) -> i128 {
-    let bias = if half_up && drop > 0 { 1i128 << (drop - 1) } else { 0 };
+    let bias = if half_up && drop > 0 {
+        1i128 << (drop - 1)
+    } else {
+        0
+    };
     (v + bias) >> drop
 }
 
@@ -269,7 +287,9 @@ fn squares() {
 #[test]
 fn products_by_constants() {
     let ks: Vec<i128> = (-12..=12)
-        .chain([-27, 45, 127, 255, 256, 1000, -1000, 23170, 46341, -32768, 0x5555])
+        .chain([
+            -27, 45, 127, 255, 256, 1000, -1000, 23170, 46341, -32768, 0x5555,
+        ])
         .collect();
     for a in [(8, true), (8, false)] {
         for (drop, w, signed) in [(0, 24, true), (5, 10, true), (15, 9, false)] {
@@ -280,7 +300,14 @@ fn products_by_constants() {
                     &[a],
                     Some((w, signed)),
                     |s, x| {
-                        s.accumulate("k", &[Term::prod(x[0], Src::Const(k), 0)], drop, w, signed, true)
+                        s.accumulate(
+                            "k",
+                            &[Term::prod(x[0], Src::Const(k), 0)],
+                            drop,
+                            w,
+                            signed,
+                            true,
+                        )
                     },
                     |v| Some(rounded(v[0] * k, drop, true)),
                 );
@@ -308,14 +335,24 @@ fn sums_of_products() {
                 ];
                 s.accumulate("dot", &terms, drop, w, signed, true)
             },
-            |v| Some(rounded(v[0] * v[1] - v[2] * v[3] + (v[0] << 3) + 3 * v[2] + 7, drop, true)),
+            |v| {
+                Some(rounded(
+                    v[0] * v[1] - v[2] * v[3] + (v[0] << 3) + 3 * v[2] + 7,
+                    drop,
+                    true,
+                ))
+            },
         );
     }
 }
 
 #[test]
 fn divisions() {
-    for (n, d, e) in [((8, false), (8, false), 0), ((6, false), (4, false), 3), ((8, false), (3, false), 0)] {
+    for (n, d, e) in [
+        ((8, false), (8, false), 0),
+        ((6, false), (4, false), 3),
+        ((8, false), (3, false), 0),
+    ] {
         let nbits = n.0 + e as u16;
         let what = format!("div {n:?} << {e} / {d:?}");
         all(
@@ -344,7 +381,13 @@ pub fn isqrt(v: i128) -> i128 {
 
 #[test]
 fn square_roots() {
-    for (y, e) in [((8, false), 0), ((7, false), 1), ((8, false), 3), ((1, false), 0), ((5, false), 6)] {
+    for (y, e) in [
+        ((8, false), 0),
+        ((7, false), 1),
+        ((8, false), 3),
+        ((1, false), 0),
+        ((5, false), 6),
+    ] {
         let wy = y.0 + e as u16;
         all(
             &format!("sqrt {y:?} << {e}"),
@@ -361,7 +404,13 @@ fn qee_values() {
     for (w, load) in [
         (24, QeeLoad::linear(3, -5, 7, 24)),
         (12, QeeLoad::linear(1, 1, 0, 20)),
-        (8, QeeLoad { coeffs: [1, 0, -3000, 2, 0, 1], bits: 32 }),
+        (
+            8,
+            QeeLoad {
+                coeffs: [1, 0, -3000, 2, 0, 1],
+                bits: 32,
+            },
+        ),
     ] {
         // The per-pixel value depends on the pixel's position: checked apart.
         let (mut s, _) = emitter(&[]);

@@ -124,6 +124,10 @@ proptest! {
 }
 
 fn rounded(v: i128, drop: i64, half_up: bool) -> i128 {
-    let bias = if half_up && drop > 0 { 1i128 << (drop - 1) } else { 0 };
+    let bias = if half_up && drop > 0 {
+        1i128 << (drop - 1)
+    } else {
+        0
+    };
     (v + bias) >> drop
 }

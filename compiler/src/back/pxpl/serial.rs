@@ -243,6 +243,21 @@ impl Serial {
         unmasked: bool,
         fun: impl Fn(bool, bool, bool) -> (bool, bool),
     ) {
+        self.op_full(x, y, d, unmasked, false, fun);
+    }
+
+    /// [`Serial::op_to`]; with `physical`, the carry table is emitted even when its value
+    /// is a constant, and the emitter forgets the carry: masked off PEs keep a different
+    /// one (a masked row leaves its sign there for the unmasked tail).
+    fn op_full(
+        &mut self,
+        x: Bit,
+        y: Bit,
+        d: Dst,
+        unmasked: bool,
+        physical: bool,
+        fun: impl Fn(bool, bool, bool) -> (bool, bool),
+    ) {
         // Slot A gets the first memory operand, B the second.
         let (a, b, x_on_a, y_slot) = match (x, y) {
             (Bit::Mem(xa), Bit::Mem(ya)) => (xa, SrcB::Mem(ya), true, 2),
@@ -272,6 +287,7 @@ impl Serial {
             g |= (c as u8) << idx;
         }
         let new_carry = match g {
+            _ if physical => None,
             0x00 => Some(false),
             0xff => Some(true),
             _ => None,
@@ -699,27 +715,92 @@ impl Serial {
                             );
                         }
                     } else {
-                        // Rows after the first run at the full width (the widths make it
-                        // so), under `E = entry ∧ bit`: one unmasked write from the saved
-                        // entry mask, no restore between rows.
-                        debug_assert_eq!(wi, top);
+                        // Rows after the first run under `E = entry ∧ bit`: one unmasked
+                        // write from the saved entry mask, no restore between rows.
                         let vis = self.vis();
-                        self.op_to(
-                            Bit::Mem(vis),
-                            Bit::Mem(bit),
-                            Dst::Enable,
-                            true,
-                            |a, b, c| (a & b, c),
-                        );
-                        narrowed = Some(vis);
                         let low = x.low().min(one.unwrap_or(i64::MAX / 4));
                         let start = (low + pos).max(lo);
-                        self.set_carry(neg);
-                        for j in start..wi {
-                            let xb = xbit(j);
-                            self.op(accb(j), xb, Some(acc + (j - lo) as u16), move |a, b, c| {
-                                sum3(a, b ^ neg, c)
-                            });
+                        let add = move |a: bool, b: bool, c: bool| sum3(a, b ^ neg, c);
+                        if wi == wprev {
+                            self.op_to(
+                                Bit::Mem(vis),
+                                Bit::Mem(bit),
+                                Dst::Enable,
+                                true,
+                                |a, b, c| (a & b, c),
+                            );
+                            narrowed = Some(vis);
+                            self.set_carry(neg);
+                            for j in start..wi {
+                                self.op(accb(j), xbit(j), Some(acc + (j - lo) as u16), add);
+                            }
+                        } else {
+                            // Growing under a mask: the new high bits must be written where
+                            // the row is masked off too, with the old sum's extension. When
+                            // the old top bit is a sign, the carry holds it in every PE
+                            // first (loaded unmasked); the row's step at the old top (as for
+                            // a linear pass) leaves the new extension there where the row
+                            // runs; then, under the entry mask again, the new bits copy the
+                            // carry. Else the old extension is 0 and the step at the first
+                            // new position runs under the entry mask, gated by the row's bit
+                            // (0 with carry 0 where it is clear).
+                            let t = wprev - 1;
+                            let u = if sprev { t } else { wprev };
+                            debug_assert!(start <= t);
+                            if sprev {
+                                self.op_full(
+                                    accb(t),
+                                    Bit::K(false),
+                                    Dst::None,
+                                    true,
+                                    true,
+                                    |a, _, _| (false, a),
+                                );
+                            }
+                            self.op_to(
+                                Bit::Mem(vis),
+                                Bit::Mem(bit),
+                                Dst::Enable,
+                                true,
+                                |a, b, c| (a & b, c),
+                            );
+                            self.set_carry(neg);
+                            for j in start..u {
+                                self.op(accb(j), xbit(j), Some(acc + (j - lo) as u16), add);
+                            }
+                            let (xu, x1) = (xbit(u), xbit(u + 1));
+                            debug_assert!(matches!(x1, Bit::K(_)) || x1 == xu);
+                            let fold = move |a: bool, b: bool, c: bool| {
+                                let (r, c1) = add(a, b, c);
+                                (r, add(a, b, c1).0)
+                            };
+                            if sprev {
+                                self.op_full(
+                                    accb(t),
+                                    xu,
+                                    Dst::Mem(acc + (u - lo) as u16),
+                                    false,
+                                    true,
+                                    fold,
+                                );
+                                self.restore_enable(vis);
+                            } else {
+                                self.restore_enable(vis);
+                                self.op_full(
+                                    xu,
+                                    Bit::Mem(bit),
+                                    Dst::Mem(acc + (u - lo) as u16),
+                                    false,
+                                    true,
+                                    move |b, m, c| {
+                                        if m { fold(false, b, c) } else { (false, false) }
+                                    },
+                                );
+                            }
+                            narrowed = None;
+                            for q in u + 1..wi {
+                                self.store_carry(acc + (q - lo) as u16, false);
+                            }
                         }
                     }
                 }
@@ -855,9 +936,8 @@ fn scaled(r: (i128, i128), pos: i64, neg: bool) -> Option<(i128, i128)> {
 /// whether the partial sum can be negative there (its top bit is a sign), and whether the
 /// final sum can be. A pass's width is the exact range's, widened so
 /// that the next pass's operand is all extension above the old top (its memory bits lie
-/// below), non-decreasing, capped at `top`. Masked rows after the first run at `top`
-/// (their new high bits would have to be written where the row is masked off too), and a
-/// sum that may not fit the requested format below `top` keeps the full window.
+/// below), non-decreasing, capped at `top`. A sum that may not fit the requested format
+/// below `top` keeps the full window.
 fn pass_widths(
     passes: &[Pass],
     constant: i128,
@@ -879,7 +959,18 @@ fn pass_widths(
                 .max(pos + x.low() + 1),
             Src::Const(_) => lo + 1,
         },
-        Pass::Row { .. } => top,
+        Pass::Row { x, pos, one, .. } => {
+            let above = match x {
+                Src::Field {
+                    width,
+                    shift,
+                    signed,
+                    ..
+                } => pos + i64::from(shift) + i64::from(width) + i64::from(!signed),
+                Src::Const(_) => pos,
+            };
+            above.max(pos + one.unwrap_or(0) + 1).max(pos + x.low() + 1)
+        }
     };
     let (mut l, mut h) = (constant, constant);
     let mut widths = Vec::with_capacity(passes.len());
@@ -914,7 +1005,11 @@ fn pass_widths(
     }
     let fits = signed || l >= 0;
     let last = widths.last_mut().expect("passes");
-    last.0 = if fits { last.0.max(drop + 1).min(top) } else { top };
+    last.0 = if fits {
+        last.0.max(drop + 1).min(top)
+    } else {
+        top
+    };
     (widths, l < 0)
 }
 
@@ -978,7 +1073,8 @@ impl Serial {
             // The new remainder is at most t = floor(n / 2^i) and below d.
             let rw = (nbits - i64::from(i)).clamp(0, i64::from(wd)) as u16;
             let rw = if i > 0 { rw } else { 0 };
-            let dt = (rw > 0).then(|| self.field(format!("{name} remainder"), rw, false, Role::Value));
+            let dt =
+                (rw > 0).then(|| self.field(format!("{name} remainder"), rw, false, Role::Value));
             self.set_carry(true);
             let rr = r;
             self.chain(
@@ -1068,7 +1164,8 @@ impl Serial {
             } else {
                 0
             };
-            let d = (rw > 0).then(|| self.field(format!("{name} remainder"), rw, false, Role::Value));
+            let d =
+                (rw > 0).then(|| self.field(format!("{name} remainder"), rw, false, Role::Value));
             self.set_carry(true);
             let rr = rem;
             self.chain(
