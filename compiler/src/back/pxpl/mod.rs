@@ -6,17 +6,15 @@
 //! lifetime) → [`check`] (bit-level re-verification, always run) → [`emit`] (listing with
 //! source lines, stats, G-buffer layout, memory map, per-line profile).
 //!
-//! Two layers of bit-serial primitives exist today: [`serial`], which the lowering uses, and
-//! [`routines`], a general library (any widths, signedness, shifts, enable masks) with
-//! exhaustive simulator tests. They overlap; folding the lowering onto one set — the cheaper
-//! routine for each operation — is open work.
+//! The bit-serial primitives are one set, [`serial`] (a general `routines` library on
+//! physical fields once overlapped it; its cheaper algorithms were folded in and the rest
+//! removed); `tests/tests/serial/` runs them on the simulator against exact arithmetic.
 
 pub mod alloc;
 pub mod check;
 pub mod emit;
 pub mod gbuffer;
 pub mod lower;
-pub mod routines;
 pub mod serial;
 pub mod vprog;
 

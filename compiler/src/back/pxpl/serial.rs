@@ -9,8 +9,13 @@
 //! operands and to a carry whose value is known, so setting the carry costs no clock and
 //! constant bits cost nothing where the result is dropped.
 //!
-//! NOTE: written before the `routines` branch had any commit; its routines should replace
-//! these where they compute the same function at lower cost (see the report).
+//! This is the one set of primitives: a general library on physical fields (`routines`)
+//! once overlapped it, and its cheaper algorithms were folded in here — compares that fold
+//! the sign extension into the last memory step (`chain`), the sign read as an
+//! operand by `cond_negate`, one-instruction row masks, an accumulator that grows with the
+//! exact range of its partial sum (linear passes and masked rows) — while this side's
+//! division and square root (no copy of the operand, remainders trimmed to the bits they
+//! can have) stayed cheaper. Clocks per primitive are asserted in `tests/tests/serial/`.
 
 use super::vprog::{Role, VField, VProgram};
 use crate::span::Span;
@@ -396,8 +401,7 @@ impl Serial {
     /// position (the result written to `dst(j)` where that is an address), `last` the carry
     /// left after `top`. Positions above the last one that reads a new memory bit (and
     /// writes nothing) only repeat its bits or constants, so they are folded into that
-    /// position's carry table: a sign extension costs no clock (the fold the `routines`
-    /// library's stream engine did).
+    /// position's carry table: a sign extension costs no clock.
     #[allow(clippy::too_many_arguments)]
     fn chain(
         &mut self,
@@ -622,9 +626,9 @@ impl Serial {
             .unwrap_or(0)
             .min(drop)
             .max(0);
-        // The accumulator grows with the exact range of the partial sum (the `routines`
-        // multiply's scheme): pass `i` computes positions up to `widths[i]` only, and the
-        // bits above are the sign extension of the top one.
+        // The accumulator grows with the exact range of the partial sum: pass `i` computes
+        // positions up to `widths[i]` only, and the bits above are the extension of the top
+        // one (its sign, or 0 for a sum that cannot be negative).
         let (widths, range_signed) = pass_widths(&passes, constant, lo, top, drop, signed);
         let wtop = widths.last().expect("passes").0;
         let acc = self.field(name, (wtop - lo).max(1) as u16, signed, Role::Value);

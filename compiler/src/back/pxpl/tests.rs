@@ -4,7 +4,7 @@
 
 use super::*;
 use crate::analysis::fixed::{PixelInputs, eval_pixel, quantize_inputs};
-use crate::ir::{ParamKind, ParamRange};
+use crate::interp::random::InputSampler;
 use crate::target::isa::{Dst, Instr, SrcB, tt};
 
 /// One pixel's machine state, for a reference run of a program.
@@ -55,48 +55,31 @@ fn run_pixel(p: &Program, mem: Vec<bool>, x: i64, y: i64) -> Vec<bool> {
     pe.mem
 }
 
-fn xorshift(s: &mut u64) -> f64 {
-    *s ^= *s << 13;
-    *s ^= *s >> 7;
-    *s ^= *s << 17;
-    (*s >> 11) as f64 / (1u64 << 53) as f64
-}
-
-/// Random inputs within the declared ranges (and the range corners for the first pixels).
+/// The validator's inputs (`interp::random`, one generator for every test): corners of the
+/// declared ranges first (up to a quarter of `n`), then random pixels, with `screen` at
+/// pixel centers (what the QEE delivers), in the exact evaluator's per-parameter form.
 fn inputs(plan: &Plan, seed: u64, n: usize) -> Vec<PixelInputs> {
     let s = &plan.surface;
-    let mut state = seed | 1;
-    (0..n)
-        .map(|i| {
-            let params = s
+    let sampler = InputSampler::new(s, plan.view);
+    let mut samples = sampler.corners();
+    samples.truncate(n / 4);
+    samples.extend(sampler.random_many(seed, n - samples.len()));
+    let offsets = &sampler.layout().varying_offsets;
+    samples
+        .iter()
+        .map(|px| PixelInputs {
+            params: s
                 .params
                 .iter()
-                .map(|p| {
-                    if p.kind != ParamKind::Varying {
-                        return Vec::new();
-                    }
-                    let (lo, hi) = match p.range {
-                        Some(ParamRange::Interval { lo, hi }) => (lo, hi),
-                        _ => (-1.0, 1.0),
-                    };
-                    (0..p.ty.components())
-                        .map(|_| match i {
-                            0 => lo,
-                            1 => hi,
-                            _ => lo + (hi - lo) * xorshift(&mut state),
-                        })
-                        .collect()
+                .zip(offsets)
+                .map(|(p, off)| match *off {
+                    Some(o) => px.varyings[o..o + p.ty.components()].to_vec(),
+                    None => Vec::new(),
                 })
-                .collect();
-            PixelInputs {
-                params,
-                screen: [
-                    (xorshift(&mut state) * 1280.0).floor() + 0.5,
-                    (xorshift(&mut state) * 1024.0).floor() + 0.5,
-                ],
-                depth: xorshift(&mut state),
-                samples: Vec::new(),
-            }
+                .collect(),
+            screen: px.screen.map(|c| c.floor() + 0.5),
+            depth: px.depth,
+            samples: Vec::new(),
         })
         .collect()
 }
