@@ -34,7 +34,7 @@ pub fn all(
     let mut clocks = None;
     for (i, cols) in exhaustive(&ins, n).into_iter().enumerate() {
         let inputs: Vec<_> = ins.iter().copied().zip(cols.iter().cloned()).collect();
-        let mask: Vec<bool> = (0..n).map(|_| rng.next_u64() % 4 != 0).collect();
+        let mask: Vec<bool> = (0..n).map(|_| !rng.next_u64().is_multiple_of(4)).collect();
         for enable in [None, Some(&mask[..])] {
             let out = run(&s, &m, &inputs, enable, result, i as u64 + 1);
             check(&out, wrap_to, what, |p| {

@@ -29,7 +29,7 @@ fn random(
         .iter()
         .map(|&i| (i, (0..n).map(|_| value(&mut rng, i)).collect::<Vec<i64>>()))
         .collect();
-    let mask: Vec<bool> = (0..n).map(|_| rng.next_u64() % 4 != 0).collect();
+    let mask: Vec<bool> = (0..n).map(|_| !rng.next_u64().is_multiple_of(4)).collect();
     let out = run(&s, &m, &inputs, Some(&mask), result, seed);
     check(&out, wrap_to, "random", |p| {
         let v: Vec<i128> = inputs.iter().map(|(_, c)| i128::from(c[p])).collect();

@@ -522,7 +522,16 @@ impl Serial {
 
     /// An exact sum of terms, rounded: `floor((Σ terms + bias) / 2^drop)` with `bias =
     /// 2^(drop−1)` when `half_up` (ties up), as a `w`-bit field. Returns the result's operand
-    /// (a window of the accumulator: no copy).
+    /// (a window of the accumulator: no copy) — narrower than `w` bits, extended by its
+    /// range's sign, when the exact sum needs fewer (it then equals the `w`-bit value).
+    ///
+    /// Each term becomes passes: a linear `±x·2^p` per field term and per nonzero canonical
+    /// signed digit of a constant factor, a masked row per multiplier bit of a product (the
+    /// narrower operand's; a square's rows start at bit `2p`, each cross product once). The
+    /// first pass writes the constant too; every pass after it covers only the positions
+    /// from its lowest operand bit to the partial sum's exact width (the accumulator grows
+    /// by its range, so a full `n × n` product costs about `n²` + `3n`, not `2n²`); rows run
+    /// under `E = entry ∧ bit`, one instruction each.
     pub fn accumulate(
         &mut self,
         name: &str,
