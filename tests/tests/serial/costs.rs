@@ -87,14 +87,14 @@ fn fixed_clock_counts() {
             clocks(&ss, |s, x| {
                 s.accumulate("p", &[Term::prod(x[0], x[1], 0)], 8, 16, true, false);
             }),
-            268,
+            267,
         ), // routines 261
         (
             "s16² → u32",
             clocks(&ss, |s, x| {
                 s.accumulate("p", &[Term::prod(x[0], x[0], 0)], 0, 32, false, false);
             }),
-            213,
+            212,
         ), // routines 215 (with |a|)
         (
             "s16 × 23170 >> 15 → s16",

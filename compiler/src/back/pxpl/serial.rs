@@ -1023,7 +1023,39 @@ fn pass_widths(
     } else {
         top
     };
-    (widths, l < 0)
+    // Growing a masked row costs a restore of the entry mask (and a load of the old sign
+    // for a signed sum): where that outweighs the positions it saves, the rows from some
+    // pass on run at the full width instead. The cheapest such suffix, by the clocks below.
+    let start = |p: &Pass| {
+        match p {
+            Pass::Lin { x, pos, .. } => x.low() + pos,
+            Pass::Row { x, pos, one, .. } => x.low().min(one.unwrap_or(i64::MAX / 4)) + pos,
+        }
+        .max(lo)
+    };
+    let cost = |ws: &[(i64, bool)]| -> i64 {
+        let mut total = 0;
+        for (i, p) in passes.iter().enumerate() {
+            let (wi, _) = ws[i];
+            total += wi - if i == 0 { lo } else { start(p).min(wi) };
+            if i > 0 && matches!(p, Pass::Row { .. }) && wi > ws[i - 1].0 {
+                total += 1 + i64::from(ws[i - 1].1);
+            }
+        }
+        total
+    };
+    let mut best = (cost(&widths), widths.clone());
+    for m in 0..passes.len() {
+        let mut alt = widths.clone();
+        for w in &mut alt[m..] {
+            w.0 = top;
+        }
+        let c = cost(&alt);
+        if c < best.0 {
+            best = (c, alt);
+        }
+    }
+    (best.1, l < 0)
 }
 
 fn sum3(a: bool, b: bool, c: bool) -> (bool, bool) {
