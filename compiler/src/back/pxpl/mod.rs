@@ -3,13 +3,13 @@
 //!
 //! Pipeline: [`specialize`] (uniform work folded: it costs no PE clocks) → analysis (formats,
 //! bounds) → [`lower`] (a program over virtual bit fields) → [`spill`] (block moves to the
-//! backing store, only when memory does not suffice) → [`alloc`] (physical bits by lifetime) → [`check`] (bit-level re-verification, always run) → [`emit`] (listing with
+//! backing store, only when memory does not suffice) → [`alloc`] (physical bits by
+//! lifetime) → [`check`] (bit-level re-verification, always run) → [`emit`] (listing with
 //! source lines, stats, G-buffer layout, memory map, per-line profile).
 //!
-//! Two layers of bit-serial primitives exist today: [`serial`], which the lowering uses, and
-//! [`routines`], a general library (any widths, signedness, shifts, enable masks) with
-//! exhaustive simulator tests. They overlap; folding the lowering onto one set — the cheaper
-//! routine for each operation — is open work.
+//! The bit-serial primitives are one set, [`serial`] (a general `routines` library on
+//! physical fields once overlapped it; its cheaper algorithms were folded in and the rest
+//! removed); `tests/tests/serial/` runs them on the simulator against exact arithmetic.
 
 pub mod alloc;
 pub mod check;
@@ -18,7 +18,6 @@ pub mod gbuffer;
 pub mod lower;
 pub mod perspective;
 pub mod recip;
-pub mod routines;
 pub mod serial;
 pub mod spill;
 pub mod texture;
