@@ -216,8 +216,18 @@ fn every_machine_shader_matches_the_exact_evaluator_and_meets_its_bound() {
             }
         }
     }
-    // Phong and toon fit in 208 bits; the P/I shaders run by spilling to the backing store.
-    for name in ["phong", "toon", "phong_true_eye", "positional", "spot"] {
+    // Phong, toon and checker fit in 208 bits; the others run by spilling to the backing
+    // store. Only `sample` (textured) is not lowered.
+    for name in [
+        "phong",
+        "toon",
+        "checker",
+        "phong_true_eye",
+        "positional",
+        "spot",
+        "brushed",
+        "gardner",
+    ] {
         assert!(
             ran.iter().any(|n| n == name),
             "{name} did not run:\n{report}"
@@ -234,44 +244,49 @@ fn fmt_list(xs: &[f64]) -> String {
 }
 
 /// Gardner's texture (perspective `uv`: numerators, a shared denominator and derivative
-/// numerators in the G-buffer, one divide in the shading pass) does not fit 208 bits yet; on a
-/// machine with more memory it runs through `ppsl validate`'s own path (samples drawn for the
-/// source surface, mapped through the perspective expansion), matches the exact evaluator at
-/// every pixel and meets its stated bound. The figures are snapshotted.
+/// numerators in the G-buffer, one divide in the shading pass) through `ppsl validate`'s own
+/// path (samples drawn for the source surface, mapped through the perspective expansion), on
+/// the 208-bit machine (where it spills to the backing store) and on one with room for it all:
+/// both match the exact evaluator at every pixel and meet the stated bound. The figures are
+/// snapshotted.
 #[test]
-fn gardner_runs_with_more_memory_and_meets_its_bound() {
+fn gardner_through_validate_meets_its_bound_spilled_and_unspilled() {
     let c = ppsl_compiler::compile_path(shaders_dir().join("gardner.ppsl"));
     let surface = &c.module.as_ref().expect("compiles").surfaces[0];
     let binding = Binding::new(surface, &[]).expect("binds");
-    assert_eq!(
-        compile(surface, &[]).err(),
-        Some(Code::OutOfMemory),
-        "gardner fits 208 bits now: move it into the library-wide test"
-    );
-    let machine = Machine {
-        memory_bits: 400,
-        ..Machine::default()
-    };
-    let options = ppsl_runtime::validate::Options {
-        random: 2000,
-        seed: 4,
-    };
-    let report =
-        ppsl_runtime::validate::validate(surface, &binding, &machine, Target::default(), options);
-    assert!(report.machine_skipped.is_none(), "{}", report.to_text());
-    assert_eq!(report.exact_mismatches, 0);
-    assert!(report.passed, "{}", report.to_text());
-    let mut text = format!(
-        "gardner on {} bits: {} clocks per region\n",
-        machine.memory_bits,
-        report.clocks.unwrap_or(0)
-    );
-    for o in &report.outputs {
+    let mut text = String::new();
+    for memory_bits in [208, 400] {
+        let machine = Machine {
+            memory_bits,
+            ..Machine::default()
+        };
+        let options = ppsl_runtime::validate::Options {
+            random: 2000,
+            seed: 4,
+        };
+        let report = ppsl_runtime::validate::validate(
+            surface,
+            &binding,
+            &machine,
+            Target::default(),
+            options,
+        );
+        assert!(report.machine_skipped.is_none(), "{}", report.to_text());
+        assert_eq!(report.exact_mismatches, 0);
+        assert!(report.passed, "{}", report.to_text());
         let _ = writeln!(
             text,
-            "{}: bound {:.3} LSB, observed max {:.3} LSB, marginal {}, out of domain {}",
-            o.name, o.bound_lsb, o.max_error_lsb, o.marginal, o.out_of_domain
+            "gardner on {} bits: {} clocks per region",
+            machine.memory_bits,
+            report.clocks.unwrap_or(0)
         );
+        for o in &report.outputs {
+            let _ = writeln!(
+                text,
+                "{}: bound {:.3} LSB, observed max {:.3} LSB, marginal {}, out of domain {}",
+                o.name, o.bound_lsb, o.max_error_lsb, o.marginal, o.out_of_domain
+            );
+        }
     }
     insta::assert_snapshot!(text);
 }

@@ -15,7 +15,7 @@ use ppsl_compiler::analysis::{PixelInputs, Target};
 use ppsl_compiler::back::jit::{JitFunction, f32_error_bound};
 use ppsl_compiler::back::pxpl::{MachineProgram, compile_machine};
 use ppsl_compiler::diag::Diagnostics;
-use ppsl_compiler::interp::{InputLayout, InputSampler, Interpreter, NoTextures, PixelSample};
+use ppsl_compiler::interp::{InputSampler, Interpreter, NoTextures, PixelSample};
 use ppsl_compiler::ir::binding::Binding;
 use ppsl_compiler::ir::{Surface, View};
 use ppsl_compiler::target::Machine;

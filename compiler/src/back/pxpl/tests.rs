@@ -4,8 +4,8 @@
 
 use super::*;
 use crate::analysis::fixed::{PixelInputs, eval_pixel, quantize_inputs};
-use crate::ir::{BinaryOp, ConstValue, Expr, ParamKind, ParamRange};
 use crate::interp::random::InputSampler;
+use crate::ir::{BinaryOp, ConstValue, Expr, ParamKind};
 use crate::target::isa::{Dst, Instr, SrcB, tt};
 
 /// One pixel's machine state, for a reference run of a program.
