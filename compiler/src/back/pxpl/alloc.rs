@@ -197,24 +197,10 @@ pub fn allocate(v: &VProgram, machine: &Machine) -> Result<Allocation, Box<OutOf
         0
     };
     let mem = machine.memory_bits as usize - window;
-    // Pressure per instruction (a difference array over reserved intervals).
-    let mut diff = vec![0i64; n + 1];
-    for (f, field) in v.fields.iter().enumerate() {
-        if field.role == Role::Window || v.pinned(f).is_some() {
-            continue;
-        }
-        let Some(b) = lt.birth[f] else { continue };
-        for bit in field.start as usize..field.end() as usize {
-            diff[b] += 1;
-            diff[lt.death[bit] + 1] -= 1;
-        }
-    }
-    let mut live_bits = Vec::with_capacity(n);
-    let mut run = 0i64;
-    for d in diff.iter().take(n) {
-        run += d;
-        live_bits.push((run as usize + window) as u32);
-    }
+    let live_bits: Vec<u32> = pressure(v, &lt)
+        .into_iter()
+        .map(|bits| bits + window as u32)
+        .collect();
     let (peak_at, peak_bits) = live_bits
         .iter()
         .enumerate()
@@ -344,6 +330,31 @@ fn scattered(free: &[bool], w: usize) -> Vec<Addr> {
         .filter(|(_, f)| **f)
         .map(|(i, _)| i as Addr)
         .take(w)
+        .collect()
+}
+
+/// Bits reserved per instruction outside the window (windows are pinned apart): a
+/// difference array over each field bit's reserved interval, summed.
+pub(super) fn pressure(v: &VProgram, lt: &Lifetimes) -> Vec<u32> {
+    let n = v.program.instrs.len();
+    let mut diff = vec![0i64; n + 1];
+    for (f, field) in v.fields.iter().enumerate() {
+        if field.role == Role::Window || v.pinned(f).is_some() {
+            continue;
+        }
+        let Some(b) = lt.birth[f] else { continue };
+        for bit in field.start as usize..field.end() as usize {
+            diff[b] += 1;
+            diff[lt.death[bit] + 1] -= 1;
+        }
+    }
+    let mut run = 0i64;
+    diff.iter()
+        .take(n)
+        .map(|d| {
+            run += d;
+            run as u32
+        })
         .collect()
 }
 

@@ -522,19 +522,7 @@ impl Lowerer<'_> {
         w: u16,
         signed: bool,
     ) -> Src {
-        let drop = from - to;
-        if drop < 0 {
-            let up: Vec<Term> = terms
-                .iter()
-                .map(|t| Term {
-                    shift: t.shift - i64::from(drop),
-                    ..*t
-                })
-                .collect();
-            return self.s.accumulate(name, &up, 0, w, signed, false);
-        }
-        self.s
-            .accumulate(name, terms, i64::from(drop), w, signed, true)
+        self.s.accumulate_to(name, terms, from - to, w, signed)
     }
 
     fn bitwise1(&mut self, h: Handle<Value>, x: Src, y: Src, f: fn(bool, bool) -> bool) -> Src {

@@ -548,6 +548,29 @@ impl Serial {
         self.carry_unknown();
     }
 
+    /// An exact sum of terms moved by `drop` bits toward a result format: rounded half-up
+    /// when `drop > 0`, shifted up exactly (every term scaled by `2^-drop`) when `drop < 0`.
+    pub fn accumulate_to(
+        &mut self,
+        name: &str,
+        terms: &[Term],
+        drop: i32,
+        w: u16,
+        signed: bool,
+    ) -> Src {
+        if drop < 0 {
+            let up: Vec<Term> = terms
+                .iter()
+                .map(|t| Term {
+                    shift: t.shift - i64::from(drop),
+                    ..*t
+                })
+                .collect();
+            return self.accumulate(name, &up, 0, w, signed, false);
+        }
+        self.accumulate(name, terms, i64::from(drop), w, signed, true)
+    }
+
     /// An exact sum of terms, rounded: `floor((Σ terms + bias) / 2^drop)` with `bias =
     /// 2^(drop−1)` when `half_up` (ties up), as a `w`-bit field. Returns the result's operand
     /// (a window of the accumulator: no copy) — narrower than `w` bits, extended by its
@@ -941,8 +964,9 @@ pub(crate) fn width_for(lo: i128, hi: i128) -> i64 {
     }
 }
 
-/// The values an operand can take.
-fn src_range(x: Src) -> (i128, i128) {
+/// The values an operand can take: `[lo, hi]` of its raw field scaled by its shift (floored
+/// when the shift is negative; a width-0 field is 0).
+pub fn src_range(x: Src) -> (i128, i128) {
     match x {
         Src::Const(k) => (k, k),
         Src::Field {
@@ -957,8 +981,12 @@ fn src_range(x: Src) -> (i128, i128) {
                 (_, true) => (-(1i128 << (w - 1)), (1i128 << (w - 1)) - 1),
                 (_, false) => (0, (1i128 << w) - 1),
             };
-            let s = i64::from(shift);
-            (floor_shift(lo, -s), floor_shift(hi, -s))
+            // `w + shift ≤ 126` in every real program (fields are at most 64 bits, shifts
+            // align formats of at most 64 fraction bits); the clamp only keeps a bound from
+            // overflowing.
+            let up = i64::from(shift).clamp(0, 126 - i64::from(w));
+            let down = (-i64::from(shift)).clamp(0, 127);
+            (lo << up >> down, hi << up >> down)
         }
     }
 }

@@ -44,7 +44,7 @@ pub fn spill(v: &VProgram, machine: &Machine) -> Option<VProgram> {
     let first = pin_inputs(&mut v, &mut seq, &mut blocks, budget, machine)?;
     loop {
         let lt = super::alloc::lifetimes(&v);
-        let live = pressure(&v, &lt);
+        let live = super::alloc::pressure(&v, &lt);
         let Some(t) = live.iter().position(|&b| b > budget) else {
             return number_blocks(&mut v, machine).then_some(v);
         };
@@ -163,30 +163,6 @@ fn number_blocks(v: &mut VProgram, machine: &Machine) -> bool {
         }
     }
     true
-}
-
-/// Bits reserved per instruction outside the window (windows are pinned apart).
-fn pressure(v: &VProgram, lt: &super::alloc::Lifetimes) -> Vec<u32> {
-    let n = v.program.instrs.len();
-    let mut diff = vec![0i64; n + 1];
-    for (f, field) in v.fields.iter().enumerate() {
-        if field.role == Role::Window || v.pinned(f).is_some() {
-            continue;
-        }
-        let Some(b) = lt.birth[f] else { continue };
-        for bit in field.start as usize..field.end() as usize {
-            diff[b] += 1;
-            diff[lt.death[bit] + 1] -= 1;
-        }
-    }
-    let mut run = 0i64;
-    diff.iter()
-        .take(n)
-        .map(|d| {
-            run += d;
-            run as u32
-        })
-        .collect()
 }
 
 /// Per field: the sorted instruction indices that touch it.

@@ -25,7 +25,7 @@
 //!   The polynomial's error is in the analysis's bound.
 
 use super::lower::unsupported;
-use super::serial::{Bit, Serial, Src, Term};
+use super::serial::{self, Bit, Serial, Src, Term};
 use super::vprog::Role;
 use crate::analysis::Plan;
 use crate::analysis::fixed::{self, Internal, Trig};
@@ -85,34 +85,6 @@ pub(super) fn lower(s: &mut Serial, call: &Call, fun: Builtin) -> Result<Vec<Src
             _ => Err(unsupported(call.plan, call.h, &format!("`{}`", fun.name()))),
         })
         .collect()
-}
-
-/// The raw values a (non-constant or constant) operand can take: `[lo, hi]`.
-fn raw_range(x: Src) -> (i128, i128) {
-    match x {
-        Src::Const(k) => (k, k),
-        Src::Field {
-            width,
-            signed,
-            shift,
-            ..
-        } => {
-            let w = u32::from(width).min(120);
-            let (lo, hi) = if signed {
-                (-(1i128 << (w - 1)), (1i128 << (w - 1)) - 1)
-            } else {
-                (0, (1i128 << w) - 1)
-            };
-            let sh = |v: i128| {
-                if shift >= 0 {
-                    v << shift.min(100)
-                } else {
-                    v >> (-shift).min(127)
-                }
-            };
-            (sh(lo), sh(hi))
-        }
-    }
 }
 
 /// Bits of an unsigned integer holding `v ≥ 0`.
@@ -195,7 +167,7 @@ fn smoothstep(s: &mut Serial, call: &Call, c: usize) -> Result<Src, Diagnostic> 
                 return Ok(Src::field(dst, ow, false));
             }
             let wd = w << ew;
-            let (xlo, xhi) = raw_range(x.shifted(mx - fx));
+            let (xlo, xhi) = serial::src_range(x.shifted(mx - fx));
             let e0s = k0 << (mx - f0);
             let (nlo, nhi) = ((xlo - e0s) << en, (xhi - e0s) << en);
             // The smallest s with n_max·(K·w − 2^s) < 2^s.
@@ -257,7 +229,7 @@ fn smoothstep(s: &mut Serial, call: &Call, c: usize) -> Result<Src, Diagnostic> 
             let nf = s.field(format!("{name} offset"), nw, true, Role::Value);
             s.add(nf, nw, xa, ea, true, 0);
             let n = max0(s, &name, Src::field(nf, nw, true));
-            let (_, nhi) = raw_range(n);
+            let (_, nhi) = serial::src_range(n);
             let qhi = (nhi << en) / (wmin << ew);
             let wq = ubits(qhi);
             let d = Src::field(wf, ww, true).shifted(ew);
@@ -307,7 +279,7 @@ fn inversesqrt(s: &mut Serial, call: &Call, c: usize) -> Result<Src, Diagnostic>
         )));
     }
     let name = call.name();
-    let (lo, hi) = raw_range(x);
+    let (lo, hi) = serial::src_range(x);
     let lo_b = plan.machine_bounds[call.args[0].index()].lo
         [c.min(plan.machine_bounds[call.args[0].index()].lo.len() - 1)];
     let lo_m = (lo_b * 2f64.powi(fa)).ceil() as i128;
@@ -347,7 +319,7 @@ fn sin_cos(s: &mut Serial, call: &Call, c: usize, trig: &Trig, cos: bool) -> Src
     if cos {
         terms.push(Term::lin(Src::Const(1), i64::from(ft - 2 + drop)));
     }
-    let u = round_to(s, &format!("{name} turns"), &terms, drop, ft as u16, false);
+    let u = s.accumulate_to(&format!("{name} turns"), &terms, drop, ft as u16, false);
     // 2. The fold: x = u[ft−1] ⊕ u[ft−2]; s = x ? 2q − u : u, as (u ⊕ x) + x·(2q + 1).
     let xb = s.field(format!("{name} folded quadrant"), 1, false, Role::Value);
     s.op(
@@ -375,8 +347,7 @@ fn sin_cos(s: &mut Serial, call: &Call, c: usize, trig: &Trig, cos: bool) -> Src
     // 3. z = half-up(s²) from 2ft to fh.
     let q = 1i128 << (ft - 2);
     let zmax = fixed::half_up_to(q * q, (2 * ft) as u8, fh as u8);
-    let z = round_to(
-        s,
+    let z = s.accumulate_to(
         &format!("{name} s²"),
         &[Term::prod(sv, sv, 0)],
         2 * ft - fh,
@@ -395,8 +366,7 @@ fn sin_cos(s: &mut Serial, call: &Call, c: usize, trig: &Trig, cos: bool) -> Src
         let drop = fh + fr - f;
         hmax = ((a.abs() << drop) + zmax * hmax + (1i128 << drop)) >> drop;
         let w = ubits(hmax) + 1;
-        h = round_to(
-            s,
+        h = s.accumulate_to(
             &format!("{name} polynomial"),
             &[
                 Term::lin(Src::Const(a), i64::from(drop)),
@@ -410,27 +380,11 @@ fn sin_cos(s: &mut Serial, call: &Call, c: usize, trig: &Trig, cos: bool) -> Src
     }
     // 5. d = half-up(s·h) from ft + f_0 to fd.
     let f = call.plan.formats[call.h.index()];
-    round_to(
-        s,
+    s.accumulate_to(
         &name,
         &[Term::prod(sv, h, 0)],
         ft + fr - fd,
         f.width().max(1) as u16,
         f.signed,
     )
-}
-
-/// Half-up of an exact sum of terms by `drop` bits (exact when `drop ≤ 0`).
-fn round_to(s: &mut Serial, name: &str, terms: &[Term], drop: i32, w: u16, signed: bool) -> Src {
-    if drop <= 0 {
-        let up: Vec<Term> = terms
-            .iter()
-            .map(|t| Term {
-                shift: t.shift - i64::from(drop),
-                ..*t
-            })
-            .collect();
-        return s.accumulate(name, &up, 0, w, signed, false);
-    }
-    s.accumulate(name, terms, i64::from(drop), w, signed, true)
 }
