@@ -16,6 +16,7 @@ mod arena;
 pub mod binding;
 pub mod builder;
 pub mod builtins;
+pub mod dce;
 pub mod eval;
 pub mod print;
 pub mod specialize;
@@ -290,6 +291,47 @@ pub enum Expr {
 }
 
 impl Expr {
+    /// This expression with every operand replaced through `map`.
+    pub fn map_operands(&self, map: impl Fn(Handle<Value>) -> Handle<Value>) -> Expr {
+        let expr = self;
+        match expr {
+            Expr::Literal(_) | Expr::Param(_) | Expr::Input(_) | Expr::Derivative { .. } => {
+                expr.clone()
+            }
+            Expr::Compose(parts) => Expr::Compose(parts.iter().map(|&h| map(h)).collect()),
+            Expr::Splat { value, size } => Expr::Splat {
+                value: map(*value),
+                size: *size,
+            },
+            Expr::Extract { vector, index } => Expr::Extract {
+                vector: map(*vector),
+                index: *index,
+            },
+            Expr::Unary { op, arg } => Expr::Unary {
+                op: *op,
+                arg: map(*arg),
+            },
+            Expr::Binary { op, lhs, rhs } => Expr::Binary {
+                op: *op,
+                lhs: map(*lhs),
+                rhs: map(*rhs),
+            },
+            Expr::Select {
+                cond,
+                accept,
+                reject,
+            } => Expr::Select {
+                cond: map(*cond),
+                accept: map(*accept),
+                reject: map(*reject),
+            },
+            Expr::Call { fun, args } => Expr::Call {
+                fun: *fun,
+                args: args.iter().map(|&h| map(h)).collect(),
+            },
+        }
+    }
+
     /// The operands, in order.
     pub fn operands(&self) -> Vec<Handle<Value>> {
         match self {

@@ -8,7 +8,7 @@
 use super::binding::Binding;
 use super::builder::Builder;
 use super::eval::{const_of, eval_pure, is_pure};
-use super::{Arena, ConstValue, Expr, Handle, Surface, Value};
+use super::{ConstValue, Expr, Handle, Surface, Value};
 
 /// The surface with `binding` substituted, constants folded and dead values removed.
 pub fn specialize(surface: &Surface, binding: &Binding) -> Surface {
@@ -58,84 +58,15 @@ pub fn specialize(surface: &Surface, binding: &Binding) -> Surface {
         map.push(new);
     }
     let output = map[surface.output.index()];
-    let (values, output) = remove_dead(&b.values, output);
-    Surface {
-        name: surface.name.clone(),
-        span: surface.span,
-        params: surface.params.clone(),
-        result: surface.result,
-        values,
+    super::dce::remove_dead_values(b.finish(
+        surface.name.clone(),
+        surface.span,
+        surface.result,
         output,
-    }
+    ))
 }
 
 /// `expr` with every operand replaced by its image under `map`.
 pub(crate) fn remap(expr: &Expr, map: &[Handle<Value>]) -> Expr {
-    let m = |h: &Handle<Value>| map[h.index()];
-    match expr {
-        Expr::Literal(_) | Expr::Param(_) | Expr::Input(_) | Expr::Derivative { .. } => {
-            expr.clone()
-        }
-        Expr::Compose(parts) => Expr::Compose(parts.iter().map(m).collect()),
-        Expr::Splat { value, size } => Expr::Splat {
-            value: m(value),
-            size: *size,
-        },
-        Expr::Extract { vector, index } => Expr::Extract {
-            vector: m(vector),
-            index: *index,
-        },
-        Expr::Unary { op, arg } => Expr::Unary {
-            op: *op,
-            arg: m(arg),
-        },
-        Expr::Binary { op, lhs, rhs } => Expr::Binary {
-            op: *op,
-            lhs: m(lhs),
-            rhs: m(rhs),
-        },
-        Expr::Select {
-            cond,
-            accept,
-            reject,
-        } => Expr::Select {
-            cond: m(cond),
-            accept: m(accept),
-            reject: m(reject),
-        },
-        Expr::Call { fun, args } => Expr::Call {
-            fun: *fun,
-            args: args.iter().map(m).collect(),
-        },
-    }
-}
-
-/// Keeps only the values `output` depends on, renumbered in their order.
-pub(crate) fn remove_dead(
-    values: &Arena<Value>,
-    output: Handle<Value>,
-) -> (Arena<Value>, Handle<Value>) {
-    let mut live = vec![false; values.len()];
-    live[output.index()] = true;
-    for (handle, value) in values.iter().rev() {
-        if live[handle.index()] {
-            for op in value.expr.operands() {
-                live[op.index()] = true;
-            }
-        }
-    }
-    let mut kept = Arena::new();
-    // Dead entries keep a placeholder: no live value refers to them.
-    let mut map: Vec<Handle<Value>> = vec![Handle::new(0); values.len()];
-    for (handle, value) in values.iter() {
-        if live[handle.index()] {
-            let value = Value {
-                expr: remap(&value.expr, &map),
-                ty: value.ty,
-                uniformity: value.uniformity,
-            };
-            map[handle.index()] = kept.append(value, values.span(handle));
-        }
-    }
-    (kept, map[output.index()])
+    expr.map_operands(|h| map[h.index()])
 }

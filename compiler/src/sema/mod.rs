@@ -10,13 +10,12 @@
 //! 3. checks each body's paths statically ([`flow`]: missing returns, unreachable code),
 //! 4. evaluates every `const` ([`consts`]), checks every `fn` body on its own (so that a
 //!    function nobody calls is still checked), and lowers every surface ([`lower`]) into a
-//!    straight-line IR, which [`dce`] then prunes to what the output depends on.
+//!    straight-line IR, which [`crate::ir::dce`] then prunes to what the output depends on.
 //!
 //! Which surfaces are output: those of the root file. The surfaces of imported files are
 //! checked (their errors are reported) but not part of the [`Module`]: an import contributes
 //! functions and constants.
 
-mod dce;
 mod deriv;
 mod emit;
 mod flow;

@@ -12,7 +12,8 @@
 //! reads any more are dropped.
 
 use crate::ir::builder::Builder;
-use crate::ir::specialize::{remap, remove_dead};
+use crate::ir::dce;
+use crate::ir::specialize::remap;
 use crate::ir::{BinaryOp, ConstValue, Expr, Handle, Surface, Value};
 
 /// The reciprocal of a nonzero float literal (per component), if `c` is one worth it.
@@ -100,13 +101,5 @@ pub fn divisions_by_constants(surface: &Surface) -> Surface {
         map.push(new);
     }
     let output = map[surface.output.index()];
-    let (values, output) = remove_dead(&b.values, output);
-    Surface {
-        name: surface.name.clone(),
-        span: surface.span,
-        params: surface.params.clone(),
-        result: surface.result,
-        values,
-        output,
-    }
+    dce::remove_dead_values(b.finish(surface.name.clone(), surface.span, surface.result, output))
 }
