@@ -1,11 +1,16 @@
-//! `ppsl build --emit clif` end to end, and the report of `ppsl bench jit` (run as a library
+//! `ppsl build --emit clif` end to end, the report of `ppsl bench jit` (run as a library
 //! call on a small G-buffer: the command itself times 1280×1024 pixels, too slow for a debug
-//! test run).
+//! test run), and the rows of `ppsl bench compile`.
 
 mod common;
 use common::{ppsl, root};
 
-use ppsl_runtime::cli::bench_jit;
+use ppsl_compiler::analysis::Target;
+use ppsl_compiler::back::pxpl::compile_machine;
+use ppsl_compiler::ir::View;
+use ppsl_compiler::ir::binding::Binding;
+use ppsl_compiler::target::Machine;
+use ppsl_runtime::cli::{bench_compile, bench_jit};
 
 #[test]
 fn build_emits_the_clif_of_the_jit_function() {
@@ -117,4 +122,29 @@ fn bench_jit_without_a_library_times_the_built_in_phong() {
     assert_eq!(r.shader, "phong");
     assert!(r.library_compile_ms.is_empty());
     assert!(r.details.source.is_none());
+}
+
+#[test]
+fn bench_compile_times_every_library_surface_and_names_refusals() {
+    let library = root().join("shaders");
+    let rows = bench_compile::rows(&library, &Machine::default(), 1).unwrap();
+    assert!(rows.len() >= 9, "{rows:?}");
+    // Phong's row carries the clocks of the program `ppsl build` makes at the defaults.
+    let c = ppsl_compiler::compile_path(library.join("phong.ppsl"));
+    let surface = &c.module.unwrap().surfaces[0];
+    let mp = compile_machine(
+        surface,
+        &Binding::new(surface, &[]).unwrap(),
+        &Machine::default(),
+        &View::default(),
+        Target::default(),
+    )
+    .unwrap();
+    let phong = rows.iter().find(|r| r.surface == "phong").unwrap();
+    assert_eq!(phong.clocks, Some(mp.stats.clocks));
+    assert!(phong.machine_ms.is_some_and(|ms| ms > 0.0));
+    let textured = rows.iter().find(|r| r.surface == "textured").unwrap();
+    assert_eq!(textured.refused.as_deref(), Some("E0902"));
+    assert!(textured.machine_ms.is_none() && textured.clocks.is_none());
+    assert!(rows.iter().all(|r| r.front_end_ms > 0.0));
 }

@@ -86,7 +86,7 @@ pub fn find_library() -> Option<PathBuf> {
 }
 
 /// The library's shader files (`*.ppsl` directly in `dir`, not `lib/`), sorted.
-fn library_files(dir: &Path) -> Vec<PathBuf> {
+pub fn library_files(dir: &Path) -> Vec<PathBuf> {
     let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
         .map(|entries| {
             entries

@@ -14,6 +14,7 @@ use clap::{Args, Parser, Subcommand, ValueEnum};
 use ppsl_compiler::target::{Machine, MachineOverrides};
 
 pub mod asm;
+pub mod bench_compile;
 pub mod bench_jit;
 pub mod bench_paper;
 pub mod bench_sim;
@@ -102,7 +103,7 @@ pub enum Command {
     Render(RenderArgs),
     /// Run a shader through every oracle and compare.
     Validate(ValidateArgs),
-    /// Benchmarks: the paper's table, the JIT, the simulator.
+    /// Benchmarks: the paper's table, the JIT, the simulator, the machine compiler's speed.
     Bench(BenchArgs),
     /// Print the source with clocks and bits per line.
     Profile(ProfileArgs),
@@ -195,6 +196,7 @@ pub enum BenchKind {
     Paper,
     Jit,
     Sim,
+    Compile,
 }
 
 #[derive(Debug, Args)]
@@ -253,6 +255,13 @@ pub fn run(cli: &Cli) -> u8 {
             format,
         }) => match machine(&cli.global) {
             Ok(m) => bench_paper::run(&m, *format),
+            Err(code) => code,
+        },
+        Command::Bench(BenchArgs {
+            which: BenchKind::Compile,
+            format,
+        }) => match machine(&cli.global) {
+            Ok(m) => bench_compile::run(&m, *format),
             Err(code) => code,
         },
         Command::Bench(BenchArgs {
