@@ -236,10 +236,12 @@ pub fn op_error(
                         });
                     }
                     let e = fd as i32 + f(b) as i32 - f(a) as i32;
-                    let bits = (r(a).mag() + ea).max(1.0).log2().ceil() as i32
-                        + f(a) as i32
-                        + e.max(0)
-                        + 2;
+                    // Saturating: an unbounded numerator (`mag` infinite) must not overflow;
+                    // the width then exceeds every limit and is refused downstream.
+                    let bits = ((r(a).mag() + ea).max(1.0).log2().ceil() as i32)
+                        .saturating_add(f(a) as i32)
+                        .saturating_add(e.max(0))
+                        .saturating_add(2);
                     OpError {
                         internal_bits: bits.max(0) as u32,
                         ..OpError::simple(prop, ulp(fd))

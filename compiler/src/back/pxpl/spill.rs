@@ -102,6 +102,9 @@ pub fn spill(v: &VProgram, machine: &Machine) -> Option<VProgram> {
             .filter(|&b| lt.death[b as usize] > t)
             .take(block)
             .collect();
+        if !has_room(&v, machine) {
+            return None;
+        }
         blocks += 1;
         insert_spill(
             &mut v,
@@ -114,6 +117,12 @@ pub fn spill(v: &VProgram, machine: &Machine) -> Option<VProgram> {
             machine,
         );
     }
+}
+
+/// Whether one more spill's fields (two windows and the reloaded field, at most one block
+/// each) fit in the virtual address space: a program spilled that far does not fit.
+fn has_room(v: &VProgram, machine: &Machine) -> bool {
+    v.virtual_bits() as usize + 3 * machine.block_bits as usize <= Addr::MAX as usize
 }
 
 /// A bound on the spills of one program, so a hopeless one ends (each spill moves at least
@@ -362,6 +371,9 @@ fn pin_inputs(
         let field = v.fields[f].clone();
         let first = accesses(v)[f][0];
         let (block, at) = v.pinned(f)?;
+        if !has_room(v, machine) {
+            return None;
+        }
         insert_reload_of_pinned(v, seq, &field, block, at, first, machine);
     }
     Some(0)
