@@ -117,10 +117,7 @@ pub struct Plan {
 /// prevents it). Warnings (W0800) are in the plan.
 pub fn analyze(surface: &Surface, view: &View, target: Target) -> Result<Plan, Diagnostics> {
     let ranges = range::analyze_ranges(surface, view, &target.domain)?;
-    let ctx = precision::Ctx {
-        surface,
-        ranges: &ranges,
-    };
+    let ctx = precision::Ctx::new(surface, &ranges);
     let widths_of = |fracs: &[u8], fw: &precision::Forward| -> Vec<u32> {
         precision::formats(&ctx, fracs, fw)
             .0
@@ -152,6 +149,7 @@ pub fn analyze(surface: &Surface, view: &View, target: Target) -> Result<Plan, D
             return Err(d.into());
         }
     };
+    let fracs = cheaper_without_grains(surface, &ranges, &target, &ctx, fracs);
     let fw = precision::forward(&ctx, &fracs);
     let (formats, machine_bounds) = precision::formats(&ctx, &fracs, &fw);
     let mut errors = Diagnostics::new();
@@ -240,6 +238,49 @@ pub fn analyze(surface: &Surface, view: &View, target: Target) -> Result<Plan, D
     })
 }
 
+/// The greedy search is not monotone in the error model: knowing that some roundings are
+/// exact ([`precision::exact_fracs`]) can steer it to a costlier choice. It is also run
+/// without that knowledge, and the choice with fewer pixel bits (each value's width times its
+/// components) is kept. Either meets the target under the exact-rounding model, whose errors
+/// are never larger, and that model states the bounds.
+fn cheaper_without_grains(
+    surface: &Surface,
+    ranges: &range::Ranges,
+    target: &Target,
+    ctx: &precision::Ctx,
+    fracs: Vec<u8>,
+) -> Vec<u8> {
+    if ctx.grains.iter().all(Option::is_none) {
+        return fracs;
+    }
+    let plain = precision::Ctx {
+        surface,
+        ranges,
+        grains: vec![None; surface.values.len()],
+    };
+    let cost = |fr: &[u8]| -> u64 {
+        let fw = precision::forward(ctx, fr);
+        precision::formats(ctx, fr, &fw)
+            .0
+            .iter()
+            .zip(surface.values.iter())
+            .filter(|(_, (_, v))| !matches!(v.expr, Expr::Literal(_)))
+            .map(|(f, (_, v))| u64::from(f.width()) * v.ty.components() as u64)
+            .sum()
+    };
+    let widths_of = |fr: &[u8], fw: &precision::Forward| -> Vec<u32> {
+        precision::formats(&plain, fr, fw)
+            .0
+            .iter()
+            .map(|f| f.width())
+            .collect()
+    };
+    match precision::choose(&plain, target, &widths_of) {
+        precision::Choice::Met(other) if cost(&other) < cost(&fracs) => other,
+        _ => fracs,
+    }
+}
+
 fn comparison_checks(surface: &Surface, errs: &[f64]) -> Vec<ComparisonCheck> {
     let e = |h: Handle<Value>| errs[h.index()];
     let mut out = Vec::new();
@@ -313,6 +354,9 @@ impl Plan {
         self.comparisons
             .iter()
             .filter(|c| match c.kind {
+                // With no error the machine's operands are the oracle's exactly, so even an
+                // operand on the threshold (`fract` of an integer) decides alike.
+                _ if c.error <= 0.0 => false,
                 CheckKind::Difference { lhs, rhs } => {
                     let (a, b) = (&oracle[lhs.index()], &oracle[rhs.index()]);
                     a.iter().zip(b).any(|(x, y)| (x - y).abs() <= c.error)

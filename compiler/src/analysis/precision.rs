@@ -110,6 +110,86 @@ impl OpError {
 pub struct Ctx<'a> {
     pub surface: &'a Surface,
     pub ranges: &'a Ranges,
+    /// Per value, [`exact_fracs`].
+    pub grains: Vec<Option<u8>>,
+}
+
+impl<'a> Ctx<'a> {
+    pub fn new(surface: &'a Surface, ranges: &'a Ranges) -> Self {
+        Ctx {
+            surface,
+            ranges,
+            grains: exact_fracs(surface),
+        }
+    }
+}
+
+/// Per value, a count `g` of fraction bits that its exact value never exceeds (it is a
+/// multiple of `2^-g`), when one is known: `floor`, `step`, bools and ints have none, dyadic
+/// literals their own, and the ops that neither divide nor approximate carry it along (add,
+/// sub, min, max, clamp, abs, select, vector moves: the most of their operands'; mul: the
+/// sum; `fract`: its operand's). The machine's value of it is then a multiple of
+/// `2^-min(g, its fraction bits)` too (by induction: each rounding only drops bits), so a
+/// rounding that keeps that many bits drops only zeros and adds no error: `(cell.x +
+/// cell.y) * 0.5` of two `floor`s is computed exactly, whatever the formats.
+pub fn exact_fracs(surface: &Surface) -> Vec<Option<u8>> {
+    let mut g: Vec<Option<u8>> = Vec::with_capacity(surface.values.len());
+    let most = |g: &[Option<u8>], hs: &[Handle<Value>]| {
+        hs.iter()
+            .map(|h| g[h.index()])
+            .try_fold(0u8, |m, x| x.map(|x| m.max(x)))
+    };
+    for (_, v) in surface.values.iter() {
+        let x = if !v.ty.is_float_like() {
+            Some(0)
+        } else {
+            match &v.expr {
+                Expr::Literal(c) => c
+                    .components()
+                    .iter()
+                    .map(|&x| dyadic_fracs(x))
+                    .try_fold(0u8, |m, x| x.map(|x| m.max(x))),
+                Expr::Input(Input::Screen) => Some(1),
+                Expr::Compose(parts) => most(&g, parts),
+                Expr::Splat { value: a, .. } | Expr::Extract { vector: a, .. } => g[a.index()],
+                Expr::Unary {
+                    op: UnaryOp::Neg | UnaryOp::IntToFloat,
+                    arg,
+                } => g[arg.index()],
+                Expr::Binary {
+                    op: BinaryOp::Add | BinaryOp::Sub,
+                    lhs,
+                    rhs,
+                } => most(&g, &[*lhs, *rhs]),
+                Expr::Binary {
+                    op: BinaryOp::Mul,
+                    lhs,
+                    rhs,
+                } => match (g[lhs.index()], g[rhs.index()]) {
+                    (Some(a), Some(b)) if a as u32 + b as u32 <= 250 => Some(a + b),
+                    _ => None,
+                },
+                Expr::Select { accept, reject, .. } => most(&g, &[*accept, *reject]),
+                Expr::Call { fun, args } => match fun {
+                    Builtin::Step | Builtin::Floor => Some(0),
+                    Builtin::Abs | Builtin::Min | Builtin::Max | Builtin::Clamp => most(&g, args),
+                    Builtin::Fract => g[args[0].index()],
+                    _ => None,
+                },
+                _ => None,
+            }
+        };
+        g.push(x);
+    }
+    g
+}
+
+/// The fraction bits a finite literal needs to be held exactly (`None`: more than 62).
+fn dyadic_fracs(x: f64) -> Option<u8> {
+    (0..=62u8).find(|&k| {
+        let y = x * exp2(k as i32);
+        y.is_finite() && y.fract() == 0.0 && y.abs() < 9.0e15
+    })
 }
 
 fn ulp(f: u8) -> f64 {
@@ -173,6 +253,8 @@ pub fn op_error(
     let r = |o: Handle<Value>| &ctx.ranges.ranges[o.index()];
     let fd = fracs[h.index()];
     let f = |o: Handle<Value>| fracs[o.index()];
+    // The fraction bits of an operand that can be nonzero: what an exact rounding keeps.
+    let fg = |o: Handle<Value>| ctx.grains[o.index()].map_or(f(o), |g| g.min(f(o)));
     let k = v.ty.components();
     match &v.expr {
         Expr::Literal(c) => {
@@ -199,16 +281,16 @@ pub fn op_error(
             parts.iter().map(|&p| err(p)).fold(0.0, f64::max),
             parts
                 .iter()
-                .map(|&p| floor_local(fd, f(p)))
+                .map(|&p| floor_local(fd, fg(p)))
                 .fold(0.0, f64::max),
         ),
         Expr::Splat { value: a, .. } | Expr::Extract { vector: a, .. } => {
-            OpError::simple(err(*a), floor_local(fd, f(*a)))
+            OpError::simple(err(*a), floor_local(fd, fg(*a)))
         }
         Expr::Unary { op, arg } => match op {
             UnaryOp::Not => OpError::simple(0.0, 0.0),
             UnaryOp::Neg | UnaryOp::IntToFloat => {
-                OpError::simple(err(*arg), floor_local(fd, f(*arg)))
+                OpError::simple(err(*arg), floor_local(fd, fg(*arg)))
             }
         },
         Expr::Binary { op, lhs, rhs } => {
@@ -216,13 +298,13 @@ pub fn op_error(
             let (ea, eb) = (err(a), err(b));
             match op {
                 BinaryOp::Add | BinaryOp::Sub => {
-                    OpError::simple(ea + eb, floor_local(fd, f(a).max(f(b))))
+                    OpError::simple(ea + eb, floor_local(fd, fg(a).max(fg(b))))
                 }
                 BinaryOp::Mul => {
                     let prop = (0..k)
                         .map(|i| r(a).mag_i(i) * eb + r(b).mag_i(i) * ea + ea * eb)
                         .fold(0.0, f64::max);
-                    OpError::simple(prop, half_local(fd, f(a) as u32 + f(b) as u32))
+                    OpError::simple(prop, half_local(fd, fg(a) as u32 + fg(b) as u32))
                 }
                 BinaryOp::Div => {
                     let mut prop: f64 = 0.0;
@@ -251,7 +333,7 @@ pub fn op_error(
         }
         Expr::Select { accept, reject, .. } => OpError::simple(
             err(*accept).max(err(*reject)),
-            floor_local(fd, f(*accept)).max(floor_local(fd, f(*reject))),
+            floor_local(fd, fg(*accept)).max(floor_local(fd, fg(*reject))),
         ),
         Expr::Call { fun, args } => call_error(ctx, h, *fun, args, fracs, err),
     }
@@ -271,9 +353,10 @@ fn call_error(
     let f = |o: Handle<Value>| fracs[o.index()];
     let k = s.values[h].ty.components();
     let e: Vec<f64> = args.iter().map(|&a| err(a)).collect();
-    let fmax = args.iter().map(|&a| f(a)).max().unwrap_or(0);
+    let fg = |o: Handle<Value>| ctx.grains[o.index()].map_or(f(o), |g| g.min(f(o)));
+    let fmax = args.iter().map(|&a| fg(a)).max().unwrap_or(0);
     match fun {
-        Builtin::Abs => OpError::simple(e[0], floor_local(fd, f(args[0]))),
+        Builtin::Abs => OpError::simple(e[0], floor_local(fd, fg(args[0]))),
         Builtin::Min | Builtin::Max => OpError::simple(e[0].max(e[1]), floor_local(fd, fmax)),
         Builtin::Clamp => OpError::simple(e[0].max(e[1]).max(e[2]), floor_local(fd, fmax)),
         Builtin::Mix => {
@@ -293,7 +376,7 @@ fn call_error(
             OpError::simple(prop, half_local(fd, m))
         }
         Builtin::Step | Builtin::Floor => OpError::simple(0.0, 0.0),
-        Builtin::Fract => OpError::simple(e[0], floor_local(fd, f(args[0]))),
+        Builtin::Fract => OpError::simple(e[0], floor_local(fd, fg(args[0]))),
         Builtin::Smoothstep => {
             let (e0, e1, x) = (args[0], args[1], args[2]);
             let mut prop: f64 = 0.0;

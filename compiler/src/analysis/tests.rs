@@ -1028,3 +1028,52 @@ fn brushed_and_checker_plans_meet_their_bounds() {
         assert!(t.checked > 1000, "{file}: {t:?}");
     }
 }
+
+#[test]
+fn fract_of_an_exactly_computed_value_is_not_marginal_but_of_a_rounded_one_is() {
+    // checker's parity: fract((floor(8x) + floor(8y)) * 0.5) is 0 or ½ and computed without
+    // error (sums and halves of integers round nothing), so the machine's outcome is the
+    // oracle's even on the integer itself; fract(0.75·a) carries a's quantization, so near an
+    // integer it may wrap on the machine and not in the oracle.
+    let mut b = B::new(vec![
+        varying("x", Type::Float, iv(0.0, 1.0)),
+        varying("y", Type::Float, iv(0.0, 1.0)),
+        varying("a", Type::Float, iv(0.0, 4.0)),
+    ]);
+    let (x, y, a) = (b.param(0), b.param(1), b.param(2));
+    let eight = b.lit(8.0);
+    let x8 = b.bin(BinaryOp::Mul, x, eight);
+    let y8 = b.bin(BinaryOp::Mul, y, eight);
+    let cx = b.call(Builtin::Floor, &[x8]);
+    let cy = b.call(Builtin::Floor, &[y8]);
+    let sum = b.bin(BinaryOp::Add, cx, cy);
+    let half = b.lit(0.5);
+    let s = b.bin(BinaryOp::Mul, sum, half);
+    let parity = b.call(Builtin::Fract, &[s]);
+    let k = b.lit(0.75);
+    let t = b.bin(BinaryOp::Mul, a, k);
+    let wave = b.call(Builtin::Fract, &[t]);
+    let out = b.weighted_sum(&[(0.5, parity), (0.5, wave)]);
+    let plan = analyze_default(&b.finish(out));
+    let check = |h| plan.comparisons.iter().find(|c| c.value == h).unwrap();
+    assert_eq!(plan.errors[s.index()], 0.0, "{}", plan.describe());
+    assert_eq!(check(parity).error, 0.0);
+    assert!(check(wave).error > 0.0);
+    let pixel = |xv: f64, yv: f64, av: f64| PixelInputs {
+        params: vec![vec![xv], vec![yv], vec![av]],
+        screen: [0.5, 0.5],
+        depth: 0.5,
+        samples: Vec::new(),
+    };
+    // Cells (2, 2): s = 2 exactly, on fract's discontinuity; a = 0.4 keeps 0.75·a away.
+    let on_integer = pixel(0.3, 0.3, 0.4);
+    let o = oracle(&plan, &on_integer);
+    assert_eq!(o[s.index()], vec![2.0]);
+    assert!(plan.marginal(&o).is_empty(), "{:?}", plan.marginal(&o));
+    // The machine agrees: its parity is the oracle's 0.
+    let (raw, _) = fixed::eval_pixel_checked(&plan, &fixed::quantize_inputs(&plan, &on_integer));
+    assert_eq!(fixed::components(&plan, &raw, parity), vec![0]);
+    // 0.75·a within its error of the integer 1: marginal.
+    let near = pixel(0.3, 0.3, 4.0 / 3.0);
+    assert_eq!(plan.marginal(&oracle(&plan, &near)), vec![wave]);
+}
