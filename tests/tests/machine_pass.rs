@@ -19,6 +19,7 @@ use std::path::{Path, PathBuf};
 use ppsl_compiler::analysis::{PixelInputs, Plan, RawInputs, Target, quantize_inputs};
 use ppsl_compiler::back::pxpl::{MachineProgram, compile_machine};
 use ppsl_compiler::diag::Code;
+use ppsl_compiler::interp::InputSampler;
 use ppsl_compiler::ir::binding::{Binding, parse_set};
 use ppsl_compiler::ir::{ParamKind, ParamRange, Surface, View};
 use ppsl_compiler::target::Machine;
@@ -104,14 +105,57 @@ struct Tally {
     out_of_domain: usize,
 }
 
-/// Runs `mp` on one region of random inputs and checks both properties.
-fn check_region(name: &str, mp: &MachineProgram, machine: &Machine, seed: u64) -> Tally {
+/// One region's inputs for `mp`, compiled from `source`. A surface with `perspective`
+/// varyings is sampled before expansion (`ppsl validate`'s [`InputSampler`], corners first)
+/// and mapped through it: its numerators, denominator and derivative numerators drawn each in
+/// its own box would mostly put `uv = num/q` past its declared range (clamped to exactly 1,
+/// on every `fract` of it: gardner had 9361 marginal pixels that way) and zero its slopes.
+fn region_inputs(
+    source: &Surface,
+    mp: &MachineProgram,
+    machine: &Machine,
+    origin: (i64, i64),
+    seed: u64,
+) -> Vec<PixelInputs> {
+    let plan = &mp.plan;
+    let n = machine.pixels();
+    if mp.perspective.is_identity() {
+        let mut state = seed | 1;
+        return (0..n)
+            .map(|p| pixel_inputs(plan, p, origin, &mut state))
+            .collect();
+    }
+    let sampler = InputSampler::new(source, View::default());
+    let mut samples = sampler.corners();
+    samples.truncate(n);
+    samples.extend(sampler.random_many(seed, n - samples.len()));
+    samples
+        .iter()
+        .enumerate()
+        .map(|(p, s)| {
+            let (x, y) = ((p % 128) as i64 + origin.0, (p / 128) as i64 + origin.1);
+            PixelInputs {
+                params: mp.perspective.params_of(&plan.surface, s),
+                screen: [x as f64 + 0.5, y as f64 + 0.5],
+                depth: s.depth,
+                samples: Vec::new(),
+            }
+        })
+        .collect()
+}
+
+/// Runs `mp` (compiled from `source`) on one region of random inputs and checks both
+/// properties.
+fn check_region(
+    name: &str,
+    source: &Surface,
+    mp: &MachineProgram,
+    machine: &Machine,
+    seed: u64,
+) -> Tally {
     let plan = &mp.plan;
     let origin = (384, 256);
-    let mut state = seed | 1;
-    let pixels: Vec<PixelInputs> = (0..machine.pixels())
-        .map(|p| pixel_inputs(plan, p, origin, &mut state))
-        .collect();
+    let pixels = region_inputs(source, mp, machine, origin, seed);
     let raws: Vec<RawInputs> = pixels.iter().map(|px| quantize_inputs(plan, px)).collect();
     let mut sim = Simulator::new(machine);
     sim.set_origin(origin.0, origin.1);
@@ -192,7 +236,7 @@ fn every_machine_shader_matches_the_exact_evaluator_and_meets_its_bound() {
                 let label = format!("{} {}", surface.name, sets.join(" "));
                 match compile(surface, sets) {
                     Ok(mp) => {
-                        let t = check_region(&label, &mp, &machine, 0x5eed_0004);
+                        let t = check_region(&label, surface, &mp, &machine, 0x5eed_0004);
                         let _ = writeln!(
                             report,
                             "{:<28} bound {} LSB, observed max {} LSB, marginal {}, out of domain {}",
@@ -313,6 +357,6 @@ fn brushed_on_a_320_bit_machine_matches_and_meets_its_bound() {
     )
     .expect("brushed compiles on 320 bits");
     assert!(mp.stats.peak_bits > 208, "{}", mp.stats.to_text());
-    let t = check_region("brushed", &mp, &machine, 0x5eed_0320);
+    let t = check_region("brushed", surface, &mp, &machine, 0x5eed_0320);
     assert!(t.max_error.iter().all(|&e| e > 0.2), "{:?}", t.max_error);
 }
