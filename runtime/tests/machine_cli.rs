@@ -215,4 +215,16 @@ fn bench_paper_reports_the_rows_of_cli_md() {
         .find(|r| r["stage"].as_str().unwrap().starts_with("Phong"))
         .unwrap();
     assert_eq!(phong["paper_us"].as_f64(), Some(462.0));
+    // Gardner's texture runs on the machine: a row, no longer a skipped stage.
+    let gardner = rows
+        .iter()
+        .find(|r| r["stage"].as_str().unwrap().starts_with("Gardner texture"))
+        .unwrap();
+    assert_eq!(gardner["paper_us"].as_f64(), Some(500.0));
+    let skipped = doc["skipped"].as_array().unwrap();
+    assert!(
+        skipped
+            .iter()
+            .all(|s| !s["stage"].as_str().unwrap().contains("Gardner"))
+    );
 }

@@ -64,11 +64,14 @@ const PHONG_STAGES: [Stage; 3] = [
 
 /// Stages measured on a library shader of their own (the whole shader's source lines that
 /// compute the stage: its file, relative to the workspace root, and a line predicate). The
-/// true-eye row reads `I` from the G-buffer, so it counts the reflection only.
+/// true-eye row reads `I` from the G-buffer, so it counts the reflection only. The Gardner
+/// row counts the texture alone: the perspective `uv` (its parameter line), the fades, the
+/// twenty `qcos` calls (the library's lines) and the pattern, but not the diffuse lighting,
+/// the tint (the two lines naming `diffuse`) nor the output conversion (the surface header).
 /// A stage measured on its own shader: name, the paper's µs, file, line predicate.
 type ShaderStage = (&'static str, f64, &'static str, fn(&str) -> bool);
 
-const SHADER_STAGES: [ShaderStage; 3] = [
+const SHADER_STAGES: [ShaderStage; 4] = [
     (
         "eye and reflection vector, true eye vector (I loaded)",
         310.0,
@@ -87,21 +90,20 @@ const SHADER_STAGES: [ShaderStage; 3] = [
         "shaders/spot.ppsl",
         |l| !l.contains("normalize(N)") && !l.contains("reflect("),
     ),
+    (
+        "Gardner texture, 5 cosine terms per set: uv, fades, pattern (unlit)",
+        500.0,
+        "shaders/gardner.ppsl",
+        |l| !l.contains("diffuse") && !l.contains("surface "),
+    ),
 ];
 
 /// Stages the library has shaders for but the machine backend does not compile yet.
-const NOT_YET: [(&str, f64, &str); 2] = [
-    (
-        "Gardner procedural texture, 5 cosine terms per set",
-        500.0,
-        "shaders/gardner.ppsl",
-    ),
-    (
-        "64×64 MIP-mapped image texture, whole frame",
-        33_000.0,
-        "shaders/textured.ppsl",
-    ),
-];
+const NOT_YET: [(&str, f64, &str); 1] = [(
+    "64×64 MIP-mapped image texture, whole frame",
+    33_000.0,
+    "shaders/textured.ppsl",
+)];
 
 /// Compiles a library shader (at its defaults) from the workspace's `shaders/`.
 fn library_compiled(
@@ -243,12 +245,30 @@ mod tests {
         assert!(t.rows.iter().all(|r| r.ppsl_us > 0.0 && r.bits <= 208));
         assert_eq!(t.rows[4].ppsl_us, 5.0 * whole);
         // The P/I stages that run on the machine (spilled) have rows of their own.
-        for stage in ["true eye vector", "positional source", "spot source"] {
+        for stage in [
+            "true eye vector",
+            "positional source",
+            "spot source",
+            "Gardner texture",
+        ] {
             assert!(
                 t.rows.iter().any(|r| r.stage.contains(stage)),
                 "{stage}: {:?}",
                 t.skipped
             );
         }
+        // The Gardner row is the texture alone: less than the whole shader by at least its
+        // lighting line, and more than its qcos calls.
+        let gardner = t.rows.iter().find(|r| r.stage.contains("Gardner")).unwrap();
+        let (c, mp) = library_compiled(&machine, "shaders/gardner.ppsl").unwrap();
+        let (lighting, _) = stage_of(&c, &mp, |l| l.contains("let diffuse"));
+        let (qcos, _) = stage_of(&c, &mp, |l| {
+            l.contains("let t = fract") || l.contains("let u = 4.0") || l.contains("abs(u)")
+        });
+        assert!(lighting > 0 && qcos > 0);
+        let whole = machine.clocks_to_us(mp.stats.clocks);
+        assert!(gardner.ppsl_us <= whole - machine.clocks_to_us(lighting));
+        assert!(gardner.ppsl_us > machine.clocks_to_us(qcos));
+        assert!(t.skipped.iter().all(|s| !s.stage.contains("Gardner")));
     }
 }
