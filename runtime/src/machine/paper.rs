@@ -263,7 +263,15 @@ mod tests {
         let (c, mp) = library_compiled(&machine, "shaders/gardner.ppsl").unwrap();
         let (lighting, _) = stage_of(&c, &mp, |l| l.contains("let diffuse"));
         let (qcos, _) = stage_of(&c, &mp, |l| {
-            l.contains("let t = fract") || l.contains("let u = 4.0") || l.contains("abs(u)")
+            [
+                "let t = fract",
+                "let u = 4.0",
+                "let s = 1.0",
+                "let q = 1.0",
+                "select(-q",
+            ]
+            .iter()
+            .any(|k| l.contains(k))
         });
         assert!(lighting > 0 && qcos > 0);
         let whole = machine.clocks_to_us(mp.stats.clocks);
