@@ -15,7 +15,7 @@ use ppsl_compiler::target::Machine;
 use serde::Serialize;
 
 use super::bench_jit::{find_library, library_files};
-use super::{EXIT_INPUT, EXIT_OK, OutputFormat};
+use super::{EXIT_INPUT, EXIT_OK, OutputFormat, print_json};
 
 /// Timed runs of each stage; the median is reported.
 pub const RUNS: usize = 7;
@@ -123,13 +123,11 @@ pub fn run(machine: &Machine, format: OutputFormat) -> u8 {
         }
     };
     match format {
-        OutputFormat::Json => match serde_json::to_string_pretty(&rows) {
-            Ok(s) => println!("{s}"),
-            Err(e) => {
-                eprintln!("ppsl: {e}");
-                return EXIT_INPUT;
+        OutputFormat::Json => {
+            if let Err(code) = print_json(&rows) {
+                return code;
             }
-        },
+        }
         OutputFormat::Text => {
             println!(
                 "making machine programs from {} (median of {RUNS} runs; defaults of every uniform)",

@@ -12,7 +12,7 @@ use ppsl_compiler::back::jit::{
 use ppsl_compiler::ir::Surface;
 use serde::Serialize;
 
-use super::{EXIT_INPUT, EXIT_OK, OutputFormat};
+use super::{EXIT_INPUT, EXIT_OK, OutputFormat, print_json};
 
 /// The benchmark's G-buffer: a full 1280×1024 screen.
 pub const PIXELS: usize = 1280 * 1024;
@@ -211,13 +211,11 @@ pub fn run(format: OutputFormat) -> u8 {
         eprintln!("ppsl: bench jit: {failure}");
     }
     match format {
-        OutputFormat::Json => match serde_json::to_string_pretty(&r) {
-            Ok(s) => println!("{s}"),
-            Err(e) => {
-                eprintln!("ppsl: {e}");
-                return EXIT_INPUT;
+        OutputFormat::Json => {
+            if let Err(code) = print_json(&r) {
+                return code;
             }
-        },
+        }
         OutputFormat::Text => print_text(&r),
     }
     EXIT_OK

@@ -3,7 +3,7 @@
 
 use ppsl_compiler::target::Machine;
 
-use super::{EXIT_INPUT, EXIT_OK, OutputFormat};
+use super::{EXIT_INPUT, EXIT_OK, OutputFormat, print_json};
 use crate::machine::paper;
 
 pub fn run(machine: &Machine, format: OutputFormat) -> u8 {
@@ -15,13 +15,11 @@ pub fn run(machine: &Machine, format: OutputFormat) -> u8 {
         }
     };
     match format {
-        OutputFormat::Json => match serde_json::to_string_pretty(&t) {
-            Ok(s) => println!("{s}"),
-            Err(e) => {
-                eprintln!("ppsl: {e}");
-                return EXIT_INPUT;
+        OutputFormat::Json => {
+            if let Err(code) = print_json(&t) {
+                return code;
             }
-        },
+        }
         OutputFormat::Text => {
             println!(
                 "TR92-034's Pixel-Planes 5 figures per 128×128 region against ppsl's compiled \

@@ -5,7 +5,7 @@ use std::time::Duration;
 
 use ppsl_compiler::target::Machine;
 
-use super::{EXIT_INPUT, EXIT_OK, OutputFormat};
+use super::{EXIT_INPUT, EXIT_OK, OutputFormat, print_json};
 use crate::machine::bench;
 
 /// Runs the benchmark and prints it; returns the exit status.
@@ -18,13 +18,11 @@ pub fn run(machine: &Machine, format: OutputFormat) -> u8 {
         }
     };
     match format {
-        OutputFormat::Json => match serde_json::to_string_pretty(&r) {
-            Ok(s) => println!("{s}"),
-            Err(e) => {
-                eprintln!("ppsl: {e}");
-                return EXIT_INPUT;
+        OutputFormat::Json => {
+            if let Err(code) = print_json(&r) {
+                return code;
             }
-        },
+        }
         OutputFormat::Text => {
             println!("program: {}", r.program);
             println!(

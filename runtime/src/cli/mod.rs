@@ -278,6 +278,21 @@ pub fn run(cli: &Cli) -> u8 {
     }
 }
 
+/// Prints `value` as one pretty JSON document; a value that cannot be serialized is reported
+/// and gives the exit status.
+pub fn print_json(value: &impl serde::Serialize) -> Result<(), u8> {
+    match serde_json::to_string_pretty(value) {
+        Ok(s) => {
+            println!("{s}");
+            Ok(())
+        }
+        Err(e) => {
+            eprintln!("ppsl: {e}");
+            Err(EXIT_INPUT)
+        }
+    }
+}
+
 /// The machine of the global options: `--machine FILE` (or Pixel-Planes 5) with the flag
 /// overrides applied. A bad file or flag is reported and gives the exit status.
 pub fn machine(global: &GlobalArgs) -> Result<Machine, u8> {

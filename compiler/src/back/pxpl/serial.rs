@@ -1155,6 +1155,45 @@ impl Serial {
         }
     }
 
+    /// One step of a restoring recurrence (division, square root): the trial subtraction
+    /// `a − b` over positions `0..=top` (borrow in the carry), its no-borrow bit stored at
+    /// `out`, and the new remainder — the difference where there was no borrow, `a` restored
+    /// where there was — in the difference's own `rw` bits at `dt` (`None`: the last step
+    /// keeps no remainder, and the result is 0).
+    fn restoring_step(
+        &mut self,
+        a: impl Fn(i64) -> Bit,
+        b: impl Fn(i64) -> Bit,
+        top: i64,
+        dt: Option<Addr>,
+        rw: u16,
+        out: Addr,
+    ) -> Src {
+        self.set_carry(true);
+        self.chain(
+            &a,
+            b,
+            0,
+            top,
+            |j| dt.filter(|_| j < i64::from(rw)).map(|dt| dt + j as u16),
+            |a, b, c| sum3(a, !b, c),
+            |a, b, c| sum3(a, !b, c).1,
+        );
+        self.store_carry(out, false);
+        let Some(dt) = dt else {
+            return Src::Const(0);
+        };
+        for j in 0..i64::from(rw) {
+            self.op(
+                Bit::Mem(dt + j as u16),
+                a(j),
+                Some(dt + j as u16),
+                |a, b, c| (if c { a } else { b }, c),
+            );
+        }
+        Src::field(dt, rw, false)
+    }
+
     /// `q = floor(n / d)` for a non-negative operand `n` and an unsigned divisor field `d`
     /// (`d ≥ 1`, `d < 2^wd`), by restoring division from quotient bit `wq − 1` down (the
     /// caller guarantees `q < 2^wq`, so `n / 2^wq < d`: the first partial remainder is a view
@@ -1176,33 +1215,8 @@ impl Serial {
             let rw = if i > 0 { rw } else { 0 };
             let dt =
                 (rw > 0).then(|| self.field(format!("{name} remainder"), rw, false, Role::Value));
-            self.set_carry(true);
             let rr = r;
-            self.chain(
-                |j| t(j, &rr),
-                |j| d.bit(j),
-                0,
-                i64::from(wd),
-                |j| dt.filter(|_| j < i64::from(rw)).map(|dt| dt + j as u16),
-                |a, b, c| sum3(a, !b, c),
-                |a, b, c| sum3(a, !b, c).1,
-            );
-            self.store_carry(q + i, false);
-            match dt {
-                Some(dt) => {
-                    // No borrow: keep the difference; else restore `t` into the same bits.
-                    for j in 0..i64::from(rw) {
-                        self.op(
-                            Bit::Mem(dt + j as u16),
-                            t(j, &r),
-                            Some(dt + j as u16),
-                            |a, b, c| (if c { a } else { b }, c),
-                        );
-                    }
-                    r = Src::field(dt, rw, false);
-                }
-                None => r = Src::Const(0),
-            }
+            r = self.restoring_step(|j| t(j, &rr), |j| d.bit(j), i64::from(wd), dt, rw, q + i);
         }
         Src::field(q, wq, false)
     }
@@ -1267,33 +1281,8 @@ impl Serial {
             };
             let d =
                 (rw > 0).then(|| self.field(format!("{name} remainder"), rw, false, Role::Value));
-            self.set_carry(true);
             let rr = rem;
-            self.chain(
-                |j| x(j, &rr),
-                tb,
-                0,
-                i64::from(wx) - 1,
-                |j| d.filter(|_| j < i64::from(rw)).map(|d| d + j as u16),
-                |a, b, c| sum3(a, !b, c),
-                |a, b, c| sum3(a, !b, c).1,
-            );
-            self.store_carry(root + k, false);
-            match d {
-                Some(d) => {
-                    // No borrow: keep the difference; else restore into the same bits.
-                    for j in 0..i64::from(rw) {
-                        self.op(
-                            Bit::Mem(d + j as u16),
-                            x(j, &rem),
-                            Some(d + j as u16),
-                            |a, b, c| (if c { a } else { b }, c),
-                        );
-                    }
-                    rem = Src::field(d, rw, false);
-                }
-                None => rem = Src::Const(0),
-            }
+            rem = self.restoring_step(|j| x(j, &rr), tb, i64::from(wx) - 1, d, rw, root + k);
         }
         Src::field(root, wr, false)
     }
