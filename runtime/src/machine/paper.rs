@@ -28,6 +28,20 @@ pub struct PaperRow {
     pub error_bound_lsb: f64,
 }
 
+impl PaperRow {
+    /// A row: the ratio follows from the two times.
+    fn new(stage: &str, paper_us: f64, ppsl_us: f64, bits: u32, error_bound_lsb: f64) -> Self {
+        PaperRow {
+            stage: stage.into(),
+            paper_us,
+            ppsl_us,
+            ratio: ppsl_us / paper_us,
+            bits,
+            error_bound_lsb,
+        }
+    }
+}
+
 /// A stage of the paper's table that no shipped shader runs on the machine yet.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Skipped {
@@ -163,24 +177,11 @@ pub fn table(machine: &Machine) -> Result<PaperTable, String> {
     let mut rows = Vec::new();
     for (stage, paper_us, belongs) in PHONG_STAGES {
         let (clocks, bits) = stage_of(&c, &mp, belongs);
-        let ppsl_us = us(clocks);
-        rows.push(PaperRow {
-            stage: stage.into(),
-            paper_us,
-            ppsl_us,
-            ratio: ppsl_us / paper_us,
-            bits,
-            error_bound_lsb: bound,
-        });
+        rows.push(PaperRow::new(stage, paper_us, us(clocks), bits, bound));
     }
     let total = us(mp.stats.clocks);
-    let whole = |stage: &str, paper_us: f64, ppsl_us: f64| PaperRow {
-        stage: stage.into(),
-        paper_us,
-        ppsl_us,
-        ratio: ppsl_us / paper_us,
-        bits: mp.stats.peak_bits,
-        error_bound_lsb: bound,
+    let whole = |stage: &str, paper_us: f64, ppsl_us: f64| {
+        PaperRow::new(stage, paper_us, ppsl_us, mp.stats.peak_bits, bound)
     };
     rows.push(whole("Phong, one infinite light + ambient", 462.0, total));
     // As in the paper: each renderer shades its regions one after another.
@@ -202,19 +203,12 @@ pub fn table(machine: &Machine) -> Result<PaperTable, String> {
         match library_compiled(machine, file) {
             Ok((c, mp)) => {
                 let (clocks, bits) = stage_of(&c, &mp, belongs);
-                let ppsl_us = us(clocks);
-                rows.push(PaperRow {
-                    stage: stage.into(),
-                    paper_us,
-                    ppsl_us,
-                    ratio: ppsl_us / paper_us,
-                    bits,
-                    error_bound_lsb: mp
-                        .stats
-                        .outputs
-                        .first()
-                        .map_or(f64::NAN, |o| o.error_bound_lsb),
-                });
+                let bound = mp
+                    .stats
+                    .outputs
+                    .first()
+                    .map_or(f64::NAN, |o| o.error_bound_lsb);
+                rows.push(PaperRow::new(stage, paper_us, us(clocks), bits, bound));
             }
             Err(reason) => skipped.push(Skipped {
                 stage: stage.into(),
