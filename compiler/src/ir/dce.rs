@@ -4,9 +4,9 @@
 
 use super::{Arena, Handle, Surface, Value};
 
-pub fn remove_dead_values(surface: Surface) -> Surface {
-    let n = surface.values.len();
-    let mut live = vec![false; n];
+/// Per value: whether the output depends on it (one backward pass: operands precede users).
+pub fn live_values(surface: &Surface) -> Vec<bool> {
+    let mut live = vec![false; surface.values.len()];
     live[surface.output.index()] = true;
     for (h, v) in surface.values.iter().rev() {
         if live[h.index()] {
@@ -15,6 +15,12 @@ pub fn remove_dead_values(surface: Surface) -> Surface {
             }
         }
     }
+    live
+}
+
+pub fn remove_dead_values(surface: Surface) -> Surface {
+    let n = surface.values.len();
+    let live = live_values(&surface);
     let mut renumbered: Vec<Option<Handle<Value>>> = vec![None; n];
     let mut values = Arena::new();
     for (h, v) in surface.values.iter() {

@@ -177,12 +177,23 @@ pub fn phong_program(machine: &Machine) -> Result<MachineProgram, String> {
 /// spans to lines).
 pub fn phong_compiled(machine: &Machine) -> Result<(Compilation, MachineProgram), String> {
     let c = ppsl_compiler::compile_source("phong.ppsl", PHONG_SOURCE);
+    first_surface_at_defaults(c, machine, "the embedded Phong")
+}
+
+/// The machine program of a compilation's first surface at its uniforms' defaults, with the
+/// compilation; or why not (`what` names the shader in the reason).
+pub fn first_surface_at_defaults(
+    c: Compilation,
+    machine: &Machine,
+    what: &str,
+) -> Result<(Compilation, MachineProgram), String> {
     let surface = c
         .module
         .as_ref()
         .and_then(|m| m.surfaces.first())
-        .ok_or("the embedded Phong does not compile")?;
-    let binding = Binding::new(surface, &[]).map_err(|_| "the Phong defaults do not bind")?;
+        .ok_or(format!("{what} does not compile"))?;
+    let binding =
+        Binding::new(surface, &[]).map_err(|_| format!("{what}: its defaults do not bind"))?;
     let mp = compile_machine(
         surface,
         &binding,
@@ -193,7 +204,7 @@ pub fn phong_compiled(machine: &Machine) -> Result<(Compilation, MachineProgram)
     .map_err(|d| {
         d.iter()
             .next()
-            .map_or("the machine backend refused Phong".into(), |d| {
+            .map_or(format!("{what}: refused by the machine backend"), |d| {
                 format!("{}: {}", d.code.as_str(), d.message)
             })
     })?;

@@ -8,10 +8,7 @@
 use serde::Serialize;
 
 use ppsl_compiler::Compilation;
-use ppsl_compiler::analysis::Target;
-use ppsl_compiler::back::pxpl::{MachineProgram, compile_machine};
-use ppsl_compiler::ir::View;
-use ppsl_compiler::ir::binding::Binding;
+use ppsl_compiler::back::pxpl::MachineProgram;
 use ppsl_compiler::target::Machine;
 
 use super::bench::phong_compiled;
@@ -127,27 +124,7 @@ fn library_compiled(
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("..")
         .join(file);
-    let c = ppsl_compiler::compile_path(&path);
-    let surface = c
-        .module
-        .as_ref()
-        .and_then(|m| m.surfaces.first())
-        .ok_or(format!("{file} does not compile"))?;
-    let binding =
-        Binding::new(surface, &[]).map_err(|_| format!("{file}: defaults do not bind"))?;
-    let mp = compile_machine(
-        surface,
-        &binding,
-        machine,
-        &View::default(),
-        Target::default(),
-    )
-    .map_err(|d| {
-        d.iter().next().map_or(format!("{file}: refused"), |d| {
-            format!("{}: {}", d.code.as_str(), d.message)
-        })
-    })?;
-    Ok((c, mp))
+    super::bench::first_surface_at_defaults(ppsl_compiler::compile_path(&path), machine, file)
 }
 
 /// Clocks and the most live bits of the profile lines of `mp` that `belongs` picks.

@@ -162,15 +162,7 @@ pub(super) fn build(
     sample: Option<FuncRef>,
 ) {
     let n = surface.values.len();
-    let mut live = vec![false; n];
-    live[surface.output.index()] = true;
-    for (h, v) in surface.values.iter().rev() {
-        if live[h.index()] {
-            for op in v.expr.operands() {
-                live[op.index()] = true;
-            }
-        }
-    }
+    let live = crate::ir::dce::live_values(surface);
     let mut last_use = vec![0usize; n];
     for (h, v) in surface.values.iter() {
         if live[h.index()] {
