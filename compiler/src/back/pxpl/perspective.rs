@@ -338,25 +338,20 @@ impl Rewriter {
         let p_hi = ends.iter().copied().fold(f64::NEG_INFINITY, f64::max);
         self.per_component(e.num, ty, span, |rw, n| {
             let mut u = rw.binary(BinaryOp::Mul, n, r, span);
-            if p_lo < lo {
-                let l = rw.b.float(lo, span);
-                u = rw.b.emit(
-                    Expr::Call {
-                        fun: Builtin::Max,
-                        args: vec![u, l],
-                    },
-                    span,
-                );
-            }
-            if p_hi > hi {
-                let h = rw.b.float(hi, span);
-                u = rw.b.emit(
-                    Expr::Call {
-                        fun: Builtin::Min,
-                        args: vec![u, h],
-                    },
-                    span,
-                );
+            // Clamp to the declared range only on the sides the product can leave it.
+            for (fun, bound, outside) in
+                [(Builtin::Max, lo, p_lo < lo), (Builtin::Min, hi, p_hi > hi)]
+            {
+                if outside {
+                    let k = rw.b.float(bound, span);
+                    u = rw.b.emit(
+                        Expr::Call {
+                            fun,
+                            args: vec![u, k],
+                        },
+                        span,
+                    );
+                }
             }
             u
         })

@@ -106,7 +106,7 @@ pub fn spill(v: &VProgram, machine: &Machine) -> Option<VProgram> {
             return None;
         }
         blocks += 1;
-        insert_spill(
+        insert_spill_at(
             &mut v,
             &mut seq,
             &field,
@@ -114,6 +114,7 @@ pub fn spill(v: &VProgram, machine: &Machine) -> Option<VProgram> {
             Some(store),
             load,
             blocks,
+            0,
             machine,
         );
     }
@@ -197,20 +198,6 @@ fn accesses(v: &VProgram) -> Vec<Vec<usize>> {
 /// A copy of bit `from` to `to` in every PE, carry untouched.
 fn copy(from: Addr, to: Addr) -> Instr {
     Instr::Alu(Alu::new(tt::A, tt::C, Dst::Mem(to), from, SrcB::Const(false)).unmasked())
-}
-
-#[allow(clippy::too_many_arguments)]
-fn insert_spill(
-    v: &mut VProgram,
-    seq: &mut Vec<u32>,
-    field: &VField,
-    bits: &[Addr],
-    store: Option<usize>,
-    load: usize,
-    block: u32,
-    machine: &Machine,
-) {
-    insert_spill_at(v, seq, field, bits, store, load, block, 0, machine);
 }
 
 /// A spill of `bits` (stored at `store`, when given, from window bit 0 on) reloaded at
