@@ -422,6 +422,7 @@ pub fn leaf_value(plan: &Plan, h: Handle<Value>, inputs: &PixelInputs) -> Option
         Expr::Input(Input::Incident) => {
             Some(plan.view.incident(inputs.screen, inputs.depth).to_vec())
         }
+        Expr::Input(Input::EyeSlope) => Some(plan.view.eye_slope(inputs.screen).to_vec()),
         Expr::Call {
             fun: Builtin::Sample,
             ..
@@ -439,6 +440,16 @@ pub fn quantize_inputs(plan: &Plan, inputs: &PixelInputs) -> RawInputs {
         .map(|h| {
             let format = plan.formats[h.index()];
             let k = plan.surface.values[h].ty.components();
+            if plan.surface.values[h].expr == Expr::Input(Input::EyeSlope) {
+                // The QEE's integer, not a rounding of the exact slope (`super::qee`).
+                let (x, y) = (
+                    inputs.screen[0].floor() as i64,
+                    inputs.screen[1].floor() as i64,
+                );
+                return (0..2)
+                    .map(|axis| super::qee::eye_slope_raw(&plan.view, axis, format, x, y))
+                    .collect();
+            }
             match leaf_value(plan, h, inputs) {
                 Some(mut x) => {
                     x.resize(k, 0.0);

@@ -15,6 +15,7 @@
 pub mod fixed;
 pub mod format;
 pub mod precision;
+pub mod qee;
 pub mod range;
 
 #[cfg(test)]
@@ -117,7 +118,7 @@ pub struct Plan {
 /// prevents it). Warnings (W0800) are in the plan.
 pub fn analyze(surface: &Surface, view: &View, target: Target) -> Result<Plan, Diagnostics> {
     let ranges = range::analyze_ranges(surface, view, &target.domain)?;
-    let ctx = precision::Ctx::new(surface, &ranges);
+    let ctx = precision::Ctx::new(surface, &ranges, *view);
     let widths_of = |fracs: &[u8], fw: &precision::Forward| -> Vec<u32> {
         precision::formats(&ctx, fracs, fw)
             .0
@@ -129,15 +130,19 @@ pub fn analyze(surface: &Surface, view: &View, target: Target) -> Result<Plan, D
         precision::Choice::Met(f) => f,
         precision::Choice::Unreachable { culprit, error } => {
             let lsb = 0.5 + target.max_code() * error;
+            let most =
+                match precision::leaf_width_limit(&surface.values[culprit].expr, &target, view) {
+                    Some(bits) => format!("all the {bits} bits its input word holds"),
+                    None => format!("{} fraction bits", precision::MAX_FRAC),
+                };
             let d = Diagnostic::new(
                 Code::PrecisionUnreachable,
                 surface.values.span(culprit),
                 format!(
-                    "the output cannot be computed within {} LSB of its {}-bit result: {} loses too much precision even with {} fraction bits",
+                    "the output cannot be computed within {} LSB of its {}-bit result: {} loses too much precision even with {most}",
                     target.max_error_lsb,
                     target.output_bits,
                     value_name(surface, culprit),
-                    precision::MAX_FRAC
                 ),
             )
             .with_label(if lsb.is_finite() {
@@ -155,13 +160,8 @@ pub fn analyze(surface: &Surface, view: &View, target: Target) -> Result<Plan, D
     let mut errors = Diagnostics::new();
     for (h, v) in surface.values.iter() {
         let f = formats[h.index()];
-        let leaf = matches!(v.expr, Expr::Param(_) | Expr::Input(_));
         let literal = matches!(v.expr, Expr::Literal(_));
-        let limit = if leaf {
-            target.input_width
-        } else {
-            target.max_width
-        };
+        let limit = precision::leaf_width_limit(&v.expr, &target, view).unwrap_or(target.max_width);
         if !literal && f.width() > limit as u32 {
             errors.push(
                 Diagnostic::new(
@@ -256,6 +256,7 @@ fn cheaper_without_grains(
     let plain = precision::Ctx {
         surface,
         ranges,
+        view: ctx.view,
         grains: vec![None; surface.values.len()],
     };
     let cost = |fr: &[u8]| -> u64 {

@@ -34,7 +34,7 @@
 use super::fixed::{Internal, PowStep, Trig, pow_steps};
 use super::format::{Format, exp2};
 use super::range::{self, Iv, RangeInfo, Ranges};
-use crate::ir::{BinaryOp, Builtin, Expr, Handle, Input, Surface, Type, UnaryOp, Value};
+use crate::ir::{BinaryOp, Builtin, Expr, Handle, Input, Surface, Type, UnaryOp, Value, View};
 
 /// The widest exact intermediate the evaluator (i128) and the contract allow.
 pub const MAX_INTERMEDIATE_BITS: u32 = 124;
@@ -110,15 +110,18 @@ impl OpError {
 pub struct Ctx<'a> {
     pub surface: &'a Surface,
     pub ranges: &'a Ranges,
+    /// The view the inputs come from (the QEE-delivered slopes' guard bits depend on it).
+    pub view: View,
     /// Per value, [`exact_fracs`].
     pub grains: Vec<Option<u8>>,
 }
 
 impl<'a> Ctx<'a> {
-    pub fn new(surface: &'a Surface, ranges: &'a Ranges) -> Self {
+    pub fn new(surface: &'a Surface, ranges: &'a Ranges, view: View) -> Self {
         Ctx {
             surface,
             ranges,
+            view,
             grains: exact_fracs(surface),
         }
     }
@@ -274,6 +277,8 @@ pub fn op_error(
             OpError::simple(0.0, e)
         }
         Expr::Input(Input::Screen) => OpError::simple(0.0, 0.0),
+        // Rounding and the QEE coefficients' rounding, half a unit each (`super::qee`).
+        Expr::Input(Input::EyeSlope) => OpError::simple(0.0, ulp(fd)),
         Expr::Param(_) | Expr::Input(_) | Expr::Derivative { .. } => {
             OpError::simple(0.0, 0.5 * ulp(fd))
         }
@@ -862,7 +867,14 @@ pub fn choose(
     let budget = target.budget();
     let all_sinks = sinks(s);
     let fixed: Vec<Option<u8>> = s.values.handles().map(|h| fixed_frac(s, h)).collect();
-    let common = |f: u8| -> Vec<u8> { fixed.iter().map(|x| x.unwrap_or(f)).collect() };
+    let caps = leaf_caps(ctx, target, &fixed);
+    let common = |f: u8| -> Vec<u8> {
+        fixed
+            .iter()
+            .zip(&caps)
+            .map(|(x, cap)| x.unwrap_or_else(|| cap.map_or(f, |c| f.min(c))))
+            .collect()
+    };
     let meets = |fw: &Forward| all_sinks.iter().all(|k| sink_err(k, fw) <= budget);
     let ok = |fr: &[u8]| meets(&forward(ctx, fr));
     // (1) The common fraction count.
@@ -1019,6 +1031,44 @@ pub fn choose(
     Choice::Met(fracs)
 }
 
+/// Per value: the most fraction bits the geometry pass can deliver for a leaf (a G-buffer
+/// input or a QEE-delivered one), so that the common fraction count of step (1) never asks an
+/// input for more bits than its word holds — the other values then take up the precision
+/// the capped inputs cannot give. `None` for computed values and literals.
+fn leaf_caps(ctx: &Ctx, target: &Target, fixed: &[Option<u8>]) -> Vec<Option<u8>> {
+    let s = ctx.surface;
+    let wide: Vec<u8> = fixed.iter().map(|x| x.unwrap_or(MAX_FRAC)).collect();
+    let (formats, _) = formats(ctx, &wide, &forward(ctx, &wide));
+    s.values
+        .iter()
+        .map(|(h, v)| {
+            let limit = leaf_width_limit(&v.expr, target, &ctx.view)?;
+            let f = formats[h.index()];
+            let whole = f.width() - u32::from(f.frac_bits);
+            Some(
+                u32::from(limit)
+                    .saturating_sub(whole)
+                    .min(u32::from(MAX_FRAC)) as u8,
+            )
+        })
+        .collect()
+}
+
+/// The widest a leaf value may be, in bits: the QEE word for G-buffer inputs (the geometry
+/// pass loads them through it) and for QEE-delivered inputs less the guard bits they skip;
+/// `None` for values the shading pass computes.
+pub fn leaf_width_limit(expr: &Expr, target: &Target, view: &View) -> Option<u8> {
+    match expr {
+        Expr::Input(Input::EyeSlope) => Some(
+            target
+                .input_width
+                .saturating_sub(super::qee::eye_slope_guard_bits(view)),
+        ),
+        Expr::Param(_) | Expr::Input(_) => Some(target.input_width),
+        _ => None,
+    }
+}
+
 /// The value most responsible for a sink's error: the first with an infinite error, else the
 /// one whose own error, times its gain, is largest.
 pub fn culprit(ctx: &Ctx, fracs: &[u8], fw: &Forward, sink: &[Handle<Value>]) -> Handle<Value> {
@@ -1085,6 +1135,8 @@ pub fn formats(ctx: &Ctx, fracs: &[u8], fw: &Forward) -> (Vec<Format>, Vec<Range
                     .collect();
                 RangeInfo::boxed(q.clone(), q)
             }
+            // The QEE's slopes are within one unit of the exact ones (`super::qee`).
+            Expr::Input(Input::EyeSlope) => snapped(exact, fd).widened(ulp(fd)),
             // Quantization is monotone: the ends of the range, quantized, bound the inputs.
             Expr::Param(_) | Expr::Input(_) | Expr::Derivative { .. } => snapped(exact, fd),
             Expr::Call {

@@ -289,6 +289,14 @@ pub fn input_range(input: Input, view: &View) -> RangeInfo {
     match input {
         Input::Screen => RangeInfo::boxed(vec![x0, y0], vec![x1, y1]),
         Input::Depth => RangeInfo::scalar(0.0, 1.0),
+        Input::EyeSlope => {
+            // Affine in the position: its ends are at the first and last pixel centers.
+            let (a, b) = (view.eye_slope([x0, y0]), view.eye_slope([x1, y1]));
+            RangeInfo::boxed(
+                vec![a[0].min(b[0]), a[1].min(b[1])],
+                vec![a[0].max(b[0]), a[1].max(b[1])],
+            )
+        }
         Input::Position | Input::Incident => {
             let a = view.eye_slope([x0, y0]);
             let b = view.eye_slope([x1, y1]);

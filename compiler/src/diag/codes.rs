@@ -99,4 +99,5 @@ codes! {
     UnusedParameter = "W0004", Warning, "a parameter that the surface never reads";
     NoDerivatives = "W0005", Warning, "a `sample` whose coordinates have no derivatives: the finest level is used";
     IllConditioned = "W0800", Warning, "an operation whose precision degrades without limit near a point";
+    PositionLoaded = "W0900", Warning, "`P` loaded by the geometry pass: derived from 32-bit slopes and `depth` it would miss the output's target";
 }

@@ -192,6 +192,7 @@ impl Interpreter {
                     Input::Incident => {
                         out.copy_from_slice(&pixel.view.incident(pixel.screen, pixel.depth))
                     }
+                    Input::EyeSlope => out.copy_from_slice(&pixel.view.eye_slope(pixel.screen)),
                 },
                 Expr::Derivative { param, axis } => {
                     let at = self

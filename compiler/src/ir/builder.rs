@@ -4,7 +4,7 @@
 //! first and reports errors in the language's words).
 
 use super::{
-    Arena, BinaryOp, ConstValue, Expr, Handle, Input, Param, ParamKind, Surface, Type, UnaryOp,
+    Arena, BinaryOp, ConstValue, Expr, Handle, Param, ParamKind, Surface, Type, UnaryOp,
     Uniformity, Value,
 };
 use crate::span::Span;
@@ -105,9 +105,7 @@ impl Builder {
                 ParamKind::Uniform => Uniformity::Uniform,
                 ParamKind::Varying => Uniformity::Varying,
             },
-            Expr::Input(Input::Screen | Input::Depth | Input::Position | Input::Incident) => {
-                Uniformity::Varying
-            }
+            Expr::Input(_) => Uniformity::Varying,
             other => other
                 .operands()
                 .iter()

@@ -148,6 +148,10 @@ pub enum Input {
     Position,
     /// `I`: vec3, `normalize(P)`.
     Incident,
+    /// vec2: the eye-space slopes `(x/d, y/d)` of the ray through the pixel center
+    /// ([`View::eye_slope`]). Not a name users write: the microcode backend derives `P` and
+    /// `I` from it, and the QEE delivers it (an affine function of the pixel's position).
+    EyeSlope,
 }
 
 impl Input {
@@ -157,6 +161,7 @@ impl Input {
             Input::Depth => "depth",
             Input::Position => "P",
             Input::Incident => "I",
+            Input::EyeSlope => "eye_slope",
         }
     }
 
@@ -165,14 +170,25 @@ impl Input {
             Input::Screen => Type::Vec2,
             Input::Depth => Type::Float,
             Input::Position | Input::Incident => Type::Vec3,
+            Input::EyeSlope => Type::Vec2,
         }
     }
 
+    /// The inputs a shader can name.
     pub const ALL: [Input; 4] = [
         Input::Screen,
         Input::Depth,
         Input::Position,
         Input::Incident,
+    ];
+
+    /// Every input, the compiler's own included (per-pixel input layouts).
+    pub const EVERY: [Input; 5] = [
+        Input::Screen,
+        Input::Depth,
+        Input::Position,
+        Input::Incident,
+        Input::EyeSlope,
     ];
 }
 

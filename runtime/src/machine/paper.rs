@@ -75,7 +75,7 @@ const PHONG_STAGES: [Stage; 3] = [
 
 /// Stages measured on a library shader of their own (the whole shader's source lines that
 /// compute the stage: its file, relative to the workspace root, and a line predicate). The
-/// true-eye row reads `I` from the G-buffer, so it counts the reflection only. The Gardner
+/// true-eye row counts the reflection line, where `I` is derived from the QEE's slopes. The Gardner
 /// row counts the texture alone: the perspective `uv` (its parameter line), the fades, the
 /// twenty `qcos` calls (the library's lines) and the pattern, but not the diffuse lighting,
 /// the tint (the two lines naming `diffuse`) nor the output conversion (the surface header).
@@ -84,7 +84,7 @@ type ShaderStage = (&'static str, f64, &'static str, fn(&str) -> bool);
 
 const SHADER_STAGES: [ShaderStage; 4] = [
     (
-        "eye and reflection vector, true eye vector (I loaded)",
+        "eye and reflection vector, true eye vector (I derived)",
         310.0,
         "shaders/true_eye.ppsl",
         |l| l.contains("reflect("),

@@ -401,26 +401,40 @@ fn square_roots() {
 
 #[test]
 fn qee_values() {
-    for (w, load) in [
-        (24, QeeLoad::linear(3, -5, 7, 24)),
-        (12, QeeLoad::linear(1, 1, 0, 20)),
+    // (kept bits, skipped guard bits, expression): the field holds bits `skip ..` of it.
+    for (w, skip, load) in [
+        (24, 0, QeeLoad::linear(3, -5, 7, 24)),
+        (12, 0, QeeLoad::linear(1, 1, 0, 20)),
         (
             8,
+            0,
             QeeLoad {
                 coeffs: [1, 0, -3000, 2, 0, 1],
                 bits: 32,
+            },
+        ),
+        (12, 11, QeeLoad::linear(-3001, 7, 1 << 22, 23)),
+        (
+            9,
+            5,
+            QeeLoad {
+                coeffs: [5, -2, 300, 0, 3, 0],
+                bits: 14,
             },
         ),
     ] {
         // The per-pixel value depends on the pixel's position: checked apart.
         let (mut s, _) = emitter(&[]);
         let d = s.field("q", w, true, Role::Value);
-        s.from_qee(d, w, load);
+        s.from_qee(d, w, skip, load);
         let m = machine(&s, 128);
         let out = run(&s, &m, &[], None, Src::field(d, w, true), 9);
         check(&out, Some((w, true)), "qee", |p| {
-            Some(load.value((p % 128) as i64, (p / 128) as i64))
+            Some(load.value((p % 128) as i64, (p / 128) as i64) >> skip)
         });
-        assert_eq!(out.clocks, u64::from(m.qee_setup_clocks) + u64::from(w));
+        assert_eq!(
+            out.clocks,
+            u64::from(m.qee_setup_clocks) + u64::from(skip) + u64::from(w)
+        );
     }
 }

@@ -59,7 +59,7 @@ pub fn f32_error_bound(surface: &Surface, trace: &Trace) -> ErrorBound {
                 }
                 ParamKind::Uniform => vec![0.0],
             },
-            Expr::Input(Input::Position | Input::Incident) => round(v),
+            Expr::Input(Input::Position | Input::Incident | Input::EyeSlope) => round(v),
             Expr::Input(_) | Expr::Derivative { .. } => vec![0.0; v.len()],
             Expr::Compose(_) => ops.iter().map(|h| errors[h.index()][0]).collect(),
             Expr::Splat { size, .. } => vec![e(0)[0]; *size as usize],

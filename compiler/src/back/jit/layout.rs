@@ -56,6 +56,7 @@ impl InputPlane {
                     Input::Depth => px.depth,
                     Input::Position => px.view.eye_position(px.screen, px.depth)[c],
                     Input::Incident => px.view.incident(px.screen, px.depth)[c],
+                    Input::EyeSlope => px.view.eye_slope(px.screen)[c],
                 }
             }
         }
@@ -152,7 +153,7 @@ impl JitLayout {
             }
         }
         let read = surface.inputs_read();
-        for input in Input::ALL {
+        for input in Input::EVERY {
             if read.contains(&input) {
                 for component in 0..input.ty().components() as u8 {
                     inputs.push(InputPlane::Input { input, component });

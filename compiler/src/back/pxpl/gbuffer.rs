@@ -2,12 +2,13 @@
 //! the shading pass, where (bit offsets) and in which fixed-point format. Only the inputs the
 //! shader reads appear; `screen` is not among them (the QEE delivers it). The layout is the
 //! placement the allocator gave the input fields: one run from bit 0, in parameter order,
-//! then `depth`, then the built-ins `P` and `I`.
+//! then `depth`, then the built-in `P` when it is loaded.
 //!
-//! `P` and `I` are not derived per pixel on the machine yet: the geometry pass must compute
-//! them (from `screen` and `depth` by the view's inverse projection, `ir::view::View`) and
-//! store them quantized like any varying; the exact evaluator quantizes them the same way.
-//! Such entries are marked [`GBufferEntry::builtin`] and the text form says so.
+//! The machine derives `I` per pixel, and `P` where a 32-bit `depth` is precise enough for
+//! the output ([`super::eye`]). Otherwise the geometry pass computes `P` (from `screen` and
+//! `depth` by the view's inverse projection, `ir::view::View`) and stores it quantized like
+//! any varying; the exact evaluator quantizes it the same way. Such entries are marked
+//! [`GBufferEntry::builtin`] and the text form says so.
 
 use std::fmt::Write as _;
 
@@ -26,7 +27,7 @@ pub struct GBufferEntry {
     pub start: u16,
     pub width: u16,
     pub format: Format,
-    /// A built-in (`P`, `I`) the geometry pass must compute and store, not a parameter.
+    /// A built-in (`P`) the geometry pass must compute and store, not a parameter.
     pub builtin: bool,
     /// The backing-store block the geometry pass stores the field in, `start` being its
     /// first bit there; `None` for a field in pixel memory (spilling, [`super::spill`]).
@@ -84,8 +85,9 @@ impl GBufferLayout {
         }
         if self.entries.iter().any(|e| e.builtin) {
             out.push_str(
-                "; P and I are loaded, not derived on the machine: the geometry pass computes them \
-                 from screen and depth by the view's inverse projection and stores them here\n",
+                "; P is loaded, not derived on the machine (from the QEE's 32-bit slopes and depth it would \
+                 miss the output's target): the geometry pass computes it from screen and depth by the \
+                 view's inverse projection and stores it here\n",
             );
         }
         out

@@ -15,9 +15,10 @@
 //! two enable-masked writes. A division (by a divisor whose range is positive) is the
 //! restoring digit recurrence over the numerator's magnitude, its sign folded in by xor.
 //!
-//! Inputs: varyings and `depth` are G-buffer fields (role [`Role::Input`]); `screen` comes
+//! Inputs: varyings, `depth` and a loaded `P` are G-buffer fields (role [`Role::Input`]; `I`,
+//! and `P` where it can be, were derived before analysis, [`super::eye`]); `screen` comes
 //! from the QEE as the exact integer `X·2^F + 2^(F−1)` (the pixel center at `F` fraction
-//! bits), loaded where it is first read. The stored result is the 8-bit (or `output_bits`)
+//! bits), and the eye-ray slopes as `analysis::qee` defines them, loaded where first read. The stored result is the 8-bit (or `output_bits`)
 //! code `round(maxcode · clamp(v, 0, 1))` per channel, in output fields.
 
 use super::serial::{Bit, Serial, Src, Term};
@@ -82,13 +83,11 @@ pub fn lower(plan: &Plan) -> Result<Lowered, Diagnostic> {
             l.input(h, "depth");
         }
     }
-    // `P` and `I` are not derived per pixel yet: the geometry pass loads them (the exact
-    // evaluator quantizes them as inputs too), and the G-buffer layout says so.
-    for input in [Input::Position, Input::Incident] {
-        for (h, v) in plan.surface.values.iter() {
-            if v.expr == Expr::Input(input) {
-                l.input(h, input.name());
-            }
+    // `I` never reaches here (`eye::derive` rewrote it into arithmetic on the QEE's slopes);
+    // `P` does when deriving it from `depth` misses the target: the geometry pass loads it.
+    for (h, v) in plan.surface.values.iter() {
+        if v.expr == Expr::Input(Input::Position) {
+            l.input(h, Input::Position.name());
         }
     }
     for (h, v) in plan.surface.values.iter() {
@@ -323,7 +322,10 @@ impl Lowerer<'_> {
                 self.input_src(h)
             }
             Expr::Input(Input::Screen) => self.screen(h),
-            Expr::Input(_) => self.input_src(h),
+            Expr::Input(Input::Depth) => self.input_src(h),
+            Expr::Input(Input::EyeSlope) => self.eye_slope(h),
+            Expr::Input(Input::Position) => self.input_src(h),
+            Expr::Input(Input::Incident) => return Err(unsupported(plan, h, "an underived `I`")),
             Expr::Derivative { .. } => return Err(unsupported(plan, h, "a derivative")),
             Expr::Compose(parts) => parts
                 .iter()
@@ -429,10 +431,30 @@ impl Lowerer<'_> {
                 } else {
                     QeeLoad::linear(0, scale, half, w as u8)
                 };
-                self.s.from_qee(dst, w, load);
+                self.s.from_qee(dst, w, 0, load);
                 let s = Src::field(dst, w, f.signed);
                 self.qee.push((c, s));
                 s
+            })
+            .collect()
+    }
+
+    /// The eye-ray slopes from the QEE (`analysis::qee`), each component where something
+    /// reads it.
+    fn eye_slope(&mut self, h: Handle<Value>) -> Vec<Src> {
+        let f = self.fmt(h);
+        let w = self.width(h);
+        (0..2)
+            .map(|c| {
+                if self.dm & (1 << c) == 0 {
+                    return Src::Const(0);
+                }
+                let (load, skip) = crate::analysis::qee::eye_slope_load(&self.plan.view, c, f);
+                let dst = self
+                    .s
+                    .field(["eye_slope.x", "eye_slope.y"][c], w, f.signed, Role::Value);
+                self.s.from_qee(dst, w, skip, load);
+                Src::field(dst, w, f.signed)
             })
             .collect()
     }

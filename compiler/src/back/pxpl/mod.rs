@@ -1,8 +1,10 @@
 //! The microcode backend for the modeled Pixel-Planes 5: a surface, one binding of its
 //! uniforms, a machine and a view → a checked [`MachineProgram`].
 //!
-//! Pipeline: [`specialize`] (uniform work folded: it costs no PE clocks) → analysis (formats,
-//! bounds) → [`lower`] (a program over virtual bit fields) → [`spill`] (block moves to the
+//! Pipeline: [`specialize`] (uniform work folded: it costs no PE clocks) → [`eye`] (`I`
+//! derived from the QEE's eye-ray slopes and `P` from them and `depth`, where read; `P` is
+//! loaded instead, with warning W0900, when a 32-bit `depth` cannot meet the target) →
+//! analysis (formats, bounds) → [`lower`] (a program over virtual bit fields) → [`spill`] (block moves to the
 //! backing store, only when memory does not suffice) → [`alloc`] (physical bits by
 //! lifetime) → [`check`] (bit-level re-verification, always run) → [`emit`] (listing with
 //! source lines, stats, G-buffer layout, memory map, per-line profile).
@@ -14,6 +16,7 @@
 pub mod alloc;
 pub mod check;
 pub mod emit;
+pub mod eye;
 pub mod gbuffer;
 pub mod lower;
 pub mod perspective;
@@ -35,7 +38,7 @@ pub use gbuffer::{GBufferEntry, GBufferLayout};
 use crate::analysis::{Plan, Target, analyze};
 use crate::diag::{Code, Diagnostic, Diagnostics};
 use crate::ir::binding::{Binding, specialize};
-use crate::ir::{Surface, View};
+use crate::ir::{Input, Surface, View};
 use crate::target::Machine;
 use crate::target::isa::Program;
 
@@ -93,7 +96,42 @@ pub fn compile_machine(
     if let Some(d) = texture::refuse(&specialized) {
         return Err(d.into());
     }
-    let specialized = recip::divisions_by_constants(&specialized);
+    let derived = eye::derive(&specialized, view, eye::Derive::Both);
+    match compile_derived(&derived, machine, view, target) {
+        // `P` from a 32-bit depth is too coarse for this output: the geometry pass loads it.
+        Err(e)
+            if eye::reads(&specialized, Input::Position)
+                && e.iter().any(|d| d.code == Code::PrecisionUnreachable) =>
+        {
+            let loaded = eye::derive(&specialized, view, eye::Derive::IncidentOnly);
+            let mut mp = compile_derived(&loaded, machine, view, target)?;
+            if let Some(span) = eye::first_read(&specialized, Input::Position) {
+                let why = e.iter().find(|d| d.code == Code::PrecisionUnreachable);
+                let mut w = Diagnostic::new(
+                    Code::PositionLoaded,
+                    span,
+                    "`P` is loaded by the geometry pass, not derived on the machine: computed from the QEE's eye-ray slopes and `depth` (one QEE word each, at most 32 bits) it would miss the output's target",
+                )
+                .with_label("loaded from the G-buffer");
+                if let Some(why) = why {
+                    w = w.with_note(format!("derived, {}", why.message));
+                }
+                mp.warnings.push(w);
+            }
+            Ok(mp)
+        }
+        result => result,
+    }
+}
+
+/// The backend from a specialized surface whose `P`/`I` are derived where they can be.
+fn compile_derived(
+    specialized: &Surface,
+    machine: &Machine,
+    view: &View,
+    target: Target,
+) -> Result<MachineProgram, Diagnostics> {
+    let specialized = recip::divisions_by_constants(specialized);
     let (expanded, expansion) = perspective::expand(&specialized);
     let plan = analyze(&expanded, view, target)?;
     let mut mp = compile_plan(plan, machine)?;

@@ -1141,10 +1141,13 @@ pub fn wrap(v: i128, w: u16, signed: bool) -> i128 {
 }
 
 impl Serial {
-    /// Copies a QEE expression's `w` low bits into `dst` (`qee_setup_clocks + w`).
-    pub fn from_qee(&mut self, dst: Addr, w: u16, load: crate::target::isa::QeeLoad) {
+    /// Copies bits `skip .. skip + w` of a QEE expression into `dst`
+    /// (`qee_setup_clocks + skip + w`): the stream only moves forward, so the `skip` guard
+    /// bits below are consumed into `dst`'s first bit, which the kept bits then overwrite.
+    pub fn from_qee(&mut self, dst: Addr, w: u16, skip: u8, load: crate::target::isa::QeeLoad) {
         self.v.program.load_qee(load);
-        for j in 0..w {
+        let guard = (0..u16::from(skip)).map(|_| 0);
+        for j in guard.chain(0..w) {
             self.v.program.alu(Alu::new(
                 crate::target::isa::tt::B,
                 crate::target::isa::tt::C,

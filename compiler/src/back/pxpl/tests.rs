@@ -149,10 +149,18 @@ fn machine_matches_exact_at(plan: Plan, pixels: Vec<PixelInputs>, m: Machine) ->
     mp
 }
 
+/// The plan at the defaults, `P` derived where it can be and loaded otherwise (as
+/// [`compile_machine`] does).
 fn plan_of(surface: &crate::ir::Surface) -> Plan {
     let binding = Binding::new(surface, &[]).expect("defaults");
-    let s = specialize(surface, &binding);
-    analyze(&s, &View::default(), Target::default()).expect("analysis")
+    let specialized = specialize(surface, &binding);
+    let plan = |what| {
+        let s = eye::derive(&specialized, &View::default(), what);
+        analyze(&s, &View::default(), Target::default())
+    };
+    plan(eye::Derive::Both)
+        .or_else(|_| plan(eye::Derive::IncidentOnly))
+        .expect("analysis")
 }
 
 fn compile_text(text: &str) -> crate::ir::Surface {
@@ -225,7 +233,7 @@ fn a_division_by_a_value_that_may_be_negative_is_refused() {
 }
 
 #[test]
-fn p_and_i_are_g_buffer_inputs_and_match() {
+fn p_and_i_are_derived_from_screen_and_depth_and_match() {
     let s = compile_text(
         "surface s(varying n: vec3 in [-1, 1]) -> float {\n\
          return clamp(dot(n, I) * 0.5 + 0.5 + P.z * 0.001, 0.0, 1.0);\n}",
@@ -234,7 +242,49 @@ fn p_and_i_are_g_buffer_inputs_and_match() {
         memory_bits: 512,
         ..Machine::default()
     };
-    let mp = machine_matches_exact_on(plan_of(&s), 300, m);
+    let plan = plan_of(&s);
+    assert!(
+        !eye::reads_eye(&plan.surface),
+        "P and I are rewritten before analysis"
+    );
+    let mp = machine_matches_exact_on(plan, 300, m);
+    // The geometry pass loads only n and depth; P and I come from the QEE's screen and depth.
+    let names: Vec<&str> = mp.gbuffer.entries.iter().map(|e| e.name.as_str()).collect();
+    assert_eq!(names, ["n.x", "n.y", "n.z", "depth"]);
+    assert!(mp.gbuffer.entries.iter().all(|e| !e.builtin));
+    assert!(
+        mp.program.qee.len() >= 2,
+        "the eye-ray slopes come from the QEE"
+    );
+}
+
+#[test]
+fn p_too_coarse_from_depth_is_loaded_with_a_warning() {
+    // A light close to the frustum: `normalize(light − P)` magnifies P's error, which from a
+    // 32-bit depth reaches ~1e-5 near the far plane — too much for pow(·, 64) at 8 bits.
+    let s = compile_text(
+        "surface s(varying n: vec3 unit) -> float {\n\
+         let l = normalize(vec3(2.0, 3.0, 1.0) - P);\n\
+         return pow(max(dot(l, n), 0.0), 64);\n}",
+    );
+    let binding = Binding::new(&s, &[]).expect("defaults");
+    let derived = eye::derive(
+        &specialize(&s, &binding),
+        &View::default(),
+        eye::Derive::Both,
+    );
+    let e = analyze(&derived, &View::default(), Target::default()).expect_err("too coarse");
+    assert!(e.iter().any(|d| d.code == Code::PrecisionUnreachable));
+    let mp = compile_machine(
+        &s,
+        &binding,
+        &Machine::default(),
+        &View::default(),
+        Target::default(),
+    )
+    .expect("compiles with P loaded");
+    let w: Vec<_> = mp.warnings.iter().map(|d| d.code).collect();
+    assert_eq!(w, [Code::PositionLoaded]);
     let builtins: Vec<&str> = mp
         .gbuffer
         .entries
@@ -242,8 +292,45 @@ fn p_and_i_are_g_buffer_inputs_and_match() {
         .filter(|e| e.builtin)
         .map(|e| e.name.as_str())
         .collect();
-    assert_eq!(builtins, ["P.x", "P.y", "P.z", "I.x", "I.y", "I.z"]);
-    assert!(mp.gbuffer.to_text("s").contains("P and I are loaded"));
+    assert_eq!(builtins, ["P.x", "P.y", "P.z"]);
+    assert!(mp.gbuffer.to_text("s").contains("P is loaded"));
+}
+
+#[test]
+fn derived_p_and_i_follow_the_view() {
+    // The rewritten surface's f64 values are the view's P and I.
+    let s = compile_text(
+        "surface s(varying k: float in [0, 1]) -> vec3 {\n\
+         return P * 0.001 + I * k;\n}",
+    );
+    let view = View::default();
+    let d = eye::derive(&s, &view, eye::Derive::Both);
+    assert!(!eye::reads_eye(&d));
+    let binding = Binding::new(&s, &[]).expect("defaults");
+    let (a, b) = (
+        crate::interp::Interpreter::new(&s),
+        crate::interp::Interpreter::new(&d),
+    );
+    for (screen, depth) in [
+        ([0.5, 0.5], 0.0),
+        ([1279.5, 1023.5], 1.0),
+        ([640.5, 300.5], 0.37),
+    ] {
+        let px = crate::interp::PixelInputs {
+            varyings: &[0.25],
+            screen,
+            depth,
+            view,
+            derivatives: &[],
+        };
+        let (x, y) = (
+            a.eval(&binding, &px, &crate::interp::NoTextures),
+            b.eval(&binding, &px, &crate::interp::NoTextures),
+        );
+        for (x, y) in x.iter().zip(&y) {
+            assert!((x - y).abs() < 1e-12, "{screen:?} {depth}: {x} vs {y}");
+        }
+    }
 }
 
 #[test]
