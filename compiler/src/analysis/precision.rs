@@ -1055,15 +1055,13 @@ fn leaf_caps(ctx: &Ctx, target: &Target, fixed: &[Option<u8>]) -> Vec<Option<u8>
 }
 
 /// The widest a leaf value may be, in bits: the QEE word for G-buffer inputs (the geometry
-/// pass loads them through it) and for QEE-delivered inputs less the guard bits they skip;
+/// pass loads them through it), and for the QEE-delivered slopes what two loads give;
 /// `None` for values the shading pass computes.
 pub fn leaf_width_limit(expr: &Expr, target: &Target, view: &View) -> Option<u8> {
     match expr {
-        Expr::Input(Input::EyeSlope) => Some(
-            target
-                .input_width
-                .saturating_sub(super::qee::eye_slope_guard_bits(view)),
-        ),
+        Expr::Input(Input::EyeSlope) => {
+            Some(super::qee::eye_slope_width_limit(view, target.input_width))
+        }
         Expr::Param(_) | Expr::Input(_) => Some(target.input_width),
         _ => None,
     }

@@ -24,6 +24,7 @@
 use super::serial::{Bit, Serial, Src, Term};
 use super::vprog::{Role, VProgram};
 use crate::analysis::fixed::{Internal, PowStep, pow_steps};
+use crate::analysis::qee::{self, SlopeDelivery};
 use crate::analysis::{Format, Plan};
 use crate::diag::{Code, Diagnostic};
 use crate::ir::{BinaryOp, Builtin, ConstValue, Expr, Handle, Input, ParamKind, UnaryOp, Value};
@@ -449,12 +450,33 @@ impl Lowerer<'_> {
                 if self.dm & (1 << c) == 0 {
                     return Src::Const(0);
                 }
-                let (load, skip) = crate::analysis::qee::eye_slope_load(&self.plan.view, c, f);
-                let dst = self
-                    .s
-                    .field(["eye_slope.x", "eye_slope.y"][c], w, f.signed, Role::Value);
-                self.s.from_qee(dst, w, skip, load);
-                Src::field(dst, w, f.signed)
+                let name = ["eye_slope.x", "eye_slope.y"][c];
+                let word = self.plan.target.input_width;
+                match qee::eye_slope_delivery(&self.plan.view, c, f, word) {
+                    SlopeDelivery::One { load, skip } => {
+                        let dst = self.s.field(name, w, f.signed, Role::Value);
+                        self.s.from_qee(dst, w, skip, load);
+                        Src::field(dst, w, f.signed)
+                    }
+                    SlopeDelivery::Two {
+                        low,
+                        high,
+                        skip,
+                        shift,
+                    } => {
+                        let hw = w.saturating_sub(u16::from(shift));
+                        let lw = u16::from(low.bits - skip);
+                        let hi = self.s.field(format!("{name}.high"), hw, true, Role::Value);
+                        self.s.from_qee(hi, hw, 0, high);
+                        let lo = self.s.field(format!("{name}.low"), lw, false, Role::Value);
+                        self.s.from_qee(lo, lw, skip, low);
+                        let dst = self.s.field(name, w, f.signed, Role::Value);
+                        let high = Src::field(hi, hw, true).shifted(i32::from(shift));
+                        self.s
+                            .add(dst, w, high, Src::field(lo, lw, false), false, 0);
+                        Src::field(dst, w, f.signed)
+                    }
+                }
             })
             .collect()
     }
