@@ -9,7 +9,15 @@
 //! * the distance `d = near·far / (far − depth·(far − near))` — [`View::distance`];
 //! * `P = vec3(sx·d, sy·d, −d)` — [`View::eye_position`];
 //! * `I = normalize(vec3(sx, sy, −1))`, which is `normalize(P)` ([`View::incident`]) with the
-//!   distance divided out, so `I` needs no division by depth.
+//!   distance divided out, so `I` needs no division by depth;
+//! * `normalize(X − P)` (a light or view direction) `= normalize(X·w − (sx, sy, −1))` with
+//!   `w = 1/d = (far − depth·(far − near))/(near·far)`, affine in `depth`: scaling by
+//!   `w > 0` leaves a direction unchanged, so it needs no division either, and the tiny
+//!   error of `w` (depth's rounding times `(far − near)/(near·far)`) does not grow near the
+//!   far plane as `d`'s does. `P` itself is only made for its other reads. Only where the
+//!   range analysis keeps `|X − P|` above `normalize`'s accuracy limit: near the limit the
+//!   direction is ill-conditioned anyway, and the limit W0800 states is for `|X − P|`, not
+//!   for the scaled `|X − P|·w`.
 //!
 //! Being ordinary IR values, the derivation gets ranges, formats and error bounds from the
 //! analysis, exact integers from [`crate::analysis::fixed`] and code from the lowering like
@@ -19,7 +27,9 @@
 //! by a G-buffer `depth` and two products. A surface that reads neither is
 //! returned unchanged (nothing is derived, nothing loaded).
 
+use crate::analysis::range::{DomainLimits, analyze_ranges};
 use crate::ir::builder::Builder;
+use crate::ir::dce::remove_dead_values;
 use crate::ir::specialize::remap;
 use crate::ir::{
     BinaryOp, Builtin, ConstValue, Expr, Handle, Input, Surface, UnaryOp, Value, View,
@@ -60,17 +70,55 @@ pub enum Derive {
 
 /// `surface` with `P` (unless `what` is [`Derive::IncidentOnly`]) and `I` replaced by their
 /// derivation from `screen` and `depth`.
-pub fn derive(surface: &Surface, view: &View, what: Derive) -> Surface {
+pub fn derive(surface: &Surface, view: &View, what: Derive, domain: &DomainLimits) -> Surface {
     if !reads(surface, Input::Incident) && (what == Derive::IncidentOnly || !reads_eye(surface)) {
         return surface.clone();
     }
+    // Which `X − P` stay longer than `normalize`'s accuracy limit: only their directions
+    // take the homogeneous form, whose limit would apply to `|X − P|·w` instead.
+    let well_conditioned: Vec<bool> = match analyze_ranges(surface, view, domain) {
+        Ok(r) => r
+            .ranges
+            .iter()
+            .map(|x| {
+                x.length
+                    .is_some_and(|(lo, _)| lo >= domain.normalize_min_length)
+            })
+            .collect(),
+        Err(_) => vec![false; surface.values.len()],
+    };
     let mut b = Builder::new(surface.params.clone());
     let mut map: Vec<Handle<Value>> = Vec::with_capacity(surface.values.len());
     // The shared pieces, made at the first read of P or I.
     let mut slopes: Option<[Handle<Value>; 2]> = None;
     let mut distance: Option<Handle<Value>> = None;
+    let mut reciprocal: Option<Handle<Value>> = None;
     for (h, v) in surface.values.iter() {
         let span = surface.values.span(h);
+        if what == Derive::Both
+            && let Some((x, position_first, diff)) =
+                normalize_of_difference_with_p(surface, &v.expr)
+            && well_conditioned[diff.index()]
+        {
+            // normalize(X − P) = normalize(X·w − r) with r = (sx, sy, −1) and w = 1/d > 0:
+            // the direction needs no division by depth (the module doc).
+            let [sx, sy] = *slopes.get_or_insert_with(|| eye_slopes(&mut b, span));
+            let w = *reciprocal.get_or_insert_with(|| reciprocal_distance(&mut b, view, span));
+            let minus_one = b.float(-1.0, span);
+            let ray = b.emit(Expr::Compose(vec![sx, sy, minus_one]), span);
+            let w3 = b.emit(Expr::Splat { value: w, size: 3 }, span);
+            let xw = bin(&mut b, BinaryOp::Mul, map[x.index()], w3, span);
+            let (lhs, rhs) = if position_first { (ray, xw) } else { (xw, ray) };
+            let dir = bin(&mut b, BinaryOp::Sub, lhs, rhs, span);
+            map.push(b.emit(
+                Expr::Call {
+                    fun: Builtin::Normalize,
+                    args: vec![dir],
+                },
+                span,
+            ));
+            continue;
+        }
         let new = match v.expr {
             Expr::Input(Input::Position) if what == Derive::Both => {
                 let [sx, sy] = *slopes.get_or_insert_with(|| eye_slopes(&mut b, span));
@@ -103,7 +151,45 @@ pub fn derive(surface: &Surface, view: &View, what: Derive) -> Surface {
         map.push(new);
     }
     let output = map[surface.output.index()];
-    b.finish(surface.name.clone(), surface.span, surface.result, output)
+    // A `P` read only inside such directions is not needed at all.
+    remove_dead_values(b.finish(surface.name.clone(), surface.span, surface.result, output))
+}
+
+/// `normalize(X − P)` or `normalize(P − X)` (with `X` not `P`): `X`, whether `P` comes
+/// first, and the difference.
+fn normalize_of_difference_with_p(
+    surface: &Surface,
+    expr: &Expr,
+) -> Option<(Handle<Value>, bool, Handle<Value>)> {
+    let Expr::Call {
+        fun: Builtin::Normalize,
+        args,
+    } = expr
+    else {
+        return None;
+    };
+    let Expr::Binary {
+        op: BinaryOp::Sub,
+        lhs,
+        rhs,
+    } = surface.values[*args.first()?].expr
+    else {
+        return None;
+    };
+    let diff = *args.first()?;
+    let is_p = |h: Handle<Value>| surface.values[h].expr == Expr::Input(Input::Position);
+    match (is_p(lhs), is_p(rhs)) {
+        (false, true) => Some((lhs, false, diff)),
+        (true, false) => Some((rhs, true, diff)),
+        _ => None,
+    }
+}
+
+/// `w = 1/d = (far − depth·(far − near)) / (near·far)`: affine in `depth`, in `[1/far, 1/near]`.
+fn reciprocal_distance(b: &mut Builder, view: &View, span: Span) -> Handle<Value> {
+    let depth = b.emit(Expr::Input(Input::Depth), span);
+    let nf = view.near * view.far;
+    affine(b, depth, -(view.far - view.near) / nf, view.far / nf, span)
 }
 
 fn bin(

@@ -96,14 +96,19 @@ pub fn compile_machine(
     if let Some(d) = texture::refuse(&specialized) {
         return Err(d.into());
     }
-    let derived = eye::derive(&specialized, view, eye::Derive::Both);
+    let derived = eye::derive(&specialized, view, eye::Derive::Both, &target.domain);
     match compile_derived(&derived, machine, view, target) {
         // `P` from a 32-bit depth is too coarse for this output: the geometry pass loads it.
         Err(e)
             if eye::reads(&specialized, Input::Position)
                 && e.iter().any(|d| d.code == Code::PrecisionUnreachable) =>
         {
-            let loaded = eye::derive(&specialized, view, eye::Derive::IncidentOnly);
+            let loaded = eye::derive(
+                &specialized,
+                view,
+                eye::Derive::IncidentOnly,
+                &target.domain,
+            );
             let mut mp = compile_derived(&loaded, machine, view, target)?;
             if let Some(span) = eye::first_read(&specialized, Input::Position) {
                 let why = e.iter().find(|d| d.code == Code::PrecisionUnreachable);

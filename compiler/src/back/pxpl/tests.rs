@@ -155,7 +155,7 @@ fn plan_of(surface: &crate::ir::Surface) -> Plan {
     let binding = Binding::new(surface, &[]).expect("defaults");
     let specialized = specialize(surface, &binding);
     let plan = |what| {
-        let s = eye::derive(&specialized, &View::default(), what);
+        let s = eye::derive(&specialized, &View::default(), what, &Default::default());
         analyze(&s, &View::default(), Target::default())
     };
     plan(eye::Derive::Both)
@@ -260,11 +260,13 @@ fn p_and_i_are_derived_from_screen_and_depth_and_match() {
 
 #[test]
 fn p_too_coarse_from_depth_is_loaded_with_a_warning() {
-    // A light close to the frustum: `normalize(light − P)` magnifies P's error, which from a
-    // 32-bit depth reaches ~1e-5 near the far plane — too much for pow(·, 64) at 8 bits.
+    // A light close to the frustum, its direction written out (not a `normalize(X − P)`,
+    // which needs no division): `v / length(v)` magnifies P's error, which from a 32-bit
+    // depth reaches ~1e-5 near the far plane — too much for pow(·, 64) at 8 bits.
     let s = compile_text(
         "surface s(varying n: vec3 unit) -> float {\n\
-         let l = normalize(vec3(2.0, 3.0, 1.0) - P);\n\
+         let v = vec3(2.0, 3.0, 1.0) - P;\n\
+         let l = v / length(v);\n\
          return pow(max(dot(l, n), 0.0), 64);\n}",
     );
     let binding = Binding::new(&s, &[]).expect("defaults");
@@ -272,6 +274,7 @@ fn p_too_coarse_from_depth_is_loaded_with_a_warning() {
         &specialize(&s, &binding),
         &View::default(),
         eye::Derive::Both,
+        &Default::default(),
     );
     let e = analyze(&derived, &View::default(), Target::default()).expect_err("too coarse");
     assert!(e.iter().any(|d| d.code == Code::PrecisionUnreachable));
@@ -297,6 +300,38 @@ fn p_too_coarse_from_depth_is_loaded_with_a_warning() {
 }
 
 #[test]
+fn a_direction_to_p_takes_the_homogeneous_form() {
+    // normalize(X − P) = normalize(X·w − (sx, sy, −1)): no division, no P, no warning.
+    let s = compile_text(
+        "surface s(varying n: vec3 unit) -> float {\n\
+         let l = normalize(vec3(2.0, 3.0, 1.0) - P);\n\
+         return pow(max(dot(l, n), 0.0), 64);\n}",
+    );
+    let binding = Binding::new(&s, &[]).expect("defaults");
+    let d = eye::derive(
+        &specialize(&s, &binding),
+        &View::default(),
+        eye::Derive::Both,
+        &Default::default(),
+    );
+    let ops: Vec<&Expr> = d.values.iter().map(|(_, v)| &v.expr).collect();
+    assert!(!ops.iter().any(|e| matches!(
+        e,
+        Expr::Binary {
+            op: BinaryOp::Div,
+            ..
+        }
+    )));
+    assert!(
+        !ops.iter()
+            .any(|e| **e == Expr::Input(crate::ir::Input::Position))
+    );
+    let mp = machine_matches_exact(plan_of(&s), 200);
+    let names: Vec<&str> = mp.gbuffer.entries.iter().map(|e| e.name.as_str()).collect();
+    assert_eq!(names, ["n.x", "n.y", "n.z", "depth"]);
+}
+
+#[test]
 fn derived_p_and_i_follow_the_view() {
     // The rewritten surface's f64 values are the view's P and I.
     let s = compile_text(
@@ -304,7 +339,7 @@ fn derived_p_and_i_follow_the_view() {
          return P * 0.001 + I * k;\n}",
     );
     let view = View::default();
-    let d = eye::derive(&s, &view, eye::Derive::Both);
+    let d = eye::derive(&s, &view, eye::Derive::Both, &Default::default());
     assert!(!eye::reads_eye(&d));
     let binding = Binding::new(&s, &[]).expect("defaults");
     let (a, b) = (
