@@ -333,10 +333,11 @@ fn a_direction_to_p_takes_the_homogeneous_form() {
 
 #[test]
 fn derived_p_and_i_follow_the_view() {
-    // The rewritten surface's f64 values are the view's P and I.
+    // The rewritten surface's f64 values are the view's P and I, and the homogeneous form of
+    // a direction to P is that direction.
     let s = compile_text(
         "surface s(varying k: float in [0, 1]) -> vec3 {\n\
-         return P * 0.001 + I * k;\n}",
+         return P * 0.001 + I * k + normalize(vec3(2.0, 3.0, 1.0) - P) * 0.5;\n}",
     );
     let view = View::default();
     let d = eye::derive(&s, &view, eye::Derive::Both, &Default::default());
