@@ -23,7 +23,7 @@ mod tests;
 pub use fixed::{Internal, PixelInputs, RawInputs, eval_pixel, output_code, quantize_inputs};
 pub use format::Format;
 pub use precision::Target;
-pub use range::{DomainLimits, RangeInfo};
+pub use range::{DomainLimits, Fact, RangeInfo};
 
 use std::fmt::Write as _;
 
@@ -116,7 +116,18 @@ pub struct Plan {
 /// that cannot be bounded), E0801 (a target that cannot be met, naming the value that
 /// prevents it). Warnings (W0800) are in the plan.
 pub fn analyze(surface: &Surface, view: &View, target: Target) -> Result<Plan, Diagnostics> {
-    let ranges = range::analyze_ranges(surface, view, &target.domain)?;
+    analyze_with(surface, view, target, &[])
+}
+
+/// [`analyze`] with range [`Fact`]s that the rewrites before analysis prove (the perspective
+/// expansion's texture coordinates and derivatives).
+pub fn analyze_with(
+    surface: &Surface,
+    view: &View,
+    target: Target,
+    facts: &[Fact],
+) -> Result<Plan, Diagnostics> {
+    let ranges = range::analyze_ranges_with(surface, view, &target.domain, facts)?;
     let ctx = precision::Ctx::new(surface, &ranges);
     let widths_of = |fracs: &[u8], fw: &precision::Forward| -> Vec<u32> {
         precision::formats(&ctx, fracs, fw)

@@ -847,9 +847,11 @@ pub fn output_err(ctx: &Ctx, fw: &Forward) -> f64 {
     fw.errs[ctx.surface.output.index()] + ORACLE_SLACK
 }
 
-/// More sinks than this are merged into one (summed gains: conservative) to keep rounds
-/// linear in the surface's size.
-const MAX_SEPARATE_SINKS: usize = 16;
+/// More sinks than this are merged into one (summed gains: conservative, so the greedy
+/// accepts far fewer changes per round) to keep rounds linear in the surface's size. A
+/// sink's backward pass only visits the values it depends on, so even a hundred sinks (a
+/// comparison or `fract` per term of a procedural texture) stay fast.
+const MAX_SEPARATE_SINKS: usize = 128;
 
 /// Chooses fraction bits (see the module doc).
 pub fn choose(
@@ -923,7 +925,7 @@ pub fn choose(
                 (gains(ctx, &fracs, &fw, &seeds), worst)
             })
             .collect();
-        let mut order: Vec<(f64, Handle<Value>)> = s
+        let order: Vec<(f64, Handle<Value>)> = s
             .values
             .handles()
             .filter(|h| fixed[h.index()].is_none() && fracs[h.index()] >= step)
@@ -941,26 +943,21 @@ pub fn choose(
                 (memory + clocks, h)
             })
             .collect();
-        order.sort_by(|a, b| b.0.total_cmp(&a.0));
-        let mut predicted: Vec<f64> = groups.iter().map(|g| g.1).collect();
-        let mut accepted: Vec<Handle<Value>> = Vec::new();
-        let mut trial = fracs.clone();
-        for &(_, h) in &order {
-            let i = h.index();
-            trial[i] -= step;
-            // The change of every affected op's error with its operands' errors held: this
-            // value's own and its readers' (whose rounding and limits depend on its bits).
+        // The predicted change of every group's error when `h` is lowered in `trial`: the
+        // change of every affected op's error with its operands' errors held (this value's
+        // own and its readers', whose rounding and limits depend on its bits), times gains.
+        let deltas_of = |trial: &[u8], h: Handle<Value>| -> Vec<f64> {
             let changes: Vec<(usize, f64)> = std::iter::once(&h)
-                .chain(consumers[i].iter())
+                .chain(consumers[h.index()].iter())
                 .map(|&u| {
-                    let mut oe = op_error(ctx, u, &trial, &|o| fw.errs[o.index()]);
+                    let mut oe = op_error(ctx, u, trial, &|o| fw.errs[o.index()]);
                     if oe.internal_bits > MAX_INTERMEDIATE_BITS {
                         oe.local = f64::INFINITY;
                     }
                     (u.index(), oe.total() - fw.ops[u.index()].total())
                 })
                 .collect();
-            let deltas: Vec<f64> = groups
+            groups
                 .iter()
                 .map(|(g, _)| {
                     changes
@@ -968,7 +965,47 @@ pub fn choose(
                         .map(|&(u, d)| if g[u] > 0.0 { g[u] * d } else { 0.0 })
                         .sum()
                 })
-                .collect();
+                .collect()
+        };
+        // Sensitivity: the cost a lowering saves per share of the remaining budget it
+        // spends (the largest share over the groups). Values the output barely depends on
+        // (a phase wobble scaled by 0.08) are lowered before equally costly ones it depends
+        // on strongly; values whose lowering costs nothing go first.
+        // Shares below 1e-9 count alike (as free), and ties go to the costlier value.
+        let ratio: Vec<f64> = {
+            let mut trial = fracs.clone();
+            order
+                .iter()
+                .map(|&(cost, h)| {
+                    trial[h.index()] -= step;
+                    let d = deltas_of(&trial, h);
+                    trial[h.index()] += step;
+                    let share = d
+                        .iter()
+                        .zip(&groups)
+                        .map(|(d, g)| d.max(0.0) / (budget - g.1).max(f64::MIN_POSITIVE))
+                        .fold(0.0, f64::max);
+                    if share.is_finite() {
+                        cost / share.max(1e-9)
+                    } else {
+                        0.0
+                    }
+                })
+                .collect()
+        };
+        let mut order: Vec<(f64, f64, Handle<Value>)> = order
+            .iter()
+            .zip(&ratio)
+            .map(|(&(cost, h), &q)| (q, cost, h))
+            .collect();
+        order.sort_by(|a, b| b.0.total_cmp(&a.0).then(b.1.total_cmp(&a.1)));
+        let mut predicted: Vec<f64> = groups.iter().map(|g| g.1).collect();
+        let mut accepted: Vec<Handle<Value>> = Vec::new();
+        let mut trial = fracs.clone();
+        for &(_, _, h) in &order {
+            let i = h.index();
+            trial[i] -= step;
+            let deltas = deltas_of(&trial, h);
             let fits = deltas
                 .iter()
                 .zip(&predicted)

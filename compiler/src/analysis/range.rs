@@ -346,6 +346,30 @@ pub fn analyze_ranges(
     view: &View,
     limits: &DomainLimits,
 ) -> Result<Ranges, Diagnostics> {
+    analyze_ranges_with(surface, view, limits, &[])
+}
+
+/// A range that the rewrite which made a value proves for its exact value on in-domain
+/// pixels, beyond what intervals can find: `num·(1/q)` of a perspective varying is the
+/// varying itself, within its declared range, although `num` and `q` are bounded apart
+/// (their correlation, `num = u·q`, is not an interval fact). Every component lies in `[lo,
+/// hi]`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Fact {
+    pub value: Handle<Value>,
+    pub lo: f64,
+    pub hi: f64,
+}
+
+/// [`analyze_ranges`] with [`Fact`]s: each fact's value gets its interval range intersected
+/// with the fact (widened by a relative 1e-12 for the oracle's own f64 rounding of the
+/// identity).
+pub fn analyze_ranges_with(
+    surface: &Surface,
+    view: &View,
+    limits: &DomainLimits,
+    facts: &[Fact],
+) -> Result<Ranges, Diagnostics> {
     let n = surface.values.len();
     let mut ranges: Vec<RangeInfo> = Vec::with_capacity(n);
     let mut limit_of = vec![None; n];
@@ -398,6 +422,21 @@ pub fn analyze_ranges(
                 }
             }),
         };
+        let result = result.map(|mut r| {
+            for f in facts.iter().filter(|f| f.value == h) {
+                let slack = |x: f64| 1e-12 * x.abs().max(1.0);
+                for i in 0..r.components() {
+                    let (lo, hi) = (r.lo[i].max(f.lo - slack(f.lo)), r.hi[i].min(f.hi + slack(f.hi)));
+                    if lo <= hi {
+                        (r.lo[i], r.hi[i]) = (lo, hi);
+                    }
+                }
+                if let Some(len) = r.length {
+                    r = RangeInfo::with_length(r.lo.clone(), r.hi.clone(), len);
+                }
+            }
+            r
+        });
         match result {
             Ok(r) => ranges.push(r),
             Err(u) => {

@@ -32,7 +32,7 @@ mod tests;
 pub use emit::{LineProfile, OutputStat, Stats};
 pub use gbuffer::{GBufferEntry, GBufferLayout};
 
-use crate::analysis::{Plan, Target, analyze};
+use crate::analysis::{Plan, Target, analyze_with};
 use crate::diag::{Code, Diagnostic, Diagnostics};
 use crate::ir::binding::{Binding, specialize};
 use crate::ir::{Surface, View};
@@ -95,7 +95,7 @@ pub fn compile_machine(
     }
     let specialized = recip::divisions_by_constants(&specialized);
     let (expanded, expansion) = perspective::expand(&specialized);
-    let plan = analyze(&expanded, view, target)?;
+    let plan = analyze_with(&expanded, view, target, &expansion.facts)?;
     let mut mp = compile_plan(plan, machine)?;
     mp.perspective = expansion;
     Ok(mp)

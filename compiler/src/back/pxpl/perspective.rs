@@ -30,6 +30,7 @@
 //! (`q = 1/DEPTH_RATIO + (1 − 1/DEPTH_RATIO)·depth`), so the range corners reach both ends.
 
 pub use crate::interp::random::DERIVATIVE_BOUND;
+use crate::analysis::Fact;
 use crate::interp::{InputLayout, PixelSample};
 use crate::ir::builder::Builder;
 use crate::ir::specialize::remap;
@@ -68,6 +69,10 @@ pub struct Expansion {
     pub sources: Vec<Source>,
     /// The input layout of the surface before expansion (what the oracle's samples follow).
     pub layout: Option<InputLayout>,
+    /// What the expansion proves of its products for the analysis: `num·(1/q)` is the
+    /// varying, within its declared range, and `dd·(1/q²·SLOPE_SCALE)` its derivative, within
+    /// `±DERIVATIVE_BOUND` (intervals alone bound them by `|num|·max(1/q)`, 4 times wider).
+    pub facts: Vec<Fact>,
 }
 
 impl Expansion {
@@ -76,6 +81,7 @@ impl Expansion {
         Expansion {
             sources: (0..params).map(Source::Same).collect(),
             layout: None,
+            facts: Vec::new(),
         }
     }
 
@@ -226,6 +232,7 @@ pub fn expand(surface: &Surface) -> (Surface, Expansion) {
         q_param,
         recip: None,
         recip_sq: None,
+        facts: Vec::new(),
     };
     let mut map: Vec<Handle<Value>> = Vec::with_capacity(surface.values.len());
     for (h, value) in surface.values.iter() {
@@ -245,6 +252,7 @@ pub fn expand(surface: &Surface) -> (Surface, Expansion) {
         map.push(new);
     }
     let output = map[surface.output.index()];
+    let facts = std::mem::take(&mut rw.facts);
     let out =
         rw.b.finish(surface.name.clone(), surface.span, surface.result, output);
     (
@@ -252,6 +260,7 @@ pub fn expand(surface: &Surface) -> (Surface, Expansion) {
         Expansion {
             sources,
             layout: Some(layout),
+            facts,
         },
     )
 }
@@ -262,6 +271,7 @@ struct Rewriter {
     /// `1/q` and `1/q²`, made on first use.
     recip: Option<Handle<Value>>,
     recip_sq: Option<Handle<Value>>,
+    facts: Vec<Fact>,
 }
 
 impl Rewriter {
@@ -338,6 +348,7 @@ impl Rewriter {
         let p_hi = ends.iter().copied().fold(f64::NEG_INFINITY, f64::max);
         self.per_component(e.num, ty, span, |rw, n| {
             let mut u = rw.binary(BinaryOp::Mul, n, r, span);
+            rw.facts.push(Fact { value: u, lo, hi });
             // Clamp to the declared range only on the sides the product can leave it.
             for (fun, bound, outside) in
                 [(Builtin::Max, lo, p_lo < lo), (Builtin::Min, hi, p_hi > hi)]
@@ -360,6 +371,14 @@ impl Rewriter {
     /// `dd·(1/q)²`.
     fn derivative(&mut self, dd: ParamId, ty: Type, span: Span) -> Handle<Value> {
         let r2 = self.recip_sq(span);
-        self.per_component(dd, ty, span, |rw, d| rw.binary(BinaryOp::Mul, d, r2, span))
+        self.per_component(dd, ty, span, |rw, d| {
+            let du = rw.binary(BinaryOp::Mul, d, r2, span);
+            rw.facts.push(Fact {
+                value: du,
+                lo: -DERIVATIVE_BOUND,
+                hi: DERIVATIVE_BOUND,
+            });
+            du
+        })
     }
 }
