@@ -129,14 +129,61 @@ pub fn analyze_with(
 ) -> Result<Plan, Diagnostics> {
     let ranges = range::analyze_ranges_with(surface, view, &target.domain, facts)?;
     let ctx = precision::Ctx::new(surface, &ranges);
+    plan_for(surface, view, target, &ranges, &ctx, SEARCH_STEPS[0])
+}
+
+/// The first lowering steps of the fraction-bit search ([`precision::choose`]) that
+/// [`analyze_variants`] tries: the greedy search is a heuristic, and which coarse step lands
+/// on the cheapest program differs from shader to shader (4 bits for most).
+pub const SEARCH_STEPS: [u8; 3] = [4, 8, 2];
+
+/// Plans for the same surface from searches that start with each of [`SEARCH_STEPS`]
+/// (distinct ones only; the first is [`analyze_with`]'s): every one meets the target and
+/// states its bounds; a backend can keep the one whose program is cheapest. Errors as
+/// [`analyze`]'s (those of the first search).
+pub fn analyze_variants(
+    surface: &Surface,
+    view: &View,
+    target: Target,
+    facts: &[Fact],
+) -> Result<Vec<Plan>, Diagnostics> {
+    let ranges = range::analyze_ranges_with(surface, view, &target.domain, facts)?;
+    let ctx = precision::Ctx::new(surface, &ranges);
+    let mut plans: Vec<Plan> = vec![plan_for(
+        surface,
+        view,
+        target,
+        &ranges,
+        &ctx,
+        SEARCH_STEPS[0],
+    )?];
+    for &step in &SEARCH_STEPS[1..] {
+        if let Ok(p) = plan_for(surface, view, target, &ranges, &ctx, step)
+            && !plans.iter().any(|q| q.formats == p.formats)
+        {
+            plans.push(p);
+        }
+    }
+    Ok(plans)
+}
+
+/// Formats and bounds after the ranges: the search starting with `first_step`.
+fn plan_for(
+    surface: &Surface,
+    view: &View,
+    target: Target,
+    ranges: &range::Ranges,
+    ctx: &precision::Ctx,
+    first_step: u8,
+) -> Result<Plan, Diagnostics> {
     let widths_of = |fracs: &[u8], fw: &precision::Forward| -> Vec<u32> {
-        precision::formats(&ctx, fracs, fw)
+        precision::formats(ctx, fracs, fw)
             .0
             .iter()
             .map(|f| f.width())
             .collect()
     };
-    let fracs = match precision::choose(&ctx, &target, &widths_of) {
+    let fracs = match precision::choose(ctx, &target, &widths_of, first_step) {
         precision::Choice::Met(f) => f,
         precision::Choice::Unreachable { culprit, error } => {
             let lsb = 0.5 + target.max_code() * error;
@@ -160,9 +207,9 @@ pub fn analyze_with(
             return Err(d.into());
         }
     };
-    let fracs = cheaper_without_grains(surface, &ranges, &target, &ctx, fracs);
-    let fw = precision::forward(&ctx, &fracs);
-    let (formats, machine_bounds) = precision::formats(&ctx, &fracs, &fw);
+    let fracs = cheaper_without_grains(surface, ranges, &target, ctx, fracs, first_step);
+    let fw = precision::forward(ctx, &fracs);
+    let (formats, machine_bounds) = precision::formats(ctx, &fracs, &fw);
     let mut errors = Diagnostics::new();
     for (h, v) in surface.values.iter() {
         let f = formats[h.index()];
@@ -233,9 +280,9 @@ pub fn analyze_with(
         surface: surface.clone(),
         view: *view,
         target,
-        ranges: ranges.ranges,
+        ranges: ranges.ranges.clone(),
         machine_bounds,
-        limits: ranges.limits,
+        limits: ranges.limits.clone(),
         formats,
         internals: fw.ops.iter().map(|o| o.internal.clone()).collect(),
         internal_bits: fw.ops.iter().map(|o| o.internal_bits).collect(),
@@ -245,7 +292,7 @@ pub fn analyze_with(
         output,
         comparisons,
         domain_checks,
-        warnings: ranges.warnings,
+        warnings: ranges.warnings.clone(),
     })
 }
 
@@ -260,6 +307,7 @@ fn cheaper_without_grains(
     target: &Target,
     ctx: &precision::Ctx,
     fracs: Vec<u8>,
+    first_step: u8,
 ) -> Vec<u8> {
     if ctx.grains.iter().all(Option::is_none) {
         return fracs;
@@ -286,7 +334,7 @@ fn cheaper_without_grains(
             .map(|f| f.width())
             .collect()
     };
-    match precision::choose(&plain, target, &widths_of) {
+    match precision::choose(&plain, target, &widths_of, first_step) {
         precision::Choice::Met(other) if cost(&other) < cost(&fracs) => other,
         _ => fracs,
     }

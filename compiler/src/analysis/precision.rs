@@ -858,6 +858,7 @@ pub fn choose(
     ctx: &Ctx,
     target: &Target,
     widths_of: &dyn Fn(&[u8], &Forward) -> Vec<u32>,
+    first_step: u8,
 ) -> Choice {
     let s = ctx.surface;
     let n = s.values.len();
@@ -913,7 +914,7 @@ pub fn choose(
         vec![all_sinks.clone()]
     };
     let widths = widths_of(&fracs, &forward(ctx, &fracs));
-    let mut step = 4u8;
+    let mut step = first_step.max(1);
     for _round in 0..64 {
         let fw = forward(ctx, &fracs);
         // Per group: its gains and its current (worst) error.

@@ -426,7 +426,10 @@ pub fn analyze_ranges_with(
             for f in facts.iter().filter(|f| f.value == h) {
                 let slack = |x: f64| 1e-12 * x.abs().max(1.0);
                 for i in 0..r.components() {
-                    let (lo, hi) = (r.lo[i].max(f.lo - slack(f.lo)), r.hi[i].min(f.hi + slack(f.hi)));
+                    let (lo, hi) = (
+                        r.lo[i].max(f.lo - slack(f.lo)),
+                        r.hi[i].min(f.hi + slack(f.hi)),
+                    );
                     if lo <= hi {
                         (r.lo[i], r.hi[i]) = (lo, hi);
                     }

@@ -32,7 +32,7 @@ mod tests;
 pub use emit::{LineProfile, OutputStat, Stats};
 pub use gbuffer::{GBufferEntry, GBufferLayout};
 
-use crate::analysis::{Plan, Target, analyze_with};
+use crate::analysis::{Plan, Target, analyze_variants};
 use crate::diag::{Code, Diagnostic, Diagnostics};
 use crate::ir::binding::{Binding, specialize};
 use crate::ir::{Surface, View};
@@ -95,8 +95,30 @@ pub fn compile_machine(
     }
     let specialized = recip::divisions_by_constants(&specialized);
     let (expanded, expansion) = perspective::expand(&specialized);
-    let plan = analyze_with(&expanded, view, target, &expansion.facts)?;
-    let mut mp = compile_plan(plan, machine)?;
+    // The fraction-bit search is a heuristic whose spills it cannot see: every variant it
+    // offers is compiled and the program with the fewest clocks kept (the first on ties;
+    // the first's error when none compiles).
+    let plans = analyze_variants(&expanded, view, target, &expansion.facts)?;
+    let mut best: Option<MachineProgram> = None;
+    let mut first_err = None;
+    for plan in plans {
+        match compile_plan(plan, machine) {
+            Ok(mp) => {
+                if best
+                    .as_ref()
+                    .is_none_or(|b| mp.stats.clocks < b.stats.clocks)
+                {
+                    best = Some(mp);
+                }
+            }
+            Err(e) => {
+                first_err.get_or_insert(e);
+            }
+        }
+    }
+    let Some(mut mp) = best else {
+        return Err(first_err.unwrap_or_default());
+    };
     mp.perspective = expansion;
     Ok(mp)
 }

@@ -29,8 +29,8 @@
 //! into the G-buffer quantities: `q` follows the pixel's `depth` across its whole range
 //! (`q = 1/DEPTH_RATIO + (1 − 1/DEPTH_RATIO)·depth`), so the range corners reach both ends.
 
-pub use crate::interp::random::DERIVATIVE_BOUND;
 use crate::analysis::Fact;
+pub use crate::interp::random::DERIVATIVE_BOUND;
 use crate::interp::{InputLayout, PixelSample};
 use crate::ir::builder::Builder;
 use crate::ir::specialize::remap;
