@@ -243,9 +243,10 @@ fn insert_spill_at(
     let mut load_seq = vec![Instr::LoadBlock { base: inw, block }];
     load_seq.extend((0..bits.len()).map(|i| copy(inw + at + i as Addr, reloaded + i as Addr)));
     // Later accesses of the spilled bits read the reloaded field.
-    let rename = |a: Addr| match bits.iter().position(|&b| b == a) {
-        Some(i) => reloaded + i as Addr,
-        None => a,
+    // `bits` ascend (a field's bits, filtered), so a binary search finds an address's slot.
+    let rename = |a: Addr| match bits.binary_search(&a) {
+        Ok(i) => reloaded + i as Addr,
+        Err(_) => a,
     };
     for instr in &mut v.program.instrs[load..] {
         if let Instr::Alu(alu) = instr {
@@ -353,7 +354,8 @@ fn pin_inputs(
     }
     // Reload each before its first use (later inputs first, so earlier positions hold).
     let mut order: Vec<(usize, u16)> = v.pins.iter().map(|p| (p.1, 0)).collect();
-    order.sort_by_key(|&(f, _)| std::cmp::Reverse(accesses(v)[f][0]));
+    // Nothing was inserted since `uses` was taken (the pins only add window fields).
+    order.sort_by_key(|&(f, _)| std::cmp::Reverse(uses[f][0]));
     for (f, _) in order {
         let field = v.fields[f].clone();
         let first = accesses(v)[f][0];
