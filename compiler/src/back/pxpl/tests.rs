@@ -372,13 +372,9 @@ fn machine_plan_of(surface: &crate::ir::Surface) -> (Plan, perspective::Expansio
     let binding = Binding::new(surface, &[]).expect("defaults");
     let s = recip::divisions_by_constants(&specialize(surface, &binding));
     let (s, expansion) = perspective::expand(&s);
-    let plan = crate::analysis::analyze_with(
-        &s,
-        &View::default(),
-        Target::default(),
-        &expansion.facts,
-    )
-    .expect("analysis");
+    let plan =
+        crate::analysis::analyze_with(&s, &View::default(), Target::default(), &expansion.facts)
+            .expect("analysis");
     (plan, expansion)
 }
 
@@ -689,27 +685,5 @@ fn the_p_and_i_shaders_spill_and_match_the_exact_evaluator() {
         let mp = machine_matches_exact(plan_of(&s), 100);
         assert!(mp.stats.spill_blocks > 0, "{file}: {}", mp.stats.to_text());
         assert!(mp.stats.peak_bits <= 208, "{file}: {}", mp.stats.to_text());
-    }
-}
-
-#[test]
-#[ignore]
-fn zz_dump_gardner_plan() {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../shaders/gardner.ppsl");
-    let c = crate::driver::compile_path(path);
-    let s = c.module.as_ref().unwrap().surfaces[0].clone();
-    let (plan, _) = machine_plan_of(&s);
-    println!("{}", plan.describe());
-    let rg = crate::analysis::range::Ranges { ranges: plan.ranges.clone(), limits: plan.limits.clone(), warnings: Default::default() };
-    let ctx = crate::analysis::precision::Ctx::new(&plan.surface, &rg);
-    let fracs: Vec<u8> = plan.formats.iter().map(|f| f.frac_bits).collect();
-    let fw = crate::analysis::precision::forward(&ctx, &fracs);
-    let g = crate::analysis::precision::gains(&ctx, &fracs, &fw, &[plan.surface.output]);
-    let mut v: Vec<(f64, usize)> = (0..g.len()).map(|i| (g[i] * fw.ops[i].local, i)).collect();
-    v.sort_by(|a, b| b.0.total_cmp(&a.0));
-    let tot: f64 = v.iter().map(|x| x.0).sum();
-    println!("total {tot:.3e} out {:.3e}", fw.errs[plan.surface.output.index()]);
-    for (c, i) in v.iter().take(60) {
-        println!("%{i}: contrib {c:.3e} gain {:.3} local {:.3e}", g[*i], fw.ops[*i].local);
     }
 }
