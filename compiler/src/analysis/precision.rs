@@ -21,15 +21,22 @@
 //! **Heuristic that minimizes bits.** (1) One common fraction count `F` for every free value,
 //! the smallest meeting the target, by binary search (with a linear scan as a fallback when
 //! the search's monotonicity assumption fails). (2) Greedy lowering in rounds: each round
-//! visits the values in decreasing order of cost per bit (pixel-memory bits plus the clocks
-//! per operand bit of the operations that read them: 1 for adds and compares, the other
-//! operand's width for multiplies, twice the result width for divides and square roots, …)
-//! and lowers a value's fraction bits by one when a first-order prediction of the output
-//! error (gains from one backward pass over the op rules' partial derivatives) stays within
-//! the target; after each round a full forward pass verifies, and bisection keeps the
-//! longest prefix of the round's changes that meets the target. Rounds first lower by 4
-//! bits, then 2, then 1; it stops when a 1-bit round changes nothing. Every pass is linear
-//! in the number of values.
+//! predicts, per value, the change of every sink's error if its fraction bits dropped by
+//! the round's step (first-order: gains from one backward pass per sink over the op rules'
+//! partial derivatives, times the change of its own and its readers' op errors), and visits
+//! the values in decreasing order of *cost saved per share of the remaining budget spent*
+//! (the cost: pixel-memory bits plus the clocks per operand bit of the operations that read
+//! it: 1 for adds and compares, the other operand's width for multiplies, twice the result
+//! width for divides and square roots, …; the share: the largest over the sinks of the
+//! predicted increase over what is left of the budget). So a value the output barely
+//! depends on (a phase wobble weighted by 0.08) gives up bits before an equally costly one it
+//! depends on strongly, rather than in the order of cost alone. A value is lowered when the
+//! prediction stays within the target; after each round a full forward pass verifies, and
+//! bisection keeps the longest prefix of the round's changes that meets the target. Rounds
+//! lower by a first step (4 bits; [`super::analyze_variants`] also starts at 8 and at 2,
+//! since which lands on the cheapest program varies and the backend keeps the cheapest), and
+//! halve it when a round changes nothing; it stops when a 1-bit round changes nothing. Every
+//! pass is linear in the number of values (times the sinks, up to `MAX_SEPARATE_SINKS`).
 
 use super::fixed::{Internal, PowStep, Trig, pow_steps};
 use super::format::{Format, exp2};

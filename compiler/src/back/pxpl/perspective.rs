@@ -21,7 +21,11 @@
 //!
 //! The shading pass then computes `r = 1/q` once (a digit-recurrence divide), `u =
 //! clamp(num·r, lo, hi)` (the clamp only on the sides the interval of `num·r` exceeds) and
-//! `∂u = dd·(r²·SLOPE_SCALE)`. The rewritten surface is ordinary IR, so the analysis bounds it, the exact
+//! `∂u = dd·(r²·SLOPE_SCALE)`. Intervals cannot see that `num = u·q`, so they bound `num·r` by
+//! `[lo, hi]·[1, DEPTH_RATIO]`; the expansion hands the analysis what it knows instead
+//! ([`Expansion::facts`]): the exact `num·r` is `u`, within `[lo, hi]`, and the exact
+//! `dd·(r²·SLOPE_SCALE)` is `∂u`, within `±DERIVATIVE_BOUND` (the fields and the fades
+//! after them then spend no bits on a range four, or sixteen, times too wide). The rewritten surface is ordinary IR, so the analysis bounds it, the exact
 //! evaluator defines it and the lowering emits it like any other arithmetic; the f64 oracle
 //! runs the same rewritten surface on the decoded G-buffer (what the machine holds).
 //!

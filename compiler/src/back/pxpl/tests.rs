@@ -687,3 +687,76 @@ fn the_p_and_i_shaders_spill_and_match_the_exact_evaluator() {
         assert!(mp.stats.peak_bits <= 208, "{file}: {}", mp.stats.to_text());
     }
 }
+
+#[test]
+fn perspective_facts_bound_the_products_by_the_varyings_range() {
+    // Intervals bound num·(1/q) by [0, 4] (num ≤ 1, 1/q ≤ 4); the expansion knows it is `uv`
+    // itself, in [0, 1], and the derivative products `∂uv`, within ±DERIVATIVE_BOUND.
+    let s = compile_text(PERSPECTIVE);
+    let (plan, expansion) = machine_plan_of(&s);
+    assert_eq!(expansion.facts.len(), 6, "{:?}", expansion.facts);
+    for f in &expansion.facts {
+        let r = &plan.ranges[f.value.index()];
+        assert!(
+            matches!(
+                plan.surface.values[f.value].expr,
+                Expr::Binary {
+                    op: BinaryOp::Mul,
+                    ..
+                }
+            ),
+            "a fact on a product"
+        );
+        assert!(
+            r.lo[0] >= f.lo - 1e-9 && r.hi[0] <= f.hi + 1e-9,
+            "{r:?} {f:?}"
+        );
+    }
+    let widest = expansion
+        .facts
+        .iter()
+        .map(|f| plan.ranges[f.value.index()].hi[0])
+        .fold(0.0, f64::max);
+    assert!(widest <= 1.0 + 1e-9, "{widest}");
+    // Without the facts the same products span [0, 4].
+    let binding = Binding::new(&s, &[]).expect("defaults");
+    let e = perspective::expand(&recip::divisions_by_constants(&specialize(&s, &binding))).0;
+    let plain = analyze(&e, &View::default(), Target::default()).expect("analysis");
+    let f = expansion
+        .facts
+        .iter()
+        .find(|f| f.hi == 1.0)
+        .expect("a uv fact");
+    assert!(plain.ranges[f.value.index()].hi[0] >= 4.0 - 1e-9);
+    machine_matches_exact(plan, 300);
+}
+
+#[test]
+fn the_machine_program_is_the_cheapest_of_the_searches() {
+    // compile_machine compiles every variant analyze_variants offers and keeps the fewest
+    // clocks; each variant meets the target on its own.
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../shaders/gardner.ppsl");
+    let c = crate::driver::compile_path(path);
+    let s = c.module.as_ref().unwrap().surfaces[0].clone();
+    let binding = Binding::new(&s, &[]).expect("defaults");
+    let m = Machine::default();
+    let best =
+        compile_machine(&s, &binding, &m, &View::default(), Target::default()).expect("compiles");
+    let e = perspective::expand(&recip::divisions_by_constants(&specialize(&s, &binding)));
+    let plans =
+        crate::analysis::analyze_variants(&e.0, &View::default(), Target::default(), &e.1.facts)
+            .expect("analysis");
+    assert!(plans.len() >= 2, "the searches differ on gardner");
+    let clocks: Vec<u64> = plans
+        .into_iter()
+        .map(|p| {
+            assert!(p.output.lsb.iter().all(|&l| l <= 1.0), "{:?}", p.output);
+            compile_plan(p, &m).expect("compiles").stats.clocks
+        })
+        .collect();
+    assert_eq!(
+        Some(best.stats.clocks),
+        clocks.iter().copied().min(),
+        "{clocks:?}"
+    );
+}
