@@ -27,7 +27,8 @@
 //! the values in decreasing order of *cost saved per share of the remaining budget spent*
 //! (the cost: pixel-memory bits plus the clocks per operand bit of the operations that read
 //! it: 1 for adds and compares, the other operand's width for multiplies, twice the result
-//! width for divides and square roots, …; the share: the largest over the sinks of the
+//! width for divides and square roots, …, and for a divide or a square root twice its
+//! divisor's or radicand's width per result bit; the share: the largest over the sinks of the
 //! predicted increase over what is left of the budget). So a value the output barely
 //! depends on (a phase wobble weighted by 0.08) gives up bits before an equally costly one it
 //! depends on strongly, rather than in the order of cost alone. A value is lowered when the
@@ -948,7 +949,21 @@ pub fn choose(
                     .iter()
                     .map(|&c| clocks_per_bit(s, c, h, &widths))
                     .sum();
-                (memory + clocks, h)
+                // A digit recurrence spends a subtract and a select of the divisor's (the
+                // radicand's) width on every result bit: its own bits cost that too.
+                let own = match &s.values[h].expr {
+                    Expr::Binary {
+                        op: BinaryOp::Div,
+                        rhs,
+                        ..
+                    } => 2.0 * k * widths[rhs.index()] as f64,
+                    Expr::Call {
+                        fun: Builtin::Sqrt | Builtin::Length,
+                        args,
+                    } => 2.0 * k * widths[args[0].index()] as f64,
+                    _ => 0.0,
+                };
+                (memory + clocks + own, h)
             })
             .collect();
         // The predicted change of every group's error when `h` is lowered in `trial`: the
