@@ -25,7 +25,9 @@
 //! `[lo, hi]·[1, DEPTH_RATIO]`; the expansion hands the analysis what it knows instead
 //! ([`Expansion::facts`]): the exact `num·r` is `u`, within `[lo, hi]`, and the exact
 //! `dd·(r²·SLOPE_SCALE)` is `∂u`, within `±DERIVATIVE_BOUND` (the fields and the fades
-//! after them then spend no bits on a range four, or sixteen, times too wide). The rewritten surface is ordinary IR, so the analysis bounds it, the exact
+//! after them then spend no bits on a range four, or sixteen, times too wide). And since `r²`
+//! is positive, `fwidth(u·k)` (`k` a non-negative constant) becomes `(|ddx·k| + |ddy·k|)·r²`:
+//! one product per component rather than one per axis and component. The rewritten surface is ordinary IR, so the analysis bounds it, the exact
 //! evaluator defines it and the lowering emits it like any other arithmetic; the f64 oracle
 //! runs the same rewritten surface on the decoded G-buffer (what the machine holds).
 //!
@@ -251,6 +253,12 @@ pub fn expand(surface: &Surface) -> (Surface, Expansion) {
                 let dd = if axis == Axis::X { e.ddx } else { e.ddy };
                 rw.derivative(dd, value.ty, span)
             }
+            _ if fwidth_of(surface, &expanded, h).is_some() => {
+                let (param, k) = fwidth_of(surface, &expanded, h).expect("checked");
+                let e = expanded[param].as_ref().expect("checked");
+                let k = k.map(|k| (map[k.index()], k_max(surface, k)));
+                rw.fwidth(e, k, value.ty, span)
+            }
             _ => rw.b.emit(remap(&value.expr, &map), span),
         };
         map.push(new);
@@ -259,6 +267,28 @@ pub fn expand(surface: &Surface) -> (Surface, Expansion) {
     let facts = std::mem::take(&mut rw.facts);
     let out =
         rw.b.finish(surface.name.clone(), surface.span, surface.result, output);
+    // Derivatives only an `fwidth` read are dead now; dead-value removal keeps the order, so
+    // a live value's new index is the count of live values before it.
+    let live = crate::ir::dce::live_values(&out);
+    let mut index = Vec::with_capacity(live.len());
+    let mut next = 0usize;
+    for &l in &live {
+        index.push(next);
+        next += usize::from(l);
+    }
+    let out = crate::ir::dce::remove_dead_values(out);
+    let facts = facts
+        .into_iter()
+        .filter(|f| live[f.value.index()])
+        .map(|f| Fact {
+            value: out
+                .values
+                .handles()
+                .nth(index[f.value.index()])
+                .expect("live"),
+            ..f
+        })
+        .collect();
     (
         out,
         Expansion {
@@ -267,6 +297,74 @@ pub fn expand(surface: &Surface) -> (Surface, Expansion) {
             facts,
         },
     )
+}
+
+/// Whether value `h` is `fwidth` of an expanded varying, possibly scaled by a non-negative
+/// constant — `abs(ddx(u)·k) + abs(ddy(u)·k)` (either order, `k` a literal, or no `k`) — as
+/// sema lowers `fwidth(u * k)`: the varying's id and `k`.
+fn fwidth_of(
+    surface: &Surface,
+    expanded: &[Option<Expanded>],
+    h: Handle<Value>,
+) -> Option<(ParamId, Option<Handle<Value>>)> {
+    let vals = &surface.values;
+    let Expr::Binary {
+        op: BinaryOp::Add,
+        lhs,
+        rhs,
+    } = vals[h].expr
+    else {
+        return None;
+    };
+    // `abs(ddA(u)·k)`: (u, A, k).
+    let side = |v: Handle<Value>| -> Option<(ParamId, Axis, Option<Handle<Value>>)> {
+        let Expr::Call {
+            fun: Builtin::Abs,
+            args,
+        } = &vals[v].expr
+        else {
+            return None;
+        };
+        let derivative = |d: Handle<Value>| match vals[d].expr {
+            Expr::Derivative { param, axis } if expanded[param].is_some() => Some((param, axis)),
+            _ => None,
+        };
+        if let Some((p, a)) = derivative(args[0]) {
+            return Some((p, a, None));
+        }
+        let Expr::Binary {
+            op: BinaryOp::Mul,
+            lhs,
+            rhs,
+        } = vals[args[0]].expr
+        else {
+            return None;
+        };
+        let nonneg_literal = |k: Handle<Value>| match &vals[k].expr {
+            Expr::Literal(c) => c.components().iter().all(|&x| x >= 0.0 && x.is_finite()),
+            _ => false,
+        };
+        [(lhs, rhs), (rhs, lhs)].into_iter().find_map(|(d, k)| {
+            let (p, a) = derivative(d)?;
+            (nonneg_literal(k) && vals[k].ty == vals[d].ty).then_some((p, a, Some(k)))
+        })
+    };
+    let (p1, a1, k1) = side(lhs)?;
+    let (p2, a2, k2) = side(rhs)?;
+    let same_k = match (k1, k2) {
+        (None, None) => true,
+        (Some(x), Some(y)) => x == y || vals[x].expr == vals[y].expr,
+        _ => false,
+    };
+    (p1 == p2 && a1 != a2 && same_k && vals[h].ty == vals[lhs].ty).then_some((p1, k1))
+}
+
+/// The largest component of literal `k`.
+fn k_max(surface: &Surface, k: Handle<Value>) -> f64 {
+    match &surface.values[k].expr {
+        Expr::Literal(c) => c.components().iter().copied().fold(0.0, f64::max),
+        _ => f64::INFINITY,
+    }
 }
 
 struct Rewriter {
@@ -370,6 +468,61 @@ impl Rewriter {
             }
             u
         })
+    }
+
+    /// `|ddx·k|·r2 + |ddy·k|·r2` as `(|ddx·k| + |ddy·k|)·r2` (`r2 = SLOPE_SCALE/q² > 0`): one
+    /// product per component instead of one per axis and component.
+    fn fwidth(
+        &mut self,
+        e: &Expanded,
+        k: Option<(Handle<Value>, f64)>,
+        ty: Type,
+        span: Span,
+    ) -> Handle<Value> {
+        let r2 = self.recip_sq(span);
+        let side = |rw: &mut Self, dd: ParamId| {
+            let d = rw.b.emit(Expr::Param(dd), span);
+            let d = match k {
+                Some((k, _)) => rw.binary(BinaryOp::Mul, d, k, span),
+                None => d,
+            };
+            rw.b.emit(
+                Expr::Call {
+                    fun: Builtin::Abs,
+                    args: vec![d],
+                },
+                span,
+            )
+        };
+        let (x, y) = (side(self, e.ddx), side(self, e.ddy));
+        let sum = self.binary(BinaryOp::Add, x, y, span);
+        let n = ty.components();
+        let hi = 2.0 * DERIVATIVE_BOUND * k.map_or(1.0, |k| k.1);
+        let scaled = |rw: &mut Self, c: Handle<Value>| {
+            let w = rw.binary(BinaryOp::Mul, c, r2, span);
+            rw.facts.push(Fact {
+                value: w,
+                lo: 0.0,
+                hi,
+            });
+            w
+        };
+        if n == 1 {
+            return scaled(self, sum);
+        }
+        let parts: Vec<Handle<Value>> = (0..n)
+            .map(|i| {
+                let c = self.b.emit(
+                    Expr::Extract {
+                        vector: sum,
+                        index: i as u8,
+                    },
+                    span,
+                );
+                scaled(self, c)
+            })
+            .collect();
+        self.b.emit(Expr::Compose(parts), span)
     }
 
     /// `dd·(1/q)²`.

@@ -694,7 +694,14 @@ fn perspective_facts_bound_the_products_by_the_varyings_range() {
     // itself, in [0, 1], and the derivative products `∂uv`, within ±DERIVATIVE_BOUND.
     let s = compile_text(PERSPECTIVE);
     let (plan, expansion) = machine_plan_of(&s);
-    assert_eq!(expansion.facts.len(), 6, "{:?}", expansion.facts);
+    // Two coordinates, and `fwidth(uv)` as `(|ddx| + |ddy|)·(1/q²)` per component, within
+    // twice DERIVATIVE_BOUND (one product per component, not one per axis and component).
+    assert_eq!(expansion.facts.len(), 4, "{:?}", expansion.facts);
+    let widths = expansion
+        .facts
+        .iter()
+        .filter(|f| f.lo == 0.0 && f.hi == 2.0 * perspective::DERIVATIVE_BOUND);
+    assert_eq!(widths.count(), 2, "{:?}", expansion.facts);
     for f in &expansion.facts {
         let r = &plan.ranges[f.value.index()];
         assert!(
