@@ -21,15 +21,23 @@
 //! **Heuristic that minimizes bits.** (1) One common fraction count `F` for every free value,
 //! the smallest meeting the target, by binary search (with a linear scan as a fallback when
 //! the search's monotonicity assumption fails). (2) Greedy lowering in rounds: each round
-//! visits the values in decreasing order of cost per bit (pixel-memory bits plus the clocks
-//! per operand bit of the operations that read them: 1 for adds and compares, the other
-//! operand's width for multiplies, twice the result width for divides and square roots, …)
-//! and lowers a value's fraction bits by one when a first-order prediction of the output
-//! error (gains from one backward pass over the op rules' partial derivatives) stays within
-//! the target; after each round a full forward pass verifies, and bisection keeps the
-//! longest prefix of the round's changes that meets the target. Rounds first lower by 4
-//! bits, then 2, then 1; it stops when a 1-bit round changes nothing. Every pass is linear
-//! in the number of values.
+//! predicts, per value, the change of every sink's error if its fraction bits dropped by
+//! the round's step (first-order: gains from one backward pass per sink over the op rules'
+//! partial derivatives, times the change of its own and its readers' op errors), and visits
+//! the values in decreasing order of *cost saved per share of the remaining budget spent*
+//! (the cost: pixel-memory bits plus the clocks per operand bit of the operations that read
+//! it: 1 for adds and compares, the other operand's width for multiplies, twice the result
+//! width for divides and square roots, …, and for a divide or a square root twice its
+//! divisor's or radicand's width per result bit; the share: the largest over the sinks of the
+//! predicted increase over what is left of the budget). So a value the output barely
+//! depends on (a phase wobble weighted by 0.08) gives up bits before an equally costly one it
+//! depends on strongly, rather than in the order of cost alone. A value is lowered when the
+//! prediction stays within the target; after each round a full forward pass verifies, and
+//! bisection keeps the longest prefix of the round's changes that meets the target. Rounds
+//! lower by a first step (4 bits; [`super::analyze_variants`] also starts at 8 and at 2,
+//! since which lands on the cheapest program varies and the backend keeps the cheapest), and
+//! halve it when a round changes nothing; it stops when a 1-bit round changes nothing. Every
+//! pass is linear in the number of values (times the sinks, up to `MAX_SEPARATE_SINKS`).
 
 use super::fixed::{Internal, PowStep, Trig, pow_steps};
 use super::format::{Format, exp2};
@@ -852,15 +860,18 @@ pub fn output_err(ctx: &Ctx, fw: &Forward) -> f64 {
     fw.errs[ctx.surface.output.index()] + ORACLE_SLACK
 }
 
-/// More sinks than this are merged into one (summed gains: conservative) to keep rounds
-/// linear in the surface's size.
-const MAX_SEPARATE_SINKS: usize = 16;
+/// More sinks than this are merged into one (summed gains: conservative, so the greedy
+/// accepts far fewer changes per round) to keep rounds linear in the surface's size. A
+/// sink's backward pass only visits the values it depends on, so even a hundred sinks (a
+/// comparison or `fract` per term of a procedural texture) stay fast.
+const MAX_SEPARATE_SINKS: usize = 128;
 
 /// Chooses fraction bits (see the module doc).
 pub fn choose(
     ctx: &Ctx,
     target: &Target,
     widths_of: &dyn Fn(&[u8], &Forward) -> Vec<u32>,
+    first_step: u8,
 ) -> Choice {
     let s = ctx.surface;
     let n = s.values.len();
@@ -923,7 +934,7 @@ pub fn choose(
         vec![all_sinks.clone()]
     };
     let widths = widths_of(&fracs, &forward(ctx, &fracs));
-    let mut step = 4u8;
+    let mut step = first_step.max(1);
     for _round in 0..64 {
         let fw = forward(ctx, &fracs);
         // Per group: its gains and its current (worst) error.
@@ -935,7 +946,7 @@ pub fn choose(
                 (gains(ctx, &fracs, &fw, &seeds), worst)
             })
             .collect();
-        let mut order: Vec<(f64, Handle<Value>)> = s
+        let order: Vec<(f64, Handle<Value>)> = s
             .values
             .handles()
             .filter(|h| fixed[h.index()].is_none() && fracs[h.index()] >= step)
@@ -950,29 +961,38 @@ pub fn choose(
                     .iter()
                     .map(|&c| clocks_per_bit(s, c, h, &widths))
                     .sum();
-                (memory + clocks, h)
+                // A digit recurrence spends a subtract and a select of the divisor's (the
+                // radicand's) width on every result bit: its own bits cost that too.
+                let own = match &s.values[h].expr {
+                    Expr::Binary {
+                        op: BinaryOp::Div,
+                        rhs,
+                        ..
+                    } => 2.0 * k * widths[rhs.index()] as f64,
+                    Expr::Call {
+                        fun: Builtin::Sqrt | Builtin::Length,
+                        args,
+                    } => 2.0 * k * widths[args[0].index()] as f64,
+                    _ => 0.0,
+                };
+                (memory + clocks + own, h)
             })
             .collect();
-        order.sort_by(|a, b| b.0.total_cmp(&a.0));
-        let mut predicted: Vec<f64> = groups.iter().map(|g| g.1).collect();
-        let mut accepted: Vec<Handle<Value>> = Vec::new();
-        let mut trial = fracs.clone();
-        for &(_, h) in &order {
-            let i = h.index();
-            trial[i] -= step;
-            // The change of every affected op's error with its operands' errors held: this
-            // value's own and its readers' (whose rounding and limits depend on its bits).
+        // The predicted change of every group's error when `h` is lowered in `trial`: the
+        // change of every affected op's error with its operands' errors held (this value's
+        // own and its readers', whose rounding and limits depend on its bits), times gains.
+        let deltas_of = |trial: &[u8], h: Handle<Value>| -> Vec<f64> {
             let changes: Vec<(usize, f64)> = std::iter::once(&h)
-                .chain(consumers[i].iter())
+                .chain(consumers[h.index()].iter())
                 .map(|&u| {
-                    let mut oe = op_error(ctx, u, &trial, &|o| fw.errs[o.index()]);
+                    let mut oe = op_error(ctx, u, trial, &|o| fw.errs[o.index()]);
                     if oe.internal_bits > MAX_INTERMEDIATE_BITS {
                         oe.local = f64::INFINITY;
                     }
                     (u.index(), oe.total() - fw.ops[u.index()].total())
                 })
                 .collect();
-            let deltas: Vec<f64> = groups
+            groups
                 .iter()
                 .map(|(g, _)| {
                     changes
@@ -980,7 +1000,47 @@ pub fn choose(
                         .map(|&(u, d)| if g[u] > 0.0 { g[u] * d } else { 0.0 })
                         .sum()
                 })
-                .collect();
+                .collect()
+        };
+        // Sensitivity: the cost a lowering saves per share of the remaining budget it
+        // spends (the largest share over the groups). Values the output barely depends on
+        // (a phase wobble scaled by 0.08) are lowered before equally costly ones it depends
+        // on strongly; values whose lowering costs nothing go first.
+        // Shares below 1e-9 count alike (as free), and ties go to the costlier value.
+        let ratio: Vec<f64> = {
+            let mut trial = fracs.clone();
+            order
+                .iter()
+                .map(|&(cost, h)| {
+                    trial[h.index()] -= step;
+                    let d = deltas_of(&trial, h);
+                    trial[h.index()] += step;
+                    let share = d
+                        .iter()
+                        .zip(&groups)
+                        .map(|(d, g)| d.max(0.0) / (budget - g.1).max(f64::MIN_POSITIVE))
+                        .fold(0.0, f64::max);
+                    if share.is_finite() {
+                        cost / share.max(1e-9)
+                    } else {
+                        0.0
+                    }
+                })
+                .collect()
+        };
+        let mut order: Vec<(f64, f64, Handle<Value>)> = order
+            .iter()
+            .zip(&ratio)
+            .map(|(&(cost, h), &q)| (q, cost, h))
+            .collect();
+        order.sort_by(|a, b| b.0.total_cmp(&a.0).then(b.1.total_cmp(&a.1)));
+        let mut predicted: Vec<f64> = groups.iter().map(|g| g.1).collect();
+        let mut accepted: Vec<Handle<Value>> = Vec::new();
+        let mut trial = fracs.clone();
+        for &(_, _, h) in &order {
+            let i = h.index();
+            trial[i] -= step;
+            let deltas = deltas_of(&trial, h);
             let fits = deltas
                 .iter()
                 .zip(&predicted)
