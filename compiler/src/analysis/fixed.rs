@@ -76,6 +76,8 @@ pub enum Internal {
     },
     /// `sin` / `cos`: see [`sin_cos`].
     Trig(Trig),
+    /// `sample`: the bound texture and the formats of [`super::sample`].
+    Sample(std::sync::Arc<super::sample::SampleTable>),
 }
 
 /// The constants of [`sin_cos`].
@@ -669,6 +671,13 @@ fn eval_call(
                 _ => fd,
             };
             reflect(&a[0], f[0], &a[1], f[1], fk, fd)
+        }
+        Builtin::Sample if matches!(internal, Internal::Sample(_)) => {
+            let Internal::Sample(t) = internal else {
+                unreachable!()
+            };
+            let fw = (a.len() > 2).then(|| ([a[2][0], a[2][1]], f[2]));
+            super::sample::eval(t, [a[1][0], a[1][1]], f[1], fw, fd).to_vec()
         }
         Builtin::Sample => {
             let mut raw: Vec<i128> = inputs

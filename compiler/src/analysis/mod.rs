@@ -16,6 +16,7 @@ pub mod fixed;
 pub mod format;
 pub mod precision;
 pub mod range;
+pub mod sample;
 
 #[cfg(test)]
 mod tests;
@@ -116,8 +117,21 @@ pub struct Plan {
 /// that cannot be bounded), E0801 (a target that cannot be met, naming the value that
 /// prevents it). Warnings (W0800) are in the plan.
 pub fn analyze(surface: &Surface, view: &View, target: Target) -> Result<Plan, Diagnostics> {
+    analyze_textured(surface, view, target, &[])
+}
+
+/// [`analyze`] with the textures bound to the surface's texture parameters (by parameter
+/// index): a `sample` of a bound texture gets its exact semantics ([`sample`]) and bound;
+/// one without stays an input of the exact evaluator (the interpreter's value, quantized).
+pub fn analyze_textured(
+    surface: &Surface,
+    view: &View,
+    target: Target,
+    textures: &[Option<std::sync::Arc<crate::interp::MipTexture>>],
+) -> Result<Plan, Diagnostics> {
     let ranges = range::analyze_ranges(surface, view, &target.domain)?;
-    let ctx = precision::Ctx::new(surface, &ranges);
+    let mut ctx = precision::Ctx::new(surface, &ranges);
+    ctx.textures = sample::bind_textures(textures, target.budget());
     let widths_of = |fracs: &[u8], fw: &precision::Forward| -> Vec<u32> {
         precision::formats(&ctx, fracs, fw)
             .0
@@ -257,6 +271,7 @@ fn cheaper_without_grains(
         surface,
         ranges,
         grains: vec![None; surface.values.len()],
+        textures: ctx.textures.clone(),
     };
     let cost = |fr: &[u8]| -> u64 {
         let fw = precision::forward(ctx, fr);

@@ -112,6 +112,8 @@ pub struct Ctx<'a> {
     pub ranges: &'a Ranges,
     /// Per value, [`exact_fracs`].
     pub grains: Vec<Option<u8>>,
+    /// The bound textures by parameter, with their Lipschitz facts (`sample`).
+    pub textures: super::sample::BoundTextures,
 }
 
 impl<'a> Ctx<'a> {
@@ -120,6 +122,7 @@ impl<'a> Ctx<'a> {
             surface,
             ranges,
             grains: exact_fracs(surface),
+            textures: Vec::new(),
         }
     }
 }
@@ -509,7 +512,20 @@ fn call_error(
                 ..OpError::simple(prop, local)
             }
         }
-        Builtin::Sample => OpError::simple(0.0, 0.5 * ulp(fd)),
+        Builtin::Sample => match super::sample::bound_texture(ctx, args) {
+            Some(b) => {
+                let table = super::sample::SampleTable::new(b.texture.clone(), b.precision);
+                let footprint = (args.len() > 2).then(|| e[2]);
+                let (prop, local) =
+                    super::sample::sample_error(&table, &b.facts, e[1], footprint, fd);
+                OpError {
+                    internal_bits: (table.hc + table.kt) as u32 + 4,
+                    internal: Internal::Sample(std::sync::Arc::new(table)),
+                    ..OpError::simple(prop, local)
+                }
+            }
+            None => OpError::simple(0.0, 0.5 * ulp(fd)),
+        },
     }
 }
 
@@ -1174,6 +1190,11 @@ fn nonnegative_result(expr: &Expr, rule: &RangeInfo, machine: &[RangeInfo]) -> b
         }
         Expr::Call {
             fun: Builtin::Smoothstep,
+            ..
+        } => true,
+        // A lookup is a convex combination of non-negative texels, every rounding half-up.
+        Expr::Call {
+            fun: Builtin::Sample,
             ..
         } => true,
         _ => false,

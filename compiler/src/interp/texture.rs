@@ -136,6 +136,29 @@ impl MipTexture {
         Ok(MipTexture { levels })
     }
 
+    /// The default test texture (the CLI binds it to a texture with no `--texture`): a
+    /// `width × height` colored checker of 8 × 8 squares over gradients — red rises with `x`
+    /// (`255·x/(width − 1)`), green with `y`, blue is 224 on the light squares and 32 on the
+    /// dark ones; every channel an 8-bit code divided by 255, like a decoded PNG.
+    pub fn test_pattern(width: usize, height: usize) -> MipTexture {
+        let (w, h) = (width.max(1), height.max(1));
+        let (cw, ch) = ((w / 8).max(1), (h / 8).max(1));
+        let code = |c: usize| c as f64 / 255.0;
+        let texels = (0..h)
+            .flat_map(|y| {
+                (0..w).map(move |x| {
+                    let light = (x / cw + y / ch) % 2 == 0;
+                    [
+                        code(x * 255 / (w - 1).max(1)),
+                        code(y * 255 / (h - 1).max(1)),
+                        code(if light { 224 } else { 32 }),
+                    ]
+                })
+            })
+            .collect();
+        MipTexture::new(w, h, texels).expect("a nonempty pattern")
+    }
+
     pub fn levels(&self) -> &[MipLevel] {
         &self.levels
     }

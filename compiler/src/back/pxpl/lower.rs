@@ -316,6 +316,8 @@ impl Lowerer<'_> {
                         .collect(),
                 }
             }
+            // A texture is the controller's: its texels are constants of the `sample` code.
+            Expr::Param(_) if v.ty == crate::ir::Type::Texture => vec![Src::Const(0)],
             Expr::Param(p) => {
                 if plan.surface.params[*p].kind != ParamKind::Varying {
                     return Err(unsupported(plan, h, "a texture or unbound uniform"));
@@ -849,7 +851,27 @@ impl Lowerer<'_> {
                 super::transcendental::lower(&mut self.s, &call, fun)?
             }
             Builtin::Sample => {
-                return Err(unsupported(plan, h, &format!("`{}`", fun.name())));
+                let Internal::Sample(table) = &plan.internals[h.index()] else {
+                    return Err(Diagnostic::new(
+                        Code::NotOnMachine,
+                        plan.surface.values.span(h),
+                        "this `sample` has no texture data: the machine program holds the bound texture's texels as constants",
+                    )
+                    .with_label("no texture bound here")
+                    .with_note("bind a texture (`--texture NAME=FILE.png`; the CLI binds its default test texture otherwise)"));
+                };
+                let fw = (args.len() > 2).then(|| ([a[2][0], a[2][1]], f[2] as u8));
+                let q = super::texture::Lookup {
+                    table,
+                    uv: [a[1][0], a[1][1]],
+                    fu: f[1] as u8,
+                    footprint: fw,
+                    fd: fd as u8,
+                    width: self.width(h),
+                    signed: self.fmt(h).signed,
+                    comps: self.comps(k),
+                };
+                super::texture::lower(&mut self.s, &q)
             }
         })
     }

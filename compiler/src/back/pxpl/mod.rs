@@ -32,8 +32,11 @@ mod tests;
 pub use emit::{LineProfile, OutputStat, Stats};
 pub use gbuffer::{GBufferEntry, GBufferLayout};
 
-use crate::analysis::{Plan, Target, analyze};
+use std::sync::Arc;
+
+use crate::analysis::{Plan, Target, analyze_textured};
 use crate::diag::{Code, Diagnostic, Diagnostics};
+use crate::interp::{MipTexture, TextureTable};
 use crate::ir::binding::{Binding, specialize};
 use crate::ir::{Surface, View};
 use crate::target::Machine;
@@ -89,16 +92,57 @@ pub fn compile_machine(
     view: &View,
     target: Target,
 ) -> Result<MachineProgram, Diagnostics> {
-    let specialized = specialize(surface, binding);
-    if let Some(d) = texture::refuse(&specialized) {
-        return Err(d.into());
-    }
-    let specialized = recip::divisions_by_constants(&specialized);
-    let (expanded, expansion) = perspective::expand(&specialized);
-    let plan = analyze(&expanded, view, target)?;
+    compile_machine_textured(
+        surface,
+        binding,
+        &TextureTable::default(),
+        machine,
+        view,
+        target,
+    )
+}
+
+/// [`compile_machine`] with the pass's textures: the binding's texture ids index `textures`,
+/// whose texels become constants of the program (a `sample` of a texture missing from the
+/// table is an error).
+pub fn compile_machine_textured(
+    surface: &Surface,
+    binding: &Binding,
+    textures: &TextureTable,
+    machine: &Machine,
+    view: &View,
+    target: Target,
+) -> Result<MachineProgram, Diagnostics> {
+    let (plan, expansion) = machine_plan(surface, binding, textures, view, target)?;
     let mut mp = compile_plan(plan, machine)?;
     mp.perspective = expansion;
     Ok(mp)
+}
+
+/// The plan [`compile_machine_textured`] compiles: the surface specialized to the binding,
+/// constant divisors as reciprocal products, perspective varyings expanded, then analysis
+/// with the bound textures.
+pub fn machine_plan(
+    surface: &Surface,
+    binding: &Binding,
+    textures: &TextureTable,
+    view: &View,
+    target: Target,
+) -> Result<(Plan, perspective::Expansion), Diagnostics> {
+    let specialized = specialize(surface, binding);
+    let specialized = recip::divisions_by_constants(&specialized);
+    let (expanded, expansion) = perspective::expand(&specialized);
+    let bound: Vec<Option<Arc<MipTexture>>> = (0..expanded.params.len())
+        .map(|p| {
+            let id = match expansion.sources.get(p) {
+                Some(perspective::Source::Same(orig)) => binding.texture(*orig)?,
+                _ => return None,
+            };
+            textures.textures.get(id.0 as usize).cloned().map(Arc::new)
+        })
+        .collect();
+    let plan = analyze_textured(&expanded, view, target, &bound)?;
+    Ok((plan, expansion))
 }
 
 /// The backend after analysis.

@@ -346,6 +346,34 @@ impl Serial {
         self.carry = new_carry;
     }
 
+    /// [`Serial::op`] unmasked: the carry (and `dst`) change in every PE, whatever the enable
+    /// (a broadcast lookup compares in every PE while `E` selects the previous texel's).
+    pub fn op_unmasked(
+        &mut self,
+        x: Bit,
+        y: Bit,
+        dst: Option<Addr>,
+        fun: impl Fn(bool, bool, bool) -> (bool, bool),
+    ) {
+        self.op_to(x, y, dst.map_or(Dst::None, Dst::Mem), true, fun)
+    }
+
+    /// `E = f(x, y, C)` in every PE (unmasked), the carry kept.
+    pub fn enable_from(&mut self, x: Bit, y: Bit, fun: impl Fn(bool, bool, bool) -> bool) {
+        self.op_to(x, y, Dst::Enable, true, move |a, b, c| (fun(a, b, c), c))
+    }
+
+    /// The bit holding the entry enable mask ([`Serial::vis`]).
+    pub fn entry_mask(&mut self) -> Addr {
+        self.vis()
+    }
+
+    /// `E` = the entry mask again (one unmasked clock).
+    pub fn restore_entry(&mut self) {
+        let v = self.vis();
+        self.restore_enable(v);
+    }
+
     /// Forgets the carry (after instructions the emitter did not model).
     fn carry_unknown(&mut self) {
         self.carry = None;

@@ -3,6 +3,7 @@
 //! uses the compiler's own small reference interpreter of the instruction set).
 
 use super::*;
+use crate::analysis::analyze;
 use crate::analysis::fixed::{PixelInputs, eval_pixel, quantize_inputs};
 use crate::interp::random::InputSampler;
 use crate::ir::{BinaryOp, ConstValue, Expr, ParamKind};
@@ -683,4 +684,43 @@ fn the_p_and_i_shaders_spill_and_match_the_exact_evaluator() {
         assert!(mp.stats.spill_blocks > 0, "{file}: {}", mp.stats.to_text());
         assert!(mp.stats.peak_bits <= 208, "{file}: {}", mp.stats.to_text());
     }
+}
+
+/// `shaders/textured.ppsl` with the test pattern of `size × size` bound.
+fn textured_plan(size: usize) -> Plan {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../shaders/textured.ppsl");
+    let c = crate::driver::compile_path(path);
+    assert!(!c.has_errors(), "{:?}", c.diagnostics);
+    let s = c.module.as_ref().unwrap().surfaces[0].clone();
+    let binding = Binding::new(&s, &[]).expect("defaults");
+    let table = crate::interp::TextureTable {
+        textures: vec![crate::interp::MipTexture::test_pattern(size, size)],
+    };
+    machine_plan(&s, &binding, &table, &View::default(), Target::default())
+        .expect("analysis")
+        .0
+}
+
+#[test]
+fn a_textured_lookup_matches_the_exact_evaluator() {
+    let plan = textured_plan(8);
+    println!("{}", plan.describe());
+    let mp = machine_matches_exact(plan, 200);
+    println!("{} clocks, {} bits", mp.stats.clocks, mp.stats.peak_bits);
+}
+
+#[test]
+fn a_64_by_64_lookup_matches_the_exact_evaluator() {
+    let plan = textured_plan(64);
+    let t0 = std::time::Instant::now();
+    let mp = machine_matches_exact(plan, 24);
+    println!(
+        "{} clocks, {} µs, {} bits, {} spill blocks, {} instructions ({:?})",
+        mp.stats.clocks,
+        mp.stats.microseconds,
+        mp.stats.peak_bits,
+        mp.stats.spill_blocks,
+        mp.stats.instructions,
+        t0.elapsed()
+    );
 }

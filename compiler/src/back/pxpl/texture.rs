@@ -1,30 +1,51 @@
-//! `sample(tex, uv)` on the machine: what a lookup would cost, and the refusal until it is
-//! lowered (LANGUAGE.md "Image textures").
+//! `sample(tex, uv)` on the machine (LANGUAGE.md "Image textures"): a broadcast lookup that
+//! computes exactly the integers of [`crate::analysis::sample`].
 //!
 //! A SIMD array cannot index memory by a per-pixel address; the only lookup it has is a
-//! broadcast: the controller sends every texel's address and color as constants, and each
-//! pixel compares the address with the one it needs and keeps the color on a match. Per
-//! texel that is one compare of the address (`a` bits, against a constant: `a` clocks plus
-//! one to set the carry) and one enable-masked copy of the color (3 channels of `c` bits:
-//! `3c` clocks, plus the enable write), so a lookup of one level costs about
-//! `texels · (a + 3c + 2)` clocks, independent of the pixel count — [`broadcast_clocks`].
-//! Bilinear filtering multiplies that by 4 (four neighbours per pixel, each its own compare;
-//! a shared compare on the 2×2 block address halves it) and trilinear by 2 more (two levels),
-//! plus the blend's products.
+//! broadcast: the program is made per binding, so every texel of the bound MIP chain is a
+//! constant the controller sends, and each pixel keeps the ones it needs. The bilinear
+//! corners of a pixel in a level of `W × H` texels are `x ∈ {i, i + 1 mod W}` and `y ∈ {j,
+//! j + 1 mod H}`; the two `x` corners have different parities, so texel `(a, b)` always goes
+//! to slot `(a & 1, b & 1)` — the controller knows the slot, and the pixel only decides
+//! whether it needs the texel: it keeps the half-coordinates of its even and odd corner
+//! (`E = even/2`, `O = odd/2`, per axis), and texel `a` is needed iff `a` even ? `E == a/2`
+//! : `O == (a − 1)/2`. Per level, per row `b`: a 1-bit row flag (the `y` half-coordinate
+//! compared with `b >> 1`, `log2 H − 1` clocks, unmasked), then per texel the `x`
+//! half-coordinate compared with `a >> 1` (unmasked, its last bit folded with the row flag
+//! into the enable write: `log2 W − 1` clocks, or 1 when `W ≤ 2`) and the texel's channels
+//! written into their slots under that enable (`tw` clocks per channel, `tw` the bits of
+//! the largest quantized texel) — [`broadcast_clocks`]. [`GROUP`] channels share one
+//! compare.
 //!
-//! Not done yet: the machine program does not receive the texture's texels (the binding holds
-//! only its id), and neither the exact evaluator nor the analysis models a lookup whose
-//! address comes from a computed `uv` (they treat `sample` as an input). [`refuse`] says so
-//! at the `sample`, before analysis, with the cost of the lookup it would need.
+//! After a level's broadcast every pixel blends its four slots bilinearly (the weight of
+//! the odd slot is `fx` or `1 − fx` by the parity of `i`, both from bit slices of `u`) and
+//! adds the result, weighted by `1 − t` at its fine level `L`, `t` at `L + 1` and 0
+//! elsewhere, into one sum per channel. The level of detail comes once, before the levels:
+//! `m = max(fw.x·W₀, fw.y·H₀)` (a compare and select), the flags `m ≥ 2^l` as a running OR
+//! of `m`'s bits from the top, the fine level's flags, the mantissa bits below the leading
+//! one (one masked copy per level) and `t = log2(1 + f)` by a degree-4 polynomial (three
+//! products). Everything but the broadcast is a few thousand clocks; the broadcast is
+//! `Σ_l W_l·H_l·(compare + 3·tw)`, independent of the pixel count.
 
-use crate::diag::{Code, Diagnostic};
-use crate::ir::{Builtin, Expr, Surface};
+use super::serial::{Bit, Serial, Src, Term};
+use super::vprog::Role;
+use crate::analysis::sample::SampleTable;
+use crate::target::isa::Addr;
 
-/// Clocks of one broadcast lookup over `texels` texels with `address_bits`-bit addresses and
-/// `channel_bits` bits per color channel (3 channels): per texel, a compare with a constant,
-/// the enable write, three masked copies and the enable reset.
-pub fn broadcast_clocks(texels: u64, address_bits: u32, channel_bits: u32) -> u64 {
-    texels * (u64::from(address_bits) + 1 + 1 + 3 * u64::from(channel_bits) + 1)
+/// Clocks of the texel loop of one broadcast over a chain whose levels are `(log2 W_l,
+/// log2 H_l)`, with `tw`-bit channels: per texel the compare (`max(1, log2 W − 1)`) and
+/// three channels; per row its flag (`log2 H − 1` when `H > 2`).
+pub fn broadcast_clocks(levels: &[(u32, u32)], tw: u32) -> u64 {
+    let groups = 3u64.div_ceil(GROUP as u64);
+    levels
+        .iter()
+        .map(|&(sx, sy)| {
+            let (w, h) = (1u64 << sx, 1u64 << sy);
+            let cmp = u64::from(sx.saturating_sub(1).max(1));
+            let row = if sy >= 2 { u64::from(sy - 1) } else { 0 };
+            groups * (h * row + w * h * cmp) + w * h * 3 * u64::from(tw)
+        })
+        .sum()
 }
 
 /// The texels of a whole MIP chain whose finest level is `width × height`.
@@ -40,33 +61,401 @@ pub fn mip_texels(width: u64, height: u64) -> u64 {
     }
 }
 
-/// An error at the first `sample` of `surface`, if it has one: lookups are not lowered yet.
-pub fn refuse(surface: &Surface) -> Option<Diagnostic> {
-    let (h, _) = surface.values.iter().find(|(_, v)| {
-        matches!(
-            v.expr,
-            Expr::Call {
-                fun: Builtin::Sample,
-                ..
+/// Channels broadcast together: one compare per texel serves every channel of the group,
+/// at the price of the group's slots being live at once.
+pub const GROUP: usize = 3;
+
+/// What [`lower`] needs of one `sample`.
+pub struct Lookup<'a> {
+    pub table: &'a SampleTable,
+    pub uv: [Src; 2],
+    pub fu: u8,
+    /// The footprint's components and fraction bits (`None`: the finest level).
+    pub footprint: Option<([Src; 2], u8)>,
+    /// The destination: fraction bits, width, signedness.
+    pub fd: u8,
+    pub width: u16,
+    pub signed: bool,
+    /// The channels to compute.
+    pub comps: Vec<usize>,
+}
+
+/// One axis of one level on the machine: the even and odd corner's half-coordinates and the
+/// odd slot's weight ([`crate::analysis::sample::axis_coords`]).
+#[derive(Clone, Copy)]
+struct Axis {
+    even: Src,
+    odd: Src,
+    w1: Src,
+}
+
+/// Bits of an unsigned field holding `0..=max`.
+fn bits_of(max: i128) -> u16 {
+    (128 - max.max(1).leading_zeros()) as u16
+}
+
+/// `u mod 1`: the low `fu` bits of `u` (a view).
+fn wrapped(u: Src, fu: u8) -> Src {
+    match u {
+        Src::Const(c) => Src::Const(c.rem_euclid(1i128 << fu)),
+        Src::Field {
+            start,
+            width,
+            shift,
+            ..
+        } => {
+            let keep = i64::from(fu) - i64::from(shift);
+            if keep <= 0 {
+                Src::Const(0)
+            } else {
+                Src::Field {
+                    start,
+                    width: width.min(keep as u16),
+                    signed: false,
+                    shift,
+                }
             }
-        )
-    })?;
-    // The paper's case: one 64×64 MIP-mapped texture, 8-bit channels, nearest texel per level.
-    let texels = mip_texels(64, 64);
-    let clocks = broadcast_clocks(texels, 13, 8);
-    Some(
-        Diagnostic::new(
-            Code::NotOnMachine,
-            surface.values.span(h),
-            "`sample` cannot run on the machine yet: the microcode backend does not lower texture lookups",
-        )
-        .with_label("a broadcast lookup")
-        .with_note(format!(
-            "on a SIMD array a lookup broadcasts every texel: a 64×64 MIP chain is {texels} texels, \
-             about {clocks} clocks per region for the nearest texel of each level (×4 bilinear, ×8 trilinear)"
-        ))
-        .with_note("the interpreter and the JIT run this shader; `ppsl build --emit microcode` does not"),
-    )
+        }
+    }
+}
+
+fn axis(s: &mut Serial, u: Src, fu: u8, sz: u32, k: u8, name: &str) -> Option<Axis> {
+    if sz == 0 {
+        return None;
+    }
+    let (fu32, k32) = (u32::from(fu), u32::from(k));
+    let g = fu32.max(sz + 1);
+    let x = s.field(
+        format!("sample {name} texel coordinate"),
+        g as u16,
+        false,
+        Role::Value,
+    );
+    let u1 = wrapped(u, fu).shifted((g - fu32) as i32);
+    s.add(x, g as u16, u1, Src::Const(1i128 << (g - 1 - sz)), true, 0);
+    let ib = x + (g - sz) as u16;
+    let p = Bit::Mem(ib);
+    let (even, odd) = if sz >= 2 {
+        let hw = (sz - 1) as u16;
+        let o = s.field(format!("sample {name} odd corner"), hw, false, Role::Value);
+        s.copy(o, hw, Src::field(ib + 1, hw, false));
+        let e = s.field(format!("sample {name} even corner"), hw, false, Role::Value);
+        s.add(
+            e,
+            hw,
+            Src::field(o, hw, false),
+            Src::field(ib, 1, false),
+            false,
+            0,
+        );
+        (Src::field(e, hw, false), Src::field(o, hw, false))
+    } else {
+        (Src::Const(0), Src::Const(0))
+    };
+    let fb = g - sz;
+    let wx = if fb >= k32 {
+        Src::field(x + (fb - k32) as u16, k as u16, false)
+    } else {
+        Src::field(x, fb as u16, false).shifted((k32 - fb) as i32)
+    };
+    let w = s.field(
+        format!("sample {name} weight"),
+        k as u16 + 1,
+        false,
+        Role::Value,
+    );
+    s.cond_negate(w, k as u16 + 1, wx, p);
+    let top = w + k as u16;
+    s.op(Bit::Mem(top), p, Some(top), |a, b, c| (a ^ b, c));
+    Some(Axis {
+        even,
+        odd,
+        w1: Src::field(w, k as u16 + 1, false),
+    })
+}
+
+/// Leaves `C = (bits 0..w−1 of x == those of k)` in every PE (unmasked), and returns the
+/// top bit for the caller to fold into its last instruction.
+fn match_low(s: &mut Serial, x: Src, k: i128, w: u32) -> (Bit, bool) {
+    s.set_carry(true);
+    for j in 0..w - 1 {
+        let kb = (k >> j) & 1 == 1;
+        s.op_unmasked(x.bit(i64::from(j)), Bit::K(kb), None, move |a, _, c| {
+            (false, c & (a == kb))
+        });
+    }
+    (x.bit(i64::from(w - 1)), (k >> (w - 1)) & 1 == 1)
+}
+
+/// Lowers one lookup ([`crate::analysis::sample`]): one operand per channel in `comps`.
+pub fn lower(s: &mut Serial, q: &Lookup) -> Vec<Src> {
+    let t = q.table;
+    let n = t.levels();
+    let (kt, k) = (t.kt, t.k);
+    let one_t = 1i128 << kt;
+    let qmax = t.max_raw();
+    let tw = bits_of(qmax);
+    let aw = bits_of(qmax << (t.bf - t.tf));
+    let vis = s.entry_mask();
+    // The level of detail: flags, the fine level, t and the weights' parts.
+    let lod = q.footprint.map(|(fw, ff)| {
+        let (w0, h0) = t.size_log(0);
+        let (a, b) = (fw[0].shifted(w0 as i32), fw[1].shifted(h0 as i32));
+        let mw = a.signed_bits().max(b.signed_bits()).max(1) as u16;
+        let m = s.field("sample footprint in texels", mw, false, Role::Value);
+        s.less_into_carry(a, b);
+        s.select_by_carry(m, mw, b, a);
+        let m = Src::field(m, mw, false);
+        // g_l = (m ≥ 2^l): an OR of m's bits from the top down.
+        let top = i64::from(mw) - 1;
+        let ff = i64::from(ff);
+        let gf: Vec<Option<Addr>> = (0..n)
+            .map(|l| {
+                (ff + l as i64 <= top)
+                    .then(|| s.field(format!("sample m ≥ 2^{l}"), 1, false, Role::Value))
+            })
+            .collect();
+        s.set_carry(false);
+        for pos in (ff.max(0)..=top).rev() {
+            let l = pos - ff;
+            let dst = (0..n as i64).contains(&l).then(|| gf[l as usize]).flatten();
+            s.op(m.bit(pos), Bit::K(false), dst, |a, _, c| (a | c, a | c));
+        }
+        let g = |l: usize| -> Src {
+            match gf.get(l).copied().flatten() {
+                Some(a) => Src::field(a, 1, false),
+                None => Src::Const(0),
+            }
+        };
+        // F_l: l is the fine level; H_l: and the mantissa is read there.
+        let mut fine = Vec::new();
+        for l in 0..n {
+            let x = if l == 0 { Src::Const(1) } else { g(l) };
+            let f = s.field(format!("sample fine level {l}"), 1, false, Role::Value);
+            s.bitwise(f, 1, x, g(l + 1), |a, b| a & !b);
+            fine.push(Src::field(f, 1, false));
+        }
+        let fm = s.field("sample mantissa", kt as u16, false, Role::Value);
+        s.copy(fm, kt as u16, Src::Const(0));
+        for l in 0..n.saturating_sub(1) {
+            let h = if l == 0 {
+                let h = s.field("sample m ≥ 1, fine level 0", 1, false, Role::Value);
+                s.bitwise(h, 1, g(0), fine[0], |a, b| a & b);
+                Src::field(h, 1, false)
+            } else {
+                fine[l]
+            };
+            s.enable_from(Bit::Mem(vis), h.bit(0), |a, b, _| a & b);
+            s.copy(
+                fm,
+                kt as u16,
+                m.shifted(i32::from(kt) - (ff as i32 + l as i32)),
+            );
+            s.restore_entry();
+        }
+        let f = Src::field(fm, kt as u16, false);
+        let [a1, a2, a3, a4] = t.coeffs;
+        let hw = t.hc as u16 + 3;
+        let drop = i32::from(kt);
+        let h2 = s.accumulate_to(
+            "sample λ Horner",
+            &[
+                Term::lin(Src::Const(a3), i64::from(kt)),
+                Term::prod(f, Src::Const(a4), 0),
+            ],
+            drop,
+            hw,
+            true,
+        );
+        let h1 = s.accumulate_to(
+            "sample λ Horner",
+            &[
+                Term::lin(Src::Const(a2), i64::from(kt)),
+                Term::prod(f, h2, 0),
+            ],
+            drop,
+            hw,
+            true,
+        );
+        let h0 = s.accumulate_to(
+            "sample λ Horner",
+            &[
+                Term::lin(Src::Const(a1), i64::from(kt)),
+                Term::prod(f, h1, 0),
+            ],
+            drop,
+            hw,
+            true,
+        );
+        let raw = s.accumulate_to(
+            "sample t",
+            &[Term::prod(f, h0, 0)],
+            i32::from(t.hc),
+            kt as u16 + 2,
+            true,
+        );
+        let tt = s.field("sample t", kt as u16 + 1, false, Role::Value);
+        s.less_into_carry(Src::Const(one_t), raw);
+        s.select_by_carry(tt, kt as u16 + 1, Src::Const(one_t), raw);
+        let tt = Src::field(tt, kt as u16 + 1, false);
+        let u1 = s.field("sample 1 − t", kt as u16 + 1, false, Role::Value);
+        s.add(u1, kt as u16 + 1, Src::Const(one_t), tt, true, 0);
+        (fine, tt, Src::field(u1, kt as u16 + 1, false))
+    });
+    let levels = if lod.is_some() { n } else { 1 };
+    let mut sums: Vec<Option<Src>> = vec![None; 3];
+    let mut out = vec![Src::Const(0); 3];
+    for l in 0..levels {
+        let (sx, sy) = t.size_log(l);
+        let cx = axis(s, q.uv[0], q.fu, sx, k, "u");
+        let cy = axis(s, q.uv[1], q.fu, sy, k, "v");
+        let weight = lod.as_ref().map(|(fine, tt, u1)| {
+            let w = kt as u16 + 1;
+            let coarse = if l == 0 {
+                Src::Const(0)
+            } else {
+                let c = s.field(
+                    format!("sample level {l} coarse weight"),
+                    w,
+                    false,
+                    Role::Value,
+                );
+                s.load_carry(fine[l - 1].bit(0));
+                s.select_by_carry(c, w, *tt, Src::Const(0));
+                Src::field(c, w, false)
+            };
+            let c = s.field(format!("sample level {l} weight"), w, false, Role::Value);
+            s.load_carry(fine[l].bit(0));
+            s.select_by_carry(c, w, *u1, coarse);
+            Src::field(c, w, false)
+        });
+        let lv = &t.texture.levels()[l];
+        let (nx, ny) = (if sx > 0 { 2 } else { 1 }, if sy > 0 { 2 } else { 1 });
+        for group in q.comps.chunks(GROUP) {
+            // slots[py][px][i] for channel group[i].
+            let slots: Vec<Vec<Vec<Addr>>> = (0..ny)
+                .map(|py| {
+                    (0..nx)
+                        .map(|px| {
+                            group
+                                .iter()
+                                .map(|ch| {
+                                    s.field(
+                                        format!(
+                                            "sample level {l} slot {px}{py}.{}",
+                                            ["r", "g", "b"][*ch]
+                                        ),
+                                        tw,
+                                        false,
+                                        Role::Value,
+                                    )
+                                })
+                                .collect()
+                        })
+                        .collect()
+                })
+                .collect();
+            let row =
+                (sy >= 2).then(|| s.field(format!("sample level {l} row"), 1, false, Role::Value));
+            for b in 0..lv.height {
+                let py = b & 1 & (ny - 1);
+                let r = match (row, cy) {
+                    (Some(rf), Some(ay)) => {
+                        let y = if py == 0 { ay.even } else { ay.odd };
+                        let (yt, kb) = match_low(s, y, (b >> 1) as i128, sy - 1);
+                        s.op_unmasked(Bit::Mem(vis), yt, Some(rf), move |a, y, c| {
+                            (a & c & (y == kb), c)
+                        });
+                        Bit::Mem(rf)
+                    }
+                    _ => Bit::Mem(vis),
+                };
+                for a in 0..lv.width {
+                    let px = a & 1 & (nx - 1);
+                    match cx {
+                        Some(ax) if sx >= 2 => {
+                            let x = if px == 0 { ax.even } else { ax.odd };
+                            let (xt, kb) = match_low(s, x, (a >> 1) as i128, sx - 1);
+                            s.enable_from(r, xt, move |r, x, c| r & c & (x == kb));
+                        }
+                        _ => s.enable_from(r, Bit::K(false), |r, _, _| r),
+                    }
+                    for (i, &ch) in group.iter().enumerate() {
+                        let v = t.texel(l, a, b, ch);
+                        let dst = slots[py][px][i];
+                        for j in 0..tw {
+                            let kb = (v >> j) & 1 == 1;
+                            s.op(Bit::K(kb), Bit::K(false), Some(dst + j), |a, _, c| (a, c));
+                        }
+                    }
+                }
+            }
+            s.restore_entry();
+            for (i, &ch) in group.iter().enumerate() {
+                let slot = |py: usize, px: usize| Src::field(slots[py][px][i], tw, false);
+                let lerp =
+                    |s: &mut Serial, a: Src, b: Src, w: Src, wa: u16, from: u8, what: &str| {
+                        let d = s.field(
+                            format!("sample {what} difference"),
+                            wa + 1,
+                            true,
+                            Role::Value,
+                        );
+                        s.add(d, wa + 1, b, a, true, 0);
+                        s.accumulate_to(
+                            &format!("sample {what} blend"),
+                            &[
+                                Term::lin(a, i64::from(k)),
+                                Term::prod(w, Src::field(d, wa + 1, true), 0),
+                            ],
+                            i32::from(from) + i32::from(k) - i32::from(t.bf),
+                            aw,
+                            false,
+                        )
+                    };
+                let rows: Vec<Src> = (0..ny)
+                    .map(|py| match cx {
+                        Some(ax) => lerp(s, slot(py, 0), slot(py, 1), ax.w1, tw, t.tf, "u"),
+                        None => slot(py, 0).shifted(i32::from(t.bf - t.tf)),
+                    })
+                    .collect();
+                let v = match cy {
+                    Some(ay) => lerp(s, rows[0], rows[1], ay.w1, aw, t.bf, "v"),
+                    None => rows[0],
+                };
+                out[ch] = match weight {
+                    None => s.accumulate_to(
+                        "sample",
+                        &[Term::lin(v, 0)],
+                        i32::from(t.bf) - i32::from(q.fd),
+                        q.width,
+                        q.signed,
+                    ),
+                    Some(c) => {
+                        let mut terms = vec![Term::prod(c, v, 0)];
+                        if let Some(prev) = sums[ch] {
+                            terms.push(Term::lin(prev, i64::from(kt)));
+                        }
+                        if l + 1 == levels {
+                            s.accumulate_to(
+                                "sample",
+                                &terms,
+                                i32::from(t.bf) + i32::from(kt) - i32::from(q.fd),
+                                q.width,
+                                q.signed,
+                            )
+                        } else {
+                            let sum =
+                                s.accumulate_to("sample sum", &terms, i32::from(kt), aw + 1, false);
+                            sums[ch] = Some(sum);
+                            sum
+                        }
+                    }
+                };
+            }
+        }
+    }
+    q.comps.iter().map(|&c| out[c]).collect()
 }
 
 #[cfg(test)]
@@ -77,7 +466,7 @@ mod tests {
     fn a_64_by_64_chain_and_its_broadcast() {
         assert_eq!(mip_texels(64, 64), 4096 + 1024 + 256 + 64 + 16 + 4 + 1);
         assert_eq!(mip_texels(4, 1), 4 + 2 + 1);
-        // 13-bit addresses (the chain's 5,461 texels), 8-bit channels: 40 clocks a texel.
-        assert_eq!(broadcast_clocks(5461, 13, 8), 5461 * 40);
+        // One 4×4 level, 8-bit channels: 4 rows × 1 clock of flag, 16 texels × (1 + 24).
+        assert_eq!(broadcast_clocks(&[(2, 2)], 8), 4 + 16 * 25);
     }
 }

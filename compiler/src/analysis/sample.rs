@@ -1,0 +1,442 @@
+//! The exact fixed-point semantics of `sample(tex, uv, footprint)` on the machine (the
+//! contract `back/pxpl/texture.rs` implements bit for bit) and its error bound against the
+//! f64 meaning in [`crate::interp::texture`].
+//!
+//! The program is made per binding, so the texture is known: its texels are constants
+//! ([`SampleTable`], quantized half-up to `tf` fraction bits). For a power-of-two chain,
+//! per level `l` (`W = 2^s` texels wide; the same for `v` with `H`):
+//!
+//! - **coordinates**: `u' = u mod 1` (the low `fu` bits of `u`); at `G = max(fu, s + 1)` bits,
+//!   `X = u'·2^(G−fu) − 2^(G−1−s) mod 2^G` is `u'·W − ½` in texel units: its top `s` bits are
+//!   the left corner `i` (wrapped), the bits below the fraction `fx`, floored to `K` bits (`wx`).
+//! - **parity slots**: the two corners `i`, `i + 1 mod W` have different parities; slot 0
+//!   holds the even one, slot 1 the odd one, and `w1 = i odd ? 2^K − wx : wx` is the weight of
+//!   slot 1. Bilinear: `A = half-up(s0·2^K + w1·(s1 − s0))` to `bf` bits per slot row, then the
+//!   same between the rows with the `v` weight: `V_l` at `bf` bits. A 1-texel axis has one slot
+//!   and no blend.
+//! - **level of detail**: `m = max(fw.x·W₀, fw.y·H₀)` exactly; `g_l = (m ≥ 2^l)`; `L = max{l ≥ 1
+//!   : g_l}` (else 0; at most `n − 1`); the mantissa fraction `f` = the `kt` bits of `m` below
+//!   `2^L` when `g_L` and `L < n − 1` (else 0); `t = min(P(f), 1)` with `P(f) = f·(a₁ + f·(a₂
+//!   + f·(a₃ + f·a₄)))` by Horner, every step half-up to `hc` bits, `t` to `kt` bits (`P` is
+//!   a least-squares fit of `log2(1 + f)`, error [`POLY_ERROR`]).
+//! - **trilinear**: `c_L = 2^kt − t`, `c_{L+1} = t`, every other `c_l = 0`; over the levels in
+//!   order `S ← S + half-up(c_l·V_l)` at `bf` bits; the last level's sum is rounded half-up
+//!   straight to the destination's `fd` bits. Without a footprint: `half-up(V₀)` to `fd`.
+//!
+//! The result is continuous in `uv` and in `λ` (the floors of `i` and `L` switch between
+//! formulas that agree at the switch), so no pixel is marginal: the analysis bounds the error
+//! through Lipschitz constants of the actual texture ([`sample_error`]).
+
+use std::sync::Arc;
+
+use super::fixed::half_up_to;
+use super::format::exp2;
+use crate::interp::MipTexture;
+
+/// `log2(1 + f) ≈ f·(a₁ + f·(a₂ + f·(a₃ + f·a₄)))` on `[0, 1]` (least squares on Chebyshev
+/// nodes).
+pub const POLY: [f64; 4] = [
+    1.438_638_025_884_492_2,
+    -0.677_743_266_518_353_6,
+    0.321_879_706_810_895_7,
+    -0.082_860_698_198_658_8,
+];
+
+/// A bound of `|P(f) − log2(1 + f)|` on `[0, 1]` for the exact coefficients (measured
+/// 1.19e-4 on a fine grid; the quantized coefficients' own error is added separately).
+pub const POLY_ERROR: f64 = 1.25e-4;
+
+/// Everything the exact semantics of one `sample` needs (part of the plan's internals).
+#[derive(Clone, PartialEq)]
+pub struct SampleTable {
+    pub texture: Arc<MipTexture>,
+    /// Fraction bits of the texels, the bilinear weights, the blend results, `t`, Horner.
+    pub tf: u8,
+    pub k: u8,
+    pub bf: u8,
+    pub kt: u8,
+    pub hc: u8,
+    /// `a₁..a₄` raw at `hc` fraction bits.
+    pub coeffs: [i128; 4],
+}
+
+impl std::fmt::Debug for SampleTable {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let l0 = &self.texture.levels()[0];
+        write!(
+            f,
+            "SampleTable({}×{}, tf {}, k {}, bf {}, kt {}, hc {})",
+            l0.width, l0.height, self.tf, self.k, self.bf, self.kt, self.hc
+        )
+    }
+}
+
+/// A texture bound to a parameter, its [`TextureFacts`] and the precision `p` its lookups
+/// are made at ([`SampleTable::new`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct BoundTexture {
+    pub texture: Arc<MipTexture>,
+    pub facts: TextureFacts,
+    pub precision: u8,
+}
+
+/// The bound textures by surface parameter (`None`: not a texture, or none bound).
+pub type BoundTextures = Vec<Option<BoundTexture>>;
+
+/// The texture a `sample`'s first operand is bound to, if any.
+pub fn bound_texture<'c>(
+    ctx: &'c super::precision::Ctx,
+    args: &[crate::ir::Handle<crate::ir::Value>],
+) -> Option<&'c BoundTexture> {
+    match ctx.surface.values[*args.first()?].expr {
+        crate::ir::Expr::Param(p) => ctx.textures.get(p)?.as_ref(),
+        _ => None,
+    }
+}
+
+/// [`BoundTextures`] from textures by parameter, for an output whose computational budget
+/// is `budget`: `p` is the smallest count with `2^-p ≤ budget`. The lookup's own formats
+/// follow from `p`, not from the result's fraction bits: the texel bits are what the
+/// broadcast pays for every texel, so they are held at what the budget needs (¼ of it for
+/// the texel rounding) however many bits the rest of the shader needs.
+pub fn bind_textures(textures: &[Option<Arc<MipTexture>>], budget: f64) -> BoundTextures {
+    let p = (0..=40u8)
+        .find(|&p| exp2(-(p as i32)) <= budget)
+        .unwrap_or(40);
+    textures
+        .iter()
+        .map(|t| {
+            t.as_ref().map(|t| BoundTexture {
+                texture: t.clone(),
+                facts: texture_facts(t),
+                precision: p,
+            })
+        })
+        .collect()
+}
+
+/// `log2` of a power of two.
+pub fn log2_exact(n: usize) -> Option<u32> {
+    n.is_power_of_two().then(|| n.trailing_zeros())
+}
+
+impl SampleTable {
+    /// The formats for precision `p` (an output budget of about `2^-p`): texels at `p + 1`
+    /// fraction bits (their rounding ¼ of the budget), weights at `p + 3`, blends at `p + 4`,
+    /// `t` at `p + 4`, Horner at `p + 6`.
+    pub fn new(texture: Arc<MipTexture>, p: u8) -> SampleTable {
+        let kt = p + 4;
+        let hc = kt + 2;
+        let coeffs = POLY.map(|a| (a * exp2(hc as i32) + 0.5).floor() as i128);
+        SampleTable {
+            texture,
+            tf: p + 1,
+            k: p + 3,
+            bf: p + 4,
+            kt,
+            hc,
+            coeffs,
+        }
+    }
+
+    pub fn levels(&self) -> usize {
+        self.texture.levels().len()
+    }
+
+    /// `(log2 W_l, log2 H_l)`.
+    pub fn size_log(&self, l: usize) -> (u32, u32) {
+        let lv = &self.texture.levels()[l];
+        (
+            log2_exact(lv.width).unwrap_or(0),
+            log2_exact(lv.height).unwrap_or(0),
+        )
+    }
+
+    /// Texel `(x, y)` of level `l`, channel `c`, raw at `tf` bits (half-up).
+    pub fn texel(&self, l: usize, x: usize, y: usize, c: usize) -> i128 {
+        let lv = &self.texture.levels()[l];
+        let v = lv.texels[y * lv.width + x][c];
+        (v * exp2(self.tf as i32) + 0.5).floor() as i128
+    }
+
+    /// The largest raw texel (the slots' range).
+    pub fn max_raw(&self) -> i128 {
+        let mut m = 0;
+        for (l, lv) in self.texture.levels().iter().enumerate() {
+            for y in 0..lv.height {
+                for x in 0..lv.width {
+                    for c in 0..3 {
+                        m = m.max(self.texel(l, x, y, c));
+                    }
+                }
+            }
+        }
+        m
+    }
+
+    /// The `t` of a mantissa fraction `f` (raw at `kt`): Horner, clamped at 1.
+    pub fn t_of(&self, f: i128) -> i128 {
+        let (kt, hc) = (self.kt, self.hc);
+        let [a1, a2, a3, a4] = self.coeffs;
+        let step = |a: i128, h: i128| half_up_to((a << kt) + f * h, kt + hc, hc);
+        let h2 = step(a3, a4);
+        let h1 = step(a2, h2);
+        let h0 = step(a1, h1);
+        half_up_to(f * h0, kt + hc, kt).min(1i128 << kt)
+    }
+}
+
+/// One axis of one level: the half-coordinates of the even and odd corner, the weight of the
+/// odd slot. `None` for a 1-texel axis.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AxisCoords {
+    pub even: i128,
+    pub odd: i128,
+    pub w1: i128,
+}
+
+/// [`AxisCoords`] of raw coordinate `u` (`fu` fraction bits) on an axis of `2^s` texels.
+pub fn axis_coords(u: i128, fu: u8, s: u32, k: u8) -> Option<AxisCoords> {
+    if s == 0 {
+        return None;
+    }
+    let fu = fu as u32;
+    let g = fu.max(s + 1);
+    let u1 = u.rem_euclid(1i128 << fu) << (g - fu);
+    let x = (u1 - (1i128 << (g - 1 - s))).rem_euclid(1i128 << g);
+    let i = x >> (g - s);
+    let fr = x & ((1i128 << (g - s)) - 1);
+    let k = k as u32;
+    let wx = if g - s >= k {
+        fr >> (g - s - k)
+    } else {
+        fr << (k - (g - s))
+    };
+    let p = i & 1;
+    let half = 1i128 << (s - 1);
+    Some(AxisCoords {
+        odd: i >> 1,
+        even: ((i >> 1) + p) % half,
+        w1: if p == 1 { (1i128 << k) - wx } else { wx },
+    })
+}
+
+/// The level-of-detail weights `c_l` (raw at `kt`) for footprint raws `fw` at `ff` bits.
+pub fn level_weights(t: &SampleTable, fw: [i128; 2], ff: u8) -> Vec<i128> {
+    let n = t.levels();
+    let (w0, h0) = t.size_log(0);
+    let m = (fw[0].max(0) << w0).max(fw[1].max(0) << h0);
+    let ff = ff as i64;
+    let g = |l: usize| -> bool {
+        let p = ff + l as i64;
+        if p >= 120 { false } else { m >> p != 0 }
+    };
+    let big = (1..n).rev().find(|&l| g(l)).unwrap_or(0);
+    let kt = t.kt as i64;
+    let f = if big < n - 1 && g(big) {
+        let p = ff + big as i64 - kt;
+        let bits = if p >= 0 { m >> p } else { m << -p };
+        bits & ((1i128 << kt) - 1)
+    } else {
+        0
+    };
+    let tt = t.t_of(f);
+    let mut c = vec![0; n];
+    c[big] = (1i128 << t.kt) - tt;
+    if big + 1 < n {
+        c[big + 1] = tt;
+    }
+    c
+}
+
+/// The slot texels of level `l` for the pixel's coordinates: `[py][px]` per channel.
+fn level_value(
+    t: &SampleTable,
+    l: usize,
+    cx: Option<AxisCoords>,
+    cy: Option<AxisCoords>,
+) -> [i128; 3] {
+    let corner = |c: Option<AxisCoords>, parity: usize| -> usize {
+        match c {
+            None => 0,
+            Some(a) => {
+                let half = if parity == 0 { a.even } else { a.odd };
+                (2 * half + parity as i128) as usize
+            }
+        }
+    };
+    let (k, tf, bf) = (t.k, t.tf, t.bf);
+    std::array::from_fn(|ch| {
+        let row = |py: usize| -> i128 {
+            let y = corner(cy, py);
+            let s0 = t.texel(l, corner(cx, 0), y, ch);
+            match cx {
+                None => half_up_to(s0, tf, bf),
+                Some(a) => {
+                    let s1 = t.texel(l, corner(cx, 1), y, ch);
+                    half_up_to((s0 << k) + a.w1 * (s1 - s0), tf + k, bf)
+                }
+            }
+        };
+        let a0 = row(0);
+        match cy {
+            None => a0,
+            Some(a) => {
+                let a1 = row(1);
+                half_up_to((a0 << k) + a.w1 * (a1 - a0), bf + k, bf)
+            }
+        }
+    })
+}
+
+/// The exact result of a lookup: raw channels at `fd` bits, for raw `uv` at `fu` bits and an
+/// optional footprint at `ff` bits.
+pub fn eval(
+    t: &SampleTable,
+    uv: [i128; 2],
+    fu: u8,
+    fw: Option<([i128; 2], u8)>,
+    fd: u8,
+) -> [i128; 3] {
+    let coords = |l: usize| {
+        let (sx, sy) = t.size_log(l);
+        (
+            axis_coords(uv[0], fu, sx, t.k),
+            axis_coords(uv[1], fu, sy, t.k),
+        )
+    };
+    let Some((fw, ff)) = fw else {
+        let (cx, cy) = coords(0);
+        return level_value(t, 0, cx, cy).map(|v| half_up_to(v, t.bf, fd));
+    };
+    let c = level_weights(t, fw, ff);
+    let n = t.levels();
+    let mut s = [0i128; 3];
+    for l in 0..n {
+        let (cx, cy) = coords(l);
+        let v = level_value(t, l, cx, cy);
+        for ch in 0..3 {
+            let sum = (s[ch] << t.kt) + c[l] * v[ch];
+            s[ch] = if l + 1 == n {
+                half_up_to(sum, t.bf + t.kt, fd)
+            } else {
+                half_up_to(sum, t.bf + t.kt, t.bf)
+            };
+        }
+    }
+    s
+}
+
+/// Lipschitz facts of a texture, from its f64 texels.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TextureFacts {
+    /// Largest difference of neighbouring texels (wrapping) within a level, any axis/channel.
+    pub step: f64,
+    /// Largest `Δx_l·W_l + Δy_l·H_l` over levels: the bilinear result moves at most this much
+    /// per unit of `u` and `v` error each.
+    pub lipschitz: f64,
+    /// Largest `max − min` over two adjacent levels, per channel: `|V_l − V_{l+1}|` at most.
+    pub level_step: f64,
+}
+
+pub fn texture_facts(t: &MipTexture) -> TextureFacts {
+    let lv = t.levels();
+    let mut step: f64 = 0.0;
+    let mut lip: f64 = 0.0;
+    let mut range = Vec::new();
+    for l in lv {
+        let (mut dx, mut dy): (f64, f64) = (0.0, 0.0);
+        let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
+        for y in 0..l.height {
+            for x in 0..l.width {
+                let a = l.texels[y * l.width + x];
+                let r = l.texels[y * l.width + (x + 1) % l.width];
+                let d = l.texels[((y + 1) % l.height) * l.width + x];
+                for c in 0..3 {
+                    dx = dx.max((a[c] - r[c]).abs());
+                    dy = dy.max((a[c] - d[c]).abs());
+                    lo[c] = lo[c].min(a[c]);
+                    hi[c] = hi[c].max(a[c]);
+                }
+            }
+        }
+        step = step.max(dx).max(dy);
+        lip = lip.max(dx * l.width as f64 + dy * l.height as f64);
+        range.push((lo, hi));
+    }
+    let mut level_step: f64 = 0.0;
+    for w in range.windows(2) {
+        for c in 0..3 {
+            level_step = level_step.max(w[0].1[c].max(w[1].1[c]) - w[0].0[c].min(w[1].0[c]));
+        }
+    }
+    TextureFacts {
+        step,
+        lipschitz: lip,
+        level_step,
+    }
+}
+
+/// `(prop, local)` of a lookup at `fd` bits: `e_uv` and `e_fw` the operands' bounds.
+pub fn sample_error(
+    t: &SampleTable,
+    facts: &TextureFacts,
+    e_uv: f64,
+    footprint: Option<f64>,
+    fd: u8,
+) -> (f64, f64) {
+    let ulp = |f: u8| exp2(-(f as i32));
+    // Per level: texel rounding, the two floored weights, two blend roundings.
+    let level = 0.5 * ulp(t.tf) + 2.0 * ulp(t.k) * (facts.step + ulp(t.tf)) + ulp(t.bf);
+    let mut prop = e_uv * facts.lipschitz;
+    let mut local = level + 0.5 * ulp(fd);
+    if let Some(e_fw) = footprint {
+        // m moves by at most max(W₀, H₀)·e_fw; λ = log2 m (clamped) by |Δm|/((1 − |Δm|)·ln 2).
+        let (w0, h0) = t.size_log(0);
+        let dm = exp2(w0.max(h0) as i32) * e_fw;
+        let dl = if dm < 0.5 {
+            dm / ((1.0 - dm) * std::f64::consts::LN_2)
+        } else {
+            f64::INFINITY
+        };
+        prop += dl * facts.level_step;
+        // t: the mantissa floored to kt bits, the polynomial, its quantized coefficients
+        // (≤ ½ ulp each, times f^j ≤ 1), three Horner roundings (each times f ≤ 1) and t's.
+        let e_t = ulp(t.kt) / std::f64::consts::LN_2
+            + POLY_ERROR
+            + 4.0 * 0.5 * ulp(t.hc)
+            + 3.0 * 0.5 * ulp(t.hc)
+            + 0.5 * ulp(t.kt);
+        // One more rounding of S at bf (the fine level's product).
+        local += e_t * facts.level_step + 0.5 * ulp(t.bf);
+    }
+    (prop, local)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_polynomial_is_within_its_stated_error() {
+        let worst = (0..=100_000)
+            .map(|i| {
+                let f = i as f64 / 100_000.0;
+                let p = f * (POLY[0] + f * (POLY[1] + f * (POLY[2] + f * POLY[3])));
+                (p - (1.0 + f).log2()).abs()
+            })
+            .fold(0.0, f64::max);
+        assert!(worst < POLY_ERROR && worst > 1.0e-4, "{worst}");
+    }
+
+    #[test]
+    fn parity_slots_hold_the_two_corners() {
+        // 8 texels, 4 fraction bits of u: u = 0 is between texel 7 (left) and 0.
+        let c = axis_coords(0, 4, 3, 4).unwrap();
+        // i = 7 (odd): odd half 3, even corner 0 (wrapped); weight of the odd slot (left) ½.
+        assert_eq!((c.even, c.odd, c.w1), (0, 3, 8));
+        // u = 5/16: x = 2.5 − 0.5 = 2: i = 2, fx = 0: the even slot has all the weight.
+        let c = axis_coords(5, 4, 3, 4).unwrap();
+        assert_eq!((c.even, c.odd, c.w1), (1, 1, 0));
+    }
+}
