@@ -4,4 +4,5 @@
 pub mod cli;
 pub mod machine;
 pub mod memmap;
+pub mod textures;
 pub mod validate;

@@ -111,7 +111,14 @@ fn a_corrupted_code_is_a_mismatch_and_a_violation() {
         random: 400,
         seed: 9,
     };
-    let honest = validate(surface, &binding, &machine, Target::default(), options);
+    let honest = validate(
+        surface,
+        &binding,
+        &Default::default(),
+        &machine,
+        Target::default(),
+        options,
+    );
     assert!(honest.passed, "{}", honest.to_text());
 
     let inputs = samples(surface, view, &machine, options);

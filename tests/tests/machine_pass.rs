@@ -17,7 +17,7 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use ppsl_compiler::analysis::{PixelInputs, Plan, RawInputs, Target, quantize_inputs};
-use ppsl_compiler::back::pxpl::{MachineProgram, compile_machine};
+use ppsl_compiler::back::pxpl::{MachineProgram, compile_machine, compile_machine_textured};
 use ppsl_compiler::diag::Code;
 use ppsl_compiler::interp::InputSampler;
 use ppsl_compiler::ir::binding::{Binding, parse_set};
@@ -198,9 +198,12 @@ fn compile(surface: &Surface, sets: &[&str]) -> Result<MachineProgram, Code> {
         .map(|t| parse_set(surface, t).expect("the setting parses"))
         .collect();
     let binding = Binding::new(surface, &overrides).expect("binds");
-    compile_machine(
+    // Texture parameters get the CLI's default test texture (64×64).
+    let table = ppsl_runtime::textures::table(surface, &binding, &[]);
+    compile_machine_textured(
         surface,
         &binding,
+        &table,
         &Machine::default(),
         &View::default(),
         Target::default(),
@@ -311,6 +314,7 @@ fn gardner_through_validate_meets_its_bound_spilled_and_unspilled() {
         let report = ppsl_runtime::validate::validate(
             surface,
             &binding,
+            &Default::default(),
             &machine,
             Target::default(),
             options,

@@ -81,6 +81,7 @@ codes! {
     MissingUniformValue = "E0603", Error, "a uniform with neither a default nor a value";
     BadParameter = "E0604", Error, "a parameter declaration the language does not allow";
     BadBinding = "E0605", Error, "a `--set` value that does not parse or fit the parameter";
+    BadTexture = "E0606", Error, "a `--texture` that names no texture parameter, or an image that cannot be read or is not a power-of-two size";
     // Constant evaluation.
     NotConstant = "E0700", Error, "an expression that must be known at compile time but is not";
     ConstDivisionByZero = "E0701", Error, "an integer division by zero at compile time";

@@ -12,8 +12,9 @@ use std::path::Path;
 use ppsl_compiler::Compilation;
 use ppsl_compiler::analysis::Target;
 use ppsl_compiler::back::jit::clif_text;
-use ppsl_compiler::back::pxpl::{MachineProgram, compile_machine};
+use ppsl_compiler::back::pxpl::{MachineProgram, compile_machine_textured};
 use ppsl_compiler::diag::{Code, Diagnostic};
+use ppsl_compiler::interp::TextureTable;
 use ppsl_compiler::ir::Surface;
 use ppsl_compiler::ir::View;
 use ppsl_compiler::ir::binding::{Binding, parse_set};
@@ -132,8 +133,16 @@ pub(super) fn machine_program(
 ) -> Result<MachineProgram, u8> {
     let machine = super::machine(global)?;
     let binding = binding(surface, c, reporter, global)?;
+    let table = textures(surface, c, reporter, global, &binding)?;
     let target = target(global)?;
-    match compile_machine(surface, &binding, &machine, &View::default(), target) {
+    match compile_machine_textured(
+        surface,
+        &binding,
+        &table,
+        &machine,
+        &View::default(),
+        target,
+    ) {
         Ok(mp) => {
             for w in mp.warnings.iter() {
                 reporter.emit(&c.sources, w);
@@ -176,6 +185,72 @@ pub(super) fn binding(
         }
         EXIT_INPUT
     })
+}
+
+/// The textures of the `--texture` flags, the default test texture for the others
+/// ([`crate::textures`]); errors (E0606) are reported here, at the texture parameter.
+pub(super) fn textures(
+    surface: &Surface,
+    c: &Compilation,
+    reporter: &Reporter,
+    global: &GlobalArgs,
+    binding: &Binding,
+) -> Result<TextureTable, u8> {
+    let mut given = Vec::new();
+    let mut bad = false;
+    for text in &global.texture {
+        let Some((name, file)) = text.split_once('=') else {
+            eprintln!("error[E0606]: `--texture {text}`: expected NAME=FILE.png");
+            bad = true;
+            continue;
+        };
+        let Some((p, param)) = surface
+            .params
+            .iter()
+            .enumerate()
+            .find(|(_, p)| p.name == name.trim())
+        else {
+            let d = Diagnostic::new(
+                Code::BadTexture,
+                surface.span,
+                format!(
+                    "`--texture {name}=…`: `{}` has no parameter `{name}`",
+                    surface.name
+                ),
+            );
+            reporter.emit(&c.sources, &d);
+            bad = true;
+            continue;
+        };
+        if param.ty != ppsl_compiler::ir::Type::Texture {
+            let d = Diagnostic::new(
+                Code::BadTexture,
+                param.span,
+                format!(
+                    "`--texture {name}=…`: `{name}` is a `{}`, not a texture",
+                    param.ty.as_str()
+                ),
+            )
+            .with_label("not a texture");
+            reporter.emit(&c.sources, &d);
+            bad = true;
+            continue;
+        }
+        match crate::textures::load_png(Path::new(file.trim())) {
+            Ok(t) => given.push((p, t)),
+            Err(message) => {
+                let d = Diagnostic::new(Code::BadTexture, param.span, message)
+                    .with_label("this texture")
+                    .with_note("a texture is a PNG whose width and height are powers of two");
+                reporter.emit(&c.sources, &d);
+                bad = true;
+            }
+        }
+    }
+    if bad {
+        return Err(EXIT_INPUT);
+    }
+    Ok(crate::textures::table(surface, binding, &given))
 }
 
 /// The compile target of `--output-bits`.

@@ -54,6 +54,12 @@ pub struct GlobalArgs {
     /// A uniform's value, NAME=VALUE (repeatable), e.g. `--set spec=32 --set L=0,0.6,0.8`.
     #[arg(long = "set", global = true, value_name = "NAME=VALUE")]
     pub set: Vec<String>,
+    /// A texture parameter's image, NAME=FILE.png (repeatable): 8-bit sRGB bytes taken as
+    /// linear values byte/255, power-of-two sizes. A texture with none gets the default test
+    /// texture: a 64×64 colored checker (8×8 squares; red rises with x, green with y, blue
+    /// 224 on light squares, 32 on dark ones).
+    #[arg(long = "texture", global = true, value_name = "NAME=FILE.png")]
+    pub texture: Vec<String>,
     /// Output precision in bits per channel.
     #[arg(long, global = true, default_value_t = 8, value_name = "N")]
     pub output_bits: u32,

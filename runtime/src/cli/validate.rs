@@ -7,7 +7,7 @@
 
 use ppsl_compiler::diag::Severity;
 
-use super::build::{binding, target, write_output};
+use super::build::{binding, target, textures, write_output};
 use super::diagnostics::{Reporter, compile_and_choose};
 use super::{EXIT_OK, EXIT_USAGE, GlobalArgs, OutputFormat, ValidateArgs};
 use crate::validate::{Options, diff, validate};
@@ -34,6 +34,10 @@ pub fn run(args: &ValidateArgs, global: &GlobalArgs) -> u8 {
         Ok(b) => b,
         Err(code) => return code,
     };
+    let table = match textures(surface, c, &reporter, global, &binding) {
+        Ok(t) => t,
+        Err(code) => return code,
+    };
     let target = match target(global) {
         Ok(t) => t,
         Err(code) => return code,
@@ -42,7 +46,7 @@ pub fn run(args: &ValidateArgs, global: &GlobalArgs) -> u8 {
         random: args.random.unwrap_or(Options::default().random),
         seed: args.seed,
     };
-    let report = validate(surface, &binding, &machine, target, options);
+    let report = validate(surface, &binding, &table, &machine, target, options);
     if let Some(skip) = &report.machine_skipped {
         eprintln!(
             "ppsl: note: the machine oracle was skipped: `{}` does not compile on the machine; validating the interpreter against the JIT only",

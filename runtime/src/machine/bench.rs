@@ -19,7 +19,7 @@ use std::time::{Duration, Instant};
 
 use ppsl_compiler::Compilation;
 use ppsl_compiler::analysis::{RawInputs, Target, quantize_inputs};
-use ppsl_compiler::back::pxpl::{MachineProgram, compile_machine};
+use ppsl_compiler::back::pxpl::{MachineProgram, compile_machine_textured};
 use ppsl_compiler::interp::{InputLayout, InputSampler};
 use ppsl_compiler::ir::binding::Binding;
 use ppsl_compiler::ir::{ParamKind, View};
@@ -180,7 +180,8 @@ pub fn phong_compiled(machine: &Machine) -> Result<(Compilation, MachineProgram)
     first_surface_at_defaults(c, machine, "the embedded Phong")
 }
 
-/// The machine program of a compilation's first surface at its uniforms' defaults, with the
+/// The machine program of a compilation's first surface at its uniforms' defaults (and the
+/// default test texture), with the
 /// compilation; or why not (`what` names the shader in the reason).
 pub fn first_surface_at_defaults(
     c: Compilation,
@@ -194,9 +195,12 @@ pub fn first_surface_at_defaults(
         .ok_or(format!("{what} does not compile"))?;
     let binding =
         Binding::new(surface, &[]).map_err(|_| format!("{what}: its defaults do not bind"))?;
-    let mp = compile_machine(
+    // Texture parameters get the default test texture (the paper's 64×64).
+    let table = crate::textures::table(surface, &binding, &[]);
+    let mp = compile_machine_textured(
         surface,
         &binding,
+        &table,
         machine,
         &View::default(),
         Target::default(),

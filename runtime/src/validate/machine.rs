@@ -7,7 +7,7 @@
 use ppsl_compiler::analysis::fixed::{components, eval_pixel};
 use ppsl_compiler::analysis::{PixelInputs, Plan, RawInputs, quantize_inputs};
 use ppsl_compiler::back::pxpl::MachineProgram;
-use ppsl_compiler::interp::{self, Interpreter, NoTextures, error_lsb};
+use ppsl_compiler::interp::{self, Interpreter, error_lsb};
 use ppsl_compiler::ir::binding::Binding;
 
 /// What one pixel showed.
@@ -90,7 +90,9 @@ impl<'p> MachineJudge<'p> {
             view: plan.view,
             derivatives: &[],
         };
-        let trace = self.interp.trace(&self.binding, &ipx, &NoTextures);
+        let trace = self
+            .interp
+            .trace(&self.binding, &ipx, &self.program.textures);
         let oracle: Vec<Vec<f64>> = plan
             .surface
             .values
@@ -123,7 +125,7 @@ impl<'p> MachineJudge<'p> {
                 })
                 .collect();
             self.interp
-                .eval_forced(&self.binding, &ipx, &NoTextures, &forced)
+                .eval_forced(&self.binding, &ipx, &self.program.textures, &forced)
         };
         let bits = u32::from(plan.target.output_bits);
         verdict.error_lsb = got

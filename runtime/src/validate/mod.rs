@@ -13,9 +13,9 @@ pub mod machine;
 
 use ppsl_compiler::analysis::{PixelInputs, Target};
 use ppsl_compiler::back::jit::{JitFunction, f32_error_bound};
-use ppsl_compiler::back::pxpl::{MachineProgram, compile_machine};
+use ppsl_compiler::back::pxpl::{MachineProgram, compile_machine_textured};
 use ppsl_compiler::diag::Diagnostics;
-use ppsl_compiler::interp::{InputSampler, Interpreter, NoTextures, PixelSample};
+use ppsl_compiler::interp::{InputSampler, Interpreter, PixelSample, TextureTable};
 use ppsl_compiler::ir::binding::Binding;
 use ppsl_compiler::ir::{Surface, View};
 use ppsl_compiler::target::Machine;
@@ -226,10 +226,12 @@ fn screen_of(i: usize, view: View, machine: &Machine) -> [f64; 2] {
     ]
 }
 
-/// Validates `surface` at `binding` on `machine` at `target`.
+/// Validates `surface` at `binding` (its textures from `textures`, by the binding's ids) on
+/// `machine` at `target`.
 pub fn validate(
     surface: &Surface,
     binding: &Binding,
+    textures: &TextureTable,
     machine: &Machine,
     target: Target,
     options: Options,
@@ -251,8 +253,8 @@ pub fn validate(
         bounds: Vec::new(),
         region: (machine.array_width, machine.array_height),
     };
-    check_jit(surface, binding, &samples, view, &mut report);
-    match compile_machine(surface, binding, machine, &view, target) {
+    check_jit(surface, binding, textures, &samples, view, &mut report);
+    match compile_machine_textured(surface, binding, textures, machine, &view, target) {
         Ok(mp) => match machine_codes(&mp, machine, &samples, view) {
             Ok((pixels, codes, clocks)) => {
                 report.clocks = Some(clocks);
@@ -399,6 +401,7 @@ pub fn judge_machine(
 fn check_jit(
     surface: &Surface,
     binding: &Binding,
+    textures: &TextureTable,
     samples: &[PixelSample],
     view: View,
     report: &mut Report,
@@ -418,15 +421,13 @@ fn check_jit(
     let inputs: Vec<&[f32]> = planes.iter().map(Vec::as_slice).collect();
     let mut outs = vec![vec![f32::NAN; rounded.len()]; f.layout().outputs];
     let mut out_refs: Vec<&mut [f32]> = outs.iter_mut().map(Vec::as_mut_slice).collect();
-    if f.run(&uniforms, &inputs, &mut out_refs, &NoTextures)
-        .is_err()
-    {
+    if f.run(&uniforms, &inputs, &mut out_refs, textures).is_err() {
         report.jit_violations = samples.len();
         return;
     }
     let interp = Interpreter::new(surface);
     for (i, px) in rounded.iter().enumerate() {
-        let trace = interp.trace(binding, &px.inputs(view), &NoTextures);
+        let trace = interp.trace(binding, &px.inputs(view), textures);
         let bound = f32_error_bound(surface, &trace);
         if bound.marginal || bound.output.iter().any(|b| !b.is_finite()) {
             report.jit_marginal += 1;

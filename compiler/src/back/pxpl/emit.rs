@@ -204,6 +204,7 @@ pub fn finish(
     origins.dedup_by_key(|o| o.1);
     MachineProgram {
         perspective: super::perspective::Expansion::identity(plan.surface.params.len()),
+        textures: Default::default(),
         live_bits: alloc.live_bits.clone(),
         program,
         warnings: plan.warnings.clone(),

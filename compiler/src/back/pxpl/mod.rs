@@ -82,6 +82,9 @@ pub struct MachineProgram {
     /// How the surface's perspective varyings became G-buffer numerators, denominator and
     /// derivative numerators ([`perspective`]); the identity when it has none.
     pub perspective: perspective::Expansion,
+    /// The textures the program's constants came from, indexed like the default binding of
+    /// the plan's surface (its texture parameters in order): what the f64 oracle samples.
+    pub textures: TextureTable,
 }
 
 /// Compiles `surface` for one binding of its uniforms on `machine`.
@@ -114,8 +117,28 @@ pub fn compile_machine_textured(
     target: Target,
 ) -> Result<MachineProgram, Diagnostics> {
     let (plan, expansion) = machine_plan(surface, binding, textures, view, target)?;
+    let table = TextureTable {
+        textures: plan
+            .surface
+            .params
+            .iter()
+            .enumerate()
+            .filter(|(_, p)| {
+                p.ty == crate::ir::Type::Texture && p.kind == crate::ir::ParamKind::Uniform
+            })
+            .map(|(p, _)| {
+                let id = match expansion.sources.get(p) {
+                    Some(perspective::Source::Same(orig)) => binding.texture(*orig),
+                    _ => None,
+                };
+                id.and_then(|id| textures.textures.get(id.0 as usize).cloned())
+                    .unwrap_or_else(|| MipTexture::test_pattern(1, 1))
+            })
+            .collect(),
+    };
     let mut mp = compile_plan(plan, machine)?;
     mp.perspective = expansion;
+    mp.textures = table;
     Ok(mp)
 }
 
