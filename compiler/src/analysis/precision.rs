@@ -514,13 +514,12 @@ fn call_error(
         }
         Builtin::Sample => match super::sample::bound_texture(ctx, args) {
             Some(b) => {
-                let table = super::sample::SampleTable::new(b.texture.clone(), b.precision);
                 let footprint = (args.len() > 2).then(|| e[2]);
                 let (prop, local) =
-                    super::sample::sample_error(&table, &b.facts, e[1], footprint, fd);
+                    super::sample::sample_error(&b.table, &b.facts, e[1], footprint, fd);
                 OpError {
-                    internal_bits: (table.hc + table.kt) as u32 + 4,
-                    internal: Internal::Sample(std::sync::Arc::new(table)),
+                    internal_bits: (b.table.hc + b.table.kt) as u32 + 4,
+                    internal: Internal::Sample(b.table.clone()),
                     ..OpError::simple(prop, local)
                 }
             }

@@ -3,8 +3,9 @@
 //! f64 meaning in [`crate::interp::texture`].
 //!
 //! The program is made per binding, so the texture is known: its texels are constants
-//! ([`SampleTable`], quantized half-up to `tf` fraction bits). For a power-of-two chain,
-//! per level `l` (`W = 2^s` texels wide; the same for `v` with `H`):
+//! ([`SampleTable`]: in code units `v·D`, quantized half-up to `e_l` fraction bits per
+//! level). For a power-of-two chain, per level `l` (`W = 2^s` texels wide; the same for `v`
+//! with `H`):
 //!
 //! - **coordinates**: `u' = u mod 1` (the low `fu` bits of `u`); at `G = max(fu, s + 1)` bits,
 //!   `X = u'·2^(G−fu) − 2^(G−1−s) mod 2^G` is `u'·W − ½` in texel units: its top `s` bits are
@@ -13,15 +14,16 @@
 //!   holds the even one, slot 1 the odd one, and `w1 = i odd ? 2^K − wx : wx` is the weight of
 //!   slot 1. Bilinear: `A = half-up(s0·2^K + w1·(s1 − s0))` to `bf` bits per slot row, then the
 //!   same between the rows with the `v` weight: `V_l` at `bf` bits. A 1-texel axis has one slot
-//!   and no blend.
+//!   and no blend (its texel floored to `bf` bits).
 //! - **level of detail**: `m = max(fw.x·W₀, fw.y·H₀)` exactly; `g_l = (m ≥ 2^l)`; `L = max{l ≥ 1
 //!   : g_l}` (else 0; at most `n − 1`); the mantissa fraction `f` = the `kt` bits of `m` below
 //!   `2^L` when `g_L` and `L < n − 1` (else 0); `t = min(P(f), 1)` with `P(f) = f·(a₁ + f·(a₂
 //!   + f·(a₃ + f·a₄)))` by Horner, every step half-up to `hc` bits, `t` to `kt` bits (`P` is
 //!   a least-squares fit of `log2(1 + f)`, error [`POLY_ERROR`]).
 //! - **trilinear**: `c_L = 2^kt − t`, `c_{L+1} = t`, every other `c_l = 0`; over the levels in
-//!   order `S ← S + half-up(c_l·V_l)` at `bf` bits; the last level's sum is rounded half-up
-//!   straight to the destination's `fd` bits. Without a footprint: `half-up(V₀)` to `fd`.
+//!   order `S ← S + half-up(c_l·V_l)` at `bf` bits; the last level's exact sum times `cd`
+//!   (`1/D` at `m` bits) is rounded half-up to the destination's `fd` bits. Without a
+//!   footprint: `half-up(V₀·cd)` to `fd`.
 //!
 //! The result is continuous in `uv` and in `λ` (the floors of `i` and `L` switch between
 //! formulas that agree at the switch), so no pixel is marginal: the analysis bounds the error
@@ -29,7 +31,7 @@
 
 use std::sync::Arc;
 
-use super::fixed::half_up_to;
+use super::fixed::{floor_to, half_up_to};
 use super::format::exp2;
 use crate::interp::MipTexture;
 
@@ -47,17 +49,31 @@ pub const POLY: [f64; 4] = [
 pub const POLY_ERROR: f64 = 1.25e-4;
 
 /// Everything the exact semantics of one `sample` needs (part of the plan's internals).
+///
+/// Texels are fixed-point numbers in *code units* `v·D`: `D = 255` when every texel of the
+/// finest level is a multiple of 1/255 (an 8-bit image: that level is then exact in 8
+/// bits), else `D = 1`. Level `l`'s texels have `e[l]` fraction bits (the fewest whose
+/// rounding stays within ¼ of the budget); blends are in code units too, and the result is
+/// scaled by `1/D` once, at the end (`cd = round(2^m / D)`).
 #[derive(Clone, PartialEq)]
 pub struct SampleTable {
     pub texture: Arc<MipTexture>,
-    /// Fraction bits of the texels, the bilinear weights, the blend results, `t`, Horner.
-    pub tf: u8,
+    pub d: i128,
+    /// Per level: fraction bits of its texels (code units) and its largest raw texel.
+    pub e: Vec<u8>,
+    pub max_raw: Vec<i128>,
+    /// The largest rounding error of a texel, in value units (`|raw/(D·2^e) − v|`).
+    pub quant_error: f64,
+    /// Fraction bits of the bilinear weights, the blend results (code units), `t`, Horner.
     pub k: u8,
     pub bf: u8,
     pub kt: u8,
     pub hc: u8,
     /// `a₁..a₄` raw at `hc` fraction bits.
     pub coeffs: [i128; 4],
+    /// `1/D` as `cd / 2^m`.
+    pub cd: i128,
+    pub m: u8,
 }
 
 impl std::fmt::Debug for SampleTable {
@@ -65,19 +81,18 @@ impl std::fmt::Debug for SampleTable {
         let l0 = &self.texture.levels()[0];
         write!(
             f,
-            "SampleTable({}×{}, tf {}, k {}, bf {}, kt {}, hc {})",
-            l0.width, l0.height, self.tf, self.k, self.bf, self.kt, self.hc
+            "SampleTable({}×{}, D {}, e {:?}, k {}, bf {}, kt {}, hc {})",
+            l0.width, l0.height, self.d, self.e, self.k, self.bf, self.kt, self.hc
         )
     }
 }
 
-/// A texture bound to a parameter, its [`TextureFacts`] and the precision `p` its lookups
-/// are made at ([`SampleTable::new`]).
+/// A texture bound to a parameter: its lookup's constants (made once per binding) and its
+/// [`TextureFacts`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct BoundTexture {
-    pub texture: Arc<MipTexture>,
+    pub table: Arc<SampleTable>,
     pub facts: TextureFacts,
-    pub precision: u8,
 }
 
 /// The bound textures by surface parameter (`None`: not a texture, or none bound).
@@ -107,9 +122,8 @@ pub fn bind_textures(textures: &[Option<Arc<MipTexture>>], budget: f64) -> Bound
         .iter()
         .map(|t| {
             t.as_ref().map(|t| BoundTexture {
-                texture: t.clone(),
+                table: Arc::new(SampleTable::new(t.clone(), p)),
                 facts: texture_facts(t),
-                precision: p,
             })
         })
         .collect()
@@ -120,22 +134,68 @@ pub fn log2_exact(n: usize) -> Option<u32> {
     n.is_power_of_two().then(|| n.trailing_zeros())
 }
 
+fn quantize(v: f64, d: i128, e: u8) -> i128 {
+    (v * d as f64 * exp2(e as i32) + 0.5).floor() as i128
+}
+
 impl SampleTable {
-    /// The formats for precision `p` (an output budget of about `2^-p`): texels at `p + 1`
-    /// fraction bits (their rounding ¼ of the budget), weights at `p + 3`, blends at `p + 4`,
-    /// `t` at `p + 4`, Horner at `p + 6`.
+    /// The formats for precision `p` (an output budget of about `2^-p`): texels within
+    /// `2^-(p+2)` (¼ of the budget), weights at `p + 3` bits, blends at `2^-(p+4)` in value
+    /// units, `t` at `p + 4` bits, Horner at `p + 6`.
     pub fn new(texture: Arc<MipTexture>, p: u8) -> SampleTable {
         let kt = p + 4;
         let hc = kt + 2;
         let coeffs = POLY.map(|a| (a * exp2(hc as i32) + 0.5).floor() as i128);
+        let levels = texture.levels();
+        let is_code = |v: f64| ((v * 255.0).round() - v * 255.0).abs() < 1e-9;
+        let d: i128 = if levels[0].texels.iter().flatten().all(|&v| is_code(v)) {
+            255
+        } else {
+            1
+        };
+        let target = exp2(-(p as i32) - 2);
+        let err_at = |lv: &crate::interp::MipLevel, e: u8| -> f64 {
+            let scale = d as f64 * exp2(e as i32);
+            lv.texels
+                .iter()
+                .flatten()
+                .map(|&v| (quantize(v, d, e) as f64 / scale - v).abs())
+                .fold(0.0, f64::max)
+        };
+        let (mut e, mut max_raw, mut quant_error) = (Vec::new(), Vec::new(), 0.0f64);
+        for lv in levels {
+            let el = (0..=p + 2)
+                .find(|&x| err_at(lv, x) <= target)
+                .unwrap_or(p + 2);
+            quant_error = quant_error.max(err_at(lv, el));
+            max_raw.push(
+                lv.texels
+                    .iter()
+                    .flatten()
+                    .map(|&v| quantize(v, d, el))
+                    .max()
+                    .unwrap_or(0),
+            );
+            e.push(el);
+        }
+        // Blends at 2^-(p+4) in value units: code units need log2(D) bits fewer.
+        let dlog = (128 - d.leading_zeros() - 1) as u8;
+        let bf = (p + 4).saturating_sub(dlog);
+        let m = p + 16;
+        let cd = (exp2(m as i32) / d as f64 + 0.5).floor() as i128;
         SampleTable {
             texture,
-            tf: p + 1,
+            d,
+            e,
+            max_raw,
+            quant_error,
             k: p + 3,
-            bf: p + 4,
+            bf,
             kt,
             hc,
             coeffs,
+            cd: if d == 1 { 1 } else { cd },
+            m: if d == 1 { 0 } else { m },
         }
     }
 
@@ -152,26 +212,22 @@ impl SampleTable {
         )
     }
 
-    /// Texel `(x, y)` of level `l`, channel `c`, raw at `tf` bits (half-up).
+    /// Texel `(x, y)` of level `l`, channel `c`: raw in code units at `e[l]` bits (half-up).
     pub fn texel(&self, l: usize, x: usize, y: usize, c: usize) -> i128 {
         let lv = &self.texture.levels()[l];
-        let v = lv.texels[y * lv.width + x][c];
-        (v * exp2(self.tf as i32) + 0.5).floor() as i128
+        quantize(lv.texels[y * lv.width + x][c], self.d, self.e[l])
     }
 
-    /// The largest raw texel (the slots' range).
-    pub fn max_raw(&self) -> i128 {
-        let mut m = 0;
-        for (l, lv) in self.texture.levels().iter().enumerate() {
-            for y in 0..lv.height {
-                for x in 0..lv.width {
-                    for c in 0..3 {
-                        m = m.max(self.texel(l, x, y, c));
-                    }
-                }
-            }
-        }
-        m
+    /// The largest blend result, raw in code units at `bf` bits (the sums' range).
+    pub fn max_blend(&self) -> i128 {
+        (0..self.levels())
+            .map(|l| {
+                super::fixed::floor_to(self.max_raw[l], self.e[l], self.bf).max(
+                    super::fixed::half_up_to(self.max_raw[l], self.e[l], self.bf),
+                )
+            })
+            .max()
+            .unwrap_or(0)
     }
 
     /// The `t` of a mantissa fraction `f` (raw at `kt`): Horner, clamped at 1.
@@ -265,13 +321,13 @@ fn level_value(
             }
         }
     };
-    let (k, tf, bf) = (t.k, t.tf, t.bf);
+    let (k, tf, bf) = (t.k, t.e[l], t.bf);
     std::array::from_fn(|ch| {
         let row = |py: usize| -> i128 {
             let y = corner(cy, py);
             let s0 = t.texel(l, corner(cx, 0), y, ch);
             match cx {
-                None => half_up_to(s0, tf, bf),
+                None => floor_to(s0, tf, bf),
                 Some(a) => {
                     let s1 = t.texel(l, corner(cx, 1), y, ch);
                     half_up_to((s0 << k) + a.w1 * (s1 - s0), tf + k, bf)
@@ -307,7 +363,7 @@ pub fn eval(
     };
     let Some((fw, ff)) = fw else {
         let (cx, cy) = coords(0);
-        return level_value(t, 0, cx, cy).map(|v| half_up_to(v, t.bf, fd));
+        return level_value(t, 0, cx, cy).map(|v| half_up_to(v * t.cd, t.bf + t.m, fd));
     };
     let c = level_weights(t, fw, ff);
     let n = t.levels();
@@ -318,7 +374,7 @@ pub fn eval(
         for ch in 0..3 {
             let sum = (s[ch] << t.kt) + c[l] * v[ch];
             s[ch] = if l + 1 == n {
-                half_up_to(sum, t.bf + t.kt, fd)
+                half_up_to(sum * t.cd, t.bf + t.kt + t.m, fd)
             } else {
                 half_up_to(sum, t.bf + t.kt, t.bf)
             };
@@ -386,10 +442,18 @@ pub fn sample_error(
     fd: u8,
 ) -> (f64, f64) {
     let ulp = |f: u8| exp2(-(f as i32));
-    // Per level: texel rounding, the two floored weights, two blend roundings.
-    let level = 0.5 * ulp(t.tf) + 2.0 * ulp(t.k) * (facts.step + ulp(t.tf)) + ulp(t.bf);
+    // Per level: texel rounding, the two floored weights, two blend roundings (code units:
+    // divided by D); the constant 1/D's own error on a result of at most D·(1 + ε).
+    let d = t.d as f64;
+    let q = t.quant_error;
+    let level = q + 2.0 * ulp(t.k) * (facts.step + 2.0 * q) + 2.0 * ulp(t.bf) / d;
+    let scale = if t.d == 1 {
+        0.0
+    } else {
+        (d + 1.0) * (t.cd as f64 * exp2(-(t.m as i32)) - 1.0 / d).abs()
+    };
     let mut prop = e_uv * facts.lipschitz;
-    let mut local = level + 0.5 * ulp(fd);
+    let mut local = level + 0.5 * ulp(fd) + scale;
     if let Some(e_fw) = footprint {
         // m moves by at most max(W₀, H₀)·e_fw; λ = log2 m (clamped) by |Δm|/((1 − |Δm|)·ln 2).
         let (w0, h0) = t.size_log(0);
@@ -408,7 +472,7 @@ pub fn sample_error(
             + 3.0 * 0.5 * ulp(t.hc)
             + 0.5 * ulp(t.kt);
         // One more rounding of S at bf (the fine level's product).
-        local += e_t * facts.level_step + 0.5 * ulp(t.bf);
+        local += e_t * facts.level_step + 0.5 * ulp(t.bf) / d;
     }
     (prop, local)
 }

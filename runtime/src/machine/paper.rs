@@ -109,11 +109,16 @@ const SHADER_STAGES: [ShaderStage; 4] = [
     ),
 ];
 
-/// Stages the library has shaders for but the machine backend does not compile yet.
-const NOT_YET: [(&str, f64, &str); 1] = [(
+/// Stages measured per frame on a shader of their own (a renderer shades its regions one
+/// after another, so the frame's time is the regions per renderer times the pass's lines).
+/// The image-texture row counts the texture alone: the perspective `uv` (its parameter line)
+/// and the `sample` (the MIP-mapped lookup at the default 64×64 test texture, the paper's
+/// size), not the lighting nor the output conversion.
+const FRAME_STAGES: [ShaderStage; 1] = [(
     "64×64 MIP-mapped image texture, whole frame",
     33_000.0,
     "shaders/textured.ppsl",
+    |l| l.contains("sample(") || l.contains("varying uv"),
 )];
 
 /// Compiles a library shader (at its defaults) from the workspace's `shaders/`.
@@ -168,15 +173,12 @@ pub fn table(machine: &Machine) -> Result<PaperTable, String> {
         2310.0,
         total * per_renderer,
     ));
-    let mut skipped: Vec<Skipped> = NOT_YET
+    let mut skipped: Vec<Skipped> = Vec::new();
+    let stages = SHADER_STAGES
         .iter()
-        .map(|&(stage, paper_us, shader)| Skipped {
-            stage: stage.into(),
-            paper_us,
-            reason: format!("not measured by this table yet ({shader})"),
-        })
-        .collect();
-    for (stage, paper_us, file, belongs) in SHADER_STAGES {
+        .map(|s| (s, 1.0))
+        .chain(FRAME_STAGES.iter().map(|s| (s, per_renderer)));
+    for (&(stage, paper_us, file, belongs), times) in stages {
         match library_compiled(machine, file) {
             Ok((c, mp)) => {
                 let (clocks, bits) = stage_of(&c, &mp, belongs);
@@ -185,7 +187,13 @@ pub fn table(machine: &Machine) -> Result<PaperTable, String> {
                     .outputs
                     .first()
                     .map_or(f64::NAN, |o| o.error_bound_lsb);
-                rows.push(PaperRow::new(stage, paper_us, us(clocks), bits, bound));
+                rows.push(PaperRow::new(
+                    stage,
+                    paper_us,
+                    us(clocks) * times,
+                    bits,
+                    bound,
+                ));
             }
             Err(reason) => skipped.push(Skipped {
                 stage: stage.into(),
@@ -221,6 +229,7 @@ mod tests {
             "positional source",
             "spot source",
             "Gardner texture",
+            "image texture",
         ] {
             assert!(
                 t.rows.iter().any(|r| r.stage.contains(stage)),
@@ -249,5 +258,11 @@ mod tests {
         assert!(gardner.ppsl_us <= whole - machine.clocks_to_us(lighting));
         assert!(gardner.ppsl_us > machine.clocks_to_us(qcos));
         assert!(t.skipped.iter().all(|s| !s.stage.contains("Gardner")));
+        assert!(t.skipped.is_empty(), "{:?}", t.skipped);
+        // The image texture is per frame: five regions per renderer of its lines.
+        let tex = t.rows.iter().find(|r| r.stage.contains("image")).unwrap();
+        let (c, mp) = library_compiled(&machine, "shaders/textured.ppsl").unwrap();
+        let (sample, _) = stage_of(&c, &mp, |l| l.contains("sample("));
+        assert!(tex.ppsl_us >= 5.0 * machine.clocks_to_us(sample));
     }
 }

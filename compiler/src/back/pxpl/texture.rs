@@ -9,13 +9,13 @@
 //! to slot `(a & 1, b & 1)` — the controller knows the slot, and the pixel only decides
 //! whether it needs the texel: it keeps the half-coordinates of its even and odd corner
 //! (`E = even/2`, `O = odd/2`, per axis), and texel `a` is needed iff `a` even ? `E == a/2`
-//! : `O == (a − 1)/2`. Per level, per row `b`: a 1-bit row flag (the `y` half-coordinate
-//! compared with `b >> 1`, `log2 H − 1` clocks, unmasked), then per texel the `x`
-//! half-coordinate compared with `a >> 1` (unmasked, its last bit folded with the row flag
-//! into the enable write: `log2 W − 1` clocks, or 1 when `W ≤ 2`) and the texel's channels
-//! written into their slots under that enable (`tw` clocks per channel, `tw` the bits of
-//! the largest quantized texel) — [`broadcast_clocks`]. [`GROUP`] channels share one
-//! compare.
+//! : `O == (a − 1)/2`. Per level, for a block of [`COLUMN_BLOCK`] columns: each column's
+//! flag (the `x` half-coordinate compared with `a >> 1`, unmasked, the entry mask folded into
+//! its last clock: `log2 W − 1` clocks), then per row `b` its flag (the `y` half-coordinate
+//! against `b >> 1`, `log2 H − 1` clocks) and per texel of the block one enable write (the
+//! AND of the two flags) and the texel's channels written into their slots under it (`tw`
+//! clocks per channel, `tw` the bits of the largest quantized texel) —
+//! [`broadcast_clocks`]. [`GROUP`] channels share the flags.
 //!
 //! After a level's broadcast every pixel blends its four slots bilinearly (the weight of
 //! the odd slot is `fx` or `1 − fx` by the parity of `i`, both from bit slices of `u`) and
@@ -32,18 +32,24 @@ use super::vprog::Role;
 use crate::analysis::sample::SampleTable;
 use crate::target::isa::Addr;
 
-/// Clocks of the texel loop of one broadcast over a chain whose levels are `(log2 W_l,
-/// log2 H_l)`, with `tw`-bit channels: per texel the compare (`max(1, log2 W − 1)`) and
-/// three channels; per row its flag (`log2 H − 1` when `H > 2`).
+/// Columns whose flags are computed together ([`lower`]): each row's flag is computed once
+/// per block, each column's once per level.
+pub const COLUMN_BLOCK: usize = 8;
+
+/// Clocks of the texel loops of one broadcast over a chain whose levels are `(log2 W_l,
+/// log2 H_l)`, with `tw`-bit channels: per column its flag (`log2 W − 1` when `W > 2`), per
+/// block of [`COLUMN_BLOCK`] columns and row the row's flag (`log2 H − 1` when `H > 2`), per
+/// texel one enable write and three channels.
 pub fn broadcast_clocks(levels: &[(u32, u32)], tw: u32) -> u64 {
     let groups = 3u64.div_ceil(GROUP as u64);
     levels
         .iter()
         .map(|&(sx, sy)| {
             let (w, h) = (1u64 << sx, 1u64 << sy);
-            let cmp = u64::from(sx.saturating_sub(1).max(1));
+            let col = if sx >= 2 { u64::from(sx - 1) } else { 0 };
             let row = if sy >= 2 { u64::from(sy - 1) } else { 0 };
-            groups * (h * row + w * h * cmp) + w * h * 3 * u64::from(tw)
+            let blocks = w.div_ceil(COLUMN_BLOCK as u64);
+            groups * (w * col + blocks * h * row + w * h) + w * h * 3 * u64::from(tw)
         })
         .sum()
 }
@@ -193,9 +199,7 @@ pub fn lower(s: &mut Serial, q: &Lookup) -> Vec<Src> {
     let n = t.levels();
     let (kt, k) = (t.kt, t.k);
     let one_t = 1i128 << kt;
-    let qmax = t.max_raw();
-    let tw = bits_of(qmax);
-    let aw = bits_of(qmax << (t.bf - t.tf));
+    let aw = bits_of(t.max_blend());
     let vis = s.entry_mask();
     // The level of detail: flags, the fine level, t and the weights' parts.
     let lod = q.footprint.map(|(fw, ff)| {
@@ -330,6 +334,7 @@ pub fn lower(s: &mut Serial, q: &Lookup) -> Vec<Src> {
             Src::field(c, w, false)
         });
         let lv = &t.texture.levels()[l];
+        let (tw, tf) = (bits_of(t.max_raw[l]), t.e[l]);
         let (nx, ny) = (if sx > 0 { 2 } else { 1 }, if sy > 0 { 2 } else { 1 });
         for group in q.comps.chunks(GROUP) {
             // slots[py][px][i] for channel group[i].
@@ -357,35 +362,58 @@ pub fn lower(s: &mut Serial, q: &Lookup) -> Vec<Src> {
                 .collect();
             let row =
                 (sy >= 2).then(|| s.field(format!("sample level {l} row"), 1, false, Role::Value));
-            for b in 0..lv.height {
-                let py = b & 1 & (ny - 1);
-                let r = match (row, cy) {
-                    (Some(rf), Some(ay)) => {
-                        let y = if py == 0 { ay.even } else { ay.odd };
-                        let (yt, kb) = match_low(s, y, (b >> 1) as i128, sy - 1);
-                        s.op_unmasked(Bit::Mem(vis), yt, Some(rf), move |a, y, c| {
-                            (a & c & (y == kb), c)
-                        });
-                        Bit::Mem(rf)
-                    }
-                    _ => Bit::Mem(vis),
-                };
-                for a in 0..lv.width {
-                    let px = a & 1 & (nx - 1);
-                    match cx {
+            // Column flags `entry ∧ (X == a >> 1)` for a block of columns at a time: a
+            // texel's enable is then one AND of its column's flag and its row's.
+            let block = COLUMN_BLOCK.min(lv.width);
+            let flags: Vec<Addr> = if sx >= 2 {
+                (0..block)
+                    .map(|_| s.field(format!("sample level {l} column"), 1, false, Role::Value))
+                    .collect()
+            } else {
+                Vec::new()
+            };
+            for a0 in (0..lv.width).step_by(block) {
+                let cols: Vec<Bit> = (a0..a0 + block)
+                    .map(|a| match cx {
                         Some(ax) if sx >= 2 => {
-                            let x = if px == 0 { ax.even } else { ax.odd };
+                            let x = if a & 1 == 0 { ax.even } else { ax.odd };
+                            let f = flags[a - a0];
                             let (xt, kb) = match_low(s, x, (a >> 1) as i128, sx - 1);
-                            s.enable_from(r, xt, move |r, x, c| r & c & (x == kb));
+                            s.op_unmasked(Bit::Mem(vis), xt, Some(f), move |v, x, c| {
+                                (v & c & (x == kb), c)
+                            });
+                            Bit::Mem(f)
                         }
-                        _ => s.enable_from(r, Bit::K(false), |r, _, _| r),
-                    }
-                    for (i, &ch) in group.iter().enumerate() {
-                        let v = t.texel(l, a, b, ch);
-                        let dst = slots[py][px][i];
-                        for j in 0..tw {
-                            let kb = (v >> j) & 1 == 1;
-                            s.op(Bit::K(kb), Bit::K(false), Some(dst + j), |a, _, c| (a, c));
+                        _ => Bit::Mem(vis),
+                    })
+                    .collect();
+                for b in 0..lv.height {
+                    let py = b & 1 & (ny - 1);
+                    let r = match (row, cy) {
+                        (Some(rf), Some(ay)) => {
+                            let y = if py == 0 { ay.even } else { ay.odd };
+                            let (yt, kb) = match_low(s, y, (b >> 1) as i128, sy - 1);
+                            s.op_unmasked(yt, Bit::K(false), Some(rf), move |y, _, c| {
+                                (c & (y == kb), c)
+                            });
+                            Some(Bit::Mem(rf))
+                        }
+                        _ => None,
+                    };
+                    for a in a0..a0 + block {
+                        let px = a & 1 & (nx - 1);
+                        let col = cols[a - a0];
+                        match r {
+                            Some(r) => s.enable_from(col, r, |c, r, _| c & r),
+                            None => s.enable_from(col, Bit::K(false), |c, _, _| c),
+                        }
+                        for (i, &ch) in group.iter().enumerate() {
+                            let v = t.texel(l, a, b, ch);
+                            let dst = slots[py][px][i];
+                            for j in 0..tw {
+                                let kb = (v >> j) & 1 == 1;
+                                s.op(Bit::K(kb), Bit::K(false), Some(dst + j), |a, _, c| (a, c));
+                            }
                         }
                     }
                 }
@@ -415,40 +443,49 @@ pub fn lower(s: &mut Serial, q: &Lookup) -> Vec<Src> {
                     };
                 let rows: Vec<Src> = (0..ny)
                     .map(|py| match cx {
-                        Some(ax) => lerp(s, slot(py, 0), slot(py, 1), ax.w1, tw, t.tf, "u"),
-                        None => slot(py, 0).shifted(i32::from(t.bf - t.tf)),
+                        Some(ax) => lerp(s, slot(py, 0), slot(py, 1), ax.w1, tw, tf, "u"),
+                        None => slot(py, 0).shifted(i32::from(t.bf) - i32::from(tf)),
                     })
                     .collect();
                 let v = match cy {
                     Some(ay) => lerp(s, rows[0], rows[1], ay.w1, aw, t.bf, "v"),
                     None => rows[0],
                 };
-                out[ch] = match weight {
-                    None => s.accumulate_to(
+                // The result: the exact sum times 1/D (`cd / 2^m`), half-up to `fd`.
+                let scaled = |s: &mut Serial, x: Src, from: i32| {
+                    s.accumulate_to(
                         "sample",
-                        &[Term::lin(v, 0)],
-                        i32::from(t.bf) - i32::from(q.fd),
+                        &[Term::prod(x, Src::Const(t.cd), 0)],
+                        from + i32::from(t.m) - i32::from(q.fd),
                         q.width,
                         q.signed,
-                    ),
+                    )
+                };
+                out[ch] = match weight {
+                    None => scaled(s, v, i32::from(t.bf)),
                     Some(c) => {
                         let mut terms = vec![Term::prod(c, v, 0)];
                         if let Some(prev) = sums[ch] {
                             terms.push(Term::lin(prev, i64::from(kt)));
                         }
-                        if l + 1 == levels {
-                            s.accumulate_to(
-                                "sample",
-                                &terms,
-                                i32::from(t.bf) + i32::from(kt) - i32::from(q.fd),
-                                q.width,
-                                q.signed,
-                            )
-                        } else {
+                        let from = i32::from(t.bf) + i32::from(kt);
+                        if l + 1 < levels {
                             let sum =
                                 s.accumulate_to("sample sum", &terms, i32::from(kt), aw + 1, false);
                             sums[ch] = Some(sum);
                             sum
+                        } else if t.d == 1 {
+                            s.accumulate_to(
+                                "sample",
+                                &terms,
+                                from - i32::from(q.fd),
+                                q.width,
+                                q.signed,
+                            )
+                        } else {
+                            let w = aw + kt as u16 + 2;
+                            let exact = s.accumulate_to("sample sum", &terms, 0, w, false);
+                            scaled(s, exact, from)
                         }
                     }
                 };
@@ -466,7 +503,8 @@ mod tests {
     fn a_64_by_64_chain_and_its_broadcast() {
         assert_eq!(mip_texels(64, 64), 4096 + 1024 + 256 + 64 + 16 + 4 + 1);
         assert_eq!(mip_texels(4, 1), 4 + 2 + 1);
-        // One 4×4 level, 8-bit channels: 4 rows × 1 clock of flag, 16 texels × (1 + 24).
-        assert_eq!(broadcast_clocks(&[(2, 2)], 8), 4 + 16 * 25);
+        // One 4×4 level, 8-bit channels: 4 columns and 4 rows × 1 clock of flag, 16 texels ×
+        // (1 + 24).
+        assert_eq!(broadcast_clocks(&[(2, 2)], 8), 4 + 4 + 16 * 25);
     }
 }
