@@ -2,12 +2,15 @@
 //! bits shows in review: for every surface in `shaders/` (at its uniforms' defaults on
 //! Pixel-Planes 5, 8-bit outputs) that compiles on the machine, its microcode listing (with
 //! source lines) and its stats (`ppsl build --emit stats`); for every one that does not, the
-//! rendered diagnostics of the refusal.
+//! rendered diagnostics of the refusal. A surface with textures is compiled with the CLI's
+//! default 64×64 test texture for its stats (its listing, about 180,000 instructions, is not
+//! kept), and with the 8×8 test pattern (85 texels) for a listing of reviewable size.
 
 use std::path::{Path, PathBuf};
 
 use ppsl_compiler::analysis::Target;
-use ppsl_compiler::back::pxpl::compile_machine;
+use ppsl_compiler::back::pxpl::compile_machine_textured;
+use ppsl_compiler::interp::{MipTexture, TextureTable};
 use ppsl_compiler::diag::render;
 use ppsl_compiler::ir::View;
 use ppsl_compiler::ir::binding::Binding;
@@ -38,13 +41,35 @@ fn every_library_shader_snapshots_its_microcode_and_stats_or_its_refusal() {
         for surface in &module.surfaces {
             let binding = Binding::new(surface, &[]).expect("defaults bind");
             let name = format!("{stem}__{}", surface.name);
-            match compile_machine(
-                surface,
-                &binding,
-                &Machine::default(),
-                &View::default(),
-                Target::default(),
-            ) {
+            let compile = |table: &TextureTable| {
+                compile_machine_textured(
+                    surface,
+                    &binding,
+                    table,
+                    &Machine::default(),
+                    &View::default(),
+                    Target::default(),
+                )
+            };
+            let textured = surface
+                .params
+                .iter()
+                .any(|p| p.ty == ppsl_compiler::ir::Type::Texture);
+            let table = ppsl_runtime::textures::table(surface, &binding, &[]);
+            match compile(&table) {
+                Ok(mp) if textured => {
+                    insta::assert_snapshot!(format!("{name}__stats"), mp.stats.to_text());
+                    let small = TextureTable {
+                        textures: vec![MipTexture::test_pattern(8, 8); table.textures.len()],
+                    };
+                    let mp = compile(&small).expect("compiles at 8×8 as at 64×64");
+                    insta::assert_snapshot!(format!("{name}__8x8__stats"), mp.stats.to_text());
+                    insta::assert_snapshot!(
+                        format!("{name}__8x8__listing"),
+                        mp.listing(Some(&c.sources))
+                    );
+                    on_machine.push(surface.name.clone());
+                }
                 Ok(mp) => {
                     insta::assert_snapshot!(format!("{name}__stats"), mp.stats.to_text());
                     insta::assert_snapshot!(
@@ -65,4 +90,5 @@ fn every_library_shader_snapshots_its_microcode_and_stats_or_its_refusal() {
         }
     }
     assert!(on_machine.iter().any(|n| n == "phong"), "{on_machine:?}");
+    assert!(on_machine.iter().any(|n| n == "textured"), "{on_machine:?}");
 }
