@@ -264,8 +264,9 @@ fn every_machine_shader_matches_the_exact_evaluator_and_meets_its_bound() {
         }
     }
     // Phong, toon and checker fit in 208 bits; the others run by spilling to the backing
-    // store. Only `sample` (textured) is not lowered.
+    // store. `textured` runs at the default 64×64 test texture.
     for name in [
+        "textured",
         "phong",
         "toon",
         "checker",

@@ -493,6 +493,55 @@ mod tests {
         assert!(worst < POLY_ERROR && worst > 1.0e-4, "{worst}");
     }
 
+    /// The exact semantics against the f64 meaning on quantized inputs, within the stated
+    /// bound (uv and footprint errors = their quantization), at the 64×64 test pattern (an
+    /// 8-bit image: code units) and at a texture of arbitrary values (`D = 1`).
+    #[test]
+    fn the_exact_lookup_is_within_its_bound_of_the_meaning() {
+        let odd = MipTexture::new(
+            16,
+            8,
+            (0..128)
+                .map(|i| {
+                    let x = (i as f64 * 0.618_034).fract();
+                    [x, 1.0 - x, (x * 7.3).fract()]
+                })
+                .collect(),
+        )
+        .unwrap();
+        for tex in [MipTexture::test_pattern(64, 64), odd] {
+            let tex = Arc::new(tex);
+            let t = SampleTable::new(tex.clone(), 9);
+            let facts = texture_facts(&tex);
+            let (fu, ff, fd) = (20u8, 20u8, 12u8);
+            let q = |x: f64, f: u8| (x * exp2(f as i32) + 0.5).floor() as i128;
+            let e_in = 0.5 * exp2(-20);
+            let (prop, local) = sample_error(&t, &facts, e_in, Some(e_in), fd);
+            let bound = prop + local;
+            let mut rng = crate::interp::Rng::new(7);
+            let mut worst: f64 = 0.0;
+            for i in 0..3000 {
+                let uv = [rng.unit(), rng.unit()];
+                // Footprints across every level, and exact powers of two (level edges).
+                let fw = if i % 10 == 0 {
+                    [exp2(-((i / 10) % 8) as i32), 0.0]
+                } else {
+                    [0.3 * rng.unit().powi(3), 0.3 * rng.unit().powi(3)]
+                };
+                let (uq, fq) = ([q(uv[0], fu), q(uv[1], fu)], [q(fw[0], ff), q(fw[1], ff)]);
+                let got = eval(&t, uq, fu, Some((fq, ff)), fd);
+                let want = tex.sample(uv, fw);
+                for c in 0..3 {
+                    let e = (got[c] as f64 * exp2(-(fd as i32)) - want[c]).abs();
+                    worst = worst.max(e);
+                    assert!(e <= bound, "{uv:?} {fw:?}: {e} > {bound} ({:?})", t);
+                }
+            }
+            // Not vacuous: the bound is within a few times what the inputs show.
+            assert!(worst > bound / 8.0, "{worst} vs {bound}");
+        }
+    }
+
     #[test]
     fn parity_slots_hold_the_two_corners() {
         // 8 texels, 4 fraction bits of u: u = 0 is between texel 7 (left) and 0.
