@@ -10,8 +10,8 @@ use std::path::{Path, PathBuf};
 
 use ppsl_compiler::analysis::Target;
 use ppsl_compiler::back::pxpl::compile_machine_textured;
-use ppsl_compiler::interp::{MipTexture, TextureTable};
 use ppsl_compiler::diag::render;
+use ppsl_compiler::interp::{MipTexture, TextureTable};
 use ppsl_compiler::ir::View;
 use ppsl_compiler::ir::binding::Binding;
 use ppsl_compiler::target::Machine;

@@ -688,13 +688,35 @@ fn the_p_and_i_shaders_spill_and_match_the_exact_evaluator() {
 
 /// `shaders/textured.ppsl` with the test pattern of `size × size` bound.
 fn textured_plan(size: usize) -> Plan {
+    textured_plan_with(crate::interp::MipTexture::test_pattern(size, size))
+}
+
+/// A `w × h` texture of pseudo-random values: 8-bit codes (`codes`) or arbitrary reals.
+fn noise(w: usize, h: usize, codes: bool) -> crate::interp::MipTexture {
+    let mut rng = crate::interp::Rng::new(11);
+    let texels = (0..w * h)
+        .map(|_| {
+            [0; 3].map(|_| {
+                let x = rng.unit();
+                if codes {
+                    (x * 255.0).floor() / 255.0
+                } else {
+                    x
+                }
+            })
+        })
+        .collect();
+    crate::interp::MipTexture::new(w, h, texels).unwrap()
+}
+
+fn textured_plan_with(texture: crate::interp::MipTexture) -> Plan {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../shaders/textured.ppsl");
     let c = crate::driver::compile_path(path);
     assert!(!c.has_errors(), "{:?}", c.diagnostics);
     let s = c.module.as_ref().unwrap().surfaces[0].clone();
     let binding = Binding::new(&s, &[]).expect("defaults");
     let table = crate::interp::TextureTable {
-        textures: vec![crate::interp::MipTexture::test_pattern(size, size)],
+        textures: vec![texture],
     };
     machine_plan(&s, &binding, &table, &View::default(), Target::default())
         .expect("analysis")
@@ -723,4 +745,26 @@ fn a_64_by_64_lookup_matches_the_exact_evaluator() {
         mp.stats.instructions,
         t0.elapsed()
     );
+}
+
+/// Noise defeats the broadcast's changed-bits saving and a texture of arbitrary reals the
+/// code units (`D = 1`); a non-square chain has 1-texel-wide levels: all still bit-exact.
+#[test]
+fn noise_and_non_square_textures_match_the_exact_evaluator() {
+    for tex in [noise(16, 4, false), noise(4, 16, true), noise(1, 8, false)] {
+        machine_matches_exact(textured_plan_with(tex), 120);
+    }
+}
+
+/// 8-bit noise at 64×64 (every bit of every texel changes half the time): the broadcast's
+/// worst case for its size still runs a region within the paper's 6,600 µs (33,000 µs a
+/// frame of five regions per renderer), bit-exact.
+#[test]
+fn a_64_by_64_noise_lookup_stays_within_the_papers_time() {
+    let mp = machine_matches_exact(textured_plan_with(noise(64, 64, true)), 8);
+    println!(
+        "noise 64×64: {} clocks, {} µs, {} spill blocks",
+        mp.stats.clocks, mp.stats.microseconds, mp.stats.spill_blocks
+    );
+    assert!(mp.stats.microseconds < 6600.0, "{}", mp.stats.microseconds);
 }

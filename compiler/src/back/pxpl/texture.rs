@@ -7,15 +7,20 @@
 //! corners of a pixel in a level of `W × H` texels are `x ∈ {i, i + 1 mod W}` and `y ∈ {j,
 //! j + 1 mod H}`; the two `x` corners have different parities, so texel `(a, b)` always goes
 //! to slot `(a & 1, b & 1)` — the controller knows the slot, and the pixel only decides
-//! whether it needs the texel: it keeps the half-coordinates of its even and odd corner
-//! (`E = even/2`, `O = odd/2`, per axis), and texel `a` is needed iff `a` even ? `E == a/2`
-//! : `O == (a − 1)/2`. Per level, for a block of [`COLUMN_BLOCK`] columns: each column's
-//! flag (the `x` half-coordinate compared with `a >> 1`, unmasked, the entry mask folded into
-//! its last clock: `log2 W − 1` clocks), then per row `b` its flag (the `y` half-coordinate
-//! against `b >> 1`, `log2 H − 1` clocks) and per texel of the block one enable write (the
-//! AND of the two flags) and the texel's channels written into their slots under it (`tw`
-//! clocks per channel, `tw` the bits of the largest quantized texel) —
-//! [`broadcast_clocks`]. [`GROUP`] channels share the flags.
+//! whether it needs the texel: it keeps the half-coordinates of its even and odd corner per
+//! axis (`E = even/2`, `O = odd/2`), and its texel of slot class `(a & 1, b & 1)` is the one
+//! whose half-coordinates equal them.
+//!
+//! Rather than writing each texel only where it is needed, the broadcast writes it wherever
+//! the pixel's own texel of that class comes *at or after* it in the broadcast order (blocks
+//! of [`COLUMN_BLOCK`] columns, rows, columns): every pixel then holds the previous texel of
+//! the class when the next one comes, so only the bits in which consecutive texels differ
+//! are sent — on smooth or flat images most of them stay — and the last texel a pixel gets
+//! is its own. The mask is a thermometer of the half-coordinates ([`broadcast`]): per
+//! block and class two flags, per column one (`log2 W − 1` clocks each), per row two (`log2
+//! H − 1` each) and two clocks per class, per texel one enable write plus its changed bits.
+//! [`GROUP`] channels share the flags. Texels are in code units (an 8-bit image's finest
+//! level exact in 8 bits) at a level's own fraction bits.
 //!
 //! After a level's broadcast every pixel blends its four slots bilinearly (the weight of
 //! the odd slot is `fx` or `1 − fx` by the parity of `i`, both from bit slices of `u`) and
@@ -24,48 +29,17 @@
 //! `m = max(fw.x·W₀, fw.y·H₀)` (a compare and select), the flags `m ≥ 2^l` as a running OR
 //! of `m`'s bits from the top, the fine level's flags, the mantissa bits below the leading
 //! one (one masked copy per level) and `t = log2(1 + f)` by a degree-4 polynomial (three
-//! products). Everything but the broadcast is a few thousand clocks; the broadcast is
-//! `Σ_l W_l·H_l·(compare + 3·tw)`, independent of the pixel count.
+//! products). The broadcast's clocks depend on the texture; the rest is a few thousand per
+//! level, independent of it.
 
 use super::serial::{Bit, Serial, Src, Term};
 use super::vprog::Role;
 use crate::analysis::sample::SampleTable;
 use crate::target::isa::Addr;
 
-/// Columns whose flags are computed together ([`lower`]): each row's flag is computed once
-/// per block, each column's once per level.
-pub const COLUMN_BLOCK: usize = 8;
-
-/// Clocks of the texel loops of one broadcast over a chain whose levels are `(log2 W_l,
-/// log2 H_l)`, with `tw`-bit channels: per column its flag (`log2 W − 1` when `W > 2`), per
-/// block of [`COLUMN_BLOCK`] columns and row the row's flag (`log2 H − 1` when `H > 2`), per
-/// texel one enable write and three channels.
-pub fn broadcast_clocks(levels: &[(u32, u32)], tw: u32) -> u64 {
-    let groups = 3u64.div_ceil(GROUP as u64);
-    levels
-        .iter()
-        .map(|&(sx, sy)| {
-            let (w, h) = (1u64 << sx, 1u64 << sy);
-            let col = if sx >= 2 { u64::from(sx - 1) } else { 0 };
-            let row = if sy >= 2 { u64::from(sy - 1) } else { 0 };
-            let blocks = w.div_ceil(COLUMN_BLOCK as u64);
-            groups * (w * col + blocks * h * row + w * h) + w * h * 3 * u64::from(tw)
-        })
-        .sum()
-}
-
-/// The texels of a whole MIP chain whose finest level is `width × height`.
-pub fn mip_texels(width: u64, height: u64) -> u64 {
-    let (mut w, mut h, mut n) = (width.max(1), height.max(1), 0);
-    loop {
-        n += w * h;
-        if w == 1 && h == 1 {
-            return n;
-        }
-        w = (w / 2).max(1);
-        h = (h / 2).max(1);
-    }
-}
+/// Columns whose flags are computed together ([`broadcast`]): each row's flags are computed
+/// once per block, each column's once per level.
+pub const COLUMN_BLOCK: usize = 16;
 
 /// Channels broadcast together: one compare per texel serves every channel of the group,
 /// at the price of the group's slots being live at once.
@@ -180,17 +154,187 @@ fn axis(s: &mut Serial, u: Src, fu: u8, sz: u32, k: u8, name: &str) -> Option<Ax
     })
 }
 
-/// Leaves `C = (bits 0..w−1 of x == those of k)` in every PE (unmasked), and returns the
-/// top bit for the caller to fold into its last instruction.
-fn match_low(s: &mut Serial, x: Src, k: i128, w: u32) -> (Bit, bool) {
-    s.set_carry(true);
-    for j in 0..w - 1 {
-        let kb = (k >> j) & 1 == 1;
-        s.op_unmasked(x.bit(i64::from(j)), Bit::K(kb), None, move |a, _, c| {
-            (false, c & (a == kb))
-        });
+/// A 1-bit flag `dst = [x ≥ k] ⊙ other` in every PE (unmasked), `x` a `w`-bit unsigned
+/// half-coordinate and `k` a constant: the borrow chain of `x − k` over the low `w − 1` bits,
+/// its last step folded with `other` (`fold(ge, other)`). Constant when `k` decides it.
+fn flag_ge(
+    s: &mut Serial,
+    dst: Addr,
+    x: Src,
+    w: u32,
+    k: i128,
+    other: Bit,
+    fold: fn(bool, bool) -> bool,
+) -> Bit {
+    let decided = if k <= 0 {
+        Some(true)
+    } else if w == 0 || k >= 1i128 << w {
+        Some(false)
+    } else {
+        None
+    };
+    match decided {
+        Some(ge) => match other {
+            Bit::K(o) => Bit::K(fold(ge, o)),
+            _ => {
+                s.op_unmasked(other, Bit::K(false), Some(dst), move |o, _, c| {
+                    (fold(ge, o), c)
+                });
+                Bit::Mem(dst)
+            }
+        },
+        None => {
+            s.set_carry(true);
+            for j in 0..w - 1 {
+                let nk = (k >> j) & 1 == 0;
+                s.op_unmasked(x.bit(i64::from(j)), Bit::K(nk), None, |a, b, c| {
+                    (false, (a & b) | (c & (a ^ b)))
+                });
+            }
+            let nk = (k >> (w - 1)) & 1 == 0;
+            s.op_unmasked(x.bit(i64::from(w - 1)), other, Some(dst), move |a, o, c| {
+                let ge = (a & nk) | (c & (a ^ nk));
+                (fold(ge, o), c)
+            });
+            Bit::Mem(dst)
+        }
     }
-    (x.bit(i64::from(w - 1)), (k >> (w - 1)) & 1 == 1)
+}
+
+/// One level's broadcast into `slots[py][px][i]` (channel `group[i]`).
+///
+/// Each slot class `(px, py)` receives its texels in the order (block of
+/// [`COLUMN_BLOCK`] columns, row, column), and a texel is written to every pixel whose own
+/// texel of that class comes at or after it in that order: the last write a pixel gets is its
+/// texel, and a pixel written the previous texel of the class holds it — so only the bits in
+/// which consecutive texels of a class differ are written. With `X`, `Y` the pixel's
+/// half-coordinates for the class and `j`, `k`, `x` the texel's block, half-row and
+/// half-column: `mask = X ≥ (j+1)·B ∨ (X in block j ∧ Y > k) ∨ (Y ≥ k ∧ x ≤ X < (j+1)·B)`.
+/// Per block and class its two block flags; per column its flag; per row two flags and,
+/// per class, the first two terms into the carry (2 clocks); per texel one enable write
+/// `E = C ∨ (row ∧ column)` and its changed bits.
+#[allow(clippy::too_many_arguments)]
+fn broadcast(
+    s: &mut Serial,
+    t: &SampleTable,
+    l: usize,
+    group: &[usize],
+    slots: &[Vec<Vec<Addr>>],
+    cx: Option<Axis>,
+    cy: Option<Axis>,
+    vis: Addr,
+) {
+    let lv = &t.texture.levels()[l];
+    let (sx, sy) = t.size_log(l);
+    let (nx, ny) = (slots[0].len(), slots.len());
+    let half = |c: Option<Axis>, p: usize| match c {
+        Some(a) if p == 0 => a.even,
+        Some(a) => a.odd,
+        None => Src::Const(0),
+    };
+    let (wx, wy) = (sx.saturating_sub(1), sy.saturating_sub(1));
+    let block = COLUMN_BLOCK.min(lv.width);
+    let bh = (block as i128 / 2).max(1);
+    let flag = |s: &mut Serial, what: String| s.field(what, 1, false, Role::Value);
+    let mut bgt: Vec<Bit> = vec![Bit::Mem(vis); nx];
+    let bgt_fields: Vec<[Addr; 2]> = (0..nx)
+        .map(|_| {
+            [
+                flag(s, format!("sample level {l} past block")),
+                flag(s, format!("sample level {l} past block")),
+            ]
+        })
+        .collect();
+    let beq_fields: Vec<Addr> = (0..nx)
+        .map(|_| flag(s, format!("sample level {l} in block")))
+        .collect();
+    let col_fields: Vec<Addr> = (0..block)
+        .map(|_| flag(s, format!("sample level {l} column")))
+        .collect();
+    let (yge_f, ygt_f, tmp_f) = (
+        flag(s, format!("sample level {l} row ≤ Y")),
+        flag(s, format!("sample level {l} row < Y")),
+        flag(s, format!("sample level {l} in block, row < Y")),
+    );
+    let mut prev: Vec<Vec<Option<i128>>> = vec![vec![None; group.len()]; nx * ny];
+    for (j, a0) in (0..lv.width).step_by(block).enumerate() {
+        let mut beq = Vec::with_capacity(nx);
+        for px in 0..nx {
+            let x = half(cx, px);
+            // X ≥ (j+1)·B (entry mask folded in), then in block j = past j−1 ∧ ¬past j.
+            let f = bgt_fields[px][j % 2];
+            let now = flag_ge(s, f, x, wx, (j as i128 + 1) * bh, Bit::Mem(vis), |g, v| {
+                g & v
+            });
+            let old = bgt[px];
+            let e = match (old, now) {
+                (Bit::K(a), Bit::K(b)) => Bit::K(a & !b),
+                _ => {
+                    s.op_unmasked(old, now, Some(beq_fields[px]), |a, b, c| (a & !b, c));
+                    Bit::Mem(beq_fields[px])
+                }
+            };
+            beq.push(e);
+            bgt[px] = now;
+        }
+        let cols: Vec<Bit> = (a0..a0 + block)
+            .map(|a| {
+                let px = a & 1 & (nx - 1);
+                let x = half(cx, px);
+                flag_ge(
+                    s,
+                    col_fields[a - a0],
+                    x,
+                    wx,
+                    (a >> 1) as i128,
+                    bgt[px],
+                    |g, p| g & !p,
+                )
+            })
+            .collect();
+        for b in 0..lv.height {
+            let py = b & 1 & (ny - 1);
+            let y = half(cy, py);
+            let k = (b >> 1) as i128;
+            let yge = flag_ge(s, yge_f, y, wy, k, Bit::Mem(vis), |g, v| g & v);
+            let ygt = flag_ge(s, ygt_f, y, wy, k + 1, Bit::K(true), |g, _| g);
+            for px in 0..nx {
+                // C = past block ∨ (in block ∧ Y > k).
+                let inner = match (beq[px], ygt) {
+                    (Bit::K(a), Bit::K(b)) => Bit::K(a & b),
+                    (Bit::K(false), _) | (_, Bit::K(false)) => Bit::K(false),
+                    (Bit::K(true), o) | (o, Bit::K(true)) => o,
+                    (a, b) => {
+                        s.op_unmasked(a, b, Some(tmp_f), |a, b, c| (a & b, c));
+                        Bit::Mem(tmp_f)
+                    }
+                };
+                match (bgt[px], inner) {
+                    (Bit::K(a), Bit::K(b)) => s.set_carry(a | b),
+                    (Bit::K(false), o) | (o, Bit::K(false)) => {
+                        s.op_unmasked(o, Bit::K(false), None, |a, _, _| (false, a))
+                    }
+                    (a, b) => s.op_unmasked(a, b, None, |a, b, _| (false, a | b)),
+                }
+                for a in (a0..a0 + block).filter(|a| a & 1 & (nx - 1) == px) {
+                    s.enable_from(yge, cols[a - a0], |r, c_, c| c | (r & c_));
+                    let class = py * nx + px;
+                    for (i, &ch) in group.iter().enumerate() {
+                        let v = t.texel(l, a, b, ch);
+                        let changed = prev[class][i].map_or(!0, |p| p ^ v);
+                        prev[class][i] = Some(v);
+                        let dst = slots[py][px][i];
+                        for bit in 0..bits_of(t.max_raw[l]) {
+                            if (changed >> bit) & 1 == 1 {
+                                let kb = (v >> bit) & 1 == 1;
+                                s.op(Bit::K(kb), Bit::K(false), Some(dst + bit), |a, _, c| (a, c));
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
 }
 
 /// Lowers one lookup ([`crate::analysis::sample`]): one operand per channel in `comps`.
@@ -333,7 +477,6 @@ pub fn lower(s: &mut Serial, q: &Lookup) -> Vec<Src> {
             s.select_by_carry(c, w, *u1, coarse);
             Src::field(c, w, false)
         });
-        let lv = &t.texture.levels()[l];
         let (tw, tf) = (bits_of(t.max_raw[l]), t.e[l]);
         let (nx, ny) = (if sx > 0 { 2 } else { 1 }, if sy > 0 { 2 } else { 1 });
         for group in q.comps.chunks(GROUP) {
@@ -360,64 +503,7 @@ pub fn lower(s: &mut Serial, q: &Lookup) -> Vec<Src> {
                         .collect()
                 })
                 .collect();
-            let row =
-                (sy >= 2).then(|| s.field(format!("sample level {l} row"), 1, false, Role::Value));
-            // Column flags `entry ∧ (X == a >> 1)` for a block of columns at a time: a
-            // texel's enable is then one AND of its column's flag and its row's.
-            let block = COLUMN_BLOCK.min(lv.width);
-            let flags: Vec<Addr> = if sx >= 2 {
-                (0..block)
-                    .map(|_| s.field(format!("sample level {l} column"), 1, false, Role::Value))
-                    .collect()
-            } else {
-                Vec::new()
-            };
-            for a0 in (0..lv.width).step_by(block) {
-                let cols: Vec<Bit> = (a0..a0 + block)
-                    .map(|a| match cx {
-                        Some(ax) if sx >= 2 => {
-                            let x = if a & 1 == 0 { ax.even } else { ax.odd };
-                            let f = flags[a - a0];
-                            let (xt, kb) = match_low(s, x, (a >> 1) as i128, sx - 1);
-                            s.op_unmasked(Bit::Mem(vis), xt, Some(f), move |v, x, c| {
-                                (v & c & (x == kb), c)
-                            });
-                            Bit::Mem(f)
-                        }
-                        _ => Bit::Mem(vis),
-                    })
-                    .collect();
-                for b in 0..lv.height {
-                    let py = b & 1 & (ny - 1);
-                    let r = match (row, cy) {
-                        (Some(rf), Some(ay)) => {
-                            let y = if py == 0 { ay.even } else { ay.odd };
-                            let (yt, kb) = match_low(s, y, (b >> 1) as i128, sy - 1);
-                            s.op_unmasked(yt, Bit::K(false), Some(rf), move |y, _, c| {
-                                (c & (y == kb), c)
-                            });
-                            Some(Bit::Mem(rf))
-                        }
-                        _ => None,
-                    };
-                    for a in a0..a0 + block {
-                        let px = a & 1 & (nx - 1);
-                        let col = cols[a - a0];
-                        match r {
-                            Some(r) => s.enable_from(col, r, |c, r, _| c & r),
-                            None => s.enable_from(col, Bit::K(false), |c, _, _| c),
-                        }
-                        for (i, &ch) in group.iter().enumerate() {
-                            let v = t.texel(l, a, b, ch);
-                            let dst = slots[py][px][i];
-                            for j in 0..tw {
-                                let kb = (v >> j) & 1 == 1;
-                                s.op(Bit::K(kb), Bit::K(false), Some(dst + j), |a, _, c| (a, c));
-                            }
-                        }
-                    }
-                }
-            }
+            broadcast(s, t, l, group, &slots, cx, cy, vis);
             s.restore_entry();
             for (i, &ch) in group.iter().enumerate() {
                 let slot = |py: usize, px: usize| Src::field(slots[py][px][i], tw, false);
@@ -493,18 +579,4 @@ pub fn lower(s: &mut Serial, q: &Lookup) -> Vec<Src> {
         }
     }
     q.comps.iter().map(|&c| out[c]).collect()
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn a_64_by_64_chain_and_its_broadcast() {
-        assert_eq!(mip_texels(64, 64), 4096 + 1024 + 256 + 64 + 16 + 4 + 1);
-        assert_eq!(mip_texels(4, 1), 4 + 2 + 1);
-        // One 4×4 level, 8-bit channels: 4 columns and 4 rows × 1 clock of flag, 16 texels ×
-        // (1 + 24).
-        assert_eq!(broadcast_clocks(&[(2, 2)], 8), 4 + 4 + 16 * 25);
-    }
 }
