@@ -143,3 +143,55 @@ fn a_corrupted_code_is_a_mismatch_and_a_violation() {
     assert_eq!(report.exit_code(), 3);
     assert!(report.to_text().contains("FAILED"));
 }
+
+/// `--texture NAME=FILE.png`: a PNG of the user's runs through every oracle (the machine bit
+/// for bit, within its bound); a non-power-of-two size, an unreadable file and a name that
+/// is not a texture are E0606 at the parameter, exit 1.
+#[test]
+fn textured_validates_with_a_png_and_refuses_bad_textures() {
+    let dir = std::env::temp_dir();
+    let write = |name: &str, w: u32, h: u32| {
+        let path = dir.join(format!("ppsl-tex-{}-{name}.png", std::process::id()));
+        let img = image::RgbImage::from_fn(w, h, |x, y| {
+            image::Rgb([(x * 16) as u8, (y * 16) as u8, ((x ^ y) * 40) as u8])
+        });
+        img.save(&path).unwrap();
+        path
+    };
+    let good = write("good", 16, 8);
+    let arg = format!("tex={}", good.display());
+    let (code, out, err) = ppsl(&[
+        "validate",
+        "shaders/textured.ppsl",
+        "--random",
+        "200",
+        "--texture",
+        &arg,
+        "--format",
+        "json",
+    ]);
+    assert_eq!(code, 0, "{out}{err}");
+    let v = json(&out);
+    assert_eq!(v["passed"], true, "{v}");
+    assert_eq!(v["exact_mismatches"], 0, "{v}");
+    assert!(v["clocks"].as_u64().unwrap() > 0, "{v}");
+    let odd = write("odd", 12, 8);
+    for (arg, what) in [
+        (format!("tex={}", odd.display()), "powers of two"),
+        ("tex=/nonexistent/t.png".to_string(), "cannot read"),
+        (format!("amb={}", good.display()), "not a texture"),
+    ] {
+        let (code, _, err) = ppsl(&[
+            "build",
+            "shaders/textured.ppsl",
+            "--emit",
+            "stats",
+            "--texture",
+            &arg,
+        ]);
+        assert_eq!(code, 1, "{err}");
+        assert!(err.contains("E0606") && err.contains(what), "{err}");
+    }
+    let _ = std::fs::remove_file(good);
+    let _ = std::fs::remove_file(odd);
+}
