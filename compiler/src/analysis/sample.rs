@@ -368,11 +368,11 @@ pub fn eval(
     let c = level_weights(t, fw, ff);
     let n = t.levels();
     let mut s = [0i128; 3];
-    for l in 0..n {
+    for (l, &cl) in c.iter().enumerate() {
         let (cx, cy) = coords(l);
         let v = level_value(t, l, cx, cy);
         for ch in 0..3 {
-            let sum = (s[ch] << t.kt) + c[l] * v[ch];
+            let sum = (s[ch] << t.kt) + cl * v[ch];
             s[ch] = if l + 1 == n {
                 half_up_to(sum * t.cd, t.bf + t.kt + t.m, fd)
             } else {
@@ -524,7 +524,7 @@ mod tests {
                 let uv = [rng.unit(), rng.unit()];
                 // Footprints across every level, and exact powers of two (level edges).
                 let fw = if i % 10 == 0 {
-                    [exp2(-((i / 10) % 8) as i32), 0.0]
+                    [exp2(-((i / 10) % 8)), 0.0]
                 } else {
                     [0.3 * rng.unit().powi(3), 0.3 * rng.unit().powi(3)]
                 };

@@ -452,7 +452,7 @@ pub fn lower(s: &mut Serial, q: &Lookup) -> Vec<Src> {
     });
     let levels = if lod.is_some() { n } else { 1 };
     let mut sums: Vec<Option<Src>> = vec![None; 3];
-    let mut out = vec![Src::Const(0); 3];
+    let mut out = [Src::Const(0); 3];
     for l in 0..levels {
         let (sx, sy) = t.size_log(l);
         let cx = axis(s, q.uv[0], q.fu, sx, k, "u");
