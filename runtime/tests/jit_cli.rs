@@ -143,8 +143,9 @@ fn bench_compile_times_every_library_surface_and_names_refusals() {
     let phong = rows.iter().find(|r| r.surface == "phong").unwrap();
     assert_eq!(phong.clocks, Some(mp.stats.clocks));
     assert!(phong.machine_ms.is_some_and(|ms| ms > 0.0));
+    // `textured` compiles at the default 64×64 test texture, like `ppsl build`.
     let textured = rows.iter().find(|r| r.surface == "textured").unwrap();
-    assert_eq!(textured.refused.as_deref(), Some("E0902"));
-    assert!(textured.machine_ms.is_none() && textured.clocks.is_none());
+    assert_eq!(textured.refused, None);
+    assert!(textured.machine_ms.is_some() && textured.clocks.is_some_and(|c| c > 0));
     assert!(rows.iter().all(|r| r.front_end_ms > 0.0));
 }

@@ -43,7 +43,22 @@ fn phong_profile_lists_every_line_and_adds_up() {
 
 #[test]
 fn a_surface_off_the_machine_is_an_error() {
-    let (code, _, err) = ppsl(&["profile", "shaders/textured.ppsl"]);
+    // A division by a divisor that may be negative is not lowered.
+    let path = std::env::temp_dir().join(format!("ppsl-profile-off-{}.ppsl", std::process::id()));
+    std::fs::write(
+        &path,
+        "surface s(varying a: float in [0, 1], varying b: float in [-2, -0.5]) -> float {\n    return clamp(a / b + 1.0, 0.0, 1.0);\n}\n",
+    )
+    .unwrap();
+    let (code, _, err) = ppsl(&["profile", path.to_str().unwrap()]);
+    let _ = std::fs::remove_file(&path);
     assert_eq!(code, 1);
-    assert!(err.contains("error[E0"), "{err}");
+    assert!(err.contains("error[E0902]"), "{err}");
+}
+
+#[test]
+fn textured_profiles_at_the_default_texture() {
+    let (code, out, err) = ppsl(&["profile", "shaders/textured.ppsl"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.lines().any(|l| l.contains("sample(")), "{out}");
 }

@@ -69,16 +69,22 @@ fn text_output_is_a_readable_table() {
 
 #[test]
 fn a_surface_off_the_machine_validates_on_the_jit_and_says_why() {
+    // A division by a divisor that may be negative is not lowered.
+    let path = std::env::temp_dir().join(format!("ppsl-validate-off-{}.ppsl", std::process::id()));
+    std::fs::write(
+        &path,
+        "surface s(varying a: float in [0, 1], varying b: float in [-2, -0.5]) -> float {\n    return clamp(a / b + 1.0, 0.0, 1.0);\n}\n",
+    )
+    .unwrap();
     let (code, out, err) = ppsl(&[
         "validate",
-        "shaders/textured.ppsl",
+        path.to_str().unwrap(),
         "--random",
         "500",
         "--format",
         "json",
     ]);
-    // `textured` reads `fwidth` and samples a texture: not on the machine (yet), whichever
-    // refusal comes first.
+    let _ = std::fs::remove_file(&path);
     assert_eq!(code, 0, "{err}");
     assert!(err.contains("skipped") && err.contains("error[E0"), "{err}");
     let v = json(&out);

@@ -8,7 +8,7 @@ use std::path::Path;
 use std::time::Instant;
 
 use ppsl_compiler::analysis::Target;
-use ppsl_compiler::back::pxpl::compile_machine;
+use ppsl_compiler::back::pxpl::compile_machine_textured;
 use ppsl_compiler::ir::View;
 use ppsl_compiler::ir::binding::Binding;
 use ppsl_compiler::target::Machine;
@@ -76,10 +76,13 @@ pub fn rows(dir: &Path, machine: &Machine, runs: usize) -> Result<Vec<CompileRow
                     surface.name
                 ));
             };
+            // Texture parameters get the default test texture, as in `ppsl build`.
+            let table = crate::textures::table(surface, &binding, &[]);
             let (ms, program) = median_ms(runs, || {
-                compile_machine(
+                compile_machine_textured(
                     surface,
                     &binding,
+                    &table,
                     machine,
                     &View::default(),
                     Target::default(),

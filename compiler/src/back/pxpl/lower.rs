@@ -852,13 +852,7 @@ impl Lowerer<'_> {
             }
             Builtin::Sample => {
                 let Internal::Sample(table) = &plan.internals[h.index()] else {
-                    return Err(Diagnostic::new(
-                        Code::NotOnMachine,
-                        plan.surface.values.span(h),
-                        "this `sample` has no texture data: the machine program holds the bound texture's texels as constants",
-                    )
-                    .with_label("no texture bound here")
-                    .with_note("bind a texture (`--texture NAME=FILE.png`; the CLI binds its default test texture otherwise)"));
+                    return Err(super::texture::no_texels(plan.surface.values.span(h)));
                 };
                 let fw = (args.len() > 2).then(|| ([a[2][0], a[2][1]], f[2] as u8));
                 let q = super::texture::Lookup {

@@ -164,6 +164,9 @@ pub fn machine_plan(
             textures.textures.get(id.0 as usize).cloned().map(Arc::new)
         })
         .collect();
+    if let Some(d) = texture::unbound(&expanded, &bound) {
+        return Err(d.into());
+    }
     let plan = analyze_textured(&expanded, view, target, &bound)?;
     Ok((plan, expansion))
 }

@@ -714,6 +714,11 @@ fn textured_plan_with(texture: crate::interp::MipTexture) -> Plan {
     let c = crate::driver::compile_path(path);
     assert!(!c.has_errors(), "{:?}", c.diagnostics);
     let s = c.module.as_ref().unwrap().surfaces[0].clone();
+    surface_plan_with(&s, texture)
+}
+
+fn surface_plan_with(s: &crate::ir::Surface, texture: crate::interp::MipTexture) -> Plan {
+    let s = s.clone();
     let binding = Binding::new(&s, &[]).expect("defaults");
     let table = crate::interp::TextureTable {
         textures: vec![texture],
@@ -767,4 +772,37 @@ fn a_64_by_64_noise_lookup_stays_within_the_papers_time() {
         mp.stats.clocks, mp.stats.microseconds, mp.stats.spill_blocks
     );
     assert!(mp.stats.microseconds < 6600.0, "{}", mp.stats.microseconds);
+}
+
+/// Coordinates without derivatives (W0005) read the finest level only: no level of detail,
+/// one level broadcast; and a `sample` with no texture bound is refused at the call.
+#[test]
+fn a_lookup_without_a_footprint_reads_the_finest_level_and_one_without_texels_is_refused() {
+    let s = compile_text(
+        "surface s(varying k: float in [0, 1], uniform tex: texture) -> vec3 {\n\
+         return sample(tex, vec2(k, 0.25));\n}",
+    );
+    let plan = surface_plan_with(&s, crate::interp::MipTexture::test_pattern(16, 16));
+    let mp = machine_matches_exact(plan, 150);
+    let names: Vec<&str> = mp.memmap.fields.iter().map(|f| f.0.as_str()).collect();
+    assert!(
+        names.iter().any(|n| n.starts_with("sample level 0 slot")),
+        "{names:?}"
+    );
+    assert!(
+        !names.iter().any(|n| n.starts_with("sample level 1")),
+        "{names:?}"
+    );
+    let binding = Binding::new(&s, &[]).expect("defaults");
+    let err = compile_machine(
+        &s,
+        &binding,
+        &Machine::default(),
+        &View::default(),
+        Target::default(),
+    )
+    .unwrap_err();
+    let d = err.iter().next().unwrap();
+    assert_eq!(d.code, Code::NotOnMachine);
+    assert!(d.message.contains("no texture data"), "{}", d.message);
 }

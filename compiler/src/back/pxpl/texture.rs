@@ -32,10 +32,45 @@
 //! products). The broadcast's clocks depend on the texture; the rest is a few thousand per
 //! level, independent of it.
 
+use std::sync::Arc;
+
 use super::serial::{Bit, Serial, Src, Term};
 use super::vprog::Role;
 use crate::analysis::sample::SampleTable;
+use crate::diag::{Code, Diagnostic};
+use crate::interp::MipTexture;
+use crate::ir::{Builtin, Expr, Surface};
+use crate::span::Span;
 use crate::target::isa::Addr;
+
+/// The error at a `sample` whose texture has no texels in the pass's table.
+pub fn no_texels(span: Span) -> Diagnostic {
+    Diagnostic::new(
+        Code::NotOnMachine,
+        span,
+        "this `sample` has no texture data: the machine program holds the bound texture's texels as constants",
+    )
+    .with_label("no texture bound here")
+    .with_note("bind a texture (`--texture NAME=FILE.png`; the CLI binds its default test texture otherwise)")
+}
+
+/// The first `sample` of `surface` whose texture parameter has no texture in `bound` (by
+/// parameter), as an error: checked before analysis, which needs the texels.
+pub fn unbound(surface: &Surface, bound: &[Option<Arc<MipTexture>>]) -> Option<Diagnostic> {
+    surface.values.iter().find_map(|(h, v)| match &v.expr {
+        Expr::Call {
+            fun: Builtin::Sample,
+            args,
+        } => {
+            let has = match surface.values[args[0]].expr {
+                Expr::Param(p) => bound.get(p).is_some_and(Option::is_some),
+                _ => false,
+            };
+            (!has).then(|| no_texels(surface.values.span(h)))
+        }
+        _ => None,
+    })
+}
 
 /// Columns whose flags are computed together ([`broadcast`]): each row's flags are computed
 /// once per block, each column's once per level.
