@@ -433,7 +433,18 @@ pub fn texture_facts(t: &MipTexture) -> TextureFacts {
     }
 }
 
-/// `(prop, local)` of a lookup at `fd` bits: `e_uv` and `e_fw` the operands' bounds.
+/// `(prop, local)` of a lookup at `fd` bits: `e_uv` the bound of `uv`, `footprint` that of
+/// `fw` (`None`: no footprint, the finest level).
+///
+/// The meaning `f(uv, λ)` is continuous: bilinear interpolation with wrapping is continuous
+/// in `uv` across texel and texture edges, and the trilinear blend `(1 − t)·V_L + t·V_{L+1}`
+/// is continuous across integer `λ` (there `t → 1` meets `t = 0` of the next level) and at
+/// the clamps. So the floors in `i` and `L` need no marginal pixels: `|f(uv', λ') − f(uv,
+/// λ)| ≤ e_uv·Lip + |λ' − λ|·ΔV` with `Lip = max_l(Δx_l·W_l + Δy_l·H_l)` and `ΔV` the
+/// largest range of two adjacent levels ([`TextureFacts`], from the bound texture). The
+/// machine's own steps are `local`: texel rounding, floored weights, blend roundings, `t`'s
+/// polynomial, mantissa floor and roundings (times `ΔV`), the scale `1/D` and the final
+/// rounding.
 pub fn sample_error(
     t: &SampleTable,
     facts: &TextureFacts,
