@@ -18,8 +18,8 @@
 //! - **level of detail**: `m = max(fw.x·W₀, fw.y·H₀)` exactly; `g_l = (m ≥ 2^l)`; `L = max{l ≥ 1
 //!   : g_l}` (else 0; at most `n − 1`); the mantissa fraction `f` = the `kt` bits of `m` below
 //!   `2^L` when `g_L` and `L < n − 1` (else 0); `t = min(P(f), 1)` with `P(f) = f·(a₁ + f·(a₂
-//!   + f·(a₃ + f·a₄)))` by Horner, every step half-up to `hc` bits, `t` to `kt` bits (`P` is
-//!   a least-squares fit of `log2(1 + f)`, error [`POLY_ERROR`]).
+//!   + … + f·a_n))` by Horner, every step half-up to `hc` bits, `t` to `kt` bits (`P` is
+//!   a least-squares fit of `log2(1 + f)` of degree 4 to 8 by the precision, [`POLYS`]).
 //! - **trilinear**: `c_L = 2^kt − t`, `c_{L+1} = t`, every other `c_l = 0`; over the levels in
 //!   order `S ← S + half-up(c_l·V_l)` at `bf` bits; the last level's exact sum times `cd`
 //!   (`1/D` at `m` bits) is rounded half-up to the destination's `fd` bits. Without a
@@ -35,18 +35,67 @@ use super::fixed::{floor_to, half_up_to};
 use super::format::exp2;
 use crate::interp::MipTexture;
 
-/// `log2(1 + f) ≈ f·(a₁ + f·(a₂ + f·(a₃ + f·a₄)))` on `[0, 1]` (least squares on Chebyshev
-/// nodes).
-pub const POLY: [f64; 4] = [
-    1.438_638_025_884_492_2,
-    -0.677_743_266_518_353_6,
-    0.321_879_706_810_895_7,
-    -0.082_860_698_198_658_8,
+/// Fits `log2(1 + f) ≈ f·(a₁ + f·(a₂ + … + f·a_n))` on `[0, 1]` (least squares on Chebyshev
+/// nodes) of degrees 4 to 8, each with a bound of its error for the exact coefficients
+/// (measured on a fine grid, rounded up; the quantized coefficients' own error is added
+/// separately). A lookup uses the lowest degree whose error is within ⅛ of its budget.
+pub const POLYS: [(&[f64], f64); 5] = [
+    (
+        &[
+            1.438_638_025_884_492_2,
+            -0.677_743_266_518_353_6,
+            0.321_879_706_810_895_7,
+            -0.082_860_698_198_658_8,
+        ],
+        1.25e-4,
+    ),
+    (
+        &[
+            1.441_879_895_735_846_7,
+            -0.708_865_217_092_918_3,
+            0.415_245_558_537_627_6,
+            -0.193_516_522_469_911_33,
+            0.045_268_291_748_100_45,
+        ],
+        1.75e-5,
+    ),
+    (
+        &[
+            1.442_534_779_080_127_3,
+            -0.718_033_583_913_276_7,
+            0.457_158_092_573_091_37,
+            -0.277_341_590_538_343_45,
+            0.121_472_899_080_368_35,
+            -0.025_792_328_634_629_227,
+        ],
+        2.55e-6,
+    ),
+    (
+        &[
+            1.442_664_043_996_331_4,
+            -0.720_515_470_200_701_1,
+            0.473_113_075_350_239_8,
+            -0.324_615_612_432_849_1,
+            0.192_383_930_544_529_2,
+            -0.078_157_397_191_588_69,
+            0.015_127_686_271_770_916,
+        ],
+        3.8e-7,
+    ),
+    (
+        &[
+            1.442_689_120_040_352_2,
+            -0.721_147_385_058_449_4,
+            0.478_529_479_006_423_2,
+            -0.346_682_412_087_200_7,
+            0.240_529_622_405_791_32,
+            -0.135_932_175_214_225_68,
+            0.051_076_409_815_273_525,
+            -0.009_062_697_577_261_185,
+        ],
+        5.8e-8,
+    ),
 ];
-
-/// A bound of `|P(f) − log2(1 + f)|` on `[0, 1]` for the exact coefficients (measured
-/// 1.19e-4 on a fine grid; the quantized coefficients' own error is added separately).
-pub const POLY_ERROR: f64 = 1.25e-4;
 
 /// Everything the exact semantics of one `sample` needs (part of the plan's internals).
 ///
@@ -69,8 +118,9 @@ pub struct SampleTable {
     pub bf: u8,
     pub kt: u8,
     pub hc: u8,
-    /// `a₁..a₄` raw at `hc` fraction bits.
-    pub coeffs: [i128; 4],
+    /// `a₁..a_n` raw at `hc` fraction bits, and the fit's error bound ([`POLYS`]).
+    pub coeffs: Vec<i128>,
+    pub poly_error: f64,
     /// `1/D` as `cd / 2^m`.
     pub cd: i128,
     pub m: u8,
@@ -145,7 +195,15 @@ impl SampleTable {
     pub fn new(texture: Arc<MipTexture>, p: u8) -> SampleTable {
         let kt = p + 4;
         let hc = kt + 2;
-        let coeffs = POLY.map(|a| (a * exp2(hc as i32) + 0.5).floor() as i128);
+        let (poly, poly_error) = POLYS
+            .iter()
+            .copied()
+            .find(|&(_, e)| e <= exp2(-(p as i32) - 3))
+            .unwrap_or(POLYS[POLYS.len() - 1]);
+        let coeffs = poly
+            .iter()
+            .map(|&a| (a * exp2(hc as i32) + 0.5).floor() as i128)
+            .collect();
         let levels = texture.levels();
         let is_code = |v: f64| ((v * 255.0).round() - v * 255.0).abs() < 1e-9;
         let d: i128 = if levels[0].texels.iter().flatten().all(|&v| is_code(v)) {
@@ -194,6 +252,7 @@ impl SampleTable {
             kt,
             hc,
             coeffs,
+            poly_error,
             cd: if d == 1 { 1 } else { cd },
             m: if d == 1 { 0 } else { m },
         }
@@ -233,12 +292,12 @@ impl SampleTable {
     /// The `t` of a mantissa fraction `f` (raw at `kt`): Horner, clamped at 1.
     pub fn t_of(&self, f: i128) -> i128 {
         let (kt, hc) = (self.kt, self.hc);
-        let [a1, a2, a3, a4] = self.coeffs;
-        let step = |a: i128, h: i128| half_up_to((a << kt) + f * h, kt + hc, hc);
-        let h2 = step(a3, a4);
-        let h1 = step(a2, h2);
-        let h0 = step(a1, h1);
-        half_up_to(f * h0, kt + hc, kt).min(1i128 << kt)
+        let c = &self.coeffs;
+        let mut h = c[c.len() - 1];
+        for &a in c[..c.len() - 1].iter().rev() {
+            h = half_up_to((a << kt) + f * h, kt + hc, hc);
+        }
+        half_up_to(f * h, kt + hc, kt).min(1i128 << kt)
     }
 }
 
@@ -476,11 +535,12 @@ pub fn sample_error(
         };
         prop += dl * facts.level_step;
         // t: the mantissa floored to kt bits, the polynomial, its quantized coefficients
-        // (≤ ½ ulp each, times f^j ≤ 1), three Horner roundings (each times f ≤ 1) and t's.
+        // (≤ ½ ulp each, times f^j ≤ 1), n − 1 Horner roundings (each times f ≤ 1) and t's.
+        let n = t.coeffs.len() as f64;
         let e_t = ulp(t.kt) / std::f64::consts::LN_2
-            + POLY_ERROR
-            + 4.0 * 0.5 * ulp(t.hc)
-            + 3.0 * 0.5 * ulp(t.hc)
+            + t.poly_error
+            + n * 0.5 * ulp(t.hc)
+            + (n - 1.0) * 0.5 * ulp(t.hc)
             + 0.5 * ulp(t.kt);
         // One more rounding of S at bf (the fine level's product).
         local += e_t * facts.level_step + 0.5 * ulp(t.bf) / d;
@@ -493,15 +553,18 @@ mod tests {
     use super::*;
 
     #[test]
-    fn the_polynomial_is_within_its_stated_error() {
-        let worst = (0..=100_000)
-            .map(|i| {
-                let f = i as f64 / 100_000.0;
-                let p = f * (POLY[0] + f * (POLY[1] + f * (POLY[2] + f * POLY[3])));
-                (p - (1.0 + f).log2()).abs()
-            })
-            .fold(0.0, f64::max);
-        assert!(worst < POLY_ERROR && worst > 1.0e-4, "{worst}");
+    fn the_polynomials_are_within_their_stated_errors() {
+        for (poly, bound) in POLYS {
+            let worst = (0..=200_000)
+                .map(|i| {
+                    let f = i as f64 / 200_000.0;
+                    let p = f * poly.iter().rev().fold(0.0, |h, &a| a + f * h);
+                    (p - (1.0 + f).log2()).abs()
+                })
+                .fold(0.0, f64::max);
+            // Within the bound, and the bound not loose by more than 10 %.
+            assert!(worst < bound && worst > bound / 1.1, "{worst} vs {bound}");
+        }
     }
 
     /// The exact semantics against the f64 meaning on quantized inputs, within the stated

@@ -28,8 +28,8 @@
 //! elsewhere, into one sum per channel. The level of detail comes once, before the levels:
 //! `m = max(fw.x·W₀, fw.y·H₀)` (a compare and select), the flags `m ≥ 2^l` as a running OR
 //! of `m`'s bits from the top, the fine level's flags, the mantissa bits below the leading
-//! one (one masked copy per level) and `t = log2(1 + f)` by a degree-4 polynomial (three
-//! products). The broadcast's clocks depend on the texture; the rest is a few thousand per
+//! one (one masked copy per level) and `t = log2(1 + f)` by a polynomial of degree 4 (8-bit
+//! outputs) to 8 (its products by Horner). The broadcast's clocks depend on the texture; the rest is a few thousand per
 //! level, independent of it.
 
 use std::sync::Arc;
@@ -437,42 +437,22 @@ pub fn lower(s: &mut Serial, q: &Lookup) -> Vec<Src> {
             s.restore_entry();
         }
         let f = Src::field(fm, kt as u16, false);
-        let [a1, a2, a3, a4] = t.coeffs;
         let hw = t.hc as u16 + 3;
         let drop = i32::from(kt);
-        let h2 = s.accumulate_to(
-            "sample λ Horner",
-            &[
-                Term::lin(Src::Const(a3), i64::from(kt)),
-                Term::prod(f, Src::Const(a4), 0),
-            ],
-            drop,
-            hw,
-            true,
-        );
-        let h1 = s.accumulate_to(
-            "sample λ Horner",
-            &[
-                Term::lin(Src::Const(a2), i64::from(kt)),
-                Term::prod(f, h2, 0),
-            ],
-            drop,
-            hw,
-            true,
-        );
-        let h0 = s.accumulate_to(
-            "sample λ Horner",
-            &[
-                Term::lin(Src::Const(a1), i64::from(kt)),
-                Term::prod(f, h1, 0),
-            ],
-            drop,
-            hw,
-            true,
-        );
+        let c = &t.coeffs;
+        let mut h = Src::Const(c[c.len() - 1]);
+        for &a in c[..c.len() - 1].iter().rev() {
+            h = s.accumulate_to(
+                "sample λ Horner",
+                &[Term::lin(Src::Const(a), i64::from(kt)), Term::prod(f, h, 0)],
+                drop,
+                hw,
+                true,
+            );
+        }
         let raw = s.accumulate_to(
             "sample t",
-            &[Term::prod(f, h0, 0)],
+            &[Term::prod(f, h, 0)],
             i32::from(t.hc),
             kt as u16 + 2,
             true,
