@@ -805,4 +805,24 @@ fn a_lookup_without_a_footprint_reads_the_finest_level_and_one_without_texels_is
     let d = err.iter().next().unwrap();
     assert_eq!(d.code, Code::NotOnMachine);
     assert!(d.message.contains("no texture data"), "{}", d.message);
+    // A texture of another size than a power of two (the CLI refuses such files; the API
+    // may still pass one) is refused at the call too.
+    let odd = crate::interp::TextureTable {
+        textures: vec![crate::interp::MipTexture::test_pattern(12, 8)],
+    };
+    let err = compile_machine_textured(
+        &s,
+        &binding,
+        &odd,
+        &Machine::default(),
+        &View::default(),
+        Target::default(),
+    )
+    .unwrap_err();
+    let d = err.iter().next().unwrap();
+    assert!(
+        d.message.contains("12×8") && d.message.contains("power-of-two"),
+        "{}",
+        d.message
+    );
 }

@@ -55,18 +55,37 @@ pub fn no_texels(span: Span) -> Diagnostic {
 }
 
 /// The first `sample` of `surface` whose texture parameter has no texture in `bound` (by
-/// parameter), as an error: checked before analysis, which needs the texels.
+/// parameter), or one whose size is not a power of two, as an error: checked before
+/// analysis, which needs the texels.
 pub fn unbound(surface: &Surface, bound: &[Option<Arc<MipTexture>>]) -> Option<Diagnostic> {
     surface.values.iter().find_map(|(h, v)| match &v.expr {
         Expr::Call {
             fun: Builtin::Sample,
             args,
         } => {
-            let has = match surface.values[args[0]].expr {
-                Expr::Param(p) => bound.get(p).is_some_and(Option::is_some),
-                _ => false,
+            let texture = match surface.values[args[0]].expr {
+                Expr::Param(p) => bound.get(p).cloned().flatten(),
+                _ => None,
             };
-            (!has).then(|| no_texels(surface.values.span(h)))
+            let span = surface.values.span(h);
+            match texture {
+                None => Some(no_texels(span)),
+                Some(t) => {
+                    let l0 = &t.levels()[0];
+                    (!l0.width.is_power_of_two() || !l0.height.is_power_of_two()).then(|| {
+                        Diagnostic::new(
+                            Code::NotOnMachine,
+                            span,
+                            format!(
+                                "this `sample` reads a {}×{} texture: the machine's lookups need power-of-two sizes",
+                                l0.width, l0.height
+                            ),
+                        )
+                        .with_label("a texture of another size")
+                        .with_note("the machine addresses texels by bit slices of `uv`; resize the image to powers of two")
+                    })
+                }
+            }
         }
         _ => None,
     })
