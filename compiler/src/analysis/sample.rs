@@ -20,10 +20,9 @@
 //!   `2^L` when `g_L` and `L < n − 1` (else 0); `t = min(P(f), 1)` with `P(f) = f·(a₁ + f·(a₂
 //!   + … + f·a_n))` by Horner, every step half-up to `hc` bits, `t` to `kt` bits (`P` is
 //!   a least-squares fit of `log2(1 + f)` of degree 4 to 8 by the precision, [`POLYS`]).
-//! - **trilinear**: `c_L = 2^kt − t`, `c_{L+1} = t`, every other `c_l = 0`; over the levels in
-//!   order `S ← S + half-up(c_l·V_l)` at `bf` bits; the last level's exact sum times `cd`
-//!   (`1/D` at `m` bits) is rounded half-up to the destination's `fd` bits. Without a
-//!   footprint: `half-up(V₀·cd)` to `fd`.
+//! - **trilinear**: `Z = V_L·2^kt + t·(V_{L+1} − V_L)` exactly (`V_n = 0`: `t = 0` there),
+//!   times `cd` (`1/D` at `m` bits), rounded half-up to the destination's `fd` bits. Without
+//!   a footprint: `half-up(V₀·cd)` to `fd`.
 //!
 //! The result is continuous in `uv` and in `λ` (the floors of `i` and `L` switch between
 //! formulas that agree at the switch), so no pixel is marginal: the analysis bounds the error
@@ -336,8 +335,8 @@ pub fn axis_coords(u: i128, fu: u8, s: u32, k: u8) -> Option<AxisCoords> {
     })
 }
 
-/// The level-of-detail weights `c_l` (raw at `kt`) for footprint raws `fw` at `ff` bits.
-pub fn level_weights(t: &SampleTable, fw: [i128; 2], ff: u8) -> Vec<i128> {
+/// The fine level `L` and `t` (raw at `kt`) for footprint raws `fw` at `ff` bits.
+pub fn level_of_detail(t: &SampleTable, fw: [i128; 2], ff: u8) -> (usize, i128) {
     let n = t.levels();
     let (w0, h0) = t.size_log(0);
     let m = (fw[0].max(0) << w0).max(fw[1].max(0) << h0);
@@ -355,13 +354,7 @@ pub fn level_weights(t: &SampleTable, fw: [i128; 2], ff: u8) -> Vec<i128> {
     } else {
         0
     };
-    let tt = t.t_of(f);
-    let mut c = vec![0; n];
-    c[big] = (1i128 << t.kt) - tt;
-    if big + 1 < n {
-        c[big + 1] = tt;
-    }
-    c
+    (big, t.t_of(f))
 }
 
 /// The slot texels of level `l` for the pixel's coordinates: `[py][px]` per channel.
@@ -424,22 +417,23 @@ pub fn eval(
         let (cx, cy) = coords(0);
         return level_value(t, 0, cx, cy).map(|v| half_up_to(v * t.cd, t.bf + t.m, fd));
     };
-    let c = level_weights(t, fw, ff);
+    let (big, tt) = level_of_detail(t, fw, ff);
     let n = t.levels();
-    let mut s = [0i128; 3];
-    for (l, &cl) in c.iter().enumerate() {
+    let (mut fine, mut coarse) = ([0i128; 3], [0i128; 3]);
+    for l in 0..n {
         let (cx, cy) = coords(l);
         let v = level_value(t, l, cx, cy);
-        for ch in 0..3 {
-            let sum = (s[ch] << t.kt) + cl * v[ch];
-            s[ch] = if l + 1 == n {
-                half_up_to(sum * t.cd, t.bf + t.kt + t.m, fd)
-            } else {
-                half_up_to(sum, t.bf + t.kt, t.bf)
-            };
+        if l == big {
+            fine = v;
+        }
+        if l == big + 1 {
+            coarse = v;
         }
     }
-    s
+    std::array::from_fn(|ch| {
+        let z = (fine[ch] << t.kt) + tt * (coarse[ch] - fine[ch]);
+        half_up_to(z * t.cd, t.bf + t.kt + t.m, fd)
+    })
 }
 
 /// Lipschitz facts of a texture, from its f64 texels.
@@ -542,8 +536,7 @@ pub fn sample_error(
             + n * 0.5 * ulp(t.hc)
             + (n - 1.0) * 0.5 * ulp(t.hc)
             + 0.5 * ulp(t.kt);
-        // One more rounding of S at bf (the fine level's product).
-        local += e_t * facts.level_step + 0.5 * ulp(t.bf) / d;
+        local += e_t * facts.level_step;
     }
     (prop, local)
 }

@@ -24,8 +24,8 @@
 //!
 //! After a level's broadcast every pixel blends its four slots bilinearly (the weight of
 //! the odd slot is `fx` or `1 − fx` by the parity of `i`, both from bit slices of `u`) and
-//! adds the result, weighted by `1 − t` at its fine level `L`, `t` at `L + 1` and 0
-//! elsewhere, into one sum per channel. The level of detail comes once, before the levels:
+//! keeps the result if the level is its fine level `L` or the next one (two selects); after
+//! the last level one product per channel blends the two, `V_L + t·(V_{L+1} − V_L)`. The level of detail comes once, before the levels:
 //! `m = max(fw.x·W₀, fw.y·H₀)` (a compare and select), the flags `m ≥ 2^l` as a running OR
 //! of `m`'s bits from the top, the fine level's flags, the mantissa bits below the leading
 //! one (one masked copy per level) and `t = log2(1 + f)` by a polynomial of degree 4 (8-bit
@@ -391,6 +391,18 @@ fn broadcast(
     }
 }
 
+/// `x` (at `from` fraction bits, code units) times 1/D (`cd / 2^m`), half-up to the result.
+fn scaled(s: &mut Serial, q: &Lookup, x: Src, from: i32) -> Src {
+    let t = q.table;
+    s.accumulate_to(
+        "sample",
+        &[Term::prod(x, Src::Const(t.cd), 0)],
+        from + i32::from(t.m) - i32::from(q.fd),
+        q.width,
+        q.signed,
+    )
+}
+
 /// Lowers one lookup ([`crate::analysis::sample`]): one operand per channel in `comps`.
 pub fn lower(s: &mut Serial, q: &Lookup) -> Vec<Src> {
     let t = q.table;
@@ -480,37 +492,15 @@ pub fn lower(s: &mut Serial, q: &Lookup) -> Vec<Src> {
         s.less_into_carry(Src::Const(one_t), raw);
         s.select_by_carry(tt, kt as u16 + 1, Src::Const(one_t), raw);
         let tt = Src::field(tt, kt as u16 + 1, false);
-        let u1 = s.field("sample 1 − t", kt as u16 + 1, false, Role::Value);
-        s.add(u1, kt as u16 + 1, Src::Const(one_t), tt, true, 0);
-        (fine, tt, Src::field(u1, kt as u16 + 1, false))
+        (fine, tt)
     });
     let levels = if lod.is_some() { n } else { 1 };
-    let mut sums: Vec<Option<Src>> = vec![None; 3];
+    let mut picked: [(Option<Src>, Option<Src>); 3] = [(None, None); 3];
     let mut out = [Src::Const(0); 3];
     for l in 0..levels {
         let (sx, sy) = t.size_log(l);
         let cx = axis(s, q.uv[0], q.fu, sx, k, "u");
         let cy = axis(s, q.uv[1], q.fu, sy, k, "v");
-        let weight = lod.as_ref().map(|(fine, tt, u1)| {
-            let w = kt as u16 + 1;
-            let coarse = if l == 0 {
-                Src::Const(0)
-            } else {
-                let c = s.field(
-                    format!("sample level {l} coarse weight"),
-                    w,
-                    false,
-                    Role::Value,
-                );
-                s.load_carry(fine[l - 1].bit(0));
-                s.select_by_carry(c, w, *tt, Src::Const(0));
-                Src::field(c, w, false)
-            };
-            let c = s.field(format!("sample level {l} weight"), w, false, Role::Value);
-            s.load_carry(fine[l].bit(0));
-            s.select_by_carry(c, w, *u1, coarse);
-            Src::field(c, w, false)
-        });
         let (tw, tf) = (bits_of(t.max_raw[l]), t.e[l]);
         let (nx, ny) = (if sx > 0 { 2 } else { 1 }, if sy > 0 { 2 } else { 1 });
         for group in q.comps.chunks(GROUP) {
@@ -571,45 +561,44 @@ pub fn lower(s: &mut Serial, q: &Lookup) -> Vec<Src> {
                     Some(ay) => lerp(s, rows[0], rows[1], ay.w1, aw, t.bf, "v"),
                     None => rows[0],
                 };
-                // The result: the exact sum times 1/D (`cd / 2^m`), half-up to `fd`.
-                let scaled = |s: &mut Serial, x: Src, from: i32| {
-                    s.accumulate_to(
-                        "sample",
-                        &[Term::prod(x, Src::Const(t.cd), 0)],
-                        from + i32::from(t.m) - i32::from(q.fd),
-                        q.width,
-                        q.signed,
-                    )
-                };
-                out[ch] = match weight {
-                    None => scaled(s, v, i32::from(t.bf)),
-                    Some(c) => {
-                        let mut terms = vec![Term::prod(c, v, 0)];
-                        if let Some(prev) = sums[ch] {
-                            terms.push(Term::lin(prev, i64::from(kt)));
-                        }
-                        let from = i32::from(t.bf) + i32::from(kt);
-                        if l + 1 < levels {
-                            let sum =
-                                s.accumulate_to("sample sum", &terms, i32::from(kt), aw + 1, false);
-                            sums[ch] = Some(sum);
-                            sum
-                        } else if t.d == 1 {
-                            s.accumulate_to(
-                                "sample",
-                                &terms,
-                                from - i32::from(q.fd),
-                                q.width,
-                                q.signed,
-                            )
-                        } else {
-                            let w = aw + kt as u16 + 2;
-                            let exact = s.accumulate_to("sample sum", &terms, 0, w, false);
-                            scaled(s, exact, from)
+                match &lod {
+                    None => out[ch] = scaled(s, q, v, i32::from(t.bf)),
+                    Some((fine, _)) => {
+                        // V_L and V_{L+1}: this level's value where it is the fine level
+                        // or the one after it.
+                        let pick = |s: &mut Serial, flag: Src, old: Option<Src>, what: &str| {
+                            let f = s.field(format!("sample {what} level"), aw, false, Role::Value);
+                            s.load_carry(flag.bit(0));
+                            s.select_by_carry(f, aw, v, old.unwrap_or(Src::Const(0)));
+                            Some(Src::field(f, aw, false))
+                        };
+                        picked[ch].0 = pick(s, fine[l], picked[ch].0, "fine");
+                        if l > 0 {
+                            picked[ch].1 = pick(s, fine[l - 1], picked[ch].1, "coarse");
                         }
                     }
-                };
+                }
             }
+        }
+    }
+    if let Some((_, tt)) = &lod {
+        // V_L·2^kt + t·(V_{L+1} − V_L), exact, then times 1/D to `fd`.
+        for &ch in &q.comps {
+            let vf = picked[ch].0.unwrap_or(Src::Const(0));
+            let vc = picked[ch].1.unwrap_or(Src::Const(0));
+            let d = s.field("sample level difference", aw + 1, true, Role::Value);
+            s.add(d, aw + 1, vc, vf, true, 0);
+            let terms = [
+                Term::lin(vf, i64::from(kt)),
+                Term::prod(*tt, Src::field(d, aw + 1, true), 0),
+            ];
+            let from = i32::from(t.bf) + i32::from(kt);
+            out[ch] = if t.d == 1 {
+                s.accumulate_to("sample", &terms, from - i32::from(q.fd), q.width, q.signed)
+            } else {
+                let exact = s.accumulate_to("sample sum", &terms, 0, aw + kt as u16 + 2, false);
+                scaled(s, q, exact, from)
+            };
         }
     }
     q.comps.iter().map(|&c| out[c]).collect()
