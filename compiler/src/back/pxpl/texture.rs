@@ -93,7 +93,7 @@ pub fn unbound(surface: &Surface, bound: &[Option<Arc<MipTexture>>]) -> Option<D
 
 /// Columns whose flags are computed together ([`broadcast`]): each row's flags are computed
 /// once per block, each column's once per level.
-pub const COLUMN_BLOCK: usize = 16;
+pub const COLUMN_BLOCK: usize = 32;
 
 /// Channels broadcast together: one compare per texel serves every channel of the group,
 /// at the price of the group's slots being live at once.
