@@ -92,11 +92,13 @@ pub fn unbound(surface: &Surface, bound: &[Option<Arc<MipTexture>>]) -> Option<D
 }
 
 /// Columns whose flags are computed together ([`broadcast`]): each row's flags are computed
-/// once per block, each column's once per level.
+/// once per block, each column's once per level. 32 measured best of 16, 32 and 64 at the
+/// default 64×64 texture (64,128, 62,434 and 67,524 clocks: fewer row flags against more
+/// live column flags, which spill).
 pub const COLUMN_BLOCK: usize = 32;
 
-/// Channels broadcast together: one compare per texel serves every channel of the group,
-/// at the price of the group's slots being live at once.
+/// Channels broadcast together: the flags and the one enable write per texel serve every
+/// channel of the group, at the price of the group's slots being live at once.
 pub const GROUP: usize = 3;
 
 /// What [`lower`] needs of one `sample`.
