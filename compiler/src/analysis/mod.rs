@@ -17,6 +17,7 @@ pub mod format;
 pub mod precision;
 pub mod qee;
 pub mod range;
+pub mod sample;
 
 #[cfg(test)]
 mod tests;
@@ -117,19 +118,26 @@ pub struct Plan {
 /// that cannot be bounded), E0801 (a target that cannot be met, naming the value that
 /// prevents it). Warnings (W0800) are in the plan.
 pub fn analyze(surface: &Surface, view: &View, target: Target) -> Result<Plan, Diagnostics> {
-    analyze_with(surface, view, target, &[])
+    analyze_with(surface, view, target, &[], &[])
 }
 
+/// The textures bound to a surface's texture parameters, by parameter index: a `sample` of a
+/// bound texture gets its exact semantics ([`sample`]) and bound; one without stays an input
+/// of the exact evaluator (the interpreter's value, quantized).
+pub type BoundTextureParams = [Option<std::sync::Arc<crate::interp::MipTexture>>];
+
 /// [`analyze`] with range [`Fact`]s that the rewrites before analysis prove (the perspective
-/// expansion's texture coordinates and derivatives).
+/// expansion's texture coordinates and derivatives) and the bound textures.
 pub fn analyze_with(
     surface: &Surface,
     view: &View,
     target: Target,
     facts: &[Fact],
+    textures: &BoundTextureParams,
 ) -> Result<Plan, Diagnostics> {
     let ranges = range::analyze_ranges_with(surface, view, &target.domain, facts)?;
-    let ctx = precision::Ctx::new(surface, &ranges, *view);
+    let mut ctx = precision::Ctx::new(surface, &ranges, *view);
+    ctx.textures = sample::bind_textures(textures, target.budget());
     plan_for(surface, view, target, &ranges, &ctx, SEARCH_STEPS[0])
 }
 
@@ -147,9 +155,11 @@ pub fn analyze_variants(
     view: &View,
     target: Target,
     facts: &[Fact],
+    textures: &BoundTextureParams,
 ) -> Result<Vec<Plan>, Diagnostics> {
     let ranges = range::analyze_ranges_with(surface, view, &target.domain, facts)?;
-    let ctx = precision::Ctx::new(surface, &ranges, *view);
+    let mut ctx = precision::Ctx::new(surface, &ranges, *view);
+    ctx.textures = sample::bind_textures(textures, target.budget());
     let mut plans: Vec<Plan> = vec![plan_for(
         surface,
         view,
@@ -317,6 +327,7 @@ fn cheaper_without_grains(
         ranges,
         view: ctx.view,
         grains: vec![None; surface.values.len()],
+        textures: ctx.textures.clone(),
     };
     let cost = |fr: &[u8]| -> u64 {
         let fw = precision::forward(ctx, fr);

@@ -122,6 +122,8 @@ pub struct Ctx<'a> {
     pub view: View,
     /// Per value, [`exact_fracs`].
     pub grains: Vec<Option<u8>>,
+    /// The bound textures by parameter, with their Lipschitz facts (`sample`).
+    pub textures: super::sample::BoundTextures,
 }
 
 impl<'a> Ctx<'a> {
@@ -131,6 +133,7 @@ impl<'a> Ctx<'a> {
             ranges,
             view,
             grains: exact_fracs(surface),
+            textures: Vec::new(),
         }
     }
 }
@@ -522,7 +525,19 @@ fn call_error(
                 ..OpError::simple(prop, local)
             }
         }
-        Builtin::Sample => OpError::simple(0.0, 0.5 * ulp(fd)),
+        Builtin::Sample => match super::sample::bound_texture(ctx, args) {
+            Some(b) => {
+                let footprint = (args.len() > 2).then(|| e[2]);
+                let (prop, local) =
+                    super::sample::sample_error(&b.table, &b.facts, e[1], footprint, fd);
+                OpError {
+                    internal_bits: (b.table.hc + b.table.kt) as u32 + 4,
+                    internal: Internal::Sample(b.table.clone()),
+                    ..OpError::simple(prop, local)
+                }
+            }
+            None => OpError::simple(0.0, 0.5 * ulp(fd)),
+        },
     }
 }
 
@@ -1284,6 +1299,11 @@ fn nonnegative_result(expr: &Expr, rule: &RangeInfo, machine: &[RangeInfo]) -> b
         }
         Expr::Call {
             fun: Builtin::Smoothstep,
+            ..
+        } => true,
+        // A lookup is a convex combination of non-negative texels, every rounding half-up.
+        Expr::Call {
+            fun: Builtin::Sample,
             ..
         } => true,
         _ => false,

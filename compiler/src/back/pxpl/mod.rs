@@ -35,8 +35,11 @@ mod tests;
 pub use emit::{LineProfile, OutputStat, Stats};
 pub use gbuffer::{GBufferEntry, GBufferLayout};
 
-use crate::analysis::{Plan, Target, analyze_variants};
+use std::sync::Arc;
+
+use crate::analysis::{Plan, Target, analyze_variants, analyze_with};
 use crate::diag::{Code, Diagnostic, Diagnostics};
+use crate::interp::{MipTexture, TextureTable};
 use crate::ir::binding::{Binding, specialize};
 use crate::ir::{Input, Surface, View};
 use crate::target::Machine;
@@ -82,6 +85,9 @@ pub struct MachineProgram {
     /// How the surface's perspective varyings became G-buffer numerators, denominator and
     /// derivative numerators ([`perspective`]); the identity when it has none.
     pub perspective: perspective::Expansion,
+    /// The textures the program's constants came from, indexed like the default binding of
+    /// the plan's surface (its texture parameters in order): what the f64 oracle samples.
+    pub textures: TextureTable,
 }
 
 /// Compiles `surface` for one binding of its uniforms on `machine`.
@@ -92,12 +98,36 @@ pub fn compile_machine(
     view: &View,
     target: Target,
 ) -> Result<MachineProgram, Diagnostics> {
+    compile_machine_textured(
+        surface,
+        binding,
+        &TextureTable::default(),
+        machine,
+        view,
+        target,
+    )
+}
+
+/// [`compile_machine`] with the pass's textures: the binding's texture ids index `textures`,
+/// whose texels become constants of the program (a `sample` of a texture missing from the
+/// table is an error).
+pub fn compile_machine_textured(
+    surface: &Surface,
+    binding: &Binding,
+    textures: &TextureTable,
+    machine: &Machine,
+    view: &View,
+    target: Target,
+) -> Result<MachineProgram, Diagnostics> {
     let specialized = specialize(surface, binding);
-    if let Some(d) = texture::refuse(&specialized) {
-        return Err(d.into());
-    }
+    let pass = Pass {
+        binding,
+        textures,
+        view,
+        target,
+    };
     let derived = eye::derive(&specialized, view, eye::Derive::Both, &target.domain);
-    match compile_derived(&derived, machine, view, target) {
+    match compile_derived(&derived, &pass, machine) {
         // `P` from a 32-bit depth is too coarse for this output: the geometry pass loads it.
         Err(e)
             if eye::reads(&specialized, Input::Position)
@@ -109,7 +139,7 @@ pub fn compile_machine(
                 eye::Derive::IncidentOnly,
                 &target.domain,
             );
-            let mut mp = compile_derived(&loaded, machine, view, target)?;
+            let mut mp = compile_derived(&loaded, &pass, machine)?;
             if let Some(span) = eye::first_read(&specialized, Input::Position) {
                 let why = e.iter().find(|d| d.code == Code::PrecisionUnreachable);
                 let mut w = Diagnostic::new(
@@ -129,19 +159,25 @@ pub fn compile_machine(
     }
 }
 
+/// What a machine program is made for besides its surface.
+struct Pass<'a> {
+    binding: &'a Binding,
+    textures: &'a TextureTable,
+    view: &'a View,
+    target: Target,
+}
+
 /// The backend from a specialized surface whose `P`/`I` are derived where they can be.
 fn compile_derived(
     specialized: &Surface,
+    pass: &Pass,
     machine: &Machine,
-    view: &View,
-    target: Target,
 ) -> Result<MachineProgram, Diagnostics> {
-    let specialized = recip::divisions_by_constants(specialized);
-    let (expanded, expansion) = perspective::expand(&specialized);
+    let (expanded, expansion, bound) = expand(specialized, pass)?;
     // The fraction-bit search is a heuristic whose spills it cannot see: every variant it
     // offers is compiled and the program with the fewest clocks kept (the first on ties;
     // the first's error when none compiles).
-    let plans = analyze_variants(&expanded, view, target, &expansion.facts)?;
+    let plans = analyze_variants(&expanded, pass.view, pass.target, &expansion.facts, &bound)?;
     let mut best: Option<MachineProgram> = None;
     let mut first_err = None;
     for plan in plans {
@@ -162,8 +198,94 @@ fn compile_derived(
     let Some(mut mp) = best else {
         return Err(first_err.unwrap_or_default());
     };
+    mp.textures = oracle_textures(&expanded, &expansion, pass);
     mp.perspective = expansion;
     Ok(mp)
+}
+
+/// A specialized surface's rewrites before analysis: constant divisors as reciprocal
+/// products, perspective varyings expanded; and the textures bound to the expanded surface's
+/// parameters (an unbound `sample` is an error).
+fn expand(
+    specialized: &Surface,
+    pass: &Pass,
+) -> Result<
+    (
+        Surface,
+        perspective::Expansion,
+        Vec<Option<Arc<MipTexture>>>,
+    ),
+    Diagnostics,
+> {
+    let specialized = recip::divisions_by_constants(specialized);
+    let (expanded, expansion) = perspective::expand(&specialized);
+    let bound: Vec<Option<Arc<MipTexture>>> = (0..expanded.params.len())
+        .map(|p| {
+            let id = match expansion.sources.get(p) {
+                Some(perspective::Source::Same(orig)) => pass.binding.texture(*orig)?,
+                _ => return None,
+            };
+            pass.textures
+                .textures
+                .get(id.0 as usize)
+                .cloned()
+                .map(Arc::new)
+        })
+        .collect();
+    if let Some(d) = texture::unbound(&expanded, &bound) {
+        return Err(d.into());
+    }
+    Ok((expanded, expansion, bound))
+}
+
+/// The textures of the expanded surface's texture parameters in order (what the f64 oracle
+/// samples).
+fn oracle_textures(
+    expanded: &Surface,
+    expansion: &perspective::Expansion,
+    pass: &Pass,
+) -> TextureTable {
+    TextureTable {
+        textures: expanded
+            .params
+            .iter()
+            .enumerate()
+            .filter(|(_, p)| {
+                p.ty == crate::ir::Type::Texture && p.kind == crate::ir::ParamKind::Uniform
+            })
+            .map(|(p, _)| {
+                let id = match expansion.sources.get(p) {
+                    Some(perspective::Source::Same(orig)) => pass.binding.texture(*orig),
+                    _ => None,
+                };
+                id.and_then(|id| pass.textures.textures.get(id.0 as usize).cloned())
+                    .unwrap_or_else(|| MipTexture::test_pattern(1, 1))
+            })
+            .collect(),
+    }
+}
+
+/// The plan of the first fraction-bit search [`compile_machine_textured`] tries: the surface
+/// specialized to the binding, `P`/`I` derived, constant divisors as reciprocal products,
+/// perspective varyings expanded, then analysis with the bound textures.
+pub fn machine_plan(
+    surface: &Surface,
+    binding: &Binding,
+    textures: &TextureTable,
+    view: &View,
+    target: Target,
+) -> Result<(Plan, perspective::Expansion), Diagnostics> {
+    let pass = Pass {
+        binding,
+        textures,
+        view,
+        target,
+    };
+    let specialized = specialize(surface, binding);
+    let derived = eye::derive(&specialized, view, eye::Derive::Both, &target.domain);
+    let (expanded, expansion, bound) = expand(&derived, &pass)?;
+    let plan = analyze_with(&expanded, view, target, &expansion.facts, &bound)?;
+    Ok((plan, expansion))
 }
 
 /// The backend after analysis.

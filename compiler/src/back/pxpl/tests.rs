@@ -495,9 +495,14 @@ fn machine_plan_of(surface: &crate::ir::Surface) -> (Plan, perspective::Expansio
     let binding = Binding::new(surface, &[]).expect("defaults");
     let s = recip::divisions_by_constants(&specialize(surface, &binding));
     let (s, expansion) = perspective::expand(&s);
-    let plan =
-        crate::analysis::analyze_with(&s, &View::default(), Target::default(), &expansion.facts)
-            .expect("analysis");
+    let plan = crate::analysis::analyze_with(
+        &s,
+        &View::default(),
+        Target::default(),
+        &expansion.facts,
+        &[],
+    )
+    .expect("analysis");
     (plan, expansion)
 }
 
@@ -873,9 +878,14 @@ fn the_machine_program_is_the_cheapest_of_the_searches() {
     let best =
         compile_machine(&s, &binding, &m, &View::default(), Target::default()).expect("compiles");
     let e = perspective::expand(&recip::divisions_by_constants(&specialize(&s, &binding)));
-    let plans =
-        crate::analysis::analyze_variants(&e.0, &View::default(), Target::default(), &e.1.facts)
-            .expect("analysis");
+    let plans = crate::analysis::analyze_variants(
+        &e.0,
+        &View::default(),
+        Target::default(),
+        &e.1.facts,
+        &[],
+    )
+    .expect("analysis");
     assert!(plans.len() >= 2, "the searches differ on gardner");
     let clocks: Vec<u64> = plans
         .into_iter()
@@ -888,5 +898,146 @@ fn the_machine_program_is_the_cheapest_of_the_searches() {
         Some(best.stats.clocks),
         clocks.iter().copied().min(),
         "{clocks:?}"
+    );
+}
+
+/// `shaders/textured.ppsl` with the test pattern of `size × size` bound.
+fn textured_plan(size: usize) -> Plan {
+    textured_plan_with(crate::interp::MipTexture::test_pattern(size, size))
+}
+
+/// A `w × h` texture of pseudo-random values: 8-bit codes (`codes`) or arbitrary reals.
+fn noise(w: usize, h: usize, codes: bool) -> crate::interp::MipTexture {
+    let mut rng = crate::interp::Rng::new(11);
+    let texels = (0..w * h)
+        .map(|_| {
+            [0; 3].map(|_| {
+                let x = rng.unit();
+                if codes {
+                    (x * 255.0).floor() / 255.0
+                } else {
+                    x
+                }
+            })
+        })
+        .collect();
+    crate::interp::MipTexture::new(w, h, texels).unwrap()
+}
+
+fn textured_plan_with(texture: crate::interp::MipTexture) -> Plan {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../shaders/textured.ppsl");
+    let c = crate::driver::compile_path(path);
+    assert!(!c.has_errors(), "{:?}", c.diagnostics);
+    let s = c.module.as_ref().unwrap().surfaces[0].clone();
+    surface_plan_with(&s, texture)
+}
+
+fn surface_plan_with(s: &crate::ir::Surface, texture: crate::interp::MipTexture) -> Plan {
+    let s = s.clone();
+    let binding = Binding::new(&s, &[]).expect("defaults");
+    let table = crate::interp::TextureTable {
+        textures: vec![texture],
+    };
+    machine_plan(&s, &binding, &table, &View::default(), Target::default())
+        .expect("analysis")
+        .0
+}
+
+#[test]
+fn a_textured_lookup_matches_the_exact_evaluator() {
+    let plan = textured_plan(8);
+    println!("{}", plan.describe());
+    let mp = machine_matches_exact(plan, 200);
+    println!("{} clocks, {} bits", mp.stats.clocks, mp.stats.peak_bits);
+}
+
+#[test]
+fn a_64_by_64_lookup_matches_the_exact_evaluator() {
+    let plan = textured_plan(64);
+    let t0 = std::time::Instant::now();
+    let mp = machine_matches_exact(plan, 24);
+    println!(
+        "{} clocks, {} µs, {} bits, {} spill blocks, {} instructions ({:?})",
+        mp.stats.clocks,
+        mp.stats.microseconds,
+        mp.stats.peak_bits,
+        mp.stats.spill_blocks,
+        mp.stats.instructions,
+        t0.elapsed()
+    );
+}
+
+/// Noise defeats the broadcast's changed-bits saving and a texture of arbitrary reals the
+/// code units (`D = 1`); a non-square chain has 1-texel-wide levels: all still bit-exact.
+#[test]
+fn noise_and_non_square_textures_match_the_exact_evaluator() {
+    for tex in [noise(16, 4, false), noise(4, 16, true), noise(1, 8, false)] {
+        machine_matches_exact(textured_plan_with(tex), 120);
+    }
+}
+
+/// 8-bit noise at 64×64 (every bit of every texel changes half the time): the broadcast's
+/// worst case for its size still runs a region within the paper's 6,600 µs (33,000 µs a
+/// frame of five regions per renderer), bit-exact.
+#[test]
+fn a_64_by_64_noise_lookup_stays_within_the_papers_time() {
+    let mp = machine_matches_exact(textured_plan_with(noise(64, 64, true)), 8);
+    println!(
+        "noise 64×64: {} clocks, {} µs, {} spill blocks",
+        mp.stats.clocks, mp.stats.microseconds, mp.stats.spill_blocks
+    );
+    assert!(mp.stats.microseconds < 6600.0, "{}", mp.stats.microseconds);
+}
+
+/// Coordinates without derivatives (W0005) read the finest level only: no level of detail,
+/// one level broadcast; and a `sample` with no texture bound is refused at the call.
+#[test]
+fn a_lookup_without_a_footprint_reads_the_finest_level_and_one_without_texels_is_refused() {
+    let s = compile_text(
+        "surface s(varying k: float in [0, 1], uniform tex: texture) -> vec3 {\n\
+         return sample(tex, vec2(k, 0.25));\n}",
+    );
+    let plan = surface_plan_with(&s, crate::interp::MipTexture::test_pattern(16, 16));
+    let mp = machine_matches_exact(plan, 150);
+    let names: Vec<&str> = mp.memmap.fields.iter().map(|f| f.0.as_str()).collect();
+    assert!(
+        names.iter().any(|n| n.starts_with("sample level 0 slot")),
+        "{names:?}"
+    );
+    assert!(
+        !names.iter().any(|n| n.starts_with("sample level 1")),
+        "{names:?}"
+    );
+    let binding = Binding::new(&s, &[]).expect("defaults");
+    let err = compile_machine(
+        &s,
+        &binding,
+        &Machine::default(),
+        &View::default(),
+        Target::default(),
+    )
+    .unwrap_err();
+    let d = err.iter().next().unwrap();
+    assert_eq!(d.code, Code::NotOnMachine);
+    assert!(d.message.contains("no texture data"), "{}", d.message);
+    // A texture of another size than a power of two (the CLI refuses such files; the API
+    // may still pass one) is refused at the call too.
+    let odd = crate::interp::TextureTable {
+        textures: vec![crate::interp::MipTexture::test_pattern(12, 8)],
+    };
+    let err = compile_machine_textured(
+        &s,
+        &binding,
+        &odd,
+        &Machine::default(),
+        &View::default(),
+        Target::default(),
+    )
+    .unwrap_err();
+    let d = err.iter().next().unwrap();
+    assert!(
+        d.message.contains("12×8") && d.message.contains("power-of-two"),
+        "{}",
+        d.message
     );
 }
