@@ -173,7 +173,11 @@ fn compile_derived(
     pass: &Pass,
     machine: &Machine,
 ) -> Result<MachineProgram, Diagnostics> {
-    let (expanded, expansion, bound) = expand(specialized, pass)?;
+    let Expanded {
+        surface: expanded,
+        expansion,
+        bound,
+    } = expand(specialized, pass)?;
     // The fraction-bit search is a heuristic whose spills it cannot see: every variant it
     // offers is compiled and the program with the fewest clocks kept (the first on ties;
     // the first's error when none compiles).
@@ -203,20 +207,18 @@ fn compile_derived(
     Ok(mp)
 }
 
+/// A surface ready for analysis.
+struct Expanded {
+    surface: Surface,
+    expansion: perspective::Expansion,
+    /// The textures bound to the surface's parameters, by parameter index.
+    bound: Vec<Option<Arc<MipTexture>>>,
+}
+
 /// A specialized surface's rewrites before analysis: constant divisors as reciprocal
 /// products, perspective varyings expanded; and the textures bound to the expanded surface's
 /// parameters (an unbound `sample` is an error).
-fn expand(
-    specialized: &Surface,
-    pass: &Pass,
-) -> Result<
-    (
-        Surface,
-        perspective::Expansion,
-        Vec<Option<Arc<MipTexture>>>,
-    ),
-    Diagnostics,
-> {
+fn expand(specialized: &Surface, pass: &Pass) -> Result<Expanded, Diagnostics> {
     let specialized = recip::divisions_by_constants(specialized);
     let (expanded, expansion) = perspective::expand(&specialized);
     let bound: Vec<Option<Arc<MipTexture>>> = (0..expanded.params.len())
@@ -235,7 +237,11 @@ fn expand(
     if let Some(d) = texture::unbound(&expanded, &bound) {
         return Err(d.into());
     }
-    Ok((expanded, expansion, bound))
+    Ok(Expanded {
+        surface: expanded,
+        expansion,
+        bound,
+    })
 }
 
 /// The textures of the expanded surface's texture parameters in order (what the f64 oracle
@@ -283,7 +289,11 @@ pub fn machine_plan(
     };
     let specialized = specialize(surface, binding);
     let derived = eye::derive(&specialized, view, eye::Derive::Both, &target.domain);
-    let (expanded, expansion, bound) = expand(&derived, &pass)?;
+    let Expanded {
+        surface: expanded,
+        expansion,
+        bound,
+    } = expand(&derived, &pass)?;
     let plan = analyze_with(&expanded, view, target, &expansion.facts, &bound)?;
     Ok((plan, expansion))
 }
