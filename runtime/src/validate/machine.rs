@@ -109,23 +109,45 @@ impl<'p> MachineJudge<'p> {
             verdict.out_of_domain = true;
             return verdict;
         }
-        let marginal = plan.marginal(&oracle);
+        let mut marginal = plan.marginal(&oracle);
         let v = if marginal.is_empty() {
             trace.output().to_vec()
         } else {
             verdict.marginal = true;
-            let forced: Vec<_> = marginal
-                .iter()
-                .map(|&h| {
-                    // The machine's value: a comparison's outcome, or every component of a
-                    // `floor`, `fract` or `step` (a bool's format has no fraction bits).
-                    let f = plan.formats[h.index()];
-                    let raws = components(plan, &exact_raws, h);
-                    (h, raws.iter().map(|&r| f.value(r)).collect::<Vec<f64>>())
-                })
-                .collect();
-            self.interp
-                .eval_forced(&self.binding, &ipx, &self.program.textures, &forced)
+            // Forcing one decision can bring a later comparison's operands within its error
+            // (a `select` that now passes the other side): judge again on the forced
+            // evaluation until no new marginal comparison appears. Each round adds one at
+            // least, so there are at most as many rounds as comparisons.
+            loop {
+                let forced: Vec<_> = marginal
+                    .iter()
+                    .map(|&h| {
+                        // The machine's value: a comparison's outcome, or every component of
+                        // a `floor`, `fract` or `step` (a bool's format has no fraction bits).
+                        let f = plan.formats[h.index()];
+                        let raws = components(plan, &exact_raws, h);
+                        (h, raws.iter().map(|&r| f.value(r)).collect::<Vec<f64>>())
+                    })
+                    .collect();
+                let t =
+                    self.interp
+                        .trace_forced(&self.binding, &ipx, &self.program.textures, &forced);
+                let values: Vec<Vec<f64>> = plan
+                    .surface
+                    .values
+                    .handles()
+                    .map(|h| t.value(h).to_vec())
+                    .collect();
+                let more: Vec<_> = plan
+                    .marginal(&values)
+                    .into_iter()
+                    .filter(|h| !marginal.contains(h))
+                    .collect();
+                if more.is_empty() {
+                    break t.output().to_vec();
+                }
+                marginal.extend(more);
+            }
         };
         let bits = u32::from(plan.target.output_bits);
         verdict.error_lsb = got
@@ -134,5 +156,80 @@ impl<'p> MachineJudge<'p> {
             .map(|(&q, &x)| error_lsb(q, x, bits))
             .collect();
         verdict
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use ppsl_compiler::analysis::Target;
+    use ppsl_compiler::back::pxpl::compile_machine;
+    use ppsl_compiler::ir::View;
+    use ppsl_compiler::target::Machine;
+
+    /// `x` a quarter unit above 0.5 rounds to 0.5 on the machine, which then takes the other
+    /// side of the `select`; the forced oracle's `step` then compares 0.75 with `y` a quarter
+    /// unit below it — marginal only after the first decision is forced. Judged with the
+    /// first decision alone, the pixel would be off by the full swing.
+    #[test]
+    fn a_comparison_made_marginal_by_a_forced_one_is_forced_too() {
+        let c = ppsl_compiler::driver::compile_source(
+            "t.ppsl",
+            "surface s(varying x: float in [0, 1], varying y: float in [0, 1]) -> float {\n\
+             let a = select(0.75, 0.25, x > 0.5);\n\
+             return step(a, y);\n}",
+        );
+        let surface = c.module.expect("compiles").surfaces.remove(0);
+        let binding = Binding::new(&surface, &[]).expect("defaults");
+        let mp = compile_machine(
+            &surface,
+            &binding,
+            &Machine::default(),
+            &View::default(),
+            Target::default(),
+        )
+        .expect("machine program");
+        let judge = MachineJudge::new(&mp).expect("binds");
+        let plan = judge.plan();
+        let param = |name: &str| {
+            let p = plan
+                .surface
+                .params
+                .iter()
+                .position(|p| p.name == name)
+                .expect("param");
+            let h = plan
+                .surface
+                .values
+                .handles()
+                .find(|&h| plan.surface.values[h].expr == ppsl_compiler::ir::Expr::Param(p))
+                .expect("read");
+            (p, plan.formats[h.index()].ulp())
+        };
+        let ((x, ux), (y, uy)) = (param("x"), param("y"));
+        let mut params = vec![Vec::new(); plan.surface.params.len()];
+        params[x] = vec![0.5 + ux / 4.0];
+        params[y] = vec![0.75 - uy / 4.0];
+        let pixel = PixelInputs {
+            params,
+            screen: [0.5, 0.5],
+            depth: 0.5,
+            samples: Vec::new(),
+        };
+        let raw = quantize_inputs(plan, &pixel);
+        // The machine's codes are the exact evaluator's (the simulator matches it bit for bit).
+        let codes: Vec<Vec<u32>> = plan
+            .output_codes(&eval_pixel(plan, &raw))
+            .into_iter()
+            .map(|c| vec![c])
+            .collect();
+        assert_eq!(
+            codes,
+            [vec![255]],
+            "the machine takes x as 0.5 and y as 0.75"
+        );
+        let verdict = judge.judge(&pixel, &raw, &codes, 0);
+        assert!(verdict.marginal);
+        assert!(!verdict.violates(plan), "{verdict:?}");
     }
 }
