@@ -233,6 +233,12 @@ fn every_machine_shader_matches_the_exact_evaluator_and_meets_its_bound() {
                 "phong" => &[&[], &["spec=32", "L=0,0.6,0.8"]],
                 "checker" => &[&[], &["fog_start=0.5", "L=0,0.6,0.8"]],
                 "brushed" => &[&[], &["rough=0.9", "L=0.6,0,0.8"]],
+                "toon" => &[&[], &["bands=5", "outline=false"]],
+                "gardner" => &[&[], &["base_freq=16", "contrast=1"]],
+                "textured" => &[&[], &["amb=0", "L=0,0,1"]],
+                "phong_true_eye" => &[&[], &["spec=128", "amb=0.3"]],
+                "positional" => &[&[], &["light_pos=0,5,2", "spec=16"]],
+                "spot" => &[&[], &["conc=32", "spec=16"]],
                 _ => &[&[]],
             };
             for sets in bindings {
