@@ -93,12 +93,7 @@ impl<'p> MachineJudge<'p> {
         let trace = self
             .interp
             .trace(&self.binding, &ipx, &self.program.textures);
-        let oracle: Vec<Vec<f64>> = plan
-            .surface
-            .values
-            .handles()
-            .map(|h| trace.value(h).to_vec())
-            .collect();
+        let oracle = per_value(plan, &trace);
         let mut verdict = PixelVerdict {
             exact: got == want,
             out_of_domain: false,
@@ -132,14 +127,8 @@ impl<'p> MachineJudge<'p> {
                 let t =
                     self.interp
                         .trace_forced(&self.binding, &ipx, &self.program.textures, &forced);
-                let values: Vec<Vec<f64>> = plan
-                    .surface
-                    .values
-                    .handles()
-                    .map(|h| t.value(h).to_vec())
-                    .collect();
                 let more: Vec<_> = plan
-                    .marginal(&values)
+                    .marginal(&per_value(plan, &t))
                     .into_iter()
                     .filter(|h| !marginal.contains(h))
                     .collect();
@@ -157,6 +146,15 @@ impl<'p> MachineJudge<'p> {
             .collect();
         verdict
     }
+}
+
+/// Every value's components in a trace of the plan's surface, by value index.
+fn per_value(plan: &Plan, trace: &interp::Trace) -> Vec<Vec<f64>> {
+    plan.surface
+        .values
+        .handles()
+        .map(|h| trace.value(h).to_vec())
+        .collect()
 }
 
 #[cfg(test)]
