@@ -105,7 +105,7 @@ impl OutOfMemory {
 }
 
 /// Per virtual bit: first and last access (instruction indices), `None` if never touched.
-fn bit_lifetimes(v: &VProgram) -> Vec<Option<(usize, usize)>> {
+pub(super) fn bit_lifetimes(v: &VProgram) -> Vec<Option<(usize, usize)>> {
     let mut life: Vec<Option<(usize, usize)>> = vec![None; v.virtual_bits() as usize];
     let mut touch = |addr: Addr, t: usize| {
         if let Some(slot) = life.get_mut(addr as usize) {
@@ -137,7 +137,12 @@ pub struct Lifetimes {
 
 /// Computes [`Lifetimes`].
 pub fn lifetimes(v: &VProgram) -> Lifetimes {
-    let life = bit_lifetimes(v);
+    lifetimes_from(v, &bit_lifetimes(v))
+}
+
+/// [`Lifetimes`] from each virtual bit's first and last access (what [`bit_lifetimes`]
+/// computes; the spiller keeps them up to date itself as it inserts code).
+pub(super) fn lifetimes_from(v: &VProgram, life: &[Option<(usize, usize)>]) -> Lifetimes {
     let n = v.program.instrs.len();
     let last = n.saturating_sub(1);
     let mut birth = Vec::with_capacity(v.fields.len());

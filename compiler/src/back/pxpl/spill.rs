@@ -37,13 +37,15 @@ pub fn spill(v: &VProgram, machine: &Machine) -> Option<VProgram> {
     }
     let budget = (mem - block) as u32;
     let mut v = v.clone();
-    // Per instruction: the spill sequence it belongs to (0: none).
-    let mut seq: Vec<u32> = vec![0; v.program.instrs.len()];
+    let mut tr = Tracker::new(&v);
     let mut blocks = 0u32;
     // Spills are inserted after this position (past the start's store of pinned inputs).
-    let first = pin_inputs(&mut v, &mut seq, &mut blocks, budget, machine)?;
+    let first = pin_inputs(&mut v, &mut tr, &mut blocks, budget, machine)?;
     loop {
-        let lt = super::alloc::lifetimes(&v);
+        tr.sync(&v);
+        #[cfg(debug_assertions)]
+        tr.assert_matches(&v);
+        let lt = super::alloc::lifetimes_from(&v, &tr.life);
         let live = super::alloc::pressure(&v, &lt);
         let Some(t) = live.iter().position(|&b| b > budget) else {
             return number_blocks(&mut v, machine).then_some(v);
@@ -51,7 +53,8 @@ pub fn spill(v: &VProgram, machine: &Machine) -> Option<VProgram> {
         if blocks >= MAX_SPILLS {
             return None;
         }
-        let uses = accesses(&v);
+        let uses = &tr.uses;
+        let seq = &tr.seq;
         // Candidates: (next use, bits, field, store position, load position).
         let mut best: Option<(usize, usize, usize, usize, usize)> = None;
         for (f, field) in v.fields.iter().enumerate() {
@@ -97,7 +100,7 @@ pub fn spill(v: &VProgram, machine: &Machine) -> Option<VProgram> {
             }
         }
         let (_, _, f, store, load) = best?;
-        let field = v.fields[f].clone();
+        let field = &v.fields[f];
         let bits: Vec<Addr> = (field.start..field.start + field.width)
             .filter(|&b| lt.death[b as usize] > t)
             .take(block)
@@ -106,17 +109,7 @@ pub fn spill(v: &VProgram, machine: &Machine) -> Option<VProgram> {
             return None;
         }
         blocks += 1;
-        insert_spill_at(
-            &mut v,
-            &mut seq,
-            &field,
-            &bits,
-            Some(store),
-            load,
-            blocks,
-            0,
-            machine,
-        );
+        tr.insert_spill_at(&mut v, f, &bits, Some(store), load, blocks, 0, machine);
     }
 }
 
@@ -176,6 +169,7 @@ fn number_blocks(v: &mut VProgram, machine: &Machine) -> bool {
 }
 
 /// Per field: the sorted instruction indices that touch it.
+#[cfg(debug_assertions)]
 fn accesses(v: &VProgram) -> Vec<Vec<usize>> {
     let owner = v.field_of_addr();
     let mut out = vec![Vec::new(); v.fields.len()];
@@ -195,82 +189,288 @@ fn accesses(v: &VProgram) -> Vec<Vec<usize>> {
     out
 }
 
-/// A copy of bit `from` to `to` in every PE, carry untouched.
-fn copy(from: Addr, to: Addr) -> Instr {
-    Instr::Alu(Alu::new(tt::A, tt::C, Dst::Mem(to), from, SrcB::Const(false)).unmasked())
+/// Every memory address an ALU instruction names — operands it does not read included, since
+/// renaming a spilled bit rewrites those too.
+fn named(instr: &Instr) -> impl Iterator<Item = Addr> {
+    let (a, b, d) = match instr {
+        Instr::Alu(alu) => (
+            Some(alu.a),
+            match alu.b {
+                SrcB::Mem(b) => Some(b),
+                _ => None,
+            },
+            match alu.d {
+                Dst::Mem(d) => Some(d),
+                _ => None,
+            },
+        ),
+        _ => (None, None, None),
+    };
+    [a, b, d].into_iter().flatten()
 }
 
-/// A spill of `bits` (stored at `store`, when given, from window bit 0 on) reloaded at
-/// `load` from window bits `at..`.
-#[allow(clippy::too_many_arguments)]
-fn insert_spill_at(
-    v: &mut VProgram,
-    seq: &mut Vec<u32>,
-    field: &VField,
-    bits: &[Addr],
-    store: Option<usize>,
-    load: usize,
-    block: u32,
-    at: u16,
-    machine: &Machine,
-) {
-    let wb = machine.block_bits as u16;
-    let new_field = |v: &mut VProgram, name: String, width: u16, role: Role| -> Addr {
-        let start = v.virtual_bits() as Addr;
-        v.fields.push(VField {
-            name,
-            start,
-            width,
-            signed: field.signed,
-            role,
-            span: field.span,
-        });
-        start
-    };
-    let out = match store {
-        Some(_) => new_field(v, format!("spill {}", field.name), wb, Role::Window),
-        None => 0,
-    };
-    let inw = new_field(v, format!("reload {}", field.name), wb, Role::Window);
-    let reloaded = new_field(v, field.name.clone(), bits.len() as u16, Role::Value);
-    let block = (block - 1) as u16;
-    let mut store_seq: Vec<Instr> = bits
-        .iter()
-        .enumerate()
-        .map(|(i, &b)| copy(b, out + i as Addr))
-        .collect();
-    store_seq.push(Instr::StoreBlock { base: out, block });
-    let mut load_seq = vec![Instr::LoadBlock { base: inw, block }];
-    load_seq.extend((0..bits.len()).map(|i| copy(inw + at + i as Addr, reloaded + i as Addr)));
-    // Later accesses of the spilled bits read the reloaded field.
-    // `bits` ascend (a field's bits, filtered), so a binary search finds an address's slot.
-    let rename = |a: Addr| match bits.binary_search(&a) {
-        Ok(i) => reloaded + i as Addr,
-        Err(_) => a,
-    };
-    for instr in &mut v.program.instrs[load..] {
-        if let Instr::Alu(alu) = instr {
-            alu.a = rename(alu.a);
-            if let SrcB::Mem(b) = alu.b {
-                alu.b = SrcB::Mem(rename(b));
+/// Inserts `p` into the sorted, duplicate-free `list`.
+fn insert_sorted(list: &mut Vec<usize>, p: usize) {
+    if let Err(i) = list.binary_search(&p) {
+        list.insert(i, p);
+    }
+}
+
+/// What the spill loop asks of the program after every spill — each field's accesses, each
+/// bit's first and last access, the spill sequences — kept up to date as spills are
+/// inserted instead of recomputed from the whole program each time (that rescan was most of
+/// the compile time of a shader with many spills). A spill changes these only locally: the
+/// spilled bits' later accesses move to the reloaded field, the inserted copies add a few
+/// accesses, and positions from the store on shift by the inserted lengths.
+struct Tracker {
+    /// Per virtual bit: its field (`u32::MAX`: none).
+    owner: Vec<u32>,
+    /// Per virtual bit: first and last access ([`super::alloc::bit_lifetimes`]).
+    life: Vec<Option<(usize, usize)>>,
+    /// Per field: the sorted instructions that access it ([`Access`]).
+    uses: Vec<Vec<usize>>,
+    /// Per field: the sorted instructions that name one of its bits in any operand.
+    named: Vec<Vec<usize>>,
+    /// Per instruction: the spill sequence it belongs to (0: none).
+    seq: Vec<u32>,
+    /// The highest sequence number given.
+    seq_max: u32,
+}
+
+impl Tracker {
+    fn new(v: &VProgram) -> Tracker {
+        let mut tr = Tracker {
+            owner: Vec::new(),
+            life: Vec::new(),
+            uses: Vec::new(),
+            named: Vec::new(),
+            seq: vec![0; v.program.instrs.len()],
+            seq_max: 0,
+        };
+        tr.sync(v);
+        for t in 0..v.program.instrs.len() {
+            tr.record(v, t);
+        }
+        tr
+    }
+
+    /// Takes in fields added since (fresh ones, not accessed yet).
+    fn sync(&mut self, v: &VProgram) {
+        let bits = v.virtual_bits() as usize;
+        self.owner.resize(bits, u32::MAX);
+        self.life.resize(bits, None);
+        for f in self.uses.len()..v.fields.len() {
+            let field = &v.fields[f];
+            for a in field.start as usize..field.end() as usize {
+                self.owner[a] = f as u32;
             }
-            if let Dst::Mem(d) = alu.d {
-                alu.d = Dst::Mem(rename(d));
+            self.uses.push(Vec::new());
+            self.named.push(Vec::new());
+        }
+    }
+
+    /// Adds instruction `t`'s accesses (positions of other instructions already final).
+    fn record(&mut self, v: &VProgram, t: usize) {
+        let instr = &v.program.instrs[t];
+        let acc = Access::of(instr);
+        for a in acc.reads.into_iter().flatten().chain(acc.write) {
+            if let Some(slot) = self.life.get_mut(a as usize) {
+                *slot = Some(match *slot {
+                    None => (t, t),
+                    Some((first, last)) => (first.min(t), last.max(t)),
+                });
+            }
+            if let Some(&f) = self.owner.get(a as usize)
+                && f != u32::MAX
+            {
+                insert_sorted(&mut self.uses[f as usize], t);
+            }
+        }
+        for a in named(instr) {
+            if let Some(&f) = self.owner.get(a as usize)
+                && f != u32::MAX
+            {
+                insert_sorted(&mut self.named[f as usize], t);
             }
         }
     }
-    let id = seq.iter().copied().max().unwrap_or(0) + 1;
-    let nl = load_seq.len();
-    // Load first (the later position), so the store position stays valid.
-    v.program.instrs.splice(load..load, load_seq);
-    seq.splice(load..load, std::iter::repeat_n(id + 1, nl));
-    shift(v, load, nl);
-    if let Some(store) = store {
-        let ns = store_seq.len();
-        v.program.instrs.splice(store..store, store_seq);
-        seq.splice(store..store, std::iter::repeat_n(id, ns));
-        shift(v, store, ns);
+
+    /// Checks the kept state against a recomputation from the program (debug builds).
+    #[cfg(debug_assertions)]
+    fn assert_matches(&self, v: &VProgram) {
+        assert_eq!(self.uses, accesses(v), "spill tracker: accesses");
+        assert_eq!(
+            self.life,
+            super::alloc::bit_lifetimes(v),
+            "spill tracker: lifetimes"
+        );
+        assert_eq!(self.seq.len(), v.program.instrs.len());
     }
+
+    /// A spill of field `f`'s `bits` (stored at `store`, when given, from window bit 0 on)
+    /// reloaded at `load` from window bits `at..`.
+    #[allow(clippy::too_many_arguments)]
+    fn insert_spill_at(
+        &mut self,
+        v: &mut VProgram,
+        f: usize,
+        bits: &[Addr],
+        store: Option<usize>,
+        load: usize,
+        block: u32,
+        at: u16,
+        machine: &Machine,
+    ) {
+        self.sync(v);
+        let field = v.fields[f].clone();
+        let wb = machine.block_bits as u16;
+        let new_field = |v: &mut VProgram, name: String, width: u16, role: Role| -> Addr {
+            let start = v.virtual_bits() as Addr;
+            v.fields.push(VField {
+                name,
+                start,
+                width,
+                signed: field.signed,
+                role,
+                span: field.span,
+            });
+            start
+        };
+        let out = match store {
+            Some(_) => new_field(v, format!("spill {}", field.name), wb, Role::Window),
+            None => 0,
+        };
+        let inw = new_field(v, format!("reload {}", field.name), wb, Role::Window);
+        let reloaded = new_field(v, field.name.clone(), bits.len() as u16, Role::Value);
+        let rf = v.fields.len() - 1;
+        self.sync(v);
+        let block = (block - 1) as u16;
+        let mut store_seq: Vec<Instr> = bits
+            .iter()
+            .enumerate()
+            .map(|(i, &b)| copy(b, out + i as Addr))
+            .collect();
+        store_seq.push(Instr::StoreBlock { base: out, block });
+        let mut load_seq = vec![Instr::LoadBlock { base: inw, block }];
+        load_seq.extend((0..bits.len()).map(|i| copy(inw + at + i as Addr, reloaded + i as Addr)));
+
+        // Later accesses of the spilled bits read the reloaded field. Only instructions that
+        // name a bit of `f` can change. `bits` ascend (a field's bits, filtered), so a binary
+        // search finds an address's slot.
+        let rename = |a: Addr| match bits.binary_search(&a) {
+            Ok(i) => reloaded + i as Addr,
+            Err(_) => a,
+        };
+        let from = self.named[f].partition_point(|&p| p < load);
+        let renamed = self.named[f].split_off(from);
+        for &p in &renamed {
+            if let Instr::Alu(alu) = &mut v.program.instrs[p] {
+                alu.a = rename(alu.a);
+                if let SrcB::Mem(b) = alu.b {
+                    alu.b = SrcB::Mem(rename(b));
+                }
+                if let Dst::Mem(d) = alu.d {
+                    alu.d = Dst::Mem(rename(d));
+                }
+            }
+        }
+        // Those instructions' accesses and names, split between `f` and the reloaded field
+        // (still in the positions before insertion).
+        let ufrom = self.uses[f].partition_point(|&p| p < load);
+        self.uses[f].truncate(ufrom);
+        let owner = &self.owner;
+        let of = |a: Addr, g: usize| owner.get(a as usize) == Some(&(g as u32));
+        for &p in &renamed {
+            let instr = &v.program.instrs[p];
+            let acc = Access::of(instr);
+            let accessed = |g: usize| {
+                acc.reads
+                    .into_iter()
+                    .flatten()
+                    .chain(acc.write)
+                    .any(|a| of(a, g))
+            };
+            if accessed(f) {
+                self.uses[f].push(p);
+            }
+            if accessed(rf) {
+                self.uses[rf].push(p);
+            }
+            if named(instr).any(|a| of(a, f)) {
+                self.named[f].push(p);
+            }
+            if named(instr).any(|a| of(a, rf)) {
+                self.named[rf].push(p);
+            }
+        }
+        // A spilled bit's accesses from `load` on are its reloaded bit's now; its last
+        // access before is found among the field's (none lie between store and load).
+        for (i, &b) in bits.iter().enumerate() {
+            let old = self.life[b as usize];
+            let r = reloaded as usize + i;
+            self.life[r] = old.filter(|l| l.1 >= load).map(|l| (l.1, l.1));
+            self.life[b as usize] = match old {
+                Some((first, _)) if first < load => {
+                    let last = self.uses[f][..ufrom].iter().rev().copied().find(|&p| {
+                        let acc = Access::of(&v.program.instrs[p]);
+                        acc.reads
+                            .into_iter()
+                            .flatten()
+                            .chain(acc.write)
+                            .any(|a| a == b)
+                    });
+                    last.map(|last| (first, last))
+                }
+                _ => None,
+            };
+        }
+
+        // Positions from the store on move past the inserted code.
+        let ns = if store.is_some() { store_seq.len() } else { 0 };
+        let nl = load_seq.len();
+        let s = store.unwrap_or(load);
+        let moved = |p: usize| {
+            if p < s {
+                p
+            } else if p < load {
+                p + ns
+            } else {
+                p + ns + nl
+            }
+        };
+        for list in self.uses.iter_mut().chain(self.named.iter_mut()) {
+            let k = list.partition_point(|&p| p < s);
+            for p in &mut list[k..] {
+                *p = moved(*p);
+            }
+        }
+        for (first, last) in self.life.iter_mut().flatten() {
+            *first = moved(*first);
+            *last = moved(*last);
+        }
+
+        let id = self.seq_max + 1;
+        // Load first (the later position), so the store position stays valid.
+        v.program.instrs.splice(load..load, load_seq);
+        self.seq.splice(load..load, std::iter::repeat_n(id + 1, nl));
+        shift(v, load, nl);
+        if let Some(store) = store {
+            v.program.instrs.splice(store..store, store_seq);
+            self.seq.splice(store..store, std::iter::repeat_n(id, ns));
+            shift(v, store, ns);
+        }
+        self.seq_max = id + 1;
+        // The inserted code's own accesses.
+        let load_at = load + ns;
+        for t in (s..s + ns).chain(load_at..load_at + nl) {
+            self.record(v, t);
+        }
+    }
+}
+
+/// A copy of bit `from` to `to` in every PE, carry untouched.
+fn copy(from: Addr, to: Addr) -> Instr {
+    Instr::Alu(Alu::new(tt::A, tt::C, Dst::Mem(to), from, SrcB::Const(false)).unmasked())
 }
 
 /// Keeps origins and notes in step with `count` instructions inserted at `at` (they belong to
@@ -295,7 +495,7 @@ fn shift(v: &mut VProgram, at: usize, count: usize) {
 /// later spills may use.
 fn pin_inputs(
     v: &mut VProgram,
-    seq: &mut Vec<u32>,
+    tr: &mut Tracker,
     blocks: &mut u32,
     budget: u32,
     machine: &Machine,
@@ -309,7 +509,7 @@ fn pin_inputs(
     if total <= budget {
         return Some(0);
     }
-    let uses = accesses(v);
+    let uses = &tr.uses;
     let mut inputs: Vec<usize> = (0..v.fields.len())
         .filter(|&f| v.fields[f].role == Role::Input && !uses[f].is_empty())
         .collect();
@@ -357,38 +557,29 @@ fn pin_inputs(
     // Nothing was inserted since `uses` was taken (the pins only add window fields).
     order.sort_by_key(|&(f, _)| std::cmp::Reverse(uses[f][0]));
     for (f, _) in order {
-        let field = v.fields[f].clone();
-        let first = accesses(v)[f][0];
+        let first = tr.uses[f][0];
         let (block, at) = v.pinned(f)?;
         if !has_room(v, machine) {
             return None;
         }
-        insert_reload_of_pinned(v, seq, &field, block, at, first, machine);
+        insert_reload_of_pinned(v, tr, f, block, at, first, machine);
     }
     Some(0)
 }
 
-/// The reload half of a spill, for an input the geometry pass stored in `block` at `at`.
+/// The reload half of a spill, for input field `f` that the geometry pass stored in `block`
+/// at `at`.
 fn insert_reload_of_pinned(
     v: &mut VProgram,
-    seq: &mut Vec<u32>,
-    field: &VField,
+    tr: &mut Tracker,
+    f: usize,
     block: u16,
     at: u16,
     load: usize,
     machine: &Machine,
 ) {
     // The block's bits `at..at + width` are the input's: the reload copies those out.
+    let field = &v.fields[f];
     let bits: Vec<Addr> = (field.start..field.start + field.width).collect();
-    insert_spill_at(
-        v,
-        seq,
-        field,
-        &bits,
-        None,
-        load,
-        u32::from(block) + 1,
-        at,
-        machine,
-    );
+    tr.insert_spill_at(v, f, &bits, None, load, u32::from(block) + 1, at, machine);
 }
