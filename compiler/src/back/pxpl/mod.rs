@@ -184,8 +184,8 @@ fn compile_derived(
     let plans = analyze_variants(&expanded, pass.view, pass.target, &expansion.facts, &bound)?;
     let mut best: Option<MachineProgram> = None;
     let mut first_err = None;
-    for plan in plans {
-        match compile_plan(plan, machine) {
+    for result in compile_plans(plans, machine) {
+        match result {
             Ok(mp) => {
                 if best
                     .as_ref()
@@ -205,6 +205,30 @@ fn compile_derived(
     mp.textures = oracle_textures(&expanded, &expansion, pass);
     mp.perspective = expansion;
     Ok(mp)
+}
+
+/// [`compile_plan`] of each plan, in the plans' order. The plans are independent and each
+/// costs as much as the rest of the compile together (lowering, spilling, checking), so they
+/// are compiled on threads of their own; the choice among them stays the caller's, in order,
+/// so the program made does not depend on which finishes first.
+fn compile_plans(plans: Vec<Plan>, machine: &Machine) -> Vec<Result<MachineProgram, Diagnostics>> {
+    if plans.len() < 2 {
+        return plans
+            .into_iter()
+            .map(|p| compile_plan(p, machine))
+            .collect();
+    }
+    std::thread::scope(|s| {
+        let handles: Vec<_> = plans
+            .into_iter()
+            .map(|plan| s.spawn(move || compile_plan(plan, machine)))
+            .collect();
+        handles
+            .into_iter()
+            // A panic in a plan's compile is the same bug it would be on this thread.
+            .map(|h| h.join().unwrap_or_else(|e| std::panic::resume_unwind(e)))
+            .collect()
+    })
 }
 
 /// A surface ready for analysis.

@@ -211,8 +211,16 @@ fn named(instr: &Instr) -> impl Iterator<Item = Addr> {
 
 /// Inserts `p` into the sorted, duplicate-free `list`.
 fn insert_sorted(list: &mut Vec<usize>, p: usize) {
-    if let Err(i) = list.binary_search(&p) {
-        list.insert(i, p);
+    // Mostly appended: the first scan records instructions in order.
+    match list.last() {
+        None => list.push(p),
+        Some(&l) if l < p => list.push(p),
+        Some(&l) if l == p => {}
+        Some(_) => {
+            if let Err(i) = list.binary_search(&p) {
+                list.insert(i, p);
+            }
+        }
     }
 }
 
@@ -429,16 +437,13 @@ impl Tracker {
         let ns = if store.is_some() { store_seq.len() } else { 0 };
         let nl = load_seq.len();
         let s = store.unwrap_or(load);
-        let moved = |p: usize| {
-            if p < s {
-                p
-            } else if p < load {
-                p + ns
-            } else {
-                p + ns + nl
-            }
-        };
+        // Branch-free: this runs over every later position after every spill.
+        let moved = |p: usize| p + usize::from(p >= s) * ns + usize::from(p >= load) * nl;
         for list in self.uses.iter_mut().chain(self.named.iter_mut()) {
+            // Most fields are done before the store: skip them without a search.
+            if list.last().is_none_or(|&l| l < s) {
+                continue;
+            }
             let k = list.partition_point(|&p| p < s);
             for p in &mut list[k..] {
                 *p = moved(*p);
