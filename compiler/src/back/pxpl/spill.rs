@@ -23,6 +23,12 @@
 //! or the store runs out of blocks) is the allocator's E0900 for the original peak. Spills are
 //! numbered in the order they are made; [`number_blocks`] then gives each the lowest block
 //! free at its store, so blocks are reused once reloaded.
+//!
+//! Speed: a shader may take a few hundred spills, so the loop must not rescan the program
+//! after each. A `Tracker` keeps each field's accesses and each bit's first and last access
+//! and updates them where a spill changes them (the renamed instructions, the inserted
+//! copies, the positions past the insertion); debug builds check it against a rescan before
+//! every choice. The choices, and so the programs, are those the rescan would give.
 
 use super::vprog::{Access, Role, VField, VProgram};
 use crate::target::Machine;
