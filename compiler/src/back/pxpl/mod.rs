@@ -9,7 +9,7 @@
 //! lifetime) → [`check`] (bit-level re-verification, always run) → [`emit`] (listing with
 //! source lines, stats, G-buffer layout, memory map, per-line profile). When analysis
 //! offers several plans, each is lowered, spilled and checked on a thread of its own and the
-//! fewest clocks kept, first on ties ([`compile_plans`]).
+//! fewest clocks kept, first on ties (`compile_plans`).
 //!
 //! The bit-serial primitives are one set, [`serial`] (a general `routines` library on
 //! physical fields once overlapped it; its cheaper algorithms were folded in and the rest
