@@ -160,18 +160,25 @@ pub fn analyze_variants(
     let ranges = range::analyze_ranges_with(surface, view, &target.domain, facts)?;
     let mut ctx = precision::Ctx::new(surface, &ranges, *view);
     ctx.textures = sample::bind_textures(textures, target.budget());
-    let mut plans: Vec<Plan> = vec![plan_for(
-        surface,
-        view,
-        target,
-        &ranges,
-        &ctx,
-        SEARCH_STEPS[0],
-    )?];
-    for &step in &SEARCH_STEPS[1..] {
-        if let Ok(p) = plan_for(surface, view, target, &ranges, &ctx, step)
-            && !plans.iter().any(|q| q.formats == p.formats)
-        {
+    // The searches are independent and each is most of the analysis' time: one thread each
+    // (2 cores here), the results taken in `SEARCH_STEPS` order so the plans do not depend on
+    // which finishes first.
+    let ctx = &ctx;
+    let ranges = &ranges;
+    let mut results = std::thread::scope(|s| {
+        let handles: Vec<_> = SEARCH_STEPS
+            .iter()
+            .map(|&step| s.spawn(move || plan_for(surface, view, target, ranges, ctx, step)))
+            .collect();
+        handles
+            .into_iter()
+            .map(|h| h.join().unwrap_or_else(|e| std::panic::resume_unwind(e)))
+            .collect::<Vec<_>>()
+            .into_iter()
+    });
+    let mut plans: Vec<Plan> = vec![results.next().expect("one search per step")?];
+    for p in results.flatten() {
+        if !plans.iter().any(|q| q.formats == p.formats) {
             plans.push(p);
         }
     }
