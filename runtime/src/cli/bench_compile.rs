@@ -7,15 +7,13 @@
 use std::path::Path;
 use std::time::Instant;
 
-use ppsl_compiler::analysis::Target;
-use ppsl_compiler::back::pxpl::compile_machine_textured;
-use ppsl_compiler::ir::View;
 use ppsl_compiler::ir::binding::Binding;
 use ppsl_compiler::target::Machine;
 use serde::Serialize;
 
 use super::bench_jit::{find_library, library_files};
 use super::{EXIT_INPUT, EXIT_OK, OutputFormat, print_json};
+use crate::machine::bench::compile_at_defaults;
 
 /// Timed runs of each stage; the median is reported.
 pub const RUNS: usize = 7;
@@ -76,18 +74,7 @@ pub fn rows(dir: &Path, machine: &Machine, runs: usize) -> Result<Vec<CompileRow
                     surface.name
                 ));
             };
-            // Texture parameters get the default test texture, as in `ppsl build`.
-            let table = crate::textures::table(surface, &binding, &[]);
-            let (ms, program) = median_ms(runs, || {
-                compile_machine_textured(
-                    surface,
-                    &binding,
-                    &table,
-                    machine,
-                    &View::default(),
-                    Target::default(),
-                )
-            });
+            let (ms, program) = median_ms(runs, || compile_at_defaults(surface, &binding, machine));
             let (machine_ms, clocks, refused) = match program {
                 Ok(mp) => (Some(ms), Some(mp.stats.clocks), None),
                 Err(d) => (

@@ -20,9 +20,10 @@ use std::time::{Duration, Instant};
 use ppsl_compiler::Compilation;
 use ppsl_compiler::analysis::{RawInputs, Target, quantize_inputs};
 use ppsl_compiler::back::pxpl::{MachineProgram, compile_machine_textured};
+use ppsl_compiler::diag::Diagnostics;
 use ppsl_compiler::interp::{InputLayout, InputSampler};
 use ppsl_compiler::ir::binding::Binding;
-use ppsl_compiler::ir::{ParamKind, View};
+use ppsl_compiler::ir::{ParamKind, Surface, View};
 use ppsl_compiler::target::Machine;
 use ppsl_compiler::target::isa::{Alu, Dst, Instr, Program, QeeLoad, SrcB, tt};
 use rayon::prelude::*;
@@ -180,9 +181,28 @@ pub fn phong_compiled(machine: &Machine) -> Result<(Compilation, MachineProgram)
     first_surface_at_defaults(c, machine, "the embedded Phong")
 }
 
-/// The machine program of a compilation's first surface at its uniforms' defaults (and the
-/// default test texture), with the
-/// compilation; or why not (`what` names the shader in the reason).
+/// The machine program of `surface` at `binding` for the default view and target, its
+/// texture parameters given the default test texture (the paper's 64×64), as `ppsl build`
+/// gives them.
+pub fn compile_at_defaults(
+    surface: &Surface,
+    binding: &Binding,
+    machine: &Machine,
+) -> Result<MachineProgram, Diagnostics> {
+    let table = crate::textures::table(surface, binding, &[]);
+    compile_machine_textured(
+        surface,
+        binding,
+        &table,
+        machine,
+        &View::default(),
+        Target::default(),
+    )
+}
+
+/// The machine program of a compilation's first surface at its uniforms' defaults
+/// ([`compile_at_defaults`]), with the compilation; or why not (`what` names the shader in
+/// the reason).
 pub fn first_surface_at_defaults(
     c: Compilation,
     machine: &Machine,
@@ -195,17 +215,7 @@ pub fn first_surface_at_defaults(
         .ok_or(format!("{what} does not compile"))?;
     let binding =
         Binding::new(surface, &[]).map_err(|_| format!("{what}: its defaults do not bind"))?;
-    // Texture parameters get the default test texture (the paper's 64×64).
-    let table = crate::textures::table(surface, &binding, &[]);
-    let mp = compile_machine_textured(
-        surface,
-        &binding,
-        &table,
-        machine,
-        &View::default(),
-        Target::default(),
-    )
-    .map_err(|d| {
+    let mp = compile_at_defaults(surface, &binding, machine).map_err(|d| {
         d.iter()
             .next()
             .map_or(format!("{what}: refused by the machine backend"), |d| {

@@ -801,9 +801,8 @@ fn too_little_memory_even_with_the_backing_store_names_the_peak() {
     );
 }
 
-/// The library's P/I shaders need more than 208 bits: they spill (positional and spot, whose
-/// G-buffers alone exceed the budget, have the geometry pass store part of them in the backing
-/// store) and stay bit-exact.
+/// The library's P/I shaders need more than 208 bits live at once: they spill to the backing
+/// store and stay bit-exact.
 #[test]
 fn the_p_and_i_shaders_spill_and_match_the_exact_evaluator() {
     for file in ["true_eye", "positional", "spot"] {
