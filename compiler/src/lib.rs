@@ -1,10 +1,11 @@
 //! The ppsl compiler. The folders follow the pipeline: `syntax` (lexer, grammar, AST) →
 //! `sema` (names, types, uniformity, inlining, unrolling) → `ir` (one typed SSA arena IR for
 //! every consumer) → `analysis` (ranges, fixed-point formats) → `back` (pxpl microcode,
-//! Cranelift JIT); `interp` is the f64 oracle; `target` describes the modeled machine; `diag`
+//! Cranelift JIT); `interp` is the f64 oracle; `arch` describes the modeled machine (as Cranelift's `isa`); `diag`
 //! renders diagnostics. See `src/README.md` for the module map.
 
 pub mod analysis;
+pub mod arch;
 pub mod back;
 pub mod diag;
 pub mod driver;
@@ -13,7 +14,6 @@ pub mod ir;
 pub mod sema;
 pub mod span;
 pub mod syntax;
-pub mod target;
 
 pub use driver::{
     Compilation, Compiler, FileLoader, FsLoader, MemoryLoader, compile_path, compile_source,

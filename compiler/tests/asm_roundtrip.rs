@@ -2,8 +2,8 @@
 //! fields, labels, comments) formats to text that parses back to the same program; and the
 //! parser returns errors, never panics, on any text.
 
-use ppsl_compiler::target::asm::{format_program, parse_program};
-use ppsl_compiler::target::isa::{
+use ppsl_compiler::arch::asm::{format_program, parse_program};
+use ppsl_compiler::arch::isa::{
     Alu, Dst, Field, Instr, Note, NoteKind, Program, QeeLoad, SrcB, tt,
 };
 use proptest::prelude::*;

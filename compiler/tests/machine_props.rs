@@ -8,12 +8,12 @@ mod common;
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
 use common::random_surface;
-use ppsl_compiler::analysis::Target;
+use ppsl_compiler::analysis::Accuracy;
+use ppsl_compiler::arch::Machine;
 use ppsl_compiler::back::pxpl::compile_machine;
 use ppsl_compiler::ir::View;
 use ppsl_compiler::ir::binding::Binding;
 use ppsl_compiler::ir::print::print_surface;
-use ppsl_compiler::target::Machine;
 
 /// Surfaces per run: 160, or `PPSL_MACHINE_PROPS_SEEDS` for a longer search.
 fn seeds() -> std::ops::Range<u64> {
@@ -41,7 +41,7 @@ fn random_surfaces_compile_or_are_refused_without_panicking() {
                 &binding,
                 &machine,
                 &View::default(),
-                Target::default(),
+                Accuracy::default(),
             )
         }));
         match result {

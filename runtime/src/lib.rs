@@ -4,5 +4,6 @@
 pub mod cli;
 pub mod machine;
 pub mod memmap;
+pub mod scene;
 pub mod textures;
 pub mod validate;

@@ -5,11 +5,11 @@
 mod common;
 use common::{ppsl, root};
 
-use ppsl_compiler::analysis::Target;
+use ppsl_compiler::analysis::Accuracy;
+use ppsl_compiler::arch::Machine;
 use ppsl_compiler::back::pxpl::compile_machine;
 use ppsl_compiler::ir::View;
 use ppsl_compiler::ir::binding::Binding;
-use ppsl_compiler::target::Machine;
 use ppsl_runtime::cli::{bench_compile, bench_jit};
 
 #[test]
@@ -137,7 +137,7 @@ fn bench_compile_times_every_library_surface_and_names_refusals() {
         &Binding::new(surface, &[]).unwrap(),
         &Machine::default(),
         &View::default(),
-        Target::default(),
+        Accuracy::default(),
     )
     .unwrap();
     let phong = rows.iter().find(|r| r.surface == "phong").unwrap();

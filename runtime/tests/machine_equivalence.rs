@@ -5,8 +5,8 @@
 //! fuses it) come in every kernel, with the enable mask all ones and not, on every copy of
 //! the fast simulator's kernels the processor runs (baseline, AVX2, AVX-512).
 
-use ppsl_compiler::target::Machine;
-use ppsl_compiler::target::isa::{Alu, Dst, Instr, Program, QeeLoad, SrcB, tt};
+use ppsl_compiler::arch::Machine;
+use ppsl_compiler::arch::isa::{Alu, Dst, Instr, Program, QeeLoad, SrcB, tt};
 use ppsl_runtime::machine::{NaiveSimulator, Simulator, Vector};
 use proptest::prelude::*;
 use proptest::test_runner::{Config, TestRunner};

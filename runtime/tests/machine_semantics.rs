@@ -1,9 +1,9 @@
 //! Properties of the simulator against plain integer formulas: the QEE on every pixel for
 //! random coefficients and origins, enable gating, backing-store round trips, n-bit adds.
 
-use ppsl_compiler::target::Machine;
-use ppsl_compiler::target::asm::parse_program;
-use ppsl_compiler::target::isa::{Alu, Dst, Instr, Program, QeeLoad, SrcB, tt};
+use ppsl_compiler::arch::Machine;
+use ppsl_compiler::arch::asm::parse_program;
+use ppsl_compiler::arch::isa::{Alu, Dst, Instr, Program, QeeLoad, SrcB, tt};
 use ppsl_runtime::machine::Simulator;
 use proptest::prelude::*;
 

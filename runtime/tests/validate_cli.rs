@@ -5,11 +5,11 @@
 mod common;
 use common::{ppsl, root};
 
-use ppsl_compiler::analysis::Target;
+use ppsl_compiler::analysis::Accuracy;
+use ppsl_compiler::arch::Machine;
 use ppsl_compiler::back::pxpl::compile_machine;
 use ppsl_compiler::ir::View;
 use ppsl_compiler::ir::binding::Binding;
-use ppsl_compiler::target::Machine;
 use ppsl_runtime::validate::{Options, Report, judge_machine, machine_codes, samples, validate};
 
 fn json(text: &str) -> serde_json::Value {
@@ -112,7 +112,7 @@ fn a_corrupted_code_is_a_mismatch_and_a_violation() {
     let binding = Binding::new(surface, &[]).unwrap();
     let machine = Machine::default();
     let view = View::default();
-    let mp = compile_machine(surface, &binding, &machine, &view, Target::default()).unwrap();
+    let mp = compile_machine(surface, &binding, &machine, &view, Accuracy::default()).unwrap();
     let options = Options {
         random: 400,
         seed: 9,
@@ -122,7 +122,7 @@ fn a_corrupted_code_is_a_mismatch_and_a_violation() {
         &binding,
         &Default::default(),
         &machine,
-        Target::default(),
+        Accuracy::default(),
         options,
     );
     assert!(honest.passed, "{}", honest.to_text());

@@ -8,13 +8,13 @@
 
 use std::path::{Path, PathBuf};
 
-use ppsl_compiler::analysis::Target;
+use ppsl_compiler::analysis::Accuracy;
+use ppsl_compiler::arch::Machine;
 use ppsl_compiler::back::pxpl::compile_machine_textured;
 use ppsl_compiler::diag::render;
 use ppsl_compiler::interp::{MipTexture, TextureTable};
 use ppsl_compiler::ir::View;
 use ppsl_compiler::ir::binding::Binding;
-use ppsl_compiler::target::Machine;
 
 /// The library's files, relative to this crate (the test's working directory), so rendered
 /// paths do not depend on where the workspace lives.
@@ -48,7 +48,7 @@ fn every_library_shader_snapshots_its_microcode_and_stats_or_its_refusal() {
                     table,
                     &Machine::default(),
                     &View::default(),
-                    Target::default(),
+                    Accuracy::default(),
                 )
             };
             let textured = surface

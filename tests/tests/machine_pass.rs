@@ -16,13 +16,13 @@
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use ppsl_compiler::analysis::{PixelInputs, Plan, RawInputs, Target, quantize_inputs};
+use ppsl_compiler::analysis::{Accuracy, PixelInputs, Plan, RawInputs, quantize_inputs};
+use ppsl_compiler::arch::Machine;
 use ppsl_compiler::back::pxpl::{MachineProgram, compile_machine, compile_machine_textured};
 use ppsl_compiler::diag::Code;
 use ppsl_compiler::interp::InputSampler;
 use ppsl_compiler::ir::binding::{Binding, parse_set};
 use ppsl_compiler::ir::{ParamKind, ParamRange, Surface, View};
-use ppsl_compiler::target::Machine;
 use ppsl_runtime::machine::Simulator;
 use ppsl_runtime::machine::pass::shade_region;
 use ppsl_runtime::validate::machine::MachineJudge;
@@ -206,7 +206,7 @@ fn compile(surface: &Surface, sets: &[&str]) -> Result<MachineProgram, Code> {
         &table,
         &Machine::default(),
         &View::default(),
-        Target::default(),
+        Accuracy::default(),
     )
     .map_err(|d| d.iter().next().map_or(Code::NotOnMachine, |d| d.code))
 }
@@ -323,7 +323,7 @@ fn gardner_through_validate_meets_its_bound_spilled_and_unspilled() {
             &binding,
             &Default::default(),
             &machine,
-            Target::default(),
+            Accuracy::default(),
             options,
         );
         assert!(report.machine_skipped.is_none(), "{}", report.to_text());
@@ -364,7 +364,7 @@ fn brushed_on_a_320_bit_machine_matches_and_meets_its_bound() {
         &binding,
         &machine,
         &View::default(),
-        Target::default(),
+        Accuracy::default(),
     )
     .expect("brushed compiles on 320 bits");
     assert!(mp.stats.peak_bits > 208, "{}", mp.stats.to_text());

@@ -24,7 +24,7 @@ mod tests;
 
 pub use fixed::{Internal, PixelInputs, RawInputs, eval_pixel, output_code, quantize_inputs};
 pub use format::Format;
-pub use precision::Target;
+pub use precision::Accuracy;
 pub use range::{DomainLimits, Fact, RangeInfo};
 
 use std::fmt::Write as _;
@@ -90,7 +90,7 @@ pub struct OutputBound {
 pub struct Plan {
     pub surface: Surface,
     pub view: View,
-    pub target: Target,
+    pub target: Accuracy,
     /// Per value (by handle index): the exact range on in-domain pixels.
     pub ranges: Vec<RangeInfo>,
     /// Per value: bounds of the machine's value (what the format holds).
@@ -117,7 +117,7 @@ pub struct Plan {
 /// Analyzes a specialized surface: ranges, formats, error bounds. Errors: E0800 (a range
 /// that cannot be bounded), E0801 (a target that cannot be met, naming the value that
 /// prevents it). Warnings (W0800) are in the plan.
-pub fn analyze(surface: &Surface, view: &View, target: Target) -> Result<Plan, Diagnostics> {
+pub fn analyze(surface: &Surface, view: &View, target: Accuracy) -> Result<Plan, Diagnostics> {
     analyze_with(surface, view, target, &[], &[])
 }
 
@@ -131,7 +131,7 @@ pub type BoundTextureParams = [Option<std::sync::Arc<crate::interp::MipTexture>>
 pub fn analyze_with(
     surface: &Surface,
     view: &View,
-    target: Target,
+    target: Accuracy,
     facts: &[Fact],
     textures: &BoundTextureParams,
 ) -> Result<Plan, Diagnostics> {
@@ -153,7 +153,7 @@ pub const SEARCH_STEPS: [u8; 3] = [4, 8, 2];
 pub fn analyze_variants(
     surface: &Surface,
     view: &View,
-    target: Target,
+    target: Accuracy,
     facts: &[Fact],
     textures: &BoundTextureParams,
 ) -> Result<Vec<Plan>, Diagnostics> {
@@ -189,7 +189,7 @@ pub fn analyze_variants(
 fn plan_for(
     surface: &Surface,
     view: &View,
-    target: Target,
+    target: Accuracy,
     ranges: &range::Ranges,
     ctx: &precision::Ctx,
     first_step: u8,
@@ -321,7 +321,7 @@ fn plan_for(
 fn cheaper_without_grains(
     surface: &Surface,
     ranges: &range::Ranges,
-    target: &Target,
+    target: &Accuracy,
     ctx: &precision::Ctx,
     fracs: Vec<u8>,
     first_step: u8,

@@ -53,7 +53,7 @@ pub const ORACLE_SLACK: f64 = 1e-9;
 
 /// What the output must meet and what the machine can hold.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Target {
+pub struct Accuracy {
     /// Bits per stored output channel (`--output-bits`, default 8).
     pub output_bits: u8,
     /// The largest error allowed per channel, in output LSBs, rounding included (default 1).
@@ -66,9 +66,9 @@ pub struct Target {
     pub domain: range::DomainLimits,
 }
 
-impl Default for Target {
+impl Default for Accuracy {
     fn default() -> Self {
-        Target {
+        Accuracy {
             output_bits: 8,
             max_error_lsb: 1.0,
             max_width: 48,
@@ -78,7 +78,7 @@ impl Default for Target {
     }
 }
 
-impl Target {
+impl Accuracy {
     /// The largest code of an output channel, `2^bits − 1`.
     pub fn max_code(&self) -> f64 {
         exp2(self.output_bits as i32) - 1.0
@@ -884,7 +884,7 @@ const MAX_SEPARATE_SINKS: usize = 128;
 /// Chooses fraction bits (see the module doc).
 pub fn choose(
     ctx: &Ctx,
-    target: &Target,
+    target: &Accuracy,
     widths_of: &dyn Fn(&[u8], &Forward) -> Vec<u32>,
     first_step: u8,
 ) -> Choice {
@@ -1110,7 +1110,7 @@ pub fn choose(
 /// input or a QEE-delivered one), so that the common fraction count of step (1) never asks an
 /// input for more bits than its word holds — the other values then take up the precision
 /// the capped inputs cannot give. `None` for computed values and literals.
-fn leaf_caps(ctx: &Ctx, target: &Target, fixed: &[Option<u8>]) -> Vec<Option<u8>> {
+fn leaf_caps(ctx: &Ctx, target: &Accuracy, fixed: &[Option<u8>]) -> Vec<Option<u8>> {
     let s = ctx.surface;
     let wide: Vec<u8> = fixed.iter().map(|x| x.unwrap_or(MAX_FRAC)).collect();
     let (formats, _) = formats(ctx, &wide, &forward(ctx, &wide));
@@ -1132,7 +1132,7 @@ fn leaf_caps(ctx: &Ctx, target: &Target, fixed: &[Option<u8>]) -> Vec<Option<u8>
 /// The widest a leaf value may be, in bits: the QEE word for G-buffer inputs (the geometry
 /// pass loads them through it), and for the QEE-delivered slopes what two loads give;
 /// `None` for values the shading pass computes.
-pub fn leaf_width_limit(expr: &Expr, target: &Target, view: &View) -> Option<u8> {
+pub fn leaf_width_limit(expr: &Expr, target: &Accuracy, view: &View) -> Option<u8> {
     match expr {
         Expr::Input(Input::EyeSlope) => {
             Some(super::qee::eye_slope_width_limit(view, target.input_width))

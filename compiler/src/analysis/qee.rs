@@ -18,8 +18,8 @@
 //! may have up to `2·word − 2·G` bits ([`eye_slope_width_limit`]).
 
 use super::format::{Format, exp2};
+use crate::arch::isa::QeeLoad;
 use crate::ir::View;
-use crate::target::isa::QeeLoad;
 
 /// Guard bits below a slope's kept bits: the smallest `G` with `2^G` at least the screen's
 /// larger side.

@@ -272,7 +272,7 @@ fn check_pixels(plan: &Plan, seed: u64, pixels: usize) -> Tally {
 }
 
 fn analyze_default(s: &Surface) -> Plan {
-    match analyze(s, &View::default(), Target::default()) {
+    match analyze(s, &View::default(), Accuracy::default()) {
         Ok(p) => p,
         Err(d) => panic!(
             "analysis failed: {:?}",
@@ -624,7 +624,7 @@ fn unbounded_division_names_the_expression() {
     let y = b.param(1);
     let sum = b.bin(BinaryOp::Add, q, y);
     let s = b.finish(sum);
-    let err = analyze(&s, &View::default(), Target::default()).unwrap_err();
+    let err = analyze(&s, &View::default(), Accuracy::default()).unwrap_err();
     let d: Vec<_> = err.iter().collect();
     assert_eq!(d.len(), 2, "{d:?}");
     assert_eq!(d[0].code, Code::UnboundedRange);
@@ -643,7 +643,7 @@ fn unreachable_precision_names_the_value() {
     let n = b.int(200);
     let p = b.call(Builtin::Pow, &[x, n]);
     let s = b.finish(p);
-    let err = analyze(&s, &View::default(), Target::default()).unwrap_err();
+    let err = analyze(&s, &View::default(), Accuracy::default()).unwrap_err();
     let d = err.iter().next().unwrap();
     assert_eq!(d.code, Code::PrecisionUnreachable);
     assert_eq!(d.span(), s.values.span(p), "{}", d.message);
@@ -654,9 +654,9 @@ fn unreachable_precision_names_the_value() {
 fn too_wide_value_is_an_error() {
     // A width limit of 12 bits cannot hold a normalized normal to 8-bit accuracy.
     let s = phong();
-    let target = Target {
+    let target = Accuracy {
         max_width: 12,
-        ..Target::default()
+        ..Accuracy::default()
     };
     let err = analyze(&s, &View::default(), target).unwrap_err();
     let d = err.iter().next().unwrap();
@@ -809,9 +809,9 @@ fn output_bits_are_a_parameter() {
     let p10 = analyze(
         &s,
         &View::default(),
-        Target {
+        Accuracy {
             output_bits: 10,
-            ..Target::default()
+            ..Accuracy::default()
         },
     )
     .unwrap();

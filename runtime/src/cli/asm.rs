@@ -4,9 +4,9 @@
 
 use std::path::Path;
 
-use ppsl_compiler::target::Machine;
-use ppsl_compiler::target::asm::assemble;
-use ppsl_compiler::target::isa::Program;
+use ppsl_compiler::arch::Machine;
+use ppsl_compiler::arch::asm::assemble;
+use ppsl_compiler::arch::isa::Program;
 
 use super::{AsmArgs, EXIT_INPUT, EXIT_OK, EXIT_USAGE};
 use crate::machine::Simulator;

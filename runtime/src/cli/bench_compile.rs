@@ -7,8 +7,8 @@
 use std::path::Path;
 use std::time::Instant;
 
+use ppsl_compiler::arch::Machine;
 use ppsl_compiler::ir::binding::Binding;
-use ppsl_compiler::target::Machine;
 use serde::Serialize;
 
 use super::bench_jit::{find_library, library_files};

@@ -1,7 +1,7 @@
 //! `ppsl bench paper`: the paper's timing table beside the compiled programs' (logic in
 //! [`crate::machine::paper`]), as text or one JSON document.
 
-use ppsl_compiler::target::Machine;
+use ppsl_compiler::arch::Machine;
 
 use super::{EXIT_INPUT, EXIT_OK, OutputFormat, print_json};
 use crate::machine::paper;

@@ -3,7 +3,7 @@
 
 use std::time::Duration;
 
-use ppsl_compiler::target::Machine;
+use ppsl_compiler::arch::Machine;
 
 use super::{EXIT_INPUT, EXIT_OK, OutputFormat, print_json};
 use crate::machine::bench;

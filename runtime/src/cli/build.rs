@@ -10,7 +10,7 @@
 use std::path::Path;
 
 use ppsl_compiler::Compilation;
-use ppsl_compiler::analysis::Target;
+use ppsl_compiler::analysis::Accuracy;
 use ppsl_compiler::back::jit::clif_text;
 use ppsl_compiler::back::pxpl::{MachineProgram, compile_machine_textured};
 use ppsl_compiler::diag::{Code, Diagnostic};
@@ -254,7 +254,7 @@ pub(super) fn textures(
 }
 
 /// The compile target of `--output-bits`.
-pub(super) fn target(global: &GlobalArgs) -> Result<Target, u8> {
+pub(super) fn target(global: &GlobalArgs) -> Result<Accuracy, u8> {
     let Ok(output_bits) = u8::try_from(global.output_bits) else {
         eprintln!("ppsl: `--output-bits {}` is too large", global.output_bits);
         return Err(EXIT_USAGE);
@@ -263,9 +263,9 @@ pub(super) fn target(global: &GlobalArgs) -> Result<Target, u8> {
         eprintln!("ppsl: `--output-bits` must be between 1 and 16");
         return Err(EXIT_USAGE);
     }
-    Ok(Target {
+    Ok(Accuracy {
         output_bits,
-        ..Target::default()
+        ..Accuracy::default()
     })
 }
 

@@ -11,7 +11,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
-use ppsl_compiler::target::{Machine, MachineOverrides};
+use ppsl_compiler::arch::{Machine, MachineOverrides};
 
 pub mod asm;
 pub mod bench_compile;
@@ -306,7 +306,7 @@ pub fn machine(global: &GlobalArgs) -> Result<Machine, u8> {
         Some(path) => Machine::load(path).map_err(|e| {
             eprintln!("ppsl: {e}");
             match e {
-                ppsl_compiler::target::MachineError::Io { .. } => EXIT_USAGE,
+                ppsl_compiler::arch::MachineError::Io { .. } => EXIT_USAGE,
                 _ => EXIT_INPUT,
             }
         })?,

@@ -18,14 +18,14 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::{Duration, Instant};
 
 use ppsl_compiler::Compilation;
-use ppsl_compiler::analysis::{RawInputs, Target, quantize_inputs};
+use ppsl_compiler::analysis::{Accuracy, RawInputs, quantize_inputs};
+use ppsl_compiler::arch::Machine;
+use ppsl_compiler::arch::isa::{Alu, Dst, Instr, Program, QeeLoad, SrcB, tt};
 use ppsl_compiler::back::pxpl::{MachineProgram, compile_machine_textured};
 use ppsl_compiler::diag::Diagnostics;
 use ppsl_compiler::interp::{InputLayout, InputSampler};
 use ppsl_compiler::ir::binding::Binding;
 use ppsl_compiler::ir::{ParamKind, Surface, View};
-use ppsl_compiler::target::Machine;
-use ppsl_compiler::target::isa::{Alu, Dst, Instr, Program, QeeLoad, SrcB, tt};
 use rayon::prelude::*;
 use serde::Serialize;
 
@@ -196,7 +196,7 @@ pub fn compile_at_defaults(
         &table,
         machine,
         &View::default(),
-        Target::default(),
+        Accuracy::default(),
     )
 }
 

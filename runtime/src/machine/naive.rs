@@ -2,8 +2,8 @@
 //! every rule of the instruction set written out as plainly as possible. The fast
 //! [`super::Simulator`] must agree with it bit for bit; it has the same inspection API.
 
-use ppsl_compiler::target::Machine;
-use ppsl_compiler::target::isa::{Dst, Instr, Program, SrcB, tt};
+use ppsl_compiler::arch::Machine;
+use ppsl_compiler::arch::isa::{Dst, Instr, Program, SrcB, tt};
 
 use super::SimError;
 
@@ -64,7 +64,7 @@ impl NaiveSimulator {
                             SrcB::Mem(b) => self.mem[p][b as usize],
                             SrcB::Const(v) => v,
                             SrcB::Qee => {
-                                let load: &ppsl_compiler::target::isa::QeeLoad =
+                                let load: &ppsl_compiler::arch::isa::QeeLoad =
                                     qee.expect("validated: QEE loaded");
                                 let x = self.origin.0 + (p % w) as i64;
                                 let y = self.origin.1 + (p / w) as i64;

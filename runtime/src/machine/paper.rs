@@ -8,8 +8,8 @@
 use serde::Serialize;
 
 use ppsl_compiler::Compilation;
+use ppsl_compiler::arch::Machine;
 use ppsl_compiler::back::pxpl::MachineProgram;
-use ppsl_compiler::target::Machine;
 
 use super::bench::phong_compiled;
 

@@ -6,8 +6,8 @@
 //! pixel in row-major order: what `analysis::fixed` quantizes), so the exact evaluator, given the same raws, must produce the same codes bit for bit.
 
 use ppsl_compiler::analysis::RawInputs;
+use ppsl_compiler::arch::isa::{Instr, Program};
 use ppsl_compiler::back::pxpl::MachineProgram;
-use ppsl_compiler::target::isa::{Instr, Program};
 
 use super::{SimError, Simulator};
 

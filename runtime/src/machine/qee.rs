@@ -7,7 +7,7 @@
 //! pixel's corner; a compiler that wants the pixel center (x + ½, y + ½) folds the offsets
 //! into the coefficients exactly (e.g. by evaluating 2x + 1 with doubled coefficients).
 
-use ppsl_compiler::target::isa::QeeLoad;
+use ppsl_compiler::arch::isa::QeeLoad;
 
 /// The value's low 64 bits at (x, y): wrapping i64 arithmetic is exact modulo 2^64, and the
 /// QEE never delivers more than 64 bits.

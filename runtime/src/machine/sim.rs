@@ -16,10 +16,8 @@
 //! one kernel over strided planes (multi-bit arithmetic) become one step. Masked
 //! instructions run the unmasked kernel while a chunk's enable words are all ones.
 
-use ppsl_compiler::target::Machine;
-use ppsl_compiler::target::isa::{
-    Alu, Dst, Instr, Program, ProgramError, QeeLoad, SrcB, Timing, tt,
-};
+use ppsl_compiler::arch::Machine;
+use ppsl_compiler::arch::isa::{Alu, Dst, Instr, Program, ProgramError, QeeLoad, SrcB, Timing, tt};
 use rayon::prelude::*;
 
 use super::qee::{self, transpose64};

@@ -160,10 +160,10 @@ fn per_value(plan: &Plan, trace: &interp::Trace) -> Vec<Vec<f64>> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use ppsl_compiler::analysis::Target;
+    use ppsl_compiler::analysis::Accuracy;
+    use ppsl_compiler::arch::Machine;
     use ppsl_compiler::back::pxpl::compile_machine;
     use ppsl_compiler::ir::View;
-    use ppsl_compiler::target::Machine;
 
     /// `x` a quarter unit above 0.5 rounds to 0.5 on the machine, which then takes the other
     /// side of the `select`; the forced oracle's `step` then compares 0.75 with `y` a quarter
@@ -184,7 +184,7 @@ mod tests {
             &binding,
             &Machine::default(),
             &View::default(),
-            Target::default(),
+            Accuracy::default(),
         )
         .expect("machine program");
         let judge = MachineJudge::new(&mp).expect("binds");

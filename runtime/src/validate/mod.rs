@@ -11,14 +11,14 @@
 pub mod diff;
 pub mod machine;
 
-use ppsl_compiler::analysis::{PixelInputs, Target};
+use ppsl_compiler::analysis::{Accuracy, PixelInputs};
+use ppsl_compiler::arch::Machine;
 use ppsl_compiler::back::jit::{JitFunction, f32_error_bound};
 use ppsl_compiler::back::pxpl::{MachineProgram, compile_machine_textured};
 use ppsl_compiler::diag::Diagnostics;
 use ppsl_compiler::interp::{InputSampler, Interpreter, PixelSample, TextureTable};
 use ppsl_compiler::ir::binding::Binding;
 use ppsl_compiler::ir::{Surface, View};
-use ppsl_compiler::target::Machine;
 use serde_json::json;
 
 use self::machine::{MachineJudge, PixelVerdict};
@@ -233,7 +233,7 @@ pub fn validate(
     binding: &Binding,
     textures: &TextureTable,
     machine: &Machine,
-    target: Target,
+    target: Accuracy,
     options: Options,
 ) -> Report {
     let view = View::default();

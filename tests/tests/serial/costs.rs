@@ -2,9 +2,9 @@
 //! the comments give the `routines` library's count for the same operands, the figures
 //! that decided the fold).
 
+use ppsl_compiler::arch::Machine;
 use ppsl_compiler::back::pxpl::serial::{Serial, Src, Term};
 use ppsl_compiler::back::pxpl::vprog::Role;
-use ppsl_compiler::target::Machine;
 
 fn clocks(fields: &[(u16, bool)], emit: impl FnOnce(&mut Serial, &[Src])) -> u64 {
     let (mut s, ins) = crate::harness::emitter(fields);

@@ -1,10 +1,10 @@
 //! Exhaustive tests: every combination of operand values (up to 8 bits), one pixel each,
 //! with every pixel enabled and again under a random enable mask.
 
+use ppsl_compiler::arch::isa::QeeLoad;
 use ppsl_compiler::back::pxpl::serial::{Bit, Serial, Src, Term};
 use ppsl_compiler::back::pxpl::vprog::Role;
 use ppsl_compiler::interp::random::Rng;
-use ppsl_compiler::target::isa::QeeLoad;
 
 use crate::harness::{check, emitter, exhaustive, machine, run};
 

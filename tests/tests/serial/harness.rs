@@ -5,11 +5,11 @@
 //! every bit (but the saved-enable bit the accumulator clears everywhere), the enable
 //! register is restored, and the clocks the simulator ran are the program's.
 
+use ppsl_compiler::arch::Machine;
+use ppsl_compiler::arch::isa::Addr;
 use ppsl_compiler::back::pxpl::serial::{Serial, Src};
 use ppsl_compiler::back::pxpl::vprog::Role;
 use ppsl_compiler::interp::random::Rng;
-use ppsl_compiler::target::Machine;
-use ppsl_compiler::target::isa::Addr;
 use ppsl_runtime::machine::Simulator;
 
 /// An input field of a case.

@@ -20,10 +20,10 @@
 //! source line where memory peaks and the values live there with their sizes.
 
 use super::vprog::{Access, Role, VProgram};
+use crate::arch::Machine;
+use crate::arch::isa::{Addr, Dst, Instr, Program, SrcB};
 use crate::diag::{Code, Diagnostic};
 use crate::span::Span;
-use crate::target::Machine;
-use crate::target::isa::{Addr, Dst, Instr, Program, SrcB};
 
 /// The result of allocation.
 #[derive(Debug, Clone)]
@@ -367,7 +367,7 @@ pub(super) fn pressure(v: &VProgram, lt: &Lifetimes) -> Vec<u32> {
 mod tests {
     use super::super::vprog::VField;
     use super::*;
-    use crate::target::isa::{Alu, tt};
+    use crate::arch::isa::{Alu, tt};
 
     fn field(name: &str, start: Addr, width: u16, role: Role) -> VField {
         VField {

@@ -22,8 +22,8 @@ use std::fmt;
 
 use super::alloc::Allocation;
 use super::vprog::{Access, Role, VProgram};
-use crate::target::Machine;
-use crate::target::isa::{Addr, Dst, Instr, SrcB};
+use crate::arch::Machine;
+use crate::arch::isa::{Addr, Dst, Instr, SrcB};
 
 /// A violation found by [`check`].
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -278,8 +278,8 @@ mod tests {
     use super::super::alloc::allocate;
     use super::super::vprog::VField;
     use super::*;
+    use crate::arch::isa::{Alu, Program, tt};
     use crate::span::Span;
-    use crate::target::isa::{Alu, Program, tt};
 
     fn field(name: &str, start: Addr, width: u16, role: Role) -> VField {
         VField {

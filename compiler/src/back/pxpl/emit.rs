@@ -10,10 +10,10 @@ use super::gbuffer::GBufferLayout;
 use super::lower::Lowered;
 use super::{MachineProgram, OutputLayout};
 use crate::analysis::Plan;
+use crate::arch::Machine;
+use crate::arch::asm::format_program;
+use crate::arch::isa::{Note, NoteKind, Program};
 use crate::span::{SourceMap, Span};
-use crate::target::Machine;
-use crate::target::asm::format_program;
-use crate::target::isa::{Note, NoteKind, Program};
 
 /// One output's entry in the stats.
 #[derive(Debug, Clone, PartialEq)]
@@ -110,7 +110,7 @@ pub fn finish(
         .entries
         .iter()
         .filter(|e| e.block.is_none())
-        .map(|e| crate::target::isa::Field {
+        .map(|e| crate::arch::isa::Field {
             name: e.name.replace('.', "_"),
             start: e.start,
             width: e.width,
@@ -119,7 +119,7 @@ pub fn finish(
         .collect();
     for o in &outputs {
         if let Some(start) = o.start() {
-            program.fields.push(crate::target::isa::Field {
+            program.fields.push(crate::arch::isa::Field {
                 name: o.name.clone(),
                 start,
                 width: o.bits.len() as u16,
@@ -181,7 +181,7 @@ pub fn finish(
         spill_blocks: (program
             .instrs
             .iter()
-            .filter(|i| matches!(i, crate::target::isa::Instr::StoreBlock { .. }))
+            .filter(|i| matches!(i, crate::arch::isa::Instr::StoreBlock { .. }))
             .count()
             + v.prestored.len()) as u32,
         warnings: plan.warnings.warning_count(),

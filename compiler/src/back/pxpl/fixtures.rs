@@ -105,7 +105,7 @@ pub fn phong() -> Surface {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::analysis::{Target, analyze};
+    use crate::analysis::{Accuracy, analyze};
     use crate::ir::View;
     use crate::ir::binding::{Binding, specialize};
 
@@ -114,7 +114,7 @@ mod tests {
         let surface = phong();
         let binding = Binding::new(&surface, &[]).unwrap();
         let spec = specialize(&surface, &binding);
-        let plan = analyze(&spec, &View::default(), Target::default()).unwrap();
+        let plan = analyze(&spec, &View::default(), Accuracy::default()).unwrap();
         println!("{}", plan.describe());
         println!("{:?}", plan.internals);
     }

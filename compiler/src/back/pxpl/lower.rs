@@ -26,9 +26,9 @@ use super::vprog::{Role, VProgram};
 use crate::analysis::fixed::{Internal, PowStep, pow_steps};
 use crate::analysis::qee::{self, SlopeDelivery};
 use crate::analysis::{Format, Plan};
+use crate::arch::isa::{Addr, QeeLoad};
 use crate::diag::{Code, Diagnostic};
 use crate::ir::{BinaryOp, Builtin, ConstValue, Expr, Handle, Input, ParamKind, UnaryOp, Value};
-use crate::target::isa::{Addr, QeeLoad};
 
 /// A G-buffer input the lowering reads.
 #[derive(Debug, Clone, PartialEq)]

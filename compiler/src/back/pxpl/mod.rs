@@ -39,13 +39,13 @@ pub use gbuffer::{GBufferEntry, GBufferLayout};
 
 use std::sync::Arc;
 
-use crate::analysis::{Plan, Target, analyze_variants, analyze_with};
+use crate::analysis::{Accuracy, Plan, analyze_variants, analyze_with};
+use crate::arch::Machine;
+use crate::arch::isa::Program;
 use crate::diag::{Code, Diagnostic, Diagnostics};
 use crate::interp::{MipTexture, TextureTable};
 use crate::ir::binding::{Binding, specialize};
 use crate::ir::{Input, Surface, View};
-use crate::target::Machine;
-use crate::target::isa::Program;
 
 /// Where one stored output channel lives after the program ran.
 #[derive(Debug, Clone, PartialEq)]
@@ -98,7 +98,7 @@ pub fn compile_machine(
     binding: &Binding,
     machine: &Machine,
     view: &View,
-    target: Target,
+    target: Accuracy,
 ) -> Result<MachineProgram, Diagnostics> {
     compile_machine_textured(
         surface,
@@ -119,7 +119,7 @@ pub fn compile_machine_textured(
     textures: &TextureTable,
     machine: &Machine,
     view: &View,
-    target: Target,
+    target: Accuracy,
 ) -> Result<MachineProgram, Diagnostics> {
     let specialized = specialize(surface, binding);
     let pass = Pass {
@@ -166,7 +166,7 @@ struct Pass<'a> {
     binding: &'a Binding,
     textures: &'a TextureTable,
     view: &'a View,
-    target: Target,
+    target: Accuracy,
 }
 
 /// The backend from a specialized surface whose `P`/`I` are derived where they can be.
@@ -305,7 +305,7 @@ pub fn machine_plan(
     binding: &Binding,
     textures: &TextureTable,
     view: &View,
-    target: Target,
+    target: Accuracy,
 ) -> Result<(Plan, perspective::Expansion), Diagnostics> {
     let pass = Pass {
         binding,

@@ -18,8 +18,8 @@
 //! can have) stayed cheaper. Clocks per primitive are asserted in `tests/tests/serial/`.
 
 use super::vprog::{Role, VField, VProgram};
+use crate::arch::isa::{Addr, Alu, Dst, SrcB};
 use crate::span::Span;
-use crate::target::isa::{Addr, Alu, Dst, SrcB};
 
 /// One operand bit.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -330,14 +330,14 @@ impl Serial {
             self.carry = new_carry;
             return;
         }
-        if d == Dst::None && known.is_none() && g == crate::target::isa::tt::C {
+        if d == Dst::None && known.is_none() && g == crate::arch::isa::tt::C {
             // Nothing changes at all (a carry chain over constant bits that keeps C).
             return;
         }
         let mut alu = Alu::new(f, g, d, a, b);
         if new_carry.is_some() {
             // Leave the register alone; the emitter remembers the value.
-            alu.g = crate::target::isa::tt::C;
+            alu.g = crate::arch::isa::tt::C;
         }
         if unmasked {
             alu = alu.unmasked();
@@ -1172,13 +1172,13 @@ impl Serial {
     /// Copies bits `skip .. skip + w` of a QEE expression into `dst`
     /// (`qee_setup_clocks + skip + w`): the stream only moves forward, so the `skip` guard
     /// bits below are consumed into `dst`'s first bit, which the kept bits then overwrite.
-    pub fn from_qee(&mut self, dst: Addr, w: u16, skip: u8, load: crate::target::isa::QeeLoad) {
+    pub fn from_qee(&mut self, dst: Addr, w: u16, skip: u8, load: crate::arch::isa::QeeLoad) {
         self.v.program.load_qee(load);
         let guard = (0..u16::from(skip)).map(|_| 0);
         for j in guard.chain(0..w) {
             self.v.program.alu(Alu::new(
-                crate::target::isa::tt::B,
-                crate::target::isa::tt::C,
+                crate::arch::isa::tt::B,
+                crate::arch::isa::tt::C,
                 Dst::Mem(dst + j),
                 0,
                 SrcB::Qee,

@@ -31,8 +31,8 @@
 //! every choice. The choices, and so the programs, are those the rescan would give.
 
 use super::vprog::{Access, Role, VField, VProgram};
-use crate::target::Machine;
-use crate::target::isa::{Addr, Alu, Dst, Instr, SrcB, tt};
+use crate::arch::Machine;
+use crate::arch::isa::{Addr, Alu, Dst, Instr, SrcB, tt};
 
 /// The rewritten program, or `None` when spilling cannot make it fit.
 pub fn spill(v: &VProgram, machine: &Machine) -> Option<VProgram> {

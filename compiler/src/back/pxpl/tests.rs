@@ -5,9 +5,9 @@
 use super::*;
 use crate::analysis::analyze;
 use crate::analysis::fixed::{PixelInputs, eval_pixel, quantize_inputs};
+use crate::arch::isa::{Dst, Instr, SrcB, tt};
 use crate::interp::random::InputSampler;
 use crate::ir::{BinaryOp, ConstValue, Expr, ParamKind};
-use crate::target::isa::{Dst, Instr, SrcB, tt};
 
 /// One pixel's machine state, for a reference run of a program.
 struct Pe {
@@ -157,7 +157,7 @@ fn plan_of(surface: &crate::ir::Surface) -> Plan {
     let specialized = specialize(surface, &binding);
     let plan = |what| {
         let s = eye::derive(&specialized, &View::default(), what, &Default::default());
-        analyze(&s, &View::default(), Target::default())
+        analyze(&s, &View::default(), Accuracy::default())
     };
     plan(eye::Derive::Both)
         .or_else(|_| plan(eye::Derive::IncidentOnly))
@@ -277,14 +277,14 @@ fn p_too_coarse_from_depth_is_loaded_with_a_warning() {
         eye::Derive::Both,
         &Default::default(),
     );
-    let e = analyze(&derived, &View::default(), Target::default()).expect_err("too coarse");
+    let e = analyze(&derived, &View::default(), Accuracy::default()).expect_err("too coarse");
     assert!(e.iter().any(|d| d.code == Code::PrecisionUnreachable));
     let mp = compile_machine(
         &s,
         &binding,
         &Machine::default(),
         &View::default(),
-        Target::default(),
+        Accuracy::default(),
     )
     .expect("compiles with P loaded");
     let w: Vec<_> = mp.warnings.iter().map(|d| d.code).collect();
@@ -403,7 +403,7 @@ fn phong_at_another_binding_fits_and_matches() {
     let plan = analyze(
         &specialize(&s, &binding),
         &View::default(),
-        Target::default(),
+        Accuracy::default(),
     )
     .expect("analysis");
     let mp = machine_matches_exact(plan, 200);
@@ -485,7 +485,7 @@ fn phong_from_source_profiles_per_line() {
         "{}",
         &listing[..400.min(listing.len())]
     );
-    let reparsed = crate::target::asm::parse_program(&listing).expect("the listing assembles");
+    let reparsed = crate::arch::asm::parse_program(&listing).expect("the listing assembles");
     assert_eq!(reparsed.instrs, mp.program.instrs);
 }
 
@@ -498,7 +498,7 @@ fn machine_plan_of(surface: &crate::ir::Surface) -> (Plan, perspective::Expansio
     let plan = crate::analysis::analyze_with(
         &s,
         &View::default(),
-        Target::default(),
+        Accuracy::default(),
         &expansion.facts,
         &[],
     )
@@ -855,7 +855,7 @@ fn perspective_facts_bound_the_products_by_the_varyings_range() {
     // Without the facts the same products span [0, 4].
     let binding = Binding::new(&s, &[]).expect("defaults");
     let e = perspective::expand(&recip::divisions_by_constants(&specialize(&s, &binding))).0;
-    let plain = analyze(&e, &View::default(), Target::default()).expect("analysis");
+    let plain = analyze(&e, &View::default(), Accuracy::default()).expect("analysis");
     let f = expansion
         .facts
         .iter()
@@ -875,12 +875,12 @@ fn the_machine_program_is_the_cheapest_of_the_searches() {
     let binding = Binding::new(&s, &[]).expect("defaults");
     let m = Machine::default();
     let best =
-        compile_machine(&s, &binding, &m, &View::default(), Target::default()).expect("compiles");
+        compile_machine(&s, &binding, &m, &View::default(), Accuracy::default()).expect("compiles");
     let e = perspective::expand(&recip::divisions_by_constants(&specialize(&s, &binding)));
     let plans = crate::analysis::analyze_variants(
         &e.0,
         &View::default(),
-        Target::default(),
+        Accuracy::default(),
         &e.1.facts,
         &[],
     )
@@ -937,7 +937,7 @@ fn surface_plan_with(s: &crate::ir::Surface, texture: crate::interp::MipTexture)
     let table = crate::interp::TextureTable {
         textures: vec![texture],
     };
-    machine_plan(&s, &binding, &table, &View::default(), Target::default())
+    machine_plan(&s, &binding, &table, &View::default(), Accuracy::default())
         .expect("analysis")
         .0
 }
@@ -1013,7 +1013,7 @@ fn a_lookup_without_a_footprint_reads_the_finest_level_and_one_without_texels_is
         &binding,
         &Machine::default(),
         &View::default(),
-        Target::default(),
+        Accuracy::default(),
     )
     .unwrap_err();
     let d = err.iter().next().unwrap();
@@ -1030,7 +1030,7 @@ fn a_lookup_without_a_footprint_reads_the_finest_level_and_one_without_texels_is
         &odd,
         &Machine::default(),
         &View::default(),
-        Target::default(),
+        Accuracy::default(),
     )
     .unwrap_err();
     let d = err.iter().next().unwrap();

@@ -37,11 +37,11 @@ use std::sync::Arc;
 use super::serial::{Bit, Serial, Src, Term};
 use super::vprog::Role;
 use crate::analysis::sample::SampleTable;
+use crate::arch::isa::Addr;
 use crate::diag::{Code, Diagnostic};
 use crate::interp::MipTexture;
 use crate::ir::{Builtin, Expr, Surface};
 use crate::span::Span;
-use crate::target::isa::Addr;
 
 /// The error at a `sample` whose texture has no texels in the pass's table.
 pub fn no_texels(span: Span) -> Diagnostic {

@@ -59,7 +59,7 @@ impl Call<'_> {
             .replace('`', "")
     }
     /// A field in the value's own format.
-    fn out(&self, s: &mut Serial) -> (u16, bool, crate::target::isa::Addr) {
+    fn out(&self, s: &mut Serial) -> (u16, bool, crate::arch::isa::Addr) {
         let f = self.plan.formats[self.h.index()];
         let w = f.width().max(1) as u16;
         (w, f.signed, s.field(self.name(), w, f.signed, Role::Value))

@@ -5,8 +5,8 @@
 //! bits to the machine's memory bits by their lifetimes; the checker ([`super::check`])
 //! re-verifies the mapping.
 
+use crate::arch::isa::{Addr, Dst, Instr, Program, SrcB};
 use crate::span::Span;
-use crate::target::isa::{Addr, Dst, Instr, Program, SrcB};
 
 /// What a virtual field holds, which fixes its lifetime's ends.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
