@@ -7,8 +7,9 @@ mod common;
 
 use common::{param, uniform, varying};
 use ppsl_compiler::interp::{Interpreter, MipTexture, NoTextures, PixelInputs, TextureTable};
-use ppsl_compiler::ir::binding::{Binding, specialize};
+use ppsl_compiler::ir::binding::Binding;
 use ppsl_compiler::ir::builder::Builder;
+use ppsl_compiler::ir::specialize::specialize;
 use ppsl_compiler::ir::validate::validate;
 use ppsl_compiler::ir::{
     BinaryOp, Builtin, ConstValue, Expr, ParamKind, Surface, Type, UnaryOp, View,

@@ -7,9 +7,10 @@ mod common;
 
 use common::{Rng, random_surface, varying};
 use ppsl_compiler::interp::{InputSampler, Interpreter, NoTextures};
-use ppsl_compiler::ir::binding::{Binding, specialize};
+use ppsl_compiler::ir::binding::Binding;
 use ppsl_compiler::ir::builder::Builder;
 use ppsl_compiler::ir::print::print_surface;
+use ppsl_compiler::ir::specialize::specialize;
 use ppsl_compiler::ir::validate::validate;
 use ppsl_compiler::ir::{
     Axis, BinaryOp, Builtin, ConstValue, Expr, Handle, Surface, Type, Uniformity, View,

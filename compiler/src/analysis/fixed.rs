@@ -45,6 +45,7 @@
 
 use super::Plan;
 use super::format::Format;
+pub use super::round::{floor_to, half_up_to};
 use crate::ir::{BinaryOp, Builtin, Expr, Handle, Input, Type, UnaryOp, Value};
 
 /// Op-specific constants of the exact semantics, chosen by the precision analysis and part
@@ -97,25 +98,6 @@ pub struct Trig {
     /// higher the order, the fewer (its error is multiplied by `s^(2j)`, `|s| ≤ ¼`), so the
     /// high-order steps multiply narrow operands. `step_fracs[j] ≤ h_frac + step_fracs[j+1]`.
     pub step_fracs: Vec<u8>,
-}
-
-/// `raw` at `from` fraction bits, re-expressed at `to`: exact when `to ≥ from`, else floor.
-pub fn floor_to(raw: i128, from: u8, to: u8) -> i128 {
-    if to >= from {
-        raw << (to - from)
-    } else {
-        raw >> (from - to)
-    }
-}
-
-/// `raw` at `from` fraction bits, rounded half-up to `to` (exact when `to ≥ from`).
-pub fn half_up_to(raw: i128, from: u8, to: u8) -> i128 {
-    if to >= from {
-        raw << (to - from)
-    } else {
-        let k = from - to;
-        (raw + (1i128 << (k - 1))) >> k
-    }
 }
 
 /// `⌊n / d⌋` for `d ≠ 0` (the mathematical floor, whatever the signs).

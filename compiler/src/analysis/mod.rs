@@ -17,7 +17,9 @@ pub mod format;
 pub mod precision;
 pub mod qee;
 pub mod range;
+pub mod round;
 pub mod sample;
+pub mod sample_error;
 
 #[cfg(test)]
 mod tests;
@@ -137,7 +139,7 @@ pub fn analyze_with(
 ) -> Result<Plan, Diagnostics> {
     let ranges = range::analyze_ranges_with(surface, view, &target.domain, facts)?;
     let mut ctx = precision::Ctx::new(surface, &ranges, *view);
-    ctx.textures = sample::bind_textures(textures, target.budget());
+    ctx.textures = sample_error::bind_textures(textures, target.budget());
     plan_for(surface, view, target, &ranges, &ctx, SEARCH_STEPS[0])
 }
 
@@ -159,7 +161,7 @@ pub fn analyze_variants(
 ) -> Result<Vec<Plan>, Diagnostics> {
     let ranges = range::analyze_ranges_with(surface, view, &target.domain, facts)?;
     let mut ctx = precision::Ctx::new(surface, &ranges, *view);
-    ctx.textures = sample::bind_textures(textures, target.budget());
+    ctx.textures = sample_error::bind_textures(textures, target.budget());
     // The searches are independent and each is most of the analysis' time: one thread each
     // (2 cores here), the results taken in `SEARCH_STEPS` order so the plans do not depend on
     // which finishes first.

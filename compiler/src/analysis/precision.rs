@@ -42,6 +42,7 @@
 use super::fixed::{Internal, PowStep, Trig, pow_steps};
 use super::format::{Format, exp2};
 use super::range::{self, Iv, RangeInfo, Ranges};
+use super::sample_error::{BoundTexture, BoundTextures};
 use crate::ir::{BinaryOp, Builtin, Expr, Handle, Input, Surface, Type, UnaryOp, Value, View};
 
 /// The widest exact intermediate the evaluator (i128) and the contract allow.
@@ -123,7 +124,7 @@ pub struct Ctx<'a> {
     /// Per value, [`exact_fracs`].
     pub grains: Vec<Option<u8>>,
     /// The bound textures by parameter, with their Lipschitz facts (`sample`).
-    pub textures: super::sample::BoundTextures,
+    pub textures: BoundTextures,
 }
 
 impl<'a> Ctx<'a> {
@@ -134,6 +135,14 @@ impl<'a> Ctx<'a> {
             view,
             grains: exact_fracs(surface),
             textures: Vec::new(),
+        }
+    }
+
+    /// The texture a `sample`'s first operand is bound to, if any.
+    pub fn bound_texture(&self, args: &[Handle<Value>]) -> Option<&BoundTexture> {
+        match self.surface.values[*args.first()?].expr {
+            Expr::Param(p) => self.textures.get(p)?.as_ref(),
+            _ => None,
         }
     }
 }
@@ -525,11 +534,11 @@ fn call_error(
                 ..OpError::simple(prop, local)
             }
         }
-        Builtin::Sample => match super::sample::bound_texture(ctx, args) {
+        Builtin::Sample => match ctx.bound_texture(args) {
             Some(b) => {
                 let footprint = (args.len() > 2).then(|| e[2]);
                 let (prop, local) =
-                    super::sample::sample_error(&b.table, &b.facts, e[1], footprint, fd);
+                    super::sample_error::sample_error(&b.table, &b.facts, e[1], footprint, fd);
                 OpError {
                     internal_bits: (b.table.hc + b.table.kt) as u32 + 4,
                     internal: Internal::Sample(b.table.clone()),

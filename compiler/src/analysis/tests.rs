@@ -970,7 +970,7 @@ fn library_plan(file: &str) -> Plan {
     assert!(!c.has_errors(), "{:?}", c.diagnostics);
     let s = c.module.unwrap().surfaces.remove(0);
     let binding = crate::ir::binding::Binding::new(&s, &[]).expect("defaults bind");
-    analyze_default(&crate::ir::binding::specialize(&s, &binding))
+    analyze_default(&crate::ir::specialize::specialize(&s, &binding))
 }
 
 #[test]

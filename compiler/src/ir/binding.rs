@@ -5,7 +5,7 @@
 //! pass (see [`crate::interp::TextureSource`]); by default the texture parameters take ids
 //! 0, 1, … in declaration order, and [`Binding::bind_texture`] changes that. `--set` strings
 //! from the command line parse with [`parse_set`], which knows each parameter's type.
-//! [`specialize`] substitutes a binding into a surface and folds what becomes constant.
+//! [`specialize`](super::specialize::specialize) substitutes a binding into a surface and folds what becomes constant.
 
 use std::fmt;
 
@@ -13,8 +13,6 @@ use super::print::{const_text, float_text, range_text};
 use super::{ConstValue, ParamId, ParamKind, ParamRange, Surface, Type};
 use crate::diag::{Code, Diagnostic};
 use crate::span::Span;
-
-pub use super::specialize::specialize;
 
 /// An index into the texture table of a pass.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]

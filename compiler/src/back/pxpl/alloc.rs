@@ -1,12 +1,6 @@
 //! Allocation of the machine's memory bits: maps every virtual bit of a [`VProgram`] to a
-//! physical bit of pixel memory.
-//!
-//! Lifetimes come from the straight-line program itself. A field is *born* at its first
-//! access (G-buffer inputs before the first instruction) and reserves its whole width from
-//! then; each of its bits *dies* after its own last access (outputs at the end), so an
-//! accumulator's low bits, or an input whose last read has passed, give their bits back at
-//! once. The live bits at an instruction are the bits reserved there; the most of them is the
-//! program's `peak_bits`, and allocation succeeds exactly when the peak fits in memory.
+//! physical bit of pixel memory, over the lifetimes of [`super::liveness`]: allocation
+//! succeeds exactly when the program's peak of live bits fits in memory.
 //!
 //! Placement sweeps the program once: a field born at instruction `t` takes the lowest run of
 //! free bits of its width (first fit), or — when memory is too fragmented for a run but has
@@ -16,10 +10,12 @@
 //! of its own instruction.
 //!
 //! A program whose peak exceeds memory is spilled to the backing store ([`super::spill`],
-//! [`allocate_spilling`]); one that does not fit even so is an error (E0900) naming the
-//! source line where memory peaks and the values live there with their sizes.
+//! then allocated again by the pipeline, [`super::allocate_spilling`]); one that does not
+//! fit even so is an error (E0900) naming the source line where memory peaks and the values
+//! live there with their sizes.
 
-use super::vprog::{Access, Role, VProgram};
+use super::liveness::{lifetimes, pressure};
+use super::vprog::{Role, VProgram};
 use crate::arch::Machine;
 use crate::arch::isa::{Addr, Dst, Instr, Program, SrcB};
 use crate::diag::{Code, Diagnostic};
@@ -101,92 +97,6 @@ impl OutOfMemory {
             "use fewer or narrower values here (a tighter declared range needs fewer bits), or a machine with more memory (--bits N)",
         );
         d
-    }
-}
-
-/// Per virtual bit: first and last access (instruction indices), `None` if never touched.
-pub(super) fn bit_lifetimes(v: &VProgram) -> Vec<Option<(usize, usize)>> {
-    let mut life: Vec<Option<(usize, usize)>> = vec![None; v.virtual_bits() as usize];
-    let mut touch = |addr: Addr, t: usize| {
-        if let Some(slot) = life.get_mut(addr as usize) {
-            *slot = Some(match *slot {
-                None => (t, t),
-                Some((a, _)) => (a, t),
-            });
-        }
-    };
-    for (t, instr) in v.program.instrs.iter().enumerate() {
-        let acc = Access::of(instr);
-        for r in acc.reads.into_iter().flatten() {
-            touch(r, t);
-        }
-        if let Some(w) = acc.write {
-            touch(w, t);
-        }
-    }
-    life
-}
-
-/// The lifetime of each field and of each of its bits, as allocation reserves them.
-pub struct Lifetimes {
-    /// Per field: birth instruction (`None` for a field never used). Inputs are born at 0.
-    pub birth: Vec<Option<usize>>,
-    /// Per virtual bit: the last instruction it is reserved at (inclusive).
-    pub death: Vec<usize>,
-}
-
-/// Computes [`Lifetimes`].
-pub fn lifetimes(v: &VProgram) -> Lifetimes {
-    lifetimes_from(v, &bit_lifetimes(v))
-}
-
-/// [`Lifetimes`] from each virtual bit's first and last access (what [`bit_lifetimes`]
-/// computes; the spiller keeps them up to date itself as it inserts code).
-pub(super) fn lifetimes_from(v: &VProgram, life: &[Option<(usize, usize)>]) -> Lifetimes {
-    let n = v.program.instrs.len();
-    let last = n.saturating_sub(1);
-    let mut birth = Vec::with_capacity(v.fields.len());
-    let mut death = vec![0usize; v.virtual_bits() as usize];
-    for f in &v.fields {
-        let bits = f.start as usize..f.end() as usize;
-        let first = bits.clone().filter_map(|b| life[b].map(|l| l.0)).min();
-        let born = match f.role {
-            Role::Input => Some(0),
-            // A window is pinned; one only a block move touches still has its place.
-            Role::Window => Some(first.unwrap_or(0)),
-            _ => first,
-        };
-        birth.push(born);
-        if let Some(b) = born {
-            for bit in bits {
-                death[bit] = match f.role {
-                    Role::Output => last,
-                    _ => life[bit].map_or(b, |l| l.1),
-                };
-            }
-        }
-    }
-    Lifetimes { birth, death }
-}
-
-/// Maps `v` onto `machine`'s memory, spilling to the backing store ([`super::spill`]) when
-/// its peak exceeds memory: then `v` becomes the rewritten program.
-pub fn allocate_spilling(
-    v: &mut VProgram,
-    machine: &Machine,
-) -> Result<Allocation, Box<OutOfMemory>> {
-    match allocate(v, machine) {
-        Ok(a) => Ok(a),
-        Err(oom) => {
-            let failed = Box::new(OutOfMemory {
-                spilled: true,
-                ..*oom
-            });
-            let spilled = super::spill::spill(v, machine).ok_or(failed.clone())?;
-            let a = allocate(&spilled, machine).map_err(|_| failed)?;
-            *v = spilled;
-            Ok(a)
-        }
     }
 }
 
@@ -335,31 +245,6 @@ fn scattered(free: &[bool], w: usize) -> Vec<Addr> {
         .filter(|(_, f)| **f)
         .map(|(i, _)| i as Addr)
         .take(w)
-        .collect()
-}
-
-/// Bits reserved per instruction outside the window (windows are pinned apart): a
-/// difference array over each field bit's reserved interval, summed.
-pub(super) fn pressure(v: &VProgram, lt: &Lifetimes) -> Vec<u32> {
-    let n = v.program.instrs.len();
-    let mut diff = vec![0i64; n + 1];
-    for (f, field) in v.fields.iter().enumerate() {
-        if field.role == Role::Window || v.pinned(f).is_some() {
-            continue;
-        }
-        let Some(b) = lt.birth[f] else { continue };
-        for bit in field.start as usize..field.end() as usize {
-            diff[b] += 1;
-            diff[lt.death[bit] + 1] -= 1;
-        }
-    }
-    let mut run = 0i64;
-    diff.iter()
-        .take(n)
-        .map(|d| {
-            run += d;
-            run as u32
-        })
         .collect()
 }
 

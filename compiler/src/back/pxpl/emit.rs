@@ -128,7 +128,7 @@ pub fn finish(
         }
     }
     let clocks = machine.program_clocks(&program);
-    let lt = super::alloc::lifetimes(v);
+    let lt = super::liveness::lifetimes(v);
     let memmap = MemMap {
         instructions: program.instrs.len(),
         memory_bits: machine.memory_bits,

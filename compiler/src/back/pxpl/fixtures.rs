@@ -107,7 +107,8 @@ mod tests {
     use super::*;
     use crate::analysis::{Accuracy, analyze};
     use crate::ir::View;
-    use crate::ir::binding::{Binding, specialize};
+    use crate::ir::binding::Binding;
+    use crate::ir::specialize::specialize;
 
     #[test]
     fn dump_phong_plan() {

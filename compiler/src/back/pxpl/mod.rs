@@ -20,13 +20,13 @@ pub mod check;
 pub mod emit;
 pub mod eye;
 pub mod gbuffer;
+pub mod liveness;
 pub mod lower;
 pub mod perspective;
 pub mod recip;
 pub mod serial;
 pub mod spill;
 pub mod texture;
-mod transcendental;
 pub mod vprog;
 
 #[cfg(test)]
@@ -44,7 +44,8 @@ use crate::arch::Machine;
 use crate::arch::isa::Program;
 use crate::diag::{Code, Diagnostic, Diagnostics};
 use crate::interp::{MipTexture, TextureTable};
-use crate::ir::binding::{Binding, specialize};
+use crate::ir::binding::Binding;
+use crate::ir::specialize::specialize;
 use crate::ir::{Input, Surface, View};
 
 /// Where one stored output channel lives after the program ran.
@@ -324,10 +325,32 @@ pub fn machine_plan(
     Ok((plan, expansion))
 }
 
+/// Maps `v` onto `machine`'s memory: allocation, and when its peak exceeds memory, spilling
+/// to the backing store ([`spill`]) and allocation of the spilled program, which then
+/// replaces `v`.
+pub fn allocate_spilling(
+    v: &mut vprog::VProgram,
+    machine: &Machine,
+) -> Result<alloc::Allocation, Box<alloc::OutOfMemory>> {
+    match alloc::allocate(v, machine) {
+        Ok(a) => Ok(a),
+        Err(oom) => {
+            let failed = Box::new(alloc::OutOfMemory {
+                spilled: true,
+                ..*oom
+            });
+            let spilled = spill::spill(v, machine).ok_or(failed.clone())?;
+            let a = alloc::allocate(&spilled, machine).map_err(|_| failed)?;
+            *v = spilled;
+            Ok(a)
+        }
+    }
+}
+
 /// The backend after analysis.
 pub fn compile_plan(plan: Plan, machine: &Machine) -> Result<MachineProgram, Diagnostics> {
     let mut lowered = lower::lower(&plan).map_err(Diagnostics::from)?;
-    let alloc = alloc::allocate_spilling(&mut lowered.vprog, machine)
+    let alloc = allocate_spilling(&mut lowered.vprog, machine)
         .map_err(|oom| Diagnostics::from(oom.to_diagnostic()))?;
     if let Err(e) = check::check(&lowered.vprog, &alloc, machine) {
         // A checker failure is a compiler bug; report it rather than emit a wrong program.

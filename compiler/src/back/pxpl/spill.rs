@@ -51,8 +51,8 @@ pub fn spill(v: &VProgram, machine: &Machine) -> Option<VProgram> {
         tr.sync(&v);
         #[cfg(debug_assertions)]
         tr.assert_matches(&v);
-        let lt = super::alloc::lifetimes_from(&v, &tr.life);
-        let live = super::alloc::pressure(&v, &lt);
+        let lt = super::liveness::lifetimes_from(&v, &tr.life);
+        let live = super::liveness::pressure(&v, &lt);
         let Some(t) = live.iter().position(|&b| b > budget) else {
             return number_blocks(&mut v, machine).then_some(v);
         };
@@ -239,7 +239,7 @@ fn insert_sorted(list: &mut Vec<usize>, p: usize) {
 struct Tracker {
     /// Per virtual bit: its field (`u32::MAX`: none).
     owner: Vec<u32>,
-    /// Per virtual bit: first and last access ([`super::alloc::bit_lifetimes`]).
+    /// Per virtual bit: first and last access ([`super::liveness::bit_lifetimes`]).
     life: Vec<Option<(usize, usize)>>,
     /// Per field: the sorted instructions that access it ([`Access`]).
     uses: Vec<Vec<usize>>,
@@ -315,7 +315,7 @@ impl Tracker {
         assert_eq!(self.uses, accesses(v), "spill tracker: accesses");
         assert_eq!(
             self.life,
-            super::alloc::bit_lifetimes(v),
+            super::liveness::bit_lifetimes(v),
             "spill tracker: lifetimes"
         );
         assert_eq!(self.seq.len(), v.program.instrs.len());

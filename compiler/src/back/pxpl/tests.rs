@@ -746,7 +746,7 @@ fn the_checker_rejects_a_corrupted_spill() {
     };
     let lowered = lower::lower(&plan).expect("lowers");
     let mut v = lowered.vprog;
-    let a = alloc::allocate_spilling(&mut v, &m).expect("fits by spilling");
+    let a = allocate_spilling(&mut v, &m).expect("fits by spilling");
     check::check(&v, &a, &m).expect("the spilled program is right");
     // Drop the first copy into a store window (in both programs): the block then stores a
     // stale bit, and the copy out of the reload window reads nothing written.

@@ -1,5 +1,5 @@
 //! Lowering of the non-polynomial built-ins — `smoothstep`, `inversesqrt`, `sin`, `cos` — to
-//! the primitives of [`super::serial`], computing exactly the raw integers of
+//! the primitives of [`crate::back::pxpl::serial`], computing exactly the raw integers of
 //! [`crate::analysis::fixed`] (`smoothstep`, `inversesqrt`, `sin_cos`) with the constants
 //! the precision analysis chose (the plan's [`Internal`]s).
 //!
@@ -24,11 +24,11 @@
 //!   rounding is multiplied by `s^(2j)`), so the high-order steps multiply narrow operands.
 //!   The polynomial's error is in the analysis's bound.
 
-use super::lower::unsupported;
-use super::serial::{self, Bit, Serial, Src, Term};
-use super::vprog::Role;
+use super::unsupported;
 use crate::analysis::Plan;
 use crate::analysis::fixed::{self, Internal, Trig};
+use crate::back::pxpl::serial::{self, Bit, Serial, Src, Term};
+use crate::back::pxpl::vprog::Role;
 use crate::diag::Diagnostic;
 use crate::ir::{Builtin, Handle, Value};
 

@@ -16,17 +16,19 @@
 //! restoring digit recurrence over the numerator's magnitude, its sign folded in by xor.
 //!
 //! Inputs: varyings, `depth` and a loaded `P` are G-buffer fields (role [`Role::Input`]; `I`,
-//! and `P` where it can be, were derived before analysis, [`super::eye`]); `screen` comes
+//! and `P` where it can be, were derived before analysis, [`crate::back::pxpl::eye`]); `screen` comes
 //! from the QEE as the exact integer `X·2^F + 2^(F−1)` (the pixel center at `F` fraction
 //! bits), and the eye-ray slopes as `analysis::qee` defines them, loaded where first read. The stored result is the 8-bit (or `output_bits`)
 //! code `round(maxcode · clamp(v, 0, 1))` per channel, in output fields.
 
-use super::serial::{Bit, Serial, Src, Term};
-use super::vprog::{Role, VProgram};
+mod transcendental;
+
 use crate::analysis::fixed::{Internal, PowStep, pow_steps};
 use crate::analysis::qee::{self, SlopeDelivery};
 use crate::analysis::{Format, Plan};
 use crate::arch::isa::{Addr, QeeLoad};
+use crate::back::pxpl::serial::{Bit, Serial, Src, Term};
+use crate::back::pxpl::vprog::{Role, VProgram};
 use crate::diag::{Code, Diagnostic};
 use crate::ir::{BinaryOp, Builtin, ConstValue, Expr, Handle, Input, ParamKind, UnaryOp, Value};
 
@@ -885,21 +887,23 @@ impl Lowerer<'_> {
                     .collect()
             }
             Builtin::InverseSqrt | Builtin::Sin | Builtin::Cos | Builtin::Smoothstep => {
-                let call = super::transcendental::Call {
+                let call = transcendental::Call {
                     plan,
                     h,
                     args,
                     a: &a,
                     comps: self.comps(k),
                 };
-                super::transcendental::lower(&mut self.s, &call, fun)?
+                transcendental::lower(&mut self.s, &call, fun)?
             }
             Builtin::Sample => {
                 let Internal::Sample(table) = &plan.internals[h.index()] else {
-                    return Err(super::texture::no_texels(plan.surface.values.span(h)));
+                    return Err(crate::back::pxpl::texture::no_texels(
+                        plan.surface.values.span(h),
+                    ));
                 };
                 let fw = (args.len() > 2).then(|| ([a[2][0], a[2][1]], f[2] as u8));
-                let q = super::texture::Lookup {
+                let q = crate::back::pxpl::texture::Lookup {
                     table,
                     uv: [a[1][0], a[1][1]],
                     fu: f[1] as u8,
@@ -909,7 +913,7 @@ impl Lowerer<'_> {
                     signed: self.fmt(h).signed,
                     comps: self.comps(k),
                 };
-                super::texture::lower(&mut self.s, &q)
+                crate::back::pxpl::texture::lower(&mut self.s, &q)
             }
         })
     }
