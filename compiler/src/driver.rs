@@ -11,7 +11,7 @@ use std::path::{Component, Path, PathBuf};
 
 use crate::diag::{Code, Diagnostic, Diagnostics};
 use crate::ir::Module;
-use crate::sema::{self, Limits, Program, ProgramFile};
+use crate::sema::{self, Limits, ParsedFile, ParsedProgram};
 use crate::span::{FileId, SourceFile, SourceMap, Span};
 use crate::syntax::ast;
 
@@ -200,7 +200,7 @@ struct Loading<'c, L: FileLoader> {
     compiler: &'c Compiler<L>,
     sources: SourceMap,
     diags: Diagnostics,
-    files: Vec<ProgramFile>,
+    files: Vec<ParsedFile>,
     /// The directory each file's imports are relative to.
     dirs: Vec<PathBuf>,
     by_path: HashMap<PathBuf, usize>,
@@ -230,7 +230,7 @@ impl<'c, L: FileLoader> Loading<'c, L> {
         let (ast, parse_diags) = (self.compiler.parse)(id, bytes);
         self.diags.extend(parse_diags);
         let index = self.files.len();
-        self.files.push(ProgramFile {
+        self.files.push(ParsedFile {
             id,
             name,
             ast: ast.unwrap_or(ast::File { items: Vec::new() }),
@@ -341,7 +341,7 @@ impl<'c, L: FileLoader> Loading<'c, L> {
                 diagnostics: diags,
             };
         }
-        let program = Program { files, root: 0 };
+        let program = ParsedProgram { files, root: 0 };
         let (module, sema_diags) = sema::analyze_with(&program, &compiler.limits);
         diags.extend(sema_diags);
         let module = (!diags.has_errors()).then_some(module);

@@ -16,7 +16,7 @@
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use ppsl_compiler::analysis::{Accuracy, PixelInputs, Plan, RawInputs, quantize_inputs};
+use ppsl_compiler::analysis::{Accuracy, Plan, RawInputs, RealInputs, quantize_inputs};
 use ppsl_compiler::arch::Machine;
 use ppsl_compiler::back::pxpl::{MachineProgram, compile_machine, compile_machine_textured};
 use ppsl_compiler::diag::Code;
@@ -71,7 +71,7 @@ fn varying_value(
 }
 
 /// One pixel's inputs for the exact evaluator (by parameter) and the interpreter (flat).
-fn pixel_inputs(plan: &Plan, p: usize, origin: (i64, i64), s: &mut u64) -> PixelInputs {
+fn pixel_inputs(plan: &Plan, p: usize, origin: (i64, i64), s: &mut u64) -> RealInputs {
     let corner = match p {
         0 => Some(false),
         1 => Some(true),
@@ -90,7 +90,7 @@ fn pixel_inputs(plan: &Plan, p: usize, origin: (i64, i64), s: &mut u64) -> Pixel
         })
         .collect();
     let (x, y) = ((p % 128) as i64 + origin.0, (p / 128) as i64 + origin.1);
-    PixelInputs {
+    RealInputs {
         params,
         screen: [x as f64 + 0.5, y as f64 + 0.5],
         depth: xorshift(s),
@@ -116,7 +116,7 @@ fn region_inputs(
     machine: &Machine,
     origin: (i64, i64),
     seed: u64,
-) -> Vec<PixelInputs> {
+) -> Vec<RealInputs> {
     let plan = &mp.plan;
     let n = machine.pixels();
     if mp.perspective.is_identity() {
@@ -134,7 +134,7 @@ fn region_inputs(
         .enumerate()
         .map(|(p, s)| {
             let (x, y) = ((p % 128) as i64 + origin.0, (p / 128) as i64 + origin.1);
-            PixelInputs {
+            RealInputs {
                 params: mp.perspective.params_of(&plan.surface, s),
                 screen: [x as f64 + 0.5, y as f64 + 0.5],
                 depth: s.depth,

@@ -368,12 +368,12 @@ pub fn sin_cos(x: i128, fx: u8, trig: &Trig, cos: bool, fd: u8) -> i128 {
     half_up_to(s * h, ft + fr, fd)
 }
 
-/// Per-pixel inputs in the oracle's terms: the value of every varying parameter (by
+/// Per-pixel inputs as real (f64) values, in the oracle's terms (their raw integers are [`RawInputs`]): the value of every varying parameter (by
 /// [`crate::ir::ParamId`]; empty for others), `screen`, `depth`, and the colors of `sample`
 /// calls (by value index; empty when the surface samples nothing). `P` and `I` follow from
 /// `screen` and `depth` through the plan's view.
 #[derive(Debug, Clone, Default, PartialEq)]
-pub struct PixelInputs {
+pub struct RealInputs {
     pub params: Vec<Vec<f64>>,
     pub screen: [f64; 2],
     pub depth: f64,
@@ -394,7 +394,7 @@ pub fn quantize_input(format: Format, x: f64) -> i64 {
 }
 
 /// The exact (f64) components of a leaf value for a pixel; `None` for computed values.
-pub fn leaf_value(plan: &Plan, h: Handle<Value>, inputs: &PixelInputs) -> Option<Vec<f64>> {
+pub fn leaf_value(plan: &Plan, h: Handle<Value>, inputs: &RealInputs) -> Option<Vec<f64>> {
     let v = &plan.surface.values[h];
     match &v.expr {
         Expr::Param(p) => Some(inputs.params.get(*p).cloned().unwrap_or_default()),
@@ -416,7 +416,7 @@ pub fn leaf_value(plan: &Plan, h: Handle<Value>, inputs: &PixelInputs) -> Option
 }
 
 /// Quantizes every leaf of a pixel to its format ([`quantize_input`]).
-pub fn quantize_inputs(plan: &Plan, inputs: &PixelInputs) -> RawInputs {
+pub fn quantize_inputs(plan: &Plan, inputs: &RealInputs) -> RawInputs {
     let leaves = plan
         .surface
         .values

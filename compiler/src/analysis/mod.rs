@@ -24,7 +24,7 @@ pub mod sample_error;
 #[cfg(test)]
 mod tests;
 
-pub use fixed::{Internal, PixelInputs, RawInputs, eval_pixel, output_code, quantize_inputs};
+pub use fixed::{Internal, RawInputs, RealInputs, eval_pixel, output_code, quantize_inputs};
 pub use format::Format;
 pub use precision::Accuracy;
 pub use range::{DomainLimits, Fact, RangeInfo};

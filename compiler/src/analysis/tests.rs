@@ -2,7 +2,7 @@
 //! the exact evaluator against an f64 evaluation on random inputs (every value within its
 //! stated bound, no format overflowing, the output within its bound in LSBs).
 
-use super::fixed::{self, PixelInputs};
+use super::fixed::{self, RealInputs};
 use super::*;
 use crate::diag::Code;
 use crate::interp::Rng;
@@ -98,7 +98,7 @@ impl B {
 }
 
 /// The exact f64 value of every value of a surface for one pixel (by handle index).
-fn oracle(plan: &Plan, inputs: &PixelInputs) -> Vec<Vec<f64>> {
+fn oracle(plan: &Plan, inputs: &RealInputs) -> Vec<Vec<f64>> {
     let s = &plan.surface;
     let mut out: Vec<Vec<f64>> = Vec::with_capacity(s.values.len());
     for (h, v) in s.values.iter() {
@@ -160,7 +160,7 @@ fn oracle(plan: &Plan, inputs: &PixelInputs) -> Vec<Vec<f64>> {
 }
 
 /// Random inputs within the declared ranges; `corner` draws from the ends of the intervals.
-fn random_inputs(s: &Surface, view: &View, rng: &mut Rng, corner: bool) -> PixelInputs {
+fn random_inputs(s: &Surface, view: &View, rng: &mut Rng, corner: bool) -> RealInputs {
     let pick = |rng: &mut Rng, lo: f64, hi: f64| {
         if corner {
             if rng.unit() < 0.5 { lo } else { hi }
@@ -192,7 +192,7 @@ fn random_inputs(s: &Surface, view: &View, rng: &mut Rng, corner: bool) -> Pixel
     let row = (rng.unit() * view.height as f64)
         .floor()
         .min(view.height as f64 - 1.0);
-    PixelInputs {
+    RealInputs {
         params,
         screen: [col + 0.5, row + 0.5],
         depth: pick(rng, 0.0, 1.0),
@@ -850,7 +850,7 @@ fn marginal_and_out_of_domain_bookkeeping() {
     let c = &plan.comparisons[0];
     assert_eq!(c.value, lt);
     assert!(c.error > 0.0 && c.error < 0.01, "{}", c.error);
-    let pixel = |av: f64, nv: [f64; 3]| PixelInputs {
+    let pixel = |av: f64, nv: [f64; 3]| RealInputs {
         params: vec![vec![av], nv.to_vec()],
         screen: [0.5, 0.5],
         depth: 0.5,
@@ -1059,7 +1059,7 @@ fn fract_of_an_exactly_computed_value_is_not_marginal_but_of_a_rounded_one_is() 
     assert_eq!(plan.errors[s.index()], 0.0, "{}", plan.describe());
     assert_eq!(check(parity).error, 0.0);
     assert!(check(wave).error > 0.0);
-    let pixel = |xv: f64, yv: f64, av: f64| PixelInputs {
+    let pixel = |xv: f64, yv: f64, av: f64| RealInputs {
         params: vec![vec![xv], vec![yv], vec![av]],
         screen: [0.5, 0.5],
         depth: 0.5,

@@ -43,7 +43,7 @@ use std::fmt::{self, Write as _};
 
 /// A place in assembly text: 1-based line and columns (`end_col` exclusive).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Span {
+pub struct AsmSpan {
     pub line: u32,
     pub col: u32,
     pub end_col: u32,
@@ -52,7 +52,7 @@ pub struct Span {
 /// An assembly error with the place it refers to.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct AsmError {
-    pub span: Span,
+    pub span: AsmSpan,
     pub message: String,
 }
 
@@ -113,7 +113,7 @@ enum Tok {
 #[derive(Debug, Clone)]
 struct Token {
     tok: Tok,
-    span: Span,
+    span: AsmSpan,
 }
 
 fn tokenize(line_no: u32, code: &[(usize, char)]) -> Result<Vec<Token>, AsmError> {
@@ -125,7 +125,7 @@ fn tokenize(line_no: u32, code: &[(usize, char)]) -> Result<Vec<Token>, AsmError
             |c| c.0 as u32 + 1,
         )
     };
-    let span = |a: usize, b: usize| Span {
+    let span = |a: usize, b: usize| AsmSpan {
         line: line_no,
         col: col(a),
         end_col: col(b),
@@ -204,8 +204,8 @@ struct Parser {
 struct Cursor<'a> {
     toks: &'a [Token],
     pos: usize,
-    /// Span just past the line's end, for "expected ..." at the end.
-    end: Span,
+    /// AsmSpan just past the line's end, for "expected ..." at the end.
+    end: AsmSpan,
 }
 
 impl<'a> Cursor<'a> {
@@ -217,7 +217,7 @@ impl<'a> Cursor<'a> {
         self.pos += 1;
         t
     }
-    fn here(&self) -> Span {
+    fn here(&self) -> AsmSpan {
         self.peek().map_or(self.end, |t| t.span)
     }
     fn err<T>(&self, message: impl Into<String>) -> Result<T, AsmError> {
@@ -247,7 +247,7 @@ impl<'a> Cursor<'a> {
             self.err("unexpected text after the instruction")
         }
     }
-    fn ident(&mut self, what: &str) -> Result<(&'a str, Span), AsmError> {
+    fn ident(&mut self, what: &str) -> Result<(&'a str, AsmSpan), AsmError> {
         match self.peek() {
             Some(Token {
                 tok: Tok::Ident(s),
@@ -259,7 +259,7 @@ impl<'a> Cursor<'a> {
             _ => self.err(format!("expected {what}")),
         }
     }
-    fn number(&mut self, what: &str) -> Result<(i128, Span), AsmError> {
+    fn number(&mut self, what: &str) -> Result<(i128, AsmSpan), AsmError> {
         match self.peek() {
             Some(Token {
                 tok: Tok::Num(n),
@@ -310,7 +310,7 @@ impl Parser {
         let mut cur = Cursor {
             toks: &toks,
             pos: 0,
-            end: Span {
+            end: AsmSpan {
                 line: line_no,
                 col: end_col,
                 end_col: end_col + 1,
@@ -628,7 +628,7 @@ impl Parser {
         Ok(())
     }
 
-    fn operand(&self, cur: &mut Cursor) -> Result<(Operand, Span), AsmError> {
+    fn operand(&self, cur: &mut Cursor) -> Result<(Operand, AsmSpan), AsmError> {
         let here = cur.here();
         match cur.next().map(|t| &t.tok) {
             Some(Tok::Punct('#')) => match cur.next() {

@@ -6,12 +6,12 @@
 
 use std::collections::HashMap;
 
-use super::{Program, names};
+use super::{ParsedProgram, names};
 use crate::diag::{Code, Diagnostic, Diagnostics};
 use crate::span::Span;
 use crate::syntax::ast;
 
-/// An item: the file (index into [`Program::files`]) and its position in that file.
+/// An item: the file (index into [`ParsedProgram::files`]) and its position in that file.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub struct ItemId {
     pub file: usize,
@@ -37,13 +37,13 @@ impl ItemKind<'_> {
 }
 
 pub struct Items<'p> {
-    program: &'p Program,
+    program: &'p ParsedProgram,
     /// Per file: every visible name and the distinct items that define it.
     visible: Vec<HashMap<&'p str, Vec<ItemId>>>,
 }
 
 impl<'p> Items<'p> {
-    pub fn build(program: &'p Program, diags: &mut Diagnostics) -> Self {
+    pub fn build(program: &'p ParsedProgram, diags: &mut Diagnostics) -> Self {
         let own: Vec<HashMap<&'p str, ItemId>> = program
             .files
             .iter()

@@ -2,7 +2,7 @@
 //! broadcasting, uniform/varying inference, constant evaluation, inlining of every `fn`,
 //! unrolling of every `for`, if-conversion of every `if`, and dead-code removal.
 //!
-//! The driver ([`crate::driver`]) loads and parses the files and hands sema a [`Program`]:
+//! The driver ([`crate::driver`]) loads and parses the files and hands sema a [`ParsedProgram`]:
 //! every file with its direct imports resolved. [`analyze`] then
 //!
 //! 1. builds the item tables ([`items`]: duplicates, ambiguity, reserved names),
@@ -40,28 +40,28 @@ pub use limits::Limits;
 
 /// One parsed file of a compilation.
 #[derive(Debug, Clone)]
-pub struct ProgramFile {
+pub struct ParsedFile {
     pub id: FileId,
     /// The name diagnostics use for it.
     pub name: String,
     pub ast: ast::File,
-    /// Indices (into [`Program::files`]) of the files it imports directly, each once.
+    /// Indices (into [`ParsedProgram::files`]) of the files it imports directly, each once.
     pub imports: Vec<usize>,
 }
 
 /// Every file of a compilation: the root and what it imports, transitively.
 #[derive(Debug, Clone)]
-pub struct Program {
-    pub files: Vec<ProgramFile>,
+pub struct ParsedProgram {
+    pub files: Vec<ParsedFile>,
     /// Index of the file whose surfaces are compiled.
     pub root: usize,
 }
 
-impl Program {
+impl ParsedProgram {
     /// A program of one file that imports nothing.
-    pub fn single(id: FileId, name: impl Into<String>, ast: ast::File) -> Program {
-        Program {
-            files: vec![ProgramFile {
+    pub fn single(id: FileId, name: impl Into<String>, ast: ast::File) -> ParsedProgram {
+        ParsedProgram {
+            files: vec![ParsedFile {
                 id,
                 name: name.into(),
                 ast,
@@ -74,12 +74,12 @@ impl Program {
 
 /// Checks the program and lowers the root file's surfaces. The module holds the surfaces
 /// that compiled without errors; the diagnostics say what is wrong with the others.
-pub fn analyze(program: &Program) -> (Module, Diagnostics) {
+pub fn analyze(program: &ParsedProgram) -> (Module, Diagnostics) {
     analyze_with(program, &Limits::default())
 }
 
 /// [`analyze`] with explicit unrolling and size limits.
-pub fn analyze_with(program: &Program, limits: &Limits) -> (Module, Diagnostics) {
+pub fn analyze_with(program: &ParsedProgram, limits: &Limits) -> (Module, Diagnostics) {
     let mut diags = Diagnostics::new();
     let items = items::Items::build(program, &mut diags);
     let recursive = recursion::find_recursion(program, &items, &mut diags);

@@ -5,7 +5,7 @@
 
 use std::collections::HashSet;
 
-use super::Program;
+use super::ParsedProgram;
 use super::items::{ItemId, ItemKind, Items};
 use crate::diag::{Code, Diagnostic, Diagnostics};
 use crate::span::Span;
@@ -13,7 +13,7 @@ use crate::syntax::ast::{self, Block, Expr, ExprKind, StmtKind};
 
 /// The functions that lie on a cycle of the call graph (reported here).
 pub fn find_recursion(
-    program: &Program,
+    program: &ParsedProgram,
     items: &Items,
     diags: &mut Diagnostics,
 ) -> HashSet<ItemId> {

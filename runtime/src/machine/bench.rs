@@ -30,7 +30,7 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 use super::pass::read_outputs;
-use super::{Code, SimError, Simulator};
+use super::{DecodedProgram, SimError, Simulator};
 
 /// LANGUAGE.md's Phong, the program measured.
 pub const PHONG_SOURCE: &str = include_str!("../../../shaders/phong.ppsl");
@@ -274,7 +274,7 @@ fn region_inputs(mp: &MachineProgram, machine: &Machine) -> Vec<RawInputs> {
                     },
                 )
                 .collect();
-            let px = ppsl_compiler::analysis::PixelInputs {
+            let px = ppsl_compiler::analysis::RealInputs {
                 params,
                 screen: s.screen,
                 depth: s.depth,
@@ -291,7 +291,7 @@ fn shade_frame(
     sims: &mut [Simulator],
     machine: &Machine,
     mp: Option<&MachineProgram>,
-    code: Option<&Code>,
+    code: Option<&DecodedProgram>,
     fields: &Fields,
 ) -> Result<(), SimError> {
     let regions = machine.regions() as usize;
@@ -347,7 +347,7 @@ pub fn run(machine: &Machine, min_time: Duration) -> Result<SimBench, SimError> 
         }
     };
     let phong = phong.ok();
-    let code = Code::new(machine, &program)?;
+    let code = DecodedProgram::new(machine, &program)?;
     let n_instr = program.instrs.len();
     let words = machine.pixels().div_ceil(64);
     let mut planes = vec![0u64; machine.memory_bits as usize * words];

@@ -11,4 +11,4 @@ pub mod qee;
 mod sim;
 
 pub use naive::NaiveSimulator;
-pub use sim::{CHUNK_WORDS, Code, SimError, Simulator, Vector};
+pub use sim::{CHUNK_WORDS, DecodedProgram, SimError, Simulator, Vector};

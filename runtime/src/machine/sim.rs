@@ -10,7 +10,7 @@
 //! measured faster than 16, fewer dispatches per instruction, and than 64),
 //! and the whole program runs over one chunk before the next, with the chunk's carry and
 //! enable words held in locals. Pixels are independent, so the order is free. Programs are
-//! first decoded into [`Code`]: each (f, g) pair is classified once into a dedicated word
+//! first decoded into [`DecodedProgram`]: each (f, g) pair is classified once into a dedicated word
 //! kernel (add, subtract, logic, copies, carry set, ...; a generic 3-input evaluator for the
 //! rest), addresses become plane offsets, and each QEE read knows which bit it takes; runs of
 //! one kernel over strided planes (multi-bit arithmetic) become one step. Masked
@@ -79,7 +79,7 @@ enum Kernel {
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Target {
+enum WriteDest {
     Mem(u32),
     Enable,
     None,
@@ -98,7 +98,7 @@ enum Step {
         masked: bool,
         a: u32,
         b: u32,
-        d: Target,
+        d: WriteDest,
         n: u32,
         sa: i32,
         sb: i32,
@@ -117,7 +117,7 @@ enum Step {
 
 /// A program decoded for one machine, ready to run on any number of regions.
 #[derive(Debug, Clone)]
-pub struct Code {
+pub struct DecodedProgram {
     machine: Machine,
     steps: Vec<Step>,
     qee: Vec<QeeLoad>,
@@ -127,9 +127,9 @@ pub struct Code {
     uses_store: bool,
 }
 
-impl Code {
+impl DecodedProgram {
     /// Validates `program` against `machine` and decodes it.
-    pub fn new(machine: &Machine, program: &Program) -> Result<Code, SimError> {
+    pub fn new(machine: &Machine, program: &Program) -> Result<DecodedProgram, SimError> {
         program.validate(machine)?;
         let layout = Layout::new(machine);
         let mut steps = Vec::with_capacity(program.instrs.len());
@@ -181,7 +181,7 @@ impl Code {
             };
             steps.push(step);
         }
-        Ok(Code {
+        Ok(DecodedProgram {
             machine: machine.clone(),
             steps,
             qee: program.qee.clone(),
@@ -203,14 +203,14 @@ impl Code {
 
 fn decode_alu(alu: &Alu, a: u32, b: u32, layout: &Layout) -> Option<Step> {
     let d = match alu.d {
-        Dst::Mem(d) => Target::Mem(layout.plane(d as u32)),
-        Dst::Enable => Target::Enable,
-        Dst::None => Target::None,
+        Dst::Mem(d) => WriteDest::Mem(layout.plane(d as u32)),
+        Dst::Enable => WriteDest::Enable,
+        Dst::None => WriteDest::None,
     };
     let kernel = match (alu.f, alu.g) {
         (tt::SUM, tt::CARRY) => Kernel::Add,
         (tt::DIFF, tt::NO_BORROW) => Kernel::Sub,
-        (_, tt::C) if d == Target::None => return None, // writes nothing at all
+        (_, tt::C) if d == WriteDest::None => return None, // writes nothing at all
         (tt::AND, tt::C) => Kernel::And,
         (tt::OR, tt::C) => Kernel::Or,
         (tt::XOR, tt::C) => Kernel::Xor,
@@ -224,10 +224,10 @@ fn decode_alu(alu: &Alu, a: u32, b: u32, layout: &Layout) -> Option<Step> {
         (tt::NOT_A, tt::A) => Kernel::NotACarryA,
         (0x50, tt::C) => Kernel::AndNotC,
         (tt::C, tt::C) => Kernel::MovC,
-        (_, tt::ZERO) if d == Target::None => Kernel::SetCarry(false),
-        (_, tt::ONE) if d == Target::None => Kernel::SetCarry(true),
-        (_, tt::A) if d == Target::None => Kernel::CarryA,
-        (_, tt::B) if d == Target::None => Kernel::CarryB,
+        (_, tt::ZERO) if d == WriteDest::None => Kernel::SetCarry(false),
+        (_, tt::ONE) if d == WriteDest::None => Kernel::SetCarry(true),
+        (_, tt::A) if d == WriteDest::None => Kernel::CarryA,
+        (_, tt::B) if d == WriteDest::None => Kernel::CarryB,
         (f, g) => Kernel::Generic {
             f,
             g,
@@ -279,8 +279,8 @@ fn extend_run(last: &mut Step, next: &Step) -> bool {
         return false;
     }
     let (d1, d2) = match (*d, d2) {
-        (Target::Mem(x), Target::Mem(y)) => (x as i64, y as i64),
-        (Target::None, Target::None) => (0, 0),
+        (WriteDest::Mem(x), WriteDest::Mem(y)) => (x as i64, y as i64),
+        (WriteDest::None, WriteDest::None) => (0, 0),
         _ => return false,
     };
     // Where instruction `n` of the run would read and write.
@@ -404,12 +404,12 @@ impl Simulator {
 
     /// Validates, decodes and runs a program; returns the clocks it took.
     pub fn run(&mut self, program: &Program) -> Result<u64, SimError> {
-        let code = Code::new(&self.machine, program)?;
+        let code = DecodedProgram::new(&self.machine, program)?;
         self.run_code(&code)
     }
 
     /// Runs decoded code; returns the clocks it took.
-    pub fn run_code(&mut self, code: &Code) -> Result<u64, SimError> {
+    pub fn run_code(&mut self, code: &DecodedProgram) -> Result<u64, SimError> {
         if code.machine != self.machine {
             return Err(SimError::WrongMachine);
         }
@@ -457,12 +457,12 @@ impl Simulator {
         let Some(first) = sims.first() else {
             return Ok(0);
         };
-        let code = Code::new(&first.machine, program)?;
+        let code = DecodedProgram::new(&first.machine, program)?;
         Simulator::run_many_code(sims, &code)
     }
 
     /// [`Simulator::run_many`] with decoded code.
-    pub fn run_many_code(sims: &mut [Simulator], code: &Code) -> Result<u64, SimError> {
+    pub fn run_many_code(sims: &mut [Simulator], code: &DecodedProgram) -> Result<u64, SimError> {
         sims.par_iter_mut()
             .map(|s| s.run_code(code))
             .try_reduce(|| 0, |a, b| Ok(a.max(b)))
@@ -955,9 +955,9 @@ impl ChunkContext<'_> {
                     sd,
                 } => {
                     let (dst, od) = match d {
-                        Target::Mem(d) => (TO_MEM, d),
-                        Target::Enable => (TO_ENABLE, 0),
-                        Target::None => (TO_NONE, 0),
+                        WriteDest::Mem(d) => (TO_MEM, d),
+                        WriteDest::Enable => (TO_ENABLE, 0),
+                        WriteDest::None => (TO_NONE, 0),
                     };
                     let o = Operands {
                         a: a as usize,
@@ -973,7 +973,7 @@ impl ChunkContext<'_> {
                     } else {
                         exec::<false>(kernel, planes, c, e, o, dst);
                     }
-                    if d == Target::Enable {
+                    if d == WriteDest::Enable {
                         e_full = e.iter().all(|&w| w == !0);
                     }
                 }

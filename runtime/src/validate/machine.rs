@@ -5,7 +5,7 @@
 //! out-of-domain pixels counted apart; DESIGN.md "Validation").
 
 use ppsl_compiler::analysis::fixed::{components, eval_pixel};
-use ppsl_compiler::analysis::{PixelInputs, Plan, RawInputs, quantize_inputs};
+use ppsl_compiler::analysis::{Plan, RawInputs, RealInputs, quantize_inputs};
 use ppsl_compiler::back::pxpl::MachineProgram;
 use ppsl_compiler::interp::{self, Interpreter, error_lsb};
 use ppsl_compiler::ir::binding::Binding;
@@ -57,7 +57,7 @@ impl<'p> MachineJudge<'p> {
     }
 
     /// The raw integers the geometry pass would store for each pixel.
-    pub fn quantize(&self, pixels: &[PixelInputs]) -> Vec<RawInputs> {
+    pub fn quantize(&self, pixels: &[RealInputs]) -> Vec<RawInputs> {
         pixels
             .iter()
             .map(|px| quantize_inputs(&self.program.plan, px))
@@ -67,7 +67,7 @@ impl<'p> MachineJudge<'p> {
     /// Judges pixel `p` of the stored `codes` (outer: channel; inner: pixel).
     pub fn judge(
         &self,
-        px: &PixelInputs,
+        px: &RealInputs,
         raw: &RawInputs,
         codes: &[Vec<u32>],
         p: usize,
@@ -208,7 +208,7 @@ mod tests {
         let mut params = vec![Vec::new(); plan.surface.params.len()];
         params[x] = vec![0.5 + ux / 4.0];
         params[y] = vec![0.75 - uy / 4.0];
-        let pixel = PixelInputs {
+        let pixel = RealInputs {
             params,
             screen: [0.5, 0.5],
             depth: 0.5,

@@ -11,7 +11,7 @@
 pub mod diff;
 pub mod machine;
 
-use ppsl_compiler::analysis::{Accuracy, PixelInputs};
+use ppsl_compiler::analysis::{Accuracy, RealInputs};
 use ppsl_compiler::arch::Machine;
 use ppsl_compiler::back::jit::{JitFunction, f32_error_bound};
 use ppsl_compiler::back::pxpl::{MachineProgram, compile_machine_textured};
@@ -287,7 +287,7 @@ pub fn validate(
 
 /// What [`machine_codes`] gives: the machine's inputs by parameter, the stored codes
 /// (outer: channel; inner: pixel in input order) and the clocks of one region.
-pub type MachineRun = (Vec<PixelInputs>, Vec<Vec<u32>>, u64);
+pub type MachineRun = (Vec<RealInputs>, Vec<Vec<u32>>, u64);
 
 /// The machine's view of the samples (parameters by id) and its codes for all of them, run
 /// region by region on one simulator. `Err` says why the machine could not run them.
@@ -299,9 +299,9 @@ pub fn machine_codes(
 ) -> Result<MachineRun, String> {
     let plan = &mp.plan;
     // The samples were drawn for the surface before its perspective varyings were expanded.
-    let pixels: Vec<PixelInputs> = samples
+    let pixels: Vec<RealInputs> = samples
         .iter()
-        .map(|s| PixelInputs {
+        .map(|s| RealInputs {
             params: mp.perspective.params_of(&plan.surface, s),
             screen: s.screen,
             depth: s.depth,
@@ -330,7 +330,7 @@ pub fn machine_codes(
 /// Judges the machine's `codes` for `pixels` and fills the report's machine figures.
 pub fn judge_machine(
     mp: &MachineProgram,
-    pixels: &[PixelInputs],
+    pixels: &[RealInputs],
     codes: &[Vec<u32>],
     report: &mut Report,
 ) {

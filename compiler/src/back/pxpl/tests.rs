@@ -4,7 +4,7 @@
 
 use super::*;
 use crate::analysis::analyze;
-use crate::analysis::fixed::{PixelInputs, eval_pixel, quantize_inputs};
+use crate::analysis::fixed::{RealInputs, eval_pixel, quantize_inputs};
 use crate::arch::isa::{Dst, Instr, SrcB, tt};
 use crate::interp::random::InputSampler;
 use crate::ir::{BinaryOp, ConstValue, Expr, ParamKind};
@@ -78,7 +78,7 @@ fn run_pixel(
 /// The validator's inputs (`interp::random`, one generator for every test): corners of the
 /// declared ranges first (up to a quarter of `n`), then random pixels, with `screen` at
 /// pixel centers (what the QEE delivers), in the exact evaluator's per-parameter form.
-fn inputs(plan: &Plan, seed: u64, n: usize) -> Vec<PixelInputs> {
+fn inputs(plan: &Plan, seed: u64, n: usize) -> Vec<RealInputs> {
     let s = &plan.surface;
     let sampler = InputSampler::new(s, plan.view);
     let mut samples = sampler.corners();
@@ -87,7 +87,7 @@ fn inputs(plan: &Plan, seed: u64, n: usize) -> Vec<PixelInputs> {
     let offsets = &sampler.layout().varying_offsets;
     samples
         .iter()
-        .map(|px| PixelInputs {
+        .map(|px| RealInputs {
             params: s
                 .params
                 .iter()
@@ -115,7 +115,7 @@ fn machine_matches_exact_on(plan: Plan, pixels: usize, m: Machine) -> MachinePro
 }
 
 /// [`machine_matches_exact`] on the given pixels.
-fn machine_matches_exact_at(plan: Plan, pixels: Vec<PixelInputs>, m: Machine) -> MachineProgram {
+fn machine_matches_exact_at(plan: Plan, pixels: Vec<RealInputs>, m: Machine) -> MachineProgram {
     let mp = compile_plan(plan.clone(), &m).expect("compiles");
     for px in pixels {
         let raw = quantize_inputs(&plan, &px);
@@ -604,7 +604,7 @@ fn divisions_by_constants_become_products() {
 }
 
 /// Random pixels, then pixels whose first varying (a scalar) takes each of `values`.
-fn with_values(plan: &Plan, n: usize, values: &[f64]) -> Vec<PixelInputs> {
+fn with_values(plan: &Plan, n: usize, values: &[f64]) -> Vec<RealInputs> {
     let mut px = inputs(plan, 0x7717, n);
     let base = px[2].clone();
     for &v in values {
