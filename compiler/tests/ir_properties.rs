@@ -11,7 +11,7 @@ use ppsl_compiler::ir::binding::Binding;
 use ppsl_compiler::ir::builder::Builder;
 use ppsl_compiler::ir::print::print_surface;
 use ppsl_compiler::ir::specialize::specialize;
-use ppsl_compiler::ir::validate::validate;
+use ppsl_compiler::ir::validate::{InvalidIr, validate};
 use ppsl_compiler::ir::{
     Axis, BinaryOp, Builtin, ConstValue, Expr, Handle, Surface, Type, Uniformity, View,
 };
@@ -153,6 +153,11 @@ fn printing_is_deterministic_and_names_every_value() {
 
 /// A small valid surface to break: a = param, d = ddx(uv), out = a * 2 + dot(N, N).
 fn small() -> Surface {
+    small_with(Span::default())
+}
+
+/// [`small`] with `a * 2` (`%3`) at `span_of_m`.
+fn small_with(span_of_m: Span) -> Surface {
     let s = Span::default();
     let mut uv = varying("uv", Type::Vec2, 0.0, 1.0);
     uv.perspective = true;
@@ -171,7 +176,7 @@ fn small() -> Surface {
             lhs: a,
             rhs: two,
         },
-        s,
+        span_of_m,
     ); // %3
     let d = b.emit(
         Expr::Call {
@@ -210,7 +215,10 @@ fn rejects(mutate: impl FnOnce(&mut Surface), wanted: &str) {
     mutate(&mut s);
     match validate(&s) {
         Ok(()) => panic!("accepted a broken surface (wanted: {wanted})"),
-        Err(e) => assert!(e.contains(wanted), "`{e}` does not say `{wanted}`"),
+        Err(e) => assert!(
+            e.to_string().contains(wanted),
+            "`{e}` does not say `{wanted}`"
+        ),
     }
 }
 
@@ -303,4 +311,91 @@ fn validate_rejects_broken_surfaces() {
         |s| s.params[0].default = Some(ConstValue::Int(1)),
         "a default of type int",
     );
+}
+
+/// The error names the value and its span, and every public backend entry refuses the
+/// surface with it (E1000) instead of compiling or panicking.
+#[test]
+fn invalid_ir_is_a_typed_error_every_backend_entry_returns() {
+    use ppsl_compiler::analysis::{Accuracy, analyze};
+    use ppsl_compiler::arch::Machine;
+    use ppsl_compiler::back::jit::{JitError, JitFunction};
+    use ppsl_compiler::back::pxpl::compile_machine;
+    use ppsl_compiler::diag::Code;
+    let span = Span::new(ppsl_compiler::span::FileId(0), 7, 9);
+    let mut s = small_with(span);
+    let at = h(3);
+    validate(&s).unwrap();
+    s.values[at].ty = Type::Vec3;
+    let e = validate(&s).unwrap_err();
+    assert_eq!(
+        e,
+        InvalidIr::Value {
+            handle: at,
+            span,
+            problem: "has type vec3, but its operation gives float".into(),
+        }
+    );
+    assert_eq!(
+        e.to_string(),
+        "%3: has type vec3, but its operation gives float"
+    );
+    let d = e.to_diagnostic();
+    assert_eq!((d.code, d.primary.span), (Code::InvalidIr, span));
+    assert!(matches!(JitFunction::compile(&s), Err(JitError::InvalidIr(ref j)) if *j == e));
+    let binding = Binding::new(&s, &[]).unwrap();
+    let view = View::default();
+    let m = compile_machine(
+        &s,
+        &binding,
+        &Machine::default(),
+        &view,
+        Accuracy::default(),
+    );
+    let d = m.err().expect("refused");
+    assert_eq!(
+        d.iter().map(|d| d.code).collect::<Vec<_>>(),
+        [Code::InvalidIr]
+    );
+    let d = analyze(&s, &view, Accuracy::default())
+        .err()
+        .expect("refused");
+    assert_eq!(d.iter().next().map(|d| d.code), Some(Code::InvalidIr));
+    // A parameter's problem names the parameter.
+    let mut s = small();
+    s.params[0].default = Some(ConstValue::Int(1));
+    assert!(
+        matches!(validate(&s), Err(InvalidIr::Param { index: 0, ref name, .. }) if name == "a")
+    );
+}
+
+/// The range rules refuse what they have no rule for rather than panic.
+#[test]
+fn range_rules_refuse_leaves_and_wrong_operand_counts() {
+    use ppsl_compiler::analysis::RangeInfo;
+    use ppsl_compiler::analysis::range::apply;
+    let r = RangeInfo::scalar(0.0, 1.0);
+    assert!(apply(&Expr::Param(0), Type::Float, &[], None).is_err());
+    assert!(
+        apply(
+            &Expr::Literal(ConstValue::Float(1.0)),
+            Type::Float,
+            &[],
+            None
+        )
+        .is_err()
+    );
+    let clamp = Expr::Call {
+        fun: Builtin::Clamp,
+        args: vec![h(0)],
+    };
+    assert!(apply(&clamp, Type::Float, &[&r], None).is_err());
+    let add = Expr::Binary {
+        op: BinaryOp::Add,
+        lhs: h(0),
+        rhs: h(0),
+    };
+    assert!(apply(&add, Type::Float, &[&r], None).is_err());
+    let sum = apply(&add, Type::Float, &[&r, &r], None).expect("a rule");
+    assert_eq!((sum.lo[0], sum.hi[0]), (0.0, 2.0));
 }

@@ -13,25 +13,34 @@ use ppsl_compiler::interp::{MipTexture, TextureTable};
 use ppsl_compiler::ir::binding::Binding;
 use ppsl_compiler::ir::{ParamKind, Surface, Type};
 
+use crate::Error;
+
 /// Width and height of the default test texture (the paper's 64 × 64 texture).
 pub const DEFAULT_SIZE: usize = 64;
 
-/// Loads a PNG as a MIP-mapped texture; `Err` says why not (in the user's words).
-pub fn load_png(path: &Path) -> Result<MipTexture, String> {
-    let img = image::open(path).map_err(|e| format!("cannot read `{}`: {e}", path.display()))?;
+/// Loads a PNG as a MIP-mapped texture; `Err` says why not.
+pub fn load_png(path: &Path) -> Result<MipTexture, Error> {
+    let img = image::open(path).map_err(|source| Error::ReadImage {
+        path: path.to_path_buf(),
+        source,
+    })?;
     let rgb = img.to_rgb8();
     let (w, h) = (rgb.width() as usize, rgb.height() as usize);
     if !w.is_power_of_two() || !h.is_power_of_two() {
-        return Err(format!(
-            "`{}` is {w}×{h}: texture sizes must be powers of two",
-            path.display()
-        ));
+        return Err(Error::TextureSize {
+            path: path.to_path_buf(),
+            width: w,
+            height: h,
+        });
     }
     let texels = rgb
         .pixels()
         .map(|p| p.0.map(|b| f64::from(b) / 255.0))
         .collect();
-    MipTexture::new(w, h, texels).map_err(|e| format!("`{}`: {e}", path.display()))
+    MipTexture::new(w, h, texels).map_err(|problem| Error::Texture {
+        path: path.to_path_buf(),
+        problem,
+    })
 }
 
 /// The texture table of `binding`: per texture parameter, its texture from `given` (by

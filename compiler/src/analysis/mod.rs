@@ -32,6 +32,7 @@ pub use range::{DomainLimits, Fact, RangeInfo};
 use std::fmt::Write as _;
 
 use crate::diag::{Code, Diagnostic, Diagnostics};
+use crate::ir::validate::validate;
 use crate::ir::{BinaryOp, Builtin, Expr, Handle, Surface, Type, UnaryOp, Value, View};
 
 /// A discontinuity whose outcome can differ between the machine and the oracle when the
@@ -116,9 +117,9 @@ pub struct Plan {
     pub warnings: Diagnostics,
 }
 
-/// Analyzes a specialized surface: ranges, formats, error bounds. Errors: E0800 (a range
-/// that cannot be bounded), E0801 (a target that cannot be met, naming the value that
-/// prevents it). Warnings (W0800) are in the plan.
+/// Analyzes a specialized surface: ranges, formats, error bounds. Errors: E1000 (IR that
+/// breaks an invariant, [`validate`]), E0800 (a range that cannot be bounded), E0801 (a
+/// target that cannot be met, naming the value that prevents it). Warnings (W0800) are in the plan.
 pub fn analyze(surface: &Surface, view: &View, target: Accuracy) -> Result<Plan, Diagnostics> {
     analyze_with(surface, view, target, &[], &[])
 }
@@ -137,6 +138,7 @@ pub fn analyze_with(
     facts: &[Fact],
     textures: &BoundTextureParams,
 ) -> Result<Plan, Diagnostics> {
+    validate(surface).map_err(Diagnostic::from)?;
     let ranges = range::analyze_ranges_with(surface, view, &target.domain, facts)?;
     let mut ctx = precision::Ctx::new(surface, &ranges, *view);
     ctx.textures = sample_error::bind_textures(textures, target.budget());
@@ -159,6 +161,7 @@ pub fn analyze_variants(
     facts: &[Fact],
     textures: &BoundTextureParams,
 ) -> Result<Vec<Plan>, Diagnostics> {
+    validate(surface).map_err(Diagnostic::from)?;
     let ranges = range::analyze_ranges_with(surface, view, &target.domain, facts)?;
     let mut ctx = precision::Ctx::new(surface, &ranges, *view);
     ctx.textures = sample_error::bind_textures(textures, target.budget());

@@ -566,7 +566,8 @@ fn domain_limit(
 }
 
 /// The range rule of one non-leaf expression, given its operands' ranges and (for
-/// `normalize` and `inversesqrt`) its accuracy limit. Also used by the precision analysis on
+/// `normalize` and `inversesqrt`) its accuracy limit. A leaf, or operand ranges that do not
+/// match the expression's operands, is an error, not a panic. Also used by the precision analysis on
 /// the bounds of the fixed-point operands.
 pub fn apply(
     expr: &Expr,
@@ -582,9 +583,27 @@ pub fn apply(
             ivs.iter().map(|i| i.hi).collect(),
         )
     };
+    let arity_ok = match expr {
+        Expr::Call { fun, args } => fun.arity().contains(&args.len()),
+        _ => true,
+    };
+    if ops.len() != expr.operands().len() || !arity_ok {
+        return Err(unbounded(
+            format!(
+                "a rule given {} operand ranges for an operation of {}",
+                ops.len(),
+                expr.operands().len()
+            ),
+            "a bug of the caller: pass one range per operand",
+        ));
+    }
     Ok(match expr {
+        // A leaf's range is its declaration's or its input's ([`analyze_ranges`]), not a rule's.
         Expr::Literal(_) | Expr::Param(_) | Expr::Input(_) | Expr::Derivative { .. } => {
-            unreachable!("leaves are handled by analyze_ranges")
+            return Err(unbounded(
+                "a leaf value has no range rule",
+                "leaves take their ranges from their declarations (analyze_ranges)",
+            ));
         }
         Expr::Compose(_) => RangeInfo::boxed(
             ops.iter().map(|r| r.lo[0]).collect(),

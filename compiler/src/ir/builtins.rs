@@ -52,6 +52,30 @@ pub enum Builtin {
 }
 
 impl Builtin {
+    /// How many operands a call of it takes (after sema's explicit broadcasting).
+    pub fn arity(self) -> std::ops::RangeInclusive<usize> {
+        match self {
+            Builtin::Abs
+            | Builtin::Floor
+            | Builtin::Fract
+            | Builtin::Sqrt
+            | Builtin::InverseSqrt
+            | Builtin::Sin
+            | Builtin::Cos
+            | Builtin::Length
+            | Builtin::Normalize => 1..=1,
+            Builtin::Min
+            | Builtin::Max
+            | Builtin::Step
+            | Builtin::Pow
+            | Builtin::Dot
+            | Builtin::Cross
+            | Builtin::Reflect => 2..=2,
+            Builtin::Clamp | Builtin::Mix | Builtin::Smoothstep => 3..=3,
+            Builtin::Sample => 2..=3,
+        }
+    }
+
     pub const ALL: [Builtin; 20] = [
         Builtin::Abs,
         Builtin::Min,

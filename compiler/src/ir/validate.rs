@@ -10,63 +10,145 @@
 //! only texture parameters. Per surface: parameters are well formed, the output exists and has
 //! the result type, which is `float` or `vec3`.
 
+use std::fmt;
+
 use super::{
     BinaryOp, Builtin, Expr, Handle, ParamKind, Surface, Type, UnaryOp, Uniformity, Value,
 };
+use crate::diag::{Code, Diagnostic};
+use crate::span::Span;
 
-/// `Ok` when the surface satisfies every invariant, else a message naming the first value
-/// (as `%index`) that breaks one and how.
-pub fn validate(surface: &Surface) -> Result<(), String> {
-    check_params(surface)?;
+/// The first invariant a surface breaks: where (a parameter, a value or the surface's
+/// output), its span, and how. Whoever built the IR has a bug; a backend given it refuses
+/// it with this error rather than crash or compute nonsense.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum InvalidIr {
+    /// Parameter `index` (named `name`) is ill-formed.
+    Param {
+        index: usize,
+        name: String,
+        span: Span,
+        problem: String,
+    },
+    /// The value `handle` breaks a rule.
+    Value {
+        handle: Handle<Value>,
+        span: Span,
+        problem: String,
+    },
+    /// The surface's output or result type is wrong.
+    Output { span: Span, problem: String },
+}
+
+impl InvalidIr {
+    /// Where the broken invariant is in the source the IR came from.
+    pub fn span(&self) -> Span {
+        match self {
+            InvalidIr::Param { span, .. }
+            | InvalidIr::Value { span, .. }
+            | InvalidIr::Output { span, .. } => *span,
+        }
+    }
+
+    /// The error as a diagnostic (E1000) at its span.
+    pub fn to_diagnostic(&self) -> Diagnostic {
+        Diagnostic::new(
+            Code::InvalidIr,
+            self.span(),
+            format!("internal error: the compiled form of this surface is invalid: {self}"),
+        )
+        .with_note("a compiler bug (or a bug of the program that built the IR), not an error in the shader")
+    }
+}
+
+impl fmt::Display for InvalidIr {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            InvalidIr::Param {
+                index,
+                name,
+                problem,
+                ..
+            } => write!(f, "param {index} ({name}): {problem}"),
+            InvalidIr::Value {
+                handle, problem, ..
+            } => write!(f, "{handle}: {problem}"),
+            InvalidIr::Output { problem, .. } => f.write_str(problem),
+        }
+    }
+}
+
+impl std::error::Error for InvalidIr {}
+
+impl From<InvalidIr> for Diagnostic {
+    fn from(e: InvalidIr) -> Diagnostic {
+        e.to_diagnostic()
+    }
+}
+
+/// `Ok` when the surface satisfies every invariant, else the first one it breaks.
+pub fn validate(surface: &Surface) -> Result<(), InvalidIr> {
+    let output = |problem: String| InvalidIr::Output {
+        span: surface.span,
+        problem,
+    };
+    for (index, p) in surface.params.iter().enumerate() {
+        check_param(p).map_err(|problem| InvalidIr::Param {
+            index,
+            name: p.name.clone(),
+            span: p.span,
+            problem,
+        })?;
+    }
     for (handle, value) in surface.values.iter() {
-        check_value(surface, handle, value).map_err(|e| format!("{handle}: {e}"))?;
+        check_value(surface, handle, value).map_err(|problem| InvalidIr::Value {
+            handle,
+            span: surface.values.span(handle),
+            problem,
+        })?;
     }
     if surface.output.index() >= surface.values.len() {
-        return Err(format!("the output {} is not a value", surface.output));
+        return Err(output(format!(
+            "the output {} is not a value",
+            surface.output
+        )));
     }
     if !matches!(surface.result, Type::Float | Type::Vec3) {
-        return Err(format!(
+        return Err(output(format!(
             "the result type is {}, not float or vec3",
             surface.result
-        ));
+        )));
     }
     let out_ty = surface.values[surface.output].ty;
     if out_ty != surface.result {
-        return Err(format!(
+        return Err(output(format!(
             "the output {} is a {out_ty}, but the surface returns {}",
             surface.output, surface.result
-        ));
+        )));
     }
     Ok(())
 }
 
-fn check_params(surface: &Surface) -> Result<(), String> {
-    for (i, p) in surface.params.iter().enumerate() {
-        let what = format!("param {i} ({})", p.name);
-        match p.kind {
-            ParamKind::Varying => {
-                if !p.ty.is_float_like() {
-                    return Err(format!("{what}: a varying of type {}", p.ty));
-                }
-            }
-            ParamKind::Uniform => {
-                if p.perspective {
-                    return Err(format!("{what}: a perspective uniform"));
-                }
+fn check_param(p: &super::Param) -> Result<(), String> {
+    match p.kind {
+        ParamKind::Varying => {
+            if !p.ty.is_float_like() {
+                return Err(format!("a varying of type {}", p.ty));
             }
         }
-        if let Some(default) = &p.default
-            && default.ty() != p.ty
-        {
-            return Err(format!(
-                "{what}: a default of type {} for a {}",
-                default.ty(),
-                p.ty
-            ));
+        ParamKind::Uniform => {
+            if p.perspective {
+                return Err("a perspective uniform".into());
+            }
         }
-        if p.ty == Type::Texture && p.default.is_some() {
-            return Err(format!("{what}: a texture with a default value"));
-        }
+    }
+    if let Some(default) = &p.default
+        && default.ty() != p.ty
+    {
+        return Err(format!("a default of type {} for a {}", default.ty(), p.ty));
+    }
+    if p.ty == Type::Texture && p.default.is_some() {
+        return Err("a texture with a default value".into());
     }
     Ok(())
 }
@@ -249,26 +331,7 @@ fn expect(found: Type, wanted: Type, what: &str) -> Result<(), String> {
 
 /// Operand types of each built-in (after sema's explicit broadcasting).
 fn check_call(fun: Builtin, types: &[Type]) -> Result<(), String> {
-    let arity = match fun {
-        Builtin::Abs
-        | Builtin::Floor
-        | Builtin::Fract
-        | Builtin::Sqrt
-        | Builtin::InverseSqrt
-        | Builtin::Sin
-        | Builtin::Cos
-        | Builtin::Length
-        | Builtin::Normalize => 1..=1,
-        Builtin::Min
-        | Builtin::Max
-        | Builtin::Step
-        | Builtin::Pow
-        | Builtin::Dot
-        | Builtin::Cross
-        | Builtin::Reflect => 2..=2,
-        Builtin::Clamp | Builtin::Mix | Builtin::Smoothstep => 3..=3,
-        Builtin::Sample => 2..=3,
-    };
+    let arity = fun.arity();
     if !arity.contains(&types.len()) {
         return Err(format!(
             "{} called with {} operands",

@@ -238,8 +238,8 @@ pub(super) fn textures(
         }
         match crate::textures::load_png(Path::new(file.trim())) {
             Ok(t) => given.push((p, t)),
-            Err(message) => {
-                let d = Diagnostic::new(Code::BadTexture, param.span, message)
+            Err(e) => {
+                let d = Diagnostic::new(Code::BadTexture, param.span, e.to_string())
                     .with_label("this texture")
                     .with_note("a texture is a PNG whose width and height are powers of two");
                 reporter.emit(&c.sources, &d);

@@ -64,7 +64,7 @@ pub fn run(args: &ValidateArgs, global: &GlobalArgs) -> u8 {
     if let Some(path) = &args.diff {
         match diff::write(&report, path) {
             Ok(()) => {}
-            Err(message) => eprintln!("ppsl: {message}"),
+            Err(e) => eprintln!("ppsl: {e}"),
         }
     }
     let text = match args.format {

@@ -170,13 +170,13 @@ fn yardstick(planes: &mut [u64], words: usize, ops: &[(usize, usize, usize)]) {
 
 /// The Phong pass compiled for `machine` (uniforms at their defaults, 8-bit output), or why
 /// not.
-pub fn phong_program(machine: &Machine) -> Result<MachineProgram, String> {
+pub fn phong_program(machine: &Machine) -> Result<MachineProgram, crate::Error> {
     phong_compiled(machine).map(|(_, mp)| mp)
 }
 
 /// [`phong_program`] with the compilation it came from (its sources map the program's
 /// spans to lines).
-pub fn phong_compiled(machine: &Machine) -> Result<(Compilation, MachineProgram), String> {
+pub fn phong_compiled(machine: &Machine) -> Result<(Compilation, MachineProgram), crate::Error> {
     let c = ppsl_compiler::compile_source("phong.ppsl", PHONG_SOURCE);
     first_surface_at_defaults(c, machine, "the embedded Phong")
 }
@@ -202,27 +202,31 @@ pub fn compile_at_defaults(
 
 /// The machine program of a compilation's first surface at its uniforms' defaults
 /// ([`compile_at_defaults`]), with the compilation; or why not (`what` names the shader in
-/// the reason).
+/// the error).
 pub fn first_surface_at_defaults(
     c: Compilation,
     machine: &Machine,
     what: &str,
-) -> Result<(Compilation, MachineProgram), String> {
-    let surface = c
-        .module
-        .as_ref()
-        .and_then(|m| m.surfaces.first())
-        .ok_or(format!("{what} does not compile"))?;
-    let binding =
-        Binding::new(surface, &[]).map_err(|_| format!("{what}: its defaults do not bind"))?;
-    let mp = compile_at_defaults(surface, &binding, machine).map_err(|d| {
-        d.iter()
-            .next()
-            .map_or(format!("{what}: refused by the machine backend"), |d| {
-                format!("{}: {}", d.code.as_str(), d.message)
-            })
+) -> Result<(Compilation, MachineProgram), crate::Error> {
+    let Some(surface) = c.module.as_ref().and_then(|m| m.surfaces.first()) else {
+        return Err(crate::Error::Compile {
+            what: what.to_string(),
+            diagnostics: c.diagnostics,
+            sources: Box::new(c.sources),
+        });
+    };
+    let binding = Binding::new(surface, &[]).map_err(|errors| crate::Error::Binding {
+        what: what.to_string(),
+        errors,
     })?;
-    Ok((c, mp))
+    match compile_at_defaults(surface, &binding, machine) {
+        Ok(mp) => Ok((c, mp)),
+        Err(diagnostics) => Err(crate::Error::Refused {
+            what: what.to_string(),
+            diagnostics,
+            sources: Box::new(c.sources),
+        }),
+    }
 }
 
 /// A region's G-buffer fields: `(start bit, width, value per pixel)`.

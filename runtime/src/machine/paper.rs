@@ -125,7 +125,7 @@ const FRAME_STAGES: [ShaderStage; 1] = [(
 fn library_compiled(
     machine: &Machine,
     file: &str,
-) -> Result<(Compilation, MachineProgram), String> {
+) -> Result<(Compilation, MachineProgram), crate::Error> {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("..")
         .join(file);
@@ -148,7 +148,7 @@ fn stage_of(c: &Compilation, mp: &MachineProgram, belongs: fn(&str) -> bool) -> 
 }
 
 /// Measures the table on `machine`.
-pub fn table(machine: &Machine) -> Result<PaperTable, String> {
+pub fn table(machine: &Machine) -> Result<PaperTable, crate::Error> {
     let (c, mp) = phong_compiled(machine)?;
     let bound = mp
         .stats

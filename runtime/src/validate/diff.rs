@@ -37,9 +37,12 @@ pub fn image(report: &Report) -> Option<image::RgbImage> {
     Some(img)
 }
 
-/// Writes the picture as a PNG; `Err` with a message.
-pub fn write(report: &Report, path: &Path) -> Result<(), String> {
-    let img = image(report).ok_or("no difference image: the machine did not run")?;
+/// Writes the picture as a PNG.
+pub fn write(report: &Report, path: &Path) -> Result<(), crate::Error> {
+    let img = image(report).ok_or(crate::Error::NoMachineRun)?;
     img.save_with_format(path, image::ImageFormat::Png)
-        .map_err(|e| format!("cannot write `{}`: {e}", path.display()))
+        .map_err(|source| crate::Error::WriteImage {
+            path: path.to_path_buf(),
+            source,
+        })
 }

@@ -260,10 +260,10 @@ pub fn validate(
                 report.clocks = Some(clocks);
                 judge_machine(&mp, &pixels, &codes, &mut report);
             }
-            Err(reason) => {
+            Err(e) => {
                 report.machine_skipped = Some(Skipped {
                     diagnostics: Diagnostics::default(),
-                    reason,
+                    reason: e.to_string(),
                 })
             }
         },
@@ -296,7 +296,7 @@ pub fn machine_codes(
     machine: &Machine,
     samples: &[PixelSample],
     view: View,
-) -> Result<MachineRun, String> {
+) -> Result<MachineRun, crate::Error> {
     let plan = &mp.plan;
     // The samples were drawn for the surface before its perspective varyings were expanded.
     let pixels: Vec<RealInputs> = samples
@@ -308,7 +308,7 @@ pub fn machine_codes(
             samples: Vec::new(),
         })
         .collect();
-    let judge = MachineJudge::new(mp).ok_or("the specialized surface does not bind")?;
+    let judge = MachineJudge::new(mp).ok_or(crate::Error::Unbound)?;
     let n = machine.pixels().max(1);
     let mut sim = Simulator::new(machine);
     let mut codes = vec![Vec::with_capacity(pixels.len()); mp.outputs.len()];
@@ -317,8 +317,7 @@ pub fn machine_codes(
         let (ox, oy) = region_origin(k, view, machine);
         sim.set_origin(ox, oy);
         let raws = judge.quantize(chunk);
-        let (region, c) =
-            shade_region(&mut sim, mp, &raws).map_err(|e| format!("the simulator stopped: {e}"))?;
+        let (region, c) = shade_region(&mut sim, mp, &raws)?;
         clocks = c;
         for (all, part) in codes.iter_mut().zip(region) {
             all.extend_from_slice(&part[..chunk.len()]);

@@ -46,7 +46,7 @@ use crate::ir::{Builtin, Expr, Surface};
 pub enum JitError {
     /// The surface breaks an IR invariant (a compiler bug upstream).
     #[error("the IR of the surface is invalid: {0}")]
-    InvalidIr(String),
+    InvalidIr(#[from] crate::ir::validate::InvalidIr),
     /// Cranelift could not be set up or rejected the generated code.
     #[error("code generation failed: {0}")]
     Codegen(String),
@@ -84,6 +84,7 @@ impl JitFunction {
     /// Compiles `surface` (validated first) to native code.
     pub fn compile(surface: &Surface) -> Result<JitFunction, JitError> {
         let start = Instant::now();
+        validate(surface)?;
         let layout = JitLayout::of(surface);
         let mut builder =
             JITBuilder::with_isa(native_isa()?, cranelift_module::default_libcall_names());
@@ -215,6 +216,7 @@ impl JitFunction {
 /// The Cranelift IR of the surface's function (`ppsl build --emit clif`), before
 /// optimization, headed by its plane layout.
 pub fn clif_text(surface: &Surface) -> Result<String, JitError> {
+    validate(surface)?;
     let layout = JitLayout::of(surface);
     let mut module = JITModule::new(JITBuilder::with_isa(
         native_isa()?,
@@ -237,6 +239,7 @@ pub fn clif_text(surface: &Surface) -> Result<String, JitError> {
 /// notation (after optimization and register allocation): for looking at what the vector
 /// loop costs.
 pub fn machine_code_text(surface: &Surface) -> Result<String, JitError> {
+    validate(surface)?;
     let layout = JitLayout::of(surface);
     let mut builder =
         JITBuilder::with_isa(native_isa()?, cranelift_module::default_libcall_names());
@@ -283,7 +286,6 @@ fn generate(
     surface: &Surface,
     layout: &JitLayout,
 ) -> Result<(FuncId, Context), JitError> {
-    validate(surface).map_err(JitError::InvalidIr)?;
     let ptr = module.target_config().pointer_type();
     let mut sig = module.make_signature();
     for ty in [ptr, ptr, ptr, I64, ptr] {

@@ -46,6 +46,7 @@ use crate::diag::{Code, Diagnostic, Diagnostics};
 use crate::interp::{MipTexture, TextureTable};
 use crate::ir::binding::Binding;
 use crate::ir::specialize::specialize;
+use crate::ir::validate::validate;
 use crate::ir::{Input, Surface, View};
 
 /// Where one stored output channel lives after the program ran.
@@ -93,7 +94,8 @@ pub struct MachineProgram {
     pub textures: TextureTable,
 }
 
-/// Compiles `surface` for one binding of its uniforms on `machine`.
+/// Compiles `surface` for one binding of its uniforms on `machine`. IR that breaks an
+/// invariant is refused (E1000, [`validate`]), as every public entry of the backends does.
 pub fn compile_machine(
     surface: &Surface,
     binding: &Binding,
@@ -122,6 +124,7 @@ pub fn compile_machine_textured(
     view: &View,
     target: Accuracy,
 ) -> Result<MachineProgram, Diagnostics> {
+    validate(surface).map_err(Diagnostic::from)?;
     let specialized = specialize(surface, binding);
     let pass = Pass {
         binding,
@@ -308,6 +311,7 @@ pub fn machine_plan(
     view: &View,
     target: Accuracy,
 ) -> Result<(Plan, perspective::Expansion), Diagnostics> {
+    validate(surface).map_err(Diagnostic::from)?;
     let pass = Pass {
         binding,
         textures,
