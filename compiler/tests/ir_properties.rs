@@ -352,14 +352,16 @@ fn invalid_ir_is_a_typed_error_every_backend_entry_returns() {
         &view,
         Accuracy::default(),
     );
-    let d = m.err().expect("refused");
+    let Err(d) = m else {
+        panic!("compiled invalid IR")
+    };
     assert_eq!(
         d.iter().map(|d| d.code).collect::<Vec<_>>(),
         [Code::InvalidIr]
     );
-    let d = analyze(&s, &view, Accuracy::default())
-        .err()
-        .expect("refused");
+    let Err(d) = analyze(&s, &view, Accuracy::default()) else {
+        panic!("analyzed invalid IR")
+    };
     assert_eq!(d.iter().next().map(|d| d.code), Some(Code::InvalidIr));
     // A parameter's problem names the parameter.
     let mut s = small();
