@@ -1,5 +1,5 @@
 //! `ppsl check` and `ppsl build --emit ir` end to end: the summary line, diagnostics on
-//! stderr (human and JSON), and the exit codes of CLI.md (1 for errors in the input, 2 for a
+//! stderr (human and JSON), and the exit codes of docs/cli.md (1 for errors in the input, 2 for a
 //! file on the command line that cannot be read).
 
 mod common;

@@ -1,5 +1,5 @@
 //! `ppsl asm` and `ppsl bench sim` end to end: the shipped examples compute what their
-//! comments say, errors carry file:line:col, and exit codes follow CLI.md.
+//! comments say, errors carry file:line:col, and exit codes follow docs/cli.md.
 
 mod common;
 use common::ppsl;

@@ -1,4 +1,4 @@
-//! `ppsl validate` end to end (exit codes, CLI.md's JSON fields, the difference image, the
+//! `ppsl validate` end to end (exit codes, docs/cli.md's JSON fields, the difference image, the
 //! machine-skipped path) and the library's violation path: corrupting one stored code must
 //! show as a mismatch and a violation, and fail the report with exit status 3.
 

@@ -14,6 +14,7 @@
 
 pub mod fixed;
 pub mod format;
+pub mod op_error;
 pub mod precision;
 pub mod qee;
 pub mod range;
@@ -140,7 +141,7 @@ pub fn analyze_with(
 ) -> Result<Plan, Diagnostics> {
     validate(surface).map_err(Diagnostic::from)?;
     let ranges = range::analyze_ranges_with(surface, view, &target.domain, facts)?;
-    let mut ctx = precision::Ctx::new(surface, &ranges, *view);
+    let mut ctx = op_error::Ctx::new(surface, &ranges, *view);
     ctx.textures = sample_error::bind_textures(textures, target.budget());
     plan_for(surface, view, target, &ranges, &ctx, SEARCH_STEPS[0])
 }
@@ -163,7 +164,7 @@ pub fn analyze_variants(
 ) -> Result<Vec<Plan>, Diagnostics> {
     validate(surface).map_err(Diagnostic::from)?;
     let ranges = range::analyze_ranges_with(surface, view, &target.domain, facts)?;
-    let mut ctx = precision::Ctx::new(surface, &ranges, *view);
+    let mut ctx = op_error::Ctx::new(surface, &ranges, *view);
     ctx.textures = sample_error::bind_textures(textures, target.budget());
     // The searches are independent and each is most of the analysis' time: one thread each
     // (2 cores here), the results taken in `SEARCH_STEPS` order so the plans do not depend on
@@ -196,7 +197,7 @@ fn plan_for(
     view: &View,
     target: Accuracy,
     ranges: &range::Ranges,
-    ctx: &precision::Ctx,
+    ctx: &op_error::Ctx,
     first_step: u8,
 ) -> Result<Plan, Diagnostics> {
     let widths_of = |fracs: &[u8], fw: &precision::Forward| -> Vec<u32> {
@@ -319,7 +320,7 @@ fn plan_for(
 }
 
 /// The greedy search is not monotone in the error model: knowing that some roundings are
-/// exact ([`precision::exact_fracs`]) can steer it to a costlier choice. It is also run
+/// exact ([`op_error::exact_fracs`]) can steer it to a costlier choice. It is also run
 /// without that knowledge, and the choice with fewer pixel bits (each value's width times its
 /// components) is kept. Either meets the target under the exact-rounding model, whose errors
 /// are never larger, and that model states the bounds.
@@ -327,14 +328,14 @@ fn cheaper_without_grains(
     surface: &Surface,
     ranges: &range::Ranges,
     target: &Accuracy,
-    ctx: &precision::Ctx,
+    ctx: &op_error::Ctx,
     fracs: Vec<u8>,
     first_step: u8,
 ) -> Vec<u8> {
     if ctx.grains.iter().all(Option::is_none) {
         return fracs;
     }
-    let plain = precision::Ctx {
+    let plain = op_error::Ctx {
         surface,
         ranges,
         view: ctx.view,

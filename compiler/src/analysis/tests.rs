@@ -283,7 +283,7 @@ fn analyze_default(s: &Surface) -> Plan {
 
 // ---------------------------------------------------------------- hand-built surfaces
 
-/// LANGUAGE.md's Phong with its uniforms bound to their defaults (as literals).
+/// docs/language.md's Phong with its uniforms bound to their defaults (as literals).
 pub(super) fn phong() -> Surface {
     let mut b = B::new(vec![
         varying("N", Type::Vec3, iv(-1.0, 1.0)),
@@ -759,7 +759,7 @@ fn sin_cos_polynomial_meets_its_bound_everywhere() {
     // Dense sweep of the exact rule for one format: within the stated local error.
     let fx = 16u8;
     let fd = 12u8;
-    let oe = precision::trig_error(4.0, 0.0, fx, fd);
+    let oe = op_error::trig_error(4.0, 0.0, fx, fd);
     let Internal::Trig(trig) = &oe.internal else {
         panic!()
     };

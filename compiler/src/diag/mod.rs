@@ -1,6 +1,6 @@
 //! Diagnostics: what every stage reports. A [`Diagnostic`] has a stable [`Code`], a message
 //! in the language's words, a primary span, secondary labels and hints. [`render`] turns them
-//! into codespan-reporting text or into one JSON object per line (CLI.md).
+//! into codespan-reporting text or into one JSON object per line (docs/cli.md).
 
 mod codes;
 pub mod render;

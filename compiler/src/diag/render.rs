@@ -1,5 +1,5 @@
 //! Rendering diagnostics: human text through codespan-reporting (with or without color), and
-//! the one-object-per-line JSON of CLI.md (`code`, `message`, `file`, `line`, `column`,
+//! the one-object-per-line JSON of docs/cli.md (`code`, `message`, `file`, `line`, `column`,
 //! `end_line`, `end_column`, `severity`; lines and columns 1-based).
 
 use codespan_reporting::diagnostic as cs;
@@ -97,7 +97,7 @@ fn severity_word(d: &Diagnostic) -> &'static str {
     }
 }
 
-/// The diagnostic as one JSON object (CLI.md `--error-format json`).
+/// The diagnostic as one JSON object (docs/cli.md `--error-format json`).
 pub fn to_json(sources: &SourceMap, d: &Diagnostic) -> serde_json::Value {
     let span = d.primary.span;
     let file = sources.get(span.file);

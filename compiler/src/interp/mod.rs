@@ -97,7 +97,7 @@ impl Interpreter {
     }
 
     /// [`Interpreter::trace`] with the values listed in `overrides` forced to the given
-    /// components: a marginal pixel re-evaluated with the machine's decisions (DESIGN.md,
+    /// components: a marginal pixel re-evaluated with the machine's decisions (docs/design.md,
     /// "Validation") — a comparison's outcome (`1.0` or `0.0`), or every component of a
     /// `floor`, `fract` or `step`.
     pub fn trace_forced(

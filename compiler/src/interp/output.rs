@@ -1,6 +1,6 @@
 //! The output conversion, defined once: a result component is clamped to [0, 1] and stored as
 //! `round((2^bits − 1) · v)`; its error against an exact value is measured in output LSBs
-//! (DESIGN.md, "Error in output LSBs").
+//! (docs/design.md, "Fixed point": error in output LSBs).
 
 /// The stored `bits`-bit code of the result component `v` (NaN is stored as 0).
 pub fn quantize(v: f64, bits: u32) -> u32 {

@@ -1,4 +1,4 @@
-//! Per-pixel inputs drawn from a surface's declarations, as validation (DESIGN.md
+//! Per-pixel inputs drawn from a surface's declarations, as validation (docs/design.md
 //! "Validation") defines them: varyings uniform within their declared ranges (`unit` ones
 //! uniform on the sphere, `length in [a, b]` ones a uniform direction times a length uniform
 //! in `[a, b]`), `screen` uniform over the screen, `depth` uniform in [0, 1], derivatives of

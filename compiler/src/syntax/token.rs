@@ -174,7 +174,7 @@ pub enum Token<'s> {
     LeadingDot,
 }
 
-/// Scans the rest of a number whose leading digits logos has matched, following LANGUAGE.md:
+/// Scans the rest of a number whose leading digits logos has matched, following docs/language.md:
 /// `[0-9]+` is an integer; `[0-9]+ "." [0-9]+ ([eE] [+-]? [0-9]+)?` and
 /// `[0-9]+ [eE] [+-]? [0-9]+` are floats; `..` after digits is left for the next token.
 fn lex_number<'s>(lex: &mut Lexer<'s, Token<'s>>) -> Result<Token<'s>, LexError> {

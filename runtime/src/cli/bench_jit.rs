@@ -1,4 +1,4 @@
-//! `ppsl bench jit`: LANGUAGE.md's Phong compiled from `shaders/phong.ppsl`, run by the JIT,
+//! `ppsl bench jit`: docs/language.md's Phong compiled from `shaders/phong.ppsl`, run by the JIT,
 //! by hand-written Rust and by the f64 interpreter over a 1280×1024 G-buffer (one thread
 //! each), plus the cold JIT compile time of every library shader. The timing itself is
 //! [`ppsl_compiler::back::jit::bench_phong_surface`]; this module finds the shader library,
@@ -20,7 +20,7 @@ pub const PIXELS: usize = 1280 * 1024;
 /// Timed runs of each of the JIT and the Rust reference.
 pub const RUNS: usize = 15;
 
-/// The report, with CLI.md's fields (and `library_compile_ms`).
+/// The report, with docs/cli.md's fields (and `library_compile_ms`).
 #[derive(Debug, Clone, Serialize)]
 pub struct BenchJitReport {
     pub shader: String,

@@ -1,7 +1,7 @@
 //! `ppsl build FILE [--surface NAME] --emit KINDS [-o PATH] [--format text|json]`: compiles
 //! one surface and writes what is asked for: `ir` (the IR's text form, with source lines);
 //! `microcode` (the listing, which re-assembles, with each source line before its code),
-//! `stats` (CLI.md's fields) and `gbuffer` (the G-buffer layout) from the machine program
+//! `stats` (docs/cli.md's fields) and `gbuffer` (the G-buffer layout) from the machine program
 //! made for the uniforms' defaults or `--set` values on the `--machine`/`--bits`/... machine
 //! at `--output-bits`; `clif` (the Cranelift IR of the JIT's shading function, headed by its
 //! plane layout: the same for every `--set`, since uniforms are arguments). `memmap` (a PNG of pixel

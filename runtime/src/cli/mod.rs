@@ -1,4 +1,4 @@
-//! The `ppsl` command line (CLI.md): argument parsing with clap and dispatch to one module per
+//! The `ppsl` command line (docs/cli.md): argument parsing with clap and dispatch to one module per
 //! command. Exit codes: 0 success, 1 errors in the input, 2 bad usage, 3 validation violation.
 
 mod build;

@@ -1,8 +1,8 @@
-//! `ppsl bench sim`: how fast the simulator runs microcode, against DESIGN.md's yardstick
+//! `ppsl bench sim`: how fast the simulator runs microcode, against docs/design.md's yardstick
 //! loop (for each instruction, combine two planes into a third over a region's words) over
 //! the same memory and the same instruction count, measured in the same run.
 //!
-//! The program measured is LANGUAGE.md's Phong pass (`shaders/phong.ppsl`, embedded) as the
+//! The program measured is docs/language.md's Phong pass (`shaders/phong.ppsl`, embedded) as the
 //! microcode backend compiles it for the machine at the uniforms' defaults. Should that fail
 //! (a machine too small for it), a stand-in is measured instead: a fixed mix typical of
 //! arithmetic (adds with carries, subtract-compares, masked moves, enable updates, QEE reads)
@@ -32,7 +32,7 @@ use serde::Serialize;
 use super::pass::read_outputs;
 use super::{DecodedProgram, SimError, Simulator};
 
-/// LANGUAGE.md's Phong, the program measured.
+/// docs/language.md's Phong, the program measured.
 pub const PHONG_SOURCE: &str = include_str!("../../../shaders/phong.ppsl");
 
 /// Clocks of the paper's Phong pass (one infinite light + ambient) per region.
@@ -335,7 +335,7 @@ pub fn run(machine: &Machine, min_time: Duration) -> Result<SimBench, SimError> 
         Ok(mp) => (
             mp.program.clone(),
             format!(
-                "the Phong pass of LANGUAGE.md (shaders/phong.ppsl, uniforms at their defaults, 8-bit output) as compiled for this machine: {} clocks",
+                "the Phong pass of docs/language.md (shaders/phong.ppsl, uniforms at their defaults, 8-bit output) as compiled for this machine: {} clocks",
                 mp.stats.clocks
             ),
         ),

@@ -2,7 +2,7 @@
 //! run on the simulator, and each pixel's stored codes are judged against the exact
 //! fixed-point evaluator (bit for bit) and the f64 interpreter (within the compiler's stated
 //! bound, with marginal pixels re-evaluated at the machine's comparison outcomes and
-//! out-of-domain pixels counted apart; DESIGN.md "Validation").
+//! out-of-domain pixels counted apart; docs/design.md "Validation").
 
 use ppsl_compiler::analysis::fixed::{components, eval_pixel};
 use ppsl_compiler::analysis::{Plan, RawInputs, RealInputs, quantize_inputs};

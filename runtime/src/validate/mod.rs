@@ -1,4 +1,4 @@
-//! Validation (DESIGN.md "Validation", `ppsl validate`): one surface on the same inputs
+//! Validation (docs/design.md "Validation", `ppsl validate`): one surface on the same inputs
 //! through every oracle. Inputs are the range corners then N random pixels
 //! ([`InputSampler`]), laid out region by region across the screen (each pixel's `screen` is
 //! its pixel center there, so the machine, which knows `screen` from its position, sees what
@@ -96,7 +96,7 @@ impl Report {
         if self.passed { 0 } else { 3 }
     }
 
-    /// CLI.md's JSON (plus `surface`, `clocks`, the JIT's counts and `machine_skipped`).
+    /// docs/cli.md's JSON (plus `surface`, `clocks`, the JIT's counts and `machine_skipped`).
     pub fn to_json(&self) -> serde_json::Value {
         let outputs: Vec<_> = self
             .outputs

@@ -1,5 +1,5 @@
 //! Timing the JIT, and the hand-written Rust reference it is compared with (`ppsl bench
-//! jit`): LANGUAGE.md's first shader, Phong with one infinite light and ambient, as IR built
+//! jit`): docs/language.md's first shader, Phong with one infinite light and ambient, as IR built
 //! by hand ([`phong_surface`], the same program sema makes of the source) and as plain Rust
 //! over structure-of-arrays f32 slices ([`phong_native`]: the same formulas in the same
 //! order, no fast-math, no bounds checks inside the loop).
@@ -26,7 +26,7 @@ pub struct PhongUniforms {
 }
 
 impl Default for PhongUniforms {
-    /// LANGUAGE.md's defaults.
+    /// docs/language.md's defaults.
     fn default() -> Self {
         PhongUniforms {
             light_dir: [0.0, 0.0, 1.0],
@@ -42,7 +42,7 @@ impl Default for PhongUniforms {
 /// the latency of the divides and square roots.
 const BLOCK: usize = 8;
 
-/// LANGUAGE.md's Phong in Rust: `n = normalize(N)`, `r = reflect(E, n)`,
+/// docs/language.md's Phong in Rust: `n = normalize(N)`, `r = reflect(E, n)`,
 /// `diffuse = max(dot(L, n), 0)`, `highlight = pow(max(dot(L, r), 0), spec)`,
 /// `out = (amb + diffuse·light)·kd + highlight·light·ks`.
 ///
@@ -154,7 +154,7 @@ fn max(a: f32, b: f32) -> f32 {
     if a > b || b.is_nan() { a } else { b }
 }
 
-/// LANGUAGE.md's Phong as IR (parameters N, kd, ks varying; L, E, light, amb, spec uniform).
+/// docs/language.md's Phong as IR (parameters N, kd, ks varying; L, E, light, amb, spec uniform).
 pub fn phong_surface() -> Surface {
     let s = Span::default();
     let param = |name: &str, kind, ty, range, default| Param {

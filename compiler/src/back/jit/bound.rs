@@ -12,7 +12,7 @@
 //!
 //! Discontinuities have no finite bound: a comparison, `step`, `floor`/`fract` or a
 //! degenerate `smoothstep` whose decision lies within the error of its operands makes the
-//! pixel *marginal* (DESIGN.md, "Validation"), and so does a division or `inversesqrt` whose
+//! pixel *marginal* (docs/design.md, "Validation"), and so does a division or `inversesqrt` whose
 //! operand's error reaches zero. Texture lookups count one rounding for exact coordinates
 //! plus what a footprint error can do to the level of detail (texels in [0, 1]); inexact
 //! coordinates are unbounded (the slope of an image is unknown).

@@ -1,4 +1,4 @@
-//! Emission: the finished [`MachineProgram`] — its statistics (CLI.md's `stats` fields), the
+//! Emission: the finished [`MachineProgram`] — its statistics (docs/cli.md's `stats` fields), the
 //! listing (the assembler's text form, re-assemblable, with each source line as a comment
 //! before its code), the data of the memory map, and per-source-span clocks and bits for
 //! `ppsl profile`.
@@ -23,7 +23,7 @@ pub struct OutputStat {
     pub error_bound_lsb: f64,
 }
 
-/// CLI.md's `stats` fields.
+/// docs/cli.md's `stats` fields.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Stats {
     pub surface: String,

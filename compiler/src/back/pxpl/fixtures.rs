@@ -1,5 +1,5 @@
 //! Hand-built surfaces for the backend's unit tests (the compiler's own tests cannot wait for
-//! sema): the LANGUAGE.md Phong, value for value as sema builds it.
+//! sema): the docs/language.md Phong, value for value as sema builds it.
 
 use crate::ir::builder::Builder;
 use crate::ir::{BinaryOp, Builtin, ConstValue, Expr, Param, ParamKind, ParamRange, Surface, Type};
@@ -23,7 +23,7 @@ fn param(
     }
 }
 
-/// LANGUAGE.md's first shader.
+/// docs/language.md's first shader.
 pub fn phong() -> Surface {
     use ParamKind::*;
     let unit_in = Some(ParamRange::Interval { lo: 0.0, hi: 1.0 });

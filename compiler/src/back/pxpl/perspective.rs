@@ -1,4 +1,4 @@
-//! Perspective-correct varyings on the machine (LANGUAGE.md "Parameters", DESIGN.md "the
+//! Perspective-correct varyings on the machine (docs/language.md "Parameters", docs/design.md "the
 //! paper's figures": `u = (Ax+By+C)/(Gx+Hy+I)`, divides deferred to the shading pass).
 //!
 //! Before analysis, every `perspective` varying with a declared `in [lo, hi]` range is

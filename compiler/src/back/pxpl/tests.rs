@@ -381,7 +381,7 @@ fn screen_from_the_qee_matches() {
 
 #[test]
 fn phong_fits_the_machine_and_matches_the_exact_evaluator() {
-    // Issue 4's goal: the LANGUAGE.md Phong in 208 bits without spilling, a G-buffer of at
+    // Issue 4's goal: the docs/language.md Phong in 208 bits without spilling, a G-buffer of at
     // most the paper's 100 bits, within the paper's 18,480 clocks, bit-exact.
     let plan = plan_of(&fixtures::phong());
     let mp = machine_matches_exact(plan, 200);

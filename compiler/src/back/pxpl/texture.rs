@@ -1,4 +1,4 @@
-//! `sample(tex, uv)` on the machine (LANGUAGE.md "Image textures"): a broadcast lookup that
+//! `sample(tex, uv)` on the machine (docs/language.md "Image textures"): a broadcast lookup that
 //! computes exactly the integers of [`crate::analysis::sample`].
 //!
 //! A SIMD array cannot index memory by a per-pixel address; the only lookup it has is a

@@ -1,4 +1,4 @@
-//! The grammar: every construct of LANGUAGE.md, precedence and associativity, trailing
+//! The grammar: every construct of docs/language.md, precedence and associativity, trailing
 //! commas, `else if` chains, `length` as a name and as a range, and spans on the nodes.
 
 use super::print::expr;
