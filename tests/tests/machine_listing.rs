@@ -40,7 +40,12 @@ fn every_library_shader_snapshots_its_microcode_and_stats_or_its_refusal() {
         let stem = file.file_stem().unwrap().to_string_lossy().to_string();
         for surface in &module.surfaces {
             let binding = Binding::new(surface, &[]).expect("defaults bind");
-            let name = format!("{stem}__{}", surface.name);
+            // A file's name once when its one surface has it (`phong__listing`).
+            let name = if stem == surface.name {
+                stem.clone()
+            } else {
+                format!("{stem}__{}", surface.name)
+            };
             let compile = |table: &TextureTable| {
                 compile_machine_textured(
                     surface,
