@@ -7,6 +7,7 @@
 pub mod analysis;
 pub mod arch;
 pub mod back;
+pub mod bench;
 pub mod diag;
 pub mod driver;
 pub mod interp;

@@ -12,10 +12,8 @@
 mod common;
 
 use common::{Rng, random_surface, uniform, varying};
-use ppsl_compiler::back::jit::{
-    JitCache, JitError, JitFunction, PhongUniforms, clif_text, f32_error_bound, phong_native,
-    phong_surface,
-};
+use ppsl_compiler::back::jit::{JitCache, JitError, JitFunction, clif_text, f32_error_bound};
+use ppsl_compiler::bench::{PhongUniforms, phong_native, phong_surface};
 use ppsl_compiler::interp::{
     InputSampler, Interpreter, MipTexture, NoTextures, PixelSample, TextureSource, TextureTable,
 };

@@ -106,7 +106,7 @@ pub type Result<T, E = Error> = std::result::Result<T, E>;
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::machine::bench::first_surface_at_defaults;
+    use crate::bench::sim::first_surface_at_defaults;
     use crate::textures::load_png;
     use ppsl_compiler::arch::Machine;
     use ppsl_compiler::diag::Code;
@@ -149,8 +149,7 @@ mod tests {
                 .name
                 .contains("broken")
         );
-        let phong =
-            ppsl_compiler::compile_source("phong.ppsl", crate::machine::bench::PHONG_SOURCE);
+        let phong = ppsl_compiler::compile_source("phong.ppsl", crate::bench::sim::PHONG_SOURCE);
         let tiny = Machine {
             memory_bits: 40,
             ..Machine::default()

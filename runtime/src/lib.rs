@@ -1,6 +1,7 @@
 //! The ppsl runtime: the modeled Pixel-Planes 5 machine, the rasterizer, frames, scenes,
 //! validation, the embedding API and the `ppsl` command line. See `src/README.md` for the map.
 
+pub mod bench;
 pub mod cli;
 pub mod error;
 pub mod machine;

@@ -13,7 +13,7 @@ use serde::Serialize;
 
 use super::bench_jit::{find_library, library_files};
 use super::{EXIT_INPUT, EXIT_OK, OutputFormat, print_json};
-use crate::machine::bench::compile_at_defaults;
+use crate::bench::sim::compile_at_defaults;
 
 /// Timed runs of each stage; the median is reported.
 pub const RUNS: usize = 7;

@@ -1,12 +1,12 @@
 //! `ppsl bench jit`: docs/language.md's Phong compiled from `shaders/phong.ppsl`, run by the JIT,
 //! by hand-written Rust and by the f64 interpreter over a 1280×1024 G-buffer (one thread
 //! each), plus the cold JIT compile time of every library shader. The timing itself is
-//! [`ppsl_compiler::back::jit::bench_phong_surface`]; this module finds the shader library,
+//! [`ppsl_compiler::bench::bench_phong_surface`]; this module finds the shader library,
 //! checks the source-built Phong against the hand-built fixture and prints the report.
 
 use std::path::{Path, PathBuf};
 
-use ppsl_compiler::back::jit::{
+use ppsl_compiler::bench::{
     COMPILE_RUNS, agreement_with_fixture, bench_phong_surface, cold_compile_ms, phong_surface,
 };
 use ppsl_compiler::ir::Surface;

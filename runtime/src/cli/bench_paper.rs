@@ -1,10 +1,10 @@
 //! `ppsl bench paper`: the paper's timing table beside the compiled programs' (logic in
-//! [`crate::machine::paper`]), as text or one JSON document.
+//! [`crate::bench::paper`]), as text or one JSON document.
 
 use ppsl_compiler::arch::Machine;
 
 use super::{EXIT_INPUT, EXIT_OK, OutputFormat, print_json};
-use crate::machine::paper;
+use crate::bench::paper;
 
 pub fn run(machine: &Machine, format: OutputFormat) -> u8 {
     let t = match paper::table(machine) {

@@ -1,4 +1,4 @@
-//! `ppsl bench sim`: the simulator benchmark (logic in [`crate::machine::bench`]), printed as
+//! `ppsl bench sim`: the simulator benchmark (logic in [`crate::bench::sim`]), printed as
 //! text or as one JSON document.
 
 use std::time::Duration;
@@ -6,7 +6,7 @@ use std::time::Duration;
 use ppsl_compiler::arch::Machine;
 
 use super::{EXIT_INPUT, EXIT_OK, OutputFormat, print_json};
-use crate::machine::bench;
+use crate::bench::sim as bench;
 
 /// Runs the benchmark and prints it; returns the exit status.
 pub fn run(machine: &Machine, format: OutputFormat) -> u8 {

@@ -1,11 +1,9 @@
 //! The modeled Pixel-Planes 5 renderer: the fast bit-plane [`Simulator`] of one region (with
 //! its QEE, backing store and cycle count), running one program on many regions in parallel,
 //! the naive reference model the tests compare it with, a compiled shading pass over a
-//! region's G-buffer ([`pass`]), and the simulator benchmark.
+//! region's G-buffer ([`pass`]). Its benchmarks are in [`crate::bench`].
 
-pub mod bench;
 pub mod naive;
-pub mod paper;
 pub mod pass;
 pub mod qee;
 mod sim;

@@ -8,18 +8,12 @@
 //! function serves every binding (uniforms are read from the uniform block), so
 //! [`JitCache`] can key compiled code by the surface's IR text alone.
 
-mod bench;
 mod bound;
 mod cache;
 mod codegen;
 mod layout;
 mod sample;
 
-pub use bench::{
-    COMPILE_RUNS, CompileTimes, FixtureAgreement, PhongBench, PhongUniforms,
-    agreement_with_fixture, bench_phong, bench_phong_surface, cold_compile_ms, phong_gbuffer,
-    phong_native, phong_surface, phong_uniforms, pixels_per_second,
-};
 pub use bound::{ErrorBound, U as F32_UNIT_ROUNDOFF, f32_error_bound};
 pub use cache::JitCache;
 pub use layout::{InputPlane, JitLayout};

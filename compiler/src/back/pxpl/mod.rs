@@ -30,8 +30,6 @@ pub mod texture;
 pub mod vprog;
 
 #[cfg(test)]
-pub mod fixtures;
-#[cfg(test)]
 mod tests;
 
 pub use emit::{LineProfile, OutputStat, Stats};

@@ -6,6 +6,7 @@ use super::*;
 use crate::analysis::analyze;
 use crate::analysis::fixed::{RealInputs, eval_pixel, quantize_inputs};
 use crate::arch::isa::{Dst, Instr, SrcB, tt};
+use crate::bench::phong_surface;
 use crate::interp::random::InputSampler;
 use crate::ir::{BinaryOp, ConstValue, Expr, ParamKind};
 
@@ -383,7 +384,7 @@ fn screen_from_the_qee_matches() {
 fn phong_fits_the_machine_and_matches_the_exact_evaluator() {
     // Issue 4's goal: the docs/language.md Phong in 208 bits without spilling, a G-buffer of at
     // most the paper's 100 bits, within the paper's 18,480 clocks, bit-exact.
-    let plan = plan_of(&fixtures::phong());
+    let plan = plan_of(&phong_surface());
     let mp = machine_matches_exact(plan, 200);
     assert!(mp.stats.peak_bits <= 208, "{}", mp.stats.to_text());
     assert!(mp.stats.gbuffer_bits <= 100, "{}", mp.stats.to_text());
@@ -394,7 +395,7 @@ fn phong_fits_the_machine_and_matches_the_exact_evaluator() {
 #[test]
 fn phong_at_another_binding_fits_and_matches() {
     // A light off the axis needs two components of n and r, a lower exponent other formats.
-    let s = fixtures::phong();
+    let s = phong_surface();
     let sets: Vec<_> = ["spec=32", "L=0,0.6,0.8"]
         .iter()
         .map(|t| crate::ir::binding::parse_set(&s, t).expect("parses"))
@@ -414,7 +415,7 @@ fn phong_at_another_binding_fits_and_matches() {
 #[test]
 fn only_the_components_the_output_reads_are_computed() {
     // With L = (0, 0, 1) and E = (0, 0, −1) after specialization, Phong reads n.z and r.z.
-    let plan = plan_of(&fixtures::phong());
+    let plan = plan_of(&phong_surface());
     let d = lower::demand(&plan.surface);
     let of = |fun: crate::ir::Builtin| {
         let (h, _) = plan
@@ -440,7 +441,7 @@ fn only_the_components_the_output_reads_are_computed() {
 
 #[test]
 fn phong_on_too_little_memory_names_the_peak() {
-    let plan = plan_of(&fixtures::phong());
+    let plan = plan_of(&phong_surface());
     let m = Machine {
         memory_bits: 96,
         ..Machine::default()
@@ -709,7 +710,7 @@ fn the_checker_shader_matches() {
 /// Phong on a machine too small for it: spilled to the backing store, still bit-exact.
 #[test]
 fn a_program_forced_to_spill_matches_the_exact_evaluator() {
-    let plan = plan_of(&fixtures::phong());
+    let plan = plan_of(&phong_surface());
     let roomy = compile_plan(plan.clone(), &Machine::default()).expect("fits");
     assert_eq!(roomy.stats.spill_blocks, 0);
     let bits = roomy.stats.peak_bits - 8;
@@ -739,7 +740,7 @@ fn a_program_forced_to_spill_matches_the_exact_evaluator() {
 
 #[test]
 fn the_checker_rejects_a_corrupted_spill() {
-    let plan = plan_of(&fixtures::phong());
+    let plan = plan_of(&phong_surface());
     let m = Machine {
         memory_bits: 136,
         ..Machine::default()
@@ -786,7 +787,7 @@ fn the_checker_rejects_a_corrupted_spill() {
 
 #[test]
 fn too_little_memory_even_with_the_backing_store_names_the_peak() {
-    let plan = plan_of(&fixtures::phong());
+    let plan = plan_of(&phong_surface());
     let m = Machine {
         memory_bits: 40,
         ..Machine::default()

@@ -11,7 +11,7 @@ use ppsl_compiler::Compilation;
 use ppsl_compiler::arch::Machine;
 use ppsl_compiler::back::pxpl::MachineProgram;
 
-use super::bench::phong_compiled;
+use super::sim::phong_compiled;
 
 /// One row of the table.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -129,7 +129,7 @@ fn library_compiled(
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("..")
         .join(file);
-    super::bench::first_surface_at_defaults(ppsl_compiler::compile_path(&path), machine, file)
+    super::sim::first_surface_at_defaults(ppsl_compiler::compile_path(&path), machine, file)
 }
 
 /// Clocks and the most live bits of the profile lines of `mp` that `belongs` picks.

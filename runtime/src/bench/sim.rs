@@ -29,8 +29,8 @@ use ppsl_compiler::ir::{ParamKind, Surface, View};
 use rayon::prelude::*;
 use serde::Serialize;
 
-use super::pass::read_outputs;
-use super::{DecodedProgram, SimError, Simulator};
+use crate::machine::pass::read_outputs;
+use crate::machine::{DecodedProgram, SimError, Simulator};
 
 /// docs/language.md's Phong, the program measured.
 pub const PHONG_SOURCE: &str = include_str!("../../../shaders/phong.ppsl");
