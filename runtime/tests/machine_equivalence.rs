@@ -7,6 +7,7 @@
 
 use ppsl_compiler::arch::Machine;
 use ppsl_compiler::arch::isa::{Alu, Dst, Instr, Program, QeeLoad, SrcB, tt};
+use ppsl_compiler::interp::Rng;
 use ppsl_runtime::machine::{NaiveSimulator, Simulator, Vector};
 use proptest::prelude::*;
 use proptest::test_runner::{Config, TestRunner};
@@ -184,28 +185,19 @@ fn build(raws: &[Raw], nb: u16) -> Program {
     p
 }
 
-fn xorshift(s: &mut u64) -> u64 {
-    *s ^= *s << 13;
-    *s ^= *s >> 7;
-    *s ^= *s << 17;
-    *s
-}
-
 fn randomize(m: &Machine, seed: u64, fast: &mut Simulator, naive: &mut NaiveSimulator) {
-    let mut s = seed | 1;
+    let mut rng = Rng::new(seed);
     let n = m.pixels();
     let mut start = 0;
     while start < m.memory_bits {
         let w = (m.memory_bits - start).min(64);
-        let vals: Vec<i64> = (0..n).map(|_| xorshift(&mut s) as i64).collect();
+        let vals: Vec<i64> = (0..n).map(|_| rng.next_u64() as i64).collect();
         fast.write_field(start, w, &vals).unwrap();
         naive.write_field(start, w, &vals).unwrap();
         start += w;
     }
-    let en: Vec<bool> = (0..n)
-        .map(|_| !xorshift(&mut s).is_multiple_of(4))
-        .collect();
-    let ca: Vec<bool> = (0..n).map(|_| xorshift(&mut s).is_multiple_of(2)).collect();
+    let en: Vec<bool> = (0..n).map(|_| !rng.next_u64().is_multiple_of(4)).collect();
+    let ca: Vec<bool> = (0..n).map(|_| rng.next_u64().is_multiple_of(2)).collect();
     fast.write_enable(&en).unwrap();
     naive.write_enable(&en).unwrap();
     fast.write_carry(&ca).unwrap();

@@ -4,6 +4,7 @@
 use ppsl_compiler::arch::Machine;
 use ppsl_compiler::arch::asm::parse_program;
 use ppsl_compiler::arch::isa::{Alu, Dst, Instr, Program, QeeLoad, SrcB, tt};
+use ppsl_compiler::interp::Rng;
 use ppsl_runtime::machine::Simulator;
 use proptest::prelude::*;
 
@@ -65,8 +66,8 @@ proptest! {
     ) {
         let m = machine(100, 36);
         let mut sim = Simulator::new(&m);
-        let mut s = seed | 1;
-        let mut next = || { s ^= s << 13; s ^= s >> 7; s ^= s << 17; s };
+        let mut rng = Rng::new(seed);
+        let mut next = || rng.next_u64();
         let x: Vec<i64> = (0..m.pixels()).map(|_| (next() & 0xffff) as i64).collect();
         let y: Vec<i64> = (0..m.pixels()).map(|_| (next() & 0xffff) as i64).collect();
         let old: Vec<i64> = (0..m.pixels()).map(|_| (next() & 0x1ffff) as i64).collect();
@@ -101,8 +102,8 @@ proptest! {
     ) {
         let m = machine(64, 8);
         let mut sim = Simulator::new(&m);
-        let mut s = seed | 1;
-        let vals: Vec<i64> = (0..m.pixels()).map(|_| { s ^= s << 13; s ^= s >> 7; s ^= s << 17; (s & 0xffff_ffff) as i64 }).collect();
+        let mut rng = Rng::new(seed);
+        let vals: Vec<i64> = (0..m.pixels()).map(|_| (rng.next_u64() & 0xffff_ffff) as i64).collect();
         sim.write_field(base as u32, 32, &vals).unwrap();
         let mut p = Program::new();
         p.instrs.push(Instr::StoreBlock { base, block });

@@ -160,12 +160,9 @@ mod tests {
     #[test]
     fn transpose_matches_bit_by_bit() {
         let mut rows = [0u64; 64];
-        let mut s = 0x9e37_79b9_7f4a_7c15u64;
+        let mut rng = ppsl_compiler::interp::Rng::new(1);
         for r in rows.iter_mut() {
-            s ^= s << 13;
-            s ^= s >> 7;
-            s ^= s << 17;
-            *r = s;
+            *r = rng.next_u64();
         }
         let orig = rows;
         transpose64(&mut rows);
