@@ -625,79 +625,7 @@ impl Serial {
         } else {
             0
         };
-        // Expand terms into passes: linear passes (±x·2^p) and masked rows.
-        let mut passes: Vec<Pass> = Vec::new();
-        for t in terms {
-            let sh = t.shift;
-            match (t.x, t.y) {
-                (Src::Const(a), None) => constant += shift_const(if t.neg { -a } else { a }, sh),
-                (Src::Const(a), Some(Src::Const(b))) => {
-                    constant += shift_const(if t.neg { -(a * b) } else { a * b }, sh)
-                }
-                (x @ Src::Field { .. }, None) => passes.push(Pass::Lin {
-                    x,
-                    pos: sh,
-                    neg: t.neg,
-                }),
-                (x @ Src::Field { .. }, Some(Src::Const(k)))
-                | (Src::Const(k), Some(x @ Src::Field { .. })) => {
-                    for (p, neg) in csd_digits(k) {
-                        passes.push(Pass::Lin {
-                            x,
-                            pos: sh + p,
-                            neg: neg ^ t.neg,
-                        });
-                    }
-                }
-                (x @ Src::Field { .. }, Some(y)) if x == y => {
-                    // A square: x² = Σᵢ bᵢ·(2^(2pᵢ) + 2^(pᵢ+1)·Σ_{j>i} bⱼwⱼ) — each product of
-                    // two different bits once, doubled, and bᵢ² = bᵢ — so row i starts at bit
-                    // 2pᵢ: about half the clocks of a general product.
-                    // The sign bit's row is its own square, positive: (−2^p)² = 2^(2p).
-                    for (bit, p, _) in x.rows() {
-                        let above = match x {
-                            Src::Field {
-                                width,
-                                signed,
-                                start,
-                                ..
-                            } if bit + 1 < start + width => Src::Field {
-                                start: bit + 1,
-                                width: start + width - bit - 1,
-                                signed,
-                                // Σ_{j>i} bⱼwⱼ at its own positions.
-                                shift: (p + 1) as i32,
-                            },
-                            _ => Src::Const(0),
-                        };
-                        passes.push(Pass::Row {
-                            x: above.shifted((p + 1) as i32),
-                            bit,
-                            pos: sh,
-                            neg: t.neg,
-                            one: Some(2 * p),
-                        });
-                    }
-                }
-                (x @ Src::Field { .. }, Some(y @ Src::Field { .. })) => {
-                    // The narrower operand supplies the rows.
-                    let (x, y) = if x.rows().len() <= y.rows().len() {
-                        (y, x)
-                    } else {
-                        (x, y)
-                    };
-                    for (bit, p, negw) in y.rows() {
-                        passes.push(Pass::Row {
-                            x,
-                            bit,
-                            pos: sh + p,
-                            neg: negw ^ t.neg,
-                            one: None,
-                        });
-                    }
-                }
-            }
-        }
+        let passes = expand_terms(terms, &mut constant);
         let top = drop + i64::from(w);
         if passes.is_empty() {
             let v = floor_shift(constant, drop);
@@ -720,189 +648,39 @@ impl Serial {
         let (widths, range_signed) = pass_widths(&passes, constant, lo, top, drop, signed);
         let wtop = widths.last().expect("passes").0;
         let acc = self.field(name, (wtop - lo).max(1) as u16, signed, Role::Value);
-        let accb = |j: i64| Bit::Mem(acc + (j - lo) as u16);
-        // `Some(vis)` while the enable register is narrowed to a row's bit.
-        let mut narrowed: Option<Addr> = None;
+        let mut st = Accumulator {
+            acc,
+            lo,
+            narrowed: None,
+        };
         let (mut wprev, mut sprev) = (lo, false);
         // The first pass also writes the constant into every accumulator bit. A row pass
         // can be first when its bit is ANDed in (unmasked), so any pass can.
         for (i, pass) in passes.iter().enumerate() {
             let (wi, si) = widths[i];
+            let step = Step {
+                first: i == 0,
+                constant,
+                wi,
+                wprev,
+                sprev,
+            };
             match *pass {
-                Pass::Lin { x, pos, neg } => {
-                    if let Some(vis) = narrowed.take() {
-                        self.restore_enable(vis);
-                    }
-                    self.set_carry(neg);
-                    if i == 0 {
-                        for j in lo..wi {
-                            let kv = (constant >> j.clamp(0, 127)) & 1 == 1;
-                            // acc = constant ± term: A = term bit, constant folded.
-                            self.op(
-                                x.bit(j - pos),
-                                Bit::K(false),
-                                Some(acc + (j - lo) as u16),
-                                move |a, _, c| sum3(a ^ neg, kv, c),
-                            );
-                        }
-                    } else {
-                        let start = (x.low() + pos).max(lo);
-                        let add = move |a: bool, b: bool, c: bool| sum3(a, b ^ neg, c);
-                        if wi == wprev {
-                            for j in start..wi {
-                                self.op(accb(j), x.bit(j - pos), Some(acc + (j - lo) as u16), add);
-                            }
-                        } else {
-                            // Growing: from the position `u` where both operands are
-                            // their extensions (the old top `t` when the old sum's top bit
-                            // is its sign, else `t + 1`, where it reads 0; the widths put
-                            // the addend's memory bits below), every new bit equals bit
-                            // `u + 1`: the step at `u` leaves that in the carry, and the new
-                            // bits above copy the carry (no read of an overwritten bit).
-                            let t = wprev - 1;
-                            let u = if sprev { t } else { wprev };
-                            debug_assert!(start <= t);
-                            for j in start..u {
-                                self.op(accb(j), x.bit(j - pos), Some(acc + (j - lo) as u16), add);
-                            }
-                            let (xu, x1) = (x.bit(u - pos), x.bit(u + 1 - pos));
-                            debug_assert!(matches!(x1, Bit::K(_)) || x1 == xu);
-                            let au = if sprev { accb(t) } else { Bit::K(false) };
-                            self.op(au, xu, Some(acc + (u - lo) as u16), move |a, b, c| {
-                                let (r, c1) = add(a, b, c);
-                                (r, add(a, b, c1).0)
-                            });
-                            for q in u + 1..wi {
-                                self.store_carry(acc + (q - lo) as u16, false);
-                            }
-                        }
-                    }
-                }
+                Pass::Lin { x, pos, neg } => self.lin_pass(&mut st, &step, x, pos, neg),
                 Pass::Row {
                     x,
                     bit,
                     pos,
                     neg,
                     one,
-                } => {
-                    // The row's operand bit j: x's, or the constant 1 of a square's row.
-                    let xbit = |j: i64| {
-                        if one == Some(j - pos) {
-                            Bit::K(true)
-                        } else {
-                            x.bit(j - pos)
-                        }
-                    };
-                    if i == 0 {
-                        // acc = constant ± (x·bit)·2^pos, unmasked by the bit: AND it in.
-                        self.set_carry(neg);
-                        for j in lo..wi {
-                            let kv = (constant >> j.clamp(0, 127)) & 1 == 1;
-                            let xb = xbit(j);
-                            self.op(
-                                xb,
-                                Bit::Mem(bit),
-                                Some(acc + (j - lo) as u16),
-                                move |a, b, c| sum3((a & b) ^ neg, kv, c),
-                            );
-                        }
-                    } else {
-                        // Rows after the first run under `E = entry ∧ bit`: one unmasked
-                        // write from the saved entry mask, no restore between rows.
-                        let vis = self.vis();
-                        let low = x.low().min(one.unwrap_or(i64::MAX / 4));
-                        let start = (low + pos).max(lo);
-                        let add = move |a: bool, b: bool, c: bool| sum3(a, b ^ neg, c);
-                        if wi == wprev {
-                            self.op_to(
-                                Bit::Mem(vis),
-                                Bit::Mem(bit),
-                                Dst::Enable,
-                                true,
-                                |a, b, c| (a & b, c),
-                            );
-                            narrowed = Some(vis);
-                            self.set_carry(neg);
-                            for j in start..wi {
-                                self.op(accb(j), xbit(j), Some(acc + (j - lo) as u16), add);
-                            }
-                        } else {
-                            // Growing under a mask: the new high bits must be written where
-                            // the row is masked off too, with the old sum's extension. When
-                            // the old top bit is a sign, the carry holds it in every PE
-                            // first (loaded unmasked); the row's step at the old top (as for
-                            // a linear pass) leaves the new extension there where the row
-                            // runs; then, under the entry mask again, the new bits copy the
-                            // carry. Else the old extension is 0 and the step at the first
-                            // new position runs under the entry mask, gated by the row's bit
-                            // (0 with carry 0 where it is clear).
-                            let t = wprev - 1;
-                            let u = if sprev { t } else { wprev };
-                            debug_assert!(start <= t);
-                            if sprev {
-                                self.op_full(
-                                    accb(t),
-                                    Bit::K(false),
-                                    Dst::None,
-                                    true,
-                                    true,
-                                    |a, _, _| (false, a),
-                                );
-                            }
-                            self.op_to(
-                                Bit::Mem(vis),
-                                Bit::Mem(bit),
-                                Dst::Enable,
-                                true,
-                                |a, b, c| (a & b, c),
-                            );
-                            self.set_carry(neg);
-                            for j in start..u {
-                                self.op(accb(j), xbit(j), Some(acc + (j - lo) as u16), add);
-                            }
-                            let (xu, x1) = (xbit(u), xbit(u + 1));
-                            debug_assert!(matches!(x1, Bit::K(_)) || x1 == xu);
-                            let fold = move |a: bool, b: bool, c: bool| {
-                                let (r, c1) = add(a, b, c);
-                                (r, add(a, b, c1).0)
-                            };
-                            if sprev {
-                                self.op_full(
-                                    accb(t),
-                                    xu,
-                                    Dst::Mem(acc + (u - lo) as u16),
-                                    false,
-                                    true,
-                                    fold,
-                                );
-                                self.restore_enable(vis);
-                            } else {
-                                self.restore_enable(vis);
-                                self.op_full(
-                                    xu,
-                                    Bit::Mem(bit),
-                                    Dst::Mem(acc + (u - lo) as u16),
-                                    false,
-                                    true,
-                                    move |b, m, c| {
-                                        if m { fold(false, b, c) } else { (false, false) }
-                                    },
-                                );
-                            }
-                            narrowed = None;
-                            for q in u + 1..wi {
-                                self.store_carry(acc + (q - lo) as u16, false);
-                            }
-                        }
-                    }
-                }
+                } => self.row_pass(&mut st, &step, x, bit, pos, neg, one),
             }
             if i == 0 {
                 constant = 0;
             }
             (wprev, sprev) = (wi, si);
         }
-        if let Some(vis) = narrowed {
+        if let Some(vis) = st.narrowed {
             self.restore_enable(vis);
         }
         if constant != 0 {
@@ -923,6 +701,295 @@ impl Serial {
             shift: 0,
         }
     }
+
+    /// One linear pass `±x·2^pos` of [`Serial::accumulate`] into the accumulator `st`.
+    fn lin_pass(&mut self, st: &mut Accumulator, step: &Step, x: Src, pos: i64, neg: bool) {
+        let (acc, lo) = (st.acc, st.lo);
+        let accb = |j: i64| Bit::Mem(acc + (j - lo) as u16);
+        let Step {
+            first,
+            constant,
+            wi,
+            wprev,
+            sprev,
+        } = *step;
+        if let Some(vis) = st.narrowed.take() {
+            self.restore_enable(vis);
+        }
+        self.set_carry(neg);
+        if first {
+            for j in lo..wi {
+                let kv = (constant >> j.clamp(0, 127)) & 1 == 1;
+                // acc = constant ± term: A = term bit, constant folded.
+                self.op(
+                    x.bit(j - pos),
+                    Bit::K(false),
+                    Some(acc + (j - lo) as u16),
+                    move |a, _, c| sum3(a ^ neg, kv, c),
+                );
+            }
+        } else {
+            let start = (x.low() + pos).max(lo);
+            let add = move |a: bool, b: bool, c: bool| sum3(a, b ^ neg, c);
+            if wi == wprev {
+                for j in start..wi {
+                    self.op(accb(j), x.bit(j - pos), Some(acc + (j - lo) as u16), add);
+                }
+            } else {
+                // Growing: from the position `u` where both operands are
+                // their extensions (the old top `t` when the old sum's top bit
+                // is its sign, else `t + 1`, where it reads 0; the widths put
+                // the addend's memory bits below), every new bit equals bit
+                // `u + 1`: the step at `u` leaves that in the carry, and the new
+                // bits above copy the carry (no read of an overwritten bit).
+                let t = wprev - 1;
+                let u = if sprev { t } else { wprev };
+                debug_assert!(start <= t);
+                for j in start..u {
+                    self.op(accb(j), x.bit(j - pos), Some(acc + (j - lo) as u16), add);
+                }
+                let (xu, x1) = (x.bit(u - pos), x.bit(u + 1 - pos));
+                debug_assert!(matches!(x1, Bit::K(_)) || x1 == xu);
+                let au = if sprev { accb(t) } else { Bit::K(false) };
+                self.op(au, xu, Some(acc + (u - lo) as u16), move |a, b, c| {
+                    let (r, c1) = add(a, b, c);
+                    (r, add(a, b, c1).0)
+                });
+                for q in u + 1..wi {
+                    self.store_carry(acc + (q - lo) as u16, false);
+                }
+            }
+        }
+    }
+
+    /// One masked row `±(x·bit)·2^pos` of [`Serial::accumulate`] (`one`: the position of a
+    /// square's constant 1) into the accumulator `st`.
+    #[allow(clippy::too_many_arguments)]
+    fn row_pass(
+        &mut self,
+        st: &mut Accumulator,
+        step: &Step,
+        x: Src,
+        bit: Addr,
+        pos: i64,
+        neg: bool,
+        one: Option<i64>,
+    ) {
+        let (acc, lo) = (st.acc, st.lo);
+        let accb = |j: i64| Bit::Mem(acc + (j - lo) as u16);
+        let Step {
+            first,
+            constant,
+            wi,
+            wprev,
+            sprev,
+        } = *step;
+        // The row's operand bit j: x's, or the constant 1 of a square's row.
+        let xbit = |j: i64| {
+            if one == Some(j - pos) {
+                Bit::K(true)
+            } else {
+                x.bit(j - pos)
+            }
+        };
+        if first {
+            // acc = constant ± (x·bit)·2^pos, unmasked by the bit: AND it in.
+            self.set_carry(neg);
+            for j in lo..wi {
+                let kv = (constant >> j.clamp(0, 127)) & 1 == 1;
+                let xb = xbit(j);
+                self.op(
+                    xb,
+                    Bit::Mem(bit),
+                    Some(acc + (j - lo) as u16),
+                    move |a, b, c| sum3((a & b) ^ neg, kv, c),
+                );
+            }
+        } else {
+            // Rows after the first run under `E = entry ∧ bit`: one unmasked
+            // write from the saved entry mask, no restore between rows.
+            let vis = self.vis();
+            let low = x.low().min(one.unwrap_or(i64::MAX / 4));
+            let start = (low + pos).max(lo);
+            let add = move |a: bool, b: bool, c: bool| sum3(a, b ^ neg, c);
+            if wi == wprev {
+                self.op_to(
+                    Bit::Mem(vis),
+                    Bit::Mem(bit),
+                    Dst::Enable,
+                    true,
+                    |a, b, c| (a & b, c),
+                );
+                st.narrowed = Some(vis);
+                self.set_carry(neg);
+                for j in start..wi {
+                    self.op(accb(j), xbit(j), Some(acc + (j - lo) as u16), add);
+                }
+            } else {
+                // Growing under a mask: the new high bits must be written where
+                // the row is masked off too, with the old sum's extension. When
+                // the old top bit is a sign, the carry holds it in every PE
+                // first (loaded unmasked); the row's step at the old top (as for
+                // a linear pass) leaves the new extension there where the row
+                // runs; then, under the entry mask again, the new bits copy the
+                // carry. Else the old extension is 0 and the step at the first
+                // new position runs under the entry mask, gated by the row's bit
+                // (0 with carry 0 where it is clear).
+                let t = wprev - 1;
+                let u = if sprev { t } else { wprev };
+                debug_assert!(start <= t);
+                if sprev {
+                    self.op_full(accb(t), Bit::K(false), Dst::None, true, true, |a, _, _| {
+                        (false, a)
+                    });
+                }
+                self.op_to(
+                    Bit::Mem(vis),
+                    Bit::Mem(bit),
+                    Dst::Enable,
+                    true,
+                    |a, b, c| (a & b, c),
+                );
+                self.set_carry(neg);
+                for j in start..u {
+                    self.op(accb(j), xbit(j), Some(acc + (j - lo) as u16), add);
+                }
+                let (xu, x1) = (xbit(u), xbit(u + 1));
+                debug_assert!(matches!(x1, Bit::K(_)) || x1 == xu);
+                let fold = move |a: bool, b: bool, c: bool| {
+                    let (r, c1) = add(a, b, c);
+                    (r, add(a, b, c1).0)
+                };
+                if sprev {
+                    self.op_full(
+                        accb(t),
+                        xu,
+                        Dst::Mem(acc + (u - lo) as u16),
+                        false,
+                        true,
+                        fold,
+                    );
+                    self.restore_enable(vis);
+                } else {
+                    self.restore_enable(vis);
+                    self.op_full(
+                        xu,
+                        Bit::Mem(bit),
+                        Dst::Mem(acc + (u - lo) as u16),
+                        false,
+                        true,
+                        move |b, m, c| {
+                            if m { fold(false, b, c) } else { (false, false) }
+                        },
+                    );
+                }
+                st.narrowed = None;
+                for q in u + 1..wi {
+                    self.store_carry(acc + (q - lo) as u16, false);
+                }
+            }
+        }
+    }
+}
+
+/// The passes of a sum of terms (linear passes `±x·2^p` per field term and per nonzero
+/// canonical signed digit of a constant factor, masked rows per multiplier bit of a product),
+/// with the constant terms folded into `constant`.
+fn expand_terms(terms: &[Term], constant: &mut i128) -> Vec<Pass> {
+    // Expand terms into passes: linear passes (±x·2^p) and masked rows.
+    let mut passes: Vec<Pass> = Vec::new();
+    for t in terms {
+        let sh = t.shift;
+        match (t.x, t.y) {
+            (Src::Const(a), None) => *constant += shift_const(if t.neg { -a } else { a }, sh),
+            (Src::Const(a), Some(Src::Const(b))) => {
+                *constant += shift_const(if t.neg { -(a * b) } else { a * b }, sh)
+            }
+            (x @ Src::Field { .. }, None) => passes.push(Pass::Lin {
+                x,
+                pos: sh,
+                neg: t.neg,
+            }),
+            (x @ Src::Field { .. }, Some(Src::Const(k)))
+            | (Src::Const(k), Some(x @ Src::Field { .. })) => {
+                for (p, neg) in csd_digits(k) {
+                    passes.push(Pass::Lin {
+                        x,
+                        pos: sh + p,
+                        neg: neg ^ t.neg,
+                    });
+                }
+            }
+            (x @ Src::Field { .. }, Some(y)) if x == y => {
+                // A square: x² = Σᵢ bᵢ·(2^(2pᵢ) + 2^(pᵢ+1)·Σ_{j>i} bⱼwⱼ) — each product of
+                // two different bits once, doubled, and bᵢ² = bᵢ — so row i starts at bit
+                // 2pᵢ: about half the clocks of a general product.
+                // The sign bit's row is its own square, positive: (−2^p)² = 2^(2p).
+                for (bit, p, _) in x.rows() {
+                    let above = match x {
+                        Src::Field {
+                            width,
+                            signed,
+                            start,
+                            ..
+                        } if bit + 1 < start + width => Src::Field {
+                            start: bit + 1,
+                            width: start + width - bit - 1,
+                            signed,
+                            // Σ_{j>i} bⱼwⱼ at its own positions.
+                            shift: (p + 1) as i32,
+                        },
+                        _ => Src::Const(0),
+                    };
+                    passes.push(Pass::Row {
+                        x: above.shifted((p + 1) as i32),
+                        bit,
+                        pos: sh,
+                        neg: t.neg,
+                        one: Some(2 * p),
+                    });
+                }
+            }
+            (x @ Src::Field { .. }, Some(y @ Src::Field { .. })) => {
+                // The narrower operand supplies the rows.
+                let (x, y) = if x.rows().len() <= y.rows().len() {
+                    (y, x)
+                } else {
+                    (x, y)
+                };
+                for (bit, p, negw) in y.rows() {
+                    passes.push(Pass::Row {
+                        x,
+                        bit,
+                        pos: sh + p,
+                        neg: negw ^ t.neg,
+                        one: None,
+                    });
+                }
+            }
+        }
+    }
+    passes
+}
+
+/// The accumulator a sum's passes write: its field, its lowest position, and — while the
+/// enable register is narrowed to a row's bit — the saved entry mask's bit.
+struct Accumulator {
+    acc: Addr,
+    lo: i64,
+    narrowed: Option<Addr>,
+}
+
+/// What one pass of a sum knows of the others: whether it is the first (which writes the
+/// constant into every accumulator bit), the constant, its exact width and the previous
+/// pass's (and whether the previous partial sum's top bit is a sign).
+#[derive(Clone, Copy)]
+struct Step {
+    first: bool,
+    constant: i128,
+    wi: i64,
+    wprev: i64,
+    sprev: bool,
 }
 
 impl Default for Serial {
