@@ -9,9 +9,7 @@
 //! Pixels where a decision lies within its operands' error (marginal) or whose bound is
 //! infinite are counted, not compared, and there must be few of them.
 
-mod common;
-
-use common::{Rng, random_surface, uniform, varying};
+use crate::common::{Rng, random_surface, uniform, varying};
 use ppsl_compiler::back::jit::{JitCache, JitError, JitFunction, clif_text, f32_error_bound};
 use ppsl_compiler::bench::{PhongUniforms, phong_native, phong_surface};
 use ppsl_compiler::interp::{
@@ -478,7 +476,7 @@ fn phong_matches_the_rust_reference_and_the_interpreter() {
 
 #[test]
 fn inputs_derivatives_and_textures() {
-    let tex = common::param("tex", ppsl_compiler::ir::ParamKind::Uniform, Type::Texture);
+    let tex = crate::common::param("tex", ppsl_compiler::ir::ParamKind::Uniform, Type::Texture);
     let mut uv = varying("uv", Type::Vec2, 0.0, 1.0);
     uv.perspective = true;
     let mut b = Builder::new(vec![tex, uv]);
