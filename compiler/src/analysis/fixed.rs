@@ -45,6 +45,7 @@
 
 use super::Plan;
 use super::format::Format;
+pub use super::round::{floor_to, half_up_to};
 use crate::ir::{BinaryOp, Builtin, Expr, Handle, Input, Type, UnaryOp, Value};
 
 /// Op-specific constants of the exact semantics, chosen by the precision analysis and part
@@ -97,25 +98,6 @@ pub struct Trig {
     /// higher the order, the fewer (its error is multiplied by `s^(2j)`, `|s| ≤ ¼`), so the
     /// high-order steps multiply narrow operands. `step_fracs[j] ≤ h_frac + step_fracs[j+1]`.
     pub step_fracs: Vec<u8>,
-}
-
-/// `raw` at `from` fraction bits, re-expressed at `to`: exact when `to ≥ from`, else floor.
-pub fn floor_to(raw: i128, from: u8, to: u8) -> i128 {
-    if to >= from {
-        raw << (to - from)
-    } else {
-        raw >> (from - to)
-    }
-}
-
-/// `raw` at `from` fraction bits, rounded half-up to `to` (exact when `to ≥ from`).
-pub fn half_up_to(raw: i128, from: u8, to: u8) -> i128 {
-    if to >= from {
-        raw << (to - from)
-    } else {
-        let k = from - to;
-        (raw + (1i128 << (k - 1))) >> k
-    }
 }
 
 /// `⌊n / d⌋` for `d ≠ 0` (the mathematical floor, whatever the signs).
@@ -386,12 +368,12 @@ pub fn sin_cos(x: i128, fx: u8, trig: &Trig, cos: bool, fd: u8) -> i128 {
     half_up_to(s * h, ft + fr, fd)
 }
 
-/// Per-pixel inputs in the oracle's terms: the value of every varying parameter (by
+/// Per-pixel inputs as real (f64) values, in the oracle's terms (their raw integers are [`RawInputs`]): the value of every varying parameter (by
 /// [`crate::ir::ParamId`]; empty for others), `screen`, `depth`, and the colors of `sample`
 /// calls (by value index; empty when the surface samples nothing). `P` and `I` follow from
 /// `screen` and `depth` through the plan's view.
 #[derive(Debug, Clone, Default, PartialEq)]
-pub struct PixelInputs {
+pub struct RealInputs {
     pub params: Vec<Vec<f64>>,
     pub screen: [f64; 2],
     pub depth: f64,
@@ -412,7 +394,7 @@ pub fn quantize_input(format: Format, x: f64) -> i64 {
 }
 
 /// The exact (f64) components of a leaf value for a pixel; `None` for computed values.
-pub fn leaf_value(plan: &Plan, h: Handle<Value>, inputs: &PixelInputs) -> Option<Vec<f64>> {
+pub fn leaf_value(plan: &Plan, h: Handle<Value>, inputs: &RealInputs) -> Option<Vec<f64>> {
     let v = &plan.surface.values[h];
     match &v.expr {
         Expr::Param(p) => Some(inputs.params.get(*p).cloned().unwrap_or_default()),
@@ -434,7 +416,7 @@ pub fn leaf_value(plan: &Plan, h: Handle<Value>, inputs: &PixelInputs) -> Option
 }
 
 /// Quantizes every leaf of a pixel to its format ([`quantize_input`]).
-pub fn quantize_inputs(plan: &Plan, inputs: &PixelInputs) -> RawInputs {
+pub fn quantize_inputs(plan: &Plan, inputs: &RealInputs) -> RawInputs {
     let leaves = plan
         .surface
         .values

@@ -14,15 +14,18 @@
 
 pub mod fixed;
 pub mod format;
+pub mod op_error;
 pub mod precision;
 pub mod qee;
 pub mod range;
+pub mod round;
 pub mod sample;
+pub mod sample_error;
 
 #[cfg(test)]
 mod tests;
 
-pub use fixed::{Internal, PixelInputs, RawInputs, eval_pixel, output_code, quantize_inputs};
+pub use fixed::{Internal, RawInputs, RealInputs, eval_pixel, output_code, quantize_inputs};
 pub use format::Format;
 pub use precision::Accuracy;
 pub use range::{DomainLimits, Fact, RangeInfo};
@@ -30,6 +33,7 @@ pub use range::{DomainLimits, Fact, RangeInfo};
 use std::fmt::Write as _;
 
 use crate::diag::{Code, Diagnostic, Diagnostics};
+use crate::ir::validate::validate;
 use crate::ir::{BinaryOp, Builtin, Expr, Handle, Surface, Type, UnaryOp, Value, View};
 
 /// A discontinuity whose outcome can differ between the machine and the oracle when the
@@ -114,9 +118,9 @@ pub struct Plan {
     pub warnings: Diagnostics,
 }
 
-/// Analyzes a specialized surface: ranges, formats, error bounds. Errors: E0800 (a range
-/// that cannot be bounded), E0801 (a target that cannot be met, naming the value that
-/// prevents it). Warnings (W0800) are in the plan.
+/// Analyzes a specialized surface: ranges, formats, error bounds. Errors: E1000 (IR that
+/// breaks an invariant, [`validate`]), E0800 (a range that cannot be bounded), E0801 (a
+/// target that cannot be met, naming the value that prevents it). Warnings (W0800) are in the plan.
 pub fn analyze(surface: &Surface, view: &View, target: Accuracy) -> Result<Plan, Diagnostics> {
     analyze_with(surface, view, target, &[], &[])
 }
@@ -135,9 +139,10 @@ pub fn analyze_with(
     facts: &[Fact],
     textures: &BoundTextureParams,
 ) -> Result<Plan, Diagnostics> {
+    validate(surface).map_err(Diagnostic::from)?;
     let ranges = range::analyze_ranges_with(surface, view, &target.domain, facts)?;
-    let mut ctx = precision::Ctx::new(surface, &ranges, *view);
-    ctx.textures = sample::bind_textures(textures, target.budget());
+    let mut ctx = op_error::Ctx::new(surface, &ranges, *view);
+    ctx.textures = sample_error::bind_textures(textures, target.budget());
     plan_for(surface, view, target, &ranges, &ctx, SEARCH_STEPS[0])
 }
 
@@ -157,9 +162,10 @@ pub fn analyze_variants(
     facts: &[Fact],
     textures: &BoundTextureParams,
 ) -> Result<Vec<Plan>, Diagnostics> {
+    validate(surface).map_err(Diagnostic::from)?;
     let ranges = range::analyze_ranges_with(surface, view, &target.domain, facts)?;
-    let mut ctx = precision::Ctx::new(surface, &ranges, *view);
-    ctx.textures = sample::bind_textures(textures, target.budget());
+    let mut ctx = op_error::Ctx::new(surface, &ranges, *view);
+    ctx.textures = sample_error::bind_textures(textures, target.budget());
     // The searches are independent and each is most of the analysis' time: one thread each
     // (2 cores here), the results taken in `SEARCH_STEPS` order so the plans do not depend on
     // which finishes first.
@@ -191,7 +197,7 @@ fn plan_for(
     view: &View,
     target: Accuracy,
     ranges: &range::Ranges,
-    ctx: &precision::Ctx,
+    ctx: &op_error::Ctx,
     first_step: u8,
 ) -> Result<Plan, Diagnostics> {
     let widths_of = |fracs: &[u8], fw: &precision::Forward| -> Vec<u32> {
@@ -314,7 +320,7 @@ fn plan_for(
 }
 
 /// The greedy search is not monotone in the error model: knowing that some roundings are
-/// exact ([`precision::exact_fracs`]) can steer it to a costlier choice. It is also run
+/// exact ([`op_error::exact_fracs`]) can steer it to a costlier choice. It is also run
 /// without that knowledge, and the choice with fewer pixel bits (each value's width times its
 /// components) is kept. Either meets the target under the exact-rounding model, whose errors
 /// are never larger, and that model states the bounds.
@@ -322,14 +328,14 @@ fn cheaper_without_grains(
     surface: &Surface,
     ranges: &range::Ranges,
     target: &Accuracy,
-    ctx: &precision::Ctx,
+    ctx: &op_error::Ctx,
     fracs: Vec<u8>,
     first_step: u8,
 ) -> Vec<u8> {
     if ctx.grains.iter().all(Option::is_none) {
         return fracs;
     }
-    let plain = precision::Ctx {
+    let plain = op_error::Ctx {
         surface,
         ranges,
         view: ctx.view,

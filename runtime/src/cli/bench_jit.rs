@@ -1,12 +1,12 @@
-//! `ppsl bench jit`: LANGUAGE.md's Phong compiled from `shaders/phong.ppsl`, run by the JIT,
+//! `ppsl bench jit`: docs/language.md's Phong compiled from `shaders/phong.ppsl`, run by the JIT,
 //! by hand-written Rust and by the f64 interpreter over a 1280×1024 G-buffer (one thread
 //! each), plus the cold JIT compile time of every library shader. The timing itself is
-//! [`ppsl_compiler::back::jit::bench_phong_surface`]; this module finds the shader library,
+//! [`ppsl_compiler::bench::bench_phong_surface`]; this module finds the shader library,
 //! checks the source-built Phong against the hand-built fixture and prints the report.
 
 use std::path::{Path, PathBuf};
 
-use ppsl_compiler::back::jit::{
+use ppsl_compiler::bench::{
     COMPILE_RUNS, agreement_with_fixture, bench_phong_surface, cold_compile_ms, phong_surface,
 };
 use ppsl_compiler::ir::Surface;
@@ -20,7 +20,7 @@ pub const PIXELS: usize = 1280 * 1024;
 /// Timed runs of each of the JIT and the Rust reference.
 pub const RUNS: usize = 15;
 
-/// The report, with CLI.md's fields (and `library_compile_ms`).
+/// The report, with docs/cli.md's fields (and `library_compile_ms`).
 #[derive(Debug, Clone, Serialize)]
 pub struct BenchJitReport {
     pub shader: String,

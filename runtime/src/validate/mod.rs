@@ -1,4 +1,4 @@
-//! Validation (DESIGN.md "Validation", `ppsl validate`): one surface on the same inputs
+//! Validation (docs/design.md "Validation", `ppsl validate`): one surface on the same inputs
 //! through every oracle. Inputs are the range corners then N random pixels
 //! ([`InputSampler`]), laid out region by region across the screen (each pixel's `screen` is
 //! its pixel center there, so the machine, which knows `screen` from its position, sees what
@@ -11,7 +11,7 @@
 pub mod diff;
 pub mod machine;
 
-use ppsl_compiler::analysis::{Accuracy, PixelInputs};
+use ppsl_compiler::analysis::{Accuracy, RealInputs};
 use ppsl_compiler::arch::Machine;
 use ppsl_compiler::back::jit::{JitFunction, f32_error_bound};
 use ppsl_compiler::back::pxpl::{MachineProgram, compile_machine_textured};
@@ -96,7 +96,7 @@ impl Report {
         if self.passed { 0 } else { 3 }
     }
 
-    /// CLI.md's JSON (plus `surface`, `clocks`, the JIT's counts and `machine_skipped`).
+    /// docs/cli.md's JSON (plus `surface`, `clocks`, the JIT's counts and `machine_skipped`).
     pub fn to_json(&self) -> serde_json::Value {
         let outputs: Vec<_> = self
             .outputs
@@ -260,10 +260,10 @@ pub fn validate(
                 report.clocks = Some(clocks);
                 judge_machine(&mp, &pixels, &codes, &mut report);
             }
-            Err(reason) => {
+            Err(e) => {
                 report.machine_skipped = Some(Skipped {
                     diagnostics: Diagnostics::default(),
-                    reason,
+                    reason: e.to_string(),
                 })
             }
         },
@@ -287,7 +287,7 @@ pub fn validate(
 
 /// What [`machine_codes`] gives: the machine's inputs by parameter, the stored codes
 /// (outer: channel; inner: pixel in input order) and the clocks of one region.
-pub type MachineRun = (Vec<PixelInputs>, Vec<Vec<u32>>, u64);
+pub type MachineRun = (Vec<RealInputs>, Vec<Vec<u32>>, u64);
 
 /// The machine's view of the samples (parameters by id) and its codes for all of them, run
 /// region by region on one simulator. `Err` says why the machine could not run them.
@@ -296,19 +296,19 @@ pub fn machine_codes(
     machine: &Machine,
     samples: &[PixelSample],
     view: View,
-) -> Result<MachineRun, String> {
+) -> Result<MachineRun, crate::Error> {
     let plan = &mp.plan;
     // The samples were drawn for the surface before its perspective varyings were expanded.
-    let pixels: Vec<PixelInputs> = samples
+    let pixels: Vec<RealInputs> = samples
         .iter()
-        .map(|s| PixelInputs {
+        .map(|s| RealInputs {
             params: mp.perspective.params_of(&plan.surface, s),
             screen: s.screen,
             depth: s.depth,
             samples: Vec::new(),
         })
         .collect();
-    let judge = MachineJudge::new(mp).ok_or("the specialized surface does not bind")?;
+    let judge = MachineJudge::new(mp).ok_or(crate::Error::Unbound)?;
     let n = machine.pixels().max(1);
     let mut sim = Simulator::new(machine);
     let mut codes = vec![Vec::with_capacity(pixels.len()); mp.outputs.len()];
@@ -317,8 +317,7 @@ pub fn machine_codes(
         let (ox, oy) = region_origin(k, view, machine);
         sim.set_origin(ox, oy);
         let raws = judge.quantize(chunk);
-        let (region, c) =
-            shade_region(&mut sim, mp, &raws).map_err(|e| format!("the simulator stopped: {e}"))?;
+        let (region, c) = shade_region(&mut sim, mp, &raws)?;
         clocks = c;
         for (all, part) in codes.iter_mut().zip(region) {
             all.extend_from_slice(&part[..chunk.len()]);
@@ -330,7 +329,7 @@ pub fn machine_codes(
 /// Judges the machine's `codes` for `pixels` and fills the report's machine figures.
 pub fn judge_machine(
     mp: &MachineProgram,
-    pixels: &[PixelInputs],
+    pixels: &[RealInputs],
     codes: &[Vec<u32>],
     report: &mut Report,
 ) {

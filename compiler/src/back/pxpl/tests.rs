@@ -4,8 +4,9 @@
 
 use super::*;
 use crate::analysis::analyze;
-use crate::analysis::fixed::{PixelInputs, eval_pixel, quantize_inputs};
+use crate::analysis::fixed::{RealInputs, eval_pixel, quantize_inputs};
 use crate::arch::isa::{Dst, Instr, SrcB, tt};
+use crate::bench::phong_surface;
 use crate::interp::random::InputSampler;
 use crate::ir::{BinaryOp, ConstValue, Expr, ParamKind};
 
@@ -78,7 +79,7 @@ fn run_pixel(
 /// The validator's inputs (`interp::random`, one generator for every test): corners of the
 /// declared ranges first (up to a quarter of `n`), then random pixels, with `screen` at
 /// pixel centers (what the QEE delivers), in the exact evaluator's per-parameter form.
-fn inputs(plan: &Plan, seed: u64, n: usize) -> Vec<PixelInputs> {
+fn inputs(plan: &Plan, seed: u64, n: usize) -> Vec<RealInputs> {
     let s = &plan.surface;
     let sampler = InputSampler::new(s, plan.view);
     let mut samples = sampler.corners();
@@ -87,7 +88,7 @@ fn inputs(plan: &Plan, seed: u64, n: usize) -> Vec<PixelInputs> {
     let offsets = &sampler.layout().varying_offsets;
     samples
         .iter()
-        .map(|px| PixelInputs {
+        .map(|px| RealInputs {
             params: s
                 .params
                 .iter()
@@ -115,7 +116,7 @@ fn machine_matches_exact_on(plan: Plan, pixels: usize, m: Machine) -> MachinePro
 }
 
 /// [`machine_matches_exact`] on the given pixels.
-fn machine_matches_exact_at(plan: Plan, pixels: Vec<PixelInputs>, m: Machine) -> MachineProgram {
+fn machine_matches_exact_at(plan: Plan, pixels: Vec<RealInputs>, m: Machine) -> MachineProgram {
     let mp = compile_plan(plan.clone(), &m).expect("compiles");
     for px in pixels {
         let raw = quantize_inputs(&plan, &px);
@@ -381,9 +382,9 @@ fn screen_from_the_qee_matches() {
 
 #[test]
 fn phong_fits_the_machine_and_matches_the_exact_evaluator() {
-    // Issue 4's goal: the LANGUAGE.md Phong in 208 bits without spilling, a G-buffer of at
+    // Issue 4's goal: the docs/language.md Phong in 208 bits without spilling, a G-buffer of at
     // most the paper's 100 bits, within the paper's 18,480 clocks, bit-exact.
-    let plan = plan_of(&fixtures::phong());
+    let plan = plan_of(&phong_surface());
     let mp = machine_matches_exact(plan, 200);
     assert!(mp.stats.peak_bits <= 208, "{}", mp.stats.to_text());
     assert!(mp.stats.gbuffer_bits <= 100, "{}", mp.stats.to_text());
@@ -394,7 +395,7 @@ fn phong_fits_the_machine_and_matches_the_exact_evaluator() {
 #[test]
 fn phong_at_another_binding_fits_and_matches() {
     // A light off the axis needs two components of n and r, a lower exponent other formats.
-    let s = fixtures::phong();
+    let s = phong_surface();
     let sets: Vec<_> = ["spec=32", "L=0,0.6,0.8"]
         .iter()
         .map(|t| crate::ir::binding::parse_set(&s, t).expect("parses"))
@@ -414,7 +415,7 @@ fn phong_at_another_binding_fits_and_matches() {
 #[test]
 fn only_the_components_the_output_reads_are_computed() {
     // With L = (0, 0, 1) and E = (0, 0, −1) after specialization, Phong reads n.z and r.z.
-    let plan = plan_of(&fixtures::phong());
+    let plan = plan_of(&phong_surface());
     let d = lower::demand(&plan.surface);
     let of = |fun: crate::ir::Builtin| {
         let (h, _) = plan
@@ -440,7 +441,7 @@ fn only_the_components_the_output_reads_are_computed() {
 
 #[test]
 fn phong_on_too_little_memory_names_the_peak() {
-    let plan = plan_of(&fixtures::phong());
+    let plan = plan_of(&phong_surface());
     let m = Machine {
         memory_bits: 96,
         ..Machine::default()
@@ -604,7 +605,7 @@ fn divisions_by_constants_become_products() {
 }
 
 /// Random pixels, then pixels whose first varying (a scalar) takes each of `values`.
-fn with_values(plan: &Plan, n: usize, values: &[f64]) -> Vec<PixelInputs> {
+fn with_values(plan: &Plan, n: usize, values: &[f64]) -> Vec<RealInputs> {
     let mut px = inputs(plan, 0x7717, n);
     let base = px[2].clone();
     for &v in values {
@@ -709,7 +710,7 @@ fn the_checker_shader_matches() {
 /// Phong on a machine too small for it: spilled to the backing store, still bit-exact.
 #[test]
 fn a_program_forced_to_spill_matches_the_exact_evaluator() {
-    let plan = plan_of(&fixtures::phong());
+    let plan = plan_of(&phong_surface());
     let roomy = compile_plan(plan.clone(), &Machine::default()).expect("fits");
     assert_eq!(roomy.stats.spill_blocks, 0);
     let bits = roomy.stats.peak_bits - 8;
@@ -739,14 +740,14 @@ fn a_program_forced_to_spill_matches_the_exact_evaluator() {
 
 #[test]
 fn the_checker_rejects_a_corrupted_spill() {
-    let plan = plan_of(&fixtures::phong());
+    let plan = plan_of(&phong_surface());
     let m = Machine {
         memory_bits: 136,
         ..Machine::default()
     };
     let lowered = lower::lower(&plan).expect("lowers");
     let mut v = lowered.vprog;
-    let a = alloc::allocate_spilling(&mut v, &m).expect("fits by spilling");
+    let a = allocate_spilling(&mut v, &m).expect("fits by spilling");
     check::check(&v, &a, &m).expect("the spilled program is right");
     // Drop the first copy into a store window (in both programs): the block then stores a
     // stale bit, and the copy out of the reload window reads nothing written.
@@ -786,7 +787,7 @@ fn the_checker_rejects_a_corrupted_spill() {
 
 #[test]
 fn too_little_memory_even_with_the_backing_store_names_the_peak() {
-    let plan = plan_of(&fixtures::phong());
+    let plan = plan_of(&phong_surface());
     let m = Machine {
         memory_bits: 40,
         ..Machine::default()

@@ -11,7 +11,7 @@ use ppsl_compiler::Compilation;
 use ppsl_compiler::arch::Machine;
 use ppsl_compiler::back::pxpl::MachineProgram;
 
-use super::bench::phong_compiled;
+use super::sim::phong_compiled;
 
 /// One row of the table.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -125,11 +125,11 @@ const FRAME_STAGES: [ShaderStage; 1] = [(
 fn library_compiled(
     machine: &Machine,
     file: &str,
-) -> Result<(Compilation, MachineProgram), String> {
+) -> Result<(Compilation, MachineProgram), crate::Error> {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("..")
         .join(file);
-    super::bench::first_surface_at_defaults(ppsl_compiler::compile_path(&path), machine, file)
+    super::sim::first_surface_at_defaults(ppsl_compiler::compile_path(&path), machine, file)
 }
 
 /// Clocks and the most live bits of the profile lines of `mp` that `belongs` picks.
@@ -148,7 +148,7 @@ fn stage_of(c: &Compilation, mp: &MachineProgram, belongs: fn(&str) -> bool) -> 
 }
 
 /// Measures the table on `machine`.
-pub fn table(machine: &Machine) -> Result<PaperTable, String> {
+pub fn table(machine: &Machine) -> Result<PaperTable, crate::Error> {
     let (c, mp) = phong_compiled(machine)?;
     let bound = mp
         .stats

@@ -1,8 +1,8 @@
-//! `ppsl bench sim`: how fast the simulator runs microcode, against DESIGN.md's yardstick
+//! `ppsl bench sim`: how fast the simulator runs microcode, against docs/design.md's yardstick
 //! loop (for each instruction, combine two planes into a third over a region's words) over
 //! the same memory and the same instruction count, measured in the same run.
 //!
-//! The program measured is LANGUAGE.md's Phong pass (`shaders/phong.ppsl`, embedded) as the
+//! The program measured is docs/language.md's Phong pass (`shaders/phong.ppsl`, embedded) as the
 //! microcode backend compiles it for the machine at the uniforms' defaults. Should that fail
 //! (a machine too small for it), a stand-in is measured instead: a fixed mix typical of
 //! arithmetic (adds with carries, subtract-compares, masked moves, enable updates, QEE reads)
@@ -29,10 +29,10 @@ use ppsl_compiler::ir::{ParamKind, Surface, View};
 use rayon::prelude::*;
 use serde::Serialize;
 
-use super::pass::read_outputs;
-use super::{Code, SimError, Simulator};
+use crate::machine::pass::read_outputs;
+use crate::machine::{DecodedProgram, SimError, Simulator};
 
-/// LANGUAGE.md's Phong, the program measured.
+/// docs/language.md's Phong, the program measured.
 pub const PHONG_SOURCE: &str = include_str!("../../../shaders/phong.ppsl");
 
 /// Clocks of the paper's Phong pass (one infinite light + ambient) per region.
@@ -170,13 +170,13 @@ fn yardstick(planes: &mut [u64], words: usize, ops: &[(usize, usize, usize)]) {
 
 /// The Phong pass compiled for `machine` (uniforms at their defaults, 8-bit output), or why
 /// not.
-pub fn phong_program(machine: &Machine) -> Result<MachineProgram, String> {
+pub fn phong_program(machine: &Machine) -> Result<MachineProgram, crate::Error> {
     phong_compiled(machine).map(|(_, mp)| mp)
 }
 
 /// [`phong_program`] with the compilation it came from (its sources map the program's
 /// spans to lines).
-pub fn phong_compiled(machine: &Machine) -> Result<(Compilation, MachineProgram), String> {
+pub fn phong_compiled(machine: &Machine) -> Result<(Compilation, MachineProgram), crate::Error> {
     let c = ppsl_compiler::compile_source("phong.ppsl", PHONG_SOURCE);
     first_surface_at_defaults(c, machine, "the embedded Phong")
 }
@@ -202,27 +202,31 @@ pub fn compile_at_defaults(
 
 /// The machine program of a compilation's first surface at its uniforms' defaults
 /// ([`compile_at_defaults`]), with the compilation; or why not (`what` names the shader in
-/// the reason).
+/// the error).
 pub fn first_surface_at_defaults(
     c: Compilation,
     machine: &Machine,
     what: &str,
-) -> Result<(Compilation, MachineProgram), String> {
-    let surface = c
-        .module
-        .as_ref()
-        .and_then(|m| m.surfaces.first())
-        .ok_or(format!("{what} does not compile"))?;
-    let binding =
-        Binding::new(surface, &[]).map_err(|_| format!("{what}: its defaults do not bind"))?;
-    let mp = compile_at_defaults(surface, &binding, machine).map_err(|d| {
-        d.iter()
-            .next()
-            .map_or(format!("{what}: refused by the machine backend"), |d| {
-                format!("{}: {}", d.code.as_str(), d.message)
-            })
+) -> Result<(Compilation, MachineProgram), crate::Error> {
+    let Some(surface) = c.module.as_ref().and_then(|m| m.surfaces.first()) else {
+        return Err(crate::Error::Compile {
+            what: what.to_string(),
+            diagnostics: c.diagnostics,
+            sources: Box::new(c.sources),
+        });
+    };
+    let binding = Binding::new(surface, &[]).map_err(|errors| crate::Error::Binding {
+        what: what.to_string(),
+        errors,
     })?;
-    Ok((c, mp))
+    match compile_at_defaults(surface, &binding, machine) {
+        Ok(mp) => Ok((c, mp)),
+        Err(diagnostics) => Err(crate::Error::Refused {
+            what: what.to_string(),
+            diagnostics,
+            sources: Box::new(c.sources),
+        }),
+    }
 }
 
 /// A region's G-buffer fields: `(start bit, width, value per pixel)`.
@@ -274,7 +278,7 @@ fn region_inputs(mp: &MachineProgram, machine: &Machine) -> Vec<RawInputs> {
                     },
                 )
                 .collect();
-            let px = ppsl_compiler::analysis::PixelInputs {
+            let px = ppsl_compiler::analysis::RealInputs {
                 params,
                 screen: s.screen,
                 depth: s.depth,
@@ -291,7 +295,7 @@ fn shade_frame(
     sims: &mut [Simulator],
     machine: &Machine,
     mp: Option<&MachineProgram>,
-    code: Option<&Code>,
+    code: Option<&DecodedProgram>,
     fields: &Fields,
 ) -> Result<(), SimError> {
     let regions = machine.regions() as usize;
@@ -331,7 +335,7 @@ pub fn run(machine: &Machine, min_time: Duration) -> Result<SimBench, SimError> 
         Ok(mp) => (
             mp.program.clone(),
             format!(
-                "the Phong pass of LANGUAGE.md (shaders/phong.ppsl, uniforms at their defaults, 8-bit output) as compiled for this machine: {} clocks",
+                "the Phong pass of docs/language.md (shaders/phong.ppsl, uniforms at their defaults, 8-bit output) as compiled for this machine: {} clocks",
                 mp.stats.clocks
             ),
         ),
@@ -347,7 +351,7 @@ pub fn run(machine: &Machine, min_time: Duration) -> Result<SimBench, SimError> 
         }
     };
     let phong = phong.ok();
-    let code = Code::new(machine, &program)?;
+    let code = DecodedProgram::new(machine, &program)?;
     let n_instr = program.instrs.len();
     let words = machine.pixels().div_ceil(64);
     let mut planes = vec![0u64; machine.memory_bits as usize * words];
