@@ -182,6 +182,21 @@ impl<L: FileLoader> Compiler<L> {
         load.finish()
     }
 
+    /// Compiles a root file whose bytes the caller has read (standard input, a named pipe,
+    /// a file read once); `canonical` is its path on disk when it has one, and its imports
+    /// are looked up relative to `base_dir`. Bytes that are not UTF-8 are reported (E0001).
+    pub fn compile_bytes_in(
+        &self,
+        name: &str,
+        canonical: Option<PathBuf>,
+        base_dir: &Path,
+        bytes: &[u8],
+    ) -> Compilation {
+        let mut load = Loading::new(self);
+        load.load(name.to_string(), canonical, base_dir.to_path_buf(), bytes);
+        load.finish()
+    }
+
     /// Compiles source text held in memory; its imports are looked up relative to `base_dir`.
     pub fn compile_source_in(&self, name: &str, text: &str, base_dir: &Path) -> Compilation {
         let mut load = Loading::new(self);

@@ -9,6 +9,7 @@
 
 use std::path::Path;
 
+use ppsl_compiler::diag::Code;
 use ppsl_compiler::interp::{MipTexture, TextureTable};
 use ppsl_compiler::ir::binding::Binding;
 use ppsl_compiler::ir::{ParamKind, Surface, Type};
@@ -16,22 +17,72 @@ use ppsl_compiler::ir::{ParamKind, Surface, Type};
 /// Width and height of the default test texture (the paper's 64 × 64 texture).
 pub const DEFAULT_SIZE: usize = 64;
 
+/// The largest width and height of a texture: the machine path compiles a lookup into
+/// code and tables that grow with the texel count (a 1024² texture took 25 s and 5 GB to
+/// compile, a 4096² one ran out of memory), so larger images are refused before decoding.
+pub const MAX_SIDE: usize = 256;
+
+/// What a texture must be, as a hint under an error.
+pub const RULE: &str = "a texture is a PNG whose width and height are powers of two, 1 to 256";
+
+/// Why an image cannot be a texture.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct TextureError {
+    /// E0606 for an unreadable or misshapen image, E1103 for one past [`MAX_SIDE`].
+    pub code: Code,
+    pub message: String,
+}
+
+impl TextureError {
+    pub fn code(&self) -> Code {
+        self.code
+    }
+}
+
+impl std::fmt::Display for TextureError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.message)
+    }
+}
+
 /// Loads a PNG as a MIP-mapped texture; `Err` says why not (in the user's words).
-pub fn load_png(path: &Path) -> Result<MipTexture, String> {
-    let img = image::open(path).map_err(|e| format!("cannot read `{}`: {e}", path.display()))?;
-    let rgb = img.to_rgb8();
-    let (w, h) = (rgb.width() as usize, rgb.height() as usize);
+pub fn load_png(path: &Path) -> Result<MipTexture, TextureError> {
+    let bad = |message: String| TextureError {
+        code: Code::BadTexture,
+        message,
+    };
+    let unreadable =
+        |e: &dyn std::fmt::Display| bad(format!("cannot read `{}`: {e}", path.display()));
+    // The size first, from the header: a large image is refused before it is decoded.
+    let (w, h) = image::ImageReader::open(path)
+        .map_err(|e| unreadable(&e))?
+        .with_guessed_format()
+        .map_err(|e| unreadable(&e))?
+        .into_dimensions()
+        .map_err(|e| unreadable(&e))?;
+    let (w, h) = (w as usize, h as usize);
     if !w.is_power_of_two() || !h.is_power_of_two() {
-        return Err(format!(
+        return Err(bad(format!(
             "`{}` is {w}×{h}: texture sizes must be powers of two",
             path.display()
-        ));
+        )));
     }
+    if w > MAX_SIDE || h > MAX_SIDE {
+        return Err(TextureError {
+            code: Code::PastLimit,
+            message: format!(
+                "`{}` is {w}×{h}: textures may be at most {MAX_SIDE}×{MAX_SIDE}",
+                path.display()
+            ),
+        });
+    }
+    let img = image::open(path).map_err(|e| unreadable(&e))?;
+    let rgb = img.to_rgb8();
     let texels = rgb
         .pixels()
         .map(|p| p.0.map(|b| f64::from(b) / 255.0))
         .collect();
-    MipTexture::new(w, h, texels).map_err(|e| format!("`{}`: {e}", path.display()))
+    MipTexture::new(w, h, texels).map_err(|e| bad(format!("`{}`: {e}", path.display())))
 }
 
 /// The texture table of `binding`: per texture parameter, its texture from `given` (by

@@ -15,7 +15,7 @@ fn check_summarizes_and_sets_the_exit_code() {
     assert_eq!(code, 0, "{err}");
     assert_eq!(
         out.trim(),
-        "checked 2 files: 2 surfaces, 0 errors, 1 warning"
+        "checked 2 files: 2 surfaces, 0 errors, 1 warning (the language only; --compile also compiles for the machine)"
     );
     assert!(err.contains("warning[W0003]"), "{err}");
 
@@ -29,7 +29,7 @@ fn check_summarizes_and_sets_the_exit_code() {
     assert!(err.contains("no/such/file.ppsl"), "{err}");
     assert_eq!(
         out.trim(),
-        "checked 1 file (1 file could not be read): 1 surface, 0 errors, 0 warnings"
+        "checked 1 file (1 file could not be read): 1 surface, 0 errors, 0 warnings (the language only; --compile also compiles for the machine)"
     );
 }
 

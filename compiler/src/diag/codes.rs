@@ -2,7 +2,8 @@
 //! retire it and take a new number. Ranges: E00xx source text and tokens, E01xx syntax,
 //! E02xx names and imports, E03xx types, E04xx uniform/varying, E05xx control flow, inlining
 //! and unrolling, E06xx parameters, ranges and defaults, E07xx constant evaluation, E08xx
-//! range and precision analysis, E09xx fitting the machine; W0xxx warnings likewise.
+//! range and precision analysis, E09xx fitting the machine, E10xx scenes, E11xx the command line
+//! and machine files; W0xxx warnings likewise.
 
 use super::Severity;
 
@@ -93,6 +94,13 @@ codes! {
     OutOfMemory = "E0900", Error, "a shader that needs more pixel memory than the machine has";
     TooWide = "E0901", Error, "a value wider than the machine can hold or deliver";
     NotOnMachine = "E0902", Error, "an operation the microcode backend cannot lower yet";
+    // The command line and machine files.
+    CannotAccessFile = "E1100", Error, "a file named on the command line that cannot be read, or an output that cannot be written";
+    BadOption = "E1101", Error, "an option of the wrong form or outside its range, or one the command does not take";
+    BadMachineFile = "E1102", Error, "a machine file that is not TOML, has an unknown field or a value the model cannot use";
+    PastLimit = "E1103", Error, "an input larger than the command supports (a texture, a number of random pixels)";
+    UnknownCode = "E1104", Error, "`--explain` of a code that does not exist";
+    BadMicrocode = "E1105", Error, "an error in a hand-written microcode file (`ppsl asm`)";
     // Warnings.
     UnitDefaultNotUnit = "W0001", Warning, "a `unit` default or value whose length is more than 1 % from 1";
     UnreachableCode = "W0002", Warning, "statements after a `return` that can never run";

@@ -1,13 +1,15 @@
 //! Rendering diagnostics: human text through codespan-reporting (with or without color), and
 //! the one-object-per-line JSON of CLI.md (`code`, `message`, `file`, `line`, `column`,
-//! `end_line`, `end_column`, `severity`; lines and columns 1-based).
+//! `end_line`, `end_column`, `severity`, `label`, `secondary`, `notes`; lines and columns
+//! 1-based). A source line longer than [`MAX_LINE`] bytes is shown as a window around the
+//! labels, not whole: a one-line file of megabytes would otherwise be echoed entire.
 
 use codespan_reporting::diagnostic as cs;
 use codespan_reporting::files::{Error as FilesError, Files};
 use codespan_reporting::term;
 
 use super::{Diagnostic, Severity};
-use crate::span::{FileId, SourceMap};
+use crate::span::{FileId, SourceFile, SourceMap, Span};
 
 impl<'a> Files<'a> for SourceMap {
     type FileId = FileId;
@@ -70,14 +72,20 @@ fn to_codespan(d: &Diagnostic) -> cs::Diagnostic<FileId> {
 
 /// The diagnostic as plain text (no color), as the snapshot tests record it.
 pub fn to_text(sources: &SourceMap, d: &Diagnostic) -> String {
+    let windowed = windowed(sources, d);
+    let (sources, d) = windowed.as_ref().map_or((sources, d), |(s, d)| (s, d));
     let config = term::Config::default();
     term::emit_into_string(&config, sources, &to_codespan(d))
         .unwrap_or_else(|_| format!("{}[{}]: {}\n", severity_word(d), d.code.as_str(), d.message))
 }
 
-/// Writes the diagnostic to stderr, in color when `color` is set.
+/// Writes the diagnostic to stderr, in color when `color` is set. A closed stderr is not
+/// an error: what cannot be written is dropped.
 pub fn emit_human(sources: &SourceMap, d: &Diagnostic, color: bool) {
+    use std::io::Write as _;
     use term::termcolor::{ColorChoice, StandardStream};
+    let windowed = windowed(sources, d);
+    let (sources, d) = windowed.as_ref().map_or((sources, d), |(s, d)| (s, d));
     let choice = if color {
         ColorChoice::Always
     } else {
@@ -86,8 +94,119 @@ pub fn emit_human(sources: &SourceMap, d: &Diagnostic, color: bool) {
     let mut stream = StandardStream::stderr(choice);
     let config = term::Config::default();
     if term::emit_to_write_style(&mut stream, &config, sources, &to_codespan(d)).is_err() {
-        eprint!("{}", to_text(sources, d));
+        let _ = write!(std::io::stderr(), "{}", to_text(sources, d));
     }
+}
+
+/// The longest source line shown whole, in bytes.
+pub const MAX_LINE: usize = 240;
+/// Bytes of a long line kept on each side of its labels.
+const CONTEXT: usize = 60;
+
+/// When a label lies on a line longer than [`MAX_LINE`]: a copy of the sources with each
+/// such line cut to a window around its labels (`…` marking the cuts) and the diagnostic
+/// with its spans moved to match (a label longer than the limit is shortened).
+fn windowed(sources: &SourceMap, d: &Diagnostic) -> Option<(SourceMap, Diagnostic)> {
+    let labels = || std::iter::once(&d.primary).chain(&d.secondary);
+    let on_long_line = |span: Span| {
+        let (start, end) = line_bounds(sources.get(span.file), span.start as usize);
+        end - start > MAX_LINE
+    };
+    if !labels().any(|l| on_long_line(l.span)) {
+        return None;
+    }
+    let mut d = d.clone();
+    let mut out = SourceMap::new();
+    for (id, file) in sources.files() {
+        let mut text = file.text.clone();
+        // The labels of this file: (start, end) to move, by index into the label list.
+        let mut spans: Vec<(usize, usize)> = labels()
+            .map(|l| (l.span.start as usize, l.span.end as usize))
+            .collect();
+        let in_file: Vec<bool> = labels().map(|l| l.span.file == id).collect();
+        let mut long_lines: Vec<(usize, usize)> = labels()
+            .filter(|l| l.span.file == id && on_long_line(l.span))
+            .map(|l| line_bounds(file, l.span.start as usize))
+            .collect();
+        long_lines.sort_unstable();
+        long_lines.dedup();
+        // From the last line up, so that the cuts made so far lie after the one being made.
+        for &(line_start, line_end) in long_lines.iter().rev() {
+            let on_line: Vec<usize> = (0..spans.len())
+                .filter(|&i| in_file[i] && (line_start..=line_end).contains(&spans[i].0))
+                .collect();
+            for &i in &on_line {
+                let (s, e) = spans[i];
+                spans[i].1 = e.min(line_end).min(s + MAX_LINE).max(s);
+            }
+            let first = on_line
+                .iter()
+                .map(|&i| spans[i].0)
+                .min()
+                .unwrap_or(line_start);
+            let last = on_line
+                .iter()
+                .map(|&i| spans[i].1)
+                .max()
+                .unwrap_or(line_start);
+            let from = floor_char(&text, first.saturating_sub(CONTEXT).max(line_start));
+            let to = ceil_char(&text, (last + CONTEXT).min(line_end));
+            let head = if from > line_start { "…" } else { "" };
+            let tail = if to < line_end { "…" } else { "" };
+            let window = format!("{head}{}{tail}", &text[from..to]);
+            let shift_in = line_start + head.len();
+            let old_len = line_end - line_start;
+            let new_len = window.len();
+            text.replace_range(line_start..line_end, &window);
+            for i in 0..spans.len() {
+                if !in_file[i] {
+                    continue;
+                }
+                let (s, e) = spans[i];
+                if on_line.contains(&i) {
+                    spans[i] = (shift_in + (s - from), shift_in + (e.min(to) - from));
+                } else if s >= line_end {
+                    spans[i] = (s + new_len - old_len, e + new_len - old_len);
+                }
+            }
+        }
+        let mut labels_mut = std::iter::once(&mut d.primary).chain(d.secondary.iter_mut());
+        for (i, label) in labels_mut.by_ref().enumerate() {
+            if in_file[i] {
+                label.span = Span::new(id, spans[i].0, spans[i].1);
+            }
+        }
+        out.add(SourceFile::new(file.name.clone(), file.path.clone(), text));
+    }
+    Some((out, d))
+}
+
+/// The byte range of the line holding `offset`, without its newline.
+fn line_bounds(file: &SourceFile, offset: usize) -> (usize, usize) {
+    let starts = file.line_starts();
+    let line = match starts.binary_search(&offset) {
+        Ok(i) => i,
+        Err(i) => i.saturating_sub(1),
+    };
+    let start = starts.get(line).copied().unwrap_or(0);
+    let end = starts
+        .get(line + 1)
+        .map_or(file.text.len(), |&next| next.saturating_sub(1).max(start));
+    (start, end.min(file.text.len()))
+}
+
+fn floor_char(text: &str, mut i: usize) -> usize {
+    while i > 0 && !text.is_char_boundary(i) {
+        i -= 1;
+    }
+    i
+}
+
+fn ceil_char(text: &str, mut i: usize) -> usize {
+    while i < text.len() && !text.is_char_boundary(i) {
+        i += 1;
+    }
+    i
 }
 
 fn severity_word(d: &Diagnostic) -> &'static str {
@@ -113,6 +232,26 @@ pub fn to_json(sources: &SourceMap, d: &Diagnostic) -> serde_json::Value {
         "end_line": end_line,
         "end_column": end_column,
         "label": d.primary.message,
+        "secondary": d
+            .secondary
+            .iter()
+            .map(|l| label_json(sources, l))
+            .collect::<Vec<_>>(),
         "notes": d.notes,
+    })
+}
+
+/// A secondary label as JSON: where it is and its message.
+fn label_json(sources: &SourceMap, l: &super::Label) -> serde_json::Value {
+    let file = sources.get(l.span.file);
+    let (line, column) = file.line_col(l.span.start as usize);
+    let (end_line, end_column) = file.line_col(l.span.end as usize);
+    serde_json::json!({
+        "file": file.name,
+        "line": line,
+        "column": column,
+        "end_line": end_line,
+        "end_column": end_column,
+        "message": l.message,
     })
 }

@@ -16,7 +16,15 @@ pub type Spanned<'s> = (usize, Token<'s>, usize);
 pub fn lex(file: FileId, text: &str) -> (Vec<Spanned<'_>>, Vec<Diagnostic>) {
     let mut tokens = Vec::new();
     let mut errors = Vec::new();
-    for (result, range) in Token::lexer(text).spanned() {
+    // A UTF-8 byte-order mark (which some editors write) starts the file, not a token:
+    // skipped, with every span still an offset into the whole text.
+    let skip = if text.starts_with(BYTE_ORDER_MARK) {
+        BYTE_ORDER_MARK.len_utf8()
+    } else {
+        0
+    };
+    for (result, range) in Token::lexer(&text[skip..]).spanned() {
+        let range = range.start + skip..range.end + skip;
         match result {
             Ok(token) => tokens.push((range.start, token, range.end)),
             Err(error) => errors.push(diagnose(file, text, error, range)),
@@ -24,6 +32,9 @@ pub fn lex(file: FileId, text: &str) -> (Vec<Spanned<'_>>, Vec<Diagnostic>) {
     }
     (tokens, errors)
 }
+
+/// U+FEFF, the byte-order mark.
+const BYTE_ORDER_MARK: char = '\u{feff}';
 
 fn diagnose(
     file: FileId,

@@ -8,7 +8,13 @@ use ppsl_compiler::arch::Machine;
 use ppsl_compiler::arch::asm::assemble;
 use ppsl_compiler::arch::isa::Program;
 
-use super::{AsmArgs, EXIT_INPUT, EXIT_OK, EXIT_USAGE};
+use ppsl_compiler::diag::{Code, Diagnostic};
+use ppsl_compiler::span::{FileId, SourceMap, Span};
+
+use super::AsmArgs;
+use super::diagnostics::Reporter;
+use super::error::{CliError, CliResult};
+use super::output::print;
 use crate::machine::Simulator;
 
 /// What one `--dump` asks for.
@@ -91,97 +97,131 @@ pub fn parse_dump(text: &str, program: &Program) -> Result<DumpSpec, String> {
     })
 }
 
-/// Runs the command; returns the exit status.
-pub fn run(machine: &Machine, args: &AsmArgs) -> u8 {
-    let file = args.file.display().to_string();
-    let text = match std::fs::read(&args.file) {
-        Ok(bytes) => match String::from_utf8(bytes) {
-            Ok(t) => t,
-            Err(_) => {
-                eprintln!("{file}: error: the file is not UTF-8");
-                return EXIT_INPUT;
-            }
-        },
-        Err(e) => {
-            eprintln!("ppsl: cannot read {file}: {e}");
-            return EXIT_USAGE;
-        }
+/// Runs the command: assembly errors are diagnostics at their place in the file (E1105),
+/// a bad `--dump` is bad usage.
+pub fn run(machine: &Machine, args: &AsmArgs, reporter: &Reporter) -> CliResult {
+    let name = args.file.display().to_string();
+    if args.file.is_dir() {
+        return Err(CliError::io(&args.file, "read", "it is a directory"));
+    }
+    let bytes = std::fs::read(&args.file).map_err(|e| CliError::io(&args.file, "read", e))?;
+    let mut sources = SourceMap::new();
+    let Ok(text) = String::from_utf8(bytes) else {
+        let file = sources.add_text(name, "");
+        let d = Diagnostic::new(
+            Code::NotUtf8,
+            Span::new(file, 0, 0),
+            "the file is not UTF-8",
+        );
+        reporter.emit(&sources, &d);
+        return Err(CliError::Reported);
     };
-    match assemble_and_run(machine, &file, &text, &args.dump) {
-        Ok(out) => {
-            print!("{out}");
-            EXIT_OK
+    let file = sources.add_text(name.clone(), text.clone());
+    match assemble_and_run(machine, &name, &text, &args.dump) {
+        Ok(out) => print(&out),
+        Err(AsmFailure::Errors(errors)) => {
+            let diags: Vec<Diagnostic> = errors
+                .iter()
+                .map(|(place, message)| {
+                    let span = place.map_or(Span::new(file, 0, 0), |p| span_of(&sources, file, p));
+                    Diagnostic::new(Code::BadMicrocode, span, message.clone())
+                })
+                .collect();
+            let _ = reporter.emit_all(&sources, &diags);
+            Err(CliError::Reported)
         }
-        Err((code, msg)) => {
-            eprint!("{msg}");
-            code
-        }
+        Err(AsmFailure::Usage(message)) => Err(CliError::usage(Code::BadOption, message)),
     }
 }
 
-/// The whole command on text: the report on success, else (exit status, diagnostics).
+/// Where an assembly error is: 1-based line and the 1-based columns it covers.
+pub type AsmPlace = (u32, u32, u32);
+
+/// Why `asm` did not run: errors in the file (each at its place when it has one), or a bad
+/// `--dump`.
+#[derive(Debug, Clone, PartialEq)]
+pub enum AsmFailure {
+    Errors(Vec<(Option<AsmPlace>, String)>),
+    Usage(String),
+}
+
+/// The byte span of a line and column range of `file`.
+fn span_of(sources: &SourceMap, file: FileId, (line, col, end_col): AsmPlace) -> Span {
+    let f = sources.get(file);
+    let start_of_line = f
+        .line_starts()
+        .get(line.saturating_sub(1) as usize)
+        .copied()
+        .unwrap_or(f.text.len());
+    let rest = &f.text[start_of_line..];
+    let line_text = rest.split('\n').next().unwrap_or_default();
+    let byte = |col: u32| {
+        line_text
+            .char_indices()
+            .nth(col.saturating_sub(1) as usize)
+            .map_or(line_text.len(), |(i, _)| i)
+    };
+    let start = byte(col);
+    let end = byte(end_col.max(col + 1)).max(start);
+    Span::new(file, start_of_line + start, start_of_line + end)
+}
+
+/// The whole command on text: the report on success, else why not.
 pub fn assemble_and_run(
     machine: &Machine,
     file: &str,
     text: &str,
     dumps: &[String],
-) -> Result<String, (u8, String)> {
+) -> Result<String, AsmFailure> {
     let assembled = assemble(text).map_err(|errs| {
-        let msg: String = errs
-            .iter()
-            .map(|e| {
-                format!(
-                    "{file}:{}:{}: error: {}\n",
-                    e.span.line, e.span.col, e.message
-                )
-            })
-            .collect();
-        (EXIT_INPUT, msg)
+        AsmFailure::Errors(
+            errs.iter()
+                .map(|e| {
+                    (
+                        Some((e.span.line, e.span.col, e.span.end_col)),
+                        e.message.clone(),
+                    )
+                })
+                .collect(),
+        )
     })?;
     let program = &assembled.program;
     if let Err(e) = program.validate(machine) {
         let line = assembled.lines.get(e.index).copied();
-        let at = line.map_or(String::new(), |l| format!("{l}:1:"));
-        return Err((
-            EXIT_INPUT,
-            format!("{file}:{at} error: {} (on this machine)\n", e.message),
-        ));
+        return Err(AsmFailure::Errors(vec![(
+            line.map(|l| (l as u32, 1, u32::MAX)),
+            format!("{} (on this machine)", e.message),
+        )]));
     }
     let specs: Vec<DumpSpec> = dumps
         .iter()
         .map(|d| parse_dump(d, program))
         .collect::<Result<_, _>>()
-        .map_err(|e| (EXIT_USAGE, format!("ppsl: --dump: {e}\n")))?;
+        .map_err(|e| AsmFailure::Usage(format!("--dump: {e}")))?;
     for s in &specs {
         if let DumpWhat::Bits { start, width, .. } = s.what
             && (width == 0 || width > 64 || start + width > machine.memory_bits)
         {
-            return Err((
-                EXIT_USAGE,
-                format!(
-                    "ppsl: --dump {}: bits {start}..{} are not a 1..=64-bit range inside memory (0..{})\n",
-                    s.label,
-                    start + width,
-                    machine.memory_bits
-                ),
-            ));
+            return Err(AsmFailure::Usage(format!(
+                "--dump {}: bits {start}..{} are not a 1..=64-bit range inside memory (0..{})",
+                s.label,
+                start + width,
+                machine.memory_bits
+            )));
         }
         if let Some((x, y)) = s.pixel
             && (x >= machine.array_width || y >= machine.array_height)
         {
-            return Err((
-                EXIT_USAGE,
-                format!(
-                    "ppsl: --dump {}@{x},{y}: the pixel is outside the {}x{} array\n",
-                    s.label, machine.array_width, machine.array_height
-                ),
-            ));
+            return Err(AsmFailure::Usage(format!(
+                "--dump {}@{x},{y}: the pixel is outside the {}x{} array",
+                s.label, machine.array_width, machine.array_height
+            )));
         }
     }
     let mut sim = Simulator::new(machine);
     let clocks = sim
         .run(program)
-        .map_err(|e| (EXIT_INPUT, format!("{file}: error: {e}\n")))?;
+        .map_err(|e| AsmFailure::Errors(vec![(None, format!("the simulator stopped: {e}"))]))?;
     let mut out = format!(
         "{}: {} operations, {clocks} clocks, {:.3} µs at {} MHz ({}x{} array, {} bits per pixel)\n",
         Path::new(file).display(),
@@ -200,7 +240,7 @@ pub fn assemble_and_run(
                 signed,
             } => sim
                 .read_field(start, width, signed)
-                .map_err(|e| (EXIT_USAGE, format!("ppsl: --dump {}: {e}\n", s.label)))?,
+                .map_err(|e| AsmFailure::Usage(format!("--dump {}: {e}", s.label)))?,
             DumpWhat::Enable => sim.read_enable().into_iter().map(i64::from).collect(),
         };
         let w = machine.array_width as usize;

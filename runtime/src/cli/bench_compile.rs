@@ -4,6 +4,7 @@
 //! uniforms' defaults (specialize, analyze, lower, spill, allocate, check), each the median
 //! of [`RUNS`] runs, with the program's clocks or the code that refused it.
 
+use std::fmt::Write as _;
 use std::path::Path;
 use std::time::Instant;
 
@@ -11,8 +12,10 @@ use ppsl_compiler::arch::Machine;
 use ppsl_compiler::ir::binding::Binding;
 use serde::Serialize;
 
+use super::OutputFormat;
 use super::bench_jit::{find_library, library_files};
-use super::{EXIT_INPUT, EXIT_OK, OutputFormat, print_json};
+use super::error::{CliError, CliResult};
+use super::output::{print, print_json};
 use crate::machine::bench::compile_at_defaults;
 
 /// Timed runs of each stage; the median is reported.
@@ -100,30 +103,36 @@ pub fn rows(dir: &Path, machine: &Machine, runs: usize) -> Result<Vec<CompileRow
     Ok(out)
 }
 
-pub fn run(machine: &Machine, format: OutputFormat) -> u8 {
+/// Runs the benchmark and prints it.
+pub fn run(machine: &Machine, format: OutputFormat) -> CliResult {
+    let mut out = String::new();
     let Some(dir) = find_library() else {
-        eprintln!("ppsl: bench compile: no `shaders/phong.ppsl` here or near the executable");
-        return EXIT_INPUT;
+        return Err(CliError::Input {
+            code: None,
+            message: "bench compile: no `shaders/phong.ppsl` here or near the executable".into(),
+        });
     };
     let rows = match rows(&dir, machine, RUNS) {
         Ok(r) => r,
         Err(e) => {
-            eprintln!("ppsl: bench compile: {e}");
-            return EXIT_INPUT;
+            return Err(CliError::Input {
+                code: None,
+                message: format!("bench compile: {e}"),
+            });
         }
     };
     match format {
         OutputFormat::Json => {
-            if let Err(code) = print_json(&rows) {
-                return code;
-            }
+            return print_json(&rows);
         }
         OutputFormat::Text => {
-            println!(
+            let _ = writeln!(
+                out,
                 "making machine programs from {} (median of {RUNS} runs; defaults of every uniform)",
                 dir.display()
             );
-            println!(
+            let _ = writeln!(
+                out,
                 "{:<18} {:<16} {:>14} {:>12} {:>9}",
                 "file", "surface", "front end ms", "machine ms", "clocks"
             );
@@ -133,12 +142,13 @@ pub fn run(machine: &Machine, format: OutputFormat) -> u8 {
                     (None, Some(code)) => format!("{:>12} {:>9}", "refused", code),
                     (None, None) => format!("{:>12}", "refused"),
                 };
-                println!(
+                let _ = writeln!(
+                    out,
                     "{:<18} {:<16} {:>14.2} {machine}",
                     r.shader, r.surface, r.front_end_ms
                 );
             }
         }
     }
-    EXIT_OK
+    print(&out)
 }

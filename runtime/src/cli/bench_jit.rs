@@ -4,15 +4,20 @@
 //! [`ppsl_compiler::back::jit::bench_phong_surface`]; this module finds the shader library,
 //! checks the source-built Phong against the hand-built fixture and prints the report.
 
+use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use ppsl_compiler::back::jit::{
     COMPILE_RUNS, agreement_with_fixture, bench_phong_surface, cold_compile_ms, phong_surface,
 };
+use ppsl_compiler::diag::Severity;
 use ppsl_compiler::ir::Surface;
 use serde::Serialize;
 
-use super::{EXIT_INPUT, EXIT_OK, OutputFormat, print_json};
+use super::OutputFormat;
+use super::diagnostics::Reporter;
+use super::error::{CliError, CliResult};
+use super::output::{print, print_json};
 
 /// The benchmark's G-buffer: a full 1280×1024 screen.
 pub const PIXELS: usize = 1280 * 1024;
@@ -191,77 +196,97 @@ pub fn report(
     })
 }
 
-/// Runs the benchmark and prints it; returns the exit status.
-pub fn run(format: OutputFormat) -> u8 {
+/// Runs the benchmark and prints it.
+pub fn run(format: OutputFormat, reporter: &Reporter) -> CliResult {
     let library = find_library();
     if library.is_none() {
-        eprintln!(
-            "ppsl: bench jit: no `shaders/phong.ppsl` here or near the executable; \
-             timing the built-in Phong (no library compile times)"
+        reporter.note(
+            "bench jit: no `shaders/phong.ppsl` here or near the executable; \
+             timing the built-in Phong (no library compile times)",
         );
     }
     let r = match report(library.as_deref(), PIXELS, RUNS) {
         Ok(r) => r,
         Err(e) => {
-            eprintln!("ppsl: bench jit: {e}");
-            return EXIT_INPUT;
+            return Err(CliError::Input {
+                code: None,
+                message: format!("bench jit: {e}"),
+            });
         }
     };
     for failure in &r.details.failures {
-        eprintln!("ppsl: bench jit: {failure}");
+        reporter.message(Severity::Warning, None, &format!("bench jit: {failure}"));
     }
     match format {
         OutputFormat::Json => {
-            if let Err(code) = print_json(&r) {
-                return code;
-            }
+            return print_json(&r);
         }
-        OutputFormat::Text => print_text(&r),
+        OutputFormat::Text => print(&text(&r)),
     }
-    EXIT_OK
 }
 
-fn print_text(r: &BenchJitReport) {
+fn text(r: &BenchJitReport) -> String {
+    let mut out = String::new();
     let d = &r.details;
     match &d.source {
-        Some(path) => println!("shader: {} (from {})", r.shader, path.display()),
-        None => println!("shader: {} (built-in; shaders/ not found)", r.shader),
+        Some(path) => {
+            let _ = writeln!(out, "shader: {} (from {})", r.shader, path.display());
+        }
+        None => {
+            let _ = writeln!(out, "shader: {} (built-in; shaders/ not found)", r.shader);
+        }
     }
     if let Some((jit, interp)) = d.fixture_difference {
-        println!(
+        let _ = writeln!(
+            out,
             "  agrees with the hand-built Phong: JIT difference {jit:e}, interpreter {interp:e}"
         );
     }
-    println!(
+    let _ = writeln!(
+        out,
         "pixels: {} (1280x1024), one thread each, best / median of {} runs",
         r.pixels, d.runs
     );
-    println!(
+    let _ = writeln!(
+        out,
         "JIT (Cranelift, f32x4):  {:>9.1} / {:>9.1} Mpix/s",
         r.jit_mpix_s, d.jit_median_mpix_s
     );
-    println!(
+    let _ = writeln!(
+        out,
         "hand-written Rust:       {:>9.1} / {:>9.1} Mpix/s",
         r.native_rust_mpix_s, d.native_rust_median_mpix_s
     );
-    println!("f64 interpreter:         {:>9.2} Mpix/s", r.interp_mpix_s);
-    println!(
+    let _ = writeln!(
+        out,
+        "f64 interpreter:         {:>9.2} Mpix/s",
+        r.interp_mpix_s
+    );
+    let _ = writeln!(
+        out,
         "JIT / Rust:              {:>9.2}   (max |JIT - Rust| = {:e})",
         r.ratio_jit_native, d.max_abs_difference
     );
-    println!(
+    let _ = writeln!(
+        out,
         "JIT / interpreter:       {:>9.1}",
         r.jit_mpix_s / r.interp_mpix_s.max(1e-12)
     );
-    println!("cold JIT compile (no cache), median / first of {COMPILE_RUNS}:");
-    println!(
+    let _ = writeln!(
+        out,
+        "cold JIT compile (no cache), median / first of {COMPILE_RUNS}:"
+    );
+    let _ = writeln!(
+        out,
         "  {:<18} {:<16} {:>7.2} / {:>5.2} ms",
         "(timed Phong)", r.shader, r.compile_ms, d.first_compile_ms
     );
     for c in &r.library_compile_ms {
-        println!(
+        let _ = writeln!(
+            out,
             "  {:<18} {:<16} {:>7.2} / {:>5.2} ms",
             c.shader, c.surface, c.ms, c.first_ms
         );
     }
+    out
 }

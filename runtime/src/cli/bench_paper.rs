@@ -3,46 +3,56 @@
 
 use ppsl_compiler::arch::Machine;
 
-use super::{EXIT_INPUT, EXIT_OK, OutputFormat, print_json};
+use std::fmt::Write as _;
+
+use super::OutputFormat;
+use super::error::{CliError, CliResult};
+use super::output::{print, print_json};
 use crate::machine::paper;
 
-pub fn run(machine: &Machine, format: OutputFormat) -> u8 {
+/// Runs the benchmark and prints it.
+pub fn run(machine: &Machine, format: OutputFormat) -> CliResult {
+    let mut out = String::new();
     let t = match paper::table(machine) {
         Ok(t) => t,
         Err(e) => {
-            eprintln!("ppsl: bench paper: {e}");
-            return EXIT_INPUT;
+            return Err(CliError::Input {
+                code: None,
+                message: format!("bench paper: {e}"),
+            });
         }
     };
     match format {
         OutputFormat::Json => {
-            if let Err(code) = print_json(&t) {
-                return code;
-            }
+            return print_json(&t);
         }
         OutputFormat::Text => {
-            println!(
+            let _ = writeln!(
+                out,
                 "TR92-034's Pixel-Planes 5 figures per 128×128 region against ppsl's compiled \
                  microcode at {} MHz (8-bit output)",
                 machine.clock_mhz
             );
-            println!(
+            let _ = writeln!(
+                out,
                 "{:<66} {:>9} {:>9} {:>6} {:>5} {:>9}",
                 "stage", "paper µs", "ppsl µs", "ratio", "bits", "bound LSB"
             );
             for r in &t.rows {
-                println!(
+                let _ = writeln!(
+                    out,
                     "{:<66} {:>9.1} {:>9.1} {:>6.2} {:>5} {:>9.3}",
                     r.stage, r.paper_us, r.ppsl_us, r.ratio, r.bits, r.error_bound_lsb
                 );
             }
             for s in &t.skipped {
-                println!(
+                let _ = writeln!(
+                    out,
                     "{:<66} {:>9.1}   not measured: {}",
                     s.stage, s.paper_us, s.reason
                 );
             }
         }
     }
-    EXIT_OK
+    print(&out)
 }

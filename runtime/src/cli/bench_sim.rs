@@ -5,54 +5,64 @@ use std::time::Duration;
 
 use ppsl_compiler::arch::Machine;
 
-use super::{EXIT_INPUT, EXIT_OK, OutputFormat, print_json};
+use std::fmt::Write as _;
+
+use super::OutputFormat;
+use super::error::{CliError, CliResult};
+use super::output::{print, print_json};
 use crate::machine::bench;
 
-/// Runs the benchmark and prints it; returns the exit status.
-pub fn run(machine: &Machine, format: OutputFormat) -> u8 {
+/// Runs the benchmark and prints it.
+pub fn run(machine: &Machine, format: OutputFormat) -> CliResult {
+    let mut out = String::new();
     let r = match bench::run(machine, Duration::from_millis(700)) {
         Ok(r) => r,
         Err(e) => {
-            eprintln!("ppsl: bench sim: {e}");
-            return EXIT_INPUT;
+            return Err(CliError::Input {
+                code: None,
+                message: format!("bench sim: {e}"),
+            });
         }
     };
     match format {
         OutputFormat::Json => {
-            if let Err(code) = print_json(&r) {
-                return code;
-            }
+            return print_json(&r);
         }
         OutputFormat::Text => {
-            println!("program: {}", r.program);
-            println!(
+            let _ = writeln!(out, "program: {}", r.program);
+            let _ = writeln!(
+                out,
                 "  {} operations, {} clocks ({:.1} µs at {} MHz)",
                 r.instructions,
                 r.clocks,
                 machine.clocks_to_us(r.clocks),
                 machine.clock_mhz
             );
-            println!(
+            let _ = writeln!(
+                out,
                 "simulator, one thread:   {:>14.0} instructions/s  ({:.3e} pixel-bit ops/s)",
                 r.instructions_per_s, r.pixel_bit_ops_per_s
             );
-            println!(
+            let _ = writeln!(
+                out,
                 "yardstick, one thread:   {:>14.0} instructions/s  (combine two planes into a third)",
                 r.bitplane_limit_per_s
             );
-            println!("ratio:                   {:>14.2}", r.ratio);
-            println!(
+            let _ = writeln!(out, "ratio:                   {:>14.2}", r.ratio);
+            let _ = writeln!(
+                out,
                 "frame ({} regions, {} threads): {:.1} ms wall (phong_frame_ms: G-buffer writes, the pass, output reads{})",
                 r.regions,
                 r.threads,
                 r.phong_frame_ms,
                 if r.phong { "" } else { "; stand-in mix" }
             );
-            println!(
+            let _ = writeln!(
+                out,
                 "  of which G-buffer writes and output reads: {:.1} ms",
                 r.frame_io_ms
             );
         }
     }
-    EXIT_OK
+    print(&out)
 }

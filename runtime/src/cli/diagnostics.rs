@@ -1,56 +1,147 @@
-//! What the commands that compile share: compiling a file named on the command line (an
-//! unreadable one is a usage error, exit 2, not a diagnostic) and writing a compilation's
-//! diagnostics to stderr as `--error-format` and `--color` say.
+//! Writing to stderr as `--error-format`, `--color`/`NO_COLOR` and `-q` say: the compiler's
+//! diagnostics, and the messages of the command itself (`ppsl: …` lines: a bad option, an
+//! unreadable file, a note), so that `--error-format json` gives one JSON object per line for
+//! every one of them. A closed stderr is not an error of ours: what cannot be written is
+//! dropped.
 
-use std::io::IsTerminal;
-use std::path::Path;
+use std::io::{IsTerminal, Write as _};
 
-use ppsl_compiler::Compilation;
-use ppsl_compiler::diag::{Diagnostic, render};
+use ppsl_compiler::diag::{Code, Diagnostic, Severity, render};
 use ppsl_compiler::span::SourceMap;
 
+use super::error::CliError;
 use super::{ColorChoice, ErrorFormat, GlobalArgs};
 
-/// Writes diagnostics to stderr.
+/// Writes diagnostics and messages to stderr.
 #[derive(Debug, Clone, Copy)]
 pub struct Reporter {
     format: ErrorFormat,
     color: bool,
+    quiet: bool,
+    deny_warnings: bool,
 }
 
 impl Reporter {
+    /// The reporter of the global options.
     pub fn new(global: &GlobalArgs) -> Self {
+        // NO_COLOR (any non-empty value) turns `auto` off, as no-color.org asks; `always` wins.
+        let no_color = std::env::var_os("NO_COLOR").is_some_and(|v| !v.is_empty());
         let color = match global.color {
             ColorChoice::Always => true,
             ColorChoice::Never => false,
-            ColorChoice::Auto => std::io::stderr().is_terminal(),
+            ColorChoice::Auto => !no_color && std::io::stderr().is_terminal(),
         };
         Reporter {
             format: global.error_format,
             color,
+            quiet: global.quiet,
+            deny_warnings: global.deny_warnings,
         }
     }
 
-    pub fn emit_all(&self, c: &Compilation) {
-        for d in &c.diagnostics {
-            self.emit(&c.sources, d);
+    /// Whether `--error-format json` is in force.
+    pub fn json(&self) -> bool {
+        self.format == ErrorFormat::Json
+    }
+
+    /// Whether `-q` is in force (warnings, notes and summaries are not printed).
+    pub fn quiet(&self) -> bool {
+        self.quiet
+    }
+
+    /// Writes every diagnostic; errors in them (or, with `--deny-warnings`, warnings) are
+    /// [`CliError::Reported`].
+    pub fn emit_all<'d>(
+        &self,
+        sources: &SourceMap,
+        diagnostics: impl IntoIterator<Item = &'d Diagnostic>,
+    ) -> Result<(), CliError> {
+        let mut failed = false;
+        for d in diagnostics {
+            failed |= self.is_failure(d);
+            self.emit(sources, d);
+        }
+        if failed {
+            Err(CliError::Reported)
+        } else {
+            Ok(())
         }
     }
 
+    /// Whether `d` makes the command fail: an error, or a warning under `--deny-warnings`.
+    pub fn is_failure(&self, d: &Diagnostic) -> bool {
+        d.is_error() || self.deny_warnings
+    }
+
+    /// Writes one diagnostic (a warning not at all under `-q`).
     pub fn emit(&self, sources: &SourceMap, d: &Diagnostic) {
+        if self.quiet && d.severity == Severity::Warning && !self.deny_warnings {
+            return;
+        }
         match self.format {
             ErrorFormat::Human => render::emit_human(sources, d, self.color),
-            ErrorFormat::Json => eprintln!("{}", render::to_json(sources, d)),
+            ErrorFormat::Json => write_line(&render::to_json(sources, d).to_string()),
+        }
+    }
+
+    /// Writes a message of the command itself: `ppsl: error[CODE]: …` in text, an object
+    /// with `file` null in JSON.
+    pub fn message(&self, severity: Severity, code: Option<Code>, message: &str) {
+        if self.quiet && severity == Severity::Warning {
+            return;
+        }
+        let word = match severity {
+            Severity::Error => "error",
+            Severity::Warning => "warning",
+        };
+        match self.format {
+            ErrorFormat::Human => {
+                let code = code.map_or(String::new(), |c| format!("[{}]", c.as_str()));
+                write_line(&format!("ppsl: {word}{code}: {message}"));
+            }
+            ErrorFormat::Json => write_line(&message_json(word, code, message).to_string()),
+        }
+    }
+
+    /// Writes a note (what the command did instead, why a part was skipped); none under `-q`.
+    pub fn note(&self, message: &str) {
+        if self.quiet {
+            return;
+        }
+        match self.format {
+            ErrorFormat::Human => write_line(&format!("ppsl: note: {message}")),
+            ErrorFormat::Json => write_line(&message_json("note", None, message).to_string()),
+        }
+    }
+
+    /// Writes what is left to say about a command's failure.
+    pub fn error(&self, e: &CliError) {
+        if let Some(message) = e.message() {
+            self.message(Severity::Error, e.code(), &message);
         }
     }
 }
 
-/// Compiles the file at `path`; `Err` with a message when it cannot be read at all.
-pub fn compile_file(path: &Path) -> Result<Compilation, String> {
-    if let Err(e) = std::fs::File::open(path) {
-        return Err(format!("ppsl: cannot read `{}`: {e}", path.display()));
-    }
-    Ok(ppsl_compiler::compile_path(path))
+/// A message without a source place, in the shape of a diagnostic's JSON object.
+fn message_json(severity: &str, code: Option<Code>, message: &str) -> serde_json::Value {
+    serde_json::json!({
+        "code": code.map(Code::as_str),
+        "severity": severity,
+        "message": message,
+        "file": null,
+        "line": null,
+        "column": null,
+        "end_line": null,
+        "end_column": null,
+        "label": "",
+        "secondary": [],
+        "notes": [],
+    })
+}
+
+fn write_line(text: &str) {
+    let mut err = std::io::stderr().lock();
+    let _ = writeln!(err, "{text}");
 }
 
 /// `n thing` or `n things`.
@@ -59,54 +150,5 @@ pub fn plural(n: usize, thing: &str) -> String {
         format!("{n} {thing}")
     } else {
         format!("{n} {thing}s")
-    }
-}
-
-/// A compiled file and the surface a command works on.
-pub struct ChosenSurface {
-    pub compilation: Compilation,
-    index: usize,
-}
-
-impl ChosenSurface {
-    pub fn surface(&self) -> &ppsl_compiler::ir::Surface {
-        // `compile_and_choose` only builds this from a compilation that has a module.
-        &self
-            .compilation
-            .module
-            .as_ref()
-            .expect("a compiled module")
-            .surfaces[self.index]
-    }
-}
-
-/// What `build`, `profile` and `validate` start with: compiles `path`, prints its
-/// diagnostics, and picks the surface `wanted` (or the file's only one). On failure, the exit
-/// status: 2 when the file cannot be read, 1 for errors in it.
-pub fn compile_and_choose(
-    path: &Path,
-    wanted: Option<&str>,
-    reporter: &Reporter,
-) -> Result<ChosenSurface, u8> {
-    let c = compile_file(path).map_err(|message| {
-        eprintln!("{message}");
-        super::EXIT_USAGE
-    })?;
-    reporter.emit_all(&c);
-    let Some(module) = &c.module else {
-        return Err(super::EXIT_INPUT);
-    };
-    match super::build::choose_surface(&c, &module.surfaces, wanted) {
-        Ok(chosen) => {
-            let index = module.surfaces.iter().position(|s| std::ptr::eq(s, chosen));
-            Ok(ChosenSurface {
-                index: index.unwrap_or(0),
-                compilation: c,
-            })
-        }
-        Err(d) => {
-            reporter.emit(&c.sources, &d);
-            Err(super::EXIT_INPUT)
-        }
     }
 }

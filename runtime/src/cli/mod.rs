@@ -1,17 +1,24 @@
-//! The `ppsl` command line (CLI.md): argument parsing with clap and dispatch to one module per
-//! command. Exit codes: 0 success, 1 errors in the input, 2 bad usage, 3 validation violation.
+//! The `ppsl` command line (docs/cli.md): argument parsing with clap and dispatch to one
+//! module per command. Exit codes: 0 success, 1 errors in the input, 2 bad usage, 3
+//! validation violation; each command returns a [`CliError`] that says which.
 
 mod build;
 mod check;
 mod diagnostics;
+mod error;
+mod explain;
+mod inputs;
+mod output;
 mod profile;
+mod progress;
 mod validate;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
-use ppsl_compiler::arch::{Machine, MachineOverrides};
+
+pub use error::{CliError, CliResult};
 
 pub mod asm;
 pub mod bench_compile;
@@ -38,20 +45,31 @@ pub const EXIT_VIOLATION: u8 = 3;
 pub struct Cli {
     #[command(flatten)]
     pub global: GlobalArgs,
+    /// Print the explanation of a diagnostic code (e.g. E0104) and exit.
+    #[arg(long, value_name = "CODE")]
+    pub explain: Option<String>,
     #[command(subcommand)]
-    pub command: Command,
+    pub command: Option<Command>,
 }
 
 /// Options every command accepts, before or after the command name.
 #[derive(Debug, Clone, Args)]
 pub struct GlobalArgs {
-    /// How diagnostics are written to stderr.
+    /// How diagnostics and messages are written to stderr: rendered text, or one JSON object
+    /// per line.
     #[arg(long, global = true, value_enum, default_value_t = ErrorFormat::Human)]
     pub error_format: ErrorFormat,
-    /// When to color human output.
+    /// When to color human output (`auto`: when stderr is a terminal and NO_COLOR is unset).
     #[arg(long, global = true, value_enum, default_value_t = ColorChoice::Auto)]
     pub color: ColorChoice,
-    /// A uniform's value, NAME=VALUE (repeatable), e.g. `--set spec=32 --set L=0,0.6,0.8`.
+    /// Print errors only: no warnings, notes, summaries or progress.
+    #[arg(short, long, global = true)]
+    pub quiet: bool,
+    /// Treat warnings as errors (exit 1 when there is one).
+    #[arg(long, global = true)]
+    pub deny_warnings: bool,
+    /// A uniform's value, NAME=VALUE (repeatable), e.g. `--set spec=32 --set L=0,0.6,0.8`;
+    /// checked against the parameter's type and range wherever a surface is bound.
     #[arg(long = "set", global = true, value_name = "NAME=VALUE")]
     pub set: Vec<String>,
     /// A texture parameter's image, NAME=FILE.png (repeatable): 8-bit sRGB bytes taken as
@@ -60,48 +78,58 @@ pub struct GlobalArgs {
     /// 224 on light squares, 32 on dark ones).
     #[arg(long = "texture", global = true, value_name = "NAME=FILE.png")]
     pub texture: Vec<String>,
-    /// Output precision in bits per channel.
+    /// Output precision in bits per channel, 1..=16.
     #[arg(long, global = true, default_value_t = 8, value_name = "N")]
     pub output_bits: u32,
-    /// A machine description (TOML); the flags below override its fields.
+    /// A machine description (TOML, the fields of docs/cli.md); the flags below override its
+    /// fields. Default: Pixel-Planes 5.
     #[arg(long, global = true, value_name = "FILE.toml")]
     pub machine: Option<PathBuf>,
-    /// Bits of on-chip memory per pixel processor.
+    /// Bits of on-chip memory per pixel processor, 1..=60000 [default: 208].
     #[arg(long, global = true, value_name = "N")]
     pub bits: Option<u32>,
-    /// Array size of one renderer, WxH (e.g. 128x128).
+    /// Array size of one renderer, WxH, each side 1..=8192 [default: 128x128].
     #[arg(long, global = true, value_name = "WxH")]
     pub array: Option<String>,
-    /// Number of renderers.
+    /// Number of renderers, 1..=65536 [default: 16].
     #[arg(long, global = true, value_name = "N")]
     pub renderers: Option<u32>,
-    /// Clock of the pixel processors in MHz.
+    /// Clock of the pixel processors in MHz, above 0 [default: 40].
     #[arg(long, global = true, value_name = "F")]
     pub clock_mhz: Option<f64>,
 }
 
+/// How diagnostics are written.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum ErrorFormat {
+    /// Rendered text with the source line underlined.
     Human,
+    /// One JSON object per line.
     Json,
 }
 
+/// When to color human output.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum ColorChoice {
+    /// When stderr is a terminal and NO_COLOR is not set.
     Auto,
     Always,
     Never,
 }
 
+/// How a command's report is printed on stdout.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum OutputFormat {
+    /// Text for people.
     Text,
+    /// One JSON document.
     Json,
 }
 
 #[derive(Debug, Subcommand)]
 pub enum Command {
-    /// Parse and check shader files; silent on success except a summary line.
+    /// Parse and check shader files; silent on success except a summary line (`--list` for
+    /// their surfaces and parameters, `--compile` to compile them for the machine too).
     Check(CheckArgs),
     /// Compile a surface and emit IR, microcode, stats, CLIF, the G-buffer layout or a memory map.
     Build(BuildArgs),
@@ -115,39 +143,59 @@ pub enum Command {
     Profile(ProfileArgs),
     /// Assemble and run hand-written microcode on one region.
     Asm(AsmArgs),
+    /// Print a shell completion script (e.g. `ppsl completions bash > ~/.local/share/bash-completion/completions/ppsl`).
+    Completions(CompletionsArgs),
 }
 
 #[derive(Debug, Args)]
 pub struct CheckArgs {
-    /// Shader files (.ppsl).
+    /// Shader files (.ppsl; `-` for standard input).
     #[arg(required = true)]
     pub files: Vec<PathBuf>,
+    /// Also compile every surface for the machine (at the defaults or `--set` values), to
+    /// find what only that compile finds: unbounded ranges, unreachable precision, memory.
+    #[arg(long)]
+    pub compile: bool,
+    /// List each file's surfaces and their parameters (kind, type, range, default) instead
+    /// of the summary line.
+    #[arg(long)]
+    pub list: bool,
 }
 
 #[derive(Debug, Args)]
 pub struct BuildArgs {
-    /// The shader file.
+    /// The shader file (.ppsl; `-` for standard input).
     pub file: PathBuf,
-    /// Which surface (may be omitted when the file has one).
-    #[arg(long)]
+    /// Which surface (may be omitted when the file has only one).
+    #[arg(long, value_name = "NAME")]
     pub surface: Option<String>,
     /// What to emit, comma-separated: ir, microcode, stats, clif, gbuffer, memmap.
-    #[arg(long, value_delimiter = ',', required = true)]
+    #[arg(long, value_delimiter = ',', required = true, value_name = "KINDS")]
     pub emit: Vec<EmitKind>,
-    /// Where to write (a file; for several kinds, a directory prefix). Default: stdout.
-    #[arg(short, long)]
+    /// Where to write; `-` is stdout. With several kinds in text, a prefix: `-o out/phong`
+    /// writes `out/phong.ir`, `out/phong.microcode`, … (a directory: `DIR/SURFACE.KIND`).
+    /// [default: stdout]
+    #[arg(short, long, value_name = "PATH")]
     pub output: Option<PathBuf>,
+    /// Text, or one JSON document holding every kind asked for.
     #[arg(long, value_enum, default_value_t = OutputFormat::Text)]
     pub format: OutputFormat,
 }
 
+/// What `build` can emit.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum EmitKind {
+    /// The checked IR (after specialization when `--set` is given).
     Ir,
+    /// The machine program's listing, which re-assembles.
     Microcode,
+    /// The machine program's clocks, memory and error bounds.
     Stats,
+    /// The Cranelift IR of the JIT's shading function.
     Clif,
+    /// The G-buffer layout the geometry pass writes.
     Gbuffer,
+    /// A PNG of pixel memory over time (alone, with `-o FILE.png`).
     Memmap,
 }
 
@@ -165,6 +213,7 @@ pub struct RenderArgs {
     pub stats: Option<PathBuf>,
 }
 
+/// Which backend renders.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum Backend {
     Machine,
@@ -173,43 +222,69 @@ pub enum Backend {
 
 #[derive(Debug, Args)]
 pub struct ValidateArgs {
-    /// A shader file or a scene file (.toml).
+    /// A shader file (.ppsl; `-` for standard input). Scene files are not supported yet.
     pub input: PathBuf,
-    #[arg(long)]
+    /// Which surface (may be omitted when the file has only one).
+    #[arg(long, value_name = "NAME")]
     pub surface: Option<String>,
-    /// Validate on N random inputs within the declared ranges (plus the range corners).
+    /// Validate on N random pixels within the declared ranges (plus the range corners),
+    /// 1..=1000000 [default: 16384].
     #[arg(long, value_name = "N")]
     pub random: Option<usize>,
+    /// Seed of the random pixels (the same seed, the same pixels).
     #[arg(long, default_value_t = 1, value_name = "S")]
     pub seed: u64,
-    /// Write a difference image here.
+    /// Write the first region's error per pixel as a PNG here.
     #[arg(long, value_name = "OUT.png")]
     pub diff: Option<PathBuf>,
+    /// Fail (exit 3) when the machine cannot run the surface and only the JIT was checked.
+    #[arg(long)]
+    pub require_machine: bool,
+    /// Text, or one JSON document.
     #[arg(long, value_enum, default_value_t = OutputFormat::Text)]
     pub format: OutputFormat,
 }
 
 #[derive(Debug, Args)]
 pub struct BenchArgs {
+    /// Which benchmark.
     #[arg(value_enum)]
     pub which: BenchKind,
+    /// Text, or one JSON document.
     #[arg(long, value_enum, default_value_t = OutputFormat::Text)]
     pub format: OutputFormat,
 }
 
+/// The benchmarks.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum BenchKind {
+    /// The paper's timing table beside the compiled library shaders.
     Paper,
+    /// The JIT against hand-written Rust and the interpreter.
     Jit,
+    /// The Phong pass on the simulator against the yardstick loop.
     Sim,
+    /// How long making each library shader's machine program takes.
     Compile,
 }
 
 #[derive(Debug, Args)]
 pub struct ProfileArgs {
+    /// The shader file (.ppsl; `-` for standard input).
     pub file: PathBuf,
-    #[arg(long)]
+    /// Which surface (may be omitted when the file has only one).
+    #[arg(long, value_name = "NAME")]
     pub surface: Option<String>,
+}
+
+/// The shells `ppsl completions` writes for.
+pub use clap_complete::Shell;
+
+#[derive(Debug, Args)]
+pub struct CompletionsArgs {
+    /// The shell: bash, zsh, fish, elvish or powershell.
+    #[arg(value_enum)]
+    pub shell: Shell,
 }
 
 #[derive(Debug, Args)]
@@ -232,106 +307,114 @@ pub struct AsmArgs {
 pub fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
-        Err(err) => {
-            let usage = err.use_stderr();
-            let _ = err.print();
-            return ExitCode::from(if usage { EXIT_USAGE } else { EXIT_OK });
-        }
+        Err(err) => return ExitCode::from(usage_error(err)),
     };
     ExitCode::from(run(&cli))
 }
 
+/// Reports a command line clap refused (or `--help`/`--version`, which print on stdout and
+/// succeed); returns the exit status.
+fn usage_error(err: clap::Error) -> u8 {
+    use clap::error::ErrorKind;
+    if matches!(
+        err.kind(),
+        ErrorKind::DisplayHelp
+            | ErrorKind::DisplayVersion
+            | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand
+    ) {
+        let _ = output::print(&err.render().to_string());
+        return if err.kind() == ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand {
+            EXIT_USAGE
+        } else {
+            EXIT_OK
+        };
+    }
+    // `--error-format json` applies to option errors too: it is read from the raw arguments,
+    // since the parse that would have given it failed.
+    let args: Vec<String> = std::env::args().collect();
+    let json = args
+        .windows(2)
+        .any(|w| w[0] == "--error-format" && w[1] == "json")
+        || args.iter().any(|a| a == "--error-format=json");
+    if json {
+        let text = err.render().to_string();
+        let message = text
+            .lines()
+            .next()
+            .unwrap_or_default()
+            .trim_start_matches("error: ")
+            .to_string();
+        let value = serde_json::json!({
+            "code": ppsl_compiler::diag::Code::BadOption.as_str(),
+            "severity": "error",
+            "message": message,
+            "file": null, "line": null, "column": null, "end_line": null, "end_column": null,
+            "label": "", "secondary": [],
+            "notes": text.lines().skip(1).map(str::trim).filter(|l| !l.is_empty()).collect::<Vec<_>>(),
+        });
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stderr(), "{value}");
+    } else {
+        let _ = err.print();
+    }
+    EXIT_USAGE
+}
+
 /// Runs a parsed command line and returns its exit status.
 pub fn run(cli: &Cli) -> u8 {
-    match &cli.command {
-        Command::Check(args) => check::run(args, &cli.global),
-        Command::Build(args) => build::run(args, &cli.global),
-        Command::Validate(args) => validate::run(args, &cli.global),
-        Command::Profile(args) => profile::run(args, &cli.global),
-        Command::Asm(args) => match machine(&cli.global) {
-            Ok(m) => asm::run(&m, args),
-            Err(code) => code,
-        },
-        Command::Bench(BenchArgs {
-            which: BenchKind::Jit,
-            format,
-        }) => bench_jit::run(*format),
-        Command::Bench(BenchArgs {
-            which: BenchKind::Paper,
-            format,
-        }) => match machine(&cli.global) {
-            Ok(m) => bench_paper::run(&m, *format),
-            Err(code) => code,
-        },
-        Command::Bench(BenchArgs {
-            which: BenchKind::Compile,
-            format,
-        }) => match machine(&cli.global) {
-            Ok(m) => bench_compile::run(&m, *format),
-            Err(code) => code,
-        },
-        Command::Bench(BenchArgs {
-            which: BenchKind::Sim,
-            format,
-        }) => match machine(&cli.global) {
-            Ok(m) => bench_sim::run(&m, *format),
-            Err(code) => code,
-        },
-        other => {
-            eprintln!("ppsl: `{}` is not built yet", command_name(other));
-            EXIT_USAGE
-        }
-    }
-}
-
-/// Prints `value` as one pretty JSON document; a value that cannot be serialized is reported
-/// and gives the exit status.
-pub fn print_json(value: &impl serde::Serialize) -> Result<(), u8> {
-    match serde_json::to_string_pretty(value) {
-        Ok(s) => {
-            println!("{s}");
-            Ok(())
-        }
+    let reporter = diagnostics::Reporter::new(&cli.global);
+    match dispatch(cli, &reporter) {
+        Ok(()) => EXIT_OK,
         Err(e) => {
-            eprintln!("ppsl: {e}");
-            Err(EXIT_INPUT)
+            reporter.error(&e);
+            e.exit_code()
         }
     }
 }
 
-/// The machine of the global options: `--machine FILE` (or Pixel-Planes 5) with the flag
-/// overrides applied. A bad file or flag is reported and gives the exit status.
-pub fn machine(global: &GlobalArgs) -> Result<Machine, u8> {
-    let base = match &global.machine {
-        Some(path) => Machine::load(path).map_err(|e| {
-            eprintln!("ppsl: {e}");
-            match e {
-                ppsl_compiler::arch::MachineError::Io { .. } => EXIT_USAGE,
-                _ => EXIT_INPUT,
-            }
-        })?,
-        None => Machine::default(),
+fn dispatch(cli: &Cli, reporter: &diagnostics::Reporter) -> CliResult {
+    let global = &cli.global;
+    if let Some(code) = &cli.explain {
+        return explain::run(code);
+    }
+    let Some(command) = &cli.command else {
+        let mut cmd = <Cli as clap::CommandFactory>::command();
+        return Err(CliError::usage(
+            ppsl_compiler::diag::Code::BadOption,
+            format!("a command is needed\n\n{}", cmd.render_usage()),
+        ));
     };
-    let overrides = MachineOverrides {
-        bits: global.bits,
-        array: global.array.clone(),
-        renderers: global.renderers,
-        clock_mhz: global.clock_mhz,
-    };
-    base.apply_overrides(&overrides).map_err(|e| {
-        eprintln!("ppsl: {e}");
-        EXIT_USAGE
-    })
-}
-
-fn command_name(command: &Command) -> &'static str {
     match command {
-        Command::Check(_) => "check",
-        Command::Build(_) => "build",
-        Command::Render(_) => "render",
-        Command::Validate(_) => "validate",
-        Command::Bench(_) => "bench",
-        Command::Profile(_) => "profile",
-        Command::Asm(_) => "asm",
+        Command::Check(args) => check::run(args, global, reporter),
+        Command::Build(args) => build::run(args, global, reporter),
+        Command::Validate(args) => validate::run(args, global, reporter),
+        Command::Profile(args) => profile::run(args, global, reporter),
+        Command::Asm(args) => {
+            inputs::refuse_bindings(global, "asm")?;
+            let m = inputs::machine(global, reporter)?;
+            asm::run(&m, args, reporter)
+        }
+        Command::Bench(args) => {
+            inputs::refuse_bindings(global, "bench")?;
+            let format = args.format;
+            match args.which {
+                BenchKind::Jit => bench_jit::run(format, reporter),
+                BenchKind::Paper => bench_paper::run(&inputs::machine(global, reporter)?, format),
+                BenchKind::Compile => {
+                    bench_compile::run(&inputs::machine(global, reporter)?, format)
+                }
+                BenchKind::Sim => bench_sim::run(&inputs::machine(global, reporter)?, format),
+            }
+        }
+        Command::Completions(args) => {
+            let mut cmd = <Cli as clap::CommandFactory>::command();
+            let mut script = Vec::new();
+            clap_complete::generate(args.shell, &mut cmd, "ppsl", &mut script);
+            output::print(&String::from_utf8_lossy(&script))
+        }
+        Command::Render(_) => Err(CliError::usage(
+            ppsl_compiler::diag::Code::BadOption,
+            "`render` is not built yet",
+        )),
     }
 }

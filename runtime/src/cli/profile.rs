@@ -10,22 +10,18 @@ use std::fmt::Write as _;
 use ppsl_compiler::back::pxpl::MachineProgram;
 use ppsl_compiler::span::{FileId, SourceMap};
 
-use super::build::{machine_program, write_output};
-use super::diagnostics::{Reporter, compile_and_choose};
+use super::diagnostics::Reporter;
+use super::error::CliResult;
+use super::inputs::{compile_and_choose, machine_program};
+use super::output::print;
 use super::{GlobalArgs, ProfileArgs};
 
-pub fn run(args: &ProfileArgs, global: &GlobalArgs) -> u8 {
-    let reporter = Reporter::new(global);
-    let chosen = match compile_and_choose(&args.file, args.surface.as_deref(), &reporter) {
-        Ok(chosen) => chosen,
-        Err(code) => return code,
-    };
+/// Runs the command.
+pub fn run(args: &ProfileArgs, global: &GlobalArgs, reporter: &Reporter) -> CliResult {
+    let chosen = compile_and_choose(&args.file, args.surface.as_deref(), reporter)?;
     let (c, surface) = (&chosen.compilation, chosen.surface());
-    let mp = match machine_program(surface, c, &reporter, global) {
-        Ok(mp) => mp,
-        Err(code) => return code,
-    };
-    write_output(None, &profile_text(&mp, &c.sources, FileId(0)))
+    let mp = machine_program(surface, &c.sources, reporter, global)?;
+    print(&profile_text(&mp, &c.sources, FileId(0)))
 }
 
 /// Clocks and peak bits per (file, 1-based line).

@@ -1,78 +1,100 @@
 //! `ppsl validate FILE [--surface NAME] [--random N] [--seed S] [--diff OUT.png]
-//! [--format text|json]`: runs one surface through every oracle ([`crate::validate`]) at the
-//! `--set` values on the `--machine` machine and prints the report. Exit 0 passed, 3 a
-//! violation or a simulator/exact-evaluator mismatch, 1 errors in the shader, 2 bad usage
-//! (including a scene file: scenes are not supported yet). A surface the machine backend
-//! rejects is validated on the JIT alone; its diagnostics go to stderr as a note of why.
+//! [--require-machine] [--format text|json]`: runs one surface through every oracle
+//! ([`crate::validate`]) at the `--set` values on the `--machine` machine and prints the
+//! report. Exit 0 passed, 3 a violation, a simulator/exact-evaluator mismatch, or (with
+//! `--require-machine`) a surface the machine refused; 1 errors in the shader, 2 bad usage
+//! (a scene file: scenes are not supported yet; an unwritable `--diff`). A surface the
+//! machine backend refuses is validated on the JIT alone, and the verdict says so.
 
-use ppsl_compiler::diag::Severity;
+use ppsl_compiler::diag::{Code, Severity};
 
-use super::build::{binding, target, textures, write_output};
-use super::diagnostics::{Reporter, compile_and_choose};
-use super::{EXIT_OK, EXIT_USAGE, GlobalArgs, OutputFormat, ValidateArgs};
+use super::diagnostics::Reporter;
+use super::error::{CliError, CliResult};
+use super::inputs::{binding, compile_and_choose, machine, target, textures};
+use super::output::print;
+use super::{GlobalArgs, OutputFormat, ValidateArgs};
 use crate::validate::{Options, diff, validate};
 
-pub fn run(args: &ValidateArgs, global: &GlobalArgs) -> u8 {
+/// The most random pixels `--random` takes: each pixel's trace, codes and verdict are held
+/// at once (about 1 KB a pixel), so ten million took 12 GB.
+pub const MAX_RANDOM: usize = 1_000_000;
+
+/// Runs the command.
+pub fn run(args: &ValidateArgs, global: &GlobalArgs, reporter: &Reporter) -> CliResult {
     if args.input.extension().is_some_and(|e| e == "toml") {
-        eprintln!(
-            "ppsl: `{}`: validating scenes is not supported yet; validate a shader file with `--random N`",
-            args.input.display()
-        );
-        return EXIT_USAGE;
+        return Err(CliError::usage(
+            Code::BadOption,
+            format!(
+                "`{}`: validating scenes is not supported yet; validate a shader file with `--random N`",
+                args.input.display()
+            ),
+        ));
     }
-    let reporter = Reporter::new(global);
-    let chosen = match compile_and_choose(&args.input, args.surface.as_deref(), &reporter) {
-        Ok(chosen) => chosen,
-        Err(code) => return code,
-    };
+    let random = args.random.unwrap_or(Options::default().random);
+    if random > MAX_RANDOM {
+        return Err(CliError::usage(
+            Code::PastLimit,
+            format!(
+                "`--random {random}`: at most {MAX_RANDOM} random pixels (validate with several seeds for more)"
+            ),
+        ));
+    }
+    let chosen = compile_and_choose(&args.input, args.surface.as_deref(), reporter)?;
     let (c, surface) = (&chosen.compilation, chosen.surface());
-    let machine = match super::machine(global) {
-        Ok(m) => m,
-        Err(code) => return code,
-    };
-    let binding = match binding(surface, c, &reporter, global) {
-        Ok(b) => b,
-        Err(code) => return code,
-    };
-    let table = match textures(surface, c, &reporter, global, &binding) {
-        Ok(t) => t,
-        Err(code) => return code,
-    };
-    let target = match target(global) {
-        Ok(t) => t,
-        Err(code) => return code,
-    };
+    let machine = machine(global, reporter)?;
+    let binding = binding(surface, &c.sources, reporter, &global.set)?;
+    let table = textures(surface, &c.sources, reporter, global, &binding)?;
+    let target = target(global)?;
     let options = Options {
-        random: args.random.unwrap_or(Options::default().random),
+        random,
         seed: args.seed,
     };
+    let progress = super::progress::Spinner::start(
+        reporter,
+        format!("validating `{}` on {} pixels", surface.name, random),
+    );
     let report = validate(surface, &binding, &table, &machine, target, options);
+    drop(progress);
     if let Some(skip) = &report.machine_skipped {
-        eprintln!(
-            "ppsl: note: the machine oracle was skipped: `{}` does not compile on the machine; validating the interpreter against the JIT only",
+        reporter.note(&format!(
+            "the machine refused `{}`; validating the interpreter against the JIT only",
             surface.name
-        );
+        ));
         for d in skip.diagnostics.iter() {
             if d.severity == Severity::Error {
                 reporter.emit(&c.sources, d);
             }
         }
         if skip.diagnostics.is_empty() {
-            eprintln!("ppsl: note: {}", skip.reason);
-        }
-    }
-    if let Some(path) = &args.diff {
-        match diff::write(&report, path) {
-            Ok(()) => {}
-            Err(message) => eprintln!("ppsl: {message}"),
+            reporter.note(&skip.reason);
         }
     }
     let text = match args.format {
         OutputFormat::Json => format!("{}\n", report.to_json()),
         OutputFormat::Text => report.to_text(),
     };
-    match write_output(None, &text) {
-        EXIT_OK => report.exit_code(),
-        code => code,
+    print(&text)?;
+    if let Some(path) = &args.diff {
+        match diff::image(&report) {
+            Some(img) => img
+                .save_with_format(path, image::ImageFormat::Png)
+                .map_err(|e| CliError::io(path, "write", e))?,
+            None => reporter.note(&format!(
+                "no difference image written to `{}`: the machine did not run",
+                path.display()
+            )),
+        }
     }
+    if !report.passed {
+        return Err(CliError::Violation);
+    }
+    if args.require_machine && report.machine_skipped.is_some() {
+        reporter.message(
+            Severity::Error,
+            None,
+            "--require-machine: the machine cannot run this surface",
+        );
+        return Err(CliError::Violation);
+    }
+    Ok(())
 }

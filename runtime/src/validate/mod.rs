@@ -18,7 +18,7 @@ use ppsl_compiler::back::pxpl::{MachineProgram, compile_machine_textured};
 use ppsl_compiler::diag::Diagnostics;
 use ppsl_compiler::interp::{InputSampler, Interpreter, PixelSample, TextureTable};
 use ppsl_compiler::ir::binding::Binding;
-use ppsl_compiler::ir::{Surface, View};
+use ppsl_compiler::ir::{ParamKind, Surface, View};
 use serde_json::json;
 
 use self::machine::{MachineJudge, PixelVerdict};
@@ -56,6 +56,22 @@ pub struct OutputReport {
     pub psnr_db: f64,
 }
 
+/// The pixel that failed worst, so that a failure shows the input that breaks the shader.
+#[derive(Debug, Clone, PartialEq)]
+pub struct WorstPixel {
+    /// `jit` or `machine`.
+    pub oracle: &'static str,
+    /// Its place in the input order (corners first).
+    pub index: usize,
+    /// Its inputs as text: each varying, then `screen`.
+    pub inputs: String,
+    /// Its error and the bound it broke (absolute for the JIT, in LSBs for the machine; a
+    /// machine pixel that differs from the exact evaluator but is within the bound shows
+    /// its error against that bound).
+    pub error: f64,
+    pub bound: f64,
+}
+
 /// Why the machine oracle did not run.
 #[derive(Debug, Clone)]
 pub struct Skipped {
@@ -82,6 +98,8 @@ pub struct Report {
     pub clocks: Option<u64>,
     pub outputs: Vec<OutputReport>,
     pub machine_skipped: Option<Skipped>,
+    /// The worst failing pixel, when some pixel failed.
+    pub worst: Option<WorstPixel>,
     /// Per pixel (in input order) the machine's verdict, when it ran.
     pub verdicts: Vec<PixelVerdict>,
     /// Per channel, the stated bound in LSBs (for the difference image).
@@ -120,6 +138,12 @@ impl Report {
             "jit_marginal": self.jit_marginal,
             "clocks": self.clocks,
             "machine_skipped": self.machine_skipped.as_ref().map(|s| s.reason.clone()),
+            "machine": if self.machine_skipped.is_some() { "refused" } else { "ran" },
+            "code": self.machine_skipped.as_ref().and_then(|s| s.diagnostics.iter().next()).map(|d| d.code.as_str()),
+            "worst": self.worst.as_ref().map(|w| json!({
+                "oracle": w.oracle, "index": w.index, "inputs": w.inputs,
+                "error": w.error, "bound": w.bound,
+            })),
             "outputs": outputs,
         })
     }
@@ -180,7 +204,19 @@ impl Report {
                 }
             }
         }
-        let _ = writeln!(s, "{}", if self.passed { "passed" } else { "FAILED" });
+        if let Some(w) = &self.worst {
+            let _ = writeln!(
+                s,
+                "  worst pixel ({}, #{}): error {:.3e} against the bound {:.3e} at {}",
+                w.oracle, w.index, w.error, w.bound, w.inputs
+            );
+        }
+        let verdict = match (self.passed, &self.machine_skipped) {
+            (true, None) => "passed",
+            (true, Some(_)) => "passed on the JIT only (the machine refused the surface)",
+            (false, _) => "FAILED",
+        };
+        let _ = writeln!(s, "{verdict}");
         s
     }
 }
@@ -249,6 +285,7 @@ pub fn validate(
         clocks: None,
         outputs: Vec::new(),
         machine_skipped: None,
+        worst: None,
         verdicts: Vec::new(),
         bounds: Vec::new(),
         region: (machine.array_width, machine.array_height),
@@ -282,7 +319,69 @@ pub fn validate(
     report.passed = report.jit_violations == 0
         && report.exact_mismatches == 0
         && report.outputs.iter().all(|o| o.violations == 0);
+    if report.worst.is_none() {
+        report.worst = worst_machine_pixel(&report);
+    }
+    if let Some(w) = &mut report.worst {
+        w.inputs = inputs_text(surface, &samples[w.index]);
+    }
     report
+}
+
+/// The machine pixel furthest over its bound (or, failing none, the first that differs from
+/// the exact evaluator).
+fn worst_machine_pixel(report: &Report) -> Option<WorstPixel> {
+    // Ranked by (over the bound, how far over); a pixel only unequal to the exact evaluator
+    // ranks below every violation.
+    let mut worst: Option<(bool, f64, WorstPixel)> = None;
+    for (index, v) in report.verdicts.iter().enumerate() {
+        for (&e, &b) in v.error_lsb.iter().zip(&report.bounds) {
+            let over = e > b + 1e-9;
+            if !over && v.exact {
+                continue;
+            }
+            let key = (over, e - b);
+            if worst.as_ref().is_none_or(|(o, d, _)| key > (*o, *d)) {
+                let pixel = WorstPixel {
+                    oracle: "machine",
+                    index,
+                    inputs: String::new(),
+                    error: e,
+                    bound: b,
+                };
+                worst = Some((over, e - b, pixel));
+            }
+        }
+    }
+    worst.map(|(_, _, w)| w)
+}
+
+/// A pixel's inputs as `name = value` text: each varying parameter, then `screen`.
+pub fn inputs_text(surface: &Surface, px: &PixelSample) -> String {
+    let mut parts = Vec::new();
+    let mut at = 0;
+    for p in surface
+        .params
+        .iter()
+        .filter(|p| p.kind == ParamKind::Varying)
+    {
+        let n = p.ty.components();
+        let values: Vec<String> = px
+            .varyings
+            .get(at..at + n)
+            .unwrap_or_default()
+            .iter()
+            .map(|v| format!("{v}"))
+            .collect();
+        at += n;
+        parts.push(if n == 1 {
+            format!("{} = {}", p.name, values.join(""))
+        } else {
+            format!("{} = ({})", p.name, values.join(", "))
+        });
+    }
+    parts.push(format!("screen = ({}, {})", px.screen[0], px.screen[1]));
+    parts.join(", ")
 }
 
 /// What [`machine_codes`] gives: the machine's inputs by parameter, the stored codes
@@ -435,12 +534,33 @@ fn check_jit(
         }
         for (c, (&want, &b)) in trace.output().iter().zip(&bound.output).enumerate() {
             let got = f64::from(outs[c][i]);
-            if want.is_nan() && got.is_nan() {
+            // Equal values (infinities of one sign included) and NaN for NaN agree: their
+            // difference is no error, though `inf − inf` is NaN.
+            if got == want || (want.is_nan() && got.is_nan()) {
                 continue;
             }
             let err = (got - want).abs();
-            if err.is_nan() || err > 2.0 * b + 2f64.powi(-100) {
+            let allowed = 2.0 * b + 2f64.powi(-100);
+            if err.is_nan() || err > allowed {
                 report.jit_violations += 1;
+                let excess = if err.is_nan() {
+                    f64::INFINITY
+                } else {
+                    err - allowed
+                };
+                let worse = report
+                    .worst
+                    .as_ref()
+                    .is_none_or(|w| excess > w.error - w.bound || w.error.is_nan());
+                if worse {
+                    report.worst = Some(WorstPixel {
+                        oracle: "jit",
+                        index: i,
+                        inputs: String::new(),
+                        error: err,
+                        bound: allowed,
+                    });
+                }
             }
             if err.is_finite() {
                 report.jit_max_abs_error = report.jit_max_abs_error.max(err);

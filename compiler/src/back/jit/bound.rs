@@ -23,6 +23,13 @@ use crate::ir::{BinaryOp, Builtin, ConstValue, Expr, Input, ParamKind, Surface, 
 /// f32 unit roundoff.
 pub const U: f64 = 1.0 / 16_777_216.0;
 
+/// `sin`/`cos` arguments up to this size get the polynomials' few-ulp error (the JIT's
+/// Cody–Waite reduction is exact while `k` fits 16 bits).
+const SIN_ACCURATE_LIMIT: f64 = 1.0e4;
+/// From this size on, `k = nearest(x·2/π)` in f32 may be off by more than one and the
+/// reduced `r` leaves the polynomials' interval: the JIT's `sin` has no bound there.
+const SIN_REDUCED_LIMIT: f64 = 8_388_608.0;
+
 /// The bound for one pixel.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ErrorBound {
@@ -195,7 +202,25 @@ pub fn f32_error_bound(surface: &Surface, trace: &Trace) -> ErrorBound {
                             .collect()
                     }
                     Builtin::Sin | Builtin::Cos => (0..n)
-                        .map(|k| e(0)[k] + 6.0 * U + U * x(0)[k].abs() / 256.0)
+                        .map(|k| {
+                            let reach = x(0)[k].abs() + e(0)[k];
+                            if reach >= SIN_REDUCED_LIMIT {
+                                // The reduction's `k·π/2` is no longer exact enough to keep
+                                // `r` within the polynomials' interval: no bound.
+                                marginal = true;
+                                return f64::INFINITY;
+                            }
+                            let reduction = if reach <= SIN_ACCURATE_LIMIT {
+                                U * x(0)[k].abs() / 256.0
+                            } else {
+                                // `k·π/2`'s leading part is no longer exact: its rounding,
+                                // at most u·|x| (twice that for the parts after it).
+                                2.0 * U * reach
+                            };
+                            // Both results lie in [−1, 1] (within a few ulps), so their
+                            // difference never exceeds 2.
+                            (e(0)[k] + 6.0 * U + reduction).min(2.0 + 8.0 * U)
+                        })
                         .collect(),
                     Builtin::Dot => vec![dot_error(x(0), x(1), &e(0), &e(1))],
                     Builtin::Cross => {

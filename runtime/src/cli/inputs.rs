@@ -1,0 +1,472 @@
+//! What the commands take in, shared by all of them: the shader file named on the command
+//! line (a path, or `-` for standard input), the surface to work on, the `--set` binding,
+//! the `--texture` images, `--output-bits` and the machine of `--machine` and its flags.
+//! Each helper reports what is wrong through the [`Reporter`] and returns a [`CliError`].
+
+use std::io::Read as _;
+use std::path::Path;
+
+use ppsl_compiler::Compilation;
+use ppsl_compiler::analysis::Accuracy;
+use ppsl_compiler::arch::{Machine, MachineError, MachineOverrides};
+use ppsl_compiler::back::pxpl::{MachineProgram, compile_machine_textured};
+use ppsl_compiler::diag::{Code, Diagnostic, Diagnostics, Severity};
+use ppsl_compiler::driver::{Compiler, FsLoader};
+use ppsl_compiler::interp::TextureTable;
+use ppsl_compiler::ir::binding::{Binding, BindingError, parse_set};
+use ppsl_compiler::ir::{Surface, Type, View};
+use ppsl_compiler::span::{FileId, SourceMap, Span};
+
+use super::GlobalArgs;
+use super::diagnostics::Reporter;
+use super::error::{CliError, CliResult};
+
+/// The name that stands for standard input where a FILE is expected.
+pub const STDIN: &str = "-";
+
+/// Compiles the shader file `path` (`-`: standard input, its imports relative to the current
+/// directory). A file that cannot be read at all (missing, a directory, no permission) is a
+/// usage error, not a diagnostic; a named pipe or `/dev/stdin` is read like a file.
+pub fn compile_file(path: &Path) -> CliResult<Compilation> {
+    let compiler = Compiler::new(FsLoader);
+    if path.as_os_str() == STDIN {
+        let mut bytes = Vec::new();
+        std::io::stdin()
+            .read_to_end(&mut bytes)
+            .map_err(|e| CliError::io(Path::new("<stdin>"), "read", e))?;
+        let base = std::env::current_dir().unwrap_or_default();
+        return Ok(compiler.compile_bytes_in("<stdin>", None, &base, &bytes));
+    }
+    if path.is_dir() {
+        return Err(CliError::io(path, "read", "it is a directory"));
+    }
+    let bytes = std::fs::read(path).map_err(|e| CliError::io(path, "read", e))?;
+    // A regular file has a canonical path (imports of it are recognized as the same file);
+    // a pipe's (`/dev/stdin`, `<(…)`) names nothing lasting, and its imports are relative
+    // to the current directory.
+    let canonical = std::fs::canonicalize(path)
+        .ok()
+        .filter(|p| p.metadata().is_ok_and(|m| m.is_file()));
+    let base = match &canonical {
+        Some(p) => p.parent().map(Path::to_path_buf).unwrap_or_default(),
+        None => std::env::current_dir().unwrap_or_default(),
+    };
+    Ok(compiler.compile_bytes_in(&path.display().to_string(), canonical, &base, &bytes))
+}
+
+/// A compiled file and the surface a command works on.
+pub struct ChosenSurface {
+    pub compilation: Compilation,
+    index: usize,
+}
+
+impl ChosenSurface {
+    /// The chosen surface.
+    pub fn surface(&self) -> &Surface {
+        // `compile_and_choose` only builds this from a compilation that has a module, and
+        // `index` is a position in its surfaces.
+        &self
+            .compilation
+            .module
+            .as_ref()
+            .expect("a compiled module")
+            .surfaces[self.index]
+    }
+}
+
+/// What `build`, `profile` and `validate` start with: compiles `path`, prints its
+/// diagnostics, and picks the surface `wanted` (or the file's only one).
+pub fn compile_and_choose(
+    path: &Path,
+    wanted: Option<&str>,
+    reporter: &Reporter,
+) -> CliResult<ChosenSurface> {
+    let c = compile_file(path)?;
+    reporter.emit_all(&c.sources, &c.diagnostics)?;
+    let Some(module) = &c.module else {
+        return Err(CliError::Reported);
+    };
+    match choose_surface(&c, &module.surfaces, wanted) {
+        Ok(index) => Ok(ChosenSurface {
+            index,
+            compilation: c,
+        }),
+        Err(d) => {
+            reporter.emit(&c.sources, &d);
+            Err(CliError::Reported)
+        }
+    }
+}
+
+/// The index of the surface `--surface` names, or of the only one.
+fn choose_surface(
+    c: &Compilation,
+    surfaces: &[Surface],
+    name: Option<&str>,
+) -> Result<usize, Diagnostic> {
+    let root = Span::new(FileId(0), 0, 0);
+    let names: Vec<String> = surfaces.iter().map(|s| format!("`{}`", s.name)).collect();
+    let file = &c.sources.get(FileId(0)).name;
+    match (name, surfaces) {
+        (Some(name), _) => surfaces.iter().position(|s| s.name == name).ok_or_else(|| {
+            let d = Diagnostic::new(
+                Code::UnknownSurface,
+                root,
+                format!("`{file}` has no surface `{name}`"),
+            );
+            if names.is_empty() {
+                d
+            } else {
+                d.with_note(format!("its surfaces: {}", names.join(", ")))
+            }
+        }),
+        (None, [_]) => Ok(0),
+        (None, []) => Err(Diagnostic::new(
+            Code::UnknownSurface,
+            root,
+            format!("`{file}` has no surface"),
+        )),
+        (None, _) => Err(Diagnostic::new(
+            Code::UnknownSurface,
+            root,
+            format!("`{file}` has {} surfaces", surfaces.len()),
+        )
+        .with_note(format!(
+            "choose one with `--surface NAME`: {}",
+            names.join(", ")
+        ))),
+    }
+}
+
+/// The binding of the `--set` values (or the defaults) for `surface`; errors and the W0001
+/// warning of a `unit` value that is not of unit length are reported here.
+pub fn binding(
+    surface: &Surface,
+    sources: &SourceMap,
+    reporter: &Reporter,
+    set: &[String],
+) -> CliResult<Binding> {
+    let mut overrides = Vec::new();
+    let mut bad = false;
+    for text in set {
+        match parse_set(surface, text) {
+            Ok(o) => overrides.push(o),
+            Err(e) => {
+                report_binding(sources, reporter, &e);
+                bad = true;
+            }
+        }
+    }
+    if bad {
+        return Err(CliError::Reported);
+    }
+    let binding = Binding::new(surface, &overrides).map_err(|errors| {
+        for e in &errors {
+            report_binding(sources, reporter, e);
+        }
+        CliError::Reported
+    })?;
+    let warnings: Vec<Diagnostic> = binding
+        .warnings()
+        .iter()
+        .map(|w| w.to_diagnostic())
+        .collect();
+    reporter.emit_all(sources, &warnings)?;
+    Ok(binding)
+}
+
+/// `check`'s use of `--set`: each value is checked against every surface of the file that
+/// has a uniform of its name (the first error per file is enough to fail). Returns the
+/// names some surface had, so that the caller can report those that none of the files has.
+pub fn check_set(
+    surfaces: &[Surface],
+    sources: &SourceMap,
+    reporter: &Reporter,
+    set: &[String],
+) -> (Vec<String>, CliResult) {
+    let mut known = Vec::new();
+    let mut result = Ok(());
+    for surface in surfaces {
+        let mine: Vec<String> = set
+            .iter()
+            .filter(|text| {
+                let name = text
+                    .split_once('=')
+                    .map_or(text.as_str(), |(n, _)| n)
+                    .trim();
+                let has = surface.param_index(name).is_some();
+                if has {
+                    known.push(name.to_string());
+                }
+                has || !text.contains('=')
+            })
+            .cloned()
+            .collect();
+        if let Err(e) = binding(surface, sources, reporter, &mine) {
+            result = Err(e);
+        }
+    }
+    (known, result)
+}
+
+fn report_binding(sources: &SourceMap, reporter: &Reporter, e: &BindingError) {
+    match e.to_diagnostic() {
+        Some(d) => reporter.emit(sources, &d),
+        None => reporter.message(Severity::Error, Some(e.code()), &format!("--set: {e}")),
+    }
+}
+
+/// The textures of the `--texture` flags, the default test texture for the others
+/// ([`crate::textures`]); errors (E0606) are reported here, at the texture parameter.
+pub fn textures(
+    surface: &Surface,
+    sources: &SourceMap,
+    reporter: &Reporter,
+    global: &GlobalArgs,
+    binding: &Binding,
+) -> CliResult<TextureTable> {
+    let mut given = Vec::new();
+    let mut bad = false;
+    for text in &global.texture {
+        let Some((name, file)) = text.split_once('=') else {
+            reporter.message(
+                Severity::Error,
+                Some(Code::BadTexture),
+                &format!("`--texture {text}`: expected NAME=FILE.png"),
+            );
+            bad = true;
+            continue;
+        };
+        let name = name.trim();
+        let Some((p, param)) = surface
+            .params
+            .iter()
+            .enumerate()
+            .find(|(_, p)| p.name == name)
+        else {
+            let d = Diagnostic::new(
+                Code::BadTexture,
+                surface.span,
+                format!(
+                    "`--texture {name}=…`: `{}` has no parameter `{name}`",
+                    surface.name
+                ),
+            );
+            reporter.emit(sources, &d);
+            bad = true;
+            continue;
+        };
+        if param.ty != Type::Texture {
+            let d = Diagnostic::new(
+                Code::BadTexture,
+                param.span,
+                format!(
+                    "`--texture {name}=…`: `{name}` is a `{}`, not a texture",
+                    param.ty.as_str()
+                ),
+            )
+            .with_label("not a texture");
+            reporter.emit(sources, &d);
+            bad = true;
+            continue;
+        }
+        match crate::textures::load_png(Path::new(file.trim())) {
+            Ok(t) => given.push((p, t)),
+            Err(e) => {
+                let d = Diagnostic::new(e.code(), param.span, e.to_string())
+                    .with_label("this texture")
+                    .with_note(crate::textures::RULE);
+                reporter.emit(sources, &d);
+                bad = true;
+            }
+        }
+    }
+    if bad {
+        return Err(CliError::Reported);
+    }
+    Ok(crate::textures::table(surface, binding, &given))
+}
+
+/// Refuses `--set` and `--texture` for a command that binds no shader of the user's (`asm`,
+/// `bench`): silently ignoring them would look like they had been applied.
+pub fn refuse_bindings(global: &GlobalArgs, command: &str) -> CliResult {
+    for (flag, given) in [("--set", &global.set), ("--texture", &global.texture)] {
+        if let Some(first) = given.first() {
+            return Err(CliError::usage(
+                Code::BadOption,
+                format!(
+                    "`{flag} {first}`: `{command}` takes no {flag}: it binds no shader's parameters"
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// The accuracy target of `--output-bits` (1..=16).
+pub fn target(global: &GlobalArgs) -> CliResult<Accuracy> {
+    match u8::try_from(global.output_bits) {
+        Ok(output_bits) if (1..=16).contains(&output_bits) => Ok(Accuracy {
+            output_bits,
+            ..Accuracy::default()
+        }),
+        _ => Err(CliError::usage(
+            Code::BadOption,
+            format!(
+                "`--output-bits {}`: the output precision must be 1 to 16 bits",
+                global.output_bits
+            ),
+        )),
+    }
+}
+
+/// The machine of the global options: `--machine FILE` (or Pixel-Planes 5) with the flag
+/// overrides applied. A machine file's errors are diagnostics at their line in it (E1102).
+pub fn machine(global: &GlobalArgs, reporter: &Reporter) -> CliResult<Machine> {
+    let base = match &global.machine {
+        Some(path) => load_machine(path, reporter)?,
+        None => Machine::default(),
+    };
+    let overrides = MachineOverrides {
+        bits: global.bits,
+        array: global.array.clone(),
+        renderers: global.renderers,
+        clock_mhz: global.clock_mhz,
+    };
+    base.apply_overrides(&overrides).map_err(|e| {
+        let message = match e {
+            MachineError::Invalid { field, message } => {
+                format!("{}: {message}", flag_of_field(field))
+            }
+            other => other.to_string(),
+        };
+        CliError::usage(Code::BadOption, message)
+    })
+}
+
+/// The flag that sets a machine field.
+fn flag_of_field(field: &str) -> &str {
+    match field {
+        "memory_bits" => "--bits",
+        "array_width" | "array_height" => "--array",
+        "renderers" => "--renderers",
+        "clock_mhz" => "--clock-mhz",
+        other => other,
+    }
+}
+
+/// Reads a machine file; what is wrong in it is a diagnostic at its place (E1102).
+pub fn load_machine(path: &Path, reporter: &Reporter) -> CliResult<Machine> {
+    if path.is_dir() {
+        return Err(CliError::io(path, "read", "it is a directory"));
+    }
+    let text = std::fs::read_to_string(path).map_err(|e| CliError::io(path, "read", e))?;
+    let mut sources = SourceMap::new();
+    let file = sources.add_text(path.display().to_string(), text.clone());
+    let error = match toml::from_str::<Machine>(&text) {
+        Ok(machine) => match machine.validate() {
+            Ok(()) => return Ok(machine),
+            Err(MachineError::Invalid { field, message }) => {
+                let span = key_span(&text, field)
+                    .map_or(Span::new(file, 0, 0), |r| Span::new(file, r.start, r.end));
+                Diagnostic::new(
+                    Code::BadMachineFile,
+                    span,
+                    format!("bad machine field `{field}`: {message}"),
+                )
+            }
+            Err(other) => Diagnostic::new(
+                Code::BadMachineFile,
+                Span::new(file, 0, 0),
+                other.to_string(),
+            ),
+        },
+        Err(e) => {
+            let span = e.span().unwrap_or(0..0);
+            Diagnostic::new(
+                Code::BadMachineFile,
+                Span::new(file, span.start, span.end),
+                format!("bad machine file: {}", e.message().trim_end()),
+            )
+            .with_note(format!("the fields: {}", MACHINE_FIELDS.join(", ")))
+        }
+    };
+    reporter.emit(&sources, &error);
+    Err(CliError::Reported)
+}
+
+/// Every field of a machine file, for the note under an unknown one.
+pub const MACHINE_FIELDS: &[&str] = &[
+    "array_width",
+    "array_height",
+    "memory_bits",
+    "backing_store_bits",
+    "block_bits",
+    "clock_mhz",
+    "renderers",
+    "screen_width",
+    "screen_height",
+    "qee_setup_clocks",
+    "qee_word_bits",
+    "block_transfer_clocks",
+    "overlap_transfers",
+];
+
+/// The byte range of the value of `key = …` in a flat TOML file.
+fn key_span(text: &str, key: &str) -> Option<std::ops::Range<usize>> {
+    let mut offset = 0;
+    for line in text.split_inclusive('\n') {
+        let trimmed = line.trim_start();
+        if let Some(rest) = trimmed.strip_prefix(key)
+            && rest.trim_start().starts_with('=')
+        {
+            let start = offset + (line.len() - trimmed.len());
+            return Some(start..offset + line.trim_end().len());
+        }
+        offset += line.len();
+    }
+    None
+}
+
+/// The machine program of `surface` for the `--set` values (or defaults), the machine
+/// flags and `--output-bits`, its warnings reported.
+pub fn machine_program(
+    surface: &Surface,
+    sources: &SourceMap,
+    reporter: &Reporter,
+    global: &GlobalArgs,
+) -> CliResult<MachineProgram> {
+    match compile_for_machine(surface, sources, reporter, global)? {
+        Ok(mp) => {
+            reporter.emit_all(sources, &mp.warnings)?;
+            Ok(mp)
+        }
+        Err(diags) => {
+            let _ = reporter.emit_all(sources, &diags);
+            Err(CliError::Reported)
+        }
+    }
+}
+
+/// Compiles `surface` for the machine of the global options: the program, or the
+/// diagnostics that refused it (neither reported yet). Errors in the options themselves are
+/// the outer `Err`.
+pub fn compile_for_machine(
+    surface: &Surface,
+    sources: &SourceMap,
+    reporter: &Reporter,
+    global: &GlobalArgs,
+) -> CliResult<Result<MachineProgram, Diagnostics>> {
+    let machine = machine(global, reporter)?;
+    let binding = binding(surface, sources, reporter, &global.set)?;
+    let table = textures(surface, sources, reporter, global, &binding)?;
+    let target = target(global)?;
+    Ok(compile_machine_textured(
+        surface,
+        &binding,
+        &table,
+        &machine,
+        &View::default(),
+        target,
+    ))
+}
