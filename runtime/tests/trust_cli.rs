@@ -422,3 +422,30 @@ fn explain_list_completions_and_quiet() {
     assert_eq!(code, 0);
     assert!(out.is_empty(), "{out}");
 }
+
+// Defect 5: a 1×1 texture.
+
+#[test]
+fn a_one_texel_texture_runs_on_the_machine() {
+    let png = std::env::temp_dir().join(format!("ppsl-trust-{}-one.png", std::process::id()));
+    image::RgbImage::from_pixel(1, 1, image::Rgb([128, 64, 32]))
+        .save(&png)
+        .unwrap();
+    let texture = format!("tex={}", png.display());
+    let (code, out, err) = ppsl(&[
+        "validate",
+        "shaders/textured.ppsl",
+        "--texture",
+        &texture,
+        "--random",
+        "300",
+        "--require-machine",
+        "--format",
+        "json",
+    ]);
+    let _ = std::fs::remove_file(&png);
+    assert_eq!(code, 0, "{out}{err}");
+    let v: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
+    assert_eq!(v["machine"], "ran", "{v}");
+    assert_eq!(v["passed"], true, "{v}");
+}

@@ -481,10 +481,19 @@ pub fn texture_facts(t: &MipTexture) -> TextureFacts {
     }
     TextureFacts {
         step,
-        lipschitz: lip,
-        level_step,
+        // A constant texture (any 1×1 one) has no slope and no step between levels, which
+        // would leave the errors of `uv` and of the footprint unconstrained (and `∞ · 0` a
+        // NaN) and their precision search without a floor (E0801 "needs 65 bits"): small
+        // positive figures keep them at a few bits. Larger figures than the true ones are
+        // sound.
+        lipschitz: lip.max(MIN_SLOPE),
+        level_step: level_step.max(MIN_SLOPE),
     }
 }
+
+/// The least [`TextureFacts::lipschitz`] (per unit of `u` and `v`) and
+/// [`TextureFacts::level_step`] a texture is given.
+const MIN_SLOPE: f64 = 1.0 / 256.0;
 
 /// `(prop, local)` of a lookup at `fd` bits: `e_uv` the bound of `uv`, `footprint` that of
 /// `fw` (`None`: no footprint, the finest level).

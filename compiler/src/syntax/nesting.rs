@@ -7,8 +7,15 @@
 //! first (E0104) when a sound over-estimate of the depth passes [`MAX_NESTING`].
 //!
 //! The estimate works per delimiter level: within one comma- or statement-separated segment,
-//! every operator, `.` and `else` can add a level above the segment's operands, and a closed
-//! `(..)`, `[..]` or `{..}` adds one level above its own deepest segment.
+//! the binary operators, prefix `-`/`!` and postfix `.` are followed through their
+//! precedence levels as the grammar nests them (a chain `a + b + c` of one level is as deep
+//! as its operators are many, but the `*` inside each term adds one level, not one per term);
+//! each `else` adds two levels; and a closed `(..)`, `[..]` or `{..}` adds one level above its
+//! own deepest segment, counted on top of the whole segment.
+
+/// The grammar's precedence levels, loosest first: `||`, `&&`, `== !=`, `< <= > >=`, `+ -`,
+/// `* /`, prefix `- !`, postfix `.`.
+const LEVELS: usize = 8;
 
 use super::lexer::Spanned;
 use super::token::Token;
@@ -21,8 +28,12 @@ pub const MAX_NESTING: u32 = 256;
 
 #[derive(Default, Clone, Copy)]
 struct Frame {
-    /// Operators in the current segment of this delimiter level.
-    ops: u32,
+    /// Per precedence level, the operators of the chain being read at that level.
+    chain: [u32; LEVELS],
+    /// Per precedence level, the deepest finished operand of that level's chain.
+    sub: [u32; LEVELS],
+    /// Levels added whatever their place (`else`).
+    extra: u32,
     /// The deepest bound of a delimited group closed in the current segment.
     max_child: u32,
     /// The deepest bound of this level's finished segments.
@@ -31,14 +42,47 @@ struct Frame {
 
 impl Frame {
     fn current(&self) -> u32 {
-        self.ops + self.max_child
+        let mut depth = 0;
+        for level in (0..LEVELS).rev() {
+            depth = self.chain[level] + self.sub[level].max(depth);
+        }
+        depth + self.extra + self.max_child
+    }
+
+    /// An operator of `level`: the chains of tighter levels are finished operands now.
+    fn operator(&mut self, level: usize) {
+        for tighter in (level + 1..LEVELS).rev() {
+            let depth = self.chain[tighter] + self.sub[tighter];
+            self.sub[tighter - 1] = self.sub[tighter - 1].max(depth);
+            self.chain[tighter] = 0;
+            self.sub[tighter] = 0;
+        }
+        self.chain[level] += 1;
     }
 
     fn end_segment(&mut self) {
         self.best = self.best.max(self.current());
-        self.ops = 0;
+        self.chain = [0; LEVELS];
+        self.sub = [0; LEVELS];
+        self.extra = 0;
         self.max_child = 0;
     }
+}
+
+/// Whether `token` ends an operand, so that a `-` after it is binary.
+fn ends_operand(token: Option<Token<'_>>) -> bool {
+    matches!(
+        token,
+        Some(
+            Token::Ident(_)
+                | Token::Int(_)
+                | Token::Float(_)
+                | Token::True
+                | Token::False
+                | Token::RParen
+                | Token::RBracket
+        )
+    )
 }
 
 /// Checks `tokens` against [`MAX_NESTING`]; the error points at the token where the estimate
@@ -74,21 +118,16 @@ pub fn check(file: FileId, tokens: &[Spanned<'_>]) -> Result<(), Diagnostic> {
             | Token::Const
             | Token::Import => frames[top].end_segment(),
             Token::If if previous != Some(Token::Else) => frames[top].end_segment(),
-            Token::Else => frames[top].ops += 2,
-            Token::Plus
-            | Token::Minus
-            | Token::Star
-            | Token::Slash
-            | Token::Lt
-            | Token::Le
-            | Token::Gt
-            | Token::Ge
-            | Token::EqEq
-            | Token::NotEq
-            | Token::AndAnd
-            | Token::OrOr
-            | Token::Bang
-            | Token::Dot => frames[top].ops += 1,
+            Token::Else => frames[top].extra += 2,
+            Token::OrOr => frames[top].operator(0),
+            Token::AndAnd => frames[top].operator(1),
+            Token::EqEq | Token::NotEq => frames[top].operator(2),
+            Token::Lt | Token::Le | Token::Gt | Token::Ge => frames[top].operator(3),
+            Token::Minus if ends_operand(previous) => frames[top].operator(4),
+            Token::Plus => frames[top].operator(4),
+            Token::Star | Token::Slash => frames[top].operator(5),
+            Token::Minus | Token::Bang => frames[top].operator(6),
+            Token::Dot => frames[top].operator(7),
             _ => {}
         }
         previous = Some(token);

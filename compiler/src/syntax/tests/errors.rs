@@ -251,6 +251,17 @@ fn parenthesized_comparisons_are_not_chains() {
 }
 
 #[test]
+fn a_flat_sum_of_products_is_not_nested_too_deeply() {
+    // 200 terms: 199 `+` deep, each term adding one `*` and one `.`, not one per term.
+    let terms = vec!["a.x * -b"; 200].join(" + ");
+    super::parse_ok(&format!("const c = {terms};"));
+    // Past the limit in one chain is still refused.
+    let terms = vec!["a.x * b"; MAX_NESTING as usize + 8].join(" + ");
+    let errors = errors_of(&format!("const c = {terms};"));
+    assert!(errors.iter().any(|e| e.code == Code::TooDeeplyNested));
+}
+
+#[test]
 fn nesting_past_the_limit_is_an_error_not_a_crash() {
     let depth = MAX_NESTING as usize * 4;
     for text in [
