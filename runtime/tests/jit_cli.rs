@@ -29,10 +29,10 @@ fn build_emits_the_clif_of_the_jit_function() {
     assert!(out.contains("f32x4") && out.contains("sqrt"), "{out}");
     assert!(out.contains("load.f32 "), "no scalar tail:\n{out}");
 
-    // With the IR first, to a file.
+    // With the IR too, to one file each under a prefix.
     let dir = std::env::temp_dir().join(format!("ppsl-clif-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    let path = dir.join("toon.txt");
+    let path = dir.join("toon");
     let (code, _, err) = ppsl(&[
         "build",
         "shaders/toon.ppsl",
@@ -42,10 +42,10 @@ fn build_emits_the_clif_of_the_jit_function() {
         path.to_str().unwrap(),
     ]);
     assert_eq!(code, 0, "{err}");
-    let text = std::fs::read_to_string(&path).unwrap();
-    let ir = text.find("surface toon").expect("the IR");
-    let clif = text.find("; surface toon").expect("the CLIF");
-    assert!(ir < clif, "{text}");
+    let ir = std::fs::read_to_string(dir.join("toon.ir")).unwrap();
+    let clif = std::fs::read_to_string(dir.join("toon.clif")).unwrap();
+    assert!(ir.starts_with("surface toon"), "{ir}");
+    assert!(clif.contains("; surface toon"), "{clif}");
     std::fs::remove_dir_all(&dir).ok();
 }
 

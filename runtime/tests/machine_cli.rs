@@ -95,7 +95,9 @@ fn other_machines_from_flags_and_files() {
     let (code, _, err) = ppsl(&["asm", "examples/pxasm/add8.pxasm", "--bits", "8"]);
     assert_eq!(code, 1);
     assert!(
-        err.contains("add8.pxasm:20:1:") && err.contains("outside memory"),
+        err.contains("add8.pxasm:20:1")
+            && err.contains("error[E1105]")
+            && err.contains("outside memory"),
         "{err}"
     );
 }
@@ -108,9 +110,11 @@ fn errors_and_exit_codes() {
     std::fs::write(&f, "; bad\n    add m1, m2\n    frob\n").unwrap();
     let (code, _, err) = ppsl(&["asm", f.to_str().unwrap()]);
     assert_eq!(code, 1);
-    assert!(err.contains("bad.pxasm:2:15: error: expected `,`"), "{err}");
+    // Diagnostics like the compiler's: a code, the place, the line underlined.
+    assert!(err.contains("error[E1105]: expected `,`"), "{err}");
+    assert!(err.contains("bad.pxasm:2:15"), "{err}");
     assert!(
-        err.contains("bad.pxasm:3:5: error: unknown instruction `frob`"),
+        err.contains("error[E1105]: unknown instruction `frob`") && err.contains("bad.pxasm:3:5"),
         "{err}"
     );
     let (code, _, _) = ppsl(&["asm", "no/such/file.pxasm"]);

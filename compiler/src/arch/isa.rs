@@ -405,8 +405,11 @@ impl Program {
                 return err(
                     end,
                     format!(
-                        "field `{}` (m{}, {} bits) is not a 1..=64-bit range inside memory (0..{})",
-                        f.name, f.start, f.width, m.memory_bits
+                        "field `{}` (m{}, {}) is not a 1..=64-bit range inside memory (0..{})",
+                        f.name,
+                        f.start,
+                        crate::diag::plural(f.width, "bit"),
+                        m.memory_bits
                     ),
                 );
             }

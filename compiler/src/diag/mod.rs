@@ -15,6 +15,16 @@ pub enum Severity {
     Error,
 }
 
+/// `n thing` or `n things`, as messages count (`1 bit`, `8 bits`).
+pub fn plural(n: impl Into<u64>, thing: &str) -> String {
+    let n = n.into();
+    if n == 1 {
+        format!("{n} {thing}")
+    } else {
+        format!("{n} {thing}s")
+    }
+}
+
 /// A span with a short message, shown underlined.
 #[derive(Debug, Clone, PartialEq, Eq, Hash)]
 pub struct Label {

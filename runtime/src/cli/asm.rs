@@ -189,7 +189,7 @@ pub fn assemble_and_run(
     if let Err(e) = program.validate(machine) {
         let line = assembled.lines.get(e.index).copied();
         return Err(AsmFailure::Errors(vec![(
-            line.map(|l| (l as u32, 1, u32::MAX)),
+            line.map(|l| (l, 1, u32::MAX)),
             format!("{} (on this machine)", e.message),
         )]));
     }
@@ -223,14 +223,14 @@ pub fn assemble_and_run(
         .run(program)
         .map_err(|e| AsmFailure::Errors(vec![(None, format!("the simulator stopped: {e}"))]))?;
     let mut out = format!(
-        "{}: {} operations, {clocks} clocks, {:.3} µs at {} MHz ({}x{} array, {} bits per pixel)\n",
+        "{}: {} operations, {clocks} clocks, {:.3} µs at {} MHz ({}x{} array, {} per pixel)\n",
         Path::new(file).display(),
         program.instrs.len(),
         machine.clocks_to_us(clocks),
         machine.clock_mhz,
         machine.array_width,
         machine.array_height,
-        machine.memory_bits
+        ppsl_compiler::diag::plural(machine.memory_bits, "bit")
     );
     for s in &specs {
         let values: Vec<i64> = match s.what {

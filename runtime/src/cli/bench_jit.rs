@@ -218,9 +218,7 @@ pub fn run(format: OutputFormat, reporter: &Reporter) -> CliResult {
         reporter.message(Severity::Warning, None, &format!("bench jit: {failure}"));
     }
     match format {
-        OutputFormat::Json => {
-            return print_json(&r);
-        }
+        OutputFormat::Json => print_json(&r),
         OutputFormat::Text => print(&text(&r)),
     }
 }

@@ -461,6 +461,10 @@ pub fn compile_for_machine(
     let binding = binding(surface, sources, reporter, &global.set)?;
     let table = textures(surface, sources, reporter, global, &binding)?;
     let target = target(global)?;
+    let _progress = super::progress::Spinner::start(
+        reporter,
+        format!("compiling `{}` for the machine", surface.name),
+    );
     Ok(compile_machine_textured(
         surface,
         &binding,

@@ -1,16 +1,24 @@
-//! Progress for the long-running commands: a spinner on stderr while `validate` works,
-//! shown only on a terminal (not under `-q`, not with `--error-format json`), so that a run
-//! of many seconds is not silent; piped output stays clean.
+//! Progress for the commands that can run long (`validate`, the machine compile): a spinner
+//! on stderr that appears once the work has taken a second, shown only on a terminal (not
+//! under `-q`, not with `--error-format json`), so that a run of many seconds is not silent
+//! while short runs and piped output stay clean.
 
 use std::io::IsTerminal;
+use std::sync::mpsc::{self, RecvTimeoutError, Sender};
+use std::thread::JoinHandle;
 use std::time::Duration;
 
 use indicatif::{ProgressBar, ProgressStyle};
 
 use super::diagnostics::Reporter;
 
+/// How long work runs before the spinner shows.
+const DELAY: Duration = Duration::from_secs(1);
+/// How often the spinner turns.
+const TICK: Duration = Duration::from_millis(120);
+
 /// A spinner that clears itself when dropped.
-pub struct Spinner(Option<ProgressBar>);
+pub struct Spinner(Option<(Sender<()>, JoinHandle<()>)>);
 
 impl Spinner {
     /// Starts a spinner saying `message`, when stderr is a terminal and output is for people.
@@ -18,20 +26,30 @@ impl Spinner {
         if reporter.quiet() || reporter.json() || !std::io::stderr().is_terminal() {
             return Spinner(None);
         }
-        let bar = ProgressBar::new_spinner();
-        if let Ok(style) = ProgressStyle::with_template("{spinner} {msg} ({elapsed})") {
-            bar.set_style(style);
-        }
-        bar.set_message(message);
-        bar.enable_steady_tick(Duration::from_millis(120));
-        Spinner(Some(bar))
+        let (stop, stopped) = mpsc::channel::<()>();
+        let thread = std::thread::spawn(move || {
+            if !matches!(stopped.recv_timeout(DELAY), Err(RecvTimeoutError::Timeout)) {
+                return;
+            }
+            let bar = ProgressBar::new_spinner();
+            if let Ok(style) = ProgressStyle::with_template("{spinner} {msg} ({elapsed})") {
+                bar.set_style(style);
+            }
+            bar.set_message(message);
+            while matches!(stopped.recv_timeout(TICK), Err(RecvTimeoutError::Timeout)) {
+                bar.tick();
+            }
+            bar.finish_and_clear();
+        });
+        Spinner(Some((stop, thread)))
     }
 }
 
 impl Drop for Spinner {
     fn drop(&mut self) {
-        if let Some(bar) = &self.0 {
-            bar.finish_and_clear();
+        if let Some((stop, thread)) = self.0.take() {
+            let _ = stop.send(());
+            let _ = thread.join();
         }
     }
 }

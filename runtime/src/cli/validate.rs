@@ -57,7 +57,7 @@ pub fn run(args: &ValidateArgs, global: &GlobalArgs, reporter: &Reporter) -> Cli
     drop(progress);
     if let Some(skip) = &report.machine_skipped {
         reporter.note(&format!(
-            "the machine refused `{}`; validating the interpreter against the JIT only",
+            "the machine oracle was skipped: `{}` does not compile on the machine; validating the interpreter against the JIT only",
             surface.name
         ));
         for d in skip.diagnostics.iter() {

@@ -69,8 +69,10 @@ impl Stats {
         for o in &self.outputs {
             let _ = writeln!(
                 out,
-                "output        {} ({} bits, bound {:.3} LSB)",
-                o.name, o.bits, o.error_bound_lsb
+                "output        {} ({}, bound {:.3} LSB)",
+                o.name,
+                crate::diag::plural(o.bits, "bit"),
+                o.error_bound_lsb
             );
         }
         out
