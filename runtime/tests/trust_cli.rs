@@ -303,6 +303,14 @@ fn a_huge_line_is_shown_as_a_window() {
     assert_eq!(code, 1);
     assert!(err.len() < 4000, "{} bytes of diagnostics", err.len());
     assert!(err.contains('…'), "{err}");
+    // The place is the true one, not the column in the window.
+    let column: usize = err
+        .split("long.ppsl:1:")
+        .nth(1)
+        .and_then(|rest| rest.split(|c: char| !c.is_ascii_digit()).next())
+        .and_then(|n| n.parse().ok())
+        .unwrap_or_else(|| panic!("{err}"));
+    assert!(column > 1000, "{err}");
 }
 
 #[test]

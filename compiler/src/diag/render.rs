@@ -72,11 +72,13 @@ fn to_codespan(d: &Diagnostic) -> cs::Diagnostic<FileId> {
 
 /// The diagnostic as plain text (no color), as the snapshot tests record it.
 pub fn to_text(sources: &SourceMap, d: &Diagnostic) -> String {
-    let windowed = windowed(sources, d);
-    let (sources, d) = windowed.as_ref().map_or((sources, d), |(s, d)| (s, d));
     let config = term::Config::default();
-    term::emit_into_string(&config, sources, &to_codespan(d))
-        .unwrap_or_else(|_| format!("{}[{}]: {}\n", severity_word(d), d.code.as_str(), d.message))
+    let fallback = || format!("{}[{}]: {}\n", severity_word(d), d.code.as_str(), d.message);
+    match windowed(sources, d) {
+        Some((w, wd)) => term::emit_into_string(&config, &w, &to_codespan(&wd)),
+        None => term::emit_into_string(&config, sources, &to_codespan(d)),
+    }
+    .unwrap_or_else(|_| fallback())
 }
 
 /// Writes the diagnostic to stderr, in color when `color` is set. A closed stderr is not
@@ -84,8 +86,6 @@ pub fn to_text(sources: &SourceMap, d: &Diagnostic) -> String {
 pub fn emit_human(sources: &SourceMap, d: &Diagnostic, color: bool) {
     use std::io::Write as _;
     use term::termcolor::{ColorChoice, StandardStream};
-    let windowed = windowed(sources, d);
-    let (sources, d) = windowed.as_ref().map_or((sources, d), |(s, d)| (s, d));
     let choice = if color {
         ColorChoice::Always
     } else {
@@ -93,8 +93,69 @@ pub fn emit_human(sources: &SourceMap, d: &Diagnostic, color: bool) {
     };
     let mut stream = StandardStream::stderr(choice);
     let config = term::Config::default();
-    if term::emit_to_write_style(&mut stream, &config, sources, &to_codespan(d)).is_err() {
+    let written = match windowed(sources, d) {
+        Some((w, wd)) => term::emit_to_write_style(&mut stream, &config, &w, &to_codespan(&wd)),
+        None => term::emit_to_write_style(&mut stream, &config, sources, &to_codespan(d)),
+    };
+    if written.is_err() {
         let _ = write!(std::io::stderr(), "{}", to_text(sources, d));
+    }
+}
+
+/// Sources with long lines cut to windows, which still report each label's true line and
+/// column (the cut moves columns, not lines).
+struct Windowed<'s> {
+    cut: SourceMap,
+    original: &'s SourceMap,
+    /// Per label: its file, its start in `cut` and in `original`.
+    starts: Vec<(FileId, usize, usize)>,
+}
+
+impl<'a> Files<'a> for Windowed<'_> {
+    type FileId = FileId;
+    type Name = &'a str;
+    type Source = &'a str;
+
+    fn name(&'a self, id: FileId) -> Result<&'a str, FilesError> {
+        self.cut.name(id)
+    }
+
+    fn source(&'a self, id: FileId) -> Result<&'a str, FilesError> {
+        self.cut.source(id)
+    }
+
+    fn line_index(&'a self, id: FileId, byte_index: usize) -> Result<usize, FilesError> {
+        self.cut.line_index(id, byte_index)
+    }
+
+    fn line_range(
+        &'a self,
+        id: FileId,
+        line_index: usize,
+    ) -> Result<std::ops::Range<usize>, FilesError> {
+        self.cut.line_range(id, line_index)
+    }
+
+    fn location(
+        &'a self,
+        id: FileId,
+        byte_index: usize,
+    ) -> Result<codespan_reporting::files::Location, FilesError> {
+        let original = self
+            .starts
+            .iter()
+            .find(|&&(f, cut, _)| f == id && cut == byte_index)
+            .map(|&(_, _, original)| original);
+        match original {
+            Some(offset) => {
+                let (line_number, column_number) = self.original.get(id).line_col(offset);
+                Ok(codespan_reporting::files::Location {
+                    line_number,
+                    column_number,
+                })
+            }
+            None => self.cut.location(id, byte_index),
+        }
     }
 }
 
@@ -106,7 +167,7 @@ const CONTEXT: usize = 60;
 /// When a label lies on a line longer than [`MAX_LINE`]: a copy of the sources with each
 /// such line cut to a window around its labels (`…` marking the cuts) and the diagnostic
 /// with its spans moved to match (a label longer than the limit is shortened).
-fn windowed(sources: &SourceMap, d: &Diagnostic) -> Option<(SourceMap, Diagnostic)> {
+fn windowed<'s>(sources: &'s SourceMap, d: &Diagnostic) -> Option<(Windowed<'s>, Diagnostic)> {
     let labels = || std::iter::once(&d.primary).chain(&d.secondary);
     let on_long_line = |span: Span| {
         let (start, end) = line_bounds(sources.get(span.file), span.start as usize);
@@ -115,6 +176,7 @@ fn windowed(sources: &SourceMap, d: &Diagnostic) -> Option<(SourceMap, Diagnosti
     if !labels().any(|l| on_long_line(l.span)) {
         return None;
     }
+    let original = d;
     let mut d = d.clone();
     let mut out = SourceMap::new();
     for (id, file) in sources.files() {
@@ -178,7 +240,18 @@ fn windowed(sources: &SourceMap, d: &Diagnostic) -> Option<(SourceMap, Diagnosti
         }
         out.add(SourceFile::new(file.name.clone(), file.path.clone(), text));
     }
-    Some((out, d))
+    let old = std::iter::once(&original.primary).chain(&original.secondary);
+    let new = std::iter::once(&d.primary).chain(&d.secondary);
+    let starts = old
+        .zip(new)
+        .map(|(o, n)| (o.span.file, n.span.start as usize, o.span.start as usize))
+        .collect();
+    let w = Windowed {
+        cut: out,
+        original: sources,
+        starts,
+    };
+    Some((w, d))
 }
 
 /// The byte range of the line holding `offset`, without its newline.

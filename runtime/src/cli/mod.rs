@@ -113,7 +113,9 @@ pub enum ErrorFormat {
 pub enum ColorChoice {
     /// When stderr is a terminal and NO_COLOR is not set.
     Auto,
+    /// Always, even into a file or pipe.
     Always,
+    /// Never.
     Never,
 }
 
@@ -228,7 +230,7 @@ pub struct ValidateArgs {
     #[arg(long, value_name = "NAME")]
     pub surface: Option<String>,
     /// Validate on N random pixels within the declared ranges (plus the range corners),
-    /// 1..=1000000 [default: 16384].
+    /// 0..=1000000 (0: the corners only) [default: 16384].
     #[arg(long, value_name = "N")]
     pub random: Option<usize>,
     /// Seed of the random pixels (the same seed, the same pixels).
