@@ -88,3 +88,21 @@ impl CliError {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn each_kind_has_its_documented_exit_code_and_message() {
+        let io = CliError::io(Path::new("x.ppsl"), "read", "no such file");
+        assert_eq!(io.exit_code(), 2);
+        assert_eq!(io.code(), Some(Code::CannotAccessFile));
+        assert_eq!(io.message().unwrap(), "cannot read `x.ppsl`: no such file");
+        assert_eq!(CliError::usage(Code::BadOption, "bad").exit_code(), 2);
+        assert_eq!(CliError::Reported.exit_code(), 1);
+        assert!(CliError::Reported.message().is_none());
+        assert_eq!(CliError::Violation.exit_code(), 3);
+        assert!(CliError::Violation.message().is_none());
+    }
+}

@@ -45,3 +45,17 @@ pub fn explanation(code: &str) -> CliResult<String> {
         )),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_code_has_an_explanation_and_others_are_refused() {
+        for &code in Code::ALL {
+            let text = explanation(code.as_str()).unwrap_or_else(|e| panic!("{code:?}: {e:?}"));
+            assert!(text.contains(code.summary()), "{text}");
+        }
+        assert!(explanation("E9999").is_err());
+    }
+}

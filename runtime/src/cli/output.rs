@@ -56,3 +56,22 @@ pub fn prefixed(prefix: &Path, surface: &str, kind: &str) -> PathBuf {
         PathBuf::from(format!("{text}.{kind}"))
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_prefix_names_one_file_per_kind() {
+        assert_eq!(
+            prefixed(Path::new("out/phong"), "phong", "ir"),
+            PathBuf::from("out/phong.ir")
+        );
+        assert_eq!(
+            prefixed(Path::new("out/"), "phong", "microcode"),
+            PathBuf::from("out/phong.microcode")
+        );
+        assert!(is_stdout(None) && is_stdout(Some(Path::new("-"))));
+        assert!(!is_stdout(Some(Path::new("x.txt"))));
+    }
+}
