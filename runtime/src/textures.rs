@@ -18,8 +18,9 @@ use ppsl_compiler::ir::{ParamKind, Surface, Type};
 pub const DEFAULT_SIZE: usize = 64;
 
 /// The largest width and height of a texture: the machine path compiles a lookup into
-/// code and tables that grow with the texel count (a 1024² texture took 25 s and 5 GB to
-/// compile, a 4096² one ran out of memory), so larger images are refused before decoding.
+/// code and tables that grow with the texel count (release build: 256² takes 10 s and
+/// 415 MB, 1024² took 25 s and 5 GB, 4096² ran out of memory), so larger images are
+/// refused before decoding.
 pub const MAX_SIDE: usize = 256;
 
 /// What a texture must be, as a hint under an error.

@@ -73,7 +73,7 @@ pub struct GlobalArgs {
     #[arg(long = "set", global = true, value_name = "NAME=VALUE")]
     pub set: Vec<String>,
     /// A texture parameter's image, NAME=FILE.png (repeatable): 8-bit sRGB bytes taken as
-    /// linear values byte/255, power-of-two sizes. A texture with none gets the default test
+    /// linear values byte/255, width and height powers of two from 1 to 256. A texture with none gets the default test
     /// texture: a 64×64 colored checker (8×8 squares; red rises with x, green with y, blue
     /// 224 on light squares, 32 on dark ones).
     #[arg(long = "texture", global = true, value_name = "NAME=FILE.png")]
