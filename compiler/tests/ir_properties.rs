@@ -314,7 +314,7 @@ fn validate_rejects_broken_surfaces() {
 }
 
 /// The error names the value and its span, and every public backend entry refuses the
-/// surface with it (E1000) instead of compiling or panicking.
+/// surface with it (E1300) instead of compiling or panicking.
 #[test]
 fn invalid_ir_is_a_typed_error_every_backend_entry_returns() {
     use ppsl_compiler::analysis::{Accuracy, analyze};

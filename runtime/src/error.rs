@@ -9,6 +9,7 @@ use ppsl_compiler::ir::binding::BindingError;
 use ppsl_compiler::span::SourceMap;
 
 use crate::machine::SimError;
+use crate::textures::TextureError;
 
 /// Why a runtime operation failed.
 #[derive(Debug, thiserror::Error)]
@@ -42,13 +43,6 @@ pub enum Error {
     /// The simulator refused the program or its inputs.
     #[error("the simulator stopped: {0}")]
     Simulator(#[from] SimError),
-    /// An image file that cannot be read or decoded.
-    #[error("cannot read `{}`: {source}", path.display())]
-    ReadImage {
-        path: PathBuf,
-        #[source]
-        source: image::ImageError,
-    },
     /// An image file that cannot be encoded or written.
     #[error("cannot write `{}`: {source}", path.display())]
     WriteImage {
@@ -56,16 +50,10 @@ pub enum Error {
         #[source]
         source: image::ImageError,
     },
-    /// A texture image whose size the machine cannot address.
-    #[error("`{}` is {width}×{height}: texture sizes must be powers of two", path.display())]
-    TextureSize {
-        path: PathBuf,
-        width: usize,
-        height: usize,
-    },
-    /// A texture image that makes no texture (e.g. of size 0).
-    #[error("`{}`: {problem}", path.display())]
-    Texture { path: PathBuf, problem: String },
+    /// A texture image that cannot be read, is not a power-of-two size or is past the
+    /// largest the machine path supports (its code says which).
+    #[error(transparent)]
+    Texture(#[from] TextureError),
     /// A picture of the machine's results was asked for, but the machine did not run.
     #[error("no difference image: the machine did not run")]
     NoMachineRun,
@@ -116,9 +104,9 @@ mod tests {
         let dir = std::env::temp_dir().join(format!("ppsl-error-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let missing = dir.join("missing.png");
-        let e = load_png(&missing).unwrap_err();
+        let e = Error::from(load_png(&missing).unwrap_err());
         assert!(
-            matches!(&e, Error::ReadImage { path, .. } if *path == missing),
+            matches!(&e, Error::Texture(t) if t.code() == Code::BadTexture),
             "{e:?}"
         );
         assert!(
@@ -127,11 +115,12 @@ mod tests {
         );
         let odd = dir.join("odd.png");
         image::RgbImage::new(3, 4).save(&odd).unwrap();
-        let e = load_png(&odd).unwrap_err();
+        let e = Error::from(load_png(&odd).unwrap_err());
         assert!(
-            matches!(&e, Error::TextureSize { path, width: 3, height: 4 } if *path == odd),
+            matches!(&e, Error::Texture(t) if t.code() == Code::BadTexture),
             "{e:?}"
         );
+        assert!(e.to_string().contains("3×4"), "{e}");
         std::fs::remove_dir_all(&dir).unwrap();
     }
 

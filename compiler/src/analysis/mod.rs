@@ -118,7 +118,7 @@ pub struct Plan {
     pub warnings: Diagnostics,
 }
 
-/// Analyzes a specialized surface: ranges, formats, error bounds. Errors: E1000 (IR that
+/// Analyzes a specialized surface: ranges, formats, error bounds. Errors: E1300 (IR that
 /// breaks an invariant, [`validate`]), E0800 (a range that cannot be bounded), E0801 (a
 /// target that cannot be met, naming the value that prevents it). Warnings (W0800) are in the plan.
 pub fn analyze(surface: &Surface, view: &View, target: Accuracy) -> Result<Plan, Diagnostics> {

@@ -50,7 +50,7 @@ impl InvalidIr {
         }
     }
 
-    /// The error as a diagnostic (E1000) at its span.
+    /// The error as a diagnostic (E1300) at its span.
     pub fn to_diagnostic(&self) -> Diagnostic {
         Diagnostic::new(
             Code::InvalidIr,

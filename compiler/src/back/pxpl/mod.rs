@@ -93,7 +93,7 @@ pub struct MachineProgram {
 }
 
 /// Compiles `surface` for one binding of its uniforms on `machine`. IR that breaks an
-/// invariant is refused (E1000, [`validate`]), as every public entry of the backends does.
+/// invariant is refused (E1300, [`validate`]), as every public entry of the backends does.
 pub fn compile_machine(
     surface: &Surface,
     binding: &Binding,
