@@ -80,11 +80,6 @@ fn collect_dirs(root: &Path, dir: &Path, out: &mut Vec<String>) {
     }
 }
 
-/// Import cycles between a crate's files that are known and owned elsewhere: each pair is a
-/// cycle the check tolerates until its owner breaks it (listing it here is not a licence to
-/// add more).
-const KNOWN_CYCLES: &[&[&str]] = &[&["cli/build", "cli/diagnostics"]];
-
 /// No two files of a library import each other, directly or through others: each file's
 /// dependencies form a tree a reader can follow to its leaves. A file's dependencies are the
 /// `crate::`, `super::` and `self::` paths in its code (comments, strings and inline test
@@ -105,7 +100,6 @@ fn no_file_imports_itself_through_others() {
                 names.sort();
                 names
             })
-            .filter(|names| !KNOWN_CYCLES.iter().any(|k| k.iter().eq(names.iter())))
             .collect();
         assert!(cycles.is_empty(), "{krate}: import cycles {cycles:?}");
     }
