@@ -154,8 +154,15 @@ impl<L: FileLoader> Compiler<L> {
 
     /// Compiles the file at `path` (as the user named it).
     pub fn compile_path(&self, path: &Path) -> Compilation {
+        self.compile_path_into(path, SourceMap::new())
+    }
+
+    /// Compiles the file at `path` with its files appended to `sources`, whose files keep
+    /// their ids: diagnostics of an enclosing document (a scene file) and of the shader then
+    /// render from one map. The root file is the first one added.
+    pub fn compile_path_into(&self, path: &Path, sources: SourceMap) -> Compilation {
         let name = path.display().to_string();
-        let mut load = Loading::new(self);
+        let mut load = Loading::new(self, sources);
         let canonical = self.loader.canonicalize(path);
         let bytes = canonical
             .as_ref()
@@ -184,7 +191,19 @@ impl<L: FileLoader> Compiler<L> {
 
     /// Compiles source text held in memory; its imports are looked up relative to `base_dir`.
     pub fn compile_source_in(&self, name: &str, text: &str, base_dir: &Path) -> Compilation {
-        let mut load = Loading::new(self);
+        self.compile_source_into(name, text, base_dir, SourceMap::new())
+    }
+
+    /// [`Compiler::compile_source_in`] with its files appended to `sources` (see
+    /// [`Compiler::compile_path_into`]).
+    pub fn compile_source_into(
+        &self,
+        name: &str,
+        text: &str,
+        base_dir: &Path,
+        sources: SourceMap,
+    ) -> Compilation {
+        let mut load = Loading::new(self, sources);
         load.load(
             name.to_string(),
             None,
@@ -209,10 +228,10 @@ struct Loading<'c, L: FileLoader> {
 }
 
 impl<'c, L: FileLoader> Loading<'c, L> {
-    fn new(compiler: &'c Compiler<L>) -> Self {
+    fn new(compiler: &'c Compiler<L>, sources: SourceMap) -> Self {
         Loading {
             compiler,
-            sources: SourceMap::new(),
+            sources,
             diags: Diagnostics::new(),
             files: Vec::new(),
             dirs: Vec::new(),

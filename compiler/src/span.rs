@@ -117,6 +117,15 @@ impl SourceMap {
             .map(|i| FileId(i as u32))
     }
 
+    /// The number of files (the id the next one added gets).
+    pub fn len(&self) -> usize {
+        self.files.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.files.is_empty()
+    }
+
     pub fn files(&self) -> impl Iterator<Item = (FileId, &SourceFile)> {
         self.files
             .iter()

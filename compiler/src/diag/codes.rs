@@ -2,7 +2,8 @@
 //! retire it and take a new number. Ranges: E00xx source text and tokens, E01xx syntax,
 //! E02xx names and imports, E03xx types, E04xx uniform/varying, E05xx control flow, inlining
 //! and unrolling, E06xx parameters, ranges and defaults, E07xx constant evaluation, E08xx
-//! range and precision analysis, E09xx fitting the machine; W0xxx warnings likewise.
+//! range and precision analysis, E09xx fitting the machine, E10xx scene files, their meshes
+//! and materials; W0xxx and W10xx warnings likewise.
 
 use super::Severity;
 
@@ -93,6 +94,27 @@ codes! {
     OutOfMemory = "E0900", Error, "a shader that needs more pixel memory than the machine has";
     TooWide = "E0901", Error, "a value wider than the machine can hold or deliver";
     NotOnMachine = "E0902", Error, "an operation the microcode backend cannot lower yet";
+    // Scene files, meshes and materials.
+    SceneUnreadable = "E1000", Error, "a scene file, mesh, shader or image that cannot be read";
+    SceneSyntax = "E1001", Error, "a scene file that is not valid TOML";
+    SceneUnknownKey = "E1002", Error, "a key the scene format does not have";
+    SceneWrongType = "E1003", Error, "a scene value of the wrong type, or a required key left out";
+    SceneNotFinite = "E1004", Error, "a scene or mesh number that is NaN or infinite";
+    ObjectShape = "E1005", Error, "an object with no shape, or with more than one";
+    UnknownMaterial = "E1006", Error, "an object naming a material the scene does not define";
+    BadCamera = "E1007", Error, "a camera that defines no view: `look_at` at `position`, `up` along the view, or bad near and far planes";
+    BadScreen = "E1008", Error, "a screen of zero size or larger than the limit";
+    BadShapeValue = "E1009", Error, "a negative radius or size, a zero normal, or a non-positive `fit` or `scale`";
+    MalformedMesh = "E1010", Error, "a mesh file line that is not Wavefront OBJ";
+    MeshIndexOutOfRange = "E1011", Error, "a mesh face that refers to a vertex or texture coordinate the file does not have";
+    EmptyMesh = "E1012", Error, "a mesh with no (non-degenerate) triangles";
+    MaterialValueMissing = "E1020", Error, "a shader parameter that neither the material nor a default gives a value";
+    UnknownMaterialParam = "E1021", Error, "a material value for a parameter its shader does not declare";
+    MaterialWrongType = "E1022", Error, "a material value of a type the parameter does not have";
+    MaterialOutOfRange = "E1023", Error, "a material value outside the parameter's declared range";
+    BadMaterialImage = "E1024", Error, "a texture image that cannot be read or is not a power-of-two size";
+    BadOverride = "E1025", Error, "a `--set` on a scene that names no material or parameter, or does not parse";
+    GeometryParamType = "E1026", Error, "a varying the geometry supplies (`N`, `uv`) declared with another type";
     // Warnings.
     UnitDefaultNotUnit = "W0001", Warning, "a `unit` default or value whose length is more than 1 % from 1";
     UnreachableCode = "W0002", Warning, "statements after a `return` that can never run";
@@ -101,4 +123,6 @@ codes! {
     NoDerivatives = "W0005", Warning, "a `sample` whose coordinates have no derivatives: the finest level is used";
     IllConditioned = "W0800", Warning, "an operation whose precision degrades without limit near a point";
     PositionLoaded = "W0900", Warning, "`P` loaded by the geometry pass: derived from 32-bit slopes and `depth` it would miss the output's target";
+    UnusedMaterial = "W1000", Warning, "a material that no object uses";
+    DegenerateTriangles = "W1001", Warning, "a mesh with zero-area triangles, which were skipped";
 }

@@ -364,8 +364,9 @@ fn uniform_param(surface: &Surface, name: &str) -> Result<ParamId, BindingError>
 
 /// Checks `value` against parameter `id`'s type and range: an int is accepted for a float;
 /// a `unit` vector is normalized (the length as given is returned when it was more than 1 %
-/// from 1, for a warning).
-fn check_value(
+/// from 1, for a warning). Uniforms and varyings alike (a scene gives varyings constant
+/// values per object).
+pub fn check_value(
     surface: &Surface,
     id: ParamId,
     value: ConstValue,
@@ -438,8 +439,16 @@ pub fn parse_set(surface: &Surface, text: &str) -> Result<(String, ConstValue), 
     };
     let name = name.trim();
     let id = uniform_param(surface, name)?;
+    Ok((name.to_string(), parse_value(surface, id, value)?))
+}
+
+/// Reads `text` as a value of parameter `id`'s type (uniform or varying; not a texture):
+/// `32`, `0.5`, `0,0.6,0.8` or `vec3(0, 0.6, 0.8)`, `true`. Range checks are
+/// [`check_value`]'s.
+pub fn parse_value(surface: &Surface, id: ParamId, text: &str) -> Result<ConstValue, BindingError> {
     let param = &surface.params[id];
-    let value = value.trim();
+    let name = param.name.as_str();
+    let value = text.trim();
     let unparsable = || {
         BindingError::new(
             name,
@@ -476,9 +485,15 @@ pub fn parse_set(surface: &Surface, text: &str) -> Result<(String, ConstValue), 
                 ConstValue::Vec3([parts[0], parts[1], parts[2]])
             }
         }
-        Type::Texture => unreachable!("uniform_param rejects textures"),
+        Type::Texture => {
+            return Err(BindingError::new(
+                name,
+                Some(param.span),
+                BindingErrorKind::IsTexture,
+            ));
+        }
     };
-    Ok((name.to_string(), parsed))
+    Ok(parsed)
 }
 
 /// A finite decimal number (`1`, `-0.5`, `2e-3`); not `inf` or `NaN`.

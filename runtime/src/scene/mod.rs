@@ -1,8 +1,13 @@
 //! Scenes: the data model every later stage reads (`model.rs`) and, next to it, the loaders
-//! that make one from a scene file and its meshes.
+//! that make one from a scene file and its meshes, and the binding of its materials to
+//! compiled shaders (`material.rs`).
 
+pub mod material;
 pub mod model;
 
+pub use material::{
+    BoundMaterial, Override, ShadingKey, UvVarying, bind_materials, parse_overrides,
+};
 pub use model::{
     Camera, Material, MaterialId, MaterialParam, Mesh, Object, ParamValue, Scene, Screen,
     ShaderSource, Shape,
