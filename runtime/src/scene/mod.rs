@@ -4,6 +4,7 @@
 
 pub mod material;
 pub mod model;
+pub mod obj;
 
 pub use material::{
     BoundMaterial, Override, ShadingKey, UvVarying, bind_materials, parse_overrides,
