@@ -2,10 +2,13 @@
 //! that make one from a scene file and its meshes, and the binding of its materials to
 //! compiled shaders (`material.rs`).
 
+pub mod file;
 pub mod material;
 pub mod model;
 pub mod obj;
+pub mod transform;
 
+pub use file::{load_scene, parse_scene};
 pub use material::{
     BoundMaterial, Override, ShadingKey, UvVarying, bind_materials, parse_overrides,
 };

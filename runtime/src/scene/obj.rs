@@ -75,6 +75,17 @@ const KNOWN_STATEMENTS: &[&str] = &[
     "csh",
 ];
 
+/// How tobj reads every file: one index per vertex, polygons fanned, points and lines
+/// dropped.
+fn load_options() -> tobj::LoadOptions {
+    tobj::LoadOptions {
+        single_index: true,
+        triangulate: true,
+        ignore_points: true,
+        ignore_lines: true,
+    }
+}
+
 /// Loads the OBJ file at `path`. `Err` has no line when the file cannot be read.
 pub fn load_obj(path: &Path) -> Result<Mesh, ObjError> {
     let bytes = std::fs::read(path).map_err(|e| {
@@ -105,13 +116,7 @@ pub fn parse_obj(bytes: &[u8]) -> Result<Mesh, ObjError> {
         )
     })?;
     check_statements(text)?;
-    let options = tobj::LoadOptions {
-        single_index: true,
-        triangulate: true,
-        ignore_points: true,
-        ignore_lines: true,
-        ..Default::default()
-    };
+    let options = load_options();
     let no_materials = |_: &Path| Err(tobj::LoadError::OpenFileFailed);
     let models = match tobj::load_obj_buf(&mut Cursor::new(text), &options, no_materials) {
         Ok((models, _)) => models,
@@ -289,13 +294,7 @@ fn failing_line(text: &str, e: tobj::LoadError) -> Option<usize> {
     let starts: Vec<usize> = std::iter::once(0)
         .chain(text.match_indices('\n').map(|(i, _)| i + 1))
         .collect();
-    let options = tobj::LoadOptions {
-        single_index: true,
-        triangulate: true,
-        ignore_points: true,
-        ignore_lines: true,
-        ..Default::default()
-    };
+    let options = load_options();
     let fails = |lines: usize| {
         let end = starts.get(lines).copied().unwrap_or(text.len());
         match tobj::load_obj_buf(&mut Cursor::new(&text[..end]), &options, |_| {
