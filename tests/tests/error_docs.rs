@@ -8,19 +8,29 @@ use ppsl_compiler::diag::{Code, Severity};
 
 fn render() -> String {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let mut cases: Vec<String> = std::fs::read_dir(root.join("errors"))
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .filter(|n| n.ends_with(".ppsl"))
-        .collect();
-    cases.sort();
+    // Shader cases in `tests/errors/`, scene cases in `tests/scenes/errors/`.
+    let mut cases: Vec<String> = Vec::new();
+    for (dir, ext, prefix) in [
+        ("errors", ".ppsl", ""),
+        ("scenes/errors", ".toml", "scenes/"),
+    ] {
+        cases.extend(
+            std::fs::read_dir(root.join(dir))
+                .unwrap()
+                .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+                .filter(|n| n.ends_with(ext))
+                .map(|n| format!("{prefix}{n}")),
+        );
+    }
+    cases.sort_by(|a, b| case_name(a).cmp(case_name(b)));
     let mut out = String::from(
         "# Diagnostic codes\n\n\
          Every diagnostic ppsl prints has one of these codes; a code keeps its meaning for good.\n\
          `tests/errors/` holds at least one example input per code that the front end reports,\n\
-         and `tests/tests/snapshots/` the rendered diagnostic of each. This page is generated\n\
+         `tests/scenes/errors/` one per scene-file code (E10xx, W10xx), and\n\
+         `tests/tests/snapshots/` the rendered diagnostic of each. This page is generated\n\
          (`UPDATE_DOCS=1 cargo test -p ppsl-tests --test error_docs`).\n\n\
-         | code | severity | meaning | examples in `tests/errors/` |\n| --- | --- | --- | --- |\n",
+         | code | severity | meaning | examples in `tests/errors/` (`scenes/`: in `tests/scenes/errors/`) |\n| --- | --- | --- | --- |\n",
     );
     for &code in Code::ALL {
         let severity = match code.severity() {
@@ -29,7 +39,7 @@ fn render() -> String {
         };
         let examples: Vec<String> = cases
             .iter()
-            .filter(|c| c.starts_with(&format!("{}-", code.as_str())))
+            .filter(|c| case_name(c).starts_with(&format!("{}-", code.as_str())))
             .map(|c| format!("`{c}`"))
             .collect();
         out.push_str(&format!(
@@ -41,6 +51,11 @@ fn render() -> String {
         ));
     }
     out
+}
+
+/// A case's file name without its folder.
+fn case_name(case: &str) -> &str {
+    case.rsplit('/').next().unwrap_or(case)
 }
 
 #[test]

@@ -114,7 +114,7 @@ codes! {
     MaterialOutOfRange = "E1023", Error, "a material value outside the parameter's declared range";
     BadMaterialImage = "E1024", Error, "a texture image that cannot be read or is not a power-of-two size";
     BadOverride = "E1025", Error, "a `--set` on a scene that names no material or parameter, or does not parse";
-    GeometryParamType = "E1026", Error, "a varying the geometry supplies (`N`, `uv`) declared with another type";
+    GeometryParamType = "E1026", Error, "a varying the geometry supplies (`N`, `uv`) declared with another type, or `N` given a value by a material";
     // Warnings.
     UnitDefaultNotUnit = "W0001", Warning, "a `unit` default or value whose length is more than 1 % from 1";
     UnreachableCode = "W0002", Warning, "statements after a `return` that can never run";

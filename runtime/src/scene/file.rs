@@ -15,7 +15,6 @@ use std::sync::Arc;
 
 use glam::Vec3;
 use ppsl_compiler::diag::{Code, Diagnostic, Diagnostics};
-use ppsl_compiler::driver::normalize;
 use ppsl_compiler::span::{FileId, SourceMap, Span};
 use toml::Spanned;
 use toml::de::{DeTable, DeValue};
@@ -954,8 +953,10 @@ impl Reader<'_> {
                             .with_secondary(at, "the mesh of this object")
                     }
                     None => {
-                        Diagnostic::new(e.code, at, format!("the mesh `{display}`: {}", e.message))
-                            .with_label("this mesh")
+                        // An empty mesh's message is worded to follow the mesh's name.
+                        let sep = if e.code == Code::EmptyMesh { " " } else { ": " };
+                        let message = format!("the mesh `{display}`{sep}{}", e.message);
+                        Diagnostic::new(e.code, at, message).with_label("this mesh")
                     }
                 };
                 if e.code == Code::EmptyMesh {
@@ -973,7 +974,9 @@ impl Reader<'_> {
         if p.is_absolute() {
             p.to_path_buf()
         } else {
-            self.base.join(p)
+            // Lexically (`a/b/../c` is `a/c`), so that diagnostics name files as a user
+            // would write them.
+            normalize(&self.base.join(p))
         }
     }
 
@@ -987,6 +990,27 @@ impl Reader<'_> {
         let dir = Path::new(&self.name).parent().unwrap_or(Path::new(""));
         normalize(&dir.join(p)).display().to_string()
     }
+}
+
+/// `path` with `.` dropped and `..` applied lexically; leading `..` kept (`../../a` stays
+/// so, where popping them would shorten it).
+pub fn normalize(path: &Path) -> PathBuf {
+    use std::path::Component;
+    let mut out = PathBuf::new();
+    for c in path.components() {
+        match c {
+            Component::CurDir => {}
+            Component::ParentDir => {
+                let ends_in_parent =
+                    matches!(out.components().next_back(), Some(Component::ParentDir));
+                if ends_in_parent || !out.pop() {
+                    out.push("..");
+                }
+            }
+            other => out.push(other.as_os_str()),
+        }
+    }
+    out
 }
 
 /// A TOML value's kind in the format's words.

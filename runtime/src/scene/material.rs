@@ -666,10 +666,18 @@ impl Binder<'_> {
                 return None;
             }
         };
-        let loaded = self
-            .images
-            .entry(path.clone())
-            .or_insert_with(|| crate::textures::load_png(&path));
+        let loaded = self.images.entry(path.clone()).or_insert_with(|| {
+            // The image crate's own message for a missing file names the OS error; say it
+            // as the other scene errors do.
+            match std::fs::metadata(&path) {
+                Err(e) => Err(format!(
+                    "cannot read the image `{}`: {}",
+                    path.display(),
+                    io_reason(&e)
+                )),
+                Ok(_) => crate::textures::load_png(&path),
+            }
+        });
         if let Err(message) = loaded {
             let message = format!("{what}: {message}");
             self.diags.push(

@@ -181,10 +181,11 @@ pub fn parse_obj(bytes: &[u8]) -> Result<Mesh, ObjError> {
     });
     mesh.degenerate_skipped = before - mesh.triangles.len();
     if mesh.triangles.is_empty() {
+        // Worded to follow the mesh's name: "the mesh `x.obj` has no triangles …".
         let message = if before == 0 {
-            "the mesh has no triangles (no `f` lines with three or more vertices)".to_string()
+            "has no triangles (no `f` line with three or more vertices)".to_string()
         } else {
-            format!("every one of the mesh's {before} triangles has zero area")
+            format!("has {before} triangles, all of zero area")
         };
         return Err(ObjError::new(Code::EmptyMesh, None, message));
     }

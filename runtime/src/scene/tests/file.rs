@@ -96,7 +96,7 @@ surface = "toon"
     let b = &scene.materials[1];
     assert_eq!(
         b.shader,
-        ShaderSource::Path(repo().join("shaders/scenes/../phong.ppsl"))
+        ShaderSource::Path(normalize(&repo().join("shaders/phong.ppsl")))
     );
     let value = |n: &str| b.params.iter().find(|p| p.name == n).unwrap().value.clone();
     assert_eq!(value("kd"), ParamValue::Number(0.8));
@@ -107,7 +107,7 @@ surface = "toon"
     assert_eq!(value("uv0"), ParamValue::Vec2([0.5, 0.5]));
     assert_eq!(
         value("tex"),
-        ParamValue::Image(repo().join("shaders/scenes/t.png"))
+        ParamValue::Image(normalize(&repo().join("shaders/scenes/t.png")))
     );
     assert!(b.params.iter().all(|p| p.span.is_some()));
 
@@ -168,6 +168,16 @@ kd = nan
     }
     let unknown = err.iter().find(|d| d.code.as_str() == "E1002").unwrap();
     assert_eq!(&text[unknown.span().range()], "colour");
+}
+
+#[test]
+fn paths_normalize_lexically_keeping_leading_parents() {
+    assert_eq!(
+        normalize(Path::new("../../a/./b/../c")),
+        Path::new("../../a/c")
+    );
+    assert_eq!(normalize(Path::new("a/../../b")), Path::new("../b"));
+    assert_eq!(normalize(Path::new("/x/y/../z")), Path::new("/x/z"));
 }
 
 #[test]

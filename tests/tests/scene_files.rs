@@ -1,0 +1,117 @@
+//! The shipped scenes (`shaders/scenes/`): each loads and binds without a diagnostic, with the
+//! objects, meshes and material groupings it is written to have.
+
+use std::path::{Path, PathBuf};
+
+use ppsl_compiler::diag::{Diagnostics, render};
+use ppsl_compiler::span::SourceMap;
+use ppsl_runtime::scene::{BoundMaterial, Scene, Shape, bind_materials, load_scene};
+
+fn scenes_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../shaders/scenes")
+}
+
+fn load(name: &str) -> (Scene, Vec<BoundMaterial>) {
+    let mut sources = SourceMap::new();
+    let show = |sources: &SourceMap, d: &Diagnostics| -> String {
+        d.iter().map(|d| render::to_text(sources, d)).collect()
+    };
+    let (scene, warnings) = load_scene(&scenes_dir().join(name), &mut sources)
+        .unwrap_or_else(|e| panic!("{name}:\n{}", show(&sources, &e)));
+    assert!(
+        warnings.is_empty(),
+        "{name}:\n{}",
+        show(&sources, &warnings)
+    );
+    let c = scene.camera;
+    let world_to_eye = glam::camera::rh::view::look_at_mat4(
+        c.position.expect("shipped scenes place their cameras"),
+        c.look_at.expect("and aim them"),
+        c.up,
+    );
+    let (bound, warnings) = bind_materials(&scene, &mut sources, world_to_eye, &[])
+        .unwrap_or_else(|e| panic!("{name}:\n{}", show(&sources, &e)));
+    assert!(
+        warnings.is_empty(),
+        "{name}:\n{}",
+        show(&sources, &warnings)
+    );
+    assert_eq!(bound.len(), scene.materials.len());
+    (scene, bound)
+}
+
+fn triangles(scene: &Scene) -> usize {
+    scene
+        .objects
+        .iter()
+        .map(|o| match &o.shape {
+            Shape::Mesh(m) => m.triangles.len() + m.degenerate_skipped,
+            _ => 0,
+        })
+        .sum()
+}
+
+#[test]
+fn every_shipped_scene_loads_and_binds() {
+    let mut names: Vec<String> = std::fs::read_dir(scenes_dir())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.ends_with(".toml"))
+        .collect();
+    names.sort();
+    assert_eq!(
+        names,
+        [
+            "bunny.toml",
+            "materials.toml",
+            "teapot.toml",
+            "torus_sphere_plane.toml"
+        ]
+    );
+    for name in &names {
+        let (scene, _) = load(name);
+        assert!(!scene.objects.is_empty(), "{name}");
+    }
+}
+
+#[test]
+fn the_teapot_and_the_bunny() {
+    let (teapot, bound) = load("teapot.toml");
+    assert_eq!(triangles(&teapot), 6320);
+    assert_eq!(bound[0].surface.name, "phong");
+    let (bunny, bound) = load("bunny.toml");
+    assert_eq!((bunny.screen.width, bunny.screen.height), (1280, 1024));
+    assert_eq!(triangles(&bunny), 69_630);
+    assert_eq!(bound[0].surface.name, "phong");
+}
+
+#[test]
+fn materials_that_differ_only_in_varyings_share_a_pass() {
+    let (scene, bound) = load("torus_sphere_plane.toml");
+    let kinds: Vec<&str> = scene
+        .objects
+        .iter()
+        .map(|o| match o.shape {
+            Shape::Mesh(_) => "mesh",
+            Shape::Sphere { .. } => "sphere",
+            Shape::Plane { .. } => "plane",
+        })
+        .collect();
+    assert_eq!(kinds, ["mesh", "sphere", "plane"]);
+    let by = |n: &str| bound.iter().find(|b| b.name == n).unwrap();
+    assert_eq!(by("red").key, by("blue").key);
+    assert_ne!(by("red").key, by("ground").key);
+    assert_ne!(by("red").varying_constants, by("blue").varying_constants);
+}
+
+#[test]
+fn the_several_materials_scene_uses_six_shaders() {
+    let (_, bound) = load("materials.toml");
+    let mut surfaces: Vec<&str> = bound.iter().map(|b| b.surface.name.as_str()).collect();
+    surfaces.sort();
+    surfaces.dedup();
+    assert_eq!(surfaces.len(), 6, "{surfaces:?}");
+    let tiles = bound.iter().find(|b| b.name == "tiles").unwrap();
+    assert_eq!(tiles.textures.textures.len(), 1);
+    assert!(tiles.uv.is_some());
+}
