@@ -115,3 +115,26 @@ fn the_several_materials_scene_uses_six_shaders() {
     assert_eq!(tiles.textures.textures.len(), 1);
     assert!(tiles.uv.is_some());
 }
+
+/// The bunny's load time (a measurement, not a timed test: run it in release with
+/// `cargo test --release -p ppsl-tests --test scene_files -- --ignored --nocapture`).
+#[test]
+#[ignore]
+fn bunny_load_time() {
+    let path = scenes_dir().join("../models/bunny.obj");
+    let mut best = f64::INFINITY;
+    for _ in 0..7 {
+        let start = std::time::Instant::now();
+        let mesh = ppsl_runtime::scene::obj::load_obj(&path).expect("the bunny");
+        best = best.min(start.elapsed().as_secs_f64());
+        assert_eq!(mesh.triangles.len() + mesh.degenerate_skipped, 69_630);
+    }
+    let start = std::time::Instant::now();
+    let _ = load("bunny.toml");
+    let scene = start.elapsed().as_secs_f64();
+    println!(
+        "bunny.obj: best of 7 loads {:.1} ms; bunny.toml loaded and bound (phong compiled) {:.1} ms",
+        best * 1e3,
+        scene * 1e3
+    );
+}

@@ -46,10 +46,12 @@ pub fn load_scene(
             Err(e) => {
                 let valid = e.utf8_error().valid_up_to();
                 let text = String::from_utf8_lossy(e.as_bytes()).into_owned();
+                // The first bad byte is one replacement character in the text shown.
+                let width = text[valid..].chars().next().map_or(0, char::len_utf8);
                 let id = sources.add_text(name.clone(), text);
                 return Err(Diagnostic::new(
                     Code::SceneSyntax,
-                    Span::new(id, valid, valid + 1),
+                    Span::new(id, valid, valid + width),
                     format!("the scene file `{name}` is not UTF-8 text"),
                 )
                 .with_label("not UTF-8")

@@ -495,7 +495,10 @@ impl Binder<'_> {
                 .map(|(p, param)| match param.kind {
                     ParamKind::Varying => KeyEntry::Varying,
                     ParamKind::Uniform => match images.iter().find(|(q, _)| *q == p) {
-                        Some((_, path)) => KeyEntry::Texture(path.clone()),
+                        // One file however the scene spells its path.
+                        Some((_, path)) => KeyEntry::Texture(
+                            std::fs::canonicalize(path).unwrap_or_else(|_| path.clone()),
+                        ),
                         None => KeyEntry::Value(
                             binding
                                 .value(p)

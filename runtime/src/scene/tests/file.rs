@@ -185,3 +185,18 @@ fn a_missing_scene_file_is_an_error_not_a_panic() {
     let err = load_scene(Path::new("no/such/scene.toml"), &mut SourceMap::new()).unwrap_err();
     assert_eq!(codes(&err), ["E1000"]);
 }
+
+#[test]
+fn a_scene_file_that_is_not_utf8_is_an_error_at_the_bad_byte() {
+    let dir = std::env::temp_dir().join(format!("ppsl-scene-utf8-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("bad.toml");
+    std::fs::write(&path, b"[screen]\nwidth = \xff\n").unwrap();
+    let mut sources = SourceMap::new();
+    let err = load_scene(&path, &mut sources).unwrap_err();
+    let d = err.iter().next().unwrap();
+    assert_eq!(d.code.as_str(), "E1001");
+    let text = &sources.get(d.span().file).text;
+    assert_eq!(&text[d.span().range()], "\u{fffd}");
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -309,3 +309,63 @@ fn an_unused_material_warns_and_a_missing_shader_fails() {
     let err = bind_materials(&s, &mut SourceMap::new(), Mat4::IDENTITY, &[]).unwrap_err();
     assert_eq!(codes(&err), vec!["E1000"]);
 }
+
+#[test]
+fn images_become_the_texture_table_and_the_key_names_the_file() {
+    let tiles = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shaders/scenes/tiles.png");
+    let spelled_otherwise =
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shaders/scenes/../scenes/tiles.png");
+    let textured = |name: &str, image: PathBuf| {
+        material(
+            name,
+            shader("textured.ppsl"),
+            vec![param("tex", ParamValue::Image(image))],
+        )
+    };
+    let s = scene(
+        vec![
+            textured("a", tiles.clone()),
+            textured("b", spelled_otherwise),
+        ],
+        vec![sphere(0), sphere(1)],
+    );
+    let (bound, _) = bind_materials(&s, &mut SourceMap::new(), Mat4::IDENTITY, &[]).unwrap();
+    let m = &bound[0];
+    let tex = m.surface.param_index("tex").unwrap();
+    assert_eq!(
+        m.binding.texture(tex),
+        Some(ppsl_compiler::ir::binding::TextureId(0))
+    );
+    assert_eq!(m.textures.textures.len(), 1);
+    let expected = crate::textures::load_png(&tiles).unwrap();
+    assert_eq!(m.textures.textures[0], expected);
+    assert_eq!(bound[0].key, bound[1].key);
+
+    let s = scene(
+        vec![material("c", shader("textured.ppsl"), vec![])],
+        vec![sphere(0)],
+    );
+    let err = bind_materials(&s, &mut SourceMap::new(), Mat4::IDENTITY, &[]).unwrap_err();
+    assert_eq!(codes(&err), vec!["E1020"]);
+}
+
+#[test]
+fn overrides_of_varyings_are_checked_against_their_range() {
+    let s = scene(
+        vec![material("a", shader("phong.ppsl"), vec![])],
+        vec![sphere(0)],
+    );
+    let mut sources = SourceMap::new();
+    let o = parse_overrides(&["kd=0.3".to_string()], &mut sources).unwrap();
+    let (bound, _) = bind_materials(&s, &mut sources, Mat4::IDENTITY, &o).unwrap();
+    let kd = bound[0].surface.param_index("kd").unwrap();
+    assert!(
+        bound[0]
+            .varying_constants
+            .contains(&(kd, ConstValue::Float(0.3)))
+    );
+    let mut sources = SourceMap::new();
+    let o = parse_overrides(&["kd=3".to_string()], &mut sources).unwrap();
+    let err = bind_materials(&s, &mut sources, Mat4::IDENTITY, &o).unwrap_err();
+    assert_eq!(codes(&err), vec!["E1023"]);
+}
