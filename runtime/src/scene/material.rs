@@ -189,6 +189,7 @@ pub fn bind_materials(
         shaders: Vec::new(),
         images: HashMap::new(),
         code_span: None,
+        unknown_surfaces: false,
     };
     let mut used_overrides = vec![false; overrides.len()];
     let mut bound = Vec::new();
@@ -216,7 +217,9 @@ pub fn bind_materials(
         }
     }
     for (o, used) in overrides.iter().zip(&used_overrides) {
-        if *used {
+        // A material whose shader did not compile could have had the parameter: say nothing
+        // rather than something that may be wrong.
+        if *used || binder.unknown_surfaces {
             continue;
         }
         let message = match &o.material {
@@ -276,6 +279,9 @@ struct Binder<'s> {
     /// PNGs by path, loaded once per binding.
     images: HashMap<PathBuf, Result<MipTexture, String>>,
     code_span: Option<Span>,
+    /// Whether some material's surface is unknown (its shader failed to compile or has no
+    /// such surface).
+    unknown_surfaces: bool,
 }
 
 /// A material's value for one parameter, with where it came from.
@@ -311,8 +317,13 @@ impl Binder<'_> {
         used_overrides: &mut [bool],
     ) -> Option<BoundMaterial> {
         let at = self.material_span(material);
-        let shader = self.shader(&material.shader, at, &material.name)?;
-        let surface = self.surface(shader, material, at)?;
+        let surface = self
+            .shader(&material.shader, at, &material.name)
+            .and_then(|shader| Some((shader, self.surface(shader, material, at)?)));
+        let Some((shader, surface)) = surface else {
+            self.unknown_surfaces = true;
+            return None;
+        };
         let errors_before = self.diags.error_count();
 
         // What each parameter is given: the material's values, then the overrides over them.
