@@ -129,12 +129,30 @@ fn bunny_load_time() {
         best = best.min(start.elapsed().as_secs_f64());
         assert_eq!(mesh.triangles.len() + mesh.degenerate_skipped, 69_630);
     }
+    // tobj alone, with the loader's options, on bytes already read: the floor.
+    let bytes = std::fs::read(&path).unwrap();
+    let options = tobj::LoadOptions {
+        single_index: true,
+        triangulate: true,
+        ignore_points: true,
+        ignore_lines: true,
+    };
+    let mut tobj_best = f64::INFINITY;
+    for _ in 0..7 {
+        let start = std::time::Instant::now();
+        let loaded = tobj::load_obj_buf(&mut std::io::Cursor::new(&bytes), &options, |_| {
+            Err(tobj::LoadError::OpenFileFailed)
+        });
+        tobj_best = tobj_best.min(start.elapsed().as_secs_f64());
+        assert!(loaded.is_ok());
+    }
     let start = std::time::Instant::now();
     let _ = load("bunny.toml");
     let scene = start.elapsed().as_secs_f64();
     println!(
-        "bunny.obj: best of 7 loads {:.1} ms; bunny.toml loaded and bound (phong compiled) {:.1} ms",
+        "bunny.obj: best of 7 loads {:.1} ms (tobj alone {:.1} ms); bunny.toml loaded and bound (phong compiled) {:.1} ms",
         best * 1e3,
+        tobj_best * 1e3,
         scene * 1e3
     );
 }

@@ -226,7 +226,21 @@ pub fn smooth_normals(positions: &[Vec3], triangles: &[[u32; 3]]) -> Vec<Vec3> {
 
 /// tobj skips lines it does not know; a line that is no OBJ statement at all is an error here.
 fn check_statements(text: &str) -> Result<(), ObjError> {
-    for (i, line) in text.lines().enumerate() {
+    for (i, bytes) in text.as_bytes().split(|&b| b == b'\n').enumerate() {
+        // The lines that make up nearly all of a mesh, at a glance (a bunny has 100,000 of
+        // them; splitting each into words costs a fifth of tobj's own time).
+        let start = bytes.iter().position(|b| !matches!(b, b' ' | b'\t'));
+        let rest = start.map_or(&[][..], |s| &bytes[s..]);
+        if matches!(
+            rest,
+            [] | [b'#', ..]
+                | [b'v' | b'f', b' ' | b'\t', ..]
+                | [b'v', b't' | b'n', b' ' | b'\t', ..]
+        ) {
+            continue;
+        }
+        // Split at a byte boundary of ASCII `\n`: still UTF-8.
+        let line = std::str::from_utf8(bytes).unwrap_or_default();
         let Some(first) = line.split_whitespace().next() else {
             continue;
         };
