@@ -14,7 +14,6 @@ use ppsl_compiler::interp::{MipTexture, TextureTable};
 use ppsl_compiler::ir::binding::Binding;
 use ppsl_compiler::ir::{ParamKind, Surface, Type};
 
-
 /// Width and height of the default test texture (the paper's 64 × 64 texture).
 pub const DEFAULT_SIZE: usize = 64;
 
