@@ -2,8 +2,11 @@
 //! validation, the embedding API and the `ppsl` command line. See `src/README.md` for the map.
 
 pub mod cli;
+pub mod frame;
+pub mod geometry;
 pub mod machine;
 pub mod memmap;
+pub mod raster;
 pub mod scene;
 pub mod textures;
 pub mod validate;

@@ -1,0 +1,144 @@
+//! What the geometry supplies to a visible pixel: the eye-space normal `N` and the texture
+//! coordinates `uv`, interpolated linearly in screen space (as the QEE computes ordinary
+//! varyings) or perspective-correct with their screen-space derivatives (for `perspective`
+//! varyings) under the machine's rules (`docs/language.md`):
+//!
+//! - the denominator `q` (the vertices' `near_w / w`, linear in screen space) is scaled so
+//!   that it lies in `(1/4, 1]`: by 1 over the part of a triangle whose eye depth is within
+//!   4× of its nearest vertex, by 4 over the next band (4× to 16×), and so on — bands whose
+//!   edges are lines of constant depth, chosen per pixel by comparing `q` with the band
+//!   limits, never by cutting the triangle;
+//! - the derivative numerators `∂u·q²` (linear in screen space) are clamped to
+//!   ±[`DERIVATIVE_NUMERATOR_LIMIT`], so `|∂u| ≤ 0.01/q²`.
+//!
+//! Spheres supply exact values; their `uv` derivatives are central differences over one pixel
+//! (the seam of `u` unwrapped), clamped to ±0.16, the widest the triangle rule allows.
+
+use glam::DVec3;
+
+use crate::geometry::{Geometry, Primitive};
+
+/// The bound on a derivative numerator `∂u·q²`.
+pub const DERIVATIVE_NUMERATOR_LIMIT: f64 = 0.01;
+/// The largest far-to-near ratio of `q` within one band.
+pub const BAND_RATIO: f64 = 4.0;
+/// The clamp of a sphere's `uv` derivatives: 0.01 / (1/4)².
+pub const SPHERE_DERIVATIVE_LIMIT: f64 = DERIVATIVE_NUMERATOR_LIMIT * BAND_RATIO * BAND_RATIO;
+
+/// An attribute the geometry supplies.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Attribute {
+    /// `N`: the eye-space surface normal (vec3).
+    Normal,
+    /// `uv`: texture coordinates (vec2).
+    Uv,
+}
+
+/// One attribute at one pixel: value and screen-space derivatives (zero for a linear one),
+/// up to three components.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Interpolated {
+    pub value: [f64; 3],
+    pub ddx: [f64; 3],
+    pub ddy: [f64; 3],
+}
+
+/// `attribute` of the primitive visible at pixel `(px, py)`.
+pub fn interpolate(
+    geometry: &Geometry,
+    primitive: &Primitive,
+    px: i64,
+    py: i64,
+    attribute: Attribute,
+    perspective: bool,
+) -> Interpolated {
+    match primitive {
+        Primitive::Triangle(t) => {
+            let values: [[f64; 3]; 3] = match attribute {
+                Attribute::Normal => t.normal.map(|n: DVec3| n.to_array()),
+                Attribute::Uv => t.uv.map(|uv| [uv.x, uv.y, 0.0]),
+            };
+            let l = t.setup.barycentrics(px, py);
+            if !perspective {
+                let mut value = [0.0; 3];
+                for (c, v) in value.iter_mut().enumerate() {
+                    *v = (0..3).map(|i| l[i] * values[i][c]).sum();
+                }
+                return Interpolated {
+                    value,
+                    ..Interpolated::default()
+                };
+            }
+            let (lx, ly) = t.setup.barycentric_steps();
+            let w_near = t.w.iter().copied().fold(f64::INFINITY, f64::min);
+            let qv = t.w.map(|w| w_near / w);
+            let dot = |weights: &[f64; 3], f: &dyn Fn(usize) -> f64| -> f64 {
+                (0..3).map(|i| weights[i] * f(i)).sum()
+            };
+            let q_raw = dot(&l, &|i| qv[i]);
+            let (qx, qy) = (dot(&lx, &|i| qv[i]), dot(&ly, &|i| qv[i]));
+            let mut scale = 1.0;
+            while q_raw * scale <= 1.0 / BAND_RATIO && scale < 1e30 {
+                scale *= BAND_RATIO;
+            }
+            let q = q_raw * scale;
+            let mut out = Interpolated::default();
+            for c in 0..3 {
+                let n = dot(&l, &|i| qv[i] * values[i][c]);
+                let (nx, ny) = (
+                    dot(&lx, &|i| qv[i] * values[i][c]),
+                    dot(&ly, &|i| qv[i] * values[i][c]),
+                );
+                let limit = DERIVATIVE_NUMERATOR_LIMIT;
+                let ddx = (scale * scale * (nx * q_raw - n * qx)).clamp(-limit, limit);
+                let ddy = (scale * scale * (ny * q_raw - n * qy)).clamp(-limit, limit);
+                out.value[c] = (scale * n) / q;
+                out.ddx[c] = ddx / (q * q);
+                out.ddy[c] = ddy / (q * q);
+            }
+            out
+        }
+        Primitive::Sphere(s) => {
+            let view = &geometry.camera.view;
+            let centre = [px as f64 + 0.5, py as f64 + 0.5];
+            let Some(hit) = s.hit(view, centre) else {
+                return Interpolated::default();
+            };
+            match attribute {
+                Attribute::Normal => Interpolated {
+                    value: hit.normal.to_array(),
+                    ..Interpolated::default()
+                },
+                Attribute::Uv => {
+                    let mut out = Interpolated {
+                        value: [hit.uv.x, hit.uv.y, 0.0],
+                        ..Interpolated::default()
+                    };
+                    if perspective {
+                        let diff = |dx: f64, dy: f64| -> [f64; 2] {
+                            let at = |sign: f64| {
+                                s.hit(view, [centre[0] + sign * dx, centre[1] + sign * dy])
+                                    .map(|h| h.uv)
+                            };
+                            let (lo, lo_step) = at(-0.5).map_or((hit.uv, 0.5), |uv| (uv, 0.5));
+                            let (hi, hi_step) = at(0.5).map_or((hit.uv, 0.5), |uv| (uv, 0.5));
+                            let span = lo_step + hi_step;
+                            let mut du = hi.x - lo.x;
+                            du -= du.round(); // the seam of u
+                            let lim = SPHERE_DERIVATIVE_LIMIT;
+                            [
+                                (du / span).clamp(-lim, lim),
+                                ((hi.y - lo.y) / span).clamp(-lim, lim),
+                            ]
+                        };
+                        let [ux, vx] = diff(1.0, 0.0);
+                        let [uy, vy] = diff(0.0, 1.0);
+                        out.ddx = [ux, vx, 0.0];
+                        out.ddy = [uy, vy, 0.0];
+                    }
+                    out
+                }
+            }
+        }
+    }
+}
