@@ -1,6 +1,7 @@
 //! The ppsl runtime: the modeled Pixel-Planes 5 machine, the rasterizer, frames, scenes,
 //! validation, the embedding API and the `ppsl` command line. See `src/README.md` for the map.
 
+pub mod api;
 pub mod cli;
 pub mod frame;
 pub mod geometry;
@@ -10,3 +11,5 @@ pub mod raster;
 pub mod scene;
 pub mod textures;
 pub mod validate;
+
+pub use api::{Backend, RenderError, Rendered, Renderer, SceneBuilder, Shader};

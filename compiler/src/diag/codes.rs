@@ -2,7 +2,7 @@
 //! retire it and take a new number. Ranges: E00xx source text and tokens, E01xx syntax,
 //! E02xx names and imports, E03xx types, E04xx uniform/varying, E05xx control flow, inlining
 //! and unrolling, E06xx parameters, ranges and defaults, E07xx constant evaluation, E08xx
-//! range and precision analysis, E09xx fitting the machine; W0xxx warnings likewise.
+//! range and precision analysis, E09xx fitting the machine, E12xx rendering frames; W0xxx warnings likewise.
 
 use super::Severity;
 
@@ -93,6 +93,11 @@ codes! {
     OutOfMemory = "E0900", Error, "a shader that needs more pixel memory than the machine has";
     TooWide = "E0901", Error, "a value wider than the machine can hold or deliver";
     NotOnMachine = "E0902", Error, "an operation the microcode backend cannot lower yet";
+    // Rendering frames.
+    BackendNotYet = "E1200", Error, "a rendering backend that is not built yet";
+    CameraUnusable = "E1201", Error, "a camera or screen a frame cannot be made with";
+    JitFailed = "E1202", Error, "a surface the JIT could not compile or run for a frame";
+    BadMaterial = "E1203", Error, "a material value the renderer cannot bind to its shader";
     // Warnings.
     UnitDefaultNotUnit = "W0001", Warning, "a `unit` default or value whose length is more than 1 % from 1";
     UnreachableCode = "W0002", Warning, "statements after a `return` that can never run";

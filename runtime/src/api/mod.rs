@@ -1,0 +1,225 @@
+//! The embedding API, the runtime's front door: build a scene in code ([`SceneBuilder`]) or
+//! take one a loader made, compile and bind its materials once ([`Renderer::new`]), render
+//! with a chosen [`Backend`], and get the image and the statistics. [`Shader`] is the lowest
+//! level: one compiled surface run over input planes the caller fills.
+//!
+//! ```
+//! use ppsl_runtime::api::{Backend, Renderer, SceneBuilder};
+//! use ppsl_runtime::scene::ParamValue;
+//!
+//! let mut b = SceneBuilder::new(96, 64);
+//! let m = b.material_source(
+//!     "shiny",
+//!     "surface lit(varying N: vec3 in [-1, 1], uniform L: vec3 unit = vec3(0.0, 0.0, 1.0)) -> float {
+//!          return max(dot(normalize(N), L), 0.0);
+//!      }",
+//!     &[("L", ParamValue::Direction([0.3, 0.5, 1.0]))],
+//! );
+//! b.sphere([0.0, 0.0, 0.0], 1.0, m);
+//! let rendered = Renderer::new(b.build())?.render(Backend::Jit)?;
+//! let centre = rendered.image().get_pixel(48, 32).0;
+//! assert!(centre[0] > 150, "{centre:?}"); // facing the light
+//! assert_eq!(rendered.image().get_pixel(0, 0).0, [0, 0, 0]); // the background
+//! # Ok::<(), ppsl_runtime::api::RenderError>(())
+//! ```
+
+mod bind;
+mod builder;
+mod shader;
+
+use std::fmt;
+use std::path::Path;
+use std::time::Instant;
+
+use ppsl_compiler::arch::Machine;
+use ppsl_compiler::diag::{Code, Diagnostic, Diagnostics};
+use ppsl_compiler::span::SourceMap;
+
+pub use builder::{SceneBuilder, smooth_mesh};
+pub use shader::Shader;
+
+use crate::frame::material::FrameMaterial;
+use crate::frame::{Frame, FrameError, FrameOptions, FrameStats};
+use crate::geometry::camera::EyeCamera;
+use crate::scene::Scene;
+
+/// Which machine makes the frame.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Backend {
+    /// The modeled Pixel-Planes 5 (the simulator): not built yet, an error for now.
+    Machine,
+    /// The CPU reference rasterizer and the Cranelift JIT.
+    Jit,
+}
+
+impl Backend {
+    pub fn name(self) -> &'static str {
+        match self {
+            Backend::Machine => "machine",
+            Backend::Jit => "jit",
+        }
+    }
+}
+
+/// Everything that can go wrong, as diagnostics with the sources they point into.
+#[derive(Debug, Clone)]
+pub struct RenderError {
+    pub diagnostics: Diagnostics,
+    pub sources: SourceMap,
+}
+
+impl RenderError {
+    /// One error diagnostic with no place in any file (it points at an empty file named
+    /// `name`).
+    pub fn nowhere(name: &str, code: Code, message: impl Into<String>) -> RenderError {
+        let (sources, span) = bind::nowhere(name);
+        let mut diagnostics = Diagnostics::new();
+        diagnostics.push(Diagnostic::new(code, span, message));
+        RenderError {
+            diagnostics,
+            sources,
+        }
+    }
+}
+
+impl fmt::Display for RenderError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        for d in self.diagnostics.iter() {
+            f.write_str(&ppsl_compiler::diag::render::to_text(&self.sources, d))?;
+        }
+        Ok(())
+    }
+}
+
+impl std::error::Error for RenderError {}
+
+impl From<FrameError> for RenderError {
+    fn from(e: FrameError) -> Self {
+        let code = match e {
+            FrameError::Camera(_) => Code::CameraUnusable,
+            FrameError::MissingMaterial { .. } => Code::BadMaterial,
+            FrameError::Jit { .. } => Code::JitFailed,
+        };
+        RenderError::nowhere("scene", code, e.to_string())
+    }
+}
+
+/// A scene with its materials compiled and bound, ready to render any number of times.
+#[derive(Debug)]
+pub struct Renderer {
+    scene: Scene,
+    materials: Vec<FrameMaterial>,
+    options: FrameOptions,
+    threads: Option<usize>,
+}
+
+impl Renderer {
+    /// Compiles and binds every material of `scene` (each shader once).
+    pub fn new(scene: Scene) -> Result<Renderer, RenderError> {
+        let camera = EyeCamera::of_scene(&scene).map_err(FrameError::from)?;
+        let materials = bind::bind_materials(&scene.materials, &camera.world_to_eye)?;
+        Ok(Renderer::with_materials(scene, materials))
+    }
+
+    /// A renderer for materials bound elsewhere (indexed like `scene.materials`).
+    pub fn with_materials(scene: Scene, materials: Vec<FrameMaterial>) -> Renderer {
+        Renderer {
+            scene,
+            materials,
+            options: FrameOptions::default(),
+            threads: None,
+        }
+    }
+
+    /// Regions of `machine`'s array size (default 128 × 128).
+    pub fn machine(mut self, machine: &Machine) -> Self {
+        let bits = self.options.output_bits;
+        self.options = FrameOptions {
+            output_bits: bits,
+            ..FrameOptions::for_machine(machine)
+        };
+        self
+    }
+
+    /// Output codes of `bits` bits (default 8).
+    pub fn output_bits(mut self, bits: u32) -> Self {
+        self.options.output_bits = bits.clamp(1, 16);
+        self
+    }
+
+    /// Renders on `threads` threads (default: rayon's global pool, one per core).
+    pub fn threads(mut self, threads: usize) -> Self {
+        self.threads = Some(threads.max(1));
+        self
+    }
+
+    pub fn scene(&self) -> &Scene {
+        &self.scene
+    }
+
+    /// The bound materials, indexed like the scene's.
+    pub fn materials(&self) -> &[FrameMaterial] {
+        &self.materials
+    }
+
+    pub fn options(&self) -> &FrameOptions {
+        &self.options
+    }
+
+    /// Makes one frame.
+    pub fn render(&self, backend: Backend) -> Result<Rendered, RenderError> {
+        if backend == Backend::Machine {
+            return Err(RenderError::nowhere(
+                "render",
+                Code::BackendNotYet,
+                "the machine backend is not built yet: render with the JIT backend \
+                 (`Backend::Jit`, `--backend jit`)",
+            ));
+        }
+        let run = || crate::frame::render(&self.scene, &self.materials, &self.options);
+        let frame = match self.threads {
+            Some(n) => {
+                let pool = rayon::ThreadPoolBuilder::new()
+                    .num_threads(n)
+                    .build()
+                    .map_err(|e| {
+                        RenderError::nowhere(
+                            "render",
+                            Code::JitFailed,
+                            format!("cannot start {n} threads: {e}"),
+                        )
+                    })?;
+                pool.install(run)
+            }
+            None => run(),
+        }?;
+        Ok(Rendered { frame, backend })
+    }
+}
+
+/// A rendered frame.
+#[derive(Debug, Clone)]
+pub struct Rendered {
+    pub frame: Frame,
+    pub backend: Backend,
+}
+
+impl Rendered {
+    /// The picture as an image.
+    pub fn image(&self) -> image::RgbImage {
+        image::RgbImage::from_raw(self.frame.width, self.frame.height, self.frame.rgb.clone())
+            .unwrap_or_else(|| image::RgbImage::new(self.frame.width, self.frame.height))
+    }
+
+    pub fn stats(&self) -> &FrameStats {
+        &self.frame.stats
+    }
+
+    /// Writes the picture as a PNG (fast compression); returns the wall time in ms.
+    pub fn save_png(&self, path: &Path) -> Result<f64, RenderError> {
+        let start = Instant::now();
+        crate::frame::image::write_png(&self.frame, path)
+            .map_err(|e| RenderError::nowhere("render", Code::JitFailed, e))?;
+        Ok(start.elapsed().as_secs_f64() * 1e3)
+    }
+}
