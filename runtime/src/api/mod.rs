@@ -97,7 +97,7 @@ impl From<FrameError> for RenderError {
     fn from(e: FrameError) -> Self {
         let code = match e {
             FrameError::Camera(_) => Code::CameraUnusable,
-            FrameError::MissingMaterial { .. } => Code::BadMaterial,
+            FrameError::MissingMaterial { .. } => Code::UnknownMaterial,
             FrameError::Jit { .. } => Code::JitFailed,
         };
         RenderError::nowhere("scene", code, e.to_string())
@@ -114,11 +114,50 @@ pub struct Renderer {
 }
 
 impl Renderer {
-    /// Compiles and binds every material of `scene` (each shader once).
+    /// Compiles and binds every material of `scene` (each shader once). Warnings are
+    /// dropped; [`Renderer::with_sources`] returns them.
     pub fn new(scene: Scene) -> Result<Renderer, RenderError> {
+        Renderer::with_sources(scene, SourceMap::new(), &[]).map(|(r, _)| r)
+    }
+
+    /// Compiles and binds every material of `scene` with `--set`-style overrides
+    /// (`NAME=VALUE` for every material whose shader declares `NAME`,
+    /// `MATERIAL.NAME=VALUE` for one). `sources` holds the scene file when it came from one,
+    /// so that diagnostics point into it; the shaders' files are added to it. Returns the
+    /// renderer and the warnings, with the sources they point into.
+    pub fn with_sources(
+        scene: Scene,
+        mut sources: SourceMap,
+        overrides: &[String],
+    ) -> Result<(Renderer, RenderError), RenderError> {
         let camera = EyeCamera::of_scene(&scene).map_err(FrameError::from)?;
-        let materials = bind::bind_materials(&scene.materials, &camera.world_to_eye)?;
-        Ok(Renderer::with_materials(scene, materials))
+        let overrides = match crate::scene::parse_overrides(overrides, &mut sources) {
+            Ok(o) => o,
+            Err(diagnostics) => {
+                return Err(RenderError {
+                    diagnostics,
+                    sources,
+                });
+            }
+        };
+        match crate::scene::bind_materials(
+            &scene,
+            &mut sources,
+            camera.world_to_eye.as_mat4(),
+            &overrides,
+        ) {
+            Ok((bound, warnings)) => Ok((
+                Renderer::with_materials(scene, bind::frame_materials(bound)),
+                RenderError {
+                    diagnostics: warnings,
+                    sources,
+                },
+            )),
+            Err(diagnostics) => Err(RenderError {
+                diagnostics,
+                sources,
+            }),
+        }
     }
 
     /// A renderer for materials bound elsewhere (indexed like `scene.materials`).
