@@ -43,6 +43,18 @@ pub struct PixelData {
 }
 
 impl PixelData {
+    /// Every stored value rounded to f32, as the planes hold them: the JIT reads these, and
+    /// the interpreter compared with it reads the same.
+    pub fn rounded_to_f32(&self) -> PixelData {
+        let round = |v: &f64| f64::from(*v as f32);
+        PixelData {
+            varyings: self.varyings.iter().map(round).collect(),
+            derivatives: self.derivatives.iter().map(round).collect(),
+            screen: self.screen.map(|v| round(&v)),
+            depth: round(&self.depth),
+        }
+    }
+
     /// The inputs as the interpreter reads them.
     pub fn inputs(&self, view: View) -> PixelInputs<'_> {
         PixelInputs {
@@ -131,7 +143,9 @@ pub struct GroupPlanes {
     pub planes: Vec<Vec<f32>>,
 }
 
-/// Fills `layout`'s planes for `pixels` (the data of each, in order).
+/// Fills `layout`'s planes for `pixels` (the data of each, in order): the stored values
+/// rounded to f32 first, so that `P` and `I` derive from the `screen` and `depth` the planes
+/// hold (as validation fills them).
 pub fn fill_planes(
     surface: &Surface,
     layout: &JitLayout,
@@ -141,6 +155,7 @@ pub fn fill_planes(
 ) -> GroupPlanes {
     let mut planes = vec![Vec::with_capacity(pixels.len()); layout.inputs.len()];
     for px in pixels {
+        let px = px.rounded_to_f32();
         let inputs = px.inputs(view);
         for (plane, out) in layout.inputs.iter().zip(&mut planes) {
             out.push(plane.value(surface, interp_layout, &inputs) as f32);

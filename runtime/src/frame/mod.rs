@@ -222,19 +222,21 @@ pub fn prepare<'a>(
 /// uniform block and texture table share one.
 fn group_materials(materials: &[FrameMaterial]) -> Vec<usize> {
     let mut keys: HashMap<(String, Vec<u32>, usize), usize> = HashMap::new();
-    let layouts: HashMap<String, JitLayout> = HashMap::new();
-    let _ = layouts;
     materials
         .iter()
-        .enumerate()
-        .map(|(m, mat)| {
+        .map(|mat| {
             let text = print_surface(&mat.surface, None);
             let uniforms = JitLayout::of(&mat.surface)
                 .uniform_block(&mat.surface, &mat.binding)
                 .unwrap_or_default();
-            let tex = Arc::as_ptr(&mat.textures) as usize;
+            // Tables are told apart by identity (materials of one pass share theirs); a
+            // surface without textures has none to tell apart.
+            let tex = if mat.textures.textures.is_empty() {
+                0
+            } else {
+                Arc::as_ptr(&mat.textures) as usize
+            };
             let next = keys.len();
-            let _ = m;
             *keys.entry((text, uniforms, tex)).or_insert(next)
         })
         .collect()
