@@ -1,6 +1,6 @@
 //! The G-buffer of one region and shading group: for each visible pixel of the group, what
 //! every input plane of the compiled surface holds, filled through
-//! [`InputPlane::value`] (the one filler the JIT's tests and validation share) from the
+//! `InputPlane::value` (the one filler the JIT's tests and validation share) from the
 //! pixel's [`PixelData`].
 //!
 //! Where each varying comes from: a `vec3` parameter named `N` from the geometry's normal, a
@@ -34,7 +34,7 @@ pub fn supplied(surface: &Surface, param: usize, object_has_uv: bool) -> Option<
 }
 
 /// One visible pixel's inputs in f64, laid out by [`InputLayout`].
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Default)]
 pub struct PixelData {
     pub varyings: Vec<f64>,
     pub derivatives: Vec<f64>,
@@ -53,6 +53,15 @@ impl PixelData {
             screen: self.screen.map(|v| round(&v)),
             depth: round(&self.depth),
         }
+    }
+
+    /// [`PixelData::rounded_to_f32`] in place.
+    pub fn round_to_f32(&mut self) {
+        let round = |v: &mut f64| *v = f64::from(*v as f32);
+        self.varyings.iter_mut().for_each(round);
+        self.derivatives.iter_mut().for_each(round);
+        self.screen.iter_mut().for_each(round);
+        round(&mut self.depth);
     }
 
     /// The inputs as the interpreter reads them.
@@ -78,14 +87,38 @@ pub fn pixel_data(
     py: i64,
     code: u32,
 ) -> PixelData {
+    let mut out = PixelData {
+        varyings: Vec::new(),
+        derivatives: Vec::new(),
+        screen: [0.0; 2],
+        depth: 0.0,
+    };
+    pixel_data_into(&mut out, geometry, primitive, material, layout, px, py, code);
+    out
+}
+
+/// [`pixel_data`] into `out`, reusing its buffers.
+#[allow(clippy::too_many_arguments)]
+pub fn pixel_data_into(
+    out: &mut PixelData,
+    geometry: &Geometry,
+    primitive: &Primitive,
+    material: &FrameMaterial,
+    layout: &InputLayout,
+    px: i64,
+    py: i64,
+    code: u32,
+) {
     let surface = &material.surface;
     let has_uv = geometry
         .has_uv
         .get(primitive.object() as usize)
         .copied()
         .unwrap_or(false);
-    let mut varyings = vec![0.0; layout.varying_len];
-    let mut derivatives = vec![0.0; layout.derivative_len];
+    out.varyings.clear();
+    out.varyings.resize(layout.varying_len, 0.0);
+    out.derivatives.clear();
+    out.derivatives.resize(layout.derivative_len, 0.0);
     for (p, param) in surface.params.iter().enumerate() {
         let Some(offset) = layout.varying_offsets[p] else {
             continue;
@@ -107,18 +140,14 @@ pub fn pixel_data(
             }
         }
         keep_range(param.range, &mut value[..n]);
-        varyings[offset..offset + n].copy_from_slice(&value[..n]);
+        out.varyings[offset..offset + n].copy_from_slice(&value[..n]);
         if let Some(d) = layout.derivative_offsets[p] {
-            derivatives[d..d + n].copy_from_slice(&ddx[..n]);
-            derivatives[d + n..d + 2 * n].copy_from_slice(&ddy[..n]);
+            out.derivatives[d..d + n].copy_from_slice(&ddx[..n]);
+            out.derivatives[d + n..d + 2 * n].copy_from_slice(&ddy[..n]);
         }
     }
-    PixelData {
-        varyings,
-        derivatives,
-        screen: [px as f64 + 0.5, py as f64 + 0.5],
-        depth: depth_of_code(code),
-    }
+    out.screen = [px as f64 + 0.5, py as f64 + 0.5];
+    out.depth = depth_of_code(code);
 }
 
 /// Keeps a declared range's promise on one pixel's value: `unit` normalized (a zero vector
@@ -138,30 +167,24 @@ fn keep_range(range: Option<ParamRange>, value: &mut [f64]) {
     }
 }
 
-/// The input planes of a list of pixels, in the layout's order, and the pixels' data.
-pub struct GroupPlanes {
-    pub planes: Vec<Vec<f32>>,
-}
-
-/// Fills `layout`'s planes for `pixels` (the data of each, in order): the stored values
-/// rounded to f32 first, so that `P` and `I` derive from the `screen` and `depth` the planes
-/// hold (as validation fills them).
-pub fn fill_planes(
+/// Appends one pixel to `planes` (one per input of `layout`): its stored values rounded to
+/// f32 first, so that `P` and `I` derive from the `screen` and `depth` the planes hold (as
+/// validation fills them), then every plane's value by [`InputPlane::value`].
+///
+/// [`InputPlane::value`]: ppsl_compiler::back::jit::InputPlane::value
+pub fn push_pixel(
     surface: &Surface,
     layout: &JitLayout,
     interp_layout: &InputLayout,
     view: View,
-    pixels: &[PixelData],
-) -> GroupPlanes {
-    let mut planes = vec![Vec::with_capacity(pixels.len()); layout.inputs.len()];
-    for px in pixels {
-        let px = px.rounded_to_f32();
-        let inputs = px.inputs(view);
-        for (plane, out) in layout.inputs.iter().zip(&mut planes) {
-            out.push(plane.value(surface, interp_layout, &inputs) as f32);
-        }
+    pixel: &mut PixelData,
+    planes: &mut [Vec<f32>],
+) {
+    pixel.round_to_f32();
+    let inputs = pixel.inputs(view);
+    for (plane, out) in layout.inputs.iter().zip(planes) {
+        out.push(plane.value(surface, interp_layout, &inputs) as f32);
     }
-    GroupPlanes { planes }
 }
 
 /// The smallest length of a point of the triangle spanned by `a`, `b`, `c` (the distance

@@ -25,7 +25,9 @@ use crate::geometry::camera::CameraError;
 use crate::geometry::{Geometry, Primitive};
 use crate::raster::{NONE, RegionRaster, rasterize_region};
 use crate::scene::Scene;
-use gbuffer::{PixelData, fill_planes, min_length_on_triangle, pixel_data, supplied};
+use gbuffer::{
+    PixelData, min_length_on_triangle, pixel_data, pixel_data_into, push_pixel, supplied,
+};
 use material::FrameMaterial;
 
 /// How a frame is cut and stored.
@@ -269,7 +271,8 @@ pub fn render(
     let gbuffers: Vec<RegionGBuffer> = rasters
         .into_par_iter()
         .map(|raster| {
-            let mut by_group: Vec<(usize, Vec<u32>, Vec<PixelData>)> = Vec::new();
+            let mut by_group: Vec<(usize, Vec<u32>, Vec<Vec<f32>>)> = Vec::new();
+            let mut scratch = PixelData::default();
             let w = raster.rect.width();
             for (i, &prim) in raster.primitive.iter().enumerate() {
                 if prim == NONE {
@@ -278,46 +281,39 @@ pub fn render(
                 let primitive = &geometry.primitives[prim as usize];
                 let m = object_material[primitive.object() as usize];
                 let g = group_of[m];
+                let group = &groups[g];
                 let slot = match by_group.iter().position(|(gg, _, _)| *gg == g) {
                     Some(s) => s,
                     None => {
-                        by_group.push((g, Vec::new(), Vec::new()));
+                        by_group.push((g, Vec::new(), vec![Vec::new(); group.jit_layout.inputs.len()]));
                         by_group.len() - 1
                     }
                 };
-                let (px, py) = (
-                    raster.rect.x0 + (i % w) as i64,
-                    raster.rect.y0 + (i / w) as i64,
-                );
-                let data = pixel_data(
+                let (px, py) = (raster.rect.x0 + (i % w) as i64, raster.rect.y0 + (i / w) as i64);
+                pixel_data_into(
+                    &mut scratch,
                     &geometry,
                     primitive,
                     &materials[m],
-                    &groups[g].interp_layout,
+                    &group.interp_layout,
                     px,
                     py,
                     raster.depth[i],
                 );
-                by_group[slot].1.push(i as u32);
-                by_group[slot].2.push(data);
+                let (_, pixels, planes) = &mut by_group[slot];
+                pixels.push(i as u32);
+                push_pixel(
+                    group.function.surface(),
+                    &group.jit_layout,
+                    &group.interp_layout,
+                    view,
+                    &mut scratch,
+                    planes,
+                );
             }
-            let groups_planes = by_group
-                .into_iter()
-                .map(|(g, pixels, data)| {
-                    let group = &groups[g];
-                    let planes = fill_planes(
-                        group.function.surface(),
-                        &group.jit_layout,
-                        &group.interp_layout,
-                        view,
-                        &data,
-                    );
-                    (g, pixels, planes.planes)
-                })
-                .collect();
             RegionGBuffer {
                 raster,
-                groups: groups_planes,
+                groups: by_group,
             }
         })
         .collect();

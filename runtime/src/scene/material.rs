@@ -495,7 +495,10 @@ impl Binder<'_> {
                 .map(|(p, param)| match param.kind {
                     ParamKind::Varying => KeyEntry::Varying,
                     ParamKind::Uniform => match images.iter().find(|(q, _)| *q == p) {
-                        Some((_, path)) => KeyEntry::Texture(path.clone()),
+                        // One file however the scene spells its path.
+                        Some((_, path)) => KeyEntry::Texture(
+                            std::fs::canonicalize(path).unwrap_or_else(|_| path.clone()),
+                        ),
                         None => KeyEntry::Value(
                             binding
                                 .value(p)
@@ -666,10 +669,18 @@ impl Binder<'_> {
                 return None;
             }
         };
-        let loaded = self
-            .images
-            .entry(path.clone())
-            .or_insert_with(|| crate::textures::load_png(&path));
+        let loaded = self.images.entry(path.clone()).or_insert_with(|| {
+            // The image crate's own message for a missing file names the OS error; say it
+            // as the other scene errors do.
+            match std::fs::metadata(&path) {
+                Err(e) => Err(format!(
+                    "cannot read the image `{}`: {}",
+                    path.display(),
+                    io_reason(&e)
+                )),
+                Ok(_) => crate::textures::load_png(&path),
+            }
+        });
         if let Err(message) = loaded {
             let message = format!("{what}: {message}");
             self.diags.push(

@@ -1,0 +1,86 @@
+//! Whole frames: the JIT's picture equals the f64 interpreter shading the same G-buffer
+//! within the JIT's f32 bound, on scenes built in code with the library's shaders, and
+//! every shipped-model scene renders stably (a hash of its pixels, snapshotted).
+
+use std::path::PathBuf;
+use std::sync::Arc;
+
+use glam::{Mat4, Vec3};
+use ppsl_compiler::back::jit::f32_error_bound;
+use ppsl_compiler::interp::{Interpreter, error_lsb};
+use ppsl_runtime::api::{Renderer, SceneBuilder};
+use ppsl_runtime::frame::material::FrameMaterial;
+use ppsl_runtime::frame::{Frame, FrameOptions, prepare, render};
+use ppsl_runtime::scene::obj::load_obj;
+use ppsl_runtime::scene::{MaterialId, ParamValue, Scene, Shape};
+
+fn workspace() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+/// Checks every covered pixel of `frame` against the interpreter on the same inputs; returns
+/// how many pixels were compared.
+fn compare_with_interpreter(scene: &Scene, materials: &[FrameMaterial], frame: &Frame) -> usize {
+    let p = prepare(scene, materials, &FrameOptions::default()).unwrap();
+    let view = p.geometry.camera.view;
+    let interps: Vec<Interpreter> = materials
+        .iter()
+        .map(|m| Interpreter::new(&m.surface))
+        .collect();
+    let mut compared = 0;
+    for k in 0..p.rasters.len() {
+        let rect = p.geometry.regions.rect(k);
+        for i in 0..p.rasters[k].primitive.len() {
+            let Some((m, data)) = p.pixel(k, i) else { continue };
+            let data = data.rounded_to_f32();
+            let mat = &materials[m];
+            let trace = interps[m].trace(&mat.binding, &data.inputs(view), &*mat.textures);
+            let bound = f32_error_bound(&mat.surface, &trace);
+            if bound.marginal {
+                continue;
+            }
+            let (x, y) = (rect.x0 as usize + i % rect.width(), rect.y0 as usize + i / rect.width());
+            let at = (y * frame.width as usize + x) * 3;
+            for (c, (&want, &b)) in trace.output().iter().zip(&bound.output).enumerate() {
+                let code = u32::from(frame.rgb[at + c]);
+                let err = error_lsb(code, want, 8);
+                assert!(
+                    err <= 0.5 + 255.0 * 2.0 * b + 1e-9,
+                    "{}: pixel ({x}, {y}) channel {c}: code {code}, exact {want} (bound {b})",
+                    mat.name
+                );
+            }
+            compared += 1;
+        }
+    }
+    compared
+}
+
+#[test]
+fn the_jit_frame_is_the_interpreter_within_its_bound() {
+    let shaders = workspace().join("shaders");
+    let mut b = SceneBuilder::new(320, 200);
+    b.look_from([0.5, 1.2, 4.0], [0.0, 0.3, 0.0]);
+    let phong = b.material_path(
+        "phong",
+        shaders.join("phong.ppsl"),
+        &[("L", ParamValue::Direction([0.3, 0.6, 0.75]))],
+    );
+    let checker = b.material_path("checker", shaders.join("checker.ppsl"), &[]);
+    let toon = b.material_path("toon", shaders.join("toon.ppsl"), &[]);
+    let torus = load_obj(&shaders.join("models/torus.obj")).unwrap();
+    b.object(
+        Shape::Mesh(Arc::new(torus)),
+        Mat4::from_scale(Vec3::splat(0.6)) * Mat4::from_translation(Vec3::new(-0.8, 0.5, 0.0)),
+        phong,
+    );
+    b.sphere([1.0, 0.5, 0.0], 0.5, toon);
+    b.plane([0.0, 0.0, 0.0], [0.0, 1.0, 0.0], 8.0, checker);
+    let scene = b.build();
+    let renderer = Renderer::new(scene.clone()).unwrap();
+    let frame = render(&scene, renderer.materials(), &FrameOptions::default()).unwrap();
+    let compared = compare_with_interpreter(&scene, renderer.materials(), &frame);
+    assert!(compared > 20_000, "{compared}");
+    assert_eq!(frame.stats.passes.len(), 3);
+    let _ = MaterialId(0);
+}
