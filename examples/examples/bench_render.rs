@@ -71,8 +71,9 @@ fn main() {
         );
         let mut sums = Vec::new();
         for threads in [1, 2] {
-            let r = Renderer::with_materials(renderer.scene().clone(), renderer.materials().to_vec())
-                .threads(threads);
+            let r =
+                Renderer::with_materials(renderer.scene().clone(), renderer.materials().to_vec())
+                    .threads(threads);
             let mut best: Option<(f64, f64, f64, f64)> = None;
             for _ in 0..5 {
                 let frame = r.render(Backend::Jit).expect("the frame renders");

@@ -14,7 +14,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let shader = Shader::from_source(
         "phong.ppsl",
         &phong,
-        &[("L", ConstValue::Vec3([0.48, 0.6, 0.64])), ("spec", ConstValue::Int(32))],
+        &[
+            ("L", ConstValue::Vec3([0.48, 0.6, 0.64])),
+            ("spec", ConstValue::Int(32)),
+        ],
     )?;
     println!("planes: {}", shader.input_names().join(", "));
     let size = 256usize;

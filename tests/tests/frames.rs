@@ -31,7 +31,9 @@ fn compare_with_interpreter(scene: &Scene, materials: &[FrameMaterial], frame: &
     for k in 0..p.rasters.len() {
         let rect = p.geometry.regions.rect(k);
         for i in 0..p.rasters[k].primitive.len() {
-            let Some((m, data)) = p.pixel(k, i) else { continue };
+            let Some((m, data)) = p.pixel(k, i) else {
+                continue;
+            };
             let data = data.rounded_to_f32();
             let mat = &materials[m];
             let trace = interps[m].trace(&mat.binding, &data.inputs(view), &*mat.textures);
@@ -39,7 +41,10 @@ fn compare_with_interpreter(scene: &Scene, materials: &[FrameMaterial], frame: &
             if bound.marginal {
                 continue;
             }
-            let (x, y) = (rect.x0 as usize + i % rect.width(), rect.y0 as usize + i / rect.width());
+            let (x, y) = (
+                rect.x0 as usize + i % rect.width(),
+                rect.y0 as usize + i / rect.width(),
+            );
             let at = (y * frame.width as usize + x) * 3;
             for (c, (&want, &b)) in trace.output().iter().zip(&bound.output).enumerate() {
                 let code = u32::from(frame.rgb[at + c]);

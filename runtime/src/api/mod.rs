@@ -111,9 +111,48 @@ pub struct Renderer {
     materials: Vec<FrameMaterial>,
     options: FrameOptions,
     threads: Option<usize>,
+    load_ms: f64,
 }
 
 impl Renderer {
+    /// Loads the scene file at `path` (its meshes, textures and shaders), applies `--set`
+    /// style `overrides` and compiles and binds every material once. Returns the renderer
+    /// and the warnings (scene and shader), with the sources they point into.
+    ///
+    /// ```
+    /// use ppsl_runtime::api::{Backend, Renderer};
+    ///
+    /// let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+    ///     .join("../shaders/scenes/torus_sphere_plane.toml");
+    /// let (renderer, _warnings) = Renderer::load(&path, &["spec=16".to_string()])?;
+    /// assert!(renderer.scene().objects.len() >= 3);
+    /// assert!(renderer.load_ms() > 0.0);
+    /// # Ok::<(), ppsl_runtime::api::RenderError>(())
+    /// ```
+    pub fn load(path: &Path, overrides: &[String]) -> Result<(Renderer, RenderError), RenderError> {
+        let start = Instant::now();
+        let mut sources = SourceMap::new();
+        let (scene, mut warnings) = match crate::scene::load_scene(path, &mut sources) {
+            Ok(loaded) => loaded,
+            Err(diagnostics) => {
+                return Err(RenderError {
+                    diagnostics,
+                    sources,
+                });
+            }
+        };
+        let (mut renderer, more) = Renderer::with_sources(scene, sources, overrides)?;
+        warnings.extend(more.diagnostics);
+        renderer.load_ms = start.elapsed().as_secs_f64() * 1e3;
+        Ok((
+            renderer,
+            RenderError {
+                diagnostics: warnings,
+                sources: more.sources,
+            },
+        ))
+    }
+
     /// Compiles and binds every material of `scene` (each shader once). Warnings are
     /// dropped; [`Renderer::with_sources`] returns them.
     pub fn new(scene: Scene) -> Result<Renderer, RenderError> {
@@ -130,6 +169,7 @@ impl Renderer {
         mut sources: SourceMap,
         overrides: &[String],
     ) -> Result<(Renderer, RenderError), RenderError> {
+        let start = Instant::now();
         let camera = EyeCamera::of_scene(&scene).map_err(FrameError::from)?;
         let overrides = match crate::scene::parse_overrides(overrides, &mut sources) {
             Ok(o) => o,
@@ -147,7 +187,10 @@ impl Renderer {
             &overrides,
         ) {
             Ok((bound, warnings)) => Ok((
-                Renderer::with_materials(scene, bind::frame_materials(bound)),
+                Renderer {
+                    load_ms: start.elapsed().as_secs_f64() * 1e3,
+                    ..Renderer::with_materials(scene, bind::frame_materials(bound))
+                },
                 RenderError {
                     diagnostics: warnings,
                     sources,
@@ -167,7 +210,13 @@ impl Renderer {
             materials,
             options: FrameOptions::default(),
             threads: None,
+            load_ms: 0.0,
         }
+    }
+
+    /// Wall time spent loading the scene and compiling and binding its materials, in ms.
+    pub fn load_ms(&self) -> f64 {
+        self.load_ms
     }
 
     /// Regions of `machine`'s array size (default 128 × 128).

@@ -5,6 +5,7 @@ mod build;
 mod check;
 mod diagnostics;
 mod profile;
+mod render;
 mod validate;
 
 use std::path::PathBuf;
@@ -163,6 +164,9 @@ pub struct RenderArgs {
     /// Write frame statistics as JSON here.
     #[arg(long, value_name = "PATH.json")]
     pub stats: Option<PathBuf>,
+    /// Threads for geometry and shading (default: one per core).
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(usize))]
+    pub threads: Option<usize>,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -277,10 +281,7 @@ pub fn run(cli: &Cli) -> u8 {
             Ok(m) => bench_sim::run(&m, *format),
             Err(code) => code,
         },
-        other => {
-            eprintln!("ppsl: `{}` is not built yet", command_name(other));
-            EXIT_USAGE
-        }
+        Command::Render(args) => render::run(args, &cli.global),
     }
 }
 
@@ -322,16 +323,4 @@ pub fn machine(global: &GlobalArgs) -> Result<Machine, u8> {
         eprintln!("ppsl: {e}");
         EXIT_USAGE
     })
-}
-
-fn command_name(command: &Command) -> &'static str {
-    match command {
-        Command::Check(_) => "check",
-        Command::Build(_) => "build",
-        Command::Render(_) => "render",
-        Command::Validate(_) => "validate",
-        Command::Bench(_) => "bench",
-        Command::Profile(_) => "profile",
-        Command::Asm(_) => "asm",
-    }
 }

@@ -93,7 +93,9 @@ pub fn pixel_data(
         screen: [0.0; 2],
         depth: 0.0,
     };
-    pixel_data_into(&mut out, geometry, primitive, material, layout, px, py, code);
+    pixel_data_into(
+        &mut out, geometry, primitive, material, layout, px, py, code,
+    );
     out
 }
 

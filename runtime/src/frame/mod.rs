@@ -285,11 +285,18 @@ pub fn render(
                 let slot = match by_group.iter().position(|(gg, _, _)| *gg == g) {
                     Some(s) => s,
                     None => {
-                        by_group.push((g, Vec::new(), vec![Vec::new(); group.jit_layout.inputs.len()]));
+                        by_group.push((
+                            g,
+                            Vec::new(),
+                            vec![Vec::new(); group.jit_layout.inputs.len()],
+                        ));
                         by_group.len() - 1
                     }
                 };
-                let (px, py) = (raster.rect.x0 + (i % w) as i64, raster.rect.y0 + (i / w) as i64);
+                let (px, py) = (
+                    raster.rect.x0 + (i % w) as i64,
+                    raster.rect.y0 + (i / w) as i64,
+                );
                 pixel_data_into(
                     &mut scratch,
                     &geometry,

@@ -1,0 +1,224 @@
+//! `ppsl render SCENE.toml -o OUT.png [--backend machine|jit] [--stats PATH.json]
+//! [--threads N]`: a client of the embedding API ([`crate::api::Renderer`]) — load the scene
+//! with its `--set` overrides, render, write the PNG and, with `--stats`, the frame's
+//! statistics as JSON (CLI.md's fields; the modeled-time ones null for the JIT, wall ms per
+//! stage added). A progress bar shows on a terminal once a render passes one second.
+//! `--backend machine` is the default and is not built yet: a coded error, no fallback.
+
+use std::io::IsTerminal;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use ppsl_compiler::diag::Code;
+use serde_json::json;
+
+use super::diagnostics::Reporter;
+use super::{Backend, EXIT_INPUT, EXIT_OK, EXIT_USAGE, GlobalArgs, RenderArgs};
+use crate::api::{self, RenderError, Renderer};
+
+pub fn run(args: &RenderArgs, global: &GlobalArgs) -> u8 {
+    let reporter = Reporter::new(global);
+    let report = |e: &RenderError| {
+        for d in e.diagnostics.iter() {
+            reporter.emit(&e.sources, d);
+        }
+    };
+    let backend = match args.backend {
+        Backend::Jit => api::Backend::Jit,
+        Backend::Machine => api::Backend::Machine,
+    };
+    if backend == api::Backend::Machine {
+        // The diagnostic points at the command as a `command line` file shows it.
+        let command = format!(
+            "ppsl render {} -o {} --backend machine",
+            args.scene.display(),
+            args.output.display()
+        );
+        let mut sources = ppsl_compiler::span::SourceMap::new();
+        let at = command.len() - "--backend machine".len();
+        let file = sources.add_text("command line", command.clone());
+        let mut diagnostics = ppsl_compiler::diag::Diagnostics::new();
+        diagnostics.push(
+            ppsl_compiler::diag::Diagnostic::new(
+                Code::BackendNotYet,
+                ppsl_compiler::span::Span::new(file, at, command.len()),
+                "the machine backend (`--backend machine`, the default) is not built yet",
+            )
+            .with_label("the default backend")
+            .with_note("render with the JIT backend: `--backend jit`"),
+        );
+        report(&RenderError {
+            diagnostics,
+            sources,
+        });
+        return EXIT_INPUT;
+    }
+    if !args.scene.is_file() {
+        eprintln!("ppsl: cannot read `{}`: no such file", args.scene.display());
+        return EXIT_USAGE;
+    }
+    let progress = Progress::start();
+    progress.stage("loading the scene");
+    let (renderer, warnings) = match Renderer::load(&args.scene, &global.set) {
+        Ok(loaded) => loaded,
+        Err(e) => {
+            progress.finish();
+            report(&e);
+            return EXIT_INPUT;
+        }
+    };
+    report(&warnings);
+    let machine = match super::machine(global) {
+        Ok(m) => m,
+        Err(code) => {
+            progress.finish();
+            return code;
+        }
+    };
+    let mut renderer = renderer.output_bits(global.output_bits).machine(&machine);
+    if let Some(n) = args.threads {
+        renderer = renderer.threads(n);
+    }
+    progress.stage("geometry and shading");
+    let rendered = match renderer.render(backend) {
+        Ok(r) => r,
+        Err(e) => {
+            progress.finish();
+            report(&e);
+            return EXIT_INPUT;
+        }
+    };
+    progress.stage("writing the PNG");
+    let write_ms = match rendered.save_png(&args.output) {
+        Ok(ms) => ms,
+        Err(e) => {
+            progress.finish();
+            eprintln!("ppsl: {}", e.to_string().trim_end());
+            return EXIT_USAGE;
+        }
+    };
+    progress.finish();
+    for v in &rendered.stats().length_violations {
+        if v.triangles > 0 {
+            eprintln!(
+                "ppsl: material `{}`: `{}` leaves its declared length range on {} triangle(s)",
+                v.material, v.parameter, v.triangles
+            );
+        }
+    }
+    if let Some(path) = &args.stats {
+        let threads = args.threads.unwrap_or_else(rayon::current_num_threads);
+        let doc = stats_json(&renderer, &rendered, write_ms, threads, machine.renderers);
+        let text = match serde_json::to_string_pretty(&doc) {
+            Ok(t) => t,
+            Err(e) => {
+                eprintln!("ppsl: {e}");
+                return EXIT_INPUT;
+            }
+        };
+        if let Err(e) = std::fs::write(path, text + "\n") {
+            eprintln!("ppsl: cannot write `{}`: {e}", path.display());
+            return EXIT_USAGE;
+        }
+    }
+    EXIT_OK
+}
+
+/// CLI.md's `render --stats` document for a JIT frame.
+fn stats_json(
+    renderer: &Renderer,
+    rendered: &api::Rendered,
+    write_ms: f64,
+    threads: usize,
+    renderers: u32,
+) -> serde_json::Value {
+    let s = rendered.stats();
+    let passes: Vec<serde_json::Value> = s
+        .passes
+        .iter()
+        .map(|p| {
+            json!({
+                "surface": p.surface,
+                "material": p.materials.first(),
+                "materials": p.materials,
+                "clocks": null,
+                "regions": p.regions,
+                "pixels": p.pixels,
+            })
+        })
+        .collect();
+    json!({
+        "width": s.width,
+        "height": s.height,
+        "backend": rendered.backend.name(),
+        "regions": s.regions,
+        "renderers": renderers,
+        "triangles": s.triangles,
+        "frame_us": null,
+        "fps": null,
+        "raster_us": null,
+        "shade_us": null,
+        "passes": passes,
+        "primitives": s.primitives,
+        "covered_pixels": s.covered_pixels,
+        "threads": threads,
+        "length_violations": s.length_violations.iter().map(|v| json!({
+            "material": v.material, "parameter": v.parameter, "triangles": v.triangles,
+        })).collect::<Vec<_>>(),
+        "wall_ms": {
+            "load": renderer.load_ms(),
+            "geometry": s.geometry_ms,
+            "shading": s.shading_ms,
+            "jit_compile": s.jit_compile_ms,
+            "write": write_ms,
+        },
+    })
+}
+
+/// A stage-by-stage progress bar on stderr: drawn only on a terminal, and only once the
+/// render has taken a second (short renders stay quiet).
+struct Progress {
+    bar: ProgressBar,
+    done: Arc<AtomicBool>,
+}
+
+impl Progress {
+    fn start() -> Progress {
+        let bar = ProgressBar::with_draw_target(Some(4), ProgressDrawTarget::hidden());
+        if let Ok(style) = ProgressStyle::with_template("{spinner} {elapsed} [{bar:20}] {msg}") {
+            bar.set_style(style.progress_chars("=> "));
+        }
+        let done = Arc::new(AtomicBool::new(false));
+        if std::io::stderr().is_terminal() {
+            let (bar, done) = (bar.clone(), Arc::clone(&done));
+            let start = Instant::now();
+            std::thread::spawn(move || {
+                while start.elapsed() < Duration::from_secs(1) {
+                    if done.load(Ordering::Relaxed) {
+                        return;
+                    }
+                    std::thread::sleep(Duration::from_millis(20));
+                }
+                if !done.load(Ordering::Relaxed) {
+                    bar.set_draw_target(ProgressDrawTarget::stderr());
+                    bar.enable_steady_tick(Duration::from_millis(100));
+                }
+            });
+        }
+        Progress { bar, done }
+    }
+
+    fn stage(&self, what: &'static str) {
+        if self.bar.position() > 0 || what != "loading the scene" {
+            self.bar.inc(1);
+        }
+        self.bar.set_message(what);
+    }
+
+    fn finish(&self) {
+        self.done.store(true, Ordering::Relaxed);
+        self.bar.finish_and_clear();
+    }
+}
