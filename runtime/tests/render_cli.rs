@@ -1,0 +1,118 @@
+//! `ppsl render` end to end: a shipped scene to a PNG with `--stats`, the default backend's
+//! coded error, `--set` on a scene, and an unreadable scene path.
+
+mod common;
+use common::{ppsl, root};
+
+fn out_dir() -> std::path::PathBuf {
+    let dir = root().join("target").join("render-cli-test");
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+#[test]
+fn renders_a_shipped_scene_with_stats() {
+    let png = out_dir().join("teapot.png");
+    let stats = out_dir().join("teapot.json");
+    let (code, _, err) = ppsl(&[
+        "render",
+        "shaders/scenes/teapot.toml",
+        "-o",
+        png.to_str().unwrap(),
+        "--backend",
+        "jit",
+        "--stats",
+        stats.to_str().unwrap(),
+        "--threads",
+        "2",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(err.is_empty(), "no progress bar off a terminal: {err}");
+    let image = image::open(&png).unwrap().to_rgb8();
+    let doc: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+    assert_eq!(doc["width"], image.width());
+    assert_eq!(doc["height"], image.height());
+    assert_eq!(doc["backend"], "jit");
+    assert_eq!(doc["threads"], 2);
+    for null in ["frame_us", "fps", "raster_us", "shade_us"] {
+        assert!(doc[null].is_null(), "{null}: {doc}");
+    }
+    let regions = doc["regions"].as_u64().unwrap();
+    let (w, h) = (u64::from(image.width()), u64::from(image.height()));
+    assert_eq!(regions, w.div_ceil(128) * h.div_ceil(128));
+    assert!(doc["triangles"].as_u64().unwrap() > 1000);
+    let passes = doc["passes"].as_array().unwrap();
+    assert_eq!(passes.len(), 1);
+    assert_eq!(passes[0]["surface"], "phong");
+    assert!(passes[0]["clocks"].is_null());
+    assert!(passes[0]["regions"].as_u64().unwrap() <= regions);
+    for stage in ["load", "geometry", "shading", "write"] {
+        assert!(doc["wall_ms"][stage].as_f64().unwrap() > 0.0, "{stage}");
+    }
+    // The teapot is lit: some pixel is brighter than the background.
+    let covered = doc["covered_pixels"].as_u64().unwrap();
+    assert!(covered > 1000);
+    assert!(image.pixels().any(|p| p.0[0] > 200));
+}
+
+#[test]
+fn the_default_backend_is_a_coded_error_naming_the_jit() {
+    let png = out_dir().join("never.png");
+    let (code, _, err) = ppsl(&[
+        "render",
+        "shaders/scenes/teapot.toml",
+        "-o",
+        png.to_str().unwrap(),
+        "--error-format",
+        "json",
+    ]);
+    assert_eq!(code, 1, "{err}");
+    let d: serde_json::Value = serde_json::from_str(err.lines().next().unwrap()).unwrap();
+    assert_eq!(d["code"], "E1200");
+    assert!(err.contains("--backend jit"), "{err}");
+    assert!(!png.exists());
+}
+
+#[test]
+fn set_on_a_scene_changes_the_picture_and_unknown_names_are_errors() {
+    let render = |name: &str, set: &[&str]| {
+        let png = out_dir().join(name);
+        let mut args = vec![
+            "render",
+            "shaders/scenes/teapot.toml",
+            "-o",
+            png.to_str().unwrap(),
+            "--backend",
+            "jit",
+        ];
+        for s in set {
+            args.extend(["--set", s]);
+        }
+        let (code, _, err) = ppsl(&args);
+        (code, err, png)
+    };
+    let (code, err, plain) = render("plain.png", &[]);
+    assert_eq!(code, 0, "{err}");
+    let (code, err, dim) = render("dim.png", &["light=0.2"]);
+    assert_eq!(code, 0, "{err}");
+    let sum = |p: &std::path::Path| -> u64 {
+        image::open(p)
+            .unwrap()
+            .to_rgb8()
+            .pixels()
+            .map(|p| u64::from(p.0[0]))
+            .sum()
+    };
+    assert!(sum(&dim) < sum(&plain));
+    let (code, err, _) = render("bad.png", &["no_such_parameter=1"]);
+    assert_eq!(code, 1);
+    assert!(err.contains("E1025"), "{err}");
+}
+
+#[test]
+fn a_missing_scene_file_is_bad_usage() {
+    let (code, _, err) = ppsl(&["render", "nope.toml", "-o", "nope.png", "--backend", "jit"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("nope.toml"), "{err}");
+}
