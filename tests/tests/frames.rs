@@ -18,9 +18,14 @@ fn workspace() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
 }
 
-/// Checks every covered pixel of `frame` against the interpreter on the same inputs; returns
-/// how many pixels were compared.
-fn compare_with_interpreter(scene: &Scene, materials: &[FrameMaterial], frame: &Frame) -> usize {
+/// Checks every `step`-th covered pixel of `frame` against the interpreter on the same
+/// inputs; returns how many pixels were compared.
+fn compare_with_interpreter(
+    scene: &Scene,
+    materials: &[FrameMaterial],
+    frame: &Frame,
+    step: usize,
+) -> usize {
     let p = prepare(scene, materials, &FrameOptions::default()).unwrap();
     let view = p.geometry.camera.view;
     let interps: Vec<Interpreter> = materials
@@ -84,8 +89,59 @@ fn the_jit_frame_is_the_interpreter_within_its_bound() {
     let scene = b.build();
     let renderer = Renderer::new(scene.clone()).unwrap();
     let frame = render(&scene, renderer.materials(), &FrameOptions::default()).unwrap();
-    let compared = compare_with_interpreter(&scene, renderer.materials(), &frame);
+    let compared = compare_with_interpreter(&scene, renderer.materials(), &frame, 1);
     assert!(compared > 20_000, "{compared}");
     assert_eq!(frame.stats.passes.len(), 3);
     let _ = MaterialId(0);
+}
+
+/// FNV-1a, 64 bits: a stable hash of a frame's bytes.
+fn fnv(bytes: &[u8]) -> u64 {
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, &b| {
+        (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)
+    })
+}
+
+#[test]
+fn the_shipped_scenes_render_stably() {
+    // Exact: the geometry pass is integer and the JIT's f32 code is deterministic on one
+    // ISA. A change that moves a single output code shows here; review the pictures
+    // (`ppsl render … --backend jit`) before re-blessing.
+    let mut lines = Vec::new();
+    for name in ["teapot", "torus_sphere_plane", "materials", "bunny"] {
+        let path = workspace().join(format!("shaders/scenes/{name}.toml"));
+        let (renderer, _) = Renderer::load(&path, &[]).unwrap();
+        let frame = render(
+            renderer.scene(),
+            renderer.materials(),
+            &FrameOptions::default(),
+        )
+        .unwrap();
+        let s = &frame.stats;
+        lines.push(format!(
+            "{name}: {}x{}, {} triangles, {} primitives, {} covered, {} passes, rgb {:016x}",
+            s.width,
+            s.height,
+            s.triangles,
+            s.primitives,
+            s.covered_pixels,
+            s.passes.len(),
+            fnv(&frame.rgb)
+        ));
+    }
+    insta::assert_snapshot!(lines.join("\n"));
+}
+
+#[test]
+fn a_shipped_scene_with_textures_is_the_interpreter_within_the_bound() {
+    let path = workspace().join("shaders/scenes/materials.toml");
+    let (renderer, _) = Renderer::load(&path, &[]).unwrap();
+    let frame = render(
+        renderer.scene(),
+        renderer.materials(),
+        &FrameOptions::default(),
+    )
+    .unwrap();
+    let compared = compare_with_interpreter(renderer.scene(), renderer.materials(), &frame, 41);
+    assert!(compared > 3_000, "{compared}");
 }
