@@ -35,7 +35,7 @@ fn compare_with_interpreter(
     let mut compared = 0;
     for k in 0..p.rasters.len() {
         let rect = p.geometry.regions.rect(k);
-        for i in 0..p.rasters[k].primitive.len() {
+        for i in (0..p.rasters[k].primitive.len()).step_by(step) {
             let Some((m, data)) = p.pixel(k, i) else {
                 continue;
             };

@@ -145,6 +145,9 @@ struct Group {
     material: usize,
 }
 
+/// One shaded region: its RGB bytes and, per pass run there, (group, pixels shaded).
+type ShadedRegion = (Vec<u8>, Vec<(usize, usize)>);
+
 /// One region after the geometry pass: its z-buffer and, per group seen there, the pixels
 /// (indices into the region) and their input planes.
 struct RegionGBuffer {
@@ -329,7 +332,7 @@ pub fn render(
 
     let shade_start = Instant::now();
     let background = options_background(scene, options.output_bits);
-    let shaded: Result<Vec<(Vec<u8>, Vec<(usize, usize)>)>, FrameError> = gbuffers
+    let shaded: Result<Vec<ShadedRegion>, FrameError> = gbuffers
         .par_iter()
         .map(|region| shade_region(region, &groups, materials, background, options))
         .collect();
@@ -466,7 +469,7 @@ fn shade_region(
     materials: &[FrameMaterial],
     background: [u8; 3],
     options: &FrameOptions,
-) -> Result<(Vec<u8>, Vec<(usize, usize)>), FrameError> {
+) -> Result<ShadedRegion, FrameError> {
     let n = region.raster.rect.area();
     let mut rgb = Vec::with_capacity(n * 3);
     for _ in 0..n {

@@ -83,6 +83,7 @@ pub fn interpolate(
             }
             let q = q_raw * scale;
             let mut out = Interpolated::default();
+            #[allow(clippy::needless_range_loop)] // c picks a component of each vertex value
             for c in 0..3 {
                 let n = dot(&l, &|i| qv[i] * values[i][c]);
                 let (nx, ny) = (
