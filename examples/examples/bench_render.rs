@@ -22,6 +22,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 Renderer::with_materials(renderer.scene().clone(), renderer.materials().to_vec())
                     .threads(threads);
             let mut best: Option<(f64, f64, f64, f64, usize)> = None;
+            let mut parts = (0.0, 0.0, 0.0);
             for _ in 0..5 {
                 let frame = r.render(Backend::Jit)?;
                 let write = frame.save_png(&output(&format!("bench-{name}.png")))?;
@@ -35,6 +36,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 );
                 if best.is_none_or(|b| run.0 + run.1 < b.0 + b.1) {
                     best = Some(run);
+                    parts = (s.setup_ms, s.raster_ms, s.gbuffer_ms);
                 }
             }
             let (g, sh, wr, jit, triangles) = best.unwrap_or_default();
@@ -47,6 +49,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 "  {threads} thread(s): geometry {g:.1} ms, shading {sh:.1} ms (of which JIT compile {jit:.1}), \
                  write {wr:.1} ms; whole {:.1} ms",
                 load_ms + g + sh + wr
+            );
+            println!(
+                "    geometry = setup {:.1} + raster {:.1} + G-buffer {:.1} ms",
+                parts.0, parts.1, parts.2
             );
             sums.push(g + sh - jit);
         }

@@ -170,6 +170,9 @@ fn stats_json(
         "wall_ms": {
             "load": renderer.load_ms(),
             "geometry": s.geometry_ms,
+            "geometry_setup": s.setup_ms,
+            "geometry_raster": s.raster_ms,
+            "geometry_gbuffer": s.gbuffer_ms,
             "shading": s.shading_ms,
             "jit_compile": s.jit_compile_ms,
             "write": write_ms,

@@ -115,6 +115,11 @@ pub struct FrameStats {
     pub length_violations: Vec<LengthViolation>,
     /// Wall time of the geometry pass (transform, setup, binning, rasterization, G-buffer).
     pub geometry_ms: f64,
+    /// Parts of `geometry_ms`: transform, clipping, setup and binning; rasterizing the
+    /// regions; filling the G-buffer planes of the visible pixels.
+    pub setup_ms: f64,
+    pub raster_ms: f64,
+    pub gbuffer_ms: f64,
     /// Wall time of shading (JIT compile included) and composing the image.
     pub shading_ms: f64,
     /// Wall time compiling surfaces with the JIT (part of `shading_ms`).
@@ -164,6 +169,10 @@ pub struct Prepared<'a> {
     pub rasters: Vec<RegionRaster>,
     /// Per material, its shading group.
     pub group_of: Vec<usize>,
+    /// Wall ms of the transform, clipping, setup and binning.
+    pub setup_ms: f64,
+    /// Wall ms of rasterizing every region.
+    pub raster_ms: f64,
 }
 
 impl Prepared<'_> {
@@ -209,12 +218,18 @@ pub fn prepare<'a>(
             });
         }
     }
+    let start = Instant::now();
     let geometry = Geometry::build(scene, options.region_width, options.region_height)?;
+    let setup_ms = ms(start);
+    let start = Instant::now();
     let rasters: Vec<RegionRaster> = (0..geometry.regions.count())
         .into_par_iter()
         .map(|k| rasterize_region(&geometry, k))
         .collect();
+    let raster_ms = ms(start);
     Ok(Prepared {
+        setup_ms,
+        raster_ms,
         scene,
         materials,
         geometry,
@@ -263,8 +278,11 @@ pub fn render(
         geometry,
         rasters,
         group_of,
+        setup_ms,
+        raster_ms,
         ..
     } = prepared;
+    let gbuffer_start = Instant::now();
     let view = geometry.camera.view;
     let object_material: Vec<usize> = scene
         .objects
@@ -328,7 +346,8 @@ pub fn render(
         })
         .collect();
     let length_violations = length_violations(scene, materials, &geometry);
-    let geometry_ms = ms(start);
+    let gbuffer_ms = ms(gbuffer_start);
+    let geometry_ms = ms(start) - jit_compile_ms;
 
     let shade_start = Instant::now();
     let background = options_background(scene, options.output_bits);
@@ -398,6 +417,9 @@ pub fn render(
         passes: passes.into_iter().map(|(_, p)| p).collect(),
         length_violations,
         geometry_ms,
+        setup_ms,
+        raster_ms,
+        gbuffer_ms,
         shading_ms: ms(shade_start) + jit_compile_ms,
         jit_compile_ms,
     };
