@@ -413,7 +413,11 @@ fn perspective_varyings_are_exact_and_their_derivatives_bounded() {
         }
     }
     assert!(checked > 3000, "{checked}");
-    assert!(clamped < checked / 2, "{clamped} of {checked} clamped");
+    // Near the horizon `v` changes by more than 0.16 a pixel: the clamp must have cut there.
+    assert!(
+        clamped > 0 && clamped < checked / 2,
+        "{clamped} of {checked} clamped"
+    );
 }
 
 #[test]
