@@ -262,13 +262,17 @@ impl Context {
                 }
             })
             .collect();
+        // Chunks keep the triangles' order (the tie-break follows it) with one output
+        // vector per chunk rather than per triangle.
         mesh.triangles
-            .par_iter()
-            .flat_map_iter(|tri| {
-                let corners = tri.map(|k| vertices.get(k as usize).copied());
-                let mut out = Vec::new();
-                if let [Some(a), Some(b), Some(c)] = corners {
-                    self.triangle([a, b, c], object, &mut out);
+            .par_chunks(512)
+            .flat_map_iter(|chunk| {
+                let mut out = Vec::with_capacity(chunk.len());
+                for tri in chunk {
+                    let corners = tri.map(|k| vertices.get(k as usize).copied());
+                    if let [Some(a), Some(b), Some(c)] = corners {
+                        self.triangle([a, b, c], object, &mut out);
+                    }
                 }
                 out
             })
