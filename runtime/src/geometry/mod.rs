@@ -165,7 +165,10 @@ impl Geometry {
                 Shape::Mesh(mesh) => {
                     triangles += mesh.triangles.len();
                     has_uv.push(mesh.uvs.is_some());
-                    primitives.extend(ctx.mesh(mesh, &model_view, &normal_matrix, object_id));
+                    append(
+                        &mut primitives,
+                        ctx.mesh(mesh, &model_view, &normal_matrix, object_id),
+                    );
                 }
                 Shape::Plane {
                     point,
@@ -175,7 +178,10 @@ impl Geometry {
                     triangles += 2;
                     has_uv.push(true);
                     let mesh = plane_mesh(point.as_dvec3(), normal.as_dvec3(), f64::from(*size));
-                    primitives.extend(ctx.mesh(&mesh, &model_view, &normal_matrix, object_id));
+                    append(
+                        &mut primitives,
+                        ctx.mesh(&mesh, &model_view, &normal_matrix, object_id),
+                    );
                 }
                 Shape::Sphere { center, radius } => {
                     has_uv.push(true);
@@ -200,6 +206,16 @@ impl Geometry {
             triangles,
             has_uv,
         })
+    }
+}
+
+/// Appends `more` to `all`, taking the vector itself when `all` is empty (a scene of one big
+/// mesh then copies its primitives once less: cold pages, not arithmetic, dominate setup).
+fn append(all: &mut Vec<Primitive>, more: Vec<Primitive>) {
+    if all.is_empty() {
+        *all = more;
+    } else {
+        all.extend(more);
     }
 }
 
