@@ -1,13 +1,18 @@
 //! The ppsl runtime: the modeled Pixel-Planes 5 machine, the rasterizer, frames, scenes,
 //! validation, the embedding API and the `ppsl` command line. See `src/README.md` for the map.
 
+pub mod api;
 pub mod bench;
 pub mod cli;
 pub mod error;
+pub mod frame;
+pub mod geometry;
 pub mod machine;
 pub mod memmap;
+pub mod raster;
 pub mod scene;
 pub mod textures;
 pub mod validate;
 
+pub use api::{Backend, RenderError, Rendered, Renderer, SceneBuilder, Shader};
 pub use error::Error;

@@ -125,6 +125,11 @@ codes! {
     UnknownCode = "E1104", Error, "`--explain` of a code that does not exist";
     BadMicrocode = "E1105", Error, "an error in a hand-written microcode file (`ppsl asm`)";
 
+    // Rendering frames.
+    BackendNotYet = "E1200", Error, "a rendering backend that is not built yet";
+    CameraUnusable = "E1201", Error, "a camera or screen a frame cannot be made with";
+    JitFailed = "E1202", Error, "a surface the JIT could not compile or run for a frame";
+
     // IR handed to a backend.
     InvalidIr = "E1300", Error, "IR handed to a backend that breaks an IR invariant (a bug of whoever built it, not of the shader)";
     // Warnings.

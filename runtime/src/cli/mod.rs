@@ -11,6 +11,7 @@ mod inputs;
 mod output;
 mod profile;
 mod progress;
+mod render;
 mod validate;
 
 use std::path::PathBuf;
@@ -213,6 +214,9 @@ pub struct RenderArgs {
     /// Write frame statistics as JSON here.
     #[arg(long, value_name = "PATH.json")]
     pub stats: Option<PathBuf>,
+    /// Threads for geometry and shading (default: one per core).
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(usize))]
+    pub threads: Option<usize>,
 }
 
 /// Which backend renders.
@@ -414,9 +418,6 @@ fn dispatch(cli: &Cli, reporter: &diagnostics::Reporter) -> CliResult {
             clap_complete::generate(args.shell, &mut cmd, "ppsl", &mut script);
             output::print(&String::from_utf8_lossy(&script))
         }
-        Command::Render(_) => Err(CliError::usage(
-            ppsl_compiler::diag::Code::BadOption,
-            "`render` is not built yet",
-        )),
+        Command::Render(args) => render::run(args, global, reporter),
     }
 }
