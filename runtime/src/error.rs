@@ -1,12 +1,13 @@
-//! The runtime library's one error type: what can stop compiling a shader for the machine,
-//! loading or writing an image, or running the simulator. Embedders match on it; the
-//! command line renders it (a compile error's diagnostics with their sources).
+//! The runtime library's one error type: what can stop loading a scene or a shader file,
+//! compiling, binding, rendering, loading or writing an image, or running the simulator.
+//! Every function of the embedding API ([`crate::api`]) returns it; embedders match on it,
+//! and the command line renders its diagnostics ([`Error::diagnostics`]) with their sources.
 
 use std::path::PathBuf;
 
-use ppsl_compiler::diag::Diagnostics;
+use ppsl_compiler::diag::{Code, Diagnostic, Diagnostics};
 use ppsl_compiler::ir::binding::BindingError;
-use ppsl_compiler::span::SourceMap;
+use ppsl_compiler::span::{SourceMap, Span};
 
 use crate::machine::SimError;
 use crate::textures::TextureError;
@@ -30,9 +31,21 @@ pub enum Error {
         diagnostics: Diagnostics,
         sources: Box<SourceMap>,
     },
+    /// A scene, a shader file, a binding or a frame with errors: its diagnostics (codes and
+    /// messages in the language's words), with the sources they point into. Displayed as
+    /// the diagnostics rendered as text.
+    #[error("{}", render_text(diagnostics, sources))]
+    Diagnostics {
+        diagnostics: Diagnostics,
+        sources: Box<SourceMap>,
+    },
+    /// A file named by the caller (a shader file, a machine file) that cannot be read at
+    /// all: missing, a directory, no permission.
+    #[error("cannot read `{}`: {message}", path.display())]
+    Read { path: PathBuf, message: String },
     /// The uniforms' values (their defaults, or values set) do not bind: why, per
     /// parameter.
-    #[error("{what}: its defaults do not bind")]
+    #[error("{what}: its uniforms' values do not bind")]
     Binding {
         what: String,
         errors: Vec<BindingError>,
@@ -69,11 +82,42 @@ fn refusal(what: &str, diagnostics: &Diagnostics) -> String {
         })
 }
 
+/// Every diagnostic rendered as text, one after another.
+fn render_text(diagnostics: &Diagnostics, sources: &SourceMap) -> String {
+    diagnostics
+        .iter()
+        .map(|d| ppsl_compiler::diag::render::to_text(sources, d))
+        .collect()
+}
+
 impl Error {
-    /// The diagnostics of a compile error or a refusal, with their sources.
+    /// Diagnostics with the sources they point into.
+    pub fn diagnosed(diagnostics: Diagnostics, sources: SourceMap) -> Error {
+        Error::Diagnostics {
+            diagnostics,
+            sources: Box::new(sources),
+        }
+    }
+
+    /// One error diagnostic with no place in any file (it points at an empty file named
+    /// `name`): a frame or a JIT failure, a backend not built yet.
+    pub fn nowhere(name: &str, code: Code, message: impl Into<String>) -> Error {
+        let mut sources = SourceMap::new();
+        let id = sources.add_text(name, "");
+        let mut diagnostics = Diagnostics::new();
+        diagnostics.push(Diagnostic::new(code, Span::new(id, 0, 0), message));
+        Error::diagnosed(diagnostics, sources)
+    }
+
+    /// The diagnostics of a compile error, a refusal or a diagnosed scene, shader, binding
+    /// or frame, with their sources (to render them).
     pub fn diagnostics(&self) -> Option<(&Diagnostics, &SourceMap)> {
         match self {
-            Error::Compile {
+            Error::Diagnostics {
+                diagnostics,
+                sources,
+            }
+            | Error::Compile {
                 diagnostics,
                 sources,
                 ..

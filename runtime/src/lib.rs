@@ -1,9 +1,9 @@
 //! The ppsl runtime: the modeled Pixel-Planes 5 machine, the rasterizer, frames, scenes,
-//! validation, the embedding API and the `ppsl` command line. See `src/README.md` for the map.
+//! validation and the embedding API (the `ppsl` command line, in the binary, is its client).
+//! See `src/README.md` for the map.
 
 pub mod api;
 pub mod bench;
-pub mod cli;
 pub mod error;
 pub mod frame;
 pub mod geometry;
@@ -14,5 +14,5 @@ pub mod scene;
 pub mod textures;
 pub mod validate;
 
-pub use api::{Backend, RenderError, Rendered, Renderer, SceneBuilder, Shader};
-pub use error::Error;
+pub use api::{Backend, Rendered, Renderer, SceneBuilder, Shader};
+pub use error::{Error, Result};

@@ -10,7 +10,7 @@ use ppsl_compiler::arch::Machine;
 use ppsl_compiler::back::pxpl::compile_machine;
 use ppsl_compiler::ir::View;
 use ppsl_compiler::ir::binding::Binding;
-use ppsl_runtime::cli::{bench_compile, bench_jit};
+use ppsl_runtime::bench::{compile as bench_compile, jit as bench_jit};
 
 #[test]
 fn build_emits_the_clif_of_the_jit_function() {

@@ -5,8 +5,6 @@
 use std::collections::HashMap;
 use std::sync::Arc;
 
-use ppsl_compiler::span::{SourceMap, Span};
-
 use crate::frame::material::{FrameMaterial, default_constants};
 use crate::scene::BoundMaterial;
 
@@ -39,12 +37,4 @@ pub fn frame_materials(bound: Vec<BoundMaterial>) -> Vec<FrameMaterial> {
             }
         })
         .collect()
-}
-
-/// A source map holding one empty file named `name`, and a span in it: the place of an
-/// error that has no place in any file.
-pub fn nowhere(name: &str) -> (SourceMap, Span) {
-    let mut sources = SourceMap::new();
-    let id = sources.add_text(name, "");
-    (sources, Span::new(id, 0, 0))
 }

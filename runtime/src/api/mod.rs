@@ -20,28 +20,30 @@
 //! let centre = rendered.image().get_pixel(48, 32).0;
 //! assert!(centre[0] > 150, "{centre:?}"); // facing the light
 //! assert_eq!(rendered.image().get_pixel(0, 0).0, [0, 0, 0]); // the background
-//! # Ok::<(), ppsl_runtime::api::RenderError>(())
+//! # Ok::<(), ppsl_runtime::Error>(())
 //! ```
 
 mod bind;
 mod builder;
 mod shader;
+mod shader_file;
 
-use std::fmt;
 use std::path::Path;
 use std::time::Instant;
 
 use ppsl_compiler::arch::Machine;
-use ppsl_compiler::diag::{Code, Diagnostic, Diagnostics};
+use ppsl_compiler::diag::{Code, Diagnostics};
 use ppsl_compiler::span::SourceMap;
 
 pub use builder::{SceneBuilder, smooth_mesh};
 pub use shader::Shader;
+pub use shader_file::{ShaderFile, bind_set, compile_path, load_textures, machine_program};
 
 use crate::frame::material::FrameMaterial;
 use crate::frame::{Frame, FrameError, FrameOptions, FrameStats};
 use crate::geometry::camera::EyeCamera;
 use crate::scene::Scene;
+use crate::{Error, Result};
 
 /// Which machine makes the frame.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -61,46 +63,22 @@ impl Backend {
     }
 }
 
-/// Everything that can go wrong, as diagnostics with the sources they point into.
-#[derive(Debug, Clone)]
-pub struct RenderError {
+/// Warnings (of a scene and its shaders, a shader file, a binding), with the sources they
+/// point into: what succeeded but deserves a look.
+#[derive(Debug, Clone, Default)]
+pub struct Warnings {
     pub diagnostics: Diagnostics,
     pub sources: SourceMap,
 }
 
-impl RenderError {
-    /// One error diagnostic with no place in any file (it points at an empty file named
-    /// `name`).
-    pub fn nowhere(name: &str, code: Code, message: impl Into<String>) -> RenderError {
-        let (sources, span) = bind::nowhere(name);
-        let mut diagnostics = Diagnostics::new();
-        diagnostics.push(Diagnostic::new(code, span, message));
-        RenderError {
-            diagnostics,
-            sources,
-        }
-    }
-}
-
-impl fmt::Display for RenderError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        for d in self.diagnostics.iter() {
-            f.write_str(&ppsl_compiler::diag::render::to_text(&self.sources, d))?;
-        }
-        Ok(())
-    }
-}
-
-impl std::error::Error for RenderError {}
-
-impl From<FrameError> for RenderError {
+impl From<FrameError> for Error {
     fn from(e: FrameError) -> Self {
         let code = match e {
             FrameError::Camera(_) => Code::CameraUnusable,
             FrameError::MissingMaterial { .. } => Code::UnknownMaterial,
             FrameError::Jit { .. } => Code::JitFailed,
         };
-        RenderError::nowhere("scene", code, e.to_string())
+        Error::nowhere("scene", code, e.to_string())
     }
 }
 
@@ -127,18 +105,15 @@ impl Renderer {
     /// let (renderer, _warnings) = Renderer::load(&path, &["spec=16".to_string()])?;
     /// assert!(renderer.scene().objects.len() >= 3);
     /// assert!(renderer.load_ms() > 0.0);
-    /// # Ok::<(), ppsl_runtime::api::RenderError>(())
+    /// # Ok::<(), ppsl_runtime::Error>(())
     /// ```
-    pub fn load(path: &Path, overrides: &[String]) -> Result<(Renderer, RenderError), RenderError> {
+    pub fn load(path: &Path, overrides: &[String]) -> Result<(Renderer, Warnings)> {
         let start = Instant::now();
         let mut sources = SourceMap::new();
         let (scene, mut warnings) = match crate::scene::load_scene(path, &mut sources) {
             Ok(loaded) => loaded,
             Err(diagnostics) => {
-                return Err(RenderError {
-                    diagnostics,
-                    sources,
-                });
+                return Err(Error::diagnosed(diagnostics, sources));
             }
         };
         let (mut renderer, more) = Renderer::with_sources(scene, sources, overrides)?;
@@ -146,7 +121,7 @@ impl Renderer {
         renderer.load_ms = start.elapsed().as_secs_f64() * 1e3;
         Ok((
             renderer,
-            RenderError {
+            Warnings {
                 diagnostics: warnings,
                 sources: more.sources,
             },
@@ -155,7 +130,7 @@ impl Renderer {
 
     /// Compiles and binds every material of `scene` (each shader once). Warnings are
     /// dropped; [`Renderer::with_sources`] returns them.
-    pub fn new(scene: Scene) -> Result<Renderer, RenderError> {
+    pub fn new(scene: Scene) -> Result<Renderer> {
         Renderer::with_sources(scene, SourceMap::new(), &[]).map(|(r, _)| r)
     }
 
@@ -168,16 +143,13 @@ impl Renderer {
         scene: Scene,
         mut sources: SourceMap,
         overrides: &[String],
-    ) -> Result<(Renderer, RenderError), RenderError> {
+    ) -> Result<(Renderer, Warnings)> {
         let start = Instant::now();
         let camera = EyeCamera::of_scene(&scene).map_err(FrameError::from)?;
         let overrides = match crate::scene::parse_overrides(overrides, &mut sources) {
             Ok(o) => o,
             Err(diagnostics) => {
-                return Err(RenderError {
-                    diagnostics,
-                    sources,
-                });
+                return Err(Error::diagnosed(diagnostics, sources));
             }
         };
         match crate::scene::bind_materials(
@@ -191,15 +163,12 @@ impl Renderer {
                     load_ms: start.elapsed().as_secs_f64() * 1e3,
                     ..Renderer::with_materials(scene, bind::frame_materials(bound))
                 },
-                RenderError {
+                Warnings {
                     diagnostics: warnings,
                     sources,
                 },
             )),
-            Err(diagnostics) => Err(RenderError {
-                diagnostics,
-                sources,
-            }),
+            Err(diagnostics) => Err(Error::diagnosed(diagnostics, sources)),
         }
     }
 
@@ -255,9 +224,9 @@ impl Renderer {
     }
 
     /// Makes one frame.
-    pub fn render(&self, backend: Backend) -> Result<Rendered, RenderError> {
+    pub fn render(&self, backend: Backend) -> Result<Rendered> {
         if backend == Backend::Machine {
-            return Err(RenderError::nowhere(
+            return Err(Error::nowhere(
                 "render",
                 Code::BackendNotYet,
                 "the machine backend is not built yet: render with the JIT backend \
@@ -271,7 +240,7 @@ impl Renderer {
                     .num_threads(n)
                     .build()
                     .map_err(|e| {
-                        RenderError::nowhere(
+                        Error::nowhere(
                             "render",
                             Code::JitFailed,
                             format!("cannot start {n} threads: {e}"),
@@ -304,10 +273,10 @@ impl Rendered {
     }
 
     /// Writes the picture as a PNG (fast compression); returns the wall time in ms.
-    pub fn save_png(&self, path: &Path) -> Result<f64, RenderError> {
+    pub fn save_png(&self, path: &Path) -> Result<f64> {
         let start = Instant::now();
         crate::frame::image::write_png(&self.frame, path)
-            .map_err(|e| RenderError::nowhere("render", Code::JitFailed, e))?;
+            .map_err(|e| Error::nowhere("render", Code::JitFailed, e))?;
         Ok(start.elapsed().as_secs_f64() * 1e3)
     }
 }

@@ -8,7 +8,7 @@ use ppsl_compiler::interp::{TextureTable, quantize};
 use ppsl_compiler::ir::binding::Binding;
 use ppsl_compiler::ir::{ConstValue, Surface};
 
-use super::RenderError;
+use crate::{Error, Result};
 
 /// A compiled, bound surface.
 ///
@@ -24,7 +24,7 @@ use super::RenderError;
 /// let out = s.shade(&[&[0.0, 0.5, 1.0]])?;
 /// assert_eq!(out[0], vec![0.0, 0.25, 0.5]);
 /// assert_eq!(s.codes(&out, 8)[0], vec![0, 64, 128]);
-/// # Ok::<(), ppsl_runtime::api::RenderError>(())
+/// # Ok::<(), ppsl_runtime::Error>(())
 /// ```
 #[derive(Debug)]
 pub struct Shader {
@@ -37,21 +37,14 @@ pub struct Shader {
 impl Shader {
     /// Compiles the only surface of `text` with uniform values `params` (the others at
     /// their defaults; textures the default test texture).
-    pub fn from_source(
-        name: &str,
-        text: &str,
-        params: &[(&str, ConstValue)],
-    ) -> Result<Shader, RenderError> {
+    pub fn from_source(name: &str, text: &str, params: &[(&str, ConstValue)]) -> Result<Shader> {
         let c = ppsl_compiler::compile_source(name, text);
-        let fail = |diagnostics: Diagnostics| RenderError {
-            diagnostics,
-            sources: c.sources.clone(),
-        };
+        let fail = |diagnostics: Diagnostics| Error::diagnosed(diagnostics, c.sources.clone());
         let Some(module) = &c.module else {
             return Err(fail(c.diagnostics.clone()));
         };
         let Some(surface) = module.surfaces.first() else {
-            return Err(RenderError::nowhere(
+            return Err(Error::nowhere(
                 name,
                 Code::UnknownSurface,
                 format!("`{name}` has no surface"),
@@ -70,9 +63,9 @@ impl Shader {
     }
 
     /// Compiles `surface` bound to `binding`.
-    pub fn new(surface: &Surface, binding: Binding) -> Result<Shader, RenderError> {
+    pub fn new(surface: &Surface, binding: Binding) -> Result<Shader> {
         let jit = |e: ppsl_compiler::back::jit::JitError| {
-            RenderError::nowhere(&surface.name, Code::JitFailed, e.to_string())
+            Error::nowhere(&surface.name, Code::JitFailed, e.to_string())
         };
         let function = JitFunction::compile(surface).map_err(jit)?;
         let uniforms = function.uniforms(&binding).map_err(jit)?;
@@ -107,15 +100,13 @@ impl Shader {
     }
 
     /// Shades every pixel of the planes; one output plane per result component (unclamped).
-    pub fn shade(&self, inputs: &[&[f32]]) -> Result<Vec<Vec<f32>>, RenderError> {
+    pub fn shade(&self, inputs: &[&[f32]]) -> Result<Vec<Vec<f32>>> {
         let n = inputs.first().map_or(0, |p| p.len());
         let mut outs = vec![vec![0f32; n]; self.function.layout().outputs];
         let mut refs: Vec<&mut [f32]> = outs.iter_mut().map(Vec::as_mut_slice).collect();
         self.function
             .run(&self.uniforms, inputs, &mut refs, &self.textures)
-            .map_err(|e| {
-                RenderError::nowhere(&self.surface().name, Code::JitFailed, e.to_string())
-            })?;
+            .map_err(|e| Error::nowhere(&self.surface().name, Code::JitFailed, e.to_string()))?;
         Ok(outs)
     }
 

@@ -1,6 +1,10 @@
 //! Benchmark code, out of the runtime's core modules: the simulator against the yardstick
-//! loop ([`sim`], `ppsl bench sim`; with the compile-at-defaults helpers the benches share)
-//! and the paper's timing table beside the compiled shaders ([`paper`], `ppsl bench paper`).
+//! loop ([`sim`], `ppsl bench sim`; with the compile-at-defaults helpers the benches share),
+//! the paper's timing table beside the compiled shaders ([`paper`], `ppsl bench paper`), the
+//! JIT against hand-written Rust and the interpreter ([`jit`], `ppsl bench jit`) and the
+//! machine compiler's speed ([`compile`], `ppsl bench compile`).
 
+pub mod compile;
+pub mod jit;
 pub mod paper;
 pub mod sim;

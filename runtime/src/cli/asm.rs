@@ -15,7 +15,7 @@ use super::AsmArgs;
 use super::diagnostics::Reporter;
 use super::error::{CliError, CliResult};
 use super::output::print;
-use crate::machine::Simulator;
+use ppsl_runtime::machine::Simulator;
 
 /// What one `--dump` asks for.
 #[derive(Debug, Clone, PartialEq, Eq)]

@@ -1,5 +1,5 @@
 //! `ppsl bench paper`: the paper's timing table beside the compiled programs' (logic in
-//! [`crate::bench::paper`]), as text or one JSON document.
+//! [`ppsl_runtime::bench::paper`]), as text or one JSON document.
 
 use ppsl_compiler::arch::Machine;
 
@@ -8,7 +8,7 @@ use std::fmt::Write as _;
 use super::OutputFormat;
 use super::error::{CliError, CliResult};
 use super::output::{print, print_json};
-use crate::bench::paper;
+use ppsl_runtime::bench::paper;
 
 /// Runs the benchmark and prints it.
 pub fn run(machine: &Machine, format: OutputFormat) -> CliResult {

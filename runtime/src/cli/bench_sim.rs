@@ -1,4 +1,4 @@
-//! `ppsl bench sim`: the simulator benchmark (logic in [`crate::bench::sim`]), printed as
+//! `ppsl bench sim`: the simulator benchmark (logic in [`ppsl_runtime::bench::sim`]), printed as
 //! text or as one JSON document.
 
 use std::time::Duration;
@@ -10,7 +10,7 @@ use std::fmt::Write as _;
 use super::OutputFormat;
 use super::error::{CliError, CliResult};
 use super::output::{print, print_json};
-use crate::bench::sim as bench;
+use ppsl_runtime::bench::sim as bench;
 
 /// Runs the benchmark and prints it.
 pub fn run(machine: &Machine, format: OutputFormat) -> CliResult {

@@ -26,7 +26,7 @@ use super::{BuildArgs, EmitKind, GlobalArgs, OutputFormat};
 /// Runs the command.
 pub fn run(args: &BuildArgs, global: &GlobalArgs, reporter: &Reporter) -> CliResult {
     let chosen = compile_and_choose(&args.file, args.surface.as_deref(), reporter)?;
-    let (c, surface) = (&chosen.compilation, chosen.surface());
+    let (c, surface) = (chosen.compilation(), chosen.surface());
     if args.emit.contains(&EmitKind::Memmap)
         && (args.emit.len() > 1 || is_stdout(args.output.as_deref()))
     {
@@ -81,7 +81,7 @@ pub fn run(args: &BuildArgs, global: &GlobalArgs, reporter: &Reporter) -> CliRes
             }
             (EmitKind::Memmap, Some(mp)) => {
                 let path = args.output.as_deref().unwrap_or(Path::new("memmap.png"));
-                return crate::memmap::render(&mp.memmap)
+                return ppsl_runtime::memmap::render(&mp.memmap)
                     .save(path)
                     .map_err(|e| CliError::io(path, "write", e));
             }

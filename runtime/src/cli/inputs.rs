@@ -1,7 +1,9 @@
 //! What the commands take in, shared by all of them: the shader file named on the command
 //! line (a path, or `-` for standard input), the surface to work on, the `--set` binding,
 //! the `--texture` images, `--output-bits` and the machine of `--machine` and its flags.
-//! Each helper reports what is wrong through the [`Reporter`] and returns a [`CliError`].
+//! The work is the embedding API's ([`ppsl_runtime::api::ShaderFile`] and its functions); each
+//! helper here reads the flags, reports what is wrong through the [`Reporter`] and returns a
+//! [`CliError`].
 
 use std::io::Read as _;
 use std::path::Path;
@@ -9,68 +11,66 @@ use std::path::Path;
 use ppsl_compiler::Compilation;
 use ppsl_compiler::analysis::Accuracy;
 use ppsl_compiler::arch::{Machine, MachineError, MachineOverrides};
-use ppsl_compiler::back::pxpl::{MachineProgram, compile_machine_textured};
+use ppsl_compiler::back::pxpl::MachineProgram;
 use ppsl_compiler::diag::{Code, Diagnostic, Diagnostics, Severity};
 use ppsl_compiler::driver::{Compiler, FsLoader};
 use ppsl_compiler::interp::TextureTable;
-use ppsl_compiler::ir::binding::{Binding, BindingError, parse_set};
-use ppsl_compiler::ir::{Surface, Type, View};
-use ppsl_compiler::span::{FileId, SourceMap, Span};
+use ppsl_compiler::ir::Surface;
+use ppsl_compiler::ir::binding::{Binding, BindingError};
+use ppsl_compiler::span::{SourceMap, Span};
 
 use super::GlobalArgs;
 use super::diagnostics::Reporter;
 use super::error::{CliError, CliResult};
+use ppsl_runtime::Error;
+use ppsl_runtime::api::{self, ShaderFile};
 
 /// The name that stands for standard input where a FILE is expected.
 pub const STDIN: &str = "-";
 
 /// Compiles the shader file `path` (`-`: standard input, its imports relative to the current
-/// directory). A file that cannot be read at all (missing, a directory, no permission) is a
-/// usage error, not a diagnostic; a named pipe or `/dev/stdin` is read like a file.
+/// directory) through [`api::compile_path`]. A file that cannot be read at all (missing, a
+/// directory, no permission) is a usage error, not a diagnostic.
 pub fn compile_file(path: &Path) -> CliResult<Compilation> {
-    let compiler = Compiler::new(FsLoader);
     if path.as_os_str() == STDIN {
         let mut bytes = Vec::new();
         std::io::stdin()
             .read_to_end(&mut bytes)
             .map_err(|e| CliError::io(Path::new("<stdin>"), "read", e))?;
         let base = std::env::current_dir().unwrap_or_default();
-        return Ok(compiler.compile_bytes_in("<stdin>", None, &base, &bytes));
+        return Ok(Compiler::new(FsLoader).compile_bytes_in("<stdin>", None, &base, &bytes));
     }
-    if path.is_dir() {
-        return Err(CliError::io(path, "read", "it is a directory"));
-    }
-    let bytes = std::fs::read(path).map_err(|e| CliError::io(path, "read", e))?;
-    // A regular file has a canonical path (imports of it are recognized as the same file);
-    // a pipe's (`/dev/stdin`, `<(…)`) names nothing lasting, and its imports are relative
-    // to the current directory.
-    let canonical = std::fs::canonicalize(path)
-        .ok()
-        .filter(|p| p.metadata().is_ok_and(|m| m.is_file()));
-    let base = match &canonical {
-        Some(p) => p.parent().map(Path::to_path_buf).unwrap_or_default(),
-        None => std::env::current_dir().unwrap_or_default(),
-    };
-    Ok(compiler.compile_bytes_in(&path.display().to_string(), canonical, &base, &bytes))
+    api::compile_path(path).map_err(|e| match e {
+        Error::Read { path, message } => CliError::io(&path, "read", message),
+        other => CliError::Input {
+            code: None,
+            message: other.to_string(),
+        },
+    })
 }
 
-/// A compiled file and the surface a command works on.
-pub struct ChosenSurface {
-    pub compilation: Compilation,
-    index: usize,
-}
-
-impl ChosenSurface {
-    /// The chosen surface.
-    pub fn surface(&self) -> &Surface {
-        // `compile_and_choose` only builds this from a compilation that has a module, and
-        // `index` is a position in its surfaces.
-        &self
-            .compilation
-            .module
-            .as_ref()
-            .expect("a compiled module")
-            .surfaces[self.index]
+/// Prints the diagnostics of an API error (the binding errors of [`Error::Binding`] as
+/// `--set` reports them) and returns [`CliError::Reported`]; an error without diagnostics
+/// is a message with its code.
+pub fn report(reporter: &Reporter, sources: &SourceMap, e: Error) -> CliError {
+    match e {
+        Error::Binding { errors, .. } => {
+            for e in &errors {
+                report_binding(sources, reporter, e);
+            }
+            CliError::Reported
+        }
+        Error::Read { path, message } => CliError::io(&path, "read", message),
+        e => match e.diagnostics() {
+            Some((diagnostics, sources)) => {
+                let _ = reporter.emit_all(sources, diagnostics);
+                CliError::Reported
+            }
+            None => CliError::Input {
+                code: None,
+                message: e.to_string(),
+            },
+        },
     }
 }
 
@@ -80,61 +80,15 @@ pub fn compile_and_choose(
     path: &Path,
     wanted: Option<&str>,
     reporter: &Reporter,
-) -> CliResult<ChosenSurface> {
+) -> CliResult<ShaderFile> {
     let c = compile_file(path)?;
-    reporter.emit_all(&c.sources, &c.diagnostics)?;
-    let Some(module) = &c.module else {
-        return Err(CliError::Reported);
-    };
-    match choose_surface(&c, &module.surfaces, wanted) {
-        Ok(index) => Ok(ChosenSurface {
-            index,
-            compilation: c,
-        }),
-        Err(d) => {
-            reporter.emit(&c.sources, &d);
-            Err(CliError::Reported)
+    let empty = SourceMap::new();
+    match ShaderFile::from_compilation(c, wanted) {
+        Ok((file, warnings)) => {
+            reporter.emit_all(&warnings.sources, &warnings.diagnostics)?;
+            Ok(file)
         }
-    }
-}
-
-/// The index of the surface `--surface` names, or of the only one.
-fn choose_surface(
-    c: &Compilation,
-    surfaces: &[Surface],
-    name: Option<&str>,
-) -> Result<usize, Diagnostic> {
-    let root = Span::new(FileId(0), 0, 0);
-    let names: Vec<String> = surfaces.iter().map(|s| format!("`{}`", s.name)).collect();
-    let file = &c.sources.get(FileId(0)).name;
-    match (name, surfaces) {
-        (Some(name), _) => surfaces.iter().position(|s| s.name == name).ok_or_else(|| {
-            let d = Diagnostic::new(
-                Code::UnknownSurface,
-                root,
-                format!("`{file}` has no surface `{name}`"),
-            );
-            if names.is_empty() {
-                d
-            } else {
-                d.with_note(format!("its surfaces: {}", names.join(", ")))
-            }
-        }),
-        (None, [_]) => Ok(0),
-        (None, []) => Err(Diagnostic::new(
-            Code::UnknownSurface,
-            root,
-            format!("`{file}` has no surface"),
-        )),
-        (None, _) => Err(Diagnostic::new(
-            Code::UnknownSurface,
-            root,
-            format!("`{file}` has {} surfaces", surfaces.len()),
-        )
-        .with_note(format!(
-            "choose one with `--surface NAME`: {}",
-            names.join(", ")
-        ))),
+        Err(e) => Err(report(reporter, &empty, e)),
     }
 }
 
@@ -146,26 +100,7 @@ pub fn binding(
     reporter: &Reporter,
     set: &[String],
 ) -> CliResult<Binding> {
-    let mut overrides = Vec::new();
-    let mut bad = false;
-    for text in set {
-        match parse_set(surface, text) {
-            Ok(o) => overrides.push(o),
-            Err(e) => {
-                report_binding(sources, reporter, &e);
-                bad = true;
-            }
-        }
-    }
-    if bad {
-        return Err(CliError::Reported);
-    }
-    let binding = Binding::new(surface, &overrides).map_err(|errors| {
-        for e in &errors {
-            report_binding(sources, reporter, e);
-        }
-        CliError::Reported
-    })?;
+    let binding = api::bind_set(surface, set).map_err(|e| report(reporter, sources, e))?;
     let warnings: Vec<Diagnostic> = binding
         .warnings()
         .iter()
@@ -217,7 +152,7 @@ fn report_binding(sources: &SourceMap, reporter: &Reporter, e: &BindingError) {
 }
 
 /// The textures of the `--texture` flags, the default test texture for the others
-/// ([`crate::textures`]); errors (E0606) are reported here, at the texture parameter.
+/// ([`ppsl_runtime::textures`]); errors (E0606) are reported here, at the texture parameter.
 pub fn textures(
     surface: &Surface,
     sources: &SourceMap,
@@ -225,7 +160,7 @@ pub fn textures(
     global: &GlobalArgs,
     binding: &Binding,
 ) -> CliResult<TextureTable> {
-    let mut given = Vec::new();
+    let mut files = Vec::new();
     let mut bad = false;
     for text in &global.texture {
         let Some((name, file)) = text.split_once('=') else {
@@ -237,54 +172,14 @@ pub fn textures(
             bad = true;
             continue;
         };
-        let name = name.trim();
-        let Some((p, param)) = surface
-            .params
-            .iter()
-            .enumerate()
-            .find(|(_, p)| p.name == name)
-        else {
-            let d = Diagnostic::new(
-                Code::BadTexture,
-                surface.span,
-                format!(
-                    "`--texture {name}=…`: `{}` has no parameter `{name}`",
-                    surface.name
-                ),
-            );
-            reporter.emit(sources, &d);
-            bad = true;
-            continue;
-        };
-        if param.ty != Type::Texture {
-            let d = Diagnostic::new(
-                Code::BadTexture,
-                param.span,
-                format!(
-                    "`--texture {name}=…`: `{name}` is a `{}`, not a texture",
-                    param.ty.as_str()
-                ),
-            )
-            .with_label("not a texture");
-            reporter.emit(sources, &d);
-            bad = true;
-            continue;
-        }
-        match crate::textures::load_png(Path::new(file.trim())) {
-            Ok(t) => given.push((p, t)),
-            Err(e) => {
-                let d = Diagnostic::new(e.code(), param.span, e.to_string())
-                    .with_label("this texture")
-                    .with_note(crate::textures::RULE);
-                reporter.emit(sources, &d);
-                bad = true;
-            }
-        }
+        files.push((name.trim(), Path::new(file.trim())));
     }
+    let table = api::load_textures(surface, sources, binding, &files)
+        .map_err(|e| report(reporter, sources, e))?;
     if bad {
         return Err(CliError::Reported);
     }
-    Ok(crate::textures::table(surface, binding, &given))
+    Ok(table)
 }
 
 /// Refuses `--set` and `--texture` for a command that binds no shader of the user's (`asm`,
@@ -465,12 +360,11 @@ pub fn compile_for_machine(
         reporter,
         format!("compiling `{}` for the machine", surface.name),
     );
-    Ok(compile_machine_textured(
-        surface,
-        &binding,
-        &table,
-        &machine,
-        &View::default(),
-        target,
-    ))
+    Ok(
+        match api::machine_program(surface, sources, &binding, &table, &machine, target) {
+            Ok(mp) => Ok(mp),
+            Err(Error::Refused { diagnostics, .. }) => Err(diagnostics),
+            Err(e) => return Err(report(reporter, sources, e)),
+        },
+    )
 }

@@ -19,7 +19,7 @@ use super::{GlobalArgs, ProfileArgs};
 /// Runs the command.
 pub fn run(args: &ProfileArgs, global: &GlobalArgs, reporter: &Reporter) -> CliResult {
     let chosen = compile_and_choose(&args.file, args.surface.as_deref(), reporter)?;
-    let (c, surface) = (&chosen.compilation, chosen.surface());
+    let (c, surface) = (chosen.compilation(), chosen.surface());
     let mp = machine_program(surface, &c.sources, reporter, global)?;
     print(&profile_text(&mp, &c.sources, FileId(0)))
 }

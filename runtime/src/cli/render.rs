@@ -1,5 +1,5 @@
 //! `ppsl render SCENE.toml -o OUT.png [--backend machine|jit] [--stats PATH.json]
-//! [--threads N]`: a client of the embedding API ([`crate::api::Renderer`]) — load the scene
+//! [--threads N]`: a client of the embedding API ([`ppsl_runtime::api::Renderer`]) — load the scene
 //! with its `--set` overrides, render, write the PNG and, with `--stats`, the frame's
 //! statistics as JSON (CLI.md's fields; the modeled-time ones null for the JIT, wall ms per
 //! stage added). A progress bar shows on a terminal once a render passes one second.
@@ -17,13 +17,17 @@ use serde_json::json;
 use super::diagnostics::Reporter;
 use super::error::{CliError, CliResult};
 use super::{Backend, GlobalArgs, RenderArgs};
-use crate::api::{self, RenderError, Renderer};
+use ppsl_runtime::Error;
+use ppsl_runtime::api::{self, Renderer};
 
 pub fn run(args: &RenderArgs, global: &GlobalArgs, reporter: &Reporter) -> CliResult {
-    let report = |e: &RenderError| {
-        for d in e.diagnostics.iter() {
-            reporter.emit(&e.sources, d);
+    let report = |e: &Error| match e.diagnostics() {
+        Some((diagnostics, sources)) => {
+            for d in diagnostics.iter() {
+                reporter.emit(sources, d);
+            }
         }
+        None => reporter.message(Severity::Error, None, &e.to_string()),
     };
     let backend = match args.backend {
         Backend::Jit => api::Backend::Jit,
@@ -49,10 +53,7 @@ pub fn run(args: &RenderArgs, global: &GlobalArgs, reporter: &Reporter) -> CliRe
             .with_label("the default backend")
             .with_note("render with the JIT backend: `--backend jit`"),
         );
-        report(&RenderError {
-            diagnostics,
-            sources,
-        });
+        report(&Error::diagnosed(diagnostics, sources));
         return Err(CliError::Reported);
     }
     if !args.scene.is_file() {
@@ -68,7 +69,9 @@ pub fn run(args: &RenderArgs, global: &GlobalArgs, reporter: &Reporter) -> CliRe
             return Err(CliError::Reported);
         }
     };
-    report(&warnings);
+    for d in warnings.diagnostics.iter() {
+        reporter.emit(&warnings.sources, d);
+    }
     let machine = match super::inputs::machine(global, reporter) {
         Ok(m) => m,
         Err(e) => {

@@ -1,6 +1,6 @@
 //! `ppsl validate FILE [--surface NAME] [--random N] [--seed S] [--diff OUT.png]
 //! [--require-machine] [--format text|json]`: runs one surface through every oracle
-//! ([`crate::validate`]) at the `--set` values on the `--machine` machine and prints the
+//! ([`ppsl_runtime::validate`]) at the `--set` values on the `--machine` machine and prints the
 //! report. Exit 0 passed, 3 a violation, a simulator/exact-evaluator mismatch, or (with
 //! `--require-machine`) a surface the machine refused; 1 errors in the shader, 2 bad usage
 //! (a scene file: scenes are not supported yet; an unwritable `--diff`). A surface the
@@ -13,7 +13,7 @@ use super::error::{CliError, CliResult};
 use super::inputs::{binding, compile_and_choose, machine, target, textures};
 use super::output::print;
 use super::{GlobalArgs, OutputFormat, ValidateArgs};
-use crate::validate::{Options, diff, validate};
+use ppsl_runtime::validate::{Options, diff, validate};
 
 /// The most random pixels `--random` takes: each pixel's trace, codes and verdict are held
 /// at once (about 1 KB a pixel), so ten million took 12 GB.
@@ -40,7 +40,7 @@ pub fn run(args: &ValidateArgs, global: &GlobalArgs, reporter: &Reporter) -> Cli
         ));
     }
     let chosen = compile_and_choose(&args.input, args.surface.as_deref(), reporter)?;
-    let (c, surface) = (&chosen.compilation, chosen.surface());
+    let (c, surface) = (chosen.compilation(), chosen.surface());
     let machine = machine(global, reporter)?;
     let binding = binding(surface, &c.sources, reporter, &global.set)?;
     let table = textures(surface, &c.sources, reporter, global, &binding)?;
