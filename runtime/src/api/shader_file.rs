@@ -289,8 +289,8 @@ fn choose_surface(
 }
 
 /// Binds `NAME=VALUE` texts (`spec=32`, `L=0,0.6,0.8`), each checked against the parameter's
-/// type and range; the others at their defaults. Every text that does not parse, or every
-/// value that does not bind, is one error of [`Error::Binding`].
+/// type and range; the others at their defaults. Every text that does not parse is one error
+/// of [`Error::Binding`]; when all parse, every value that does not bind is.
 ///
 /// ```
 /// use ppsl_runtime::api::ShaderFile;
@@ -301,8 +301,10 @@ fn choose_surface(
 ///     None,
 /// )?;
 /// assert!(file.bind_set(&["k=0.25".to_string()]).is_ok());
-/// let e = file.bind_set(&["k=2".to_string(), "q=1".to_string()]).unwrap_err();
+/// let e = file.bind_set(&["k=half".to_string(), "q=1".to_string()]).unwrap_err();
 /// assert!(matches!(e, ppsl_runtime::Error::Binding { ref errors, .. } if errors.len() == 2));
+/// let e = file.bind_set(&["k=2".to_string()]).unwrap_err(); // out of its range
+/// assert!(matches!(e, ppsl_runtime::Error::Binding { ref errors, .. } if errors.len() == 1));
 /// # Ok::<(), ppsl_runtime::Error>(())
 /// ```
 pub fn bind_set(surface: &Surface, set: &[String]) -> Result<Binding> {
@@ -336,7 +338,7 @@ pub fn bind_set(surface: &Surface, set: &[String]) -> Result<Binding> {
 ///
 /// let (file, _) = ShaderFile::from_source(
 ///     "t.ppsl",
-///     "surface t(uniform tex: texture, varying uv: vec2 in [0, 1]) -> vec3 { return texture(tex, uv); }",
+///     "surface t(uniform tex: texture, varying uv: vec2 in [0, 1]) -> vec3 { return sample(tex, uv); }",
 ///     None,
 /// )?;
 /// let binding = file.bind(&[])?;
