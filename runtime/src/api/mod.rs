@@ -67,7 +67,9 @@ impl Backend {
 /// point into: what succeeded but deserves a look.
 #[derive(Debug, Clone, Default)]
 pub struct Warnings {
+    /// The warnings, in the order they were found.
     pub diagnostics: Diagnostics,
+    /// The sources the warnings point into.
     pub sources: SourceMap,
 }
 

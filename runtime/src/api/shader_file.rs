@@ -94,6 +94,16 @@ impl ShaderFile {
     /// Chooses the surface named `surface` (or the only one) of a compilation. Errors in
     /// the compilation, or a surface that is not there, are [`Error::Diagnostics`] holding
     /// every diagnostic of the compile (the choice's last).
+    ///
+    /// ```
+    /// use ppsl_runtime::api::ShaderFile;
+    ///
+    /// let c = ppsl_compiler::compile_source("bad.ppsl", "surface s() -> float { return q; }");
+    /// let e = ShaderFile::from_compilation(c, None).unwrap_err();
+    /// let (d, sources) = e.diagnostics().expect("diagnostics");
+    /// assert_eq!(d.iter().next().map(|d| d.code.as_str()), Some("E0200"));
+    /// assert_eq!(sources.get(Default::default()).name, "bad.ppsl");
+    /// ```
     pub fn from_compilation(
         compilation: Compilation,
         surface: Option<&str>,
@@ -142,6 +152,21 @@ impl ShaderFile {
 
     /// Binds typed uniform values (the others at their defaults). The binding's warnings
     /// (a `unit` value not of unit length) are in [`Binding::warnings`].
+    ///
+    /// ```
+    /// use ppsl_compiler::ir::ConstValue;
+    /// use ppsl_runtime::api::ShaderFile;
+    ///
+    /// let (file, _) = ShaderFile::from_source(
+    ///     "k.ppsl",
+    ///     "surface k(uniform k: float in [0, 1] = 0.5) -> float { return k; }",
+    ///     None,
+    /// )?;
+    /// assert!(file.bind(&[("k", ConstValue::Float(0.75))]).is_ok());
+    /// let e = file.bind(&[("k", ConstValue::Float(3.0))]).unwrap_err();
+    /// assert!(matches!(e, ppsl_runtime::Error::Binding { .. }), "{e:?}");
+    /// # Ok::<(), ppsl_runtime::Error>(())
+    /// ```
     pub fn bind(&self, values: &[(&str, ConstValue)]) -> Result<Binding> {
         let overrides: Vec<(String, ConstValue)> =
             values.iter().map(|(n, v)| (n.to_string(), *v)).collect();
@@ -159,6 +184,23 @@ impl ShaderFile {
     /// The texture table of the surface: `images` for the texture parameters they name, the
     /// default test texture for the others ([`load_textures`] reads them from PNG files).
     /// A name that is no texture parameter of the surface is an E0606 diagnostic.
+    ///
+    /// ```
+    /// use ppsl_runtime::api::ShaderFile;
+    ///
+    /// let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shaders/textured.ppsl");
+    /// let (file, _) = ShaderFile::from_path(&path, None)?;
+    /// let binding = file.bind(&[])?;
+    /// let tiles = ppsl_runtime::textures::load_png(
+    ///     &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shaders/scenes/tiles.png"),
+    /// )?;
+    /// let e = file.textures(&binding, &[("amb", tiles.clone())]);
+    /// let e = e.unwrap_err();
+    /// let (d, _) = e.diagnostics().expect("diagnostics");
+    /// assert!(d.iter().any(|d| d.message == "`amb`: `amb` is a `float`, not a texture"));
+    /// assert!(file.textures(&binding, &[("tex", tiles)]).is_ok());
+    /// # Ok::<(), ppsl_runtime::Error>(())
+    /// ```
     pub fn textures(
         &self,
         binding: &Binding,
@@ -206,6 +248,19 @@ impl ShaderFile {
     }
 
     /// The JIT's compiled shader of the surface bound to `binding` (default textures).
+    ///
+    /// ```
+    /// use ppsl_runtime::api::ShaderFile;
+    ///
+    /// let (file, _) = ShaderFile::from_source(
+    ///     "twice.ppsl",
+    ///     "surface twice(varying x: float in [0, 1]) -> float { return x * 2.0; }",
+    ///     None,
+    /// )?;
+    /// let shader = file.shader(file.bind(&[])?)?;
+    /// assert_eq!(shader.shade(&[&[0.25]])?[0], vec![0.5]);
+    /// # Ok::<(), ppsl_runtime::Error>(())
+    /// ```
     pub fn shader(&self, binding: Binding) -> Result<Shader> {
         Shader::new(self.surface(), binding)
     }

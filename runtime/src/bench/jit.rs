@@ -13,7 +13,6 @@ use ppsl_compiler::bench::{
 use ppsl_compiler::ir::Surface;
 use serde::Serialize;
 
-
 /// The benchmark's G-buffer: a full 1280×1024 screen.
 pub const PIXELS: usize = 1280 * 1024;
 

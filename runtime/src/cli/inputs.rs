@@ -82,13 +82,20 @@ pub fn compile_and_choose(
     reporter: &Reporter,
 ) -> CliResult<ShaderFile> {
     let c = compile_file(path)?;
-    let empty = SourceMap::new();
+    // The compile's own diagnostics first, as they come (with `--deny-warnings` a warning
+    // stops here); the API's error then holds them followed by the choice's.
+    reporter.emit_all(&c.sources, &c.diagnostics)?;
+    let compiled = c.diagnostics.iter().count();
     match ShaderFile::from_compilation(c, wanted) {
-        Ok((file, warnings)) => {
-            reporter.emit_all(&warnings.sources, &warnings.diagnostics)?;
-            Ok(file)
+        Ok((file, _already_reported)) => Ok(file),
+        Err(e) => {
+            if let Some((diagnostics, sources)) = e.diagnostics() {
+                for d in diagnostics.iter().skip(compiled) {
+                    reporter.emit(sources, d);
+                }
+            }
+            Err(CliError::Reported)
         }
-        Err(e) => Err(report(reporter, &empty, e)),
     }
 }
 
