@@ -1,7 +1,10 @@
 //! The embedding API, the runtime's front door: build a scene in code ([`SceneBuilder`]) or
 //! take one a loader made, compile and bind its materials once ([`Renderer::new`]), render
-//! with a chosen [`Backend`], and get the image and the statistics. [`Shader`] is the lowest
-//! level: one compiled surface run over input planes the caller fills.
+//! with a chosen [`Backend`], and get the image and the statistics. [`ShaderFile`] is one
+//! shader file: compiled, its surface chosen, bound, given textures, made into a machine
+//! program or a JIT [`Shader`] — the lowest level, one compiled surface run over input
+//! planes the caller fills. Every function returns [`crate::Error`] (its
+//! [`diagnostics`](crate::Error::diagnostics) are what the command line prints).
 //!
 //! ```
 //! use ppsl_runtime::api::{Backend, Renderer, SceneBuilder};
