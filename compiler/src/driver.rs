@@ -82,14 +82,17 @@ impl FileLoader for MemoryLoader {
     }
 }
 
-/// `path` with `.` dropped and `..` applied lexically.
+/// `path` with `.` dropped and `..` applied lexically; leading `..` kept (`../../a` stays
+/// so, where popping them would shorten it). Scene files resolve their paths with it too.
 pub fn normalize(path: &Path) -> PathBuf {
     let mut out = PathBuf::new();
     for c in path.components() {
         match c {
             Component::CurDir => {}
             Component::ParentDir => {
-                if !out.pop() {
+                let ends_in_parent =
+                    matches!(out.components().next_back(), Some(Component::ParentDir));
+                if ends_in_parent || !out.pop() {
                     out.push("..");
                 }
             }

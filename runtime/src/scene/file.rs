@@ -8,6 +8,7 @@
 //! are loaded once per path ([`Arc<Mesh>`]). The format, its defaults and its extensions are
 //! documented in `docs/scenes.md`.
 
+pub use ppsl_compiler::driver::normalize;
 use std::collections::HashMap;
 use std::ops::Range;
 use std::path::{Path, PathBuf};
@@ -992,27 +993,6 @@ impl Reader<'_> {
         let dir = Path::new(&self.name).parent().unwrap_or(Path::new(""));
         normalize(&dir.join(p)).display().to_string()
     }
-}
-
-/// `path` with `.` dropped and `..` applied lexically; leading `..` kept (`../../a` stays
-/// so, where popping them would shorten it).
-pub fn normalize(path: &Path) -> PathBuf {
-    use std::path::Component;
-    let mut out = PathBuf::new();
-    for c in path.components() {
-        match c {
-            Component::CurDir => {}
-            Component::ParentDir => {
-                let ends_in_parent =
-                    matches!(out.components().next_back(), Some(Component::ParentDir));
-                if ends_in_parent || !out.pop() {
-                    out.push("..");
-                }
-            }
-            other => out.push(other.as_os_str()),
-        }
-    }
-    out
 }
 
 /// A TOML value's kind in the format's words.
