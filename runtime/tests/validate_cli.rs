@@ -116,6 +116,7 @@ fn a_corrupted_code_is_a_mismatch_and_a_violation() {
     let options = Options {
         random: 400,
         seed: 9,
+        ..Default::default()
     };
     let honest = validate(
         surface,

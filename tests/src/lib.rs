@@ -1,1 +1,3 @@
-//! tests
+//! Support shared by the integration tests: the random shader generator ([`shadergen`]).
+
+pub mod shadergen;

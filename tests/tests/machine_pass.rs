@@ -317,6 +317,7 @@ fn gardner_through_validate_meets_its_bound_spilled_and_unspilled() {
         let options = ppsl_runtime::validate::Options {
             random: 2000,
             seed: 4,
+            ..Default::default()
         };
         let report = ppsl_runtime::validate::validate(
             surface,

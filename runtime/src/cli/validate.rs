@@ -48,6 +48,7 @@ pub fn run(args: &ValidateArgs, global: &GlobalArgs, reporter: &Reporter) -> Cli
     let options = Options {
         random,
         seed: args.seed,
+        ..Default::default()
     };
     let progress = super::progress::Spinner::start(
         reporter,

@@ -16,7 +16,7 @@ use ppsl_compiler::arch::Machine;
 use ppsl_compiler::back::jit::{JitFunction, f32_error_bound};
 use ppsl_compiler::back::pxpl::{MachineProgram, compile_machine_textured};
 use ppsl_compiler::diag::Diagnostics;
-use ppsl_compiler::interp::{InputSampler, Interpreter, PixelSample, TextureTable};
+use ppsl_compiler::interp::{InputSampler, Interpreter, PixelSample, Rng, TextureTable};
 use ppsl_compiler::ir::binding::Binding;
 use ppsl_compiler::ir::{ParamKind, Surface, View};
 use serde_json::json;
@@ -25,19 +25,34 @@ use self::machine::{MachineJudge, PixelVerdict};
 use crate::machine::Simulator;
 use crate::machine::pass::shade_region;
 
-/// How many random pixels, and from which seed.
+/// How many random pixels, from which seed, and which range corners come first.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Options {
     pub random: usize,
     pub seed: u64,
+    pub corners: Corners,
+}
+
+/// The range corners validation puts before its random pixels.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Corners {
+    /// Every combination of the varyings' extremes ([`InputSampler::corners`], at most
+    /// [`ppsl_compiler::interp::random::MAX_CORNERS`]): what `ppsl validate` draws.
+    #[default]
+    All,
+    /// Each varying at each extreme with the others random
+    /// ([`InputSampler::corners_one_at_a_time`]): linear in the varyings, for campaigns that
+    /// validate many programs on few pixels each.
+    OneAtATime,
 }
 
 impl Default for Options {
-    /// One region's worth (16,384) from seed 1.
+    /// One region's worth (16,384) from seed 1, after every corner.
     fn default() -> Self {
         Options {
             random: 16_384,
             seed: 1,
+            corners: Corners::All,
         }
     }
 }
@@ -230,7 +245,11 @@ pub fn samples(
     options: Options,
 ) -> Vec<PixelSample> {
     let sampler = InputSampler::new(surface, view);
-    let mut all = sampler.corners();
+    let mut all = match options.corners {
+        Corners::All => sampler.corners(),
+        // Another stream than the random pixels', so that the corners' other inputs differ.
+        Corners::OneAtATime => sampler.corners_one_at_a_time(&mut Rng::new(!options.seed)),
+    };
     all.extend(sampler.random_many(options.seed, options.random));
     for (i, px) in all.iter_mut().enumerate() {
         px.screen = screen_of(i, view, machine);

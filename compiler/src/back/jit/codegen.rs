@@ -221,6 +221,14 @@ impl Gen<'_, '_> {
     /// would be sunk into the loop by Cranelift's optimizer, one broadcast per use per
     /// iteration, and would compete for the sixteen vector registers.
     fn prelude(&mut self) {
+        // Before the uniform values: a `sample` of uniform coordinates is one of them.
+        if self.sample.is_some() {
+            self.sample_slot = Some(self.fb.create_sized_stack_slot(StackSlotData::new(
+                StackSlotKind::ExplicitSlot,
+                (3 * LANES * 4) as u32,
+                4,
+            )));
+        }
         for (h, v) in self.surface.values.iter() {
             if self.live[h.index()] && v.uniformity != Uniformity::Varying {
                 let jv = self.emit(h, Width::One, &[]);
@@ -285,13 +293,6 @@ impl Gen<'_, '_> {
                 self.fb.ins().stack_store(self.ptr, v, slot, offset);
             }
             self.vector_slot = Some(slot);
-        }
-        if self.sample.is_some() {
-            self.sample_slot = Some(self.fb.create_sized_stack_slot(StackSlotData::new(
-                StackSlotKind::ExplicitSlot,
-                (3 * LANES * 4) as u32,
-                4,
-            )));
         }
     }
 

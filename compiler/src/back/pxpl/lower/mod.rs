@@ -749,12 +749,21 @@ impl Lowerer<'_> {
             let cw = (fo + 1) as u16 + 1;
             let mut v = raw;
             let bounds = &plan.machine_bounds[out.index()];
+            let above_one = bounds.hi.iter().any(|&x| x > 1.0);
             if bounds.lo.iter().any(|&x| x < 0.0) {
-                let t = self.s.field("output ≥ 0", cw, true, Role::Value);
-                self.minmax_raw_max0(t, cw, v);
-                v = Src::field(t, cw, true);
+                // `max(raw, 0)` keeps raw's width when the `≤ 1` clamp still has to see it:
+                // cut to `cw` bits, a value of 2 or more would wrap (to a negative, or below
+                // one) before that compare.
+                let w = if above_one {
+                    cw.max(self.width(out))
+                } else {
+                    cw
+                };
+                let t = self.s.field("output ≥ 0", w, true, Role::Value);
+                self.minmax_raw_max0(t, w, v);
+                v = Src::field(t, w, true);
             }
-            if bounds.hi.iter().any(|&x| x > 1.0) {
+            if above_one {
                 let t = self.s.field("output ≤ 1", cw, true, Role::Value);
                 self.s.less_into_carry(Src::Const(one), v);
                 self.s.select_by_carry(t, cw, Src::Const(one), v);
