@@ -38,7 +38,7 @@ const RANDOM_PIXELS: usize = 24;
 enum Outcome {
     /// Passed, the machine ran it.
     Machine,
-    /// Passed on the JIT; the machine refused it with this code.
+    /// Passed on the JIT; the machine refused it with this code and wording.
     Refused(String),
     /// The generator wrote a program that does not check (a generator bug).
     Invalid(String),
@@ -141,7 +141,16 @@ fn run(source: &str, seed: u64) -> Outcome {
                     format!("{}: {}", d.code.as_str(), d.message),
                 );
             }
-            Outcome::Refused(first.code.as_str().to_string())
+            // The code and the message's wording, without the value it names.
+            let wording: String = first
+                .message
+                .split('`')
+                .enumerate()
+                .filter(|(i, _)| i % 2 == 0)
+                .map(|(_, part)| part)
+                .collect::<Vec<_>>()
+                .join("…");
+            Outcome::Refused(format!("{}: {}", first.code.as_str(), wording))
         }
     }
 }
@@ -158,7 +167,7 @@ fn shrink(program: &Program, class: &str) -> Program {
 fn campaign(first: u64, count: u64) -> (String, Vec<String>) {
     let started = Instant::now();
     let next = Mutex::new(first);
-    let outcomes: Mutex<Vec<(u64, Outcome)>> = Mutex::new(Vec::new());
+    let outcomes: Mutex<Vec<(u64, Outcome, f64)>> = Mutex::new(Vec::new());
     let threads = std::thread::available_parallelism().map_or(2, |n| n.get().min(4));
     std::thread::scope(|scope| {
         for _ in 0..threads {
@@ -173,23 +182,33 @@ fn campaign(first: u64, count: u64) -> (String, Vec<String>) {
                         *n - 1
                     };
                     let program = generate(seed);
+                    let t = Instant::now();
                     let outcome = run(&program.source(), seed);
+                    let took = t.elapsed().as_secs_f64();
                     outcomes
                         .lock()
                         .unwrap_or_else(|e| e.into_inner())
-                        .push((seed, outcome));
+                        .push((seed, outcome, took));
                 }
             });
         }
     });
+    let elapsed = started.elapsed().as_secs_f64();
     let mut outcomes = outcomes.into_inner().unwrap_or_else(|e| e.into_inner());
-    outcomes.sort_by_key(|(s, _)| *s);
+    let mut slowest: Vec<(f64, u64)> = outcomes.iter().map(|(s, _, t)| (*t, *s)).collect();
+    slowest.sort_by(|a, b| b.0.total_cmp(&a.0));
+    let slowest: Vec<String> = slowest
+        .iter()
+        .take(5)
+        .map(|(t, s)| format!("seed {s} {t:.2} s"))
+        .collect();
+    outcomes.sort_by_key(|(s, _, _)| *s);
     let mut machine = 0usize;
     let mut refusals: BTreeMap<String, usize> = BTreeMap::new();
     let mut failures = Vec::new();
     let mut wild_refused = 0usize;
     let mut wild = 0usize;
-    for (seed, outcome) in &outcomes {
+    for (seed, outcome, _) in &outcomes {
         let program = generate(*seed);
         if program.wild {
             wild += 1;
@@ -220,13 +239,17 @@ fn campaign(first: u64, count: u64) -> (String, Vec<String>) {
             }
         }
     }
+    let refused: String = refusals
+        .iter()
+        .map(|(why, n)| format!("\n  {n:5} × {why}"))
+        .collect();
     let summary = format!(
-        "{} programs from seed {first} in {:.1} s on {threads} threads: {machine} ran on the machine ({:.1} %), refused {:?} ({wild_refused} of {wild} wild ones), {} failed",
+        "{} programs from seed {first} in {:.1} s on {threads} threads (before shrinking): {machine} ran on the machine ({:.1} %), {} failed; slowest {}; refused ({wild_refused} of the {wild} wild ones among them):{refused}",
         outcomes.len(),
-        started.elapsed().as_secs_f64(),
+        elapsed,
         100.0 * machine as f64 / outcomes.len().max(1) as f64,
-        refusals,
         failures.len(),
+        slowest.join(", "),
     );
     (summary, failures)
 }
@@ -255,7 +278,48 @@ const REGRESSIONS: &[(&str, &str)] = &[
             return sample(tex, vec2(0.5)) * q;
         }",
     ),
+    (
+        // The lowering refused every division whose divisor is negative (E0902), a quarter
+        // of all random programs; it now divides `(−x) / (−y)`.
+        "negative divisor",
+        "surface gen(varying q: float in [0, 1]) -> float {
+            return q / (-1.0 - q * q) + 1.0;
+        }",
+    ),
+    (
+        "divisor held below zero by min",
+        "surface gen(varying q: float in [-4, 4], varying b: float in [0, 2]) -> float {
+            return b / min(q, -0.5) + 0.75;
+        }",
+    ),
+    (
+        // The JIT's bound took `fract(x)` as exact in f32; for a negative x it rounds
+        // (`-0.046 + 1`), 3e-8 over a zero bound.
+        "fract of a negative value on the JIT",
+        "surface gen(varying N: vec3 length in [0.5, 1.5]) -> vec3 { return fract(N); }",
+    ),
 ];
+
+/// Bugs found and not fixed yet, shrunk: `cargo test -p ppsl-tests --test differential --
+/// --ignored known_open` shows whether they still fail.
+const KNOWN_OPEN: &[(&str, &str)] = &[(
+    // The issue's first class, still open: 63.5 LSB over a 0.5 bound with the simulator
+    // agreeing with the exact evaluator (the quotient's integer bit is lost: the compiled
+    // semantics is wrong). The random campaigns of this branch did not reach it (their
+    // numerators are rarely a bare constant); it needs a root fix in the division's
+    // lowering or analysis.
+    "reciprocal of a max",
+    "surface gen(varying q: float in [0, 1]) -> float { return 1.0 / max(q, 0.5) * 0.25; }",
+)];
+
+#[test]
+#[ignore = "known open bugs (KNOWN_OPEN): they fail until fixed at the root"]
+fn known_open_bugs() {
+    for (what, source) in KNOWN_OPEN {
+        let outcome = run(source, 0);
+        assert_eq!(outcome, Outcome::Machine, "{what}:\n{source}");
+    }
+}
 
 #[test]
 fn shrunk_bugs_stay_fixed() {
@@ -265,6 +329,25 @@ fn shrunk_bugs_stay_fixed() {
             assert_eq!(outcome, Outcome::Machine, "{what} (seed {seed}):\n{source}");
         }
     }
+}
+
+/// `PPSL_DIFF_SHOW=S` prints program S, its outcome and how long it took.
+#[test]
+fn show_one_program() {
+    let Some(seed) = std::env::var("PPSL_DIFF_SHOW")
+        .ok()
+        .and_then(|s| s.parse().ok())
+    else {
+        return;
+    };
+    let program = generate(seed);
+    let t = Instant::now();
+    let outcome = run(&program.source(), seed);
+    eprintln!(
+        "{}\n{outcome:?} in {:.2} s",
+        program.source(),
+        t.elapsed().as_secs_f64()
+    );
 }
 
 #[test]

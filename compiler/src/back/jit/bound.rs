@@ -162,9 +162,13 @@ pub fn f32_error_bound(surface: &Surface, trace: &Trace) -> ErrorBound {
                         .map(|k| {
                             let xv = x(0)[k];
                             near(xv - xv.round(), e(0)[k]);
-                            if *fun == Builtin::Floor || e(0)[k] == 0.0 {
-                                // x − floor(x) of an f32 x is exact in f32.
+                            if *fun == Builtin::Floor || (e(0)[k] == 0.0 && xv >= 0.0) {
+                                // x − floor(x) of an f32 x ≥ 0 is exact in f32.
                                 0.0
+                            } else if e(0)[k] == 0.0 {
+                                // Of a negative x it is not (`-0.046 + 1` drops x's low
+                                // bits): one rounding of a result below 1.
+                                U
                             } else {
                                 e(0)[k] + U * (xv.abs() + 1.0)
                             }

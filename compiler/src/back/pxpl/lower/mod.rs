@@ -371,19 +371,31 @@ impl Lowerer<'_> {
                         .map(|c| self.acc(h, &[Term::prod(a[c], b[c], 0)], fa + fb))
                         .collect(),
                     BinaryOp::Div => {
-                        let positive = plan.machine_bounds[rhs.index()].lo.iter().all(|&x| x > 0.0);
-                        if !positive {
+                        let bounds = &plan.machine_bounds[rhs.index()];
+                        let positive = bounds.lo.iter().all(|&x| x > 0.0);
+                        // A divisor below zero everywhere divides as `(−x) / (−y)`: the same
+                        // floor of the exact quotient, by a positive divisor.
+                        let negative = bounds.hi.iter().all(|&x| x < 0.0);
+                        if !positive && !negative {
                             return Err(unsupported(
                                 plan,
                                 h,
-                                "a division by a value that may be zero or negative",
+                                "a division by a value that may be zero",
                             ));
                         }
                         self.comps(k)
                             .into_iter()
                             .map(|c| {
-                                let y = b[c.min(b.len() - 1)];
-                                self.div(h, a[c.min(a.len() - 1)], fa, y, fb)
+                                let (x, y) = (a[c.min(a.len() - 1)], b[c.min(b.len() - 1)]);
+                                let (x, y) = if negative {
+                                    (
+                                        self.negated(h, x, "numerator"),
+                                        self.negated(h, y, "divisor"),
+                                    )
+                                } else {
+                                    (x, y)
+                                };
+                                self.div(h, x, fa, y, fb)
                             })
                             .collect()
                     }
@@ -530,6 +542,18 @@ impl Lowerer<'_> {
                 Src::field(dst, w, signed)
             }
         }
+    }
+
+    /// `−x` exactly, in a signed field one bit wider than `x` (a constant stays one).
+    fn negated(&mut self, h: Handle<Value>, x: Src, what: &str) -> Src {
+        if let Src::Const(c) = x {
+            return Src::Const(-c);
+        }
+        let w = (x.signed_bits() + 1) as u16;
+        let name = format!("{} −{what}", self.name(h));
+        let dst = self.s.field(name, w, true, Role::Value);
+        self.s.add(dst, w, Src::Const(0), x, true, 0);
+        Src::field(dst, w, true)
     }
 
     /// `floor_to(x ± y)` at `h`'s format.
