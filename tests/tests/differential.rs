@@ -298,28 +298,15 @@ const REGRESSIONS: &[(&str, &str)] = &[
         "fract of a negative value on the JIT",
         "surface gen(varying N: vec3 length in [0.5, 1.5]) -> vec3 { return fract(N); }",
     ),
+    (
+        // The first class: 63.5 LSB over a 0.5 bound, the simulator agreeing with
+        // the exact evaluator. The precision search gave `0.5` no fraction bits, because
+        // the product rule's `∞ · 0` (the quotient's unbounded error times the exact 0.25)
+        // was NaN, which `f64::max` dropped: the output's error came out 0.
+        "reciprocal of a max",
+        "surface gen(varying q: float in [0, 1]) -> float { return 1.0 / max(q, 0.5) * 0.25; }",
+    ),
 ];
-
-/// Bugs found and not fixed yet, shrunk: `cargo test -p ppsl-tests --test differential --
-/// --ignored known_open` shows whether they still fail.
-const KNOWN_OPEN: &[(&str, &str)] = &[(
-    // The first class, still open: 63.5 LSB over a 0.5 bound with the simulator
-    // agreeing with the exact evaluator (the quotient's integer bit is lost: the compiled
-    // semantics is wrong). The random campaigns of this branch did not reach it (their
-    // numerators are rarely a bare constant); it needs a root fix in the division's
-    // lowering or analysis.
-    "reciprocal of a max",
-    "surface gen(varying q: float in [0, 1]) -> float { return 1.0 / max(q, 0.5) * 0.25; }",
-)];
-
-#[test]
-#[ignore = "known open bugs (KNOWN_OPEN): they fail until fixed at the root"]
-fn known_open_bugs() {
-    for (what, source) in KNOWN_OPEN {
-        let outcome = run(source, 0);
-        assert_eq!(outcome, Outcome::Machine, "{what}:\n{source}");
-    }
-}
 
 #[test]
 fn shrunk_bugs_stay_fixed() {

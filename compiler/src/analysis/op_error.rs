@@ -146,6 +146,13 @@ fn dyadic_fracs(x: f64) -> Option<u8> {
     })
 }
 
+/// `x · y` for error terms, where an exact zero factor gives 0 even against an unbounded
+/// other (`0 · ∞` is NaN, and `f64::max` drops a NaN: an unbounded operand error times an
+/// exact constant came out as no error at all, `1.0 / max(q, 0.5) * 0.25`).
+fn times(x: f64, y: f64) -> f64 {
+    if x == 0.0 || y == 0.0 { 0.0 } else { x * y }
+}
+
 pub(super) fn ulp(f: u8) -> f64 {
     exp2(-(f as i32))
 }
@@ -242,7 +249,9 @@ pub fn op_error(
                 }
                 BinaryOp::Mul => {
                     let prop = (0..k)
-                        .map(|i| r(a).mag_i(i) * eb + r(b).mag_i(i) * ea + ea * eb)
+                        .map(|i| {
+                            times(r(a).mag_i(i), eb) + times(r(b).mag_i(i), ea) + times(ea, eb)
+                        })
                         .fold(0.0, f64::max);
                     OpError::simple(prop, half_local(fd, fg(a) as u32 + fg(b) as u32))
                 }

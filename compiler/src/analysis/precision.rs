@@ -110,6 +110,13 @@ pub fn forward(ctx: &Ctx, fracs: &[u8]) -> Forward {
         if oe.internal_bits > MAX_INTERMEDIATE_BITS {
             oe.local = f64::INFINITY;
         }
+        // A NaN bound (an `∞ − ∞` or `0 · ∞` in a rule) is no bound: never read it as 0.
+        if oe.prop.is_nan() {
+            oe.prop = f64::INFINITY;
+        }
+        if oe.local.is_nan() {
+            oe.local = f64::INFINITY;
+        }
         errs[h.index()] = oe.total();
         ops.push(oe);
     }
