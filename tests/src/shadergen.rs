@@ -436,7 +436,11 @@ impl Gen {
 
     fn binary(&mut self, ty: Ty, depth: u32) -> E {
         let op = *self.pick(&["+", "-", "*", "/"]);
-        let (a, b) = if op == "/" {
+        let (a, b) = if op == "/" && self.rng.chance(0.25) {
+            // A reciprocal: a constant over a bounded divisor.
+            let c = self.constant();
+            (E::new(lit(c), Ty::F, c, c, true), self.divisor(depth))
+        } else if op == "/" {
             (self.operand(ty, depth), self.divisor(depth))
         } else if self.rng.chance(0.5) {
             (self.expr(ty, depth), self.operand(ty, depth))

@@ -299,6 +299,14 @@ const REGRESSIONS: &[(&str, &str)] = &[
         "surface gen(varying N: vec3 length in [0.5, 1.5]) -> vec3 { return fract(N); }",
     ),
     (
+        // `sqrt` of a negative constant (a folded uniform) was not clamped at 0 like a
+        // signed field: the simulator stored 255 where the exact evaluator gave 0.
+        "sqrt of a negative uniform",
+        "surface gen(varying q: float in [-1, 1], uniform k: float in [0, 1] = 1.0) -> vec3 {
+            return sqrt(vec3(-k, k / (-1.0 - k * k), q));
+        }",
+    ),
+    (
         // The issue's first class: 63.5 LSB over a 0.5 bound, the simulator agreeing with
         // the exact evaluator. The precision search gave `0.5` no fraction bits, because
         // the product rule's `∞ · 0` (the quotient's unbounded error times the exact 0.25)

@@ -158,14 +158,17 @@ impl Lowerer<'_> {
             .comps(k)
             .into_iter()
             .map(|c| {
-                let x = a[0][c];
-                let x = if matches!(x, Src::Field { signed: true, .. }) {
-                    let xw = x.signed_bits() as u16;
-                    let z = self.s.field("sqrt operand", xw, true, Role::Value);
-                    self.minmax_raw(z, xw, x, Src::Const(0));
-                    Src::field(z, xw, true)
-                } else {
-                    x
+                let x = match a[0][c] {
+                    // `sqrt` of a negative is 0 (fixed.rs): a negative constant (a folded
+                    // uniform) too, not only a signed field.
+                    Src::Const(v) if v < 0 => Src::Const(0),
+                    x @ Src::Field { signed: true, .. } => {
+                        let xw = x.signed_bits() as u16;
+                        let z = self.s.field("sqrt operand", xw, true, Role::Value);
+                        self.minmax_raw(z, xw, x, Src::Const(0));
+                        Src::field(z, xw, true)
+                    }
+                    x => x,
                 };
                 let e = 2 * fd - f[0];
                 let wy = (x.signed_bits() + i64::from(e)).max(1) as u16;
