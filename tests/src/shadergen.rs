@@ -507,7 +507,7 @@ impl Gen {
     fn call(&mut self, ty: Ty, depth: u32) -> E {
         let d = depth;
         let pick = self.rng.below(20);
-        let e = match (ty, pick) {
+        match (ty, pick) {
             (_, 0) => {
                 let x = self.expr(ty, d);
                 E::new(format!("abs({})", x.s), ty, 0.0, x.mag(), x.uniform)
@@ -707,9 +707,8 @@ impl Gen {
                 }
                 E::new(format!("{}({})", h.name, args.join(", ")), ty, -2.0, 2.0, u)
             }
-            _ => return self.binary(ty, d),
-        };
-        e
+            _ => self.binary(ty, d),
+        }
     }
 
     fn expr(&mut self, ty: Ty, depth: u32) -> E {
