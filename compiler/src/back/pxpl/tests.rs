@@ -220,18 +220,14 @@ fn divisions_by_a_uniform_match() {
 }
 
 #[test]
-fn a_division_by_a_value_that_may_be_negative_is_refused() {
+fn a_division_by_a_negative_value_matches() {
+    // A divisor below zero everywhere divides as `(−a) / (−b)` (it was refused, E0902); the
+    // numerator takes both signs, so the sign fold runs on the negated one.
     let s = compile_text(
-        "surface s(varying a: float in [0, 1], varying b: float in [-2, -0.5]) -> float {\n\
-         return clamp(a / b + 1.0, 0.0, 1.0);\n}",
+        "surface s(varying a: float in [-1, 1], varying b: float in [-2, -0.5]) -> float {\n\
+         return clamp(a / b * 0.25 + 0.5, 0.0, 1.0);\n}",
     );
-    let plan = plan_of(&s);
-    let Err(d) = compile_plan(plan, &Machine::default()) else {
-        panic!("a division by a negative divisor compiled");
-    };
-    let text = format!("{d:?}");
-    assert!(text.contains("NotOnMachine"), "{text}");
-    assert!(text.contains("zero or negative"), "{text}");
+    machine_matches_exact(plan_of(&s), 400);
 }
 
 #[test]
