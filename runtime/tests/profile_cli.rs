@@ -43,17 +43,17 @@ fn phong_profile_lists_every_line_and_adds_up() {
 
 #[test]
 fn a_surface_off_the_machine_is_an_error() {
-    // A division by a divisor that may be negative is not lowered.
+    // A division whose divisor reaches 0 has no bounded range on the machine (E0800).
     let path = std::env::temp_dir().join(format!("ppsl-profile-off-{}.ppsl", std::process::id()));
     std::fs::write(
         &path,
-        "surface s(varying a: float in [0, 1], varying b: float in [-2, -0.5]) -> float {\n    return clamp(a / b + 1.0, 0.0, 1.0);\n}\n",
+        "surface s(varying a: float in [0.5, 1], varying b: float in [0, 1]) -> float {\n    return clamp(a / b * 0.25, 0.0, 1.0);\n}\n",
     )
     .unwrap();
     let (code, _, err) = ppsl(&["profile", path.to_str().unwrap()]);
     let _ = std::fs::remove_file(&path);
     assert_eq!(code, 1);
-    assert!(err.contains("error[E0902]"), "{err}");
+    assert!(err.contains("error[E0800]"), "{err}");
 }
 
 #[test]

@@ -188,7 +188,7 @@ fn a_failure_shows_the_worst_pixels_inputs() {
 fn validate_says_when_the_machine_refused_and_require_machine_fails() {
     let path = temp(
         "refused.ppsl",
-        "surface s(varying a: float in [0, 1], varying b: float in [-2, -0.5]) -> float {\n    return clamp(a / b + 1.0, 0.0, 1.0);\n}\n",
+        "surface s(varying a: float in [0.5, 1], varying b: float in [0, 1]) -> float {\n    return clamp(a / b * 0.25, 0.0, 1.0);\n}\n",
     );
     let p = path.to_str().unwrap();
     let (code, out, err) = ppsl(&["validate", p, "--random", "200"]);
@@ -340,7 +340,7 @@ fn a_directory_is_bad_usage_and_dev_stdin_is_read() {
 fn check_compile_finds_what_only_the_machine_compile_finds() {
     let path = temp(
         "unbounded.ppsl",
-        "surface s(varying a: float in [0, 1], varying b: float in [-2, -0.5]) -> float {\n    return clamp(a / b + 1.0, 0.0, 1.0);\n}\n",
+        "surface s(varying a: float in [0.5, 1], varying b: float in [0, 1]) -> float {\n    return clamp(a / b * 0.25, 0.0, 1.0);\n}\n",
     );
     let p = path.to_str().unwrap();
     let (code, out, _) = ppsl(&["check", p]);

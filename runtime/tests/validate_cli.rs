@@ -69,11 +69,11 @@ fn text_output_is_a_readable_table() {
 
 #[test]
 fn a_surface_off_the_machine_validates_on_the_jit_and_says_why() {
-    // A division by a divisor that may be negative is not lowered.
+    // A division whose divisor reaches 0 has no bounded range on the machine (E0800).
     let path = std::env::temp_dir().join(format!("ppsl-validate-off-{}.ppsl", std::process::id()));
     std::fs::write(
         &path,
-        "surface s(varying a: float in [0, 1], varying b: float in [-2, -0.5]) -> float {\n    return clamp(a / b + 1.0, 0.0, 1.0);\n}\n",
+        "surface s(varying a: float in [0.5, 1], varying b: float in [0, 1]) -> float {\n    return clamp(a / b * 0.25, 0.0, 1.0);\n}\n",
     )
     .unwrap();
     let (code, out, err) = ppsl(&[

@@ -12,8 +12,9 @@
 //! *are* the result (its low bits give their memory back after their last use); a factor
 //! known to the controller becomes canonical-signed-digit shifted adds. Varying selects use
 //! the carry as a per-pixel condition (`C ? a : b`, one clock per bit), which costs less than
-//! two enable-masked writes. A division (by a divisor whose range is positive) is the
-//! restoring digit recurrence over the numerator's magnitude, its sign folded in by xor.
+//! two enable-masked writes. A division (by a divisor whose range is positive; one whose
+//! range is negative divides the negated operands) is the restoring digit recurrence over
+//! the numerator's magnitude, its sign folded in by xor.
 //!
 //! Inputs: varyings, `depth` and a loaded `P` are G-buffer fields (role [`Role::Input`]; `I`,
 //! and `P` where it can be, were derived before analysis, [`crate::back::pxpl::eye`]); `screen` comes
