@@ -12,8 +12,9 @@
 //! *are* the result (its low bits give their memory back after their last use); a factor
 //! known to the controller becomes canonical-signed-digit shifted adds. Varying selects use
 //! the carry as a per-pixel condition (`C ? a : b`, one clock per bit), which costs less than
-//! two enable-masked writes. A division (by a divisor whose range is positive) is the
-//! restoring digit recurrence over the numerator's magnitude, its sign folded in by xor.
+//! two enable-masked writes. A division (by a divisor whose range is positive; one whose
+//! range is negative divides the negated operands) is the restoring digit recurrence over
+//! the numerator's magnitude, its sign folded in by xor.
 //!
 //! Inputs: varyings, `depth` and a loaded `P` are G-buffer fields (role [`Role::Input`]; `I`,
 //! and `P` where it can be, were derived before analysis, [`crate::back::pxpl::eye`]); `screen` comes
@@ -371,19 +372,31 @@ impl Lowerer<'_> {
                         .map(|c| self.acc(h, &[Term::prod(a[c], b[c], 0)], fa + fb))
                         .collect(),
                     BinaryOp::Div => {
-                        let positive = plan.machine_bounds[rhs.index()].lo.iter().all(|&x| x > 0.0);
-                        if !positive {
+                        let bounds = &plan.machine_bounds[rhs.index()];
+                        let positive = bounds.lo.iter().all(|&x| x > 0.0);
+                        // A divisor below zero everywhere divides as `(−x) / (−y)`: the same
+                        // floor of the exact quotient, by a positive divisor.
+                        let negative = bounds.hi.iter().all(|&x| x < 0.0);
+                        if !positive && !negative {
                             return Err(unsupported(
                                 plan,
                                 h,
-                                "a division by a value that may be zero or negative",
+                                "a division by a value that may be zero",
                             ));
                         }
                         self.comps(k)
                             .into_iter()
                             .map(|c| {
-                                let y = b[c.min(b.len() - 1)];
-                                self.div(h, a[c.min(a.len() - 1)], fa, y, fb)
+                                let (x, y) = (a[c.min(a.len() - 1)], b[c.min(b.len() - 1)]);
+                                let (x, y) = if negative {
+                                    (
+                                        self.negated(h, x, "numerator"),
+                                        self.negated(h, y, "divisor"),
+                                    )
+                                } else {
+                                    (x, y)
+                                };
+                                self.div(h, x, fa, y, fb)
                             })
                             .collect()
                     }
@@ -530,6 +543,18 @@ impl Lowerer<'_> {
                 Src::field(dst, w, signed)
             }
         }
+    }
+
+    /// `−x` exactly, in a signed field one bit wider than `x` (a constant stays one).
+    fn negated(&mut self, h: Handle<Value>, x: Src, what: &str) -> Src {
+        if let Src::Const(c) = x {
+            return Src::Const(-c);
+        }
+        let w = (x.signed_bits() + 1) as u16;
+        let name = format!("{} −{what}", self.name(h));
+        let dst = self.s.field(name, w, true, Role::Value);
+        self.s.add(dst, w, Src::Const(0), x, true, 0);
+        Src::field(dst, w, true)
     }
 
     /// `floor_to(x ± y)` at `h`'s format.
@@ -749,12 +774,21 @@ impl Lowerer<'_> {
             let cw = (fo + 1) as u16 + 1;
             let mut v = raw;
             let bounds = &plan.machine_bounds[out.index()];
+            let above_one = bounds.hi.iter().any(|&x| x > 1.0);
             if bounds.lo.iter().any(|&x| x < 0.0) {
-                let t = self.s.field("output ≥ 0", cw, true, Role::Value);
-                self.minmax_raw_max0(t, cw, v);
-                v = Src::field(t, cw, true);
+                // `max(raw, 0)` keeps raw's width when the `≤ 1` clamp still has to see it:
+                // cut to `cw` bits, a value of 2 or more would wrap (to a negative, or below
+                // one) before that compare.
+                let w = if above_one {
+                    cw.max(self.width(out))
+                } else {
+                    cw
+                };
+                let t = self.s.field("output ≥ 0", w, true, Role::Value);
+                self.minmax_raw_max0(t, w, v);
+                v = Src::field(t, w, true);
             }
-            if bounds.hi.iter().any(|&x| x > 1.0) {
+            if above_one {
                 let t = self.s.field("output ≤ 1", cw, true, Role::Value);
                 self.s.less_into_carry(Src::Const(one), v);
                 self.s.select_by_carry(t, cw, Src::Const(one), v);
