@@ -1,7 +1,7 @@
 //! `ppsl render SCENE.toml -o OUT.png [--backend machine|jit] [--stats PATH.json]
 //! [--threads N]`: a client of the embedding API ([`ppsl_runtime::api::Renderer`]) — load the scene
 //! with its `--set` overrides, render, write the PNG and, with `--stats`, the frame's
-//! statistics as JSON (CLI.md's fields; the modeled-time ones null for the JIT, wall ms per
+//! statistics as JSON (the fields of docs/cli.md; the modeled-time ones null for the JIT, wall ms per
 //! stage added). A progress bar shows on a terminal once a render passes one second.
 //! `--backend machine` is the default and is not built yet: a coded error, no fallback.
 
@@ -136,7 +136,7 @@ pub fn run(args: &RenderArgs, global: &GlobalArgs, reporter: &Reporter) -> CliRe
     Ok(())
 }
 
-/// CLI.md's `render --stats` document for a JIT frame.
+/// The `render --stats` document of docs/cli.md for a JIT frame.
 fn stats_json(
     renderer: &Renderer,
     rendered: &api::Rendered,
