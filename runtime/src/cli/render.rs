@@ -1,21 +1,17 @@
 //! `ppsl render SCENE.toml -o OUT.png [--backend machine|jit] [--stats PATH.json]
-//! [--threads N]`: a client of the embedding API ([`ppsl_runtime::api::Renderer`]) — load the scene
-//! with its `--set` overrides, render, write the PNG and, with `--stats`, the frame's
-//! statistics as JSON (the fields of docs/cli.md; the modeled-time ones null for the JIT, wall ms per
-//! stage added). A progress bar shows on a terminal once a render passes one second.
+//! [--threads N]`: a client of the embedding API ([`ppsl_runtime::api::Renderer`]) — load
+//! the scene with its `--set` overrides, render, write the PNG and, with `--stats`, the
+//! frame's statistics as JSON (the fields of docs/cli.md; the modeled-time ones null for the
+//! JIT, wall ms per stage added). The commands' one spinner ([`Spinner`]) names the stage
+//! once a render passes one second.
 //! `--backend machine` is the default and is not built yet: a coded error, no fallback.
 
-use std::io::IsTerminal;
-use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::time::{Duration, Instant};
-
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use ppsl_compiler::diag::{Code, Severity};
 use serde_json::json;
 
 use super::diagnostics::Reporter;
 use super::error::{CliError, CliResult};
+use super::progress::Spinner;
 use super::{Backend, GlobalArgs, RenderArgs};
 use ppsl_runtime::Error;
 use ppsl_runtime::api::{self, Renderer};
@@ -59,12 +55,11 @@ pub fn run(args: &RenderArgs, global: &GlobalArgs, reporter: &Reporter) -> CliRe
     if !args.scene.is_file() {
         return Err(CliError::io(&args.scene, "read", "no such file"));
     }
-    let progress = Progress::start();
-    progress.stage("loading the scene");
+    let progress = Spinner::start(reporter, "loading the scene".to_string());
     let (renderer, warnings) = match Renderer::load(&args.scene, &global.set) {
         Ok(loaded) => loaded,
         Err(e) => {
-            progress.finish();
+            drop(progress);
             report(&e);
             return Err(CliError::Reported);
         }
@@ -72,13 +67,7 @@ pub fn run(args: &RenderArgs, global: &GlobalArgs, reporter: &Reporter) -> CliRe
     for d in warnings.diagnostics.iter() {
         reporter.emit(&warnings.sources, d);
     }
-    let machine = match super::inputs::machine(global, reporter) {
-        Ok(m) => m,
-        Err(e) => {
-            progress.finish();
-            return Err(e);
-        }
-    };
+    let machine = super::inputs::machine(global, reporter)?;
     let mut renderer = renderer.output_bits(global.output_bits).machine(&machine);
     if let Some(n) = args.threads {
         renderer = renderer.threads(n);
@@ -87,24 +76,16 @@ pub fn run(args: &RenderArgs, global: &GlobalArgs, reporter: &Reporter) -> CliRe
     let rendered = match renderer.render(backend) {
         Ok(r) => r,
         Err(e) => {
-            progress.finish();
+            drop(progress);
             report(&e);
             return Err(CliError::Reported);
         }
     };
     progress.stage("writing the PNG");
-    let write_ms = match rendered.save_png(&args.output) {
-        Ok(ms) => ms,
-        Err(e) => {
-            progress.finish();
-            return Err(CliError::io(
-                &args.output,
-                "write",
-                e.to_string().trim_end(),
-            ));
-        }
-    };
-    progress.finish();
+    let write_ms = rendered.save_png(&args.output);
+    drop(progress);
+    let write_ms =
+        write_ms.map_err(|e| CliError::io(&args.output, "write", e.to_string().trim_end()))?;
     for v in &rendered.stats().length_violations {
         if v.triangles > 0 {
             reporter.message(
@@ -188,50 +169,4 @@ fn stats_json(
             "write": write_ms,
         },
     })
-}
-
-/// A stage-by-stage progress bar on stderr: drawn only on a terminal, and only once the
-/// render has taken a second (short renders stay quiet).
-struct Progress {
-    bar: ProgressBar,
-    done: Arc<AtomicBool>,
-}
-
-impl Progress {
-    fn start() -> Progress {
-        let bar = ProgressBar::with_draw_target(Some(4), ProgressDrawTarget::hidden());
-        if let Ok(style) = ProgressStyle::with_template("{spinner} {elapsed} [{bar:20}] {msg}") {
-            bar.set_style(style.progress_chars("=> "));
-        }
-        let done = Arc::new(AtomicBool::new(false));
-        if std::io::stderr().is_terminal() {
-            let (bar, done) = (bar.clone(), Arc::clone(&done));
-            let start = Instant::now();
-            std::thread::spawn(move || {
-                while start.elapsed() < Duration::from_secs(1) {
-                    if done.load(Ordering::Relaxed) {
-                        return;
-                    }
-                    std::thread::sleep(Duration::from_millis(20));
-                }
-                if !done.load(Ordering::Relaxed) {
-                    bar.set_draw_target(ProgressDrawTarget::stderr());
-                    bar.enable_steady_tick(Duration::from_millis(100));
-                }
-            });
-        }
-        Progress { bar, done }
-    }
-
-    fn stage(&self, what: &'static str) {
-        if self.bar.position() > 0 || what != "loading the scene" {
-            self.bar.inc(1);
-        }
-        self.bar.set_message(what);
-    }
-
-    fn finish(&self) {
-        self.done.store(true, Ordering::Relaxed);
-        self.bar.finish_and_clear();
-    }
 }
