@@ -6,6 +6,7 @@
 pub mod naive;
 pub mod pass;
 pub mod qee;
+pub mod raster;
 mod sim;
 
 pub use naive::NaiveSimulator;
