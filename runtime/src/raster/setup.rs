@@ -12,8 +12,12 @@
 //!   `edge ≥ 0` for all three;
 //! - depth is a 24-bit code ([`DEPTH_BITS`]): the vertices' depths rounded to codes, the
 //!   plane through them as a fixed-point linear expression with [`DEPTH_FRACTION_BITS`]
-//!   fraction bits (coefficients rounded to nearest), the pixel's code its floor, clamped to
-//!   the code range;
+//!   fraction bits (slopes rounded to nearest, the constant fitted at vertex 0 so the
+//!   rounding error grows with the distance from the triangle, not from the screen's
+//!   corner), then moved (constant, or failing that the vertex codes pulled inward) until
+//!   its value over the closed triangle lies in `[0, 2^(24+8))`: the pixel's code is the
+//!   floor, never out of the code range, so neither backend clamps (the machine's QEE
+//!   delivers the plane's 32 bits exactly, `crate::machine::raster`);
 //! - the depth test keeps the nearer code; on equal codes the primitive drawn first keeps the
 //!   pixel (primitives are drawn in scene order: objects as listed, triangles as stored).
 
@@ -23,8 +27,11 @@ use super::super::geometry::bin::PixelRect;
 pub const SUBPIXEL_BITS: u32 = 4;
 /// Bits of a depth code: depth `z ∈ [0, 1]` is stored as `round(z · (2^24 − 1))`.
 pub const DEPTH_BITS: u32 = 24;
-/// Fraction bits of the depth plane's coefficients, below one code.
-pub const DEPTH_FRACTION_BITS: u32 = 16;
+/// Fraction bits of the depth plane's coefficients, below one code: with [`DEPTH_BITS`]
+/// they fill the QEE's 32-bit word, so the machine streams the plane without wrapping.
+pub const DEPTH_FRACTION_BITS: u32 = 8;
+/// Bits of the depth plane's value over a triangle: `[0, 2^DEPTH_PLANE_BITS)`.
+pub const DEPTH_PLANE_BITS: u32 = DEPTH_BITS + DEPTH_FRACTION_BITS;
 /// The largest depth code.
 pub const DEPTH_MAX: u32 = (1 << DEPTH_BITS) - 1;
 
@@ -93,6 +100,100 @@ pub fn depth_of_code(code: u32) -> f64 {
     f64::from(code) / f64::from(DEPTH_MAX)
 }
 
+/// The depth plane through the (oriented) vertices' codes, in code units scaled by
+/// 2^[`DEPTH_FRACTION_BITS`], whose value over the closed triangle lies in
+/// `[0, 2^DEPTH_PLANE_BITS)`. Slopes are rounded to nearest; the constant makes the plane
+/// exact at vertex 0 (to half a unit), so the error at a point of the triangle is at most
+/// `½·(|Δx| + |Δy| + 1)` units (Δ its offset from vertex 0 in pixels). Then the
+/// constant is moved by the least that brings the three vertices' values into range; when the
+/// rounding error alone spans more than the code range (a triangle reaching from code 0 to
+/// the far code and wider than ~2^9 pixels), the vertex codes are pulled inward by that error
+/// and the plane is made again. Its value being linear, the vertices' range is the
+/// triangle's: every pixel centre it covers gets a code in `[0, 2^24 − 1]` by the floor alone.
+fn depth_plane(
+    edges: &[Linear<i64>; 3],
+    bias: &[i64; 3],
+    area: i64,
+    mut codes: [i128; 3],
+    vertices: [(i64, i64); 3],
+) -> Linear<i128> {
+    let scale = 1i128 << DEPTH_FRACTION_BITS;
+    let round_div = |n: i128| {
+        let d = i128::from(area);
+        if n >= 0 {
+            (n * scale + d / 2) / d
+        } else {
+            -((-n * scale + d / 2) / d)
+        }
+    };
+    // 16 × the plane's value at vertex i: pixel-index coordinates are (X − 8)/16.
+    let at16 = |p: &Linear<i128>, (x, y): (i64, i64)| {
+        p.a * i128::from(x - HALF) + p.b * i128::from(y - HALF) + p.c * i128::from(SUB)
+    };
+    let top = i128::from(SUB) << DEPTH_PLANE_BITS; // 16 · 2^32, exclusive
+    for _ in 0..64 {
+        let slope = |f: &dyn Fn(&Linear<i64>) -> i64| -> i128 {
+            round_div(
+                (0..3)
+                    .map(|i| {
+                        let unbiased = Linear {
+                            c: edges[i].c + bias[i],
+                            ..edges[i]
+                        };
+                        codes[i] * i128::from(f(&unbiased))
+                    })
+                    .sum(),
+            )
+        };
+        let mut p = Linear {
+            a: slope(&|l| l.a),
+            b: slope(&|l| l.b),
+            c: 0,
+        };
+        // c = round((16·code0·scale − a·(X0 − 8) − b·(Y0 − 8)) / 16).
+        let v0 = at16(&p, vertices[0]);
+        p.c = (codes[0] * scale * i128::from(SUB) - v0 + i128::from(HALF))
+            .div_euclid(i128::from(SUB));
+        let values = vertices.map(|v| at16(&p, v));
+        let lo = *values.iter().min().unwrap_or(&0);
+        let hi = *values.iter().max().unwrap_or(&0);
+        if hi - lo < top - i128::from(SUB) {
+            if lo < 0 {
+                p.c += (-lo + i128::from(SUB) - 1).div_euclid(i128::from(SUB));
+            } else if hi >= top {
+                p.c -= (hi - top + i128::from(SUB)).div_euclid(i128::from(SUB));
+            }
+            let values = vertices.map(|v| at16(&p, v));
+            if values.iter().all(|&v| (0..top).contains(&v)) {
+                return p;
+            }
+        }
+        // The rounding error spans more than the range: pull the codes in and try again.
+        let (min, max) = (
+            *codes.iter().min().unwrap_or(&0),
+            *codes.iter().max().unwrap_or(&0),
+        );
+        let pull = ((hi - lo - (max - min) * scale * i128::from(SUB)) / (i128::from(SUB) * scale))
+            .max(1)
+            + 1;
+        let mid = (min + max) / 2;
+        codes = codes.map(|c| {
+            if c < mid {
+                (c + pull).min(mid)
+            } else {
+                (c - pull).max(mid)
+            }
+        });
+    }
+    // Unreachable in practice (each round narrows the codes towards one value, where the
+    // plane is flat); a flat plane at the middle code is in range by construction.
+    Linear {
+        a: 0,
+        b: 0,
+        c: codes[0].clamp(0, i128::from(DEPTH_MAX)) * scale,
+    }
+}
+
 impl TriangleSetup {
     /// The setup of a triangle, or `None` when it has no area on the subpixel grid. Vertex
     /// coordinates must be finite and within the guard band (the clipper sees to it).
@@ -132,31 +233,8 @@ impl TriangleSetup {
             };
         }
         let codes = order.map(|k| i128::from(depth_code(vertices[k].depth)));
-        let sum = |f: &dyn Fn(&Linear<i64>) -> i64| -> i128 {
-            (0..3)
-                .map(|i| {
-                    let unbiased = Linear {
-                        c: edges[i].c + bias[i],
-                        ..edges[i]
-                    };
-                    codes[i] * i128::from(f(&unbiased))
-                })
-                .sum()
-        };
-        let scale = 1i128 << DEPTH_FRACTION_BITS;
-        let round_div = |n: i128| {
-            let d = i128::from(area);
-            if n >= 0 {
-                (n * scale + d / 2) / d
-            } else {
-                -((-n * scale + d / 2) / d)
-            }
-        };
-        let depth = Linear {
-            a: round_div(sum(&|l| l.a)),
-            b: round_div(sum(&|l| l.b)),
-            c: round_div(sum(&|l| l.c)),
-        };
+        let oriented = order.map(|k| snapped[k]);
+        let depth = depth_plane(&edges, &bias, area, codes, oriented);
         let xs = snapped.map(|s| s.0);
         let ys = snapped.map(|s| s.1);
         let lo = |m: i64| (m - HALF).div_euclid(SUB) + i64::from((m - HALF).rem_euclid(SUB) != 0);
@@ -182,7 +260,8 @@ impl TriangleSetup {
         self.edges.iter().all(|e| e.at(px, py) >= 0)
     }
 
-    /// The depth code at pixel `(px, py)`.
+    /// The depth code at pixel `(px, py)` (the clamp acts only outside the triangle: at a
+    /// covered centre the floor is already in range, [`depth_plane`]).
     pub fn depth_code_at(&self, px: i64, py: i64) -> u32 {
         let v = self.depth.at(px, py) >> DEPTH_FRACTION_BITS;
         v.clamp(0, i128::from(DEPTH_MAX)) as u32

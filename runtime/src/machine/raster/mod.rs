@@ -6,15 +6,37 @@
 //!
 //! This file is the contract between the geometry pass and the machine frame
 //! (`crate::frame::machine`): [`FrameLayout`] (the frame's own bits at the top of memory) and
-//! [`geometry_program`].
+//! [`geometry_program`]. The parts: [`edges`] (coverage, the graphics processor's edge
+//! classification), [`depth`] (the z-buffer test and write), [`fields`] (G-buffer plane
+//! equations and constants), [`emit`] (the instruction shapes). `docs/rasterization.md`
+//! "The machine's geometry pass" states the numerics.
+//!
+//! Per primitive the stream is: `E = 1` unmasked; each edge whose sign varies over the array
+//! streamed to its sign and `E &=` it (constant-sign edges resolved here, a triangle outside
+//! every pixel culled); the depth test (`E &=` nearer) and write; the fields; the material
+//! id. The QEE samples absolute pixel indices (the simulator's origin is the region's first
+//! pixel); coefficients are reduced modulo `2^bits` of what they deliver, which changes no
+//! delivered bit and keeps them within `qee_coeff_bits`.
+
+pub mod depth;
+pub mod edges;
+pub mod emit;
+pub mod fields;
+#[cfg(test)]
+mod tests;
 
 use ppsl_compiler::arch::Machine;
-use ppsl_compiler::arch::isa::Program;
+use ppsl_compiler::arch::isa::{Field, Program};
 use ppsl_compiler::back::pxpl::MachineProgram;
+use ppsl_compiler::diag::Code;
 
 use crate::frame::material::FrameMaterial;
-use crate::geometry::Geometry;
+use crate::geometry::bin::PixelRect;
+use crate::geometry::{Geometry, Primitive};
+use crate::raster::setup::{DEPTH_BITS, DEPTH_PLANE_BITS};
 use crate::scene::Scene;
+use edges::EdgeTest;
+use fields::{FieldPlan, PlaneError};
 
 /// The frame's own bits: what survives every shading pass of a region. They sit at the top of
 /// memory, `[memory_bits − reserved, memory_bits)`; materials are compiled for the machine
@@ -25,7 +47,8 @@ pub struct FrameLayout {
     pub memory_bits: u32,
     /// R: how many bits at the top of memory the frame keeps.
     pub reserved: u32,
-    /// The z-buffer: the visible depth code, one frame-wide format.
+    /// The z-buffer: the visible depth code, one frame-wide format: `DEPTH_BITS + 1` bits, the
+    /// background all ones (`2^25 − 1`, above every code, as the CPU's `u32::MAX`).
     pub depth_start: u16,
     pub depth_bits: u16,
     /// The material id: 0 for the background, material index + 1 elsewhere.
@@ -55,16 +78,41 @@ pub struct GeometryProgram {
 /// Why a region's geometry pass cannot be made.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum GeometryError {
-    /// The geometry pass on the machine is not built yet.
+    /// The geometry pass on the machine is not built yet (no longer returned).
     #[error("the geometry pass on the machine is not built yet")]
     NotBuilt,
+    /// A G-buffer field the geometry pass does not write (E1210).
+    #[error("material `{material}`: the machine's geometry pass cannot write G-buffer field `{field}`: {reason}")]
+    Field {
+        material: String,
+        field: String,
+        reason: String,
+    },
+    /// A primitive the geometry pass does not rasterize (E1211).
+    #[error("object {object}: {what} on the machine is not built yet (render it with the JIT backend)")]
+    Primitive { object: u32, what: String },
+    /// Numbers that do not fit the machine's QEE (E1212).
+    #[error("{0}")]
+    Numerics(String),
+}
+
+impl GeometryError {
+    /// The diagnostic code.
+    pub fn code(&self) -> Code {
+        match self {
+            GeometryError::NotBuilt => Code::BackendNotYet,
+            GeometryError::Field { .. } => Code::GeometryFieldUnsupported,
+            GeometryError::Primitive { .. } => Code::GeometryPrimitiveUnsupported,
+            GeometryError::Numerics(_) => Code::GeometryNumerics,
+        }
+    }
 }
 
 impl FrameLayout {
     /// The layout of a frame with `materials` materials on `machine`.
     pub fn new(machine: &Machine, materials: usize) -> FrameLayout {
         let material_bits = (usize::BITS - materials.leading_zeros()).max(1) as u16;
-        let depth_bits = crate::raster::setup::DEPTH_BITS as u16;
+        let depth_bits = DEPTH_BITS as u16 + 1;
         let reserved = u32::from(depth_bits) + u32::from(material_bits);
         let depth_start = (machine.memory_bits - reserved) as u16;
         FrameLayout {
@@ -92,6 +140,144 @@ pub fn geometry_program(
     layout: &FrameLayout,
     machine: &Machine,
 ) -> Result<GeometryProgram, GeometryError> {
-    let _ = (geometry, k, scene, materials, layout, machine);
-    Err(GeometryError::NotBuilt)
+    let word = machine.qee_word_bits;
+    if word < DEPTH_PLANE_BITS {
+        return Err(GeometryError::Numerics(format!(
+            "the depth plane needs {DEPTH_PLANE_BITS} QEE bits (a {DEPTH_BITS}-bit code and its \
+             fraction bits); this machine's QEE delivers {word}"
+        )));
+    }
+    let region = geometry.regions.rect(k);
+    let array = PixelRect {
+        x0: region.x0,
+        y0: region.y0,
+        x1: region.x0 + i64::from(machine.array_width),
+        y1: region.y0 + i64::from(machine.array_height),
+    };
+    // Per material and whether the object supplies `uv`: its fields, or why not.
+    let mut plans: Vec<[Option<Result<Vec<FieldPlan>, fields::Refusal>>; 2]> =
+        (0..materials.len()).map(|_| [None, None]).collect();
+    let mut p = Program::new();
+    let bins = geometry.bins.get(k).map_or(&[][..], |b| &b[..]);
+    p.instrs.reserve(bins.len() * 160);
+    p.fields.push(Field {
+        name: "depth".into(),
+        start: layout.depth_start,
+        width: layout.depth_bits,
+        signed: false,
+    });
+    p.fields.push(Field {
+        name: "material".into(),
+        start: layout.material_start,
+        width: layout.material_bits,
+        signed: false,
+    });
+    p.comment(format!("geometry pass of region {k}: clear the z-buffer and material id"));
+    let depth_w = u32::from(layout.depth_bits);
+    emit::const_to_field(&mut p, layout.depth_start, depth_w, -1, true);
+    emit::const_to_field(
+        &mut p,
+        layout.material_start,
+        u32::from(layout.material_bits),
+        0,
+        true,
+    );
+    let mut primitives = 0;
+    for &id in bins {
+        let prim = &geometry.primitives[id as usize];
+        let object = prim.object();
+        let t = match prim {
+            Primitive::Triangle(t) => t,
+            Primitive::Sphere(_) => {
+                return Err(GeometryError::Primitive {
+                    object,
+                    what: "a sphere".into(),
+                });
+            }
+        };
+        let rr = t.setup.rect.intersect(&array);
+        if rr.is_empty() {
+            continue;
+        }
+        let tests = t.setup.edges.map(|e| edges::classify(&e, &array));
+        if tests.contains(&EdgeTest::Outside) {
+            continue;
+        }
+        let m = scene
+            .objects
+            .get(object as usize)
+            .map(|o| o.material.0 as usize)
+            .filter(|&m| m < materials.len())
+            .ok_or_else(|| {
+                GeometryError::Numerics(format!("object {object} has no material of the frame"))
+            })?;
+        let has_uv = geometry.has_uv.get(object as usize).copied().unwrap_or(false);
+        let material = &materials[m];
+        let plan = plans[m][usize::from(has_uv)]
+            .get_or_insert_with(|| fields::plan(material.program, material.material, has_uv));
+        let plan = plan.as_ref().map_err(|(field, reason)| GeometryError::Field {
+            material: material.material.name.clone(),
+            field: field.clone(),
+            reason: reason.clone(),
+        })?;
+        primitives += 1;
+        p.comment(format!("triangle {id} (object {object})"));
+        emit::enable_all(&mut p);
+        for test in &tests {
+            if let EdgeTest::Stream { a, b, c, bits } = *test {
+                if bits > word {
+                    return Err(GeometryError::Numerics(format!(
+                        "an edge of triangle {id} needs {bits} QEE bits over region {k}; the \
+                         QEE delivers {word}"
+                    )));
+                }
+                emit::load_linear(&mut p, a, b, c, bits);
+                emit::sign_to_enable(&mut p, bits);
+            }
+        }
+        depth::test_and_write(&mut p, &t.setup.depth, layout);
+        fields::emit_triangle(&mut p, t, &rr, plan, word).map_err(|(n, e)| {
+            let field = plan[n].name.clone();
+            let material = material.material.name.clone();
+            match e {
+                PlaneError::OutOfRange => GeometryError::Field {
+                    material,
+                    field,
+                    reason: format!(
+                        "triangle {id} of object {object} has vertex values outside the \
+                         declared range, which the CPU clamps per pixel (not built)"
+                    ),
+                },
+                PlaneError::Wraps => GeometryError::Field {
+                    material,
+                    field,
+                    reason: format!(
+                        "on triangle {id} of object {object} the field's format has no room \
+                         for the plane's rounding"
+                    ),
+                },
+                PlaneError::TooWide => GeometryError::Field {
+                    material,
+                    field,
+                    reason: format!("the field is wider than the QEE's {word} bits"),
+                },
+            }
+        })?;
+        emit::const_to_field(
+            &mut p,
+            layout.material_start,
+            u32::from(layout.material_bits),
+            m as i64 + 1,
+            false,
+        );
+    }
+    emit::enable_all(&mut p);
+    p.validate(machine)
+        .map_err(|e| GeometryError::Numerics(format!("the geometry pass is not valid: {e}")))?;
+    let clocks = machine.program_clocks(&p);
+    Ok(GeometryProgram {
+        program: p,
+        clocks,
+        primitives,
+    })
 }

@@ -1,0 +1,274 @@
+//! The G-buffer fields of one triangle on the machine, under its final enable: each entry of
+//! its material's layout either a QEE plane equation in the field's own fixed-point format or
+//! a constant, then the material id.
+//!
+//! **Plane equations.** An ordinary varying is linear in screen space: `V = Σ lᵢ·vᵢ` with the
+//! setup's barycentric weights (the CPU's `raster::varyings`), and the CPU stores
+//! `⌊V·2^F + ½⌋` (`Format::quantize`, F the field's fraction bits). The machine streams
+//! `P = A·X + B·Y + C` with `k` guard fraction bits below the field — `A = round(∂V/∂x·2^(F+k))`,
+//! likewise `B`, and `C = round((V·2^F + ½)·2^k)` at a reference pixel (the centre of the
+//! triangle's pixel box within the array; `X`, `Y` are offsets from it, folded back into the
+//! absolute coordinates the QEE samples) — drops the `k` guard bits and keeps the next `w`.
+//! The three roundings put `P` within `Δ = ½·(|X| + |Y| + 1)` units of the exact value, so the
+//! decoded raw is within `⌈Δ/2^k⌉` of the CPU's, and within **1 LSB** whenever `2^k > Δ`.
+//! `k` is the least with `2^k > Δ` (at most 8 for a box across the whole array), but no more
+//! than `qee_word_bits − w`: a 26-bit field on the 32-bit QEE gets at most 6 guard bits, so
+//! its bound is 1 LSB for boxes with `|X| + |Y| < 127` and at most 2 LSB beyond
+//! ([`bound_lsb`] is the bound of each field, the tests decode and check it).
+//!
+//! **Constants** (a varying the object does not supply) are the CPU's own value — its declared
+//! range kept, then quantized — written bit by bit from the instruction (`SrcB::Const`):
+//! exact. **Refused with E1210**, naming the field: `perspective` varyings (their numerators
+//! and derivatives follow the CPU's per-pixel bands, not one plane), `unit` varyings
+//! (normalized per pixel), the loaded `P`/`I`, `depth`, fields spilled to the backing store
+//! (writing one per primitive would be a load–modify–store of a whole block), and a varying
+//! whose vertex values leave its declared range (the CPU clamps per pixel).
+
+use ppsl_compiler::analysis::Format;
+use ppsl_compiler::arch::isa::Program;
+use ppsl_compiler::back::pxpl::MachineProgram;
+use ppsl_compiler::back::pxpl::perspective::Source;
+use ppsl_compiler::ir::{Expr, ParamRange};
+
+use super::emit;
+use crate::frame::gbuffer::supplied;
+use crate::frame::material::FrameMaterial;
+use crate::geometry::TrianglePrim;
+use crate::geometry::bin::PixelRect;
+use crate::raster::varyings::Attribute;
+
+/// Where one G-buffer field's value comes from.
+#[derive(Debug, Clone, PartialEq)]
+pub enum FieldSource {
+    /// Component `component` of a geometry attribute, interpolated linearly; its vertex
+    /// values must lie in `[lo, hi]` (the declared interval, or unbounded).
+    Plane {
+        attribute: Attribute,
+        component: usize,
+        lo: f64,
+        hi: f64,
+    },
+    /// The field's raw value.
+    Constant(i64),
+}
+
+/// One field as the geometry pass writes it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FieldPlan {
+    pub name: String,
+    pub start: u16,
+    pub width: u16,
+    pub format: Format,
+    pub source: FieldSource,
+}
+
+/// Why a field cannot be written: its name and the reason.
+pub type Refusal = (String, String);
+
+/// The fields of `program`'s G-buffer for an object that does (`has_uv`) or does not supply
+/// `uv`, in layout order.
+pub fn plan(
+    program: &MachineProgram,
+    material: &FrameMaterial,
+    has_uv: bool,
+) -> Result<Vec<FieldPlan>, Refusal> {
+    let surface = &material.surface;
+    let mut out = Vec::with_capacity(program.gbuffer.entries.len());
+    for e in &program.gbuffer.entries {
+        let refuse = |why: &str| Err((e.name.clone(), why.to_string()));
+        if e.block.is_some() {
+            return refuse(
+                "it is spilled to the backing store, which the geometry pass does not write per \
+                 primitive (that would be a load-modify-store of a whole block)",
+            );
+        }
+        if e.builtin {
+            return refuse("the loaded `P` needs a divide per pixel, not built in the geometry pass");
+        }
+        let id = match &program.plan.surface.values[e.value].expr {
+            Expr::Param(p) => match program.perspective.sources.get(*p) {
+                None | Some(Source::Same(_)) => *p,
+                Some(_) => {
+                    return refuse(
+                        "perspective numerators, denominator and derivatives are not built in \
+                         the geometry pass",
+                    );
+                }
+            },
+            _ => return refuse("only varyings are built in the geometry pass (not `depth`)"),
+        };
+        let Some(param) = surface.params.get(id) else {
+            return refuse("the material's surface has no such parameter");
+        };
+        let source = match supplied(surface, id, has_uv) {
+            Some(attribute) => {
+                if param.perspective {
+                    return refuse("a perspective varying is not a plane equation");
+                }
+                let (lo, hi) = match param.range {
+                    Some(ParamRange::Unit) => {
+                        return refuse("a `unit` varying is normalized per pixel, not built");
+                    }
+                    Some(ParamRange::Interval { lo, hi }) => (lo, hi),
+                    _ => (f64::NEG_INFINITY, f64::INFINITY),
+                };
+                FieldSource::Plane {
+                    attribute,
+                    component: e.component,
+                    lo,
+                    hi,
+                }
+            }
+            None => {
+                let mut value = material
+                    .constants
+                    .get(id)
+                    .cloned()
+                    .flatten()
+                    .unwrap_or_default();
+                value.resize(param.ty.components(), 0.0);
+                keep_range(param.range, &mut value);
+                FieldSource::Constant(e.format.quantize(value[e.component.min(value.len() - 1)]))
+            }
+        };
+        out.push(FieldPlan {
+            name: e.name.clone(),
+            start: e.start,
+            width: e.width,
+            format: e.format,
+            source,
+        });
+    }
+    Ok(out)
+}
+
+/// The CPU's promise of a declared range on a constant (`frame::gbuffer`): `unit`
+/// normalized, an interval clamped.
+fn keep_range(range: Option<ParamRange>, value: &mut [f64]) {
+    match range {
+        Some(ParamRange::Unit) => {
+            let len = value.iter().map(|v| v * v).sum::<f64>().sqrt();
+            if len > 0.0 {
+                value.iter_mut().for_each(|v| *v /= len);
+            }
+        }
+        Some(ParamRange::Interval { lo, hi }) => {
+            value.iter_mut().for_each(|v| *v = v.clamp(lo, hi));
+        }
+        _ => {}
+    }
+}
+
+/// The guard bits and the bound (in LSBs of the field) of a plane equation of a `width`-bit
+/// field over a box reaching `reach` = `|X| + |Y|` pixels from its reference pixel.
+pub fn guard_and_bound(width: u32, reach: i64, word_bits: u32) -> (u32, u32) {
+    // Δ plus a margin for the f64 arithmetic of the coefficients (relative 2^-50).
+    let delta = 0.5 * (reach as f64 + 1.0) + 1e-3;
+    let max_k = word_bits.saturating_sub(width);
+    let mut k = 0;
+    while k < max_k && 2f64.powi(k as i32) <= delta {
+        k += 1;
+    }
+    let scaled = delta / 2f64.powi(k as i32);
+    (k, (scaled.ceil() as u32).max(1))
+}
+
+/// The bound in LSBs of a `width`-bit field written over a whole `array_width` ×
+/// `array_height` array (the worst box): what `docs/rasterization.md` states.
+pub fn bound_lsb(width: u32, array_width: u32, array_height: u32, word_bits: u32) -> u32 {
+    let reach = i64::from(array_width / 2 + array_height / 2);
+    guard_and_bound(width, reach, word_bits).1
+}
+
+/// What went wrong with a plane on one triangle.
+pub enum PlaneError {
+    /// A vertex value outside the declared range (the CPU clamps per pixel).
+    OutOfRange,
+    /// The decoded value could leave the field's format.
+    Wraps,
+    /// The field is wider than the QEE word.
+    TooWide,
+}
+
+/// Emits the fields of `plans` for triangle `t` whose pixel box within the array is `rr`.
+pub fn emit_triangle(
+    p: &mut Program,
+    t: &TrianglePrim,
+    rr: &PixelRect,
+    plans: &[FieldPlan],
+    word_bits: u32,
+) -> Result<(), (usize, PlaneError)> {
+    let s = &t.setup;
+    let inv = 1.0 / s.area as f64;
+    let (xr, yr) = ((rr.x0 + rr.x1 - 1) / 2, (rr.y0 + rr.y1 - 1) / 2);
+    let reach = (xr - rr.x0).max(rr.x1 - 1 - xr) + (yr - rr.y0).max(rr.y1 - 1 - yr);
+    // Barycentric weights at the reference pixel and their steps.
+    let l = [0, 1, 2].map(|i| (s.edges[i].at(xr, yr) + s.bias[i]) as f64 * inv);
+    let lx = [0, 1, 2].map(|i| s.edges[i].a as f64 * inv);
+    let ly = [0, 1, 2].map(|i| s.edges[i].b as f64 * inv);
+    for (n, f) in plans.iter().enumerate() {
+        match f.source {
+            FieldSource::Constant(raw) => {
+                emit::const_to_field(p, f.start, u32::from(f.width), raw, false);
+            }
+            FieldSource::Plane {
+                attribute,
+                component,
+                lo,
+                hi,
+            } => {
+                let v: [f64; 3] = match attribute {
+                    Attribute::Normal => t.normal.map(|n| n.to_array()[component]),
+                    Attribute::Uv => t.uv.map(|uv| uv.to_array()[component.min(1)]),
+                };
+                let tol = 1e-9;
+                if v.iter().any(|&x| !(x >= lo - tol && x <= hi + tol)) {
+                    return Err((n, PlaneError::OutOfRange));
+                }
+                let w = u32::from(f.width);
+                if w > word_bits {
+                    return Err((n, PlaneError::TooWide));
+                }
+                let (k, bound) = guard_and_bound(w, reach, word_bits);
+                let unit = 2f64.powi(i32::from(f.format.frac_bits) + k as i32);
+                let vmin = v.iter().copied().fold(f64::INFINITY, f64::min);
+                let vmax = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+                let scale = f.format.ulp().recip();
+                let reach_lo = (vmin * scale).floor() - f64::from(bound) - 1.0;
+                let reach_hi = (vmax * scale).ceil() + f64::from(bound) + 1.0;
+                if reach_lo < f.format.min_raw() as f64 || reach_hi > f.format.max_raw() as f64 {
+                    return Err((n, PlaneError::Wraps));
+                }
+                let dot = |w: &[f64; 3]| w[0] * v[0] + w[1] * v[1] + w[2] * v[2];
+                let a = (dot(&lx) * unit).round() as i128;
+                let b = (dot(&ly) * unit).round() as i128;
+                let c_ref = ((dot(&l) * scale + 0.5) * 2f64.powi(k as i32)).round() as i128;
+                let c = c_ref - a * i128::from(xr) - b * i128::from(yr);
+                emit::load_linear(p, a, b, c, w + k);
+                emit::skip(p, k);
+                emit::stream_to_field(p, f.start, w);
+            }
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn guard_bits_and_bounds() {
+        // A small box: 2 guard bits keep the bound at 1 LSB.
+        assert_eq!(guard_and_bound(23, 4, 32), (2, 1));
+        // The worst box of a 128 × 128 array: 7 guard bits for a 23-bit field.
+        assert_eq!(guard_and_bound(23, 128, 32), (7, 1));
+        // A 26-bit field: at most 6 guard bits; 1 LSB below a reach of 127, 2 beyond.
+        assert_eq!(guard_and_bound(26, 126, 32), (6, 1));
+        assert_eq!(guard_and_bound(26, 128, 32), (6, 2));
+        assert_eq!(bound_lsb(26, 128, 128, 32), 2);
+        assert_eq!(bound_lsb(24, 128, 128, 32), 1);
+        // A 32-bit field has no guard bit: the rounding of its slopes alone is the bound.
+        assert_eq!(guard_and_bound(32, 128, 32), (0, 65));
+    }
+}

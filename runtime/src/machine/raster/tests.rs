@@ -1,0 +1,2 @@
+//! The geometry pass against the CPU reference: coverage and depth identical, fields within
+//! their bound.

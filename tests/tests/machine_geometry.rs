@@ -1,0 +1,293 @@
+//! The machine's geometry pass (`machine::raster`) against the CPU reference rasterizer
+//! (`raster::rasterize_region`): coverage, depth codes and material ids identical pixel for
+//! pixel on random triangles, a primitive spanning ±100,000 pixels and the shipped scenes'
+//! meshes; every decoded G-buffer field within its stated bound of the CPU's quantized value;
+//! the listing and clocks of one triangle.
+
+use std::path::Path;
+
+use ppsl_compiler::analysis::Accuracy;
+use ppsl_compiler::arch::Machine;
+use ppsl_compiler::arch::asm::format_program;
+use ppsl_compiler::back::pxpl::{MachineProgram, compile_machine};
+use ppsl_compiler::interp::Rng;
+use ppsl_runtime::api::{Renderer, SceneBuilder};
+use ppsl_runtime::frame::material::FrameMaterial;
+use ppsl_runtime::geometry::{Geometry, Primitive};
+use ppsl_runtime::machine::Simulator;
+use ppsl_runtime::machine::raster::fields::{self, FieldSource};
+use ppsl_runtime::machine::raster::{FrameLayout, RasterMaterial, geometry_program};
+use ppsl_runtime::raster::varyings::interpolate;
+use ppsl_runtime::raster::{NONE, rasterize_region};
+use ppsl_runtime::scene::Scene;
+
+const FLAT: &str = "surface flat(varying N: vec3 in [-1, 1], varying kd: float in [0, 1] = 0.8) \
+                    -> float { return kd * (0.5 + 0.5 * N.z); }";
+
+/// The materials compiled for the machine less the frame's reserve.
+fn programs(
+    materials: &[FrameMaterial],
+    geometry: &Geometry,
+    machine: &Machine,
+) -> (FrameLayout, Vec<MachineProgram>) {
+    let layout = FrameLayout::new(machine, materials.len());
+    let reduced = Machine {
+        memory_bits: machine.memory_bits - layout.reserved,
+        ..machine.clone()
+    };
+    let programs = materials
+        .iter()
+        .map(|m| {
+            compile_machine(
+                &m.surface,
+                &m.binding,
+                &reduced,
+                &geometry.camera.view,
+                Accuracy::default(),
+            )
+            .expect("compiles for the machine")
+        })
+        .collect();
+    (layout, programs)
+}
+
+/// What one region's comparison found.
+#[derive(Debug, Default)]
+struct Compared {
+    covered: usize,
+    primitives: usize,
+    clocks: u64,
+    /// The largest |machine − CPU| raw over every plane field, in LSBs.
+    worst_field: i64,
+}
+
+/// Runs the geometry pass of every region with primitives and compares with the CPU.
+fn compare_scene(scene: &Scene, materials: &[FrameMaterial], machine: &Machine) -> Compared {
+    let geometry = Geometry::build(scene, machine.array_width, machine.array_height)
+        .expect("geometry builds");
+    let (layout, programs) = programs(materials, &geometry, machine);
+    let raster: Vec<RasterMaterial> = programs
+        .iter()
+        .zip(materials)
+        .map(|(program, material)| RasterMaterial { program, material })
+        .collect();
+    let mut out = Compared::default();
+    for k in 0..geometry.regions.count() {
+        if geometry.bins[k].is_empty() {
+            continue;
+        }
+        let gp = geometry_program(&geometry, k, scene, &raster, &layout, machine)
+            .expect("geometry pass");
+        assert_eq!(gp.clocks, machine.program_clocks(&gp.program));
+        out.primitives += gp.primitives;
+        out.clocks += gp.clocks;
+        let rect = geometry.regions.rect(k);
+        let mut sim = Simulator::new(machine);
+        sim.set_origin(rect.x0, rect.y0);
+        sim.run(&gp.program).expect("runs");
+        let depth = sim
+            .read_field(
+                u32::from(layout.depth_start),
+                u32::from(layout.depth_bits),
+                false,
+            )
+            .unwrap();
+        let material = sim
+            .read_field(
+                u32::from(layout.material_start),
+                u32::from(layout.material_bits),
+                false,
+            )
+            .unwrap();
+        let cpu = rasterize_region(&geometry, k);
+        let aw = machine.array_width as usize;
+        // Decoded fields, per material, per entry.
+        let decoded: Vec<Vec<Vec<i64>>> = programs
+            .iter()
+            .map(|p| {
+                p.gbuffer
+                    .entries
+                    .iter()
+                    .map(|e| {
+                        sim.read_field(u32::from(e.start), u32::from(e.width), e.format.signed)
+                            .unwrap()
+                    })
+                    .collect()
+            })
+            .collect();
+        for y in 0..rect.height() {
+            for x in 0..rect.width() {
+                let i = y * rect.width() + x;
+                let m = y * aw + x;
+                let (px, py) = (rect.x0 + x as i64, rect.y0 + y as i64);
+                let prim = cpu.primitive[i];
+                if prim == NONE {
+                    assert_eq!(
+                        (material[m], depth[m]),
+                        (0, (1 << layout.depth_bits) - 1),
+                        "pixel ({px}, {py}) is background on the CPU"
+                    );
+                    continue;
+                }
+                out.covered += 1;
+                let p = &geometry.primitives[prim as usize];
+                let mat = scene.objects[p.object() as usize].material.0 as usize;
+                assert_eq!(
+                    (material[m], depth[m]),
+                    (mat as i64 + 1, i64::from(cpu.depth[i])),
+                    "pixel ({px}, {py}): material id and depth code"
+                );
+                let has_uv = geometry.has_uv[p.object() as usize];
+                let plan = fields::plan(&programs[mat], &materials[mat], has_uv).unwrap();
+                for (n, f) in plan.iter().enumerate() {
+                    let got = decoded[mat][n][m];
+                    match f.source {
+                        FieldSource::Constant(raw) => assert_eq!(got, raw, "{}", f.name),
+                        FieldSource::Plane {
+                            attribute,
+                            component,
+                            lo,
+                            hi,
+                        } => {
+                            let v = interpolate(&geometry, p, px, py, attribute, false).value
+                                [component];
+                            let want = f.format.quantize(v.clamp(lo, hi));
+                            let bound = fields::bound_lsb(
+                                u32::from(f.width),
+                                machine.array_width,
+                                machine.array_height,
+                                machine.qee_word_bits,
+                            );
+                            let err = (got - want).abs();
+                            assert!(
+                                err <= i64::from(bound),
+                                "pixel ({px}, {py}) field {}: machine {got}, CPU {want}",
+                                f.name
+                            );
+                            out.worst_field = out.worst_field.max(err);
+                        }
+                    }
+                }
+            }
+        }
+    }
+    out
+}
+
+/// A scene of `n` random triangles in front of the camera (overlapping, in depth), one or
+/// two materials.
+fn random_scene(seed: u64, n: usize, w: u32, h: u32, spread: f32) -> Scene {
+    let mut rng = Rng::new(seed);
+    let mut f = || (rng.next_u64() % 20001) as f32 / 10000.0 - 1.0;
+    let mut b = SceneBuilder::new(w, h);
+    b.look_from([0.0, 0.0, 3.0], [0.0, 0.0, 0.0]);
+    let m0 = b.material_source("a", FLAT, &[]);
+    let m1 = b.material_source("b", FLAT, &[]);
+    for t in 0..n {
+        let c = [f() * spread, f() * spread, f()];
+        let s = 0.02 + 0.3 * (f() + 1.0);
+        let pos: Vec<[f32; 3]> = (0..3)
+            .map(|_| [c[0] + s * f(), c[1] + s * f(), c[2] + s * f()])
+            .collect();
+        b.mesh(&pos, &[[0, 1, 2]], if t % 3 == 0 { m1 } else { m0 });
+    }
+    b.build()
+}
+
+fn materials_of(scene: &Scene) -> Vec<FrameMaterial> {
+    Renderer::new(scene.clone())
+        .expect("materials bind")
+        .materials()
+        .to_vec()
+}
+
+#[test]
+fn random_triangles_match_the_cpu_exactly() {
+    let machine = Machine {
+        array_width: 64,
+        array_height: 64,
+        ..Machine::default()
+    };
+    for seed in 1..=4 {
+        let scene = random_scene(seed, 60, 200, 150, 1.2);
+        let materials = materials_of(&scene);
+        let c = compare_scene(&scene, &materials, &machine);
+        assert!(c.covered > 5000, "seed {seed}: {c:?}");
+        assert!(c.worst_field <= 1, "{c:?}");
+    }
+}
+
+#[test]
+fn a_primitive_spanning_a_hundred_thousand_pixels_never_wraps() {
+    let machine = Machine {
+        array_width: 64,
+        array_height: 64,
+        ..Machine::default()
+    };
+    let mut b = SceneBuilder::new(160, 120);
+    b.look_from([0.0, 0.0, 1.0], [0.0, 0.0, 0.0]);
+    let m = b.material_source("a", FLAT, &[]);
+    // Seen from 1 unit away at 45°: ±600 units is ±~70,000 pixels before the guard band.
+    b.mesh(
+        &[[-600.0, -500.0, -0.5], [700.0, -400.0, -0.2], [-100.0, 650.0, -0.8]],
+        &[[0, 1, 2]],
+        m,
+    );
+    b.mesh(&[[-0.2, -0.2, 0.1], [0.3, -0.1, 0.0], [0.0, 0.25, 0.2]], &[[0, 1, 2]], m);
+    let scene = b.build();
+    let materials = materials_of(&scene);
+    let geometry = Geometry::build(&scene, 64, 64).unwrap();
+    let span = geometry
+        .primitives
+        .iter()
+        .filter_map(|p| match p {
+            Primitive::Triangle(t) => Some(t.setup.rect.width().max(t.setup.rect.height())),
+            Primitive::Sphere(_) => None,
+        })
+        .max()
+        .unwrap_or(0);
+    assert!(span > 100_000, "the big triangle spans {span} pixels");
+    let c = compare_scene(&scene, &materials, &machine);
+    assert_eq!(c.covered, 160 * 120);
+}
+
+#[test]
+fn shipped_meshes_match_the_cpu_exactly() {
+    let machine = Machine::default();
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shaders/scenes");
+    let (renderer, _) = Renderer::load(&root.join("teapot.toml"), &[]).expect("loads");
+    let mut scene = renderer.scene().clone();
+    // A smaller screen keeps the test quick; the setup is the same.
+    scene.screen.width = 320;
+    scene.screen.height = 256;
+    let c = compare_scene(&scene, renderer.materials(), &machine);
+    assert!(c.covered > 10_000, "{c:?}");
+}
+
+#[test]
+fn one_triangle_listing_and_clocks() {
+    let machine = Machine {
+        array_width: 16,
+        array_height: 16,
+        ..Machine::default()
+    };
+    let mut b = SceneBuilder::new(16, 16);
+    b.look_from([0.0, 0.0, 3.0], [0.0, 0.0, 0.0]);
+    let m = b.material_source("flat", FLAT, &[]);
+    b.mesh(&[[-0.5, -0.4, 0.0], [0.6, -0.3, 0.2], [0.0, 0.5, -0.1]], &[[0, 1, 2]], m);
+    let scene = b.build();
+    let materials = materials_of(&scene);
+    let geometry = Geometry::build(&scene, 16, 16).unwrap();
+    let (layout, programs) = programs(&materials, &geometry, &machine);
+    let raster = [RasterMaterial {
+        program: &programs[0],
+        material: &materials[0],
+    }];
+    let gp = geometry_program(&geometry, 0, &scene, &raster, &layout, &machine).unwrap();
+    assert_eq!(gp.primitives, 1);
+    insta::assert_snapshot!(format!(
+        "; {} clocks\n{}",
+        gp.clocks,
+        format_program(&gp.program)
+    ));
+}
