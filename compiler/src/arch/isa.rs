@@ -374,6 +374,24 @@ impl Program {
                             ),
                         );
                     }
+                    let cb = m.qee_coeff_bits.min(64);
+                    let (lo, hi) = (
+                        i128::from(i64::MIN) >> (64 - cb),
+                        i128::from(i64::MAX) >> (64 - cb),
+                    );
+                    if let Some(c) = load
+                        .coeffs
+                        .iter()
+                        .find(|&&c| !(lo..=hi).contains(&i128::from(c)))
+                    {
+                        return err(
+                            index,
+                            format!(
+                                "QEE coefficient {c} does not fit the machine's {cb}-bit \
+                                 coefficients ({lo}..={hi})"
+                            ),
+                        );
+                    }
                     qee_left = Some(u32::from(load.bits));
                 }
                 Instr::StoreBlock { base, block } | Instr::LoadBlock { base, block } => {
@@ -533,6 +551,13 @@ mod tests {
         let mut p = Program::new();
         p.instrs.push(Instr::LoadQee(0));
         assert!(p.validate(&m).is_err());
+        // Coefficients: 32 bits two's complement by default.
+        let mut p = Program::new();
+        p.load_qee(QeeLoad::linear(i64::from(i32::MIN), i64::from(i32::MAX), 0, 8));
+        p.validate(&m).unwrap();
+        let mut p = Program::new();
+        p.load_qee(QeeLoad::linear(1 << 31, 0, 0, 8));
+        assert!(p.validate(&m).unwrap_err().message.contains("32-bit"));
     }
 
     #[test]

@@ -50,6 +50,11 @@ pub struct Machine {
     /// the evaluator tree's arithmetic). Default 32: enough for screen-space quadratics at
     /// 1280×1024 with useful fraction bits, and a common word width of the era.
     pub qee_word_bits: u32,
+    /// ASSUMPTION (not published): the width of each of the six coefficients the controller
+    /// loads into the QEE, two's complement. Default 32: the evaluator's arithmetic is
+    /// modulo its word, so a coefficient reduced modulo `2^qee_word_bits` delivers the same
+    /// bits, and the geometry pass loads every plane that way. `Program::validate` checks it.
+    pub qee_coeff_bits: u32,
     /// ASSUMPTION (not published): clocks one 32-bit backing-store block transfer takes.
     /// Default 64 (2 clocks per bit): Kesteloot describes the store only as "significantly
     /// slower" than local memory.
@@ -120,6 +125,7 @@ impl Machine {
             screen_height: 1024,
             qee_setup_clocks: 6,
             qee_word_bits: 32,
+            qee_coeff_bits: 32,
             block_transfer_clocks: 64,
             overlap_transfers: false,
         }
@@ -247,6 +253,12 @@ impl Machine {
                 format!("{} is not in 1..=64", self.qee_word_bits),
             );
         }
+        if self.qee_coeff_bits == 0 || self.qee_coeff_bits > 64 {
+            return bad(
+                "qee_coeff_bits",
+                format!("{} is not in 1..=64", self.qee_coeff_bits),
+            );
+        }
         if self.qee_setup_clocks > 1 << 20 {
             return bad(
                 "qee_setup_clocks",
@@ -344,6 +356,13 @@ mod tests {
         assert!(Machine::from_toml_str("clock_mhz = 0.0").is_err());
         assert!(Machine::from_toml_str("clock_mhz = nan").is_err());
         assert!(Machine::from_toml_str("qee_word_bits = 65").is_err());
+        assert!(Machine::from_toml_str("qee_coeff_bits = 0").is_err());
+        assert_eq!(
+            Machine::from_toml_str("qee_coeff_bits = 40")
+                .unwrap()
+                .qee_coeff_bits,
+            40
+        );
     }
 
     #[test]

@@ -310,6 +310,7 @@ pub const MACHINE_FIELDS: &[&str] = &[
     "screen_height",
     "qee_setup_clocks",
     "qee_word_bits",
+    "qee_coeff_bits",
     "block_transfer_clocks",
     "overlap_transfers",
 ];
