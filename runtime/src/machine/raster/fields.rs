@@ -243,6 +243,12 @@ pub fn emit_triangle(
                 let a = (dot(&lx) * unit).round() as i128;
                 let b = (dot(&ly) * unit).round() as i128;
                 let c_ref = ((dot(&l) * scale + 0.5) * 2f64.powi(k as i32)).round() as i128;
+                if a == 0 && b == 0 {
+                    // A flat plane (a constant normal): the same bits, from the instruction.
+                    let raw = emit::wrap(c_ref >> k, w);
+                    emit::const_to_field(p, f.start, w, raw, false);
+                    continue;
+                }
                 let c = c_ref - a * i128::from(xr) - b * i128::from(yr);
                 emit::load_linear(p, a, b, c, w + k);
                 emit::skip(p, k);
