@@ -63,8 +63,8 @@ struct Compared {
 
 /// Runs the geometry pass of every region with primitives and compares with the CPU.
 fn compare_scene(scene: &Scene, materials: &[FrameMaterial], machine: &Machine) -> Compared {
-    let geometry = Geometry::build(scene, machine.array_width, machine.array_height)
-        .expect("geometry builds");
+    let geometry =
+        Geometry::build(scene, machine.array_width, machine.array_height).expect("geometry builds");
     let (layout, programs) = programs(materials, &geometry, machine);
     let raster: Vec<RasterMaterial> = programs
         .iter()
@@ -229,11 +229,19 @@ fn a_primitive_spanning_a_hundred_thousand_pixels_never_wraps() {
     let m = b.material_source("a", FLAT, &[]);
     // Seen from 1 unit away at 45°: ±600 units is ±~70,000 pixels before the guard band.
     b.mesh(
-        &[[-600.0, -500.0, -0.5], [700.0, -400.0, -0.2], [-100.0, 650.0, -0.8]],
+        &[
+            [-600.0, -500.0, -0.5],
+            [700.0, -400.0, -0.2],
+            [-100.0, 650.0, -0.8],
+        ],
         &[[0, 1, 2]],
         m,
     );
-    b.mesh(&[[-0.2, -0.2, 0.1], [0.3, -0.1, 0.0], [0.0, 0.25, 0.2]], &[[0, 1, 2]], m);
+    b.mesh(
+        &[[-0.2, -0.2, 0.1], [0.3, -0.1, 0.0], [0.0, 0.25, 0.2]],
+        &[[0, 1, 2]],
+        m,
+    );
     let scene = b.build();
     let materials = materials_of(&scene);
     let geometry = Geometry::build(&scene, 64, 64).unwrap();
@@ -274,7 +282,11 @@ fn one_triangle_listing_and_clocks() {
     let mut b = SceneBuilder::new(16, 16);
     b.look_from([0.0, 0.0, 3.0], [0.0, 0.0, 0.0]);
     let m = b.material_source("flat", FLAT, &[]);
-    b.mesh(&[[-0.5, -0.4, 0.0], [0.6, -0.3, 0.2], [0.0, 0.5, -0.1]], &[[0, 1, 2]], m);
+    b.mesh(
+        &[[-0.5, -0.4, 0.0], [0.6, -0.3, 0.2], [0.0, 0.5, -0.1]],
+        &[[0, 1, 2]],
+        m,
+    );
     let scene = b.build();
     let materials = materials_of(&scene);
     let geometry = Geometry::build(&scene, 16, 16).unwrap();

@@ -553,7 +553,12 @@ mod tests {
         assert!(p.validate(&m).is_err());
         // Coefficients: 32 bits two's complement by default.
         let mut p = Program::new();
-        p.load_qee(QeeLoad::linear(i64::from(i32::MIN), i64::from(i32::MAX), 0, 8));
+        p.load_qee(QeeLoad::linear(
+            i64::from(i32::MIN),
+            i64::from(i32::MAX),
+            0,
+            8,
+        ));
         p.validate(&m).unwrap();
         let mut p = Program::new();
         p.load_qee(QeeLoad::linear(1 << 31, 0, 0, 8));

@@ -51,6 +51,8 @@ pub struct Skipped {
 pub struct PaperTable {
     pub rows: Vec<PaperRow>,
     pub skipped: Vec<Skipped>,
+    /// The geometry pass's rows (a complete triangle, its three normals).
+    pub geometry: Vec<super::geometry::GeometryRow>,
 }
 
 /// A stage of the table: its name, the paper's µs, and which source lines compute it.
@@ -202,7 +204,12 @@ pub fn table(machine: &Machine) -> Result<PaperTable, crate::Error> {
             }),
         }
     }
-    Ok(PaperTable { rows, skipped })
+    let geometry = super::geometry::rows(machine)?;
+    Ok(PaperTable {
+        rows,
+        skipped,
+        geometry,
+    })
 }
 
 #[cfg(test)]
@@ -264,5 +271,18 @@ mod tests {
         let (c, mp) = library_compiled(&machine, "shaders/textured.ppsl").unwrap();
         let (sample, _) = stage_of(&c, &mp, |l| l.contains("sample("));
         assert!(tex.ppsl_us >= 5.0 * machine.clocks_to_us(sample));
+        // The geometry rows: a complete Phong triangle under the paper's 8 µs, its normals
+        // three plane equations of Phong's 23-bit normal format (6 setup clocks, the guard
+        // bits, 23 bits each).
+        let [tri, normals] = &t.geometry[..] else {
+            panic!("{:?}", t.geometry)
+        };
+        assert!(tri.ppsl_us < 8.0, "{tri:?}");
+        assert_eq!(normals.formats, ["N.x s1.21", "N.y s1.21", "N.z s1.21"]);
+        assert!(
+            normals.clocks >= 3 * 29 && normals.clocks <= 3 * 36,
+            "{normals:?}"
+        );
+        assert!(normals.clocks < tri.clocks);
     }
 }

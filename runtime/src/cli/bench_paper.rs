@@ -45,6 +45,28 @@ pub fn run(machine: &Machine, format: OutputFormat) -> CliResult {
                     r.stage, r.paper_us, r.ppsl_us, r.ratio, r.bits, r.error_bound_lsb
                 );
             }
+            let _ = writeln!(
+                out,
+                "\nthe geometry pass on the machine (machine::raster), one Phong triangle:"
+            );
+            let _ = writeln!(
+                out,
+                "{:<66} {:>9} {:>9} {:>6} {:>6}",
+                "stage", "paper µs", "ppsl µs", "clocks", "instrs"
+            );
+            for g in &t.geometry {
+                let _ = writeln!(
+                    out,
+                    "{:<66} {:>9.2} {:>9.2} {:>6} {:>6}",
+                    g.stage, g.paper_us, g.ppsl_us, g.clocks, g.instructions
+                );
+                let _ = writeln!(out, "    formats: {}", g.formats.join(", "));
+            }
+            let _ = writeln!(
+                out,
+                "    (the paper's 2.25 µs for three normals is what `qee_setup_clocks` = 6 was \
+                 calibrated from: 3 × (6 + 24) clocks)"
+            );
             for s in &t.skipped {
                 let _ = writeln!(
                     out,

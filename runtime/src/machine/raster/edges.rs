@@ -21,7 +21,12 @@ pub enum EdgeTest {
     /// Negative at every pixel of the array: the triangle is culled.
     Outside,
     /// The sign of `a·x + b·y + c` (absolute pixel indices) over `bits` bits.
-    Stream { a: i128, b: i128, c: i128, bits: u32 },
+    Stream {
+        a: i128,
+        b: i128,
+        c: i128,
+        bits: u32,
+    },
 }
 
 /// The smallest two's-complement width holding every integer in `[lo, hi]`.

@@ -83,7 +83,9 @@ pub fn plan(
             );
         }
         if e.builtin {
-            return refuse("the loaded `P` needs a divide per pixel, not built in the geometry pass");
+            return refuse(
+                "the loaded `P` needs a divide per pixel, not built in the geometry pass",
+            );
         }
         let id = match &program.plan.surface.values[e.value].expr {
             Expr::Param(p) => match program.perspective.sources.get(*p) {

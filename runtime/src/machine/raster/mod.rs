@@ -82,14 +82,18 @@ pub enum GeometryError {
     #[error("the geometry pass on the machine is not built yet")]
     NotBuilt,
     /// A G-buffer field the geometry pass does not write (E1210).
-    #[error("material `{material}`: the machine's geometry pass cannot write G-buffer field `{field}`: {reason}")]
+    #[error(
+        "material `{material}`: the machine's geometry pass cannot write G-buffer field `{field}`: {reason}"
+    )]
     Field {
         material: String,
         field: String,
         reason: String,
     },
     /// A primitive the geometry pass does not rasterize (E1211).
-    #[error("object {object}: {what} on the machine is not built yet (render it with the JIT backend)")]
+    #[error(
+        "object {object}: {what} on the machine is not built yet (render it with the JIT backend)"
+    )]
     Primitive { object: u32, what: String },
     /// Numbers that do not fit the machine's QEE (E1212).
     #[error("{0}")]
@@ -172,7 +176,9 @@ pub fn geometry_program(
         width: layout.material_bits,
         signed: false,
     });
-    p.comment(format!("geometry pass of region {k}: clear the z-buffer and material id"));
+    p.comment(format!(
+        "geometry pass of region {k}: clear the z-buffer and material id"
+    ));
     let depth_w = u32::from(layout.depth_bits);
     emit::const_to_field(&mut p, layout.depth_start, depth_w, -1, true);
     emit::const_to_field(
@@ -211,15 +217,21 @@ pub fn geometry_program(
             .ok_or_else(|| {
                 GeometryError::Numerics(format!("object {object} has no material of the frame"))
             })?;
-        let has_uv = geometry.has_uv.get(object as usize).copied().unwrap_or(false);
+        let has_uv = geometry
+            .has_uv
+            .get(object as usize)
+            .copied()
+            .unwrap_or(false);
         let material = &materials[m];
         let plan = plans[m][usize::from(has_uv)]
             .get_or_insert_with(|| fields::plan(material.program, material.material, has_uv));
-        let plan = plan.as_ref().map_err(|(field, reason)| GeometryError::Field {
-            material: material.material.name.clone(),
-            field: field.clone(),
-            reason: reason.clone(),
-        })?;
+        let plan = plan
+            .as_ref()
+            .map_err(|(field, reason)| GeometryError::Field {
+                material: material.material.name.clone(),
+                field: field.clone(),
+                reason: reason.clone(),
+            })?;
         primitives += 1;
         p.comment(format!("triangle {id} (object {object})"));
         emit::enable_all(&mut p);
