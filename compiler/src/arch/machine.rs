@@ -60,6 +60,27 @@ pub struct Machine {
     /// issuing a transfer costs one clock and the transfer channel stays busy for
     /// `block_transfer_clocks`; a later transfer (or the end of the program) waits for it.
     pub overlap_transfers: bool,
+    // The frame model's parameters (docs/frames.md): the stages around the renderers.
+    /// Graphics processors (the MIMD transform and setup engines). Published: 16 (a fully
+    /// configured system, the deferred-shading paper).
+    pub graphics_processors: u32,
+    /// ASSUMPTION (not published per triangle): microseconds one graphics processor takes to
+    /// transform, clip and set up one triangle (the renderer's instruction stream included).
+    /// Default 8: sixteen processors then sustain 2 M triangles/s, Pixel-Planes 5's quoted
+    /// system rate (Fuchs et al. 1989). A frame's graphics-processor time is
+    /// `triangles × this / graphics_processors`; it caps frames/s only where it is longer than
+    /// the renderers' time (the stages overlap from frame to frame).
+    pub gp_us_per_triangle: f64,
+    /// ASSUMPTION (not published): clocks a renderer spends per bit plane of output codes
+    /// read out of pixel memory after a shading pass. Default 2, the backing-store port's
+    /// rate (64 clocks per 32-bit block): on Pixel-Planes 5 results leave the array through
+    /// that port. Counted in each renderer's transfer time.
+    pub readout_clocks_per_bit: u32,
+    /// ASSUMPTION: the ring network's bandwidth from the renderers to the frame buffer in MB/s.
+    /// Default 640: eight 32-bit rings at 20 MHz as described for Pixel-Planes 5 (Fuchs et al.
+    /// 1989). A frame's 3 bytes a pixel over it caps frames/s only where longer than the
+    /// renderers' time.
+    pub ring_mbytes_per_s: f64,
 }
 
 impl Default for Machine {
@@ -122,6 +143,10 @@ impl Machine {
             qee_word_bits: 32,
             block_transfer_clocks: 64,
             overlap_transfers: false,
+            graphics_processors: 16,
+            gp_us_per_triangle: 8.0,
+            readout_clocks_per_bit: 2,
+            ring_mbytes_per_s: 640.0,
         }
     }
 
@@ -251,6 +276,30 @@ impl Machine {
             return bad(
                 "qee_setup_clocks",
                 format!("{} is unreasonably large", self.qee_setup_clocks),
+            );
+        }
+        if self.graphics_processors == 0 || self.graphics_processors > 1 << 16 {
+            return bad(
+                "graphics_processors",
+                format!("{} is not in 1..=65536", self.graphics_processors),
+            );
+        }
+        if !(self.gp_us_per_triangle.is_finite() && self.gp_us_per_triangle >= 0.0) {
+            return bad(
+                "gp_us_per_triangle",
+                format!("{} is not a non-negative number", self.gp_us_per_triangle),
+            );
+        }
+        if self.readout_clocks_per_bit > 1 << 20 {
+            return bad(
+                "readout_clocks_per_bit",
+                format!("{} is unreasonably large", self.readout_clocks_per_bit),
+            );
+        }
+        if !(self.ring_mbytes_per_s.is_finite() && self.ring_mbytes_per_s > 0.0) {
+            return bad(
+                "ring_mbytes_per_s",
+                format!("{} is not a positive number", self.ring_mbytes_per_s),
             );
         }
         if self.block_transfer_clocks > 1 << 20 {

@@ -129,6 +129,11 @@ codes! {
     BackendNotYet = "E1200", Error, "a rendering backend that is not built yet";
     CameraUnusable = "E1201", Error, "a camera or screen a frame cannot be made with";
     JitFailed = "E1202", Error, "a surface the JIT could not compile or run for a frame";
+    ReserveTooLarge = "E1203", Error, "a `--reserve` (or a frame's own bits) that leaves a shading pass no memory";
+    MachineMaterialRefused = "E1204", Error, "a material the machine cannot compile for a frame, on the machine less the frame's reserved bits";
+    StoreBlockCollision = "E1205", Error, "a frame's saved G-buffer blocks or one pass's G-buffer blocks collide with another pass's backing-store blocks";
+    GeometryPassFailed = "E1206", Error, "a region whose geometry pass the machine cannot make";
+    MachineFrameFailed = "E1207", Error, "a frame's pass the simulator could not run (a bug of the frame, not of the scene)";
 
     // IR handed to a backend.
     InvalidIr = "E1300", Error, "IR handed to a backend that breaks an IR invariant (a bug of whoever built it, not of the shader)";

@@ -40,7 +40,9 @@ use ppsl_compiler::span::SourceMap;
 
 pub use builder::{SceneBuilder, smooth_mesh};
 pub use shader::Shader;
-pub use shader_file::{ShaderFile, bind_set, compile_path, load_textures, machine_program};
+pub use shader_file::{
+    ShaderFile, bind_set, compile_path, load_textures, machine_program, machine_program_reserved,
+};
 
 use crate::frame::material::FrameMaterial;
 use crate::frame::{Frame, FrameError, FrameOptions, FrameStats};

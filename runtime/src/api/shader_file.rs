@@ -9,7 +9,7 @@ use std::path::Path;
 use ppsl_compiler::Compilation;
 use ppsl_compiler::analysis::Accuracy;
 use ppsl_compiler::arch::Machine;
-use ppsl_compiler::back::pxpl::{MachineProgram, compile_machine_textured};
+use ppsl_compiler::back::pxpl::{MachineProgram, compile_machine_textured, reserved_machine};
 use ppsl_compiler::diag::{Code, Diagnostic, Diagnostics};
 use ppsl_compiler::driver::{Compiler, FsLoader};
 use ppsl_compiler::interp::{MipTexture, TextureTable};
@@ -500,17 +500,40 @@ pub fn machine_program(
     machine: &Machine,
     target: Accuracy,
 ) -> Result<MachineProgram> {
-    compile_machine_textured(
+    machine_program_reserved(
         surface,
+        sources,
         binding,
         textures,
         machine,
         &View::default(),
+        0,
         target,
     )
-    .map_err(|diagnostics| Error::Refused {
-        what: surface.name.clone(),
-        diagnostics,
-        sources: Box::new(sources.clone()),
-    })
+}
+
+/// [`machine_program`] for `view` on `machine` less its top `reserve` bits
+/// ([`reserved_machine`]): what `ppsl build --reserve R` makes, and what a machine frame
+/// compiles each (shader, binding) with (its view, its reserve), so the two are one program.
+/// A reserve that leaves no memory is error E1203.
+#[allow(clippy::too_many_arguments)]
+pub fn machine_program_reserved(
+    surface: &Surface,
+    sources: &SourceMap,
+    binding: &Binding,
+    textures: &TextureTable,
+    machine: &Machine,
+    view: &View,
+    reserve: u32,
+    target: Accuracy,
+) -> Result<MachineProgram> {
+    let reduced = reserved_machine(machine, reserve)
+        .map_err(|e| Error::nowhere("machine", Code::ReserveTooLarge, e.to_string()))?;
+    compile_machine_textured(surface, binding, textures, &reduced, view, target).map_err(
+        |diagnostics| Error::Refused {
+            what: surface.name.clone(),
+            diagnostics,
+            sources: Box::new(sources.clone()),
+        },
+    )
 }

@@ -1,4 +1,4 @@
-//! `ppsl build FILE [--surface NAME] --emit KINDS [-o PATH] [--format text|json]`: compiles
+//! `ppsl build FILE [--surface NAME] --emit KINDS [--reserve R] [-o PATH] [--format text|json]`: compiles
 //! one surface and writes what is asked for: `ir` (the IR's text form, with source lines;
 //! after specialization when `--set` is given, so that the values show); `microcode` (the
 //! listing, which re-assembles, with each source line before its code), `stats` and
@@ -7,7 +7,8 @@
 //! Cranelift IR of the JIT's shading function, headed by its plane layout: the same for
 //! every `--set`, since uniforms are its arguments, though the values are still checked);
 //! `memmap` (a PNG of pixel memory, bits × time, one color per value; alone, with
-//! `-o FILE.png`). Several kinds in text with `-o PREFIX` go to one file each
+//! `-o FILE.png`). `--reserve R` compiles for the machine less its top R bits: the program a
+//! machine frame uses for this binding (docs/frames.md). Several kinds in text with `-o PREFIX` go to one file each
 //! ([`super::output::prefixed`]).
 
 use std::path::{Path, PathBuf};
@@ -19,7 +20,7 @@ use ppsl_compiler::ir::specialize::specialize;
 
 use super::diagnostics::Reporter;
 use super::error::{CliError, CliResult};
-use super::inputs::{binding, compile_and_choose, machine_program};
+use super::inputs::{binding, compile_and_choose, machine_program_reserved};
 use super::output::{is_stdout, prefixed, write_output};
 use super::{BuildArgs, EmitKind, GlobalArgs, OutputFormat};
 
@@ -44,7 +45,13 @@ pub fn run(args: &BuildArgs, global: &GlobalArgs, reporter: &Reporter) -> CliRes
         )
     });
     let program = if needs_machine {
-        Some(machine_program(surface, &c.sources, reporter, global)?)
+        Some(machine_program_reserved(
+            surface,
+            &c.sources,
+            reporter,
+            global,
+            args.reserve,
+        )?)
     } else {
         None
     };

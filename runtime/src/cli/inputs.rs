@@ -338,7 +338,18 @@ pub fn machine_program(
     reporter: &Reporter,
     global: &GlobalArgs,
 ) -> CliResult<MachineProgram> {
-    match compile_for_machine(surface, sources, reporter, global)? {
+    machine_program_reserved(surface, sources, reporter, global, 0)
+}
+
+/// [`machine_program`] on the machine less its top `reserve` bits (`build --reserve R`).
+pub fn machine_program_reserved(
+    surface: &Surface,
+    sources: &SourceMap,
+    reporter: &Reporter,
+    global: &GlobalArgs,
+    reserve: u32,
+) -> CliResult<MachineProgram> {
+    match compile_for_machine_reserved(surface, sources, reporter, global, reserve)? {
         Ok(mp) => {
             reporter.emit_all(sources, &mp.warnings)?;
             Ok(mp)
@@ -359,6 +370,17 @@ pub fn compile_for_machine(
     reporter: &Reporter,
     global: &GlobalArgs,
 ) -> CliResult<Result<MachineProgram, Diagnostics>> {
+    compile_for_machine_reserved(surface, sources, reporter, global, 0)
+}
+
+/// [`compile_for_machine`] on the machine less its top `reserve` bits.
+fn compile_for_machine_reserved(
+    surface: &Surface,
+    sources: &SourceMap,
+    reporter: &Reporter,
+    global: &GlobalArgs,
+    reserve: u32,
+) -> CliResult<Result<MachineProgram, Diagnostics>> {
     let machine = machine(global, reporter)?;
     let binding = binding(surface, sources, reporter, &global.set)?;
     let table = textures(surface, sources, reporter, global, &binding)?;
@@ -368,7 +390,16 @@ pub fn compile_for_machine(
         format!("compiling `{}` for the machine", surface.name),
     );
     Ok(
-        match api::machine_program(surface, sources, &binding, &table, &machine, target) {
+        match api::machine_program_reserved(
+            surface,
+            sources,
+            &binding,
+            &table,
+            &machine,
+            &ppsl_compiler::ir::View::default(),
+            reserve,
+            target,
+        ) {
             Ok(mp) => Ok(mp),
             Err(Error::Refused { diagnostics, .. }) => Err(diagnostics),
             Err(e) => return Err(report(reporter, sources, e)),

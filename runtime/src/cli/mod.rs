@@ -175,6 +175,10 @@ pub struct BuildArgs {
     /// What to emit, comma-separated: ir, microcode, stats, clif, gbuffer, memmap.
     #[arg(long, value_delimiter = ',', required = true, value_name = "KINDS")]
     pub emit: Vec<EmitKind>,
+    /// Compile for the machine less its top R memory bits (a frame's own bits: its z-buffer
+    /// and material id; docs/frames.md): the program a frame uses for this binding.
+    #[arg(long, value_name = "R", default_value_t = 0)]
+    pub reserve: u32,
     /// Where to write; `-` is stdout. With several kinds in text, a prefix: `-o out/phong`
     /// writes `out/phong.ir`, `out/phong.microcode`, … (a directory: `DIR/SURFACE.KIND`).
     /// [default: stdout]

@@ -7,6 +7,7 @@
 
 pub mod gbuffer;
 pub mod image;
+pub mod machine;
 pub mod material;
 
 use std::collections::HashMap;
@@ -124,6 +125,8 @@ pub struct FrameStats {
     pub shading_ms: f64,
     /// Wall time compiling surfaces with the JIT (part of `shading_ms`).
     pub jit_compile_ms: f64,
+    /// The modeled machine's figures, for a frame made on it ([`machine`]).
+    pub machine: Option<machine::MachineStats>,
 }
 
 /// A finished frame.
@@ -240,7 +243,7 @@ pub fn prepare<'a>(
 
 /// Per material, the index of its group: materials with the same surface (IR text),
 /// uniform block and texture table share one.
-fn group_materials(materials: &[FrameMaterial]) -> Vec<usize> {
+pub(crate) fn group_materials(materials: &[FrameMaterial]) -> Vec<usize> {
     let mut keys: HashMap<(String, Vec<u32>, usize), usize> = HashMap::new();
     materials
         .iter()
@@ -422,6 +425,7 @@ pub fn render(
         gbuffer_ms,
         shading_ms: ms(shade_start) + jit_compile_ms,
         jit_compile_ms,
+        machine: None,
     };
     Ok(Frame {
         width,
@@ -433,7 +437,7 @@ pub fn render(
     })
 }
 
-fn ms(since: Instant) -> f64 {
+pub(crate) fn ms(since: Instant) -> f64 {
     since.elapsed().as_secs_f64() * 1e3
 }
 
@@ -468,14 +472,14 @@ fn compile_groups(prepared: &Prepared) -> Result<(Vec<Group>, f64), FrameError> 
 }
 
 /// The background's stored codes, as 8-bit PNG bytes.
-fn options_background(scene: &Scene, bits: u32) -> [u8; 3] {
+pub(crate) fn options_background(scene: &Scene, bits: u32) -> [u8; 3] {
     scene
         .background
         .map(|c| to_byte(quantize(f64::from(c), bits), bits))
 }
 
 /// A `bits`-bit code scaled to a byte.
-fn to_byte(code: u32, bits: u32) -> u8 {
+pub(crate) fn to_byte(code: u32, bits: u32) -> u8 {
     if bits == 8 {
         return code as u8;
     }
@@ -529,7 +533,7 @@ fn shade_region(
 
 /// Per (material, parameter) with a `length in [a, b]` range that the geometry supplies: the
 /// triangles on which the interpolated value leaves the range.
-fn length_violations(
+pub(crate) fn length_violations(
     scene: &Scene,
     materials: &[FrameMaterial],
     geometry: &Geometry,

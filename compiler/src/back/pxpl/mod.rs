@@ -163,6 +163,38 @@ pub fn compile_machine_textured(
     }
 }
 
+/// Why a machine cannot give up `reserve` bits.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error(
+    "reserving {reserve} of the machine's {memory_bits} memory bits leaves {left}: a shading pass needs at least one bit"
+)]
+pub struct ReserveError {
+    pub reserve: u32,
+    pub memory_bits: u32,
+    pub left: u32,
+}
+
+/// The machine a frame's material is compiled for: `machine` less the top `reserve` bits of
+/// pixel memory (`ppsl build --reserve R`). A program made for it and validated against it
+/// ([`Program::validate`]) never reads or writes `[memory_bits − reserve, memory_bits)`, and
+/// its spill window (the top `block_bits` of the memory it has) sits below the reserve, so
+/// the frame's own bits there survive every pass. Everything else (clock, store, QEE) is
+/// `machine`'s.
+pub fn reserved_machine(machine: &Machine, reserve: u32) -> Result<Machine, ReserveError> {
+    let left = machine.memory_bits.saturating_sub(reserve);
+    if left == 0 {
+        return Err(ReserveError {
+            reserve,
+            memory_bits: machine.memory_bits,
+            left,
+        });
+    }
+    Ok(Machine {
+        memory_bits: left,
+        ..machine.clone()
+    })
+}
+
 /// What a machine program is made for besides its surface.
 struct Pass<'a> {
     binding: &'a Binding,
