@@ -44,6 +44,9 @@ pub use shader_file::{
     ShaderFile, bind_set, compile_path, load_textures, machine_program, machine_program_reserved,
 };
 
+use crate::frame::machine::{
+    GeometrySource, MachineFrame, MachineFrameError, MachineOptions, ProgramCache,
+};
 use crate::frame::material::FrameMaterial;
 use crate::frame::{Frame, FrameError, FrameOptions, FrameStats};
 use crate::geometry::camera::EyeCamera;
@@ -53,7 +56,8 @@ use crate::{Error, Result};
 /// Which machine makes the frame.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Backend {
-    /// The modeled Pixel-Planes 5 (the simulator): not built yet, an error for now.
+    /// The modeled Pixel-Planes 5 (the simulator, `crate::frame::machine`): its frame time
+    /// in the stats.
     Machine,
     /// The CPU reference rasterizer and the Cranelift JIT.
     Jit,
@@ -89,6 +93,34 @@ impl From<FrameError> for Error {
     }
 }
 
+impl From<MachineFrameError> for Error {
+    fn from(e: MachineFrameError) -> Self {
+        let code = match &e {
+            MachineFrameError::Frame(f) => return f.clone().into(),
+            MachineFrameError::Reserve(_) => Code::ReserveTooLarge,
+            MachineFrameError::Refused(r) => {
+                return Error::nowhere(
+                    "machine",
+                    Code::MachineMaterialRefused,
+                    format!("{e}: {}", first_error(&r.diagnostics)),
+                );
+            }
+            MachineFrameError::Collision(_) => Code::StoreBlockCollision,
+            MachineFrameError::Geometry { .. } => Code::GeometryPassFailed,
+            MachineFrameError::Sim(_) => Code::MachineFrameFailed,
+        };
+        Error::nowhere("machine", code, e.to_string())
+    }
+}
+
+/// The first error's message of a refusal (what the frame's error quotes).
+fn first_error(d: &Diagnostics) -> String {
+    d.iter()
+        .find(|d| d.severity == ppsl_compiler::diag::Severity::Error)
+        .map(|d| format!("{} ({})", d.message, d.code.as_str()))
+        .unwrap_or_default()
+}
+
 /// A scene with its materials compiled and bound, ready to render any number of times.
 #[derive(Debug)]
 pub struct Renderer {
@@ -97,6 +129,11 @@ pub struct Renderer {
     options: FrameOptions,
     threads: Option<usize>,
     load_ms: f64,
+    /// The machine `Backend::Machine` models, and how its frames are made.
+    machine: Machine,
+    machine_options: MachineOptions,
+    /// The machine frames' shading programs, compiled once per (shader, binding).
+    programs: ProgramCache,
 }
 
 impl Renderer {
@@ -187,6 +224,9 @@ impl Renderer {
             options: FrameOptions::default(),
             threads: None,
             load_ms: 0.0,
+            machine: Machine::default(),
+            machine_options: MachineOptions::default(),
+            programs: ProgramCache::new(),
         }
     }
 
@@ -195,14 +235,33 @@ impl Renderer {
         self.load_ms
     }
 
-    /// Regions of `machine`'s array size (default 128 × 128).
+    /// Renders on `machine` (default Pixel-Planes 5): regions of its array size, and with
+    /// `Backend::Machine` its memory, renderers and timing.
     pub fn machine(mut self, machine: &Machine) -> Self {
         let bits = self.options.output_bits;
         self.options = FrameOptions {
             output_bits: bits,
             ..FrameOptions::for_machine(machine)
         };
+        self.machine = machine.clone();
         self
+    }
+
+    /// Where a machine frame's G-buffer comes from (default: the geometry pass in microcode).
+    pub fn geometry(mut self, source: GeometrySource) -> Self {
+        self.machine_options.geometry = source;
+        self
+    }
+
+    /// How machine frames are made (geometry source, pass order, judging).
+    pub fn machine_options(mut self, options: MachineOptions) -> Self {
+        self.machine_options = options;
+        self
+    }
+
+    /// The machine `Backend::Machine` models.
+    pub fn machine_model(&self) -> &Machine {
+        &self.machine
     }
 
     /// Output codes of `bits` bits (default 8).
@@ -233,15 +292,36 @@ impl Renderer {
     /// Makes one frame.
     pub fn render(&self, backend: Backend) -> Result<Rendered> {
         if backend == Backend::Machine {
-            return Err(Error::nowhere(
-                "render",
-                Code::BackendNotYet,
-                "the machine backend is not built yet: render with the JIT backend \
-                 (`Backend::Jit`, `--backend jit`)",
-            ));
+            let made = self.render_machine()?;
+            return Ok(Rendered {
+                frame: made.frame,
+                backend,
+            });
         }
         let run = || crate::frame::render(&self.scene, &self.materials, &self.options);
-        let frame = match self.threads {
+        let frame = self.on_pool(|| run().map_err(Error::from))?;
+        Ok(Rendered { frame, backend })
+    }
+
+    /// Makes one frame on the modeled machine, with every shaded pixel's verdict when the
+    /// machine options ask for judging (`validate SCENE`).
+    pub fn render_machine(&self) -> Result<MachineFrame> {
+        self.on_pool(|| {
+            crate::frame::machine::render(
+                &self.scene,
+                &self.materials,
+                &self.options,
+                &self.machine,
+                &self.machine_options,
+                &self.programs,
+            )
+            .map_err(Error::from)
+        })
+    }
+
+    /// Runs `f` on the renderer's threads.
+    fn on_pool<T: Send>(&self, f: impl FnOnce() -> Result<T> + Send) -> Result<T> {
+        match self.threads {
             Some(n) => {
                 let pool = rayon::ThreadPoolBuilder::new()
                     .num_threads(n)
@@ -253,11 +333,10 @@ impl Renderer {
                             format!("cannot start {n} threads: {e}"),
                         )
                     })?;
-                pool.install(run)
+                pool.install(f)
             }
-            None => run(),
-        }?;
-        Ok(Rendered { frame, backend })
+            None => f(),
+        }
     }
 }
 

@@ -215,12 +215,33 @@ pub struct RenderArgs {
     pub output: PathBuf,
     #[arg(long, value_enum, default_value_t = Backend::Machine)]
     pub backend: Backend,
-    /// Write frame statistics as JSON here.
+    /// Write frame statistics here: JSON for a `.json` path, text otherwise (`-`: stdout).
     #[arg(long, value_name = "PATH.json")]
     pub stats: Option<PathBuf>,
     /// Threads for geometry and shading (default: one per core).
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(usize))]
     pub threads: Option<usize>,
+    /// Where the machine frame's G-buffer comes from: the geometry pass in microcode, or the
+    /// CPU reference rasterizer's G-buffer written into pixel memory.
+    #[arg(long, value_enum, default_value_t = GeometryArg::Microcode)]
+    pub geometry: GeometryArg,
+    /// Also render with the JIT and print how the frame compares (PSNR, pixels per
+    /// difference).
+    #[arg(long, value_enum, value_name = "BACKEND")]
+    pub compare: Option<CompareArg>,
+}
+
+/// Where a machine frame's G-buffer comes from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum GeometryArg {
+    Microcode,
+    Reference,
+}
+
+/// What `render --compare` compares the frame with.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum CompareArg {
+    Jit,
 }
 
 /// Which backend renders.
@@ -232,7 +253,8 @@ pub enum Backend {
 
 #[derive(Debug, Args)]
 pub struct ValidateArgs {
-    /// A shader file (.ppsl; `-` for standard input). Scene files are not supported yet.
+    /// A shader file (.ppsl; `-` for standard input), or a scene file (.toml): its machine
+    /// frame against its JIT frame.
     pub input: PathBuf,
     /// Which surface (may be omitted when the file has only one).
     #[arg(long, value_name = "NAME")]
@@ -244,7 +266,8 @@ pub struct ValidateArgs {
     /// Seed of the random pixels (the same seed, the same pixels).
     #[arg(long, default_value_t = 1, value_name = "S")]
     pub seed: u64,
-    /// Write the first region's error per pixel as a PNG here.
+    /// Write the first region's error per pixel as a PNG here (a scene: the JIT frame, the
+    /// machine frame and their difference side by side).
     #[arg(long, value_name = "OUT.png")]
     pub diff: Option<PathBuf>,
     /// Fail (exit 3) when the machine cannot run the surface and only the JIT was checked.
@@ -253,6 +276,12 @@ pub struct ValidateArgs {
     /// Text, or one JSON document.
     #[arg(long, value_enum, default_value_t = OutputFormat::Text)]
     pub format: OutputFormat,
+    /// A scene: where the machine frame's G-buffer comes from.
+    #[arg(long, value_enum, default_value_t = GeometryArg::Microcode)]
+    pub geometry: GeometryArg,
+    /// A scene: threads for the frames (default: one per core).
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(usize))]
+    pub threads: Option<usize>,
 }
 
 #[derive(Debug, Args)]

@@ -3,8 +3,13 @@
 //! ([`ppsl_runtime::validate`]) at the `--set` values on the `--machine` machine and prints the
 //! report. Exit 0 passed, 3 a violation, a simulator/exact-evaluator mismatch, or (with
 //! `--require-machine`) a surface the machine refused; 1 errors in the shader, 2 bad usage
-//! (a scene file: scenes are not supported yet; an unwritable `--diff`). A surface the
-//! machine backend refuses is validated on the JIT alone, and the verdict says so.
+//! (an unwritable `--diff`). A surface the machine backend refuses is validated on the JIT
+//! alone, and the verdict says so.
+//!
+//! `ppsl validate SCENE.toml [--geometry microcode|reference] [--diff OUT.png]`: the machine
+//! frame against the JIT frame and the oracles on the machine's decoded G-buffer
+//! ([`ppsl_runtime::validate::scene`]); exit 3 on any failure (a pixel whose coverage or
+//! material differs, one beyond 1 LSB unexplained, an oracle failed), 1 a scene or frame error.
 
 use ppsl_compiler::diag::{Code, Severity};
 
@@ -22,13 +27,7 @@ pub const MAX_RANDOM: usize = 1_000_000;
 /// Runs the command.
 pub fn run(args: &ValidateArgs, global: &GlobalArgs, reporter: &Reporter) -> CliResult {
     if args.input.extension().is_some_and(|e| e == "toml") {
-        return Err(CliError::usage(
-            Code::BadOption,
-            format!(
-                "`{}`: validating scenes is not supported yet; validate a shader file with `--random N`",
-                args.input.display()
-            ),
-        ));
+        return run_scene(args, global, reporter);
     }
     let random = args.random.unwrap_or(Options::default().random);
     if random > MAX_RANDOM {
@@ -95,6 +94,57 @@ pub fn run(args: &ValidateArgs, global: &GlobalArgs, reporter: &Reporter) -> Cli
             None,
             "--require-machine: the machine cannot run this surface",
         );
+        return Err(CliError::Violation);
+    }
+    Ok(())
+}
+
+/// Validates a scene: the machine frame, judged, against the JIT frame.
+fn run_scene(args: &ValidateArgs, global: &GlobalArgs, reporter: &Reporter) -> CliResult {
+    use ppsl_runtime::api::{Backend, Renderer};
+    use ppsl_runtime::frame::machine::MachineOptions;
+
+    if !args.input.is_file() {
+        return Err(CliError::io(&args.input, "read", "no such file"));
+    }
+    let progress = super::progress::Spinner::start(reporter, "loading the scene".to_string());
+    let fail = |e: ppsl_runtime::Error| {
+        super::render::report_error(reporter, &e);
+        CliError::Reported
+    };
+    let (renderer, warnings) = Renderer::load(&args.input, &global.set).map_err(fail)?;
+    for d in warnings.diagnostics.iter() {
+        reporter.emit(&warnings.sources, d);
+    }
+    let machine = machine(global, reporter)?;
+    let mut renderer = renderer
+        .output_bits(global.output_bits)
+        .machine(&machine)
+        .machine_options(MachineOptions {
+            geometry: super::render::geometry_source(args.geometry),
+            judge: true,
+            ..MachineOptions::default()
+        });
+    if let Some(n) = args.threads {
+        renderer = renderer.threads(n);
+    }
+    progress.stage("the CPU frame (CPU geometry, the JIT)");
+    let jit = renderer.render(Backend::Jit).map_err(fail)?;
+    progress.stage("the machine frame, every pixel judged");
+    let made = renderer.render_machine().map_err(fail)?;
+    drop(progress);
+    let report = ppsl_runtime::validate::scene::compare_frames(&jit.frame, &made);
+    let text = match args.format {
+        OutputFormat::Json => format!("{}\n", report.to_json()),
+        OutputFormat::Text => report.to_text(),
+    };
+    print(&text)?;
+    if let Some(path) = &args.diff {
+        ppsl_runtime::validate::scene_diff::side_by_side(&jit.frame, &made.frame)
+            .save_with_format(path, image::ImageFormat::Png)
+            .map_err(|e| CliError::io(path, "write", e))?;
+    }
+    if !report.passed() {
         return Err(CliError::Violation);
     }
     Ok(())

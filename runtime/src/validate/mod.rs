@@ -10,6 +10,8 @@
 
 pub mod diff;
 pub mod machine;
+pub mod scene;
+pub mod scene_diff;
 
 use ppsl_compiler::analysis::{Accuracy, RealInputs};
 use ppsl_compiler::arch::Machine;

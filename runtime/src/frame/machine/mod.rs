@@ -211,9 +211,23 @@ pub fn render(
         .map(|e| u32::from(e.start) + u32::from(e.width))
         .max()
         .unwrap_or(0);
-    let saved = SavedGBuffer::new(machine, g_bits, limit).ok_or_else(|| {
+    // The passes' G-buffer blocks some other pass stores into: the frame keeps copies.
+    let mut pass_blocks: Vec<u16> = Vec::new();
+    for p in &passes {
+        for b in p.program.gbuffer.entries.iter().filter_map(|e| e.block) {
+            let clobbered = passes
+                .iter()
+                .any(|q| q.group != p.group && blocks_of(&q.program, true).contains(&b));
+            if clobbered && !pass_blocks.contains(&b) {
+                pass_blocks.push(b);
+            }
+        }
+    }
+    pass_blocks.sort_unstable();
+    let saved = SavedGBuffer::new(machine, g_bits, limit, &pass_blocks).ok_or_else(|| {
         MachineFrameError::Collision(format!(
-            "the G-buffer's {g_bits} bits do not fit the backing store's blocks below the reserve"
+            "the G-buffer's {g_bits} bits and {} pass blocks do not fit the backing store's blocks below the reserve",
+            pass_blocks.len()
         ))
     })?;
     check_blocks(&passes, &saved)?;
@@ -362,11 +376,10 @@ fn blocks_of(program: &MachineProgram, stores: bool) -> HashSet<u16> {
         .collect()
 }
 
-/// Refuses a frame whose passes' backing-store blocks collide: a pass touching the saved
-/// G-buffer's blocks, or storing into a block another pass's G-buffer keeps fields in (block
-/// moves are ungated: a pass's spill overwrites every pixel's block).
+/// Refuses a frame whose passes' backing-store blocks collide with the blocks the frame
+/// keeps (its saved G-buffer and its copies of the passes' G-buffer blocks).
 fn check_blocks(passes: &[PassProgram], saved: &SavedGBuffer) -> Result<(), MachineFrameError> {
-    let reserved: HashSet<u16> = saved.blocks.iter().copied().collect();
+    let reserved: HashSet<u16> = saved.reserved_blocks().into_iter().collect();
     for p in passes {
         let mut used = blocks_of(&p.program, false);
         used.extend(p.program.gbuffer.entries.iter().filter_map(|e| e.block));
@@ -375,24 +388,6 @@ fn check_blocks(passes: &[PassProgram], saved: &SavedGBuffer) -> Result<(), Mach
                 "pass `{}` uses store block {b}, which holds the frame's saved G-buffer",
                 p.surface
             )));
-        }
-        let stores = blocks_of(&p.program, true);
-        for q in passes.iter().filter(|q| q.group != p.group) {
-            if let Some(e) = q
-                .program
-                .gbuffer
-                .entries
-                .iter()
-                .find(|e| e.block.is_some_and(|b| stores.contains(&b)))
-            {
-                return Err(MachineFrameError::Collision(format!(
-                    "pass `{}` stores into store block {}, where pass `{}` keeps its G-buffer field `{}`",
-                    p.surface,
-                    e.block.unwrap_or_default(),
-                    q.surface,
-                    e.name
-                )));
-            }
         }
     }
     Ok(())
@@ -498,7 +493,6 @@ fn run_region(ctx: &Context, k: usize) -> Result<RegionOut, MachineFrameError> {
         ..RegionClocks::default()
     };
     let store = ctx.saved.store();
-    let reload = ctx.saved.reload();
     sim.run(&store)?;
     clocks.transfer += machine.program_clocks(&store);
     let mut rgb = Vec::with_capacity(n * 3);
@@ -510,7 +504,15 @@ fn run_region(ctx: &Context, k: usize) -> Result<RegionOut, MachineFrameError> {
     let bits = ctx.frame_options.output_bits;
     for (j, &pi) in ordered_passes(ctx, &present).iter().enumerate() {
         let pass = &ctx.passes[pi];
-        if j > 0 {
+        // The first pass finds the G-buffer as the geometry pass left it, unless copying
+        // the passes' blocks went through the window.
+        if j > 0 || !ctx.saved.copies.is_empty() {
+            let blocks: Vec<u16> = if j > 0 {
+                pass.program.gbuffer.entries.iter().filter_map(|e| e.block).collect()
+            } else {
+                Vec::new()
+            };
+            let reload = ctx.saved.reload(&blocks);
             sim.run(&reload)?;
             clocks.transfer += machine.program_clocks(&reload);
         }

@@ -9,57 +9,105 @@ use ppsl_compiler::arch::isa::{Alu, Dst, Instr, Program, SrcB, tt};
 
 use crate::machine::raster::FrameLayout;
 
-/// The frame's saved G-buffer: `blocks[i]` holds memory `[bases[i], bases[i] + block_bits)`.
+/// The frame's saved G-buffer: `blocks[i]` holds memory `[bases[i], bases[i] + block_bits)`;
+/// `copies` are (a pass's G-buffer block, the frame's copy of it): the passes' own
+/// backing-store fields, which another pass's spills may overwrite (block moves are ungated),
+/// are copied once after the geometry pass and restored before each later pass reading them.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct SavedGBuffer {
     /// G: the G-buffer bits saved, `[0, G)` (the largest on-chip extent of any pass's layout).
     pub bits: u32,
     pub bases: Vec<u16>,
     pub blocks: Vec<u16>,
+    pub copies: Vec<(u16, u16)>,
+    /// The block moves go through memory `[window, window + block_bits)`, below the reserve.
+    pub window: u16,
 }
 
 impl SavedGBuffer {
     /// The blocks at the top of `machine`'s store that hold `[0, bits)`, below `limit` (the
-    /// reserve's first bit). The last block's base is pulled down to `limit − block_bits`
-    /// when `bits` is not a multiple of the block (it then saves a few bits twice).
-    pub fn new(machine: &Machine, bits: u32, limit: u32) -> Option<SavedGBuffer> {
+    /// reserve's first bit), then the copies of `pass_blocks` below them. The last block's
+    /// base is pulled down to `limit − block_bits` when `bits` is not a multiple of the block
+    /// (it then saves a few bits twice). `None` when they do not fit.
+    pub fn new(
+        machine: &Machine,
+        bits: u32,
+        limit: u32,
+        pass_blocks: &[u16],
+    ) -> Option<SavedGBuffer> {
         let bb = machine.block_bits;
-        if bits == 0 {
-            return Some(SavedGBuffer {
+        if bb > limit {
+            return (bits == 0 && pass_blocks.is_empty()).then(|| SavedGBuffer {
                 bits,
                 bases: Vec::new(),
                 blocks: Vec::new(),
+                copies: Vec::new(),
+                window: 0,
             });
         }
-        if bb > limit {
-            return None;
-        }
         let count = bits.div_ceil(bb);
-        if count > machine.store_blocks() {
+        let total = count + pass_blocks.len() as u32;
+        let top = machine.store_blocks();
+        if total > top {
             return None;
         }
         let bases = (0..count).map(|i| (i * bb).min(limit - bb) as u16).collect();
-        let top = machine.store_blocks();
         let blocks = (0..count).map(|i| (top - 1 - i) as u16).collect();
+        let copies = pass_blocks
+            .iter()
+            .enumerate()
+            .map(|(j, &b)| (b, (top - 1 - count - j as u32) as u16))
+            .collect();
         Some(SavedGBuffer {
             bits,
             bases,
             blocks,
+            copies,
+            window: (limit - bb) as u16,
         })
     }
 
-    /// Stores the G-buffer to its blocks.
+    /// Every block the frame keeps for itself.
+    pub fn reserved_blocks(&self) -> Vec<u16> {
+        let mut v = self.blocks.clone();
+        v.extend(self.copies.iter().map(|c| c.1));
+        v
+    }
+
+    /// Stores the G-buffer to its blocks, then copies the passes' G-buffer blocks (through
+    /// the window, which the G-buffer may overlap: reload before the next pass).
     pub fn store(&self) -> Program {
         let mut p = Program::new();
         for (&base, &block) in self.bases.iter().zip(&self.blocks) {
             p.instrs.push(Instr::StoreBlock { base, block });
         }
+        for &(orig, copy) in &self.copies {
+            p.instrs.push(Instr::LoadBlock {
+                base: self.window,
+                block: orig,
+            });
+            p.instrs.push(Instr::StoreBlock {
+                base: self.window,
+                block: copy,
+            });
+        }
         p
     }
 
-    /// Reloads it.
-    pub fn reload(&self) -> Program {
+    /// Restores the pass G-buffer blocks `blocks` from their copies, then reloads the
+    /// on-chip G-buffer.
+    pub fn reload(&self, blocks: &[u16]) -> Program {
         let mut p = Program::new();
+        for &(orig, copy) in self.copies.iter().filter(|c| blocks.contains(&c.0)) {
+            p.instrs.push(Instr::LoadBlock {
+                base: self.window,
+                block: copy,
+            });
+            p.instrs.push(Instr::StoreBlock {
+                base: self.window,
+                block: orig,
+            });
+        }
         for (&base, &block) in self.bases.iter().zip(&self.blocks) {
             p.instrs.push(Instr::LoadBlock { base, block });
         }
