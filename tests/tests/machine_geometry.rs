@@ -17,12 +17,16 @@ use ppsl_runtime::geometry::{Geometry, Primitive};
 use ppsl_runtime::machine::Simulator;
 use ppsl_runtime::machine::raster::fields::{self, FieldSource};
 use ppsl_runtime::machine::raster::{FrameLayout, RasterMaterial, geometry_program};
+use ppsl_runtime::raster::setup::depth_of_code;
 use ppsl_runtime::raster::varyings::interpolate;
 use ppsl_runtime::raster::{NONE, rasterize_region};
 use ppsl_runtime::scene::Scene;
 
 const FLAT: &str = "surface flat(varying N: vec3 in [-1, 1], varying kd: float in [0, 1] = 0.8) \
                     -> float { return kd * (0.5 + 0.5 * N.z); }";
+
+const DEPTH: &str = "surface fogged(varying N: vec3 in [-1, 1]) -> float { \
+                     return (1.0 - depth) * (0.5 + 0.5 * N.z); }";
 
 /// The materials compiled for the machine less the frame's reserve.
 fn programs(
@@ -59,6 +63,8 @@ struct Compared {
     clocks: u64,
     /// The largest |machine − CPU| raw over every plane field, in LSBs.
     worst_field: i64,
+    /// Pixels whose `depth` field was checked.
+    depth_fields: usize,
 }
 
 /// Runs the geometry pass of every region with primitives and compares with the CPU.
@@ -143,6 +149,14 @@ fn compare_scene(scene: &Scene, materials: &[FrameMaterial], machine: &Machine) 
                     let got = decoded[mat][n][m];
                     match f.source {
                         FieldSource::Constant(raw) => assert_eq!(got, raw, "{}", f.name),
+                        FieldSource::Depth => {
+                            let want = f.format.quantize(depth_of_code(cpu.depth[i]));
+                            assert!(
+                                got == want || got == want + 1,
+                                "pixel ({px}, {py}) depth: machine {got}, CPU {want}"
+                            );
+                            out.depth_fields += 1;
+                        }
                         FieldSource::Plane {
                             attribute,
                             component,
@@ -182,7 +196,7 @@ fn random_scene(seed: u64, n: usize, w: u32, h: u32, spread: f32) -> Scene {
     let mut b = SceneBuilder::new(w, h);
     b.look_from([0.0, 0.0, 3.0], [0.0, 0.0, 0.0]);
     let m0 = b.material_source("a", FLAT, &[]);
-    let m1 = b.material_source("b", FLAT, &[]);
+    let m1 = b.material_source("b", DEPTH, &[]);
     for t in 0..n {
         let c = [f() * spread, f() * spread, f()];
         let s = 0.02 + 0.3 * (f() + 1.0);
@@ -213,7 +227,7 @@ fn random_triangles_match_the_cpu_exactly() {
         let materials = materials_of(&scene);
         let c = compare_scene(&scene, &materials, &machine);
         assert!(c.covered > 5000, "seed {seed}: {c:?}");
-        assert!(c.worst_field <= 1, "{c:?}");
+        assert!(c.worst_field <= 1 && c.depth_fields > 1000, "{c:?}");
     }
 }
 
@@ -282,14 +296,24 @@ fn one_triangle_listing_and_clocks() {
     let mut b = SceneBuilder::new(16, 16);
     b.look_from([0.0, 0.0, 3.0], [0.0, 0.0, 0.0]);
     let m = b.material_source("flat", FLAT, &[]);
+    // A tetrahedron, so the first triangle's vertex normals differ (smooth normals); only
+    // that triangle is rasterized.
     b.mesh(
-        &[[-0.5, -0.4, 0.0], [0.6, -0.3, 0.2], [0.0, 0.5, -0.1]],
-        &[[0, 1, 2]],
+        &[
+            [-0.5, -0.4, 0.0],
+            [0.6, -0.3, 0.2],
+            [0.0, 0.5, -0.1],
+            [0.0, 0.0, -2.0],
+        ],
+        &[[0, 1, 2], [0, 3, 1], [1, 3, 2], [2, 3, 0]],
         m,
     );
     let scene = b.build();
     let materials = materials_of(&scene);
-    let geometry = Geometry::build(&scene, 16, 16).unwrap();
+    let mut geometry = Geometry::build(&scene, 16, 16).unwrap();
+    for bin in &mut geometry.bins {
+        bin.retain(|&p| p == 0);
+    }
     let (layout, programs) = programs(&materials, &geometry, &machine);
     let raster = [RasterMaterial {
         program: &programs[0],
@@ -302,4 +326,51 @@ fn one_triangle_listing_and_clocks() {
         gp.clocks,
         format_program(&gp.program)
     ));
+}
+
+/// Figures, not a check of speed: the bunny's geometry pass at 1280×1024 with Phong —
+/// instructions and clocks per triangle-region, and the time to make and simulate every
+/// region's program. `cargo test --release -p ppsl-tests --test machine_geometry -- --ignored
+/// --nocapture`.
+#[test]
+#[ignore]
+fn bunny_geometry_pass_figures() {
+    let machine = Machine::default();
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shaders/scenes");
+    let (renderer, _) = Renderer::load(&root.join("bunny.toml"), &[]).expect("loads");
+    let scene = renderer.scene().clone();
+    let materials = renderer.materials();
+    let geometry = Geometry::build(&scene, 128, 128).unwrap();
+    let (layout, programs) = programs(materials, &geometry, &machine);
+    let raster: Vec<RasterMaterial> = programs
+        .iter()
+        .zip(materials)
+        .map(|(program, material)| RasterMaterial { program, material })
+        .collect();
+    let t0 = std::time::Instant::now();
+    let gps: Vec<_> = (0..geometry.regions.count())
+        .map(|k| geometry_program(&geometry, k, &scene, &raster, &layout, &machine).unwrap())
+        .collect();
+    let make = t0.elapsed().as_secs_f64();
+    let prims: usize = gps.iter().map(|g| g.primitives).sum();
+    let instrs: usize = gps.iter().map(|g| g.program.instrs.len()).sum();
+    let clocks: u64 = gps.iter().map(|g| g.clocks).sum();
+    let t1 = std::time::Instant::now();
+    for (k, gp) in gps.iter().enumerate() {
+        let rect = geometry.regions.rect(k);
+        let mut sim = Simulator::new(&machine);
+        sim.set_origin(rect.x0, rect.y0);
+        sim.run(&gp.program).unwrap();
+    }
+    let run = t1.elapsed().as_secs_f64();
+    println!(
+        "bunny: {} triangles, {prims} triangle-regions, {:.1} instructions and {:.1} clocks \
+         ({:.2} µs) per triangle-region; making the programs {make:.2} s, simulating them {run:.2} s \
+         on one thread ({:.0} M instructions/s)",
+        geometry.triangles,
+        instrs as f64 / prims as f64,
+        clocks as f64 / prims as f64,
+        machine.clocks_to_us(clocks) / prims as f64,
+        instrs as f64 / run / 1e6
+    );
 }

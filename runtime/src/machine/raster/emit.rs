@@ -74,6 +74,26 @@ pub fn const_to_field(p: &mut Program, start: Addr, width: u32, value: i64, unma
     }
 }
 
+/// `E = (M[start..start + width) == value)` in every pixel: unmasked `E = 1`, then one masked
+/// `E &= bit` (or `¬bit`) per bit.
+pub fn select_value(p: &mut Program, start: Addr, width: u32, value: i64) {
+    enable_all(p);
+    for i in 0..width {
+        let f = if (value >> i) & 1 == 1 {
+            tt::A
+        } else {
+            tt::NOT_A
+        };
+        p.alu(Alu::new(
+            f,
+            tt::C,
+            Dst::Enable,
+            start + i as Addr,
+            SrcB::Const(false),
+        ));
+    }
+}
+
 /// `C = (q < M[start..start + width))` for the next `code_bits` QEE bits `q` (unsigned,
 /// zero-extended to `width ≥ code_bits`), then `E &= C`: the bit-serial borrow chain of
 /// `M − q − 1`, whose carry out is set exactly when `M − q − 1 ≥ 0`.

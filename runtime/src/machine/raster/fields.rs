@@ -28,13 +28,14 @@ use ppsl_compiler::analysis::Format;
 use ppsl_compiler::arch::isa::Program;
 use ppsl_compiler::back::pxpl::MachineProgram;
 use ppsl_compiler::back::pxpl::perspective::Source;
-use ppsl_compiler::ir::{Expr, ParamRange};
+use ppsl_compiler::ir::{Expr, Input, ParamRange};
 
 use super::emit;
 use crate::frame::gbuffer::supplied;
 use crate::frame::material::FrameMaterial;
 use crate::geometry::TrianglePrim;
 use crate::geometry::bin::PixelRect;
+use crate::raster::setup::{DEPTH_FRACTION_BITS, DEPTH_MAX};
 use crate::raster::varyings::Attribute;
 
 /// Where one G-buffer field's value comes from.
@@ -50,6 +51,8 @@ pub enum FieldSource {
     },
     /// The field's raw value.
     Constant(i64),
+    /// `depth`, `code / (2^24 − 1)` in the field's format, from the depth plane.
+    Depth,
 }
 
 /// One field as the geometry pass writes it.
@@ -97,7 +100,17 @@ pub fn plan(
                     );
                 }
             },
-            _ => return refuse("only varyings are built in the geometry pass (not `depth`)"),
+            Expr::Input(Input::Depth) => {
+                out.push(FieldPlan {
+                    name: e.name.clone(),
+                    start: e.start,
+                    width: e.width,
+                    format: e.format,
+                    source: FieldSource::Depth,
+                });
+                continue;
+            }
+            _ => return refuse("only varyings and `depth` are built in the geometry pass"),
         };
         let Some(param) = surface.params.get(id) else {
             return refuse("the material's surface has no such parameter");
@@ -164,15 +177,35 @@ fn keep_range(range: Option<ParamRange>, value: &mut [f64]) {
 /// The guard bits and the bound (in LSBs of the field) of a plane equation of a `width`-bit
 /// field over a box reaching `reach` = `|X| + |Y|` pixels from its reference pixel.
 pub fn guard_and_bound(width: u32, reach: i64, word_bits: u32) -> (u32, u32) {
-    // Δ plus a margin for the f64 arithmetic of the coefficients (relative 2^-50).
-    let delta = 0.5 * (reach as f64 + 1.0) + 1e-3;
+    guard(width, delta(reach), 0.0, word_bits)
+}
+
+/// `Δ`: the three roundings' reach in units of the guard LSB, with a margin for the f64
+/// arithmetic of the coefficients (relative 2^-50).
+fn delta(reach: i64) -> f64 {
+    0.5 * (reach as f64 + 1.0) + 1e-3
+}
+
+/// The least `k ≤ word_bits − width` with `spread/2^k + e0 < 1`, and the bound
+/// `max(1, ⌈spread/2^k + e0⌉)` in LSBs.
+fn guard(width: u32, spread: f64, e0: f64, word_bits: u32) -> (u32, u32) {
     let max_k = word_bits.saturating_sub(width);
+    let err = |k: u32| spread / 2f64.powi(k as i32) + e0;
     let mut k = 0;
-    while k < max_k && 2f64.powi(k as i32) <= delta {
+    while k < max_k && err(k) >= 1.0 {
         k += 1;
     }
-    let scaled = delta / 2f64.powi(k as i32);
-    (k, (scaled.ceil() as u32).max(1))
+    (k, (err(k).ceil() as u32).max(1))
+}
+
+/// The guard bits and bound of a `depth` field with `frac` fraction bits: the plane of
+/// `Z·2^F/(2^8·(2^24 − 1)) + ½` is the CPU's `code·2^F/(2^24 − 1) + ½` plus less than
+/// `e0 = 2^F/(2^24 − 1)` LSB (`Z/2^8` is the code plus its fraction), and the constant is
+/// raised by `Δ` so the roundings only add: the decoded value is the CPU's or one above it
+/// (never below: at code 0 it cannot wrap under 0).
+pub fn depth_guard_and_bound(width: u32, frac: u8, reach: i64, word_bits: u32) -> (u32, u32) {
+    let e0 = 2f64.powi(i32::from(frac)) / f64::from(DEPTH_MAX);
+    guard(width, 2.0 * delta(reach) + 1.0, e0, word_bits)
 }
 
 /// The bound in LSBs of a `width`-bit field written over a whole `array_width` ×
@@ -212,6 +245,31 @@ pub fn emit_triangle(
         match f.source {
             FieldSource::Constant(raw) => {
                 emit::const_to_field(p, f.start, u32::from(f.width), raw, false);
+            }
+            FieldSource::Depth => {
+                let w = u32::from(f.width);
+                if w > word_bits || f.format.signed {
+                    return Err((n, PlaneError::TooWide));
+                }
+                let (k, bound) = depth_guard_and_bound(w, f.format.frac_bits, reach, word_bits);
+                if 2f64.powi(i32::from(f.format.frac_bits)) + f64::from(bound)
+                    > f.format.max_raw() as f64
+                {
+                    return Err((n, PlaneError::Wraps));
+                }
+                let z = &s.depth;
+                // Z code units · 2^8 → field LSBs · 2^k.
+                let unit = 2f64
+                    .powi(i32::from(f.format.frac_bits) + k as i32 - DEPTH_FRACTION_BITS as i32)
+                    / f64::from(DEPTH_MAX);
+                let a = (z.a as f64 * unit).round() as i128;
+                let b = (z.b as f64 * unit).round() as i128;
+                let at_ref = z.at(xr, yr) as f64 * unit + 2f64.powi(k as i32 - 1);
+                let c_ref = (at_ref + delta(reach)).ceil() as i128;
+                let c = c_ref - a * i128::from(xr) - b * i128::from(yr);
+                emit::load_linear(p, a, b, c, w + k);
+                emit::skip(p, k);
+                emit::stream_to_field(p, f.start, w);
             }
             FieldSource::Plane {
                 attribute,

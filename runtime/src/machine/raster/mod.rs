@@ -14,7 +14,9 @@
 //! Per primitive the stream is: `E = 1` unmasked; each edge whose sign varies over the array
 //! streamed to its sign and `E &=` it (constant-sign edges resolved here, a triangle outside
 //! every pixel culled); the depth test (`E &=` nearer) and write; the fields; the material
-//! id. The QEE samples absolute pixel indices (the simulator's origin is the region's first
+//! id. Fields that are one constant for every primitive of a material (e.g. Phong's `kd`,
+//! `ks`) are written once per region instead, at the end, under `E = (material id == m)`:
+//! a pixel holds one material, so that is the same G-buffer for fewer clocks. The QEE samples absolute pixel indices (the simulator's origin is the region's first
 //! pixel); coefficients are reduced modulo `2^bits` of what they deliver, which changes no
 //! delivered bit and keeps them within `qee_coeff_bits`.
 
@@ -130,6 +132,51 @@ impl FrameLayout {
     }
 }
 
+/// One material's fields as the geometry pass writes them.
+struct MaterialFields {
+    /// Per whether the object supplies `uv`: the fields written per primitive, or why not.
+    per_primitive: [Result<Vec<FieldPlan>, fields::Refusal>; 2],
+    /// Constants equal for every object of the material: written once per region.
+    per_region: Vec<FieldPlan>,
+}
+
+impl MaterialFields {
+    fn new(m: &RasterMaterial<'_>) -> MaterialFields {
+        let mut per_primitive = [false, true].map(|uv| fields::plan(m.program, m.material, uv));
+        let oks: Vec<&Vec<FieldPlan>> = per_primitive
+            .iter()
+            .filter_map(|p| p.as_ref().ok())
+            .collect();
+        let common = |n: usize| match oks.first().map(|p| &p[n].source) {
+            Some(s @ fields::FieldSource::Constant(_)) => oks.iter().all(|p| &p[n].source == s),
+            _ => false,
+        };
+        let len = oks.first().map_or(0, |p| p.len());
+        let keep: Vec<bool> = (0..len).map(|n| !common(n)).collect();
+        let per_region = oks
+            .first()
+            .map(|p| {
+                p.iter()
+                    .zip(&keep)
+                    .filter(|(_, k)| !**k)
+                    .map(|(f, _)| f.clone())
+                    .collect()
+            })
+            .unwrap_or_default();
+        for plan in per_primitive.iter_mut().flatten() {
+            let mut n = 0;
+            plan.retain(|_| {
+                n += 1;
+                keep[n - 1]
+            });
+        }
+        MaterialFields {
+            per_primitive,
+            per_region,
+        }
+    }
+}
+
 /// The instruction stream that rasterizes region `k` of `geometry`. Run on a simulator whose
 /// memory is all zeros and whose origin is the region's first pixel, it leaves in every pixel:
 /// the depth field holding the visible depth code (all ones for the background), the
@@ -158,9 +205,8 @@ pub fn geometry_program(
         x1: region.x0 + i64::from(machine.array_width),
         y1: region.y0 + i64::from(machine.array_height),
     };
-    // Per material and whether the object supplies `uv`: its fields, or why not.
-    let mut plans: Vec<[Option<Result<Vec<FieldPlan>, fields::Refusal>>; 2]> =
-        (0..materials.len()).map(|_| [None, None]).collect();
+    // Per material, made at its first primitive: its fields per primitive and per region.
+    let mut plans: Vec<Option<MaterialFields>> = (0..materials.len()).map(|_| None).collect();
     let mut p = Program::new();
     let bins = geometry.bins.get(k).map_or(&[][..], |b| &b[..]);
     p.instrs.reserve(bins.len() * 160);
@@ -223,8 +269,9 @@ pub fn geometry_program(
             .copied()
             .unwrap_or(false);
         let material = &materials[m];
-        let plan = plans[m][usize::from(has_uv)]
-            .get_or_insert_with(|| fields::plan(material.program, material.material, has_uv));
+        let plan = &plans[m]
+            .get_or_insert_with(|| MaterialFields::new(material))
+            .per_primitive[usize::from(has_uv)];
         let plan = plan
             .as_ref()
             .map_err(|(field, reason)| GeometryError::Field {
@@ -282,6 +329,26 @@ pub fn geometry_program(
             m as i64 + 1,
             false,
         );
+    }
+    for (m, fields) in plans.iter().enumerate() {
+        let Some(fields) = fields.as_ref().filter(|f| !f.per_region.is_empty()) else {
+            continue;
+        };
+        p.comment(format!(
+            "the per-material constants of `{}`",
+            materials[m].material.name
+        ));
+        emit::select_value(
+            &mut p,
+            layout.material_start,
+            u32::from(layout.material_bits),
+            m as i64 + 1,
+        );
+        for f in &fields.per_region {
+            if let fields::FieldSource::Constant(raw) = f.source {
+                emit::const_to_field(&mut p, f.start, u32::from(f.width), raw, false);
+            }
+        }
     }
     emit::enable_all(&mut p);
     p.validate(machine)
