@@ -129,7 +129,7 @@ codes! {
     BackendNotYet = "E1200", Error, "a rendering backend that is not built yet";
     CameraUnusable = "E1201", Error, "a camera or screen a frame cannot be made with";
     JitFailed = "E1202", Error, "a surface the JIT could not compile or run for a frame";
-    GeometryFieldUnsupported = "E1210", Error, "a G-buffer field the machine's geometry pass cannot write (a perspective varying, a `unit` one, a loaded `P`, `depth`, a spilled field, or vertex values outside the declared range)";
+    GeometryFieldUnsupported = "E1210", Error, "a G-buffer field the machine's geometry pass cannot write (a perspective varying, a `unit` one, a loaded `P`, a spilled field, or vertex values outside the declared range)";
     GeometryPrimitiveUnsupported = "E1211", Error, "a primitive the machine's geometry pass cannot rasterize yet (a sphere)";
     GeometryNumerics = "E1212", Error, "a primitive or machine whose numbers do not fit the QEE's word (the depth plane, an edge)";
 

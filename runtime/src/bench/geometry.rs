@@ -43,7 +43,7 @@ pub fn rows(machine: &Machine) -> Result<Vec<GeometryRow>, crate::Error> {
     b.mesh(
         &[
             [-2.0 * s, -1.5 * s, 0.0],
-            [2.0 * s, -1.0 * s, -0.5],
+            [2.0 * s, -s, -0.5],
             [0.0, 2.0 * s, 0.3],
             [0.0, 0.0, -4.0],
         ],

@@ -18,9 +18,11 @@
 //!
 //! **Constants** (a varying the object does not supply) are the CPU's own value — its declared
 //! range kept, then quantized — written bit by bit from the instruction (`SrcB::Const`):
-//! exact. **Refused with E1210**, naming the field: `perspective` varyings (their numerators
+//! exact. **`depth`** (read as an input) is a plane of the depth plane itself in the field's
+//! format: the CPU's `⌊code·2^F/(2^24 − 1) + ½⌋` or one above ([`depth_guard_and_bound`]).
+//! **Refused with E1210**, naming the field: `perspective` varyings (their numerators
 //! and derivatives follow the CPU's per-pixel bands, not one plane), `unit` varyings
-//! (normalized per pixel), the loaded `P`/`I`, `depth`, fields spilled to the backing store
+//! (normalized per pixel), the loaded `P`/`I`, fields spilled to the backing store
 //! (writing one per primitive would be a load–modify–store of a whole block), and a varying
 //! whose vertex values leave its declared range (the CPU clamps per pixel).
 
