@@ -233,6 +233,11 @@ fn compare(m: &Machine, fast: &Simulator, naive: &NaiveSimulator) -> Result<(), 
 }
 
 fn check_machine(m: Machine, cases: u32, max_len: usize) {
+    // The simulators are exact for any i64 coefficients: test them unbounded.
+    let m = Machine {
+        qee_coeff_bits: 64,
+        ..m
+    };
     m.validate().unwrap();
     let mut runner = TestRunner::new(Config {
         cases,

@@ -12,6 +12,8 @@ fn machine(w: u32, h: u32) -> Machine {
     Machine {
         array_width: w,
         array_height: h,
+        // The simulator is exact for any i64 coefficients: test it unbounded.
+        qee_coeff_bits: 64,
         ..Machine::default()
     }
 }
