@@ -232,6 +232,10 @@ impl ChunkContext<'_> {
         e: &mut [u64; K],
     ) {
         let mut e_full = e.iter().all(|&w| w == !0);
+        let mut e_empty = e.iter().all(|&w| w == 0);
+        let qee_lo = self.layout.plane(self.layout.qee_plane(0)) as u32;
+        let qee_hi = qee_lo + 64 * K as u32;
+        let mut pending: Option<u32> = None;
         for step in steps {
             match *step {
                 Step::Alu {
@@ -259,6 +263,15 @@ impl ChunkContext<'_> {
                         sb: sb as isize,
                         sd: sd as isize,
                     };
+                    if masked && e_empty {
+                        continue;
+                    }
+                    if let Some(q) = pending
+                        && (qee_lo..qee_hi).contains(&b)
+                    {
+                        self.load_qee(chunk, q, planes);
+                        pending = None;
+                    }
                     if masked && !e_full {
                         exec::<true>(kernel, planes, c, e, o, dst);
                     } else {
@@ -266,9 +279,10 @@ impl ChunkContext<'_> {
                     }
                     if d == WriteDest::Enable {
                         e_full = e.iter().all(|&w| w == !0);
+                        e_empty = e.iter().all(|&w| w == 0);
                     }
                 }
-                Step::Qee(q) => self.load_qee(chunk, q, planes),
+                Step::Qee(q) => pending = Some(q),
                 Step::Store { base, block } => {
                     for bit in 0..self.block_bits {
                         let from = self.layout.plane(base + bit as u32) as usize;
