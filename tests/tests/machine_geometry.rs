@@ -374,3 +374,57 @@ fn bunny_geometry_pass_figures() {
         instrs as f64 / run / 1e6
     );
 }
+
+/// What the geometry pass does not build is refused with a code naming it, never written
+/// wrong: a sphere (E1211), a `perspective` varying, a `unit` one (E1210).
+#[test]
+fn what_is_not_built_is_refused_with_its_code() {
+    use ppsl_runtime::machine::raster::GeometryError;
+    let machine = Machine {
+        array_width: 32,
+        array_height: 32,
+        ..Machine::default()
+    };
+    let first_error = |scene: &Scene| -> GeometryError {
+        let materials = materials_of(scene);
+        let geometry = Geometry::build(scene, 32, 32).unwrap();
+        let (layout, programs) = programs(&materials, &geometry, &machine);
+        let raster: Vec<RasterMaterial> = programs
+            .iter()
+            .zip(&materials)
+            .map(|(program, material)| RasterMaterial { program, material })
+            .collect();
+        (0..geometry.regions.count())
+            .find_map(|k| geometry_program(&geometry, k, scene, &raster, &layout, &machine).err())
+            .expect("some region is refused")
+    };
+    let mut b = SceneBuilder::new(64, 64);
+    b.look_from([0.0, 0.0, 3.0], [0.0, 0.0, 0.0]);
+    let m = b.material_source("a", FLAT, &[]);
+    b.sphere([0.0, 0.0, 0.0], 0.5, m);
+    let e = first_error(&b.build());
+    assert_eq!(e.code().as_str(), "E1211", "{e}");
+    assert!(e.to_string().contains("sphere"), "{e}");
+
+    for (text, field) in [
+        (
+            "surface t(varying uv: vec2 in [0, 1] perspective) -> float { return uv.x; }",
+            "uv",
+        ),
+        (
+            "surface u(varying N: vec3 unit) -> float { return N.z; }",
+            "N.",
+        ),
+    ] {
+        let mut b = SceneBuilder::new(64, 64);
+        b.look_from([0.0, 0.0, 3.0], [0.0, 0.0, 0.0]);
+        let m = b.material_source("m", text, &[]);
+        b.plane([0.0, 0.0, 0.0], [0.0, 0.0, 1.0], 1.0, m);
+        let e = first_error(&b.build());
+        assert_eq!(e.code().as_str(), "E1210", "{e}");
+        let GeometryError::Field { field: f, .. } = &e else {
+            panic!("{e}")
+        };
+        assert!(f.starts_with(field) || f == "persp.q", "{e}");
+    }
+}
