@@ -352,6 +352,55 @@ mod tests {
         assert!((l0 + l1 + l2 - 1.0).abs() < 1e-12);
     }
 
+    /// The depth plane needs no clamp: over random triangles — vertices at the near and far
+    /// codes among them, spans up to the guard band — its value at the three snapped vertices
+    /// (hence over the closed triangle) is in `[0, 2^32)`, and a covered pixel's floor is a code.
+    #[test]
+    fn the_depth_plane_stays_in_the_code_range_over_the_triangle() {
+        let mut rng = ppsl_compiler::interp::Rng::new(11);
+        let mut unit = || (rng.next_u64() % 1_000_001) as f64 / 1e6;
+        for n in 0..4000 {
+            let span = [4.0, 300.0, 5000.0, 120_000.0][n % 4];
+            let vertex = |unit: &mut dyn FnMut() -> f64| ScreenVertex {
+                x: (unit() - 0.5) * span + 640.0,
+                y: (unit() - 0.5) * span + 512.0,
+                depth: match (unit() * 4.0) as u32 {
+                    0 => 0.0,
+                    1 => 1.0,
+                    _ => unit(),
+                },
+            };
+            let tri = [vertex(&mut unit), vertex(&mut unit), vertex(&mut unit)];
+            let Some(s) = TriangleSetup::new(tri) else {
+                continue;
+            };
+            let top = 1i128 << DEPTH_PLANE_BITS;
+            for v in s.order.map(|k| tri[k]) {
+                let (x, y) = (snap(v.x), snap(v.y));
+                let z16 = s.depth.a * i128::from(x - HALF)
+                    + s.depth.b * i128::from(y - HALF)
+                    + s.depth.c * i128::from(SUB);
+                assert!((0..top * i128::from(SUB)).contains(&z16), "{tri:?}: {z16}");
+            }
+            // Covered pixel centres near the first vertex: the floor alone is a code.
+            let (cx, cy) = (
+                (snap(tri[s.order[0]].x) - HALF).div_euclid(SUB),
+                (snap(tri[s.order[0]].y) - HALF).div_euclid(SUB),
+            );
+            for py in cy - 3..=cy + 3 {
+                for px in cx - 3..=cx + 3 {
+                    if s.covers(px, py) {
+                        let z = s.depth.at(px, py) >> DEPTH_FRACTION_BITS;
+                        assert!(
+                            (0..=i128::from(DEPTH_MAX)).contains(&z),
+                            "{tri:?} ({px}, {py})"
+                        );
+                    }
+                }
+            }
+        }
+    }
+
     #[test]
     fn degenerate_triangles_have_no_setup() {
         assert!(TriangleSetup::new([v(0.0, 0.0), v(1.0, 1.0), v(2.0, 2.0)]).is_none());
