@@ -233,7 +233,7 @@ impl ChunkContext<'_> {
     ) {
         let mut e_full = e.iter().all(|&w| w == !0);
         let mut e_empty = e.iter().all(|&w| w == 0);
-        let qee_lo = self.layout.plane(self.layout.qee_plane(0)) as u32;
+        let qee_lo = self.layout.plane(self.layout.qee_plane(0));
         let qee_hi = qee_lo + 64 * K as u32;
         let mut pending: Option<u32> = None;
         for step in steps {
