@@ -181,8 +181,11 @@ impl MaterialFields {
 /// memory is all zeros and whose origin is the region's first pixel, it leaves in every pixel:
 /// the depth field holding the visible depth code (all ones for the background), the
 /// material field the visible material's id (0 for the background), and bits `[0, G)` the
-/// G-buffer of the visible material as its program's layout places it (fields the layout puts
-/// in a backing-store block, in that block). Other bits below the reserve are unspecified.
+/// G-buffer of the visible material as its program's layout places it. Other bits below the
+/// reserve are unspecified, and `E` is 1 everywhere at the end. A material whose layout puts
+/// a field in a backing-store block, or a field that is not built (a `perspective` or `unit`
+/// varying, the loaded `P`), is refused with E1210 naming the field, a sphere with E1211 —
+/// when a primitive of theirs is binned in the region.
 pub fn geometry_program(
     geometry: &Geometry,
     k: usize,
