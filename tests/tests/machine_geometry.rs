@@ -363,6 +363,27 @@ fn bunny_geometry_pass_figures() {
         sim.run(&gp.program).unwrap();
     }
     let run = t1.elapsed().as_secs_f64();
+    // Two threads, the regions dealt alternately (making and simulating each region's pass).
+    let t2 = std::time::Instant::now();
+    std::thread::scope(|s| {
+        for t in 0..2 {
+            let (geometry, scene, raster, layout, machine) =
+                (&geometry, &scene, &raster, &layout, &machine);
+            s.spawn(move || {
+                for k in (t..geometry.regions.count()).step_by(2) {
+                    let gp = geometry_program(geometry, k, scene, raster, layout, machine).unwrap();
+                    let rect = geometry.regions.rect(k);
+                    let mut sim = Simulator::new(machine);
+                    sim.set_origin(rect.x0, rect.y0);
+                    sim.run(&gp.program).unwrap();
+                }
+            });
+        }
+    });
+    println!(
+        "bunny geometry pass, made and simulated on 2 threads: {:.2} s",
+        t2.elapsed().as_secs_f64()
+    );
     println!(
         "bunny: {} triangles, {prims} triangle-regions, {:.1} instructions and {:.1} clocks \
          ({:.2} µs) per triangle-region; making the programs {make:.2} s, simulating them {run:.2} s \
