@@ -134,7 +134,7 @@ codes! {
     StoreBlockCollision = "E1205", Error, "a frame's saved G-buffer blocks or one pass's G-buffer blocks collide with another pass's backing-store blocks";
     GeometryPassFailed = "E1206", Error, "a region whose geometry pass the machine cannot make";
     MachineFrameFailed = "E1207", Error, "a frame's pass the simulator could not run (a bug of the frame, not of the scene)";
-    GeometryFieldUnsupported = "E1210", Error, "a G-buffer field the machine's geometry pass cannot write (a perspective varying, a `unit` one, a loaded `P`, `depth`, a spilled field, or vertex values outside the declared range)";
+    GeometryFieldUnsupported = "E1210", Error, "a G-buffer field the machine's geometry pass cannot write (a perspective varying, a `unit` one, a loaded `P`, a spilled field, or vertex values outside the declared range)";
     GeometryPrimitiveUnsupported = "E1211", Error, "a primitive the machine's geometry pass cannot rasterize yet (a sphere)";
     GeometryNumerics = "E1212", Error, "a primitive or machine whose numbers do not fit the QEE's word (the depth plane, an edge)";
 
