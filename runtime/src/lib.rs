@@ -9,6 +9,7 @@ pub mod frame;
 pub mod geometry;
 pub mod machine;
 pub mod memmap;
+pub mod picture;
 pub mod raster;
 pub mod scene;
 pub mod textures;
