@@ -13,7 +13,7 @@ use super::error::{CliError, CliResult};
 use super::inputs::{binding, compile_and_choose, machine, target, textures};
 use super::output::print;
 use super::{GlobalArgs, OutputFormat, ValidateArgs};
-use ppsl_runtime::validate::{Options, diff, validate};
+use ppsl_runtime::validate::{Options, picture, validate};
 
 /// The most random pixels `--random` takes: each pixel's trace, codes and verdict are held
 /// at once (about 1 KB a pixel), so ten million took 12 GB.
@@ -76,8 +76,9 @@ pub fn run(args: &ValidateArgs, global: &GlobalArgs, reporter: &Reporter) -> Cli
     };
     print(&text)?;
     if let Some(path) = &args.diff {
-        match diff::image(&report) {
-            Some(img) => img
+        match picture::sheet(surface, &binding, &table, &machine, target, &report) {
+            Some(sheet) => sheet
+                .render()
                 .save_with_format(path, image::ImageFormat::Png)
                 .map_err(|e| CliError::io(path, "write", e))?,
             None => reporter.note(&format!(

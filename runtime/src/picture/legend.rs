@@ -114,7 +114,7 @@ impl Scale {
         );
         let half = i64::from(text_height(1)) / 2;
         canvas.text(bar.x, bar.y - 2 - 2 * half - 4, unit, 1, INK);
-        let label_x = bar.right() + 6;
+        let label_x = bar.right() + 8;
         for t in self.ticks() {
             let y = self.row_of(bar, t);
             canvas.fill(Rect::new(bar.right() + 1, y, 4, 1), INK);

@@ -10,6 +10,7 @@
 
 pub mod diff;
 pub mod machine;
+pub mod picture;
 
 use ppsl_compiler::analysis::{Accuracy, RealInputs};
 use ppsl_compiler::arch::Machine;
@@ -121,7 +122,45 @@ pub struct Report {
     pub bounds: Vec<f64>,
     /// The region's width and height (for the difference image).
     pub region: (u32, u32),
+    /// Per output channel, the machine's stored codes for every pixel in input order, when
+    /// it ran (for the difference picture's machine image).
+    pub machine_codes: Vec<Vec<u32>>,
+    /// Bits per stored output channel.
+    pub output_bits: u8,
+    /// Per output channel, the JIT's value for every pixel in input order, when it ran.
+    pub jit_outputs: Vec<Vec<f32>>,
 }
+
+/// The stages of a validation, for a progress bar.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Stage {
+    /// The JIT against the interpreter, pixel by pixel.
+    Jit,
+    /// The machine program on the simulator, region by region.
+    Machine,
+    /// The machine's codes against the exact evaluator and the interpreter.
+    Judge,
+}
+
+impl Stage {
+    /// Every stage in the order validation runs them.
+    pub const ALL: [Stage; 3] = [Stage::Jit, Stage::Machine, Stage::Judge];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Stage::Jit => "JIT vs interpreter",
+            Stage::Machine => "simulator",
+            Stage::Judge => "machine vs exact evaluator and interpreter",
+        }
+    }
+}
+
+/// Told `(stage, pixels done, pixels in the stage)` as validation proceeds (every
+/// [`PROGRESS_STEP`] pixels or region).
+pub type Progress<'a> = &'a dyn Fn(Stage, usize, usize);
+
+/// How many pixels pass between progress reports.
+pub const PROGRESS_STEP: usize = 1024;
 
 impl Report {
     /// `ppsl validate`'s exit status: 0 passed, 3 a violation or mismatch.
@@ -291,8 +330,37 @@ pub fn validate(
     target: Accuracy,
     options: Options,
 ) -> Report {
+    validate_with(surface, binding, textures, machine, target, options, &|_, _, _| {})
+}
+
+/// [`validate`], telling `progress` how far it is.
+pub fn validate_with(
+    surface: &Surface,
+    binding: &Binding,
+    textures: &TextureTable,
+    machine: &Machine,
+    target: Accuracy,
+    options: Options,
+    progress: Progress,
+) -> Report {
     let view = View::default();
     let samples = samples(surface, view, machine, options);
+    validate_samples(surface, binding, textures, machine, target, &samples, progress)
+}
+
+/// Validates `surface` on the given `samples` (their `screen` already at their place in the
+/// region-by-region layout, as [`samples`] sets it): what [`validate`] does after drawing its
+/// inputs, and what the difference picture runs on the pixels it lays out itself.
+pub fn validate_samples(
+    surface: &Surface,
+    binding: &Binding,
+    textures: &TextureTable,
+    machine: &Machine,
+    target: Accuracy,
+    samples: &[PixelSample],
+    progress: Progress,
+) -> Report {
+    let view = View::default();
     let mut report = Report {
         surface: surface.name.clone(),
         pixels: samples.len(),
@@ -308,13 +376,18 @@ pub fn validate(
         verdicts: Vec::new(),
         bounds: Vec::new(),
         region: (machine.array_width, machine.array_height),
+        machine_codes: Vec::new(),
+        output_bits: target.output_bits,
+        jit_outputs: Vec::new(),
     };
-    check_jit(surface, binding, textures, &samples, view, &mut report);
+    check_jit(surface, binding, textures, samples, view, &mut report, progress);
     match compile_machine_textured(surface, binding, textures, machine, &view, target) {
-        Ok(mp) => match machine_codes(&mp, machine, &samples, view) {
+        Ok(mp) => match machine_codes_with(&mp, machine, samples, view, progress) {
             Ok((pixels, codes, clocks)) => {
                 report.clocks = Some(clocks);
-                judge_machine(&mp, &pixels, &codes, &mut report);
+                report.output_bits = mp.plan.target.output_bits;
+                judge_machine_with(&mp, &pixels, &codes, &mut report, progress);
+                report.machine_codes = codes;
             }
             Err(e) => {
                 report.machine_skipped = Some(Skipped {
@@ -415,6 +488,17 @@ pub fn machine_codes(
     samples: &[PixelSample],
     view: View,
 ) -> Result<MachineRun, crate::Error> {
+    machine_codes_with(mp, machine, samples, view, &|_, _, _| {})
+}
+
+/// [`machine_codes`], telling `progress` after each region.
+pub fn machine_codes_with(
+    mp: &MachineProgram,
+    machine: &Machine,
+    samples: &[PixelSample],
+    view: View,
+    progress: Progress,
+) -> Result<MachineRun, crate::Error> {
     let plan = &mp.plan;
     // The samples were drawn for the surface before its perspective varyings were expanded.
     let pixels: Vec<RealInputs> = samples
@@ -440,6 +524,7 @@ pub fn machine_codes(
         for (all, part) in codes.iter_mut().zip(region) {
             all.extend_from_slice(&part[..chunk.len()]);
         }
+        progress(Stage::Machine, (k * n + chunk.len()).min(pixels.len()), pixels.len());
     }
     Ok((pixels, codes, clocks))
 }
@@ -450,6 +535,17 @@ pub fn judge_machine(
     pixels: &[RealInputs],
     codes: &[Vec<u32>],
     report: &mut Report,
+) {
+    judge_machine_with(mp, pixels, codes, report, &|_, _, _| {})
+}
+
+/// [`judge_machine`], telling `progress` every [`PROGRESS_STEP`] pixels.
+pub fn judge_machine_with(
+    mp: &MachineProgram,
+    pixels: &[RealInputs],
+    codes: &[Vec<u32>],
+    report: &mut Report,
+    progress: Progress,
 ) {
     let Some(judge) = MachineJudge::new(mp) else {
         return;
@@ -477,6 +573,9 @@ pub fn judge_machine(
     report.verdicts.clear();
     report.exact_mismatches = 0;
     for (p, (px, raw)) in pixels.iter().zip(&raws).enumerate() {
+        if p % PROGRESS_STEP == 0 {
+            progress(Stage::Judge, p, pixels.len());
+        }
         let v = judge.judge(px, raw, codes, p);
         if !v.exact {
             report.exact_mismatches += 1;
@@ -522,6 +621,7 @@ fn check_jit(
     samples: &[PixelSample],
     view: View,
     report: &mut Report,
+    progress: Progress,
 ) {
     let Ok(f) = JitFunction::compile(surface) else {
         report.jit_violations = samples.len();
@@ -544,6 +644,9 @@ fn check_jit(
     }
     let interp = Interpreter::new(surface);
     for (i, px) in rounded.iter().enumerate() {
+        if i % PROGRESS_STEP == 0 {
+            progress(Stage::Jit, i, rounded.len());
+        }
         let trace = interp.trace(binding, &px.inputs(view), textures);
         let bound = f32_error_bound(surface, &trace);
         if bound.marginal || bound.output.iter().any(|b| !b.is_finite()) {
@@ -585,4 +688,5 @@ fn check_jit(
             }
         }
     }
+    report.jit_outputs = outs;
 }

@@ -1,0 +1,331 @@
+//! A shader's difference picture (`ppsl validate FILE --diff OUT.png`): which pixels the
+//! contact sheet ([`super::diff`]) shows and how they are laid out so the picture means
+//! something. A surface with a normal-like `vec3` varying (named `N` or `normal`, or else its
+//! first `unit` vec3 varying) is drawn over a screen-filling sphere: each pixel of one region
+//! gets the sphere's view-space normal there (fitted to the varying's range), every other
+//! varying its default or, without one, the middle of its range (`unit` vectors the diagonal
+//! direction); those pixels run through every oracle again ([`super::validate_samples`]).
+//! Any other surface shows validation's own random pixels sorted by error, worst first.
+//! The sheet says which layout it is, and its caption gives the validation's figures too.
+
+use image::{Rgb, RgbImage};
+use ppsl_compiler::analysis::Accuracy;
+use ppsl_compiler::arch::Machine;
+use ppsl_compiler::interp::random::UNDECLARED_RANGE;
+use ppsl_compiler::interp::{InputLayout, PixelSample, TextureTable};
+use ppsl_compiler::ir::binding::Binding;
+use ppsl_compiler::ir::{ConstValue, Param, ParamKind, ParamRange, Surface, Type};
+
+use super::diff::{Cell, EMPTY, ErrorMap, Panel, Sheet};
+use super::{Report, screen_of, validate_samples};
+
+/// The varying the sphere's normals go to, when the surface has one.
+pub fn normal_varying(surface: &Surface) -> Option<&Param> {
+    let vec3s = || {
+        surface
+            .params
+            .iter()
+            .filter(|p| p.kind == ParamKind::Varying && p.ty == Type::Vec3)
+    };
+    vec3s()
+        .find(|p| p.name == "N" || p.name.eq_ignore_ascii_case("normal"))
+        .or_else(|| vec3s().find(|p| p.range == Some(ParamRange::Unit)))
+}
+
+/// The contact sheet of `report`, `None` when the machine did not run. A sphere layout runs
+/// its own pixels through every oracle.
+pub fn sheet(
+    surface: &Surface,
+    binding: &Binding,
+    textures: &TextureTable,
+    machine: &Machine,
+    target: Accuracy,
+    report: &Report,
+) -> Option<Sheet> {
+    if report.machine_skipped.is_some() || report.verdicts.is_empty() {
+        return None;
+    }
+    let summary = summary_line(report);
+    if let Some(n) = normal_varying(surface) {
+        let (samples, inside) = sphere_samples(surface, n, machine);
+        let run = validate_samples(
+            surface,
+            binding,
+            textures,
+            machine,
+            target,
+            &samples,
+            &|_, _, _| {},
+        );
+        if run.machine_skipped.is_none() && !run.verdicts.is_empty() {
+            let order: Vec<Option<usize>> = inside
+                .iter()
+                .enumerate()
+                .map(|(i, &on)| on.then_some(i))
+                .collect();
+            let (w, h) = (machine.array_width, machine.array_height);
+            let on = inside.iter().filter(|&&b| b).count();
+            let layout = format!(
+                "pixels: a sphere of `{}` (view-space normals), other varyings at their defaults or range midpoints; {on} pixels on the sphere",
+                n.name
+            );
+            return Some(build(
+                &run,
+                &order,
+                (w, h),
+                format!("validate `{}`: a sphere of `{}`", surface.name, n.name),
+                vec![figures_line(&run, "this run (the region; off the sphere, the normal faces the eye)"), layout, summary],
+            ));
+        }
+    }
+    let (w, h) = report.region;
+    let shown = report.verdicts.len().min((w * h) as usize);
+    let order = sorted_by_error(report);
+    let (gw, gh) = grid(shown, w);
+    let layout = format!(
+        "pixels: the {shown} worst of validation's {} inputs, sorted by error (worst top-left, row by row)",
+        report.pixels
+    );
+    let order: Vec<Option<usize>> = order.into_iter().take(shown).map(Some).collect();
+    Some(build(
+        report,
+        &order,
+        (gw, gh),
+        format!("validate `{}`: pixels sorted by error", surface.name),
+        vec![figures_line(report, "shown"), layout],
+    ))
+}
+
+/// The sheet of `report`'s pixels placed by `order` (place → pixel index) on a `w × h` grid.
+fn build(
+    report: &Report,
+    order: &[Option<usize>],
+    (w, h): (u32, u32),
+    title: String,
+    caption: Vec<String>,
+) -> Sheet {
+    let bits = u32::from(report.output_bits);
+    let peak = f64::from((1u32 << bits.min(31)) - 1);
+    let mut machine = RgbImage::from_pixel(w.max(1), h.max(1), EMPTY);
+    let mut jit = machine.clone();
+    let mut cells = vec![Cell::Empty; (w * h) as usize];
+    for (place, pixel) in order.iter().enumerate().take((w * h) as usize) {
+        let Some(i) = *pixel else { continue };
+        let (x, y) = (place as u32 % w, place as u32 / w);
+        let codes: Vec<f64> = report
+            .machine_codes
+            .iter()
+            .map(|c| c.get(i).map_or(0.0, |&q| f64::from(q).min(peak) / peak))
+            .collect();
+        machine.put_pixel(x, y, rgb(&codes));
+        let values: Vec<f64> = report
+            .jit_outputs
+            .iter()
+            .map(|c| c.get(i).map_or(0.0, |&v| f64::from(v)))
+            .collect();
+        jit.put_pixel(x, y, rgb(&values));
+        cells[place] = cell(report, i);
+    }
+    let bound = report.bounds.iter().copied().fold(0.0, f64::max);
+    Sheet {
+        title,
+        panels: vec![
+            Panel {
+                title: format!("machine ({bits}-bit codes)"),
+                image: machine,
+            },
+            Panel {
+                title: "JIT (f32)".into(),
+                image: jit,
+            },
+        ],
+        error_title: "error vs f64, output LSBs".into(),
+        errors: ErrorMap::new(w, h, cells),
+        bound,
+        caption,
+    }
+}
+
+/// Channel values in [0, 1] as a colour: one channel gray, three RGB (two: red and green).
+fn rgb(v: &[f64]) -> Rgb<u8> {
+    let byte = |x: f64| {
+        if x.is_nan() {
+            0
+        } else {
+            (x.clamp(0.0, 1.0) * 255.0).round() as u8
+        }
+    };
+    match v {
+        [] => EMPTY,
+        [g] => Rgb([byte(*g); 3]),
+        [r, g] => Rgb([byte(*r), byte(*g), 0]),
+        [r, g, b, ..] => Rgb([byte(*r), byte(*g), byte(*b)]),
+    }
+}
+
+/// Pixel `i`'s cell: its worst channel's error, over when some channel is over its bound.
+fn cell(report: &Report, i: usize) -> Cell {
+    let Some(v) = report.verdicts.get(i) else {
+        return Cell::Empty;
+    };
+    if v.out_of_domain {
+        return Cell::OutOfDomain;
+    }
+    let lsb = v.error_lsb.iter().copied().fold(0.0, f64::max);
+    let over = v
+        .error_lsb
+        .iter()
+        .zip(&report.bounds)
+        .any(|(e, b)| !(*e <= b + 1e-9));
+    Cell::Error { lsb, over }
+}
+
+/// Pixel indices worst first: over the bound before within it, then by error; out-of-domain
+/// pixels last; ties in input order.
+pub fn sorted_by_error(report: &Report) -> Vec<usize> {
+    let key = |i: usize| match cell(report, i) {
+        Cell::Error { lsb, over } => (over, if lsb.is_nan() { f64::INFINITY } else { lsb }),
+        _ => (false, -1.0),
+    };
+    let mut order: Vec<usize> = (0..report.verdicts.len()).collect();
+    order.sort_by(|&a, &b| {
+        let (ka, kb) = (key(a), key(b));
+        kb.0.cmp(&ka.0).then(kb.1.total_cmp(&ka.1)).then(a.cmp(&b))
+    });
+    order
+}
+
+/// The grid `n` sorted pixels fill: square-ish, at most `max_w` wide.
+pub fn grid(n: usize, max_w: u32) -> (u32, u32) {
+    let w = ((n as f64).sqrt().ceil() as u32).clamp(1, max_w.max(1));
+    (w, (n as u32).div_ceil(w).max(1))
+}
+
+/// The figures of the pixels shown: output, bits, bound, max error, violations.
+fn figures_line(run: &Report, what: &str) -> String {
+    let outputs: Vec<String> = run
+        .outputs
+        .iter()
+        .map(|o| {
+            format!(
+                "`{}` bound {} max {:.3}",
+                o.name,
+                crate::picture::legend::number(o.bound_lsb),
+                o.max_error_lsb
+            )
+        })
+        .collect();
+    let over: usize = run.outputs.iter().map(|o| o.violations).sum();
+    let ood = run.outputs.first().map_or(0, |o| o.out_of_domain);
+    format!(
+        "{what}: {} pixels, {}-bit output, LSBs: {}; {over} over the bound, {ood} out of domain, {} sim/exact mismatches",
+        run.pixels,
+        run.output_bits,
+        outputs.join(", "),
+        run.exact_mismatches
+    )
+}
+
+/// Validation's own verdict, for a sheet drawn on other pixels.
+fn summary_line(report: &Report) -> String {
+    let over: usize = report.outputs.iter().map(|o| o.violations).sum();
+    let max = report
+        .outputs
+        .iter()
+        .map(|o| o.max_error_lsb)
+        .fold(0.0, f64::max);
+    format!(
+        "validation ({} pixels: range corners + random): max {max:.3} LSB, {over} over the bound, {} mismatches; {}",
+        report.pixels,
+        report.exact_mismatches,
+        if report.passed { "passed" } else { "FAILED" }
+    )
+}
+
+/// One region's pixels over a sphere filling it: `n` gets the normal where the sphere covers
+/// the pixel (and the view direction elsewhere, drawn as empty), the other varyings their
+/// defaults or midpoints. Also says which pixels the sphere covers.
+pub fn sphere_samples(
+    surface: &Surface,
+    n: &Param,
+    machine: &Machine,
+) -> (Vec<PixelSample>, Vec<bool>) {
+    let layout = InputLayout::of(surface);
+    let view = ppsl_compiler::ir::View::default();
+    let (w, h) = (machine.array_width.max(1), machine.array_height.max(1));
+    let mut base = vec![0.0; layout.varying_len];
+    for (p, off) in surface.params.iter().zip(&layout.varying_offsets) {
+        if let Some(at) = *off {
+            let k = p.ty.components();
+            base[at..at + k].copy_from_slice(&resting(p)[..k]);
+        }
+    }
+    let at = surface
+        .params
+        .iter()
+        .position(|p| std::ptr::eq(p, n))
+        .and_then(|i| layout.varying_offsets[i]);
+    let mut samples = Vec::with_capacity((w * h) as usize);
+    let mut inside = Vec::with_capacity((w * h) as usize);
+    for i in 0..(w * h) as usize {
+        let (x, y) = ((i as u32 % w) as f64, (i as u32 / w) as f64);
+        let u = (x + 0.5) / f64::from(w) * 2.0 - 1.0;
+        let v = 1.0 - (y + 0.5) / f64::from(h) * 2.0;
+        let r2 = u * u + v * v;
+        let on = r2 <= 1.0;
+        let normal = if on {
+            [u, v, (1.0 - r2).sqrt()]
+        } else {
+            [0.0, 0.0, 1.0]
+        };
+        let mut varyings = base.clone();
+        if let Some(at) = at {
+            varyings[at..at + 3].copy_from_slice(&fit_normal(n.range, normal));
+        }
+        samples.push(PixelSample {
+            varyings,
+            screen: screen_of(i, view, machine),
+            depth: 0.5,
+            derivatives: vec![0.0; layout.derivative_len],
+        });
+        inside.push(on);
+    }
+    (samples, inside)
+}
+
+/// A unit normal as a value of a varying with `range`: itself when the range holds it
+/// (`unit`, an interval holding [-1, 1]), scaled to the middle length for `length in`, else
+/// mapped from [-1, 1] onto the interval.
+fn fit_normal(range: Option<ParamRange>, n: [f64; 3]) -> [f64; 3] {
+    let (lo, hi) = match range {
+        Some(ParamRange::Unit) => return n,
+        Some(ParamRange::Length { lo, hi }) => {
+            let len = (lo + hi) / 2.0;
+            return n.map(|c| c * len);
+        }
+        Some(ParamRange::Interval { lo, hi }) => (lo, hi),
+        None => UNDECLARED_RANGE,
+    };
+    if lo <= -1.0 && hi >= 1.0 {
+        n
+    } else {
+        n.map(|c| lo + (c + 1.0) / 2.0 * (hi - lo))
+    }
+}
+
+/// A varying's value when it is not the sphere's: its default, else the middle of its range.
+fn resting(p: &Param) -> [f64; 3] {
+    match p.default {
+        Some(ConstValue::Float(v)) => return [v; 3],
+        Some(ConstValue::Vec2([a, b])) => return [a, b, 0.0],
+        Some(ConstValue::Vec3(v)) => return v,
+        _ => {}
+    }
+    let k = p.ty.components().max(1) as f64;
+    match p.range {
+        Some(ParamRange::Interval { lo, hi }) => [(lo + hi) / 2.0; 3],
+        Some(ParamRange::Unit) if k > 1.0 => [1.0 / k.sqrt(); 3],
+        Some(ParamRange::Length { lo, hi }) if k > 1.0 => [(lo + hi) / 2.0 / k.sqrt(); 3],
+        _ => [(UNDECLARED_RANGE.0 + UNDECLARED_RANGE.1) / 2.0; 3],
+    }
+}
