@@ -329,3 +329,119 @@ fn resting(p: &Param) -> [f64; 3] {
         _ => [(UNDECLARED_RANGE.0 + UNDECLARED_RANGE.1) / 2.0; 3],
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::picture::legend::OVER;
+    use crate::validate::{Options, validate};
+
+    fn small_machine() -> Machine {
+        Machine {
+            array_width: 16,
+            array_height: 16,
+            ..Machine::default()
+        }
+    }
+
+    fn surface(src: &str) -> Surface {
+        let c = ppsl_compiler::driver::compile_source("t.ppsl", src);
+        c.module.expect("compiles").surfaces.remove(0)
+    }
+
+    fn run(s: &Surface, machine: &Machine) -> (Binding, Report) {
+        let binding = Binding::new(s, &[]).expect("defaults");
+        let options = Options {
+            random: 200,
+            ..Options::default()
+        };
+        let table = TextureTable::default();
+        let r = validate(s, &binding, &table, machine, Accuracy::default(), options);
+        (binding, r)
+    }
+
+    const LIT: &str = "surface lit(varying N: vec3 unit, varying k: float in [0, 1]) -> float {\n\
+                       return max(dot(N, vec3(0.0, 0.0, 1.0)), 0.0) * k;\n}";
+
+    #[test]
+    fn a_surface_with_a_normal_is_drawn_over_a_sphere() {
+        let s = surface(LIT);
+        let m = small_machine();
+        let n = normal_varying(&s).expect("N");
+        let (samples, inside) = sphere_samples(&s, n, &m);
+        assert_eq!(samples.len(), 256);
+        // Pixel (8, 8) is just right of and below the center: the normal faces the eye;
+        // the corner pixel is off the sphere. `k` sits at the middle of its range.
+        let c = &samples[8 * 16 + 8].varyings;
+        assert_eq!(c[0], 1.0 / 16.0);
+        assert_eq!(c[1], -1.0 / 16.0);
+        assert!((c[0] * c[0] + c[1] * c[1] + c[2] * c[2] - 1.0).abs() < 1e-12);
+        assert_eq!(c[3], 0.5);
+        assert!(inside[8 * 16 + 8] && !inside[0]);
+        assert_eq!(samples[17].screen, [1.5, 1.5]);
+
+        let (binding, report) = run(&s, &m);
+        let t = TextureTable::default();
+        let sheet = sheet(&s, &binding, &t, &m, Accuracy::default(), &report).expect("ran");
+        assert!(sheet.title.contains("a sphere of `N`"), "{}", sheet.title);
+        assert_eq!((sheet.errors.width, sheet.errors.height), (16, 16));
+        assert_eq!(sheet.errors.cells[0], Cell::Empty);
+        assert!(matches!(sheet.errors.cells[8 * 16 + 8], Cell::Error { over: false, .. }));
+        // The machine's image is lit where the normal faces the light: the center at
+        // k = 0.5 is mid-gray (code 127 or 128 of 255), the corner is empty.
+        let centre = sheet.panels[0].image.get_pixel(8, 8).0[0];
+        assert!((127..=128).contains(&centre), "{centre}");
+        assert_eq!(*sheet.panels[0].image.get_pixel(0, 0), EMPTY);
+        assert!(sheet.caption[1].contains("a sphere of `N`"));
+    }
+
+    #[test]
+    fn other_surfaces_show_their_pixels_sorted_by_error_with_violations_magenta() {
+        let s = surface("surface sq(varying q: float in [0, 1]) -> float {\n return q * q;\n}");
+        assert!(normal_varying(&s).is_none());
+        let m = small_machine();
+        let (binding, mut report) = run(&s, &m);
+        assert!(report.passed);
+        // A violation planted on pixel 7 goes to the first place and shows magenta.
+        let bound = report.bounds[0];
+        report.verdicts[7].error_lsb = vec![bound + 3.0];
+        let t = TextureTable::default();
+        let sheet = sheet(&s, &binding, &t, &m, Accuracy::default(), &report).expect("ran");
+        assert!(sheet.title.ends_with("pixels sorted by error"));
+        assert_eq!(sorted_by_error(&report)[0], 7);
+        assert_eq!(
+            sheet.errors.cells[0],
+            Cell::Error {
+                lsb: bound + 3.0,
+                over: true
+            }
+        );
+        let lsbs: Vec<f64> = sheet.errors.cells[1..]
+            .iter()
+            .filter_map(|c| match c {
+                Cell::Error { lsb, .. } => Some(*lsb),
+                _ => None,
+            })
+            .collect();
+        assert!(lsbs.windows(2).all(|w| w[0] >= w[1]), "worst first");
+        assert_eq!(report.pixels, 204);
+        assert_eq!(grid(204, 16), (15, 14));
+        assert_eq!((sheet.errors.width, sheet.errors.height), (15, 14));
+        let l = sheet.layout();
+        let img = sheet.render();
+        let map = l.panels[2];
+        assert_eq!(*img.get_pixel(map.x as u32, map.y as u32), OVER);
+    }
+
+    #[test]
+    fn normals_are_fitted_to_the_varying_range() {
+        let n = [-1.0, 0.0, 1.0];
+        assert_eq!(fit_normal(Some(ParamRange::Unit), n), n);
+        let unit_box = Some(ParamRange::Interval { lo: 0.0, hi: 1.0 });
+        assert_eq!(fit_normal(unit_box, n), [0.0, 0.5, 1.0]);
+        let wide = Some(ParamRange::Interval { lo: -2.0, hi: 2.0 });
+        assert_eq!(fit_normal(wide, n), n);
+        let long = Some(ParamRange::Length { lo: 1.0, hi: 3.0 });
+        assert_eq!(fit_normal(long, n), [-2.0, 0.0, 2.0]);
+    }
+}
