@@ -13,7 +13,7 @@ use super::error::{CliError, CliResult};
 use super::inputs::{binding, compile_and_choose, machine, target, textures};
 use super::output::print;
 use super::{GlobalArgs, OutputFormat, ValidateArgs};
-use ppsl_runtime::validate::{Options, picture, validate};
+use ppsl_runtime::validate::{Options, Stage, picture, validate_with};
 
 /// The most random pixels `--random` takes: each pixel's trace, codes and verdict are held
 /// at once (about 1 KB a pixel), so ten million took 12 GB.
@@ -50,11 +50,25 @@ pub fn run(args: &ValidateArgs, global: &GlobalArgs, reporter: &Reporter) -> Cli
         seed: args.seed,
         ..Default::default()
     };
-    let progress = super::progress::Spinner::start(
+    let progress = super::progress::Bar::start(
         reporter,
         format!("validating `{}` on {} pixels", surface.name, random),
+        random as u64,
     );
-    let report = validate(surface, &binding, &table, &machine, target, options);
+    let report = validate_with(
+        surface,
+        &binding,
+        &table,
+        &machine,
+        target,
+        options,
+        // One bar over the three stages, each the same number of pixels.
+        &|stage, done, total| {
+            let at = Stage::ALL.iter().position(|&s| s == stage).unwrap_or(0);
+            let (at, done, total) = (at as u64, done as u64, total as u64);
+            progress.set(at * total + done, 3 * total, stage.name());
+        },
+    );
     drop(progress);
     if let Some(skip) = &report.machine_skipped {
         reporter.note(&format!(
@@ -76,7 +90,13 @@ pub fn run(args: &ValidateArgs, global: &GlobalArgs, reporter: &Reporter) -> Cli
     };
     print(&text)?;
     if let Some(path) = &args.diff {
-        match picture::sheet(surface, &binding, &table, &machine, target, &report) {
+        let drawing = super::progress::Spinner::start(
+            reporter,
+            format!("drawing the difference picture `{}`", path.display()),
+        );
+        let sheet = picture::sheet(surface, &binding, &table, &machine, target, &report);
+        drop(drawing);
+        match sheet {
             Some(sheet) => sheet
                 .render()
                 .save_with_format(path, image::ImageFormat::Png)
