@@ -6,8 +6,8 @@
 //! or `--set` values on the `--machine`/`--bits`/... machine at `--output-bits`; `clif` (the
 //! Cranelift IR of the JIT's shading function, headed by its plane layout: the same for
 //! every `--set`, since uniforms are its arguments, though the values are still checked);
-//! `memmap` (a PNG of pixel memory, bits × time, one color per value; alone, with
-//! `-o FILE.png`). Several kinds in text with `-o PREFIX` go to one file each
+//! `memmap` (a PNG of pixel memory, bits × clocks with axes, one color per value, names,
+//! spills and source lines, [`ppsl_runtime::memmap`]; alone, with `-o FILE.png`). Several kinds in text with `-o PREFIX` go to one file each
 //! ([`super::output::prefixed`]).
 
 use std::path::{Path, PathBuf};
@@ -81,7 +81,8 @@ pub fn run(args: &BuildArgs, global: &GlobalArgs, reporter: &Reporter) -> CliRes
             }
             (EmitKind::Memmap, Some(mp)) => {
                 let path = args.output.as_deref().unwrap_or(Path::new("memmap.png"));
-                return ppsl_runtime::memmap::render(&mp.memmap)
+                let machine = super::inputs::machine(global, reporter)?;
+                return ppsl_runtime::memmap::render(mp, &machine, Some(&c.sources))
                     .save(path)
                     .map_err(|e| CliError::io(path, "write", e));
             }

@@ -3,7 +3,7 @@
 
 use image::{Rgb, RgbImage};
 
-use super::font::{GLYPH, glyph, text_width};
+use super::font::{GLYPH, ascii, glyph, text_width};
 
 /// A rectangle in canvas pixels: top-left corner and size.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize)]
@@ -134,7 +134,7 @@ impl Canvas {
     /// Draws `text` with its top-left corner at `(x, y)` at `scale`; returns its width.
     pub fn text(&mut self, x: i64, y: i64, text: &str, scale: u32, color: Rgb<u8>) -> u32 {
         let s = i64::from(scale.max(1));
-        for (i, c) in text.chars().enumerate() {
+        for (i, c) in ascii(text).chars().enumerate() {
             let gx = x + i as i64 * i64::from(GLYPH) * s;
             for (row, bits) in glyph(c).iter().enumerate() {
                 for col in 0..GLYPH {
@@ -155,9 +155,10 @@ impl Canvas {
 
     /// `text` cut with `…`-like `..` so that it fits `max_width` pixels at `scale`.
     pub fn fit(text: &str, max_width: u32, scale: u32) -> String {
+        let text = ascii(text);
         let fits = (max_width / (GLYPH * scale.max(1))) as usize;
         if text.chars().count() <= fits {
-            return text.to_string();
+            return text;
         }
         let keep = fits.saturating_sub(2);
         let mut s: String = text.chars().take(keep).collect();

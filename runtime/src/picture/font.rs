@@ -1,5 +1,7 @@
 //! Text in the `font8x8` bitmap font: 8 × 8 glyphs of basic ASCII, drawn at an integer
-//! scale (×1 for labels, ×2 for titles). Characters outside ASCII draw as `?`.
+//! scale (×1 for labels, ×2 for titles). The few other characters the compiler's names use
+//! are spelled in ASCII first (`²` as `^2`, `·` as `*`, `×` as `x`, `…` as `..`); anything
+//! else draws as `?`.
 
 use font8x8::legacy::BASIC_LEGACY;
 
@@ -13,9 +15,27 @@ pub fn glyph(c: char) -> [u8; 8] {
     BASIC_LEGACY[i]
 }
 
-/// The width of `text` at `scale`, in pixels.
+/// `text` in the characters the font has.
+pub fn ascii(text: &str) -> String {
+    let mut s = String::with_capacity(text.len());
+    for c in text.chars() {
+        match c {
+            '²' => s.push_str("^2"),
+            '³' => s.push_str("^3"),
+            '·' | '×' => s.push(if c == '·' { '*' } else { 'x' }),
+            '…' => s.push_str(".."),
+            '−' | '–' | '—' => s.push('-'),
+            '√' => s.push_str("sqrt"),
+            '‘' | '’' => s.push('\''),
+            c => s.push(c),
+        }
+    }
+    s
+}
+
+/// The width of `text` at `scale`, in pixels (as drawn: spelled in ASCII).
 pub fn text_width(text: &str, scale: u32) -> u32 {
-    text.chars().count() as u32 * GLYPH * scale
+    ascii(text).chars().count() as u32 * GLYPH * scale
 }
 
 /// The height of a line of text at `scale`, in pixels.
@@ -33,5 +53,7 @@ mod tests {
         assert_ne!(glyph('A'), [0; 8]);
         assert_eq!(glyph('é'), glyph('?'));
         assert_eq!(text_width("abc", 2), 48);
+        assert_eq!(ascii("length² · x…"), "length^2 * x..");
+        assert_eq!(text_width("x²", 1), 24);
     }
 }

@@ -83,15 +83,7 @@ impl Scale {
 
     /// Round tick values from 0 to at most `top`: steps of 1, 2 or 5 × 10^k, about five.
     pub fn ticks(&self) -> Vec<f64> {
-        let raw = self.top / 5.0;
-        let mag = 10f64.powf(raw.log10().floor());
-        let step = [1.0, 2.0, 5.0, 10.0]
-            .into_iter()
-            .map(|m| m * mag)
-            .find(|s| *s >= raw)
-            .unwrap_or(10.0 * mag);
-        let n = (self.top / step + 1e-9).floor() as usize;
-        (0..=n).map(|i| i as f64 * step).collect()
+        nice_ticks(self.top, 5)
     }
 
     /// The row of `bar` where `v` lies (0 at the bottom row, `top` at the top row).
@@ -126,6 +118,23 @@ impl Scale {
             canvas.text(bar.x - 4 - 8 * 5 - 2, y - half, "bound", 1, INK);
         }
     }
+}
+
+/// Round tick values from 0 to at most `top` (positive), about `about` of them: steps of 1,
+/// 2 or 5 × 10^k.
+pub fn nice_ticks(top: f64, about: usize) -> Vec<f64> {
+    if !(top.is_finite() && top > 0.0) {
+        return vec![0.0];
+    }
+    let raw = top / about.max(1) as f64;
+    let mag = 10f64.powf(raw.log10().floor());
+    let step = [1.0, 2.0, 5.0, 10.0]
+        .into_iter()
+        .map(|m| m * mag)
+        .find(|s| *s >= raw)
+        .unwrap_or(10.0 * mag);
+    let n = (top / step + 1e-9).floor() as usize;
+    (0..=n).map(|i| i as f64 * step).collect()
 }
 
 /// A tick value in few characters: integers bare, small values with up to three decimals.
