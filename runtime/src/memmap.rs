@@ -98,7 +98,15 @@ impl Timeline {
                     }
                     last = Some((span.file, line));
                     let text = file.text.lines().nth(line.saturating_sub(1)).unwrap_or("");
-                    format!("{line}: {}", text.trim())
+                    // Lines of imported files say which file they are in.
+                    if span.file.0 == 0 {
+                        format!("{line}: {}", text.trim())
+                    } else {
+                        let name = std::path::Path::new(&file.name)
+                            .file_name()
+                            .map_or(file.name.clone(), |n| n.to_string_lossy().into_owned());
+                        format!("{name}:{line}: {}", text.trim())
+                    }
                 }
                 _ => format!("@{}", span.start),
             };
@@ -239,7 +247,7 @@ pub fn draw(map: &MemMap, timeline: &Timeline) -> RgbImage {
         Rect::new(l.plot.x - 1, l.plot.y - 1, l.plot.w + 2, l.plot.h + 2),
         Rgb([90, 90, 90]),
     );
-    c.text(8, l.spill_strip.y, "spill", 1, INK);
+    c.text(8, l.spill_strip.y - 4, "spill", 1, INK);
     axes(&mut c, &l, map.memory_bits, total);
     source_strip(&mut c, &l, timeline, total);
     key(&mut c, &l);
@@ -271,7 +279,7 @@ fn axes(c: &mut Canvas, l: &Layout, memory_bits: u32, total: u64) {
         let label = bit.to_string();
         c.text(l.plot.x - 8 - i64::from(text_width(&label, 1)), y - 3, &label, 1, INK);
     }
-    c.text(8, i64::from(TOP) - 20, "bit", 1, INK);
+    c.text(8, i64::from(TOP) - 24, "bit", 1, INK);
     let y = l.plot.bottom() + 1;
     for clock in clock_ticks(total) {
         let x = l.x_of(clock, total);

@@ -143,9 +143,12 @@ fn build_draws_the_memory_map_as_a_png() {
     let (code, _, err) = ppsl(&["build", "shaders/phong.ppsl", "--emit", "memmap", "-o", out]);
     assert_eq!(code, 0, "{err}");
     let img = image::open(&path).unwrap().to_rgb8();
-    // 208 memory bits, three rows each; time across.
-    assert_eq!(img.height(), 208 * 3);
-    assert!(img.width() > 100);
+    // 208 memory bits, three rows each, with the axes, strips and key around them; clocks
+    // across.
+    let layout = ppsl_runtime::memmap::Layout::new(208, 1);
+    assert_eq!(layout.plot.h, 208 * 3);
+    assert_eq!(img.height(), layout.height);
+    assert!(img.width() > 600);
     let colors: std::collections::HashSet<_> = img.pixels().map(|p| p.0).collect();
     assert!(colors.len() > 10, "one color per value: {}", colors.len());
     std::fs::remove_file(&path).unwrap();

@@ -52,10 +52,23 @@ fn phong_passes_with_every_field_and_writes_the_difference_image() {
     assert!(o["psnr_db"].as_f64().unwrap() > 40.0, "{v}");
     let img = image::open(&diff).expect("the difference image").to_rgb8();
     let _ = std::fs::remove_file(&diff);
-    assert_eq!(img.dimensions(), (128, 128));
-    // Errors are under the bound: gray levels, and not all black.
-    assert!(img.pixels().any(|p| p.0[0] > 0 && p.0[0] == p.0[1]));
-    assert!(!img.pixels().any(|p| p.0 == [255, 0, 0]));
+    // The contact sheet: a sphere of `N` over one 128 × 128 region, drawn at ×2 — the
+    // machine's image, the JIT's and the error map side by side from (16, 58), each 256
+    // wide with 16 between (phong's panel titles are narrower than its panels).
+    use ppsl_runtime::validate::diff::EMPTY;
+    let at = |x: u32, y: u32| img.get_pixel(x, y).0;
+    let (machine, jit, errors) = (16, 16 + 272, 16 + 2 * 272);
+    assert!(img.width() >= errors + 256 && img.height() > 58 + 256);
+    for panel in [machine, jit, errors] {
+        assert_eq!(at(panel, 58), EMPTY.0, "off the sphere, the corner is empty");
+    }
+    // The sphere's middle faces the light: bright on both targets, equal as gray.
+    let centre = at(machine + 128, 58 + 128);
+    assert!(centre[0] > 200 && centre[0] == centre[1], "{centre:?}");
+    assert_eq!(at(jit + 128, 58 + 128), centre);
+    // Errors are within the bound: no magenta in the map.
+    let magenta = (errors..errors + 256).any(|x| (58..58 + 256).any(|y| at(x, y) == [255, 0, 255]));
+    assert!(!magenta);
 }
 
 #[test]

@@ -284,9 +284,7 @@ impl Sheet {
 
     /// Draws the sheet and writes it as a PNG.
     pub fn write(&self, path: &Path) -> Result<(), crate::Error> {
-        self.render()
-            .save_with_format(path, image::ImageFormat::Png)
-            .map_err(|source| crate::Error::WriteImage {
+        crate::picture::save_png(&self.render(), path).map_err(|source| crate::Error::WriteImage {
                 path: path.to_path_buf(),
                 source,
             })
