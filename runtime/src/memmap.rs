@@ -149,12 +149,7 @@ impl Layout {
         let columns = clocks.clamp(u64::from(MIN_COLUMNS), u64::from(MAX_COLUMNS)) as u32;
         let rows = memory_bits.max(1) * ROWS_PER_BIT;
         let spill_strip = Rect::new(i64::from(LEFT), i64::from(TOP), columns, SPILL_STRIP);
-        let plot = Rect::new(
-            i64::from(LEFT),
-            spill_strip.bottom() + 2,
-            columns,
-            rows,
-        );
+        let plot = Rect::new(i64::from(LEFT), spill_strip.bottom() + 2, columns, rows);
         // Ticks and numbers under the plot, the axis's name, then the source strip.
         let source_strip = Rect::new(plot.x, plot.bottom() + 6 + 12 + 14, columns, STRIP_H);
         let key = (i64::from(LEFT), source_strip.bottom() + 14);
@@ -190,7 +185,13 @@ pub fn draw(map: &MemMap, timeline: &Timeline) -> RgbImage {
     let total = timeline.total();
     let l = Layout::new(map.memory_bits, total);
     let mut c = Canvas::new(l.width, l.height, BACKGROUND);
-    c.text(16, 16, &Canvas::fit(&timeline.title, l.width - 32, 1), 1, INK);
+    c.text(
+        16,
+        16,
+        &Canvas::fit(&timeline.title, l.width - 32, 1),
+        1,
+        INK,
+    );
     c.fill(l.plot, FREE);
     // Bands: a bit's columns from the clock its value is born at to the end of the
     // instruction where it dies.
@@ -277,7 +278,13 @@ fn axes(c: &mut Canvas, l: &Layout, memory_bits: u32, total: u64) {
         let y = l.y_of(bit);
         c.fill(Rect::new(l.plot.x - 6, y, 5, 1), INK);
         let label = bit.to_string();
-        c.text(l.plot.x - 8 - i64::from(text_width(&label, 1)), y - 3, &label, 1, INK);
+        c.text(
+            l.plot.x - 8 - i64::from(text_width(&label, 1)),
+            y - 3,
+            &label,
+            1,
+            INK,
+        );
     }
     c.text(8, i64::from(TOP) - 24, "bit", 1, INK);
     let y = l.plot.bottom() + 1;
@@ -291,7 +298,13 @@ fn axes(c: &mut Canvas, l: &Layout, memory_bits: u32, total: u64) {
     }
     let name = "clocks";
     let w = i64::from(text_width(name, 1));
-    c.text(l.plot.x + i64::from(l.plot.w) / 2 - w / 2, y + 6 + 12, name, 1, INK);
+    c.text(
+        l.plot.x + i64::from(l.plot.w) / 2 - w / 2,
+        y + 6 + 12,
+        name,
+        1,
+        INK,
+    );
 }
 
 fn source_strip(c: &mut Canvas, l: &Layout, timeline: &Timeline, total: u64) {
@@ -322,7 +335,10 @@ fn key(c: &mut Canvas, l: &Layout) {
     let mut x = l.key.0;
     let y = l.key.1;
     let items: [(Rgb<u8>, &str); 4] = [
-        (color_of(0), "a value's bits while live (names on the larger)"),
+        (
+            color_of(0),
+            "a value's bits while live (names on the larger)",
+        ),
         (FREE, "free"),
         (STORE, "spill: block stored"),
         (LOAD, "spill: block loaded"),
@@ -440,7 +456,9 @@ mod tests {
         let img = draw(&map, &timeline(10, vec![], vec![]));
         let l = Layout::new(4, 10);
         // 60 columns per clock: instruction `i` covers columns [60·i, 60·(i+1)).
-        let at = |clock: u64, bit: u32| *img.get_pixel((l.x_of(clock, 10) + 30) as u32, l.y_of(bit) as u32);
+        let at = |clock: u64, bit: u32| {
+            *img.get_pixel((l.x_of(clock, 10) + 30) as u32, l.y_of(bit) as u32)
+        };
         assert_eq!(at(0, 0), color_of(0));
         assert_eq!(at(4, 0), color_of(0), "bit 0 lives through instruction 4");
         assert_eq!(at(5, 0), FREE, "and dies there");
@@ -498,7 +516,11 @@ mod tests {
         let at = |x: i64, y: i64| *img.get_pixel(x as u32, y as u32);
         assert_eq!(at(l.x_of(100, 1000), l.spill_strip.y), STORE);
         assert_eq!(at(l.x_of(100, 1000), l.y_of(40)), STORE);
-        assert_eq!(at(l.x_of(100, 1000), l.y_of(10)), FREE, "bits outside the block");
+        assert_eq!(
+            at(l.x_of(100, 1000), l.y_of(10)),
+            FREE,
+            "bits outside the block"
+        );
         assert_eq!(at(l.x_of(700, 1000), l.y_of(63)), LOAD);
     }
 
@@ -524,7 +546,10 @@ mod tests {
         assert_eq!(t.total(), mp.stats.clocks);
         let labels: Vec<&str> = t.lines.iter().map(|(_, s)| s.as_str()).collect();
         assert!(labels.contains(&"2: let a = q * r;"), "{labels:?}");
-        assert!(t.lines.windows(2).all(|w| w[0].0 <= w[1].0), "in clock order");
+        assert!(
+            t.lines.windows(2).all(|w| w[0].0 <= w[1].0),
+            "in clock order"
+        );
         let img = render(&mp, &machine, Some(&c.sources));
         let l = Layout::new(machine.memory_bits, t.total());
         assert_eq!((img.width(), img.height()), (l.width, l.height));

@@ -60,7 +60,11 @@ fn phong_passes_with_every_field_and_writes_the_difference_image() {
     let (machine, jit, errors) = (16, 16 + 272, 16 + 2 * 272);
     assert!(img.width() >= errors + 256 && img.height() > 58 + 256);
     for panel in [machine, jit, errors] {
-        assert_eq!(at(panel, 58), EMPTY.0, "off the sphere, the corner is empty");
+        assert_eq!(
+            at(panel, 58),
+            EMPTY.0,
+            "off the sphere, the corner is empty"
+        );
     }
     // The sphere's middle faces the light: bright on both targets, equal as gray.
     let centre = at(machine + 128, 58 + 128);

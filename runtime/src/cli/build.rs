@@ -83,7 +83,8 @@ pub fn run(args: &BuildArgs, global: &GlobalArgs, reporter: &Reporter) -> CliRes
                 let path = args.output.as_deref().unwrap_or(Path::new("memmap.png"));
                 let machine = super::inputs::machine(global, reporter)?;
                 let picture = ppsl_runtime::memmap::render(mp, &machine, Some(&c.sources));
-                return ppsl_runtime::picture::save_png(&picture, path).map_err(|e| CliError::io(path, "write", e));
+                return ppsl_runtime::picture::save_png(&picture, path)
+                    .map_err(|e| CliError::io(path, "write", e));
             }
             (EmitKind::Clif, _) => clif_text(surface).map_err(|e| CliError::Input {
                 // The front end's IR failed the JIT's checks: a compiler bug, not the

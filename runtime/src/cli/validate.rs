@@ -97,7 +97,8 @@ pub fn run(args: &ValidateArgs, global: &GlobalArgs, reporter: &Reporter) -> Cli
         let sheet = picture::sheet(surface, &binding, &table, &machine, target, &report);
         drop(drawing);
         match sheet {
-            Some(sheet) => ppsl_runtime::picture::save_png(&sheet.render(), path).map_err(|e| CliError::io(path, "write", e))?,
+            Some(sheet) => ppsl_runtime::picture::save_png(&sheet.render(), path)
+                .map_err(|e| CliError::io(path, "write", e))?,
             None => reporter.note(&format!(
                 "no difference image written to `{}`: the machine did not run",
                 path.display()

@@ -11,7 +11,11 @@ pub const GLYPH: u32 = 8;
 
 /// The glyph rows of `c`: bit `x` of row `y` set where the glyph has ink at `(x, y)`.
 pub fn glyph(c: char) -> [u8; 8] {
-    let i = if c.is_ascii() { c as usize } else { '?' as usize };
+    let i = if c.is_ascii() {
+        c as usize
+    } else {
+        '?' as usize
+    };
     BASIC_LEGACY[i]
 }
 

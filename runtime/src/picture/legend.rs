@@ -48,7 +48,8 @@ impl Ramp {
         let i = (x.floor() as usize).min(n - 1);
         let f = x - i as f64;
         let (a, b) = (self.stops[i].0, self.stops[i + 1].0);
-        let mix = |k: usize| (f64::from(a[k]) + (f64::from(b[k]) - f64::from(a[k])) * f).round() as u8;
+        let mix =
+            |k: usize| (f64::from(a[k]) + (f64::from(b[k]) - f64::from(a[k])) * f).round() as u8;
         Rgb([mix(0), mix(1), mix(2)])
     }
 }
@@ -68,7 +69,11 @@ impl Scale {
         let top = observed.max(bound);
         Scale {
             ramp: Ramp::heat(),
-            top: if top.is_finite() && top > 0.0 { top } else { 1.0 },
+            top: if top.is_finite() && top > 0.0 {
+                top
+            } else {
+                1.0
+            },
             bound: Some(bound),
         }
     }
@@ -98,7 +103,10 @@ impl Scale {
         let span = f64::from(bar.h.saturating_sub(1)).max(1.0);
         for row in 0..bar.h {
             let v = f64::from(bar.h - 1 - row) / span * self.top;
-            canvas.fill(Rect::new(bar.x, bar.y + i64::from(row), bar.w, 1), self.color(v));
+            canvas.fill(
+                Rect::new(bar.x, bar.y + i64::from(row), bar.w, 1),
+                self.color(v),
+            );
         }
         canvas.outline(
             Rect::new(bar.x - 1, bar.y - 1, bar.w + 2, bar.h + 2),
@@ -139,9 +147,7 @@ pub fn nice_ticks(top: f64, about: usize) -> Vec<f64> {
 
 /// A tick value in few characters: integers bare, small values with up to three decimals.
 pub fn number(v: f64) -> String {
-    if v == v.round() && v.abs() < 1e7 {
-        format!("{v:.0}")
-    } else if v.abs() >= 100.0 {
+    if (v == v.round() && v.abs() < 1e7) || v.abs() >= 100.0 {
         format!("{v:.0}")
     } else if v.abs() >= 1.0 {
         let s = format!("{v:.2}");
@@ -183,9 +189,15 @@ mod tests {
             top,
             bound: None,
         };
-        assert_eq!(s(1.0).ticks(), vec![0.0, 0.2, 0.4, 0.6000000000000001, 0.8, 1.0]);
+        assert_eq!(
+            s(1.0).ticks(),
+            vec![0.0, 0.2, 0.4, 0.6000000000000001, 0.8, 1.0]
+        );
         assert_eq!(s(63.5).ticks(), vec![0.0, 20.0, 40.0, 60.0]);
-        assert_eq!(s(0.5).ticks(), vec![0.0, 0.1, 0.2, 0.30000000000000004, 0.4, 0.5]);
+        assert_eq!(
+            s(0.5).ticks(),
+            vec![0.0, 0.1, 0.2, 0.30000000000000004, 0.4, 0.5]
+        );
         assert_eq!(number(0.30000000000000004), "0.3");
         assert_eq!(number(63.5), "63.5");
         assert_eq!(number(20.0), "20");

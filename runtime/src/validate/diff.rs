@@ -285,9 +285,9 @@ impl Sheet {
     /// Draws the sheet and writes it as a PNG.
     pub fn write(&self, path: &Path) -> Result<(), crate::Error> {
         crate::picture::save_png(&self.render(), path).map_err(|source| crate::Error::WriteImage {
-                path: path.to_path_buf(),
-                source,
-            })
+            path: path.to_path_buf(),
+            source,
+        })
     }
 }
 
@@ -334,7 +334,11 @@ mod tests {
         assert_eq!(big.panels[2], Rect::new(1328, 58, 640, 512));
         let tiny = sheet((4, 3), (4, 3), vec![], 1.0).layout();
         assert_eq!(tiny.scale, 4);
-        assert_eq!(tiny.panels[1], Rect::new(88, 58, 16, 12), "the title `machine` is wider");
+        assert_eq!(
+            tiny.panels[1],
+            Rect::new(88, 58, 16, 12),
+            "the title `machine` is wider"
+        );
         assert_eq!(tiny.legend.h, MIN_BAR);
     }
 
@@ -371,8 +375,12 @@ mod tests {
         assert_eq!(at(bar.x + 3, bar.y), OVER);
         let line = s.scale().row_of(bar, 1.0);
         assert_eq!(at(bar.x + 3, line), INK);
-        let value = |row: i64| f64::from((bar.bottom() - 1 - row) as u32) / f64::from(bar.h - 1) * 4.0;
-        assert_eq!(at(bar.x + 3, line + 1), Ramp::heat().at(value(line + 1) / 4.0));
+        let value =
+            |row: i64| f64::from((bar.bottom() - 1 - row) as u32) / f64::from(bar.h - 1) * 4.0;
+        assert_eq!(
+            at(bar.x + 3, line + 1),
+            Ramp::heat().at(value(line + 1) / 4.0)
+        );
         assert_eq!(at(bar.x + 3, line - 1), OVER, "just over the bound");
     }
 

@@ -330,7 +330,15 @@ pub fn validate(
     target: Accuracy,
     options: Options,
 ) -> Report {
-    validate_with(surface, binding, textures, machine, target, options, &|_, _, _| {})
+    validate_with(
+        surface,
+        binding,
+        textures,
+        machine,
+        target,
+        options,
+        &|_, _, _| {},
+    )
 }
 
 /// [`validate`], telling `progress` how far it is.
@@ -345,7 +353,9 @@ pub fn validate_with(
 ) -> Report {
     let view = View::default();
     let samples = samples(surface, view, machine, options);
-    validate_samples(surface, binding, textures, machine, target, &samples, progress)
+    validate_samples(
+        surface, binding, textures, machine, target, &samples, progress,
+    )
 }
 
 /// Validates `surface` on the given `samples` (their `screen` already at their place in the
@@ -380,7 +390,15 @@ pub fn validate_samples(
         output_bits: target.output_bits,
         jit_outputs: Vec::new(),
     };
-    check_jit(surface, binding, textures, samples, view, &mut report, progress);
+    check_jit(
+        surface,
+        binding,
+        textures,
+        samples,
+        view,
+        &mut report,
+        progress,
+    );
     match compile_machine_textured(surface, binding, textures, machine, &view, target) {
         Ok(mp) => match machine_codes_with(&mp, machine, samples, view, progress) {
             Ok((pixels, codes, clocks)) => {
@@ -524,7 +542,11 @@ pub fn machine_codes_with(
         for (all, part) in codes.iter_mut().zip(region) {
             all.extend_from_slice(&part[..chunk.len()]);
         }
-        progress(Stage::Machine, (k * n + chunk.len()).min(pixels.len()), pixels.len());
+        progress(
+            Stage::Machine,
+            (k * n + chunk.len()).min(pixels.len()),
+            pixels.len(),
+        );
     }
     Ok((pixels, codes, clocks))
 }

@@ -74,7 +74,14 @@ pub fn sheet(
                 &order,
                 (w, h),
                 format!("validate `{}`: a sphere of `{}`", surface.name, n.name),
-                vec![figures_line(&run, "this run (the region; off the sphere, the normal faces the eye)"), layout, summary],
+                vec![
+                    figures_line(
+                        &run,
+                        "this run (the region; off the sphere, the normal faces the eye)",
+                    ),
+                    layout,
+                    summary,
+                ],
             ));
         }
     }
@@ -176,7 +183,7 @@ fn cell(report: &Report, i: usize) -> Cell {
         .error_lsb
         .iter()
         .zip(&report.bounds)
-        .any(|(e, b)| !(*e <= b + 1e-9));
+        .any(|(e, b)| e.is_nan() || *e > b + 1e-9);
     Cell::Error { lsb, over }
 }
 
@@ -386,7 +393,10 @@ mod tests {
         assert!(sheet.title.contains("a sphere of `N`"), "{}", sheet.title);
         assert_eq!((sheet.errors.width, sheet.errors.height), (16, 16));
         assert_eq!(sheet.errors.cells[0], Cell::Empty);
-        assert!(matches!(sheet.errors.cells[8 * 16 + 8], Cell::Error { over: false, .. }));
+        assert!(matches!(
+            sheet.errors.cells[8 * 16 + 8],
+            Cell::Error { over: false, .. }
+        ));
         // The machine's image is lit where the normal faces the light: the center at
         // k = 0.5 is mid-gray (code 127 or 128 of 255), the corner is empty.
         let centre = sheet.panels[0].image.get_pixel(8, 8).0[0];
