@@ -361,7 +361,10 @@ fn longest_run(bits: &[u16], deaths: &[usize], memory_bits: u32) -> Option<(u32,
         }
         if u32::from(bits[i]) < memory_bits {
             let len = (j - i) as u32;
-            let end = deaths[i..j].iter().copied().min().unwrap_or(0);
+            let end = deaths
+                .get(i..j.min(deaths.len()))
+                .and_then(|d| d.iter().copied().min())
+                .unwrap_or(0);
             if best.is_none_or(|b| len > b.1) {
                 best = Some((u32::from(bits[i]), len, end));
             }

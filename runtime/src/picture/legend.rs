@@ -115,15 +115,20 @@ impl Scale {
         let half = i64::from(text_height(1)) / 2;
         canvas.text(bar.x, bar.y - 2 - 2 * half - 4, unit, 1, INK);
         let label_x = bar.right() + 8;
+        let bound_row = self.bound.map(|b| self.row_of(bar, b));
         for t in self.ticks() {
             let y = self.row_of(bar, t);
             canvas.fill(Rect::new(bar.right() + 1, y, 4, 1), INK);
-            canvas.text(label_x, y - half, &number(t), 1, INK);
+            // The bound's own value is written at its line; a tick label it would meet is
+            // left out (its mark stays).
+            if bound_row.is_none_or(|b| (y - b).abs() > i64::from(text_height(1))) {
+                canvas.text(label_x, y - half, &number(t), 1, INK);
+            }
         }
-        if let Some(b) = self.bound {
-            let y = self.row_of(bar, b);
+        if let (Some(b), Some(y)) = (self.bound, bound_row) {
             canvas.fill(Rect::new(bar.x - 4, y, bar.w + 8, 1), INK);
             canvas.text(bar.x - 4 - 8 * 5 - 2, y - half, "bound", 1, INK);
+            canvas.text(label_x, y - half, &number(b), 1, INK);
         }
     }
 }

@@ -712,3 +712,63 @@ fn check_jit(
     }
     report.jit_outputs = outs;
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::cell::RefCell;
+
+    #[test]
+    fn progress_runs_through_every_stage_to_its_end() {
+        let c = ppsl_compiler::driver::compile_source(
+            "t.ppsl",
+            "surface s(varying q: float in [0, 1]) -> float {\n return q * 0.5;\n}",
+        );
+        let surface = c.module.expect("compiles").surfaces.remove(0);
+        let binding = Binding::new(&surface, &[]).expect("defaults");
+        let machine = Machine {
+            array_width: 16,
+            array_height: 16,
+            ..Machine::default()
+        };
+        let options = Options {
+            random: 3000,
+            ..Options::default()
+        };
+        let seen = RefCell::new(Vec::new());
+        let report = validate_with(
+            &surface,
+            &binding,
+            &TextureTable::default(),
+            &machine,
+            Accuracy::default(),
+            options,
+            &|stage, done, total| seen.borrow_mut().push((stage, done, total)),
+        );
+        let seen = seen.into_inner();
+        let n = report.pixels;
+        // The JIT and the judge report every PROGRESS_STEP pixels from 0; the simulator after
+        // each of its 12 regions of 256 (3,004 pixels), the last at the end.
+        let jit: Vec<usize> = seen
+            .iter()
+            .filter(|s| s.0 == Stage::Jit)
+            .map(|s| s.1)
+            .collect();
+        assert_eq!(jit, vec![0, 1024, 2048]);
+        let sim: Vec<usize> = seen
+            .iter()
+            .filter(|s| s.0 == Stage::Machine)
+            .map(|s| s.1)
+            .collect();
+        assert_eq!(sim.len(), n.div_ceil(256));
+        assert_eq!(sim.last(), Some(&n));
+        assert!(sim.windows(2).all(|w| w[0] < w[1]));
+        assert!(seen.iter().all(|s| s.2 == n && s.1 <= n));
+        let order: Vec<Stage> = seen.iter().map(|s| s.0).collect();
+        assert!(order.is_sorted_by_key(|s| Stage::ALL.iter().position(|a| a == s)));
+        // The report keeps every pixel's codes and JIT value for the picture.
+        assert_eq!(report.machine_codes.len(), 1);
+        assert_eq!(report.machine_codes[0].len(), n);
+        assert_eq!(report.jit_outputs[0].len(), n);
+    }
+}
