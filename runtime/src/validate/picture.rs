@@ -66,7 +66,7 @@ pub fn sheet(
             let (w, h) = (machine.array_width, machine.array_height);
             let on = inside.iter().filter(|&&b| b).count();
             let layout = format!(
-                "pixels: a sphere of `{}` (view-space normals), other varyings at their defaults or range midpoints; {on} pixels on the sphere",
+                "pixels: a sphere of `{}` (view-space normals), other varyings at defaults or mid-range; {on} on the sphere",
                 n.name
             );
             return Some(build(
@@ -75,10 +75,7 @@ pub fn sheet(
                 (w, h),
                 format!("validate `{}`: a sphere of `{}`", surface.name, n.name),
                 vec![
-                    figures_line(
-                        &run,
-                        "this run (the region; off the sphere, the normal faces the eye)",
-                    ),
+                    figures_line(&run, "sphere run (off it, N faces the eye)"),
                     layout,
                     summary,
                 ],
@@ -90,7 +87,7 @@ pub fn sheet(
     let order = sorted_by_error(report);
     let (gw, gh) = grid(shown, w);
     let layout = format!(
-        "pixels: the {shown} worst of validation's {} inputs, sorted by error (worst top-left, row by row)",
+        "pixels: the {shown} worst of validation's {}, sorted by error (worst top-left, row by row)",
         report.pixels
     );
     let order: Vec<Option<usize>> = order.into_iter().take(shown).map(Some).collect();
@@ -215,7 +212,7 @@ fn figures_line(run: &Report, what: &str) -> String {
         .iter()
         .map(|o| {
             format!(
-                "`{}` bound {} max {:.3}",
+                "`{}` bound {} max {:.3} LSB",
                 o.name,
                 crate::picture::legend::number(o.bound_lsb),
                 o.max_error_lsb
@@ -225,7 +222,7 @@ fn figures_line(run: &Report, what: &str) -> String {
     let over: usize = run.outputs.iter().map(|o| o.violations).sum();
     let ood = run.outputs.first().map_or(0, |o| o.out_of_domain);
     format!(
-        "{what}: {} pixels, {}-bit output, LSBs: {}; {over} over the bound, {ood} out of domain, {} sim/exact mismatches",
+        "{what}: {} pixels, {}-bit; {}; {over} over, {ood} out of domain, {} sim/exact mismatches",
         run.pixels,
         run.output_bits,
         outputs.join(", "),
@@ -242,7 +239,7 @@ fn summary_line(report: &Report) -> String {
         .map(|o| o.max_error_lsb)
         .fold(0.0, f64::max);
     format!(
-        "validation ({} pixels: range corners + random): max {max:.3} LSB, {over} over the bound, {} mismatches; {}",
+        "validation ({} pixels: corners + random): max {max:.3} LSB, {over} over, {} mismatches; {}",
         report.pixels,
         report.exact_mismatches,
         if report.passed { "passed" } else { "FAILED" }
