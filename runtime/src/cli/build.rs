@@ -6,9 +6,10 @@
 //! or `--set` values on the `--machine`/`--bits`/... machine at `--output-bits`; `clif` (the
 //! Cranelift IR of the JIT's shading function, headed by its plane layout: the same for
 //! every `--set`, since uniforms are its arguments, though the values are still checked);
-//! `memmap` (a PNG of pixel memory, bits × time, one color per value; alone, with
-//! `-o FILE.png`). `--reserve R` compiles for the machine less its top R bits: the program a
-//! machine frame uses for this binding (docs/frames.md). Several kinds in text with `-o PREFIX` go to one file each
+//! `memmap` (a PNG of pixel memory, bits × clocks with axes, one color per value, names,
+//! spills and source lines, [`ppsl_runtime::memmap`]; alone, with `-o FILE.png`). `--reserve R`
+//! compiles for the machine less its top R bits: the program a machine frame uses for this
+//! binding (docs/frames.md). Several kinds in text with `-o PREFIX` go to one file each
 //! ([`super::output::prefixed`]).
 
 use std::path::{Path, PathBuf};
@@ -88,8 +89,9 @@ pub fn run(args: &BuildArgs, global: &GlobalArgs, reporter: &Reporter) -> CliRes
             }
             (EmitKind::Memmap, Some(mp)) => {
                 let path = args.output.as_deref().unwrap_or(Path::new("memmap.png"));
-                return ppsl_runtime::memmap::render(&mp.memmap)
-                    .save(path)
+                let machine = super::inputs::machine(global, reporter)?;
+                let picture = ppsl_runtime::memmap::render(mp, &machine, Some(&c.sources));
+                return ppsl_runtime::picture::save_png(&picture, path)
                     .map_err(|e| CliError::io(path, "write", e));
             }
             (EmitKind::Clif, _) => clif_text(surface).map_err(|e| CliError::Input {
