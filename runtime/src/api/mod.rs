@@ -106,7 +106,15 @@ impl From<MachineFrameError> for Error {
                 );
             }
             MachineFrameError::Collision(_) => Code::StoreBlockCollision,
-            MachineFrameError::Geometry { .. } => Code::GeometryPassFailed,
+            MachineFrameError::Geometry { .. } => {
+                return Error::nowhere(
+                    "machine",
+                    Code::GeometryPassFailed,
+                    format!(
+                        "{e}; the CPU reference's G-buffer can stand in for it: `--geometry reference` (`GeometrySource::Reference`)"
+                    ),
+                );
+            }
             MachineFrameError::Sim(_) => Code::MachineFrameFailed,
         };
         Error::nowhere("machine", code, e.to_string())

@@ -143,3 +143,20 @@ pub fn interpolate(
         }
     }
 }
+
+/// The shared perspective denominator `q` a triangle's perspective varyings are divided by at
+/// pixel `(px, py)`, scaled into its band `(1/4, 1]` as [`interpolate`] scales it (what the
+/// machine's geometry pass stores for `persp.q`); `None` for a sphere, whose values are exact.
+pub fn perspective_denominator(primitive: &Primitive, px: i64, py: i64) -> Option<f64> {
+    let Primitive::Triangle(t) = primitive else {
+        return None;
+    };
+    let l = t.setup.barycentrics(px, py);
+    let w_near = t.w.iter().copied().fold(f64::INFINITY, f64::min);
+    let q_raw: f64 = (0..3).map(|i| l[i] * (w_near / t.w[i])).sum();
+    let mut scale = 1.0;
+    while q_raw * scale <= 1.0 / BAND_RATIO && scale < 1e30 {
+        scale *= BAND_RATIO;
+    }
+    Some(q_raw * scale)
+}

@@ -665,7 +665,10 @@ fn decode_gbuffer(
         if let Some((cm, data)) = prepared.pixel(k, i)
             && cm == m as usize
         {
-            let want = reference::raws(program, &data);
+            let primitive =
+                &prepared.geometry.primitives[prepared.rasters[k].primitive[i] as usize];
+            let q = crate::raster::varyings::perspective_denominator(primitive, x, y);
+            let want = reference::raws(program, &data, q);
             for (e, values) in program.gbuffer.entries.iter().zip(&fields[pi]) {
                 let w = want
                     .leaves

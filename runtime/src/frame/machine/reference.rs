@@ -9,25 +9,78 @@
 use ppsl_compiler::analysis::{RawInputs, RealInputs, quantize_inputs};
 use ppsl_compiler::arch::isa::{Instr, Program};
 use ppsl_compiler::back::pxpl::MachineProgram;
-use ppsl_compiler::interp::PixelSample;
+use ppsl_compiler::back::pxpl::perspective::{DEPTH_RATIO, DERIVATIVE_BOUND, SLOPE_SCALE, Source};
+use ppsl_compiler::interp::InputLayout;
+use ppsl_compiler::ir::{Axis, ParamKind};
 
 use crate::frame::Prepared;
 use crate::machine::raster::FrameLayout;
+use crate::raster::varyings::perspective_denominator;
 use crate::machine::{SimError, Simulator};
 
 /// The raws the geometry pass stores for one pixel shaded by `program`, from the CPU
-/// reference's inputs of that pixel (perspective varyings expanded into the program's
-/// numerators, denominator and derivative numerators).
-pub fn raws(program: &MachineProgram, pixel: &crate::frame::gbuffer::PixelData) -> RawInputs {
+/// reference's inputs of that pixel. Perspective varyings become the program's numerators
+/// `u·q`, denominator `q` and derivative numerators `∂u·q²/SLOPE_SCALE` with `q` the one
+/// the CPU divided by (`q` given: a triangle's band-scaled denominator); for a sphere,
+/// whose values are exact, the largest `q ≤ 1` that keeps every `|∂u|·q²` within the
+/// derivative bound (at least 1/4, since the sphere's derivatives are clamped to 0.16).
+pub fn raws(
+    program: &MachineProgram,
+    pixel: &crate::frame::gbuffer::PixelData,
+    q: Option<f64>,
+) -> RawInputs {
     let plan = &program.plan;
-    let sample = PixelSample {
-        varyings: pixel.varyings.clone(),
-        screen: pixel.screen,
-        depth: pixel.depth,
-        derivatives: pixel.derivatives.clone(),
+    let expansion = &program.perspective;
+    let own;
+    let layout = match &expansion.layout {
+        Some(l) => l,
+        None => {
+            own = InputLayout::of(&plan.surface);
+            &own
+        }
     };
+    let q = q.unwrap_or_else(|| {
+        let steepest = pixel.derivatives.iter().fold(0.0f64, |m, d| m.max(d.abs()));
+        if steepest > 0.0 {
+            (DERIVATIVE_BOUND / steepest).sqrt().clamp(1.0 / DEPTH_RATIO, 1.0)
+        } else {
+            1.0
+        }
+    });
+    let params = expansion
+        .sources
+        .iter()
+        .zip(&plan.surface.params)
+        .map(|(src, p)| {
+            if p.kind != ParamKind::Varying {
+                return Vec::new();
+            }
+            let n = p.ty.components();
+            let varying = |id: usize| match layout.varying_offsets.get(id).copied().flatten() {
+                Some(off) => pixel.varyings[off..off + n].to_vec(),
+                None => vec![0.0; n],
+            };
+            match *src {
+                Source::Same(id) => varying(id),
+                Source::Numerator(id) => varying(id).into_iter().map(|u| u * q).collect(),
+                Source::Denominator => vec![q],
+                Source::Slope(id, axis) => match layout.derivative_offsets.get(id).copied().flatten() {
+                    Some(off) => {
+                        let at = off + if axis == Axis::Y { n } else { 0 };
+                        pixel.derivatives[at..at + n]
+                            .iter()
+                            .map(|d| {
+                                (d * q * q).clamp(-DERIVATIVE_BOUND, DERIVATIVE_BOUND) / SLOPE_SCALE
+                            })
+                            .collect()
+                    }
+                    None => vec![0.0; n],
+                },
+            }
+        })
+        .collect();
     let real = RealInputs {
-        params: program.perspective.params_of(&plan.surface, &sample),
+        params,
         screen: pixel.screen,
         depth: pixel.depth,
         samples: Vec::new(),
@@ -103,7 +156,9 @@ pub fn write_region(
             written.push(None);
             continue;
         };
-        let raw = raws(program, &data);
+        let primitive = &prepared.geometry.primitives[prepared.rasters[k].primitive[i] as usize];
+        let (x, y) = (rect.x0 + (i % w) as i64, rect.y0 + (i / w) as i64);
+        let raw = raws(program, &data, perspective_denominator(primitive, x, y));
         for e in &program.gbuffer.entries {
             let value = raw
                 .leaves
