@@ -1,5 +1,6 @@
-//! `ppsl render` end to end: a shipped scene to a PNG with `--stats`, the default backend's
-//! coded error, `--set` on a scene, and an unreadable scene path.
+//! `ppsl render` end to end: a shipped scene to a PNG with `--stats`, the default (machine)
+//! backend, the machine from the reference geometry with `--compare jit` and `validate SCENE`,
+//! `--set` on a scene, and an unreadable scene path.
 
 mod common;
 use common::{ppsl, root};
@@ -56,10 +57,14 @@ fn renders_a_shipped_scene_with_stats() {
     assert!(image.pixels().any(|p| p.0[0] > 200));
 }
 
+/// The default backend is the machine, whose default geometry source is the geometry pass in
+/// microcode: until that lands (`machine::raster::geometry_program`) a plain `render` is error
+/// E1206 naming `--geometry reference`; after, it renders and prints the modeled frame time.
 #[test]
-fn the_default_backend_is_a_coded_error_naming_the_jit() {
-    let png = out_dir().join("never.png");
-    let (code, _, err) = ppsl(&[
+fn the_default_backend_is_the_machine() {
+    let png = out_dir().join("default.png");
+    let _ = std::fs::remove_file(&png);
+    let (code, out, err) = ppsl(&[
         "render",
         "shaders/scenes/teapot.toml",
         "-o",
@@ -67,11 +72,62 @@ fn the_default_backend_is_a_coded_error_naming_the_jit() {
         "--error-format",
         "json",
     ]);
-    assert_eq!(code, 1, "{err}");
-    let d: serde_json::Value = serde_json::from_str(err.lines().next().unwrap()).unwrap();
-    assert_eq!(d["code"], "E1200");
-    assert!(err.contains("--backend jit"), "{err}");
-    assert!(!png.exists());
+    if code == 0 {
+        assert!(out.contains("µs modeled"), "{out}");
+        assert!(png.exists());
+    } else {
+        assert_eq!(code, 1, "{err}");
+        let d: serde_json::Value = serde_json::from_str(err.lines().next().unwrap()).unwrap();
+        assert_eq!(d["code"], "E1206");
+        assert!(err.contains("--geometry reference"), "{err}");
+        assert!(!png.exists());
+    }
+}
+
+#[test]
+fn the_machine_renders_from_the_reference_geometry_with_its_modeled_time() {
+    let png = out_dir().join("machine.png");
+    let stats = out_dir().join("machine.json");
+    let (code, out, err) = ppsl(&[
+        "render",
+        "shaders/scenes/teapot.toml",
+        "-o",
+        png.to_str().unwrap(),
+        "--geometry",
+        "reference",
+        "--compare",
+        "jit",
+        "--stats",
+        stats.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("µs modeled"), "{out}");
+    assert!(out.contains("against the JIT frame: PSNR"), "{out}");
+    let doc: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+    assert_eq!(doc["backend"], "machine");
+    assert_eq!(doc["geometry"], "reference");
+    assert!(doc["raster_us"].is_null(), "not modeled from the reference: {doc}");
+    for field in ["frame_us", "fps", "shade_us", "transfer_us"] {
+        assert!(doc[field].as_f64().unwrap() > 0.0, "{field}: {doc}");
+    }
+    assert_eq!(doc["reserved_bits"], 25);
+    let passes = doc["passes"].as_array().unwrap();
+    assert!(!passes.is_empty());
+    assert!(passes.iter().all(|p| p["clocks"].as_u64().unwrap() > 0));
+    // validate SCENE: the same frame passes its checks.
+    let (code, out, err) = ppsl(&[
+        "validate",
+        "shaders/scenes/teapot.toml",
+        "--geometry",
+        "reference",
+        "--format",
+        "json",
+    ]);
+    assert_eq!(code, 0, "{out}{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["passed"], true);
+    assert_eq!(v["coverage_differs"], 0);
 }
 
 #[test]

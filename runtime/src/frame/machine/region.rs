@@ -118,8 +118,8 @@ impl SavedGBuffer {
 /// The enable of one pass: `E` = (material id ∈ `ids`). Per id, an unmasked load of `E`
 /// with the first bit's equality, then a masked `E &= (bit == constant)` per further bit
 /// (masked writes of `E` narrow it: the ISA's model), and a masked set of the carry, which
-/// collects the OR of the ids; finally `E = C` and `C = 0`, unmasked. Clocks:
-/// `ids × (material_bits + 1) + 2`, all unmasked or masked ALU instructions — no memory
+/// collects the OR of the ids, after `C = 0`; finally `E = C` and `C = 0`, unmasked. Clocks:
+/// `ids × (material_bits + 1) + 3`, all unmasked or masked ALU instructions — no memory
 /// written, so the G-buffer and the frame's bits are untouched.
 pub fn select_program(layout: &FrameLayout, ids: &[u32]) -> Program {
     let mut p = Program::new();
