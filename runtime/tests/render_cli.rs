@@ -107,7 +107,10 @@ fn the_machine_renders_from_the_reference_geometry_with_its_modeled_time() {
         serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
     assert_eq!(doc["backend"], "machine");
     assert_eq!(doc["geometry"], "reference");
-    assert!(doc["raster_us"].is_null(), "not modeled from the reference: {doc}");
+    assert!(
+        doc["raster_us"].is_null(),
+        "not modeled from the reference: {doc}"
+    );
     for field in ["frame_us", "fps", "shade_us", "transfer_us"] {
         assert!(doc[field].as_f64().unwrap() > 0.0, "{field}: {doc}");
     }

@@ -45,8 +45,7 @@ fn validate(renderer: Renderer, source: GeometrySource) -> ppsl_runtime::Result<
 /// Scenes whose frames pass validation outright.
 const PASSING: [&str; 3] = ["bunny.toml", "teapot.toml", "torus_sphere_plane.toml"];
 
-#[test]
-fn every_shipped_scene_matches_its_jit_frame_on_the_reference_geometry() {
+fn shipped_scenes() -> Vec<PathBuf> {
     let mut scenes: Vec<PathBuf> = std::fs::read_dir(workspace().join("shaders/scenes"))
         .unwrap()
         .map(|e| e.unwrap().path())
@@ -54,31 +53,46 @@ fn every_shipped_scene_matches_its_jit_frame_on_the_reference_geometry() {
         .collect();
     scenes.sort();
     assert!(scenes.len() >= 4);
-    for path in scenes {
+    scenes
+}
+
+/// What every shipped scene's machine frame must show against its JIT frame.
+fn check_scene(name: &str, report: &SceneReport, exact_gbuffer: bool) {
+    eprintln!("{name}: {}", report.summary());
+    assert_eq!(report.coverage_differs, Vec::new(), "{name}");
+    assert_eq!(report.material_differs, Vec::new(), "{name}");
+    assert!(report.psnr_db >= 35.0, "{name}: {} dB", report.psnr_db);
+    assert_eq!(report.inexact, 0, "{name}: simulator vs exact evaluator");
+    if exact_gbuffer {
+        assert_eq!(
+            report.gbuffer_differs, 0,
+            "{name}: the reference G-buffer decodes exactly"
+        );
+    }
+    if PASSING.contains(&name) {
+        assert_eq!(report.beyond_1_lsb_unexplained, 0, "{name}");
+        assert_eq!(
+            report.violations, 0,
+            "{name}: beyond the interpreter's bound"
+        );
+        assert!(report.passed(), "{name}");
+    } else {
+        // materials.toml: `brushed` (pass 1) misses its stated bound on a thin line of its
+        // sphere (where `1 − th²` nears 0 under the `sqrt`: a compiler bound the shader's
+        // random validation does not reach). Every failure is that pass's.
+        assert_eq!(name, "materials.toml");
+        let brushed = report.failing.iter().all(|&(_, _, pass)| pass == 1);
+        assert!(brushed, "{name}: {:?}", report.failing);
+        assert!(report.violations < 1000, "{name}: {}", report.violations);
+    }
+}
+
+#[test]
+fn every_shipped_scene_matches_its_jit_frame_on_the_reference_geometry() {
+    for path in shipped_scenes() {
         let report = validate(scene_renderer(&path), GeometrySource::Reference).unwrap();
         let name = path.file_name().unwrap().to_string_lossy().to_string();
-        eprintln!("{name}: {}", report.summary());
-        assert_eq!(report.coverage_differs, Vec::new(), "{name}");
-        assert_eq!(report.material_differs, Vec::new(), "{name}");
-        assert!(report.psnr_db >= 35.0, "{name}: {} dB", report.psnr_db);
-        assert_eq!(report.inexact, 0, "{name}: simulator vs exact evaluator");
-        assert_eq!(report.gbuffer_differs, 0, "{name}: the reference G-buffer decodes exactly");
-        if PASSING.contains(&name.as_str()) {
-            assert_eq!(report.beyond_1_lsb_unexplained, 0, "{name}");
-            assert_eq!(report.violations, 0, "{name}: beyond the interpreter's bound");
-            assert!(report.passed(), "{name}");
-        } else {
-            // materials.toml: `brushed` misses its stated bound on a thin line of its
-            // sphere (pixels where `1 − th²` nears 0 under the `sqrt`: a compiler bound
-            // the shader's random validation does not reach). Every failure is that pass's.
-            assert_eq!(name, "materials.toml");
-            let brushed = report
-                .failing
-                .iter()
-                .all(|&(_, _, pass)| pass == 1);
-            assert!(brushed, "{name}: {:?}", report.failing);
-            assert!(report.violations < 1000, "{name}: {}", report.violations);
-        }
+        check_scene(&name, &report, true);
     }
 }
 
@@ -101,7 +115,10 @@ fn a_full_screen_frame_costs_five_regions_of_the_build_reserve_program_per_rende
     assert_eq!(made.frame.stats.covered_pixels, 1280 * 1024);
     let layout = FrameLayout::new(&machine, 1);
     assert_eq!(stats.reserved_bits, layout.reserved);
-    assert_eq!(stats.reserved_bits, 25, "a 24-bit z-buffer and a 1-bit material id");
+    assert_eq!(
+        stats.reserved_bits, 25,
+        "a 24-bit z-buffer and a 1-bit material id"
+    );
 
     // The pass is exactly `ppsl build --reserve R`'s program (the build command compiles
     // for `View::default()` through `machine_program_reserved`).
@@ -122,7 +139,8 @@ fn a_full_screen_frame_costs_five_regions_of_the_build_reserve_program_per_rende
     )
     .unwrap();
     let mat = &renderer.materials()[0];
-    let reduced = ppsl_compiler::back::pxpl::reserved_machine(&machine, stats.reserved_bits).unwrap();
+    let reduced =
+        ppsl_compiler::back::pxpl::reserved_machine(&machine, stats.reserved_bits).unwrap();
     let framed = compile_machine_textured(
         &mat.surface,
         &mat.binding,
@@ -144,7 +162,10 @@ fn a_full_screen_frame_costs_five_regions_of_the_build_reserve_program_per_rende
     // 80 equal regions on 16 renderers: 5 each, at 40 MHz.
     let t = &stats.time;
     assert_eq!(t.busiest_regions, 5);
-    assert_eq!(t.raster_us, None, "the reference geometry has no raster time");
+    assert_eq!(
+        t.raster_us, None,
+        "the reference geometry has no raster time"
+    );
     assert_eq!(t.shade_us, 5.0 * built.stats.clocks as f64 / 40.0);
     // Transfers: the G-buffer saved (⌈G/32⌉ blocks at 64 clocks), no reload (one pass),
     // the outputs read out at 2 clocks a bit; the enable: 1 id × (1 + 1) + 3 clocks.
@@ -192,10 +213,7 @@ fn a_region_gives_the_same_frame_in_every_order_of_its_passes() {
     let textured = b.material_path(
         "textured",
         shaders.join("textured.ppsl"),
-        &[(
-            "tex",
-            ParamValue::Image(shaders.join("scenes/tiles.png")),
-        )],
+        &[("tex", ParamValue::Image(shaders.join("scenes/tiles.png")))],
     );
     b.sphere([-0.7, 0.5, 0.0], 0.6, phong);
     b.sphere([0.7, 0.5, 0.0], 0.6, textured);
@@ -245,23 +263,22 @@ fn a_region_gives_the_same_frame_in_every_order_of_its_passes() {
 
 /// Flips at the merge of the geometry pass: while `machine::raster::geometry_program` is not
 /// built, a machine frame from the microcode is error E1206 naming the reference source;
-/// once it is, the frame must match the JIT's (coverage and material exactly, every pixel
-/// within 1 LSB but the explained ones, every oracle on the decoded G-buffer).
+/// once it is, every shipped scene's frame must pass as on the reference geometry
+/// (coverage and material exactly, every pixel within 1 LSB but the explained ones, every
+/// oracle on the decoded G-buffer).
 #[test]
 fn the_microcode_geometry_gives_the_jit_frame_or_its_coded_error() {
-    let renderer = scene_renderer(&workspace().join("shaders/scenes/teapot.toml"));
-    match validate(renderer, GeometrySource::Microcode) {
-        Ok(report) => {
-            eprintln!("teapot, microcode geometry: {}", report.summary());
-            assert!(report.passed(), "{}", report.to_text());
-            assert!(report.psnr_db >= 35.0);
-        }
-        Err(e) => {
-            let (d, _) = e.diagnostics().unwrap();
-            let d = d.iter().next().unwrap();
-            assert_eq!(d.code, Code::GeometryPassFailed);
-            assert!(d.message.contains("not built yet"), "{}", d.message);
-            assert!(d.message.contains("--geometry reference"), "{}", d.message);
+    for path in shipped_scenes() {
+        let name = path.file_name().unwrap().to_string_lossy().to_string();
+        match validate(scene_renderer(&path), GeometrySource::Microcode) {
+            Ok(report) => check_scene(&name, &report, false),
+            Err(e) => {
+                let (d, _) = e.diagnostics().unwrap();
+                let d = d.iter().next().unwrap();
+                assert_eq!(d.code, Code::GeometryPassFailed, "{name}");
+                assert!(d.message.contains("not built yet"), "{}", d.message);
+                assert!(d.message.contains("--geometry reference"), "{}", d.message);
+            }
         }
     }
 }

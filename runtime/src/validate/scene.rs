@@ -181,7 +181,9 @@ impl SceneReport {
             ));
         }
         for (x, y, p) in &self.failing {
-            out.push_str(&format!("  FAIL pixel ({x}, {y}), pass {p}: an oracle failed\n"));
+            out.push_str(&format!(
+                "  FAIL pixel ({x}, {y}), pass {p}: an oracle failed\n"
+            ));
         }
         out.push_str(if self.passed() {
             "passed\n"
@@ -212,6 +214,7 @@ pub fn compare_frames(jit: &Frame, machine: &MachineFrame) -> SceneReport {
     let mut squared = 0f64;
     let at = |p: usize| ((p % w as usize) as u32, (p / w as usize) as u32);
     let some = |x: u32| (x != NONE).then_some(x);
+    #[allow(clippy::needless_range_loop)] // p indexes four per-pixel arrays at once
     for p in 0..n.min(m.material.len()) {
         let (cpu, mach) = (jit.material[p], m.material[p]);
         if cpu != mach {

@@ -15,8 +15,8 @@ use ppsl_compiler::ir::{Axis, ParamKind};
 
 use crate::frame::Prepared;
 use crate::machine::raster::FrameLayout;
-use crate::raster::varyings::perspective_denominator;
 use crate::machine::{SimError, Simulator};
+use crate::raster::varyings::perspective_denominator;
 
 /// The raws the geometry pass stores for one pixel shaded by `program`, from the CPU
 /// reference's inputs of that pixel. Perspective varyings become the program's numerators
@@ -42,7 +42,9 @@ pub fn raws(
     let q = q.unwrap_or_else(|| {
         let steepest = pixel.derivatives.iter().fold(0.0f64, |m, d| m.max(d.abs()));
         if steepest > 0.0 {
-            (DERIVATIVE_BOUND / steepest).sqrt().clamp(1.0 / DEPTH_RATIO, 1.0)
+            (DERIVATIVE_BOUND / steepest)
+                .sqrt()
+                .clamp(1.0 / DEPTH_RATIO, 1.0)
         } else {
             1.0
         }
@@ -64,18 +66,21 @@ pub fn raws(
                 Source::Same(id) => varying(id),
                 Source::Numerator(id) => varying(id).into_iter().map(|u| u * q).collect(),
                 Source::Denominator => vec![q],
-                Source::Slope(id, axis) => match layout.derivative_offsets.get(id).copied().flatten() {
-                    Some(off) => {
-                        let at = off + if axis == Axis::Y { n } else { 0 };
-                        pixel.derivatives[at..at + n]
-                            .iter()
-                            .map(|d| {
-                                (d * q * q).clamp(-DERIVATIVE_BOUND, DERIVATIVE_BOUND) / SLOPE_SCALE
-                            })
-                            .collect()
+                Source::Slope(id, axis) => {
+                    match layout.derivative_offsets.get(id).copied().flatten() {
+                        Some(off) => {
+                            let at = off + if axis == Axis::Y { n } else { 0 };
+                            pixel.derivatives[at..at + n]
+                                .iter()
+                                .map(|d| {
+                                    (d * q * q).clamp(-DERIVATIVE_BOUND, DERIVATIVE_BOUND)
+                                        / SLOPE_SCALE
+                                })
+                                .collect()
+                        }
+                        None => vec![0.0; n],
                     }
-                    None => vec![0.0; n],
-                },
+                }
             }
         })
         .collect();
@@ -106,7 +111,15 @@ impl Image {
         }
     }
 
-    fn set_block(&mut self, pixel: usize, pixels: usize, block: u16, start: u32, width: u32, raw: i64) {
+    fn set_block(
+        &mut self,
+        pixel: usize,
+        pixels: usize,
+        block: u16,
+        start: u32,
+        width: u32,
+        raw: i64,
+    ) {
         let slot = match self.blocks.iter().position(|(b, _)| *b == block) {
             Some(s) => s,
             None => {
@@ -168,9 +181,7 @@ pub fn write_region(
                 .unwrap_or(0);
             match e.block {
                 None => image.set(p, u32::from(e.start), u32::from(e.width), value),
-                Some(b) => {
-                    image.set_block(p, n, b, u32::from(e.start), u32::from(e.width), value)
-                }
+                Some(b) => image.set_block(p, n, b, u32::from(e.start), u32::from(e.width), value),
             }
         }
         depth[p] = i64::from(prepared.rasters[k].depth[i]) & ((1i64 << layout.depth_bits) - 1);
@@ -203,11 +214,17 @@ pub fn write_region(
         .map(|wi| {
             let start = wi as u32 * 64;
             let width = (limit - start).min(64);
-            let values = (0..n).map(|p| image.memory[p * words + wi] as i64).collect();
+            let values = (0..n)
+                .map(|p| image.memory[p * words + wi] as i64)
+                .collect();
             (start, width, values)
         })
         .collect();
-    fields.push((u32::from(layout.depth_start), u32::from(layout.depth_bits), depth));
+    fields.push((
+        u32::from(layout.depth_start),
+        u32::from(layout.depth_bits),
+        depth,
+    ));
     fields.push((
         u32::from(layout.material_start),
         u32::from(layout.material_bits),
