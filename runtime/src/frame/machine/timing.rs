@@ -149,7 +149,8 @@ mod tests {
 
     #[test]
     fn longest_first_balances_a_skewed_frame() {
-        // 7, 5, 4, 3, 2, 1 on two renderers: LPT gives 7+2+1 = 10 and 5+4+3 = 12.
+        // 7, 5, 4, 3, 2, 1 on two renderers: 7 | 5, 4 → the 5 (9), 3 → the 7 (10), 2 → the
+        // 9 (11), 1 → the 10 (11): the best split of 22.
         let totals = [1, 2, 3, 4, 5, 7];
         let r = assign(&totals, 2);
         let load = |k| {
@@ -158,7 +159,7 @@ mod tests {
                 .map(|i| totals[i])
                 .sum::<u64>()
         };
-        assert_eq!((load(0), load(1)), (10, 12));
+        assert_eq!((load(0), load(1)), (11, 11));
     }
 
     #[test]
