@@ -97,10 +97,12 @@ fn a_surface_off_the_machine_validates_on_the_jit_and_says_why() {
 }
 
 #[test]
-fn scenes_and_bad_settings_are_refused() {
+fn missing_scenes_and_bad_settings_are_refused() {
+    // A scene is validated as a frame (tests/tests/machine_frames.rs, render_cli.rs); one
+    // that does not exist is bad usage.
     let (code, _, err) = ppsl(&["validate", "scenes/none.toml"]);
-    assert_eq!(code, 2);
-    assert!(err.contains("not supported yet"), "{err}");
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("none.toml"), "{err}");
     let (code, _, err) = ppsl(&["validate", "shaders/phong.ppsl", "--set", "nosuch=1"]);
     assert_eq!(code, 1, "{err}");
 }
