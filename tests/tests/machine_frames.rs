@@ -218,15 +218,17 @@ fn a_region_gives_the_same_frame_in_every_order_of_its_passes() {
     b.sphere([-0.7, 0.5, 0.0], 0.6, phong);
     b.sphere([0.7, 0.5, 0.0], 0.6, textured);
     b.plane([0.0, 0.0, 0.0], [0.0, 1.0, 0.0], 6.0, checker);
-    let renderer = Renderer::new(b.build()).unwrap();
-    let render = |order: Vec<usize>| {
-        let r = Renderer::with_materials(renderer.scene().clone(), renderer.materials().to_vec())
-            .machine_options(MachineOptions {
-                geometry: GeometrySource::Reference,
-                pass_order: order,
-                judge: false,
-            });
-        r.render_machine().unwrap().frame
+    // One renderer throughout: its passes are compiled once and cached.
+    let mut held = Some(Renderer::new(b.build()).unwrap());
+    let mut render = |order: Vec<usize>| {
+        let r = held.take().unwrap().machine_options(MachineOptions {
+            geometry: GeometrySource::Reference,
+            pass_order: order,
+            judge: false,
+        });
+        let frame = r.render_machine().unwrap().frame;
+        held = Some(r);
+        frame
     };
     let first = render(vec![0, 1, 2]);
     let stats = first.stats.machine.as_ref().unwrap();
@@ -248,15 +250,13 @@ fn a_region_gives_the_same_frame_in_every_order_of_its_passes() {
         assert_eq!(other.material, first.material);
     }
     // And the frame is the JIT's within 1 LSB but marginal pixels.
+    let renderer = held.take().unwrap().machine_options(MachineOptions {
+        geometry: GeometrySource::Reference,
+        judge: true,
+        ..MachineOptions::default()
+    });
     let jit = renderer.render(Backend::Jit).unwrap();
-    let judged = Renderer::with_materials(renderer.scene().clone(), renderer.materials().to_vec())
-        .machine_options(MachineOptions {
-            geometry: GeometrySource::Reference,
-            judge: true,
-            ..MachineOptions::default()
-        })
-        .render_machine()
-        .unwrap();
+    let judged = renderer.render_machine().unwrap();
     let report = compare_frames(&jit.frame, &judged);
     assert!(report.passed(), "{}", report.to_text());
 }
@@ -268,18 +268,20 @@ fn a_region_gives_the_same_frame_in_every_order_of_its_passes() {
 /// oracle on the decoded G-buffer).
 #[test]
 fn the_microcode_geometry_gives_the_jit_frame_or_its_coded_error() {
+    // The teapot first: while the pass is not built every scene gives the same error.
+    let teapot = workspace().join("shaders/scenes/teapot.toml");
+    if let Err(e) = validate(scene_renderer(&teapot), GeometrySource::Microcode) {
+        let (d, _) = e.diagnostics().unwrap();
+        let d = d.iter().next().unwrap();
+        assert_eq!(d.code, Code::GeometryPassFailed);
+        assert!(d.message.contains("not built yet"), "{}", d.message);
+        assert!(d.message.contains("--geometry reference"), "{}", d.message);
+        return;
+    }
     for path in shipped_scenes() {
         let name = path.file_name().unwrap().to_string_lossy().to_string();
-        match validate(scene_renderer(&path), GeometrySource::Microcode) {
-            Ok(report) => check_scene(&name, &report, false),
-            Err(e) => {
-                let (d, _) = e.diagnostics().unwrap();
-                let d = d.iter().next().unwrap();
-                assert_eq!(d.code, Code::GeometryPassFailed, "{name}");
-                assert!(d.message.contains("not built yet"), "{}", d.message);
-                assert!(d.message.contains("--geometry reference"), "{}", d.message);
-            }
-        }
+        let report = validate(scene_renderer(&path), GeometrySource::Microcode).unwrap();
+        check_scene(&name, &report, false);
     }
 }
 
