@@ -175,3 +175,69 @@ fn a_missing_scene_file_is_bad_usage() {
     assert_eq!(code, 2);
     assert!(err.contains("nope.toml"), "{err}");
 }
+
+/// `ppsl build --reserve R` makes the program a machine frame runs for that binding: the
+/// same instructions as the frame's compile (the machine less R, the default view), and
+/// stats that say so; a reserve leaving no memory is E1203.
+#[test]
+fn build_reserve_makes_the_frames_program() {
+    let (code, out, err) = ppsl(&[
+        "build",
+        "shaders/phong.ppsl",
+        "--emit",
+        "microcode",
+        "--reserve",
+        "25",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let (file, _) =
+        ppsl_runtime::api::ShaderFile::from_path(&root().join("shaders/phong.ppsl"), None).unwrap();
+    let binding = file.bind(&[]).unwrap();
+    let textures = file.textures(&binding, &[]).unwrap();
+    let machine = ppsl_compiler::arch::Machine::default();
+    let reduced = ppsl_compiler::back::pxpl::reserved_machine(&machine, 25).unwrap();
+    let framed = ppsl_compiler::back::pxpl::compile_machine_textured(
+        file.surface(),
+        &binding,
+        &textures,
+        &reduced,
+        &ppsl_compiler::ir::View::default(),
+        ppsl_compiler::analysis::Accuracy::default(),
+    )
+    .unwrap();
+    // The instructions, comments and source lines aside.
+    let code_lines = |text: &str| -> Vec<String> {
+        text.lines()
+            .map(|l| l.split(';').next().unwrap_or("").trim().to_string())
+            .filter(|l| !l.is_empty())
+            .collect()
+    };
+    assert!(code_lines(&out).len() > 1000, "{out}");
+    assert_eq!(code_lines(&out), code_lines(&framed.listing(None)));
+    let (code, out, err) = ppsl(&[
+        "build",
+        "shaders/phong.ppsl",
+        "--emit",
+        "stats",
+        "--format",
+        "json",
+        "--reserve",
+        "25",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let stats: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(stats["memory_bits"], 183);
+    assert_eq!(stats["clocks"], framed.stats.clocks);
+    let (code, _, err) = ppsl(&[
+        "--error-format",
+        "json",
+        "build",
+        "shaders/phong.ppsl",
+        "--emit",
+        "stats",
+        "--reserve",
+        "208",
+    ]);
+    assert_eq!(code, 1, "{err}");
+    assert!(err.contains("E1203"), "{err}");
+}
