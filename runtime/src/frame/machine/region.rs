@@ -51,7 +51,9 @@ impl SavedGBuffer {
         if total > top {
             return None;
         }
-        let bases = (0..count).map(|i| (i * bb).min(limit - bb) as u16).collect();
+        let bases = (0..count)
+            .map(|i| (i * bb).min(limit - bb) as u16)
+            .collect();
         let blocks = (0..count).map(|i| (top - 1 - i) as u16).collect();
         let copies = pass_blocks
             .iter()
@@ -118,8 +120,8 @@ impl SavedGBuffer {
 /// The enable of one pass: `E` = (material id ∈ `ids`). Per id, an unmasked load of `E`
 /// with the first bit's equality, then a masked `E &= (bit == constant)` per further bit
 /// (masked writes of `E` narrow it: the ISA's model), and a masked set of the carry, which
-/// collects the OR of the ids; finally `E = C` and `C = 0`, unmasked. Clocks:
-/// `ids × (material_bits + 1) + 2`, all unmasked or masked ALU instructions — no memory
+/// collects the OR of the ids, after `C = 0`; finally `E = C` and `C = 0`, unmasked. Clocks:
+/// `ids × (material_bits + 1) + 3`, all unmasked or masked ALU instructions — no memory
 /// written, so the G-buffer and the frame's bits are untouched.
 pub fn select_program(layout: &FrameLayout, ids: &[u32]) -> Program {
     let mut p = Program::new();
@@ -133,11 +135,8 @@ pub fn select_program(layout: &FrameLayout, ids: &[u32]) -> Program {
             let want = id >> bit & 1 == 1;
             // A == B: ¬(A ⊕ B), the carry unchanged.
             let instr = Alu::new(!tt::XOR, tt::C, Dst::Enable, a, SrcB::Const(want));
-            p.instrs.push(Instr::Alu(if bit == 0 {
-                instr.unmasked()
-            } else {
-                instr
-            }));
+            p.instrs
+                .push(Instr::Alu(if bit == 0 { instr.unmasked() } else { instr }));
         }
         // C |= 1 where enabled.
         p.instrs
