@@ -28,7 +28,8 @@
 //! after each. A `Tracker` keeps each field's accesses and each bit's first and last access
 //! and updates them where a spill changes them (the renamed instructions, the inserted
 //! copies, the positions past the insertion); debug builds check it against a rescan before
-//! every choice. The choices, and so the programs, are those the rescan would give.
+//! the first eight choices, every 32nd one and the end. The choices, and so the programs, are
+//! those the rescan would give.
 
 use super::vprog::{Access, Role, VField, VProgram};
 use crate::arch::Machine;
@@ -49,11 +50,18 @@ pub fn spill(v: &VProgram, machine: &Machine) -> Option<VProgram> {
     let first = pin_inputs(&mut v, &mut tr, &mut blocks, budget, machine)?;
     loop {
         tr.sync(&v);
+        // The rescan is the whole program's cost: on every spill it made a debug compile of
+        // a shader with hundreds of spills quadratic (one random shader took 18 s, nearly
+        // all of it here). The first spills and then every 32nd are checked, and the last.
         #[cfg(debug_assertions)]
-        tr.assert_matches(&v);
+        if blocks < 8 || blocks % 32 == 0 {
+            tr.assert_matches(&v);
+        }
         let lt = super::liveness::lifetimes_from(&v, &tr.life);
         let live = super::liveness::pressure(&v, &lt);
         let Some(t) = live.iter().position(|&b| b > budget) else {
+            #[cfg(debug_assertions)]
+            tr.assert_matches(&v);
             return number_blocks(&mut v, machine).then_some(v);
         };
         if blocks >= MAX_SPILLS {
