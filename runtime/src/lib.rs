@@ -6,6 +6,7 @@ pub mod api;
 pub mod bench;
 pub mod error;
 pub mod frame;
+pub mod fuzz;
 pub mod geometry;
 pub mod machine;
 pub mod memmap;

@@ -7,6 +7,7 @@ mod check;
 mod diagnostics;
 mod error;
 mod explain;
+mod fuzz;
 mod inputs;
 mod output;
 mod profile;
@@ -146,6 +147,9 @@ pub enum Command {
     Profile(ProfileArgs),
     /// Assemble and run hand-written microcode on one region.
     Asm(AsmArgs),
+    /// Run N random programs through every oracle (the differential suite's campaign) on
+    /// the machine of the machine flags; each failure's shrunk source goes to `--out`.
+    Fuzz(FuzzArgs),
     /// Print a shell completion script (e.g. `ppsl completions bash > ~/.local/share/bash-completion/completions/ppsl`).
     Completions(CompletionsArgs),
 }
@@ -246,6 +250,31 @@ pub struct ValidateArgs {
     /// Fail (exit 3) when the machine cannot run the surface and only the JIT was checked.
     #[arg(long)]
     pub require_machine: bool,
+    /// Text, or one JSON document.
+    #[arg(long, value_enum, default_value_t = OutputFormat::Text)]
+    pub format: OutputFormat,
+}
+
+#[derive(Debug, Args)]
+#[command(after_help = "Every program is generated from its seed: `ppsl fuzz 1 --seed S` reruns program S. \
+Without --bits or --machine, every eighth program also tries a memory of 64, 96 or 128 bits.\n\
+Exit status: 0 every program passed, 3 a failure (its shrunk source is in --out), 2 bad usage.")]
+pub struct FuzzArgs {
+    /// How many random programs, 1..=10000000.
+    #[arg(value_name = "N")]
+    pub count: u64,
+    /// The first program's seed: the programs are S, S+1, …, S+N-1.
+    #[arg(long, default_value_t = 0, value_name = "S")]
+    pub seed: u64,
+    /// Where each failure is written: DIR/seed-S/ holds its shrunk source and report.
+    #[arg(long, default_value = "fuzz-failures", value_name = "DIR")]
+    pub out: PathBuf,
+    /// Random pixels per surface, after each varying's range corners, 0..=4096.
+    #[arg(long, default_value_t = 24, value_name = "P")]
+    pub pixels: usize,
+    /// Worker threads (default: one per core, at most 8).
+    #[arg(long, value_name = "T")]
+    pub threads: Option<usize>,
     /// Text, or one JSON document.
     #[arg(long, value_enum, default_value_t = OutputFormat::Text)]
     pub format: OutputFormat,
@@ -419,5 +448,6 @@ fn dispatch(cli: &Cli, reporter: &diagnostics::Reporter) -> CliResult {
             output::print(&String::from_utf8_lossy(&script))
         }
         Command::Render(args) => render::run(args, global, reporter),
+        Command::Fuzz(args) => fuzz::run(args, global, reporter),
     }
 }

@@ -1,7 +1,8 @@
 //! Progress for the commands that can run long (`validate`, the machine compile): a spinner
 //! on stderr that appears once the work has taken a second, shown only on a terminal (not
 //! under `-q`, not with `--error-format json`), so that a run of many seconds is not silent
-//! while short runs and piped output stay clean.
+//! while short runs and piped output stay clean; and a bar of items done for work that
+//! counts them (`ppsl fuzz`).
 
 use std::io::IsTerminal;
 use std::sync::mpsc::{self, RecvTimeoutError, Sender};
@@ -60,6 +61,43 @@ impl Drop for Spinner {
         if let Some((_, stop, thread)) = self.0.take() {
             let _ = stop.send(());
             let _ = thread.join();
+        }
+    }
+}
+
+/// A bar of `done / total` for work counted in items (`ppsl fuzz`'s programs), with the
+/// spinner's rules: on a terminal, for people, cleared when dropped. Updates come from any
+/// thread.
+pub struct Bar(Option<ProgressBar>);
+
+impl Bar {
+    /// Starts a bar of `total` items saying `message`.
+    pub fn start(reporter: &Reporter, total: u64, message: String) -> Self {
+        if reporter.quiet() || reporter.json() || !std::io::stderr().is_terminal() {
+            return Bar(None);
+        }
+        let bar = ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::stderr());
+        if let Ok(style) =
+            ProgressStyle::with_template("{msg} [{bar:30}] {pos}/{len} ({elapsed}, {eta} left)")
+        {
+            bar.set_style(style.progress_chars("=> "));
+        }
+        bar.set_message(message);
+        Bar(Some(bar))
+    }
+
+    /// Sets how many items are done.
+    pub fn set(&self, done: u64) {
+        if let Some(bar) = &self.0 {
+            bar.set_position(done);
+        }
+    }
+}
+
+impl Drop for Bar {
+    fn drop(&mut self) {
+        if let Some(bar) = self.0.take() {
+            bar.finish_and_clear();
         }
     }
 }

@@ -1,8 +1,8 @@
 //! The random shader generator: seeded, deterministic *source text* over the whole language
 //! (every operator and built-in, uniform and varying `if`, returns under varying `if`, `for`
-//! with constant and uniform bounds, user functions, component assignment, swizzles, every
-//! range form, `perspective` varyings, textures), shared by every test that needs random
-//! programs.
+//! with constant and uniform bounds, user functions and constants, imports, several surfaces
+//! per file, component assignment, swizzles, every range form, `perspective` varyings,
+//! textures), shared by `ppsl fuzz` and every test that needs random programs.
 //!
 //! The generator tracks an interval for every expression it writes, so that it can keep
 //! values well ranged — a divisor bounded away from zero, a `pow` base within one, a value
@@ -10,8 +10,9 @@
 //! share of programs ([`WILD_SHARE`]) are *wild*: they divide by values that reach zero and
 //! multiply by huge constants, so that the machine's refusal paths run too.
 //!
-//! A program is kept as parts (helper functions, parameters, top-level statements) so that a
-//! failing one can be shrunk by deleting parts ([`Program::shrink`]).
+//! A program is kept as parts (an imported file's items, the root's items, each surface's
+//! parameters and top-level statements) so that a failing one can be shrunk part by part
+//! ([`super::shrink`]).
 
 use ppsl_compiler::interp::Rng;
 
@@ -23,6 +24,11 @@ pub const WRAP: f64 = 8.0;
 /// See [`WRAP`].
 pub const WRAP_TO: f64 = 4.0;
 
+/// The root file's name, as diagnostics and failure folders show it.
+pub const ROOT_FILE: &str = "gen.ppsl";
+/// The imported file's name (the root says `import "lib.ppsl";` when it has items).
+pub const LIBRARY_FILE: &str = "lib.ppsl";
+
 /// A random program in parts.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Program {
@@ -30,25 +36,31 @@ pub struct Program {
     pub seed: u64,
     /// Whether it was generated to exercise refusals.
     pub wild: bool,
-    /// `fn` items, each whole.
+    /// The items of the imported file [`LIBRARY_FILE`] (functions, constants), each whole;
+    /// none: the root imports nothing.
+    pub library: Vec<String>,
+    /// The root file's `fn` and `const` items, each whole.
     pub helpers: Vec<String>,
-    /// The surface's parameters, one declaration each.
+    /// The root file's surfaces, each run on its own.
+    pub surfaces: Vec<SurfaceText>,
+}
+
+/// One surface of a random program.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SurfaceText {
+    /// Its name.
+    pub name: String,
+    /// Its parameters, one declaration each.
     pub params: Vec<String>,
     /// `float` or `vec3`.
     pub output: &'static str,
-    /// The surface body's top-level statements, the final `return` last.
+    /// Its body's top-level statements, the final `return` last.
     pub body: Vec<String>,
 }
 
-impl Program {
-    /// The program's source text.
-    pub fn source(&self) -> String {
-        let mut s = String::new();
-        for h in &self.helpers {
-            s.push_str(h);
-            s.push('\n');
-        }
-        s.push_str("surface gen(\n");
+impl SurfaceText {
+    fn write(&self, s: &mut String) {
+        s.push_str(&format!("surface {}(\n", self.name));
         for p in &self.params {
             s.push_str("    ");
             s.push_str(p);
@@ -63,69 +75,63 @@ impl Program {
             }
         }
         s.push_str("}\n");
+    }
+}
+
+impl Program {
+    /// The root file's source text.
+    pub fn source(&self) -> String {
+        let mut s = String::new();
+        if !self.library.is_empty() {
+            s.push_str(&format!("import \"{LIBRARY_FILE}\";\n"));
+        }
+        for h in &self.helpers {
+            s.push_str(h);
+            s.push('\n');
+        }
+        for (i, surface) in self.surfaces.iter().enumerate() {
+            if i > 0 {
+                s.push('\n');
+            }
+            surface.write(&mut s);
+        }
         s
     }
 
-    /// Every program with one part deleted (a helper, a parameter, a statement other than
-    /// the final return, or a statement's inner line) — the candidates of one shrinking step.
-    pub fn deletions(&self) -> Vec<Program> {
-        let mut out = Vec::new();
-        for i in 0..self.helpers.len() {
-            let mut p = self.clone();
-            p.helpers.remove(i);
-            out.push(p);
-        }
-        for i in 0..self.body.len().saturating_sub(1) {
-            let mut p = self.clone();
-            p.body.remove(i);
-            out.push(p);
-        }
-        // Inside a compound statement: drop one inner line that is a whole simple
-        // statement (ends in `;` and opens no block).
-        for i in 0..self.body.len() {
-            let lines: Vec<&str> = self.body[i].lines().collect();
-            for j in 1..lines.len().saturating_sub(1) {
-                let l = lines[j].trim();
-                if l.ends_with(';') && !l.contains('{') && !l.contains('}') {
-                    let mut p = self.clone();
-                    let kept: Vec<&str> = lines
-                        .iter()
-                        .enumerate()
-                        .filter(|&(k, _)| k != j)
-                        .map(|(_, l)| *l)
-                        .collect();
-                    p.body[i] = kept.join("\n");
-                    out.push(p);
-                }
+    /// The imported file's source text, when the program imports one.
+    pub fn library_source(&self) -> Option<String> {
+        (!self.library.is_empty()).then(|| {
+            let mut s = String::new();
+            for item in &self.library {
+                s.push_str(item);
+                s.push('\n');
             }
-        }
-        for i in 0..self.params.len() {
-            let mut p = self.clone();
-            p.params.remove(i);
-            out.push(p);
-        }
-        out
+            s
+        })
     }
 
-    /// Shrinks the program while `fails` holds: deletes parts (delta debugging, one part at
-    /// a time, to a fixed point) and returns the smallest failing program found.
-    pub fn shrink(&self, fails: impl Fn(&Program) -> bool) -> Program {
-        let mut best = self.clone();
-        let mut budget = 400usize;
-        'outer: loop {
-            for candidate in best.deletions() {
-                if budget == 0 {
-                    break 'outer;
-                }
-                budget -= 1;
-                if fails(&candidate) {
-                    best = candidate;
-                    continue 'outer;
-                }
-            }
-            break;
+    /// Every file of the program: (name, text), the root first.
+    pub fn files(&self) -> Vec<(&'static str, String)> {
+        let mut files = vec![(ROOT_FILE, self.source())];
+        if let Some(lib) = self.library_source() {
+            files.push((LIBRARY_FILE, lib));
         }
-        best
+        files
+    }
+
+    /// The program as one text to print: the root file, then the imported one under a
+    /// `// lib.ppsl` line.
+    pub fn listing(&self) -> String {
+        let mut s = self.source();
+        if let Some(lib) = self.library_source() {
+            s.push_str(&format!("\n// {LIBRARY_FILE}\n{lib}"));
+        }
+        s
+    }
+
+    /// Statements in every surface (each compound statement counted once).
+    pub fn statements(&self) -> usize {
+        self.surfaces.iter().map(|s| s.body.len()).sum()
     }
 }
 
@@ -224,6 +230,8 @@ struct Gen {
     varying_control: bool,
     /// Whether a helper function is being written (no surface parameters in scope).
     in_helper: bool,
+    /// The file-level constants every function and surface sees.
+    globals: Vec<Var>,
 }
 
 fn lit(x: f64) -> String {
@@ -319,14 +327,16 @@ impl Gen {
                 }
                 1 => E::new("depth", Ty::F, 0.0, 1.0, false),
                 2 if !self.ints.is_empty() => {
+                    // Integer arithmetic (`/` truncates), then `float(…)`.
                     let i = self.pick(&self.ints.clone()).clone();
-                    E::new(
-                        format!("float({})", i.name),
-                        Ty::F,
-                        0.0,
-                        i.max as f64,
-                        i.name == "n",
-                    )
+                    let m = i.max as f64;
+                    let (text, lo, hi) = match self.rng.below(4) {
+                        0 => (format!("float({} + 1)", i.name), 1.0, m + 1.0),
+                        1 => (format!("float({} / 2)", i.name), 0.0, (i.max / 2) as f64),
+                        2 => (format!("float(3 - {} * 2)", i.name), 3.0 - 2.0 * m, 3.0),
+                        _ => (format!("float({})", i.name), 0.0, m),
+                    };
+                    E::new(text, Ty::F, lo, hi, i.name == "n")
                 }
                 3 => {
                     let axis = *self.pick(&["x", "y"]);
@@ -362,6 +372,7 @@ impl Gen {
                 }
             },
             Ty::V3 => match self.rng.below(5) {
+                0 if self.rng.chance(0.3) => E::new("(P * 0.01)", Ty::V3, -1.0, 1.0, false),
                 0 => E::new("I", Ty::V3, -1.0, 1.0, false),
                 1 => {
                     let a = self.expr(Ty::F, 1);
@@ -1108,12 +1119,13 @@ fn helper(g: &mut Gen, index: usize) -> (String, Helper) {
     g.perspective = false;
     g.flag = false;
     g.in_helper = true;
+    g.scopes.push(g.globals.clone());
     g.scopes.push(Vec::new());
     let mut sig = Vec::new();
     for (i, &t) in params.iter().enumerate() {
         let p = format!("p{i}");
         sig.push(format!("{p}: {}", t.name()));
-        g.scopes[0].push(Var {
+        g.scopes[1].push(Var {
             name: p,
             ty: t,
             lo: -2.0,
@@ -1153,31 +1165,36 @@ fn helper(g: &mut Gen, index: usize) -> (String, Helper) {
     (s, Helper { name, params, ret })
 }
 
-/// The program of `seed`: 3 to 60 statements.
-pub fn generate(seed: u64) -> Program {
-    let mut rng = Rng::new(seed);
-    let wild = rng.chance(WILD_SHARE);
-    let mut g = Gen {
-        rng,
-        wild,
-        scopes: vec![Vec::new()],
-        ints: Vec::new(),
-        helpers: Vec::new(),
-        texture: false,
-        perspective: false,
-        flag: false,
-        next_name: 0,
-        budget: 0,
-        varying_control: false,
-        in_helper: false,
+/// A file-level constant: `const cN = …;` (sometimes typed, sometimes an integer literal
+/// where a float is meant), a uniform value every function sees.
+fn constant_item(g: &mut Gen) -> String {
+    let c = g.constant();
+    let name = g.fresh("c");
+    let text = if c.fract() == 0.0 && g.rng.chance(0.5) {
+        // An integer literal where a float is expected is that float.
+        format!("const {name}: float = {};", c as i64)
+    } else if g.rng.chance(0.3) {
+        format!("const {name}: float = {};", lit(c))
+    } else {
+        format!("const {name} = {};", lit(c))
     };
-    let params = params(&mut g);
-    let mut helpers = Vec::new();
-    for i in 0..g.rng.below(3) {
-        let (text, h) = helper(&mut g, i);
-        helpers.push(text);
-        g.helpers.push(h);
-    }
+    g.globals.push(Var {
+        name,
+        ty: Ty::F,
+        lo: c,
+        hi: c,
+        uniform: true,
+        mutable: false,
+    });
+    text
+}
+
+/// One surface named `name`: its parameters, then 3 to 60 statements.
+fn surface(g: &mut Gen, name: String) -> SurfaceText {
+    g.scopes = vec![g.globals.clone(), Vec::new()];
+    g.ints.clear();
+    g.varying_control = false;
+    let params = params(g);
     let output = if g.rng.chance(0.5) { Ty::F } else { Ty::V3 };
     // Mostly short programs, some long: 3..=60 statements.
     let total = if g.rng.chance(0.7) {
@@ -1200,12 +1217,74 @@ pub fn generate(seed: u64) -> Program {
         e
     };
     body.push(format!("return {};", e.s));
-    Program {
-        seed,
-        wild,
-        helpers,
+    SurfaceText {
+        name,
         params,
         output: output.name(),
         body,
+    }
+}
+
+/// The program of `seed`: an imported file now and then, file-level functions and
+/// constants, and one to three surfaces of 3 to 60 statements each.
+pub fn generate(seed: u64) -> Program {
+    let mut rng = Rng::new(seed);
+    let wild = rng.chance(WILD_SHARE);
+    let mut g = Gen {
+        rng,
+        wild,
+        scopes: vec![Vec::new()],
+        ints: Vec::new(),
+        helpers: Vec::new(),
+        texture: false,
+        perspective: false,
+        flag: false,
+        next_name: 0,
+        budget: 0,
+        varying_control: false,
+        in_helper: false,
+        globals: Vec::new(),
+    };
+    // The imported file's items first: they may only use each other, while the root's
+    // may use them.
+    let mut library = Vec::new();
+    if g.rng.chance(0.25) {
+        for _ in 0..g.rng.below(3) {
+            library.push(constant_item(&mut g));
+        }
+        for _ in 0..1 + g.rng.below(3) {
+            let index = g.helpers.len();
+            let (text, h) = helper(&mut g, index);
+            library.push(text);
+            g.helpers.push(h);
+        }
+    }
+    let mut items = Vec::new();
+    for _ in 0..g.rng.below(3) {
+        items.push(constant_item(&mut g));
+    }
+    for _ in 0..g.rng.below(3) {
+        let index = g.helpers.len();
+            let (text, h) = helper(&mut g, index);
+        items.push(text);
+        g.helpers.push(h);
+    }
+    let count = match g.rng.below(20) {
+        0 => 3,
+        1..=3 => 2,
+        _ => 1,
+    };
+    let surfaces = (0..count)
+        .map(|i| {
+            let name = if i == 0 { "gen".to_string() } else { format!("gen{}", i + 1) };
+            surface(&mut g, name)
+        })
+        .collect();
+    Program {
+        seed,
+        wild,
+        library,
+        helpers: items,
+        surfaces,
     }
 }
