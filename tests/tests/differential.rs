@@ -91,6 +91,34 @@ const REGRESSIONS: &[(&str, &str)] = &[
     ),
 ];
 
+/// Shrunk programs that failed on a small memory (bits), each fixed at its root.
+const SMALL_MEMORY_REGRESSIONS: &[(&str, &str, u32)] = &[(
+    // A spill of a division's quotient, live across the spill point before its low bits
+    // are written (restoring division writes from the top bit down), copied the unwritten
+    // bits too: the allocation check refused the program as an internal error (seeds 359,
+    // 383, 551, 599, 791, 975 of the first thousand, all on 96 or 128 bits).
+    "spilled quotient before its low bits are written",
+    "surface gen(varying q: float in [-1.0625, -0.875], varying N: vec3 in [0.75, 1.0]) -> float {
+        let t10 = -screen;
+        let t14 = (depth);
+        if 0.5 >= -0.5 && max((t14 / max(depth, 1.0)), depth) > 0.0 {
+            return t10.y;
+        }
+        return (N.x / q);
+    }",
+    96,
+)];
+
+#[test]
+fn shrunk_small_memory_bugs_stay_fixed() {
+    for (what, source, bits) in SMALL_MEMORY_REGRESSIONS {
+        for seed in 0..4 {
+            let outcome = run_source(source, seed, *bits);
+            assert_eq!(outcome, Outcome::Machine, "{what} (seed {seed}, {bits} bits):\n{source}");
+        }
+    }
+}
+
 #[test]
 fn shrunk_bugs_stay_fixed() {
     for (what, source) in REGRESSIONS {

@@ -5,7 +5,8 @@
 //! pixels), and many programs on the available threads ([`campaign`]), the failures shrunk.
 //!
 //! A program passes when no stage panics, the judge passes, and a machine refusal is a
-//! coded diagnostic with a span. Every eighth program also runs on a machine of small
+//! coded diagnostic with a span (and not an internal error: the backend's own bit-level
+//! check failing is a compiler bug). Every eighth program also runs on a machine of small
 //! memory (64, 96 or 128 bits, [`Config::small_memories`]), so that spilling and the
 //! out-of-memory refusal run on random programs too.
 
@@ -230,6 +231,13 @@ fn run_surface(
             format!("surface `{}`: machine skipped: {}", surface.name, skip.reason),
         );
     };
+    // The backend's own check failing is a compiler bug, not a refusal of the program.
+    if let Some(d) = errors.iter().find(|d| d.message.starts_with("internal error")) {
+        return failed(
+            "internal error",
+            format!("surface `{}`: {}: {}", surface.name, d.code.as_str(), d.message),
+        );
+    }
     if let Some(d) = errors.iter().find(|d| d.primary.span == Span::default()) {
         return failed(
             "refusal without a span",

@@ -367,14 +367,35 @@ impl Tracker {
         let rf = v.fields.len() - 1;
         self.sync(v);
         let block = (block - 1) as u16;
+        // Only bits that hold a value at the store are stored and reloaded: a field written
+        // from its top bit down (a quotient) is live across a spill point before its low
+        // bits are written, and copying those would read memory nothing wrote (the
+        // allocation check refused such programs as an internal error). They are renamed
+        // like the others; their first access after the reload is their first write.
+        // (An input holds its G-buffer value from the start.)
+        let holds: Vec<bool> = match store {
+            Some(st) => bits
+                .iter()
+                .map(|&b| {
+                    field.role == Role::Input || self.life[b as usize].is_some_and(|l| l.0 < st)
+                })
+                .collect(),
+            // A pinned input: the geometry pass stored every bit.
+            None => vec![true; bits.len()],
+        };
         let mut store_seq: Vec<Instr> = bits
             .iter()
             .enumerate()
+            .filter(|&(i, _)| holds[i])
             .map(|(i, &b)| copy(b, out + i as Addr))
             .collect();
         store_seq.push(Instr::StoreBlock { base: out, block });
         let mut load_seq = vec![Instr::LoadBlock { base: inw, block }];
-        load_seq.extend((0..bits.len()).map(|i| copy(inw + at + i as Addr, reloaded + i as Addr)));
+        load_seq.extend(
+            (0..bits.len())
+                .filter(|&i| holds[i])
+                .map(|i| copy(inw + at + i as Addr, reloaded + i as Addr)),
+        );
 
         // Later accesses of the spilled bits read the reloaded field. Only instructions that
         // name a bit of `f` can change. `bits` ascend (a field's bits, filtered), so a binary
@@ -430,7 +451,13 @@ impl Tracker {
         for (i, &b) in bits.iter().enumerate() {
             let old = self.life[b as usize];
             let r = reloaded as usize + i;
-            self.life[r] = old.filter(|l| l.1 >= load).map(|l| (l.1, l.1));
+            // A reloaded bit's first access is its reload copy (recorded below), or for a
+            // bit that held nothing, its own first access.
+            self.life[r] = if holds[i] {
+                old.filter(|l| l.1 >= load).map(|l| (l.1, l.1))
+            } else {
+                old
+            };
             self.life[b as usize] = match old {
                 Some((first, _)) if first < load => {
                     let last = self.uses[f][..ufrom].iter().rev().copied().find(|&p| {
