@@ -19,7 +19,9 @@ fn out_dir(tag: &str) -> String {
 #[test]
 fn a_small_campaign_passes_and_reports_its_fields() {
     let out = out_dir("pass");
-    let (code, stdout, stderr) = ppsl(&["fuzz", "16", "--seed", "0", "--format", "json", "--out", &out]);
+    let (code, stdout, stderr) = ppsl(&[
+        "fuzz", "16", "--seed", "0", "--format", "json", "--out", &out,
+    ]);
     assert_eq!(code, 0, "{stdout}{stderr}");
     let v = json(&stdout);
     assert_eq!(v["programs"], 16, "{v}");
@@ -44,7 +46,9 @@ fn a_small_campaign_passes_and_reports_its_fields() {
 
 #[test]
 fn the_machine_flags_apply_to_every_program() {
-    let (code, stdout, stderr) = ppsl(&["fuzz", "8", "--seed", "100", "--bits", "64", "--format", "json"]);
+    let (code, stdout, stderr) = ppsl(&[
+        "fuzz", "8", "--seed", "100", "--bits", "64", "--format", "json",
+    ]);
     assert_eq!(code, 0, "{stdout}{stderr}");
     let v = json(&stdout);
     assert_eq!(v["small_memory"], 0, "{v}");
@@ -53,7 +57,10 @@ fn the_machine_flags_apply_to_every_program() {
     assert!(oom >= 1, "{v}");
     let (code, text, _) = ppsl(&["fuzz", "8", "--seed", "100"]);
     assert_eq!(code, 0);
-    assert!(text.starts_with("8 programs (seeds 100..108) in "), "{text}");
+    assert!(
+        text.starts_with("8 programs (seeds 100..108) in "),
+        "{text}"
+    );
 }
 
 #[test]

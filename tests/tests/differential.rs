@@ -114,7 +114,11 @@ fn shrunk_small_memory_bugs_stay_fixed() {
     for (what, source, bits) in SMALL_MEMORY_REGRESSIONS {
         for seed in 0..4 {
             let outcome = run_source(source, seed, *bits);
-            assert_eq!(outcome, Outcome::Machine, "{what} (seed {seed}, {bits} bits):\n{source}");
+            assert_eq!(
+                outcome,
+                Outcome::Machine,
+                "{what} (seed {seed}, {bits} bits):\n{source}"
+            );
         }
     }
 }

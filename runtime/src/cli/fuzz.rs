@@ -46,7 +46,10 @@ pub fn run(args: &FuzzArgs, global: &GlobalArgs, reporter: &Reporter) -> CliResu
     if args.pixels > MAX_PIXELS {
         return Err(CliError::usage(
             Code::PastLimit,
-            format!("`--pixels {}`: at most {MAX_PIXELS} random pixels per surface", args.pixels),
+            format!(
+                "`--pixels {}`: at most {MAX_PIXELS} random pixels per surface",
+                args.pixels
+            ),
         ));
     }
     if args.threads == Some(0) {
@@ -216,7 +219,10 @@ mod tests {
         };
         let text = to_text(&summary, &dirs);
         assert!(text.starts_with("5 programs (seeds 0..5) in 0.0 s: 4 ran on the machine (80.0 %), 0 refused, 1 failed\n"), "{text}");
-        assert!(text.contains("FAILED seed 3: bound violation (shrunk, "), "{text}");
+        assert!(
+            text.contains("FAILED seed 3: bound violation (shrunk, "),
+            "{text}"
+        );
         let _ = std::fs::remove_dir_all(&out);
     }
 }

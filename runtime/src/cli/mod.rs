@@ -256,9 +256,11 @@ pub struct ValidateArgs {
 }
 
 #[derive(Debug, Args)]
-#[command(after_help = "Every program is generated from its seed: `ppsl fuzz 1 --seed S` reruns program S. \
+#[command(
+    after_help = "Every program is generated from its seed: `ppsl fuzz 1 --seed S` reruns program S. \
 Without --bits or --machine, every eighth program also tries a memory of 64, 96 or 128 bits.\n\
-Exit status: 0 every program passed, 3 a failure (its shrunk source is in --out), 2 bad usage.")]
+Exit status: 0 every program passed, 3 a failure (its shrunk source is in --out), 2 bad usage."
+)]
 pub struct FuzzArgs {
     /// How many random programs, 1..=10000000.
     #[arg(value_name = "N")]

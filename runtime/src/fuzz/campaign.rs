@@ -215,7 +215,10 @@ fn run_surface(
         } else {
             "bound violation"
         };
-        return failed(class, format!("surface `{}`: {}", surface.name, report.to_text()));
+        return failed(
+            class,
+            format!("surface `{}`: {}", surface.name, report.to_text()),
+        );
     }
     let Some(skip) = &report.machine_skipped else {
         return Outcome::Machine;
@@ -228,14 +231,25 @@ fn run_surface(
     let Some(first) = errors.first() else {
         return failed(
             "refusal without a diagnostic",
-            format!("surface `{}`: machine skipped: {}", surface.name, skip.reason),
+            format!(
+                "surface `{}`: machine skipped: {}",
+                surface.name, skip.reason
+            ),
         );
     };
     // The backend's own check failing is a compiler bug, not a refusal of the program.
-    if let Some(d) = errors.iter().find(|d| d.message.starts_with("internal error")) {
+    if let Some(d) = errors
+        .iter()
+        .find(|d| d.message.starts_with("internal error"))
+    {
         return failed(
             "internal error",
-            format!("surface `{}`: {}: {}", surface.name, d.code.as_str(), d.message),
+            format!(
+                "surface `{}`: {}: {}",
+                surface.name,
+                d.code.as_str(),
+                d.message
+            ),
         );
     }
     if let Some(d) = errors.iter().find(|d| d.primary.span == Span::default()) {
@@ -244,7 +258,11 @@ fn run_surface(
             format!("{}: {}", d.code.as_str(), d.message),
         );
     }
-    Outcome::Refused(format!("{}: {}", first.code.as_str(), wording(&first.message)))
+    Outcome::Refused(format!(
+        "{}: {}",
+        first.code.as_str(),
+        wording(&first.message)
+    ))
 }
 
 /// A message's wording without the values it names (the parts in backquotes, the numbers),
@@ -289,7 +307,11 @@ pub struct Failure {
 impl Failure {
     /// The failure as text: the class, the details and the (shrunk) program's source.
     pub fn to_text(&self) -> String {
-        let how = if self.shrunk { "shrunk to" } else { "as generated" };
+        let how = if self.shrunk {
+            "shrunk to"
+        } else {
+            "as generated"
+        };
         format!(
             "seed {}: {}\n{}\n{how}:\n{}",
             self.seed,
@@ -465,9 +487,7 @@ pub fn shrink_failure(program: &Program, class: &str, config: &Config) -> Progra
     let machine = config.machine_for(program.seed);
     shrink::shrink(
         program,
-        |p| {
-            run_files(&p.files(), program.seed, &machine, config).failure_class() == Some(class)
-        },
+        |p| run_files(&p.files(), program.seed, &machine, config).failure_class() == Some(class),
         config.shrink_budget,
     )
 }
@@ -524,6 +544,9 @@ mod tests {
             (files[0].0, files[0].1.replace("1.0 / q", "q")),
             files[1].clone(),
         ];
-        assert_eq!(run_files(&only_a, 1, &config.machine, &config), Outcome::Machine);
+        assert_eq!(
+            run_files(&only_a, 1, &config.machine, &config),
+            Outcome::Machine
+        );
     }
 }

@@ -235,6 +235,9 @@ struct Gen {
 }
 
 fn lit(x: f64) -> String {
+    // An unbounded interval's end (a wild program's division) is written as a huge bound:
+    // the language has no `inf` literal.
+    let x = if x.is_finite() { x } else { x.signum() * 1.0e9 };
     let s = if x.fract() == 0.0 && x.abs() < 1e6 {
         format!("{:.1}", x.abs())
     } else {
@@ -1265,7 +1268,7 @@ pub fn generate(seed: u64) -> Program {
     }
     for _ in 0..g.rng.below(3) {
         let index = g.helpers.len();
-            let (text, h) = helper(&mut g, index);
+        let (text, h) = helper(&mut g, index);
         items.push(text);
         g.helpers.push(h);
     }
@@ -1276,7 +1279,11 @@ pub fn generate(seed: u64) -> Program {
     };
     let surfaces = (0..count)
         .map(|i| {
-            let name = if i == 0 { "gen".to_string() } else { format!("gen{}", i + 1) };
+            let name = if i == 0 {
+                "gen".to_string()
+            } else {
+                format!("gen{}", i + 1)
+            };
             surface(&mut g, name)
         })
         .collect();

@@ -15,7 +15,11 @@ pub const DEFAULT_BUDGET: usize = 500;
 
 /// Shrinks `program` while `fails` holds and returns the smallest failing program found
 /// (`program` itself when nothing smaller fails), spending at most `budget` runs.
-pub fn shrink(program: &Program, mut fails: impl FnMut(&Program) -> bool, budget: usize) -> Program {
+pub fn shrink(
+    program: &Program,
+    mut fails: impl FnMut(&Program) -> bool,
+    budget: usize,
+) -> Program {
     let mut best = program.clone();
     let mut budget = budget;
     'outer: while budget > 0 {
@@ -213,8 +217,7 @@ pub fn simpler_texts(text: &str) -> Vec<String> {
         let inner = &text[open + 1..close];
         // A call: the identifier before the parenthesis is part of what is replaced.
         let mut start = open;
-        while start > 0 && (bytes[start - 1].is_ascii_alphanumeric() || bytes[start - 1] == b'_')
-        {
+        while start > 0 && (bytes[start - 1].is_ascii_alphanumeric() || bytes[start - 1] == b'_') {
             start -= 1;
         }
         let call = start < open;
@@ -344,13 +347,7 @@ fn narrower_ranges(decl: &str) -> Vec<String> {
     let mid = (lo + hi) / 2.0;
     [(lo, mid), (mid, hi)]
         .iter()
-        .map(|(a, b)| {
-            format!(
-                "{}in [{a:?}, {b:?}]{}",
-                &decl[..at],
-                &decl[at + len + 1..]
-            )
-        })
+        .map(|(a, b)| format!("{}in [{a:?}, {b:?}]{}", &decl[..at], &decl[at + len + 1..]))
         .collect()
 }
 
@@ -403,7 +400,11 @@ mod tests {
     fn shrinking_finds_the_smallest_failing_program() {
         let p = super::super::generator::generate(7);
         // "Fails" while some surface still returns something with a `q` in it.
-        let fails = |c: &Program| c.surfaces.iter().any(|s| s.params.iter().any(|d| d.contains("varying q")));
+        let fails = |c: &Program| {
+            c.surfaces
+                .iter()
+                .any(|s| s.params.iter().any(|d| d.contains("varying q")))
+        };
         let small = shrink(&p, fails, 2000);
         assert!(fails(&small));
         assert_eq!(small.surfaces.len(), 1);
