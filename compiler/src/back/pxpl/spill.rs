@@ -54,7 +54,7 @@ pub fn spill(v: &VProgram, machine: &Machine) -> Option<VProgram> {
         // a shader with hundreds of spills quadratic (one random shader took 18 s, nearly
         // all of it here). The first spills and then every 32nd are checked, and the last.
         #[cfg(debug_assertions)]
-        if blocks < 8 || blocks % 32 == 0 {
+        if blocks < 8 || blocks.is_multiple_of(32) {
             tr.assert_matches(&v);
         }
         let lt = super::liveness::lifetimes_from(&v, &tr.life);
