@@ -1,5 +1,5 @@
 //! Progress for the commands that can run long (`validate`, the machine compile): a spinner,
-//! or a bar where the work knows how far it is (`validate`'s pixels), on stderr, appearing
+//! or a bar where the work knows how far it is (`validate`'s stages, `ppsl fuzz`'s programs), on stderr, appearing
 //! once the work has taken a second and shown only on a terminal (not under `-q`, not with
 //! `--error-format json`), so that a run of many seconds is not silent while short runs and
 //! piped output stay clean.

@@ -28,7 +28,8 @@
 //! after each. A `Tracker` keeps each field's accesses and each bit's first and last access
 //! and updates them where a spill changes them (the renamed instructions, the inserted
 //! copies, the positions past the insertion); debug builds check it against a rescan before
-//! every choice. The choices, and so the programs, are those the rescan would give.
+//! the first eight choices, every 32nd one and the end. The choices, and so the programs, are
+//! those the rescan would give.
 
 use super::vprog::{Access, Role, VField, VProgram};
 use crate::arch::Machine;
@@ -49,11 +50,18 @@ pub fn spill(v: &VProgram, machine: &Machine) -> Option<VProgram> {
     let first = pin_inputs(&mut v, &mut tr, &mut blocks, budget, machine)?;
     loop {
         tr.sync(&v);
+        // The rescan is the whole program's cost: on every spill it made a debug compile of
+        // a shader with hundreds of spills quadratic (one random shader took 18 s, nearly
+        // all of it here). The first spills and then every 32nd are checked, and the last.
         #[cfg(debug_assertions)]
-        tr.assert_matches(&v);
+        if blocks < 8 || blocks.is_multiple_of(32) {
+            tr.assert_matches(&v);
+        }
         let lt = super::liveness::lifetimes_from(&v, &tr.life);
         let live = super::liveness::pressure(&v, &lt);
         let Some(t) = live.iter().position(|&b| b > budget) else {
+            #[cfg(debug_assertions)]
+            tr.assert_matches(&v);
             return number_blocks(&mut v, machine).then_some(v);
         };
         if blocks >= MAX_SPILLS {
@@ -359,14 +367,35 @@ impl Tracker {
         let rf = v.fields.len() - 1;
         self.sync(v);
         let block = (block - 1) as u16;
+        // Only bits that hold a value at the store are stored and reloaded: a field written
+        // from its top bit down (a quotient) is live across a spill point before its low
+        // bits are written, and copying those would read memory nothing wrote (the
+        // allocation check refused such programs as an internal error). They are renamed
+        // like the others; their first access after the reload is their first write.
+        // (An input holds its G-buffer value from the start.)
+        let holds: Vec<bool> = match store {
+            Some(st) => bits
+                .iter()
+                .map(|&b| {
+                    field.role == Role::Input || self.life[b as usize].is_some_and(|l| l.0 < st)
+                })
+                .collect(),
+            // A pinned input: the geometry pass stored every bit.
+            None => vec![true; bits.len()],
+        };
         let mut store_seq: Vec<Instr> = bits
             .iter()
             .enumerate()
+            .filter(|&(i, _)| holds[i])
             .map(|(i, &b)| copy(b, out + i as Addr))
             .collect();
         store_seq.push(Instr::StoreBlock { base: out, block });
         let mut load_seq = vec![Instr::LoadBlock { base: inw, block }];
-        load_seq.extend((0..bits.len()).map(|i| copy(inw + at + i as Addr, reloaded + i as Addr)));
+        load_seq.extend(
+            (0..bits.len())
+                .filter(|&i| holds[i])
+                .map(|i| copy(inw + at + i as Addr, reloaded + i as Addr)),
+        );
 
         // Later accesses of the spilled bits read the reloaded field. Only instructions that
         // name a bit of `f` can change. `bits` ascend (a field's bits, filtered), so a binary
@@ -422,7 +451,13 @@ impl Tracker {
         for (i, &b) in bits.iter().enumerate() {
             let old = self.life[b as usize];
             let r = reloaded as usize + i;
-            self.life[r] = old.filter(|l| l.1 >= load).map(|l| (l.1, l.1));
+            // A reloaded bit's first access is its reload copy (recorded below), or for a
+            // bit that held nothing, its own first access.
+            self.life[r] = if holds[i] {
+                old.filter(|l| l.1 >= load).map(|l| (l.1, l.1))
+            } else {
+                old
+            };
             self.life[b as usize] = match old {
                 Some((first, _)) if first < load => {
                     let last = self.uses[f][..ufrom].iter().rev().copied().find(|&p| {
