@@ -65,6 +65,8 @@ struct Compared {
     worst_field: i64,
     /// Pixels whose `depth` field was checked.
     depth_fields: usize,
+    /// Pixel components of `unit` fields checked.
+    unit_fields: usize,
 }
 
 /// Runs the geometry pass of every region with primitives and compares with the CPU.
@@ -157,6 +159,26 @@ fn compare_scene(scene: &Scene, materials: &[FrameMaterial], machine: &Machine) 
                             );
                             out.depth_fields += 1;
                         }
+                        FieldSource::Unit {
+                            attribute,
+                            component,
+                            components,
+                        } => {
+                            let mut v = interpolate(&geometry, p, px, py, attribute, false).value;
+                            let len = v[..components].iter().map(|c| c * c).sum::<f64>().sqrt();
+                            if len > 0.0 {
+                                v[..components].iter_mut().for_each(|c| *c /= len);
+                            }
+                            let want = f.format.quantize(v[component]);
+                            let err = (got - want).abs();
+                            assert!(
+                                err <= i64::from(fields::UNIT_BOUND_LSB),
+                                "pixel ({px}, {py}) unit field {}: machine {got}, CPU {want}",
+                                f.name
+                            );
+                            out.worst_field = out.worst_field.max(err);
+                            out.unit_fields += 1;
+                        }
                         FieldSource::Plane {
                             attribute,
                             component,
@@ -187,6 +209,15 @@ fn compare_scene(scene: &Scene, materials: &[FrameMaterial], machine: &Machine) 
     }
     out
 }
+
+/// A tetrahedron whose first face is seen from the default camera: smooth vertex normals.
+const TETRAHEDRON: [[f32; 3]; 4] = [
+    [-0.5, -0.4, 0.0],
+    [0.6, -0.3, 0.2],
+    [0.0, 0.5, -0.1],
+    [0.0, 0.0, -2.0],
+];
+const TETRAHEDRON_FACES: [[u32; 3]; 4] = [[0, 1, 2], [0, 3, 1], [1, 3, 2], [2, 3, 0]];
 
 /// A scene of `n` random triangles in front of the camera (overlapping, in depth), one or
 /// two materials.
@@ -298,16 +329,7 @@ fn one_triangle_listing_and_clocks() {
     let m = b.material_source("flat", FLAT, &[]);
     // A tetrahedron, so the first triangle's vertex normals differ (smooth normals); only
     // that triangle is rasterized.
-    b.mesh(
-        &[
-            [-0.5, -0.4, 0.0],
-            [0.6, -0.3, 0.2],
-            [0.0, 0.5, -0.1],
-            [0.0, 0.0, -2.0],
-        ],
-        &[[0, 1, 2], [0, 3, 1], [1, 3, 2], [2, 3, 0]],
-        m,
-    );
+    b.mesh(&TETRAHEDRON, &TETRAHEDRON_FACES, m);
     let scene = b.build();
     let materials = materials_of(&scene);
     let mut geometry = Geometry::build(&scene, 16, 16).unwrap();
@@ -427,20 +449,28 @@ fn what_is_not_built_is_refused_with_its_code() {
     assert_eq!(e.code().as_str(), "E1211", "{e}");
     assert!(e.to_string().contains("sphere"), "{e}");
 
-    for (text, field) in [
+    // A perspective varying on a plane; a `unit` one on a smooth mesh (a tetrahedron: its
+    // vertex normals differ, so the normalized value is not one constant).
+    for (text, field, smooth) in [
         (
             "surface t(varying uv: vec2 in [0, 1] perspective) -> float { return uv.x; }",
             "uv",
+            false,
         ),
         (
             "surface u(varying N: vec3 unit) -> float { return N.z; }",
             "N.",
+            true,
         ),
     ] {
         let mut b = SceneBuilder::new(64, 64);
         b.look_from([0.0, 0.0, 3.0], [0.0, 0.0, 0.0]);
         let m = b.material_source("m", text, &[]);
-        b.plane([0.0, 0.0, 0.0], [0.0, 0.0, 1.0], 1.0, m);
+        if smooth {
+            b.mesh(&TETRAHEDRON, &TETRAHEDRON_FACES, m);
+        } else {
+            b.plane([0.0, 0.0, 0.0], [0.0, 0.0, 1.0], 1.0, m);
+        }
         let e = first_error(&b.build());
         assert_eq!(e.code().as_str(), "E1210", "{e}");
         let GeometryError::Field { field: f, .. } = &e else {
@@ -448,4 +478,36 @@ fn what_is_not_built_is_refused_with_its_code() {
         };
         assert!(f.starts_with(field) || f == "persp.q", "{e}");
     }
+}
+
+/// A `unit` varying on flat primitives (planes at several tilts, a flat-shaded face) is a
+/// per-primitive constant: written, and within 1 LSB of the CPU's per-pixel normalize.
+#[test]
+fn unit_varyings_on_flat_triangles_match_the_cpu() {
+    let machine = Machine {
+        array_width: 32,
+        array_height: 32,
+        ..Machine::default()
+    };
+    const UNIT: &str = "surface u(varying N: vec3 unit, varying kd: float in [0, 1] = 0.5) \
+                        -> float { return kd * (0.5 + 0.5 * N.z); }";
+    let mut b = SceneBuilder::new(96, 80);
+    b.look_from([0.0, 1.0, 3.0], [0.0, 0.0, 0.0]);
+    let m = b.material_source("u", UNIT, &[]);
+    let f = b.material_source("a", FLAT, &[]);
+    b.plane([0.0, -0.5, 0.0], [0.0, 1.0, 0.0], 6.0, f);
+    b.plane([0.0, -0.45, 0.0], [0.0, 1.0, 0.0], 3.0, m);
+    b.plane([0.3, 0.2, -0.5], [0.3, 0.4, 1.0], 0.8, m);
+    b.plane([-0.6, 0.1, 0.2], [-0.7, 0.2, 0.5], 0.6, m);
+    b.mesh(
+        &[[0.2, -0.3, 0.4], [0.9, -0.2, 0.3], [0.5, 0.4, 0.5]],
+        &[[0, 1, 2]],
+        m,
+    );
+    let scene = b.build();
+    let materials = materials_of(&scene);
+    let c = compare_scene(&scene, &materials, &machine);
+    assert!(c.covered > 3000, "{c:?}");
+    assert!(c.unit_fields > 9000, "{c:?}");
+    assert!(c.worst_field <= 1, "{c:?}");
 }

@@ -20,9 +20,12 @@
 //! range kept, then quantized — written bit by bit from the instruction (`SrcB::Const`):
 //! exact. **`depth`** (read as an input) is a plane of the depth plane itself in the field's
 //! format: the CPU's `⌊code·2^F/(2^24 − 1) + ½⌋` or one above ([`depth_guard_and_bound`]).
+//! **`unit` varyings** on a triangle whose three vertex values are equal (a plane, a flat
+//! face): the normalized value is a per-primitive constant, written from the instruction;
+//! within 1 LSB of the CPU's per-pixel normalize ([`flat_unit`]).
 //! **Refused with E1210**, naming the field: `perspective` varyings (their numerators
-//! and derivatives follow the CPU's per-pixel bands, not one plane), `unit` varyings
-//! (normalized per pixel), the loaded `P`/`I`, fields spilled to the backing store
+//! and derivatives follow the CPU's per-pixel bands, not one plane), interpolated `unit`
+//! varyings (vertex values that differ: normalized per pixel, not built), the loaded `P`/`I`, fields spilled to the backing store
 //! (writing one per primitive would be a load–modify–store of a whole block), and a varying
 //! whose vertex values leave its declared range (the CPU clamps per pixel).
 
@@ -55,6 +58,14 @@ pub enum FieldSource {
     Constant(i64),
     /// `depth`, `code / (2^24 − 1)` in the field's format, from the depth plane.
     Depth,
+    /// Component `component` of a `unit` varying fed by `attribute` (`components` wide):
+    /// written only on a triangle whose three vertex values are equal, where the normalized
+    /// value is one constant of the primitive.
+    Unit {
+        attribute: Attribute,
+        component: usize,
+        components: usize,
+    },
 }
 
 /// One field as the geometry pass writes it.
@@ -124,7 +135,18 @@ pub fn plan(
                 }
                 let (lo, hi) = match param.range {
                     Some(ParamRange::Unit) => {
-                        return refuse("a `unit` varying is normalized per pixel, not built");
+                        out.push(FieldPlan {
+                            name: e.name.clone(),
+                            start: e.start,
+                            width: e.width,
+                            format: e.format,
+                            source: FieldSource::Unit {
+                                attribute,
+                                component: e.component,
+                                components: param.ty.components(),
+                            },
+                        });
+                        continue;
                     }
                     Some(ParamRange::Interval { lo, hi }) => (lo, hi),
                     _ => (f64::NEG_INFINITY, f64::INFINITY),
@@ -225,7 +247,27 @@ pub enum PlaneError {
     Wraps,
     /// The field is wider than the QEE word.
     TooWide,
+    /// A `unit` varying whose vertex values differ: normalized per pixel, not built.
+    NotConstant,
 }
+
+/// The value of a `unit` varying on a triangle whose vertex values `v` are equal (`None`
+/// when they differ): the CPU interpolates `Σ lᵢ·v` per pixel and normalizes it, which is
+/// `v/|v|` up to a few f64 ulps (the weights sum to 1 within rounding), so its quantized
+/// value is this one, or one LSB away when `v/|v|` lies within those ulps of a rounding
+/// boundary: the field's bound is **1 LSB** ([`UNIT_BOUND_LSB`]).
+pub fn flat_unit(v: &[[f64; 3]; 3], components: usize) -> Option<[f64; 3]> {
+    let n = components.min(3);
+    if v[1][..n] != v[0][..n] || v[2][..n] != v[0][..n] {
+        return None;
+    }
+    let mut value = v[0];
+    keep_range(Some(ParamRange::Unit), &mut value[..n]);
+    Some(value)
+}
+
+/// The bound in LSBs of a flat triangle's `unit` field against the CPU's per-pixel value.
+pub const UNIT_BOUND_LSB: u32 = 1;
 
 /// Emits the fields of `plans` for triangle `t` whose pixel box within the array is `rr`.
 pub fn emit_triangle(
@@ -272,6 +314,19 @@ pub fn emit_triangle(
                 emit::load_linear(p, a, b, c, w + k);
                 emit::skip(p, k);
                 emit::stream_to_field(p, f.start, w);
+            }
+            FieldSource::Unit {
+                attribute,
+                component,
+                components,
+            } => {
+                let v: [[f64; 3]; 3] = match attribute {
+                    Attribute::Normal => t.normal.map(|n| n.to_array()),
+                    Attribute::Uv => t.uv.map(|uv| [uv.x, uv.y, 0.0]),
+                };
+                let value = flat_unit(&v, components).ok_or((n, PlaneError::NotConstant))?;
+                let raw = f.format.quantize(value[component.min(2)]);
+                emit::const_to_field(p, f.start, u32::from(f.width), raw, false);
             }
             FieldSource::Plane {
                 attribute,

@@ -183,8 +183,8 @@ impl MaterialFields {
 /// material field the visible material's id (0 for the background), and bits `[0, G)` the
 /// G-buffer of the visible material as its program's layout places it. Other bits below the
 /// reserve are unspecified, and `E` is 1 everywhere at the end. A material whose layout puts
-/// a field in a backing-store block, or a field that is not built (a `perspective` or `unit`
-/// varying, the loaded `P`), is refused with E1210 naming the field, a sphere with E1211 —
+/// a field in a backing-store block, or a field that is not built (a `perspective` varying, a
+/// `unit` one whose vertex values differ, the loaded `P`), is refused with E1210 naming the field, a sphere with E1211 —
 /// when a primitive of theirs is binned in the region.
 pub fn geometry_program(
     geometry: &Geometry,
@@ -322,6 +322,15 @@ pub fn geometry_program(
                     material,
                     field,
                     reason: format!("the field is wider than the QEE's {word} bits"),
+                },
+                PlaneError::NotConstant => GeometryError::Field {
+                    material,
+                    field,
+                    reason: format!(
+                        "a `unit` varying is normalized per pixel, not built: the vertex values \
+                         of triangle {id} of object {object} differ (only flat triangles, whose \
+                         normalized value is one constant, are written)"
+                    ),
                 },
             }
         })?;
