@@ -60,8 +60,14 @@ fn every_shipped_scene_matches_its_jit_frame_on_the_reference_geometry() {
         assert_eq!(report.beyond_1_lsb_unexplained, 0, "{name}");
         assert!(report.psnr_db >= 35.0, "{name}: {} dB", report.psnr_db);
         assert_eq!(report.inexact, 0, "{name}: simulator vs exact evaluator");
-        assert_eq!(report.violations, 0, "{name}: beyond the interpreter's bound");
-        assert_eq!(report.gbuffer_differs, 0, "{name}: the reference G-buffer decodes exactly");
+        assert_eq!(
+            report.violations, 0,
+            "{name}: beyond the interpreter's bound"
+        );
+        assert_eq!(
+            report.gbuffer_differs, 0,
+            "{name}: the reference G-buffer decodes exactly"
+        );
         assert!(report.passed(), "{name}");
     }
 }

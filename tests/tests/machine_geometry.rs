@@ -188,7 +188,7 @@ fn compare_scene(scene: &Scene, materials: &[FrameMaterial], machine: &Machine) 
                             let v = interpolate(&geometry, p, px, py, attribute, false).value
                                 [component];
                             let want = f.format.quantize(v.clamp(lo, hi));
-                            let bound = fields::bound_lsb(
+                            let bound = fields::worst_bound_lsb(
                                 u32::from(f.width),
                                 machine.array_width,
                                 machine.array_height,
@@ -481,7 +481,8 @@ fn what_is_not_built_is_refused_with_its_code() {
 }
 
 /// A `unit` varying on flat primitives (planes at several tilts, a flat-shaded face) is a
-/// per-primitive constant: written, and within 1 LSB of the CPU's per-pixel normalize.
+/// per-primitive constant: written, and within 1 LSB of the CPU's per-pixel normalize; a
+/// plane's `uv` (0 and 1 at its corners) within its bound.
 #[test]
 fn unit_varyings_on_flat_triangles_match_the_cpu() {
     let machine = Machine {
@@ -489,8 +490,10 @@ fn unit_varyings_on_flat_triangles_match_the_cpu() {
         array_height: 32,
         ..Machine::default()
     };
-    const UNIT: &str = "surface u(varying N: vec3 unit, varying kd: float in [0, 1] = 0.5) \
-                        -> float { return kd * (0.5 + 0.5 * N.z); }";
+    // `uv` reaches exactly 0 and 1 on a plane: its unsigned field takes the raised plane.
+    const UNIT: &str = "surface u(varying N: vec3 unit, varying uv: vec2 in [0, 1] = vec2(0.5, 0.5), \
+                        varying kd: float in [0, 1] = 0.5) \
+                        -> float { return kd * (0.5 + 0.5 * N.z) * uv.x * uv.y; }";
     let mut b = SceneBuilder::new(96, 80);
     b.look_from([0.0, 1.0, 3.0], [0.0, 0.0, 0.0]);
     let m = b.material_source("u", UNIT, &[]);

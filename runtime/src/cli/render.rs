@@ -8,8 +8,6 @@
 //! The machine options (`--machine`, `--bits`, `--renderers`, …) apply. The commands' one
 //! spinner ([`Spinner`]) names the stage once a render passes one second.
 
-
-
 use ppsl_compiler::diag::Severity;
 use serde_json::json;
 
@@ -296,4 +294,3 @@ fn stats_json(
     }
     doc
 }
-

@@ -181,7 +181,9 @@ impl SceneReport {
             ));
         }
         for (x, y, p) in &self.failing {
-            out.push_str(&format!("  FAIL pixel ({x}, {y}), pass {p}: an oracle failed\n"));
+            out.push_str(&format!(
+                "  FAIL pixel ({x}, {y}), pass {p}: an oracle failed\n"
+            ));
         }
         out.push_str(if self.passed() {
             "passed\n"

@@ -23,7 +23,10 @@ pub fn side_by_side(jit: &Frame, machine: &Frame) -> RgbImage {
                 .map_or([0; 3], |s| [s[0], s[1], s[2]]);
             img.put_pixel(x, y, Rgb(a));
             img.put_pixel(w + gap + x, y, Rgb(b));
-            let differs = machine.material.get(p).is_none_or(|&m| m != jit.material[p]);
+            let differs = machine
+                .material
+                .get(p)
+                .is_none_or(|&m| m != jit.material[p]);
             let d = if differs {
                 Rgb([255, 0, 0])
             } else {

@@ -23,7 +23,7 @@ use ppsl_compiler::back::pxpl::{MachineProgram, ReserveError, reserved_machine};
 use ppsl_compiler::ir::{Expr, Input};
 use rayon::prelude::*;
 
-use super::{FrameError, FrameOptions, FrameStats, Frame, PassStats, Prepared};
+use super::{Frame, FrameError, FrameOptions, FrameStats, PassStats, Prepared};
 use crate::frame::material::FrameMaterial;
 use crate::machine::pass::read_outputs;
 use crate::machine::raster::{FrameLayout, GeometryError, RasterMaterial, geometry_program};
@@ -299,7 +299,11 @@ pub fn render(
         .zip(&pass_counts)
         .map(|(p, &(regions, pixels))| MachinePassStats {
             surface: p.surface.clone(),
-            materials: p.materials.iter().map(|&m| materials[m].name.clone()).collect(),
+            materials: p
+                .materials
+                .iter()
+                .map(|&m| materials[m].name.clone())
+                .collect(),
             clocks: p.program.stats.clocks,
             select_clocks: machine.program_clocks(&select_program(&layout, &ids(p))),
             gbuffer_bits: p.program.gbuffer.bits,
@@ -437,7 +441,12 @@ fn run_region(ctx: &Context, k: usize) -> Result<RegionOut, MachineFrameError> {
                 .materials
                 .iter()
                 .zip(&program_of)
-                .filter_map(|(material, p)| Some(RasterMaterial { program: (*p)?, material }))
+                .filter_map(|(material, p)| {
+                    Some(RasterMaterial {
+                        program: (*p)?,
+                        material,
+                    })
+                })
                 .collect();
             let gp = geometry_program(
                 &prepared.geometry,
@@ -508,7 +517,12 @@ fn run_region(ctx: &Context, k: usize) -> Result<RegionOut, MachineFrameError> {
         // the passes' blocks went through the window.
         if j > 0 || !ctx.saved.copies.is_empty() {
             let blocks: Vec<u16> = if j > 0 {
-                pass.program.gbuffer.entries.iter().filter_map(|e| e.block).collect()
+                pass.program
+                    .gbuffer
+                    .entries
+                    .iter()
+                    .filter_map(|e| e.block)
+                    .collect()
             } else {
                 Vec::new()
             };
@@ -543,10 +557,10 @@ fn run_region(ctx: &Context, k: usize) -> Result<RegionOut, MachineFrameError> {
                 && let Some((real, raw, diff)) = &decoded[i]
             {
                 let v = judge.judge(real, raw, &codes, p);
-                let frame_pixel =
-                    (rect.y0 as usize + i / w) * prepared.geometry.camera.view.width as usize
-                        + rect.x0 as usize
-                        + i % w;
+                let frame_pixel = (rect.y0 as usize + i / w)
+                    * prepared.geometry.camera.view.width as usize
+                    + rect.x0 as usize
+                    + i % w;
                 checks.push(PixelCheck {
                     pixel: frame_pixel,
                     pass: pi,
@@ -640,8 +654,7 @@ fn decode_gbuffer(
             let v = e.format.value(values[p]);
             match plan.surface.values[e.value].expr {
                 Expr::Param(id) => {
-                    if let Some(c) = real.params.get_mut(id).and_then(|c| c.get_mut(e.component))
-                    {
+                    if let Some(c) = real.params.get_mut(id).and_then(|c| c.get_mut(e.component)) {
                         *c = v;
                     }
                 }

@@ -8,11 +8,11 @@ use std::sync::{Arc, Mutex};
 
 use ppsl_compiler::analysis::Accuracy;
 use ppsl_compiler::arch::Machine;
+use ppsl_compiler::back::jit::JitLayout;
 use ppsl_compiler::back::pxpl::{MachineProgram, compile_machine_textured};
 use ppsl_compiler::diag::Diagnostics;
 use ppsl_compiler::ir::View;
 use ppsl_compiler::ir::print::print_surface;
-use ppsl_compiler::back::jit::JitLayout;
 use rayon::prelude::*;
 
 use crate::frame::material::FrameMaterial;
@@ -131,9 +131,7 @@ pub fn passes(
             Ok(PassProgram {
                 group: g,
                 program,
-                materials: (0..materials.len())
-                    .filter(|&k| group_of[k] == g)
-                    .collect(),
+                materials: (0..materials.len()).filter(|&k| group_of[k] == g).collect(),
                 surface: mat.surface.name.clone(),
             })
         })

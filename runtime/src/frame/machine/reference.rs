@@ -53,7 +53,15 @@ impl Image {
         }
     }
 
-    fn set_block(&mut self, pixel: usize, pixels: usize, block: u16, start: u32, width: u32, raw: i64) {
+    fn set_block(
+        &mut self,
+        pixel: usize,
+        pixels: usize,
+        block: u16,
+        start: u32,
+        width: u32,
+        raw: i64,
+    ) {
         let slot = match self.blocks.iter().position(|(b, _)| *b == block) {
             Some(s) => s,
             None => {
@@ -113,9 +121,7 @@ pub fn write_region(
                 .unwrap_or(0);
             match e.block {
                 None => image.set(p, u32::from(e.start), u32::from(e.width), value),
-                Some(b) => {
-                    image.set_block(p, n, b, u32::from(e.start), u32::from(e.width), value)
-                }
+                Some(b) => image.set_block(p, n, b, u32::from(e.start), u32::from(e.width), value),
             }
         }
         depth[p] = i64::from(prepared.rasters[k].depth[i]) & ((1i64 << layout.depth_bits) - 1);
@@ -148,11 +154,17 @@ pub fn write_region(
         .map(|wi| {
             let start = wi as u32 * 64;
             let width = (limit - start).min(64);
-            let values = (0..n).map(|p| image.memory[p * words + wi] as i64).collect();
+            let values = (0..n)
+                .map(|p| image.memory[p * words + wi] as i64)
+                .collect();
             (start, width, values)
         })
         .collect();
-    fields.push((u32::from(layout.depth_start), u32::from(layout.depth_bits), depth));
+    fields.push((
+        u32::from(layout.depth_start),
+        u32::from(layout.depth_bits),
+        depth,
+    ));
     fields.push((
         u32::from(layout.material_start),
         u32::from(layout.material_bits),

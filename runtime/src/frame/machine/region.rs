@@ -51,7 +51,9 @@ impl SavedGBuffer {
         if total > top {
             return None;
         }
-        let bases = (0..count).map(|i| (i * bb).min(limit - bb) as u16).collect();
+        let bases = (0..count)
+            .map(|i| (i * bb).min(limit - bb) as u16)
+            .collect();
         let blocks = (0..count).map(|i| (top - 1 - i) as u16).collect();
         let copies = pass_blocks
             .iter()
@@ -133,11 +135,8 @@ pub fn select_program(layout: &FrameLayout, ids: &[u32]) -> Program {
             let want = id >> bit & 1 == 1;
             // A == B: ¬(A ⊕ B), the carry unchanged.
             let instr = Alu::new(!tt::XOR, tt::C, Dst::Enable, a, SrcB::Const(want));
-            p.instrs.push(Instr::Alu(if bit == 0 {
-                instr.unmasked()
-            } else {
-                instr
-            }));
+            p.instrs
+                .push(Instr::Alu(if bit == 0 { instr.unmasked() } else { instr }));
         }
         // C |= 1 where enabled.
         p.instrs

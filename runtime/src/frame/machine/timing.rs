@@ -111,7 +111,10 @@ pub fn frame_time(
         (ring_us, "ring"),
     ]
     .into_iter()
-    .fold((0.0, "renderers"), |best, x| if x.0 > best.0 { x } else { best });
+    .fold(
+        (0.0, "renderers"),
+        |best, x| if x.0 > best.0 { x } else { best },
+    );
     FrameTime {
         renderer_of,
         busiest,
@@ -123,7 +126,11 @@ pub fn frame_time(
         frame_us,
         gp_us,
         ring_us,
-        fps: if worst > 0.0 { 1e6 / worst } else { f64::INFINITY },
+        fps: if worst > 0.0 {
+            1e6 / worst
+        } else {
+            f64::INFINITY
+        },
         limit,
     }
 }
@@ -145,7 +152,12 @@ mod tests {
         // 7, 5, 4, 3, 2, 1 on two renderers: LPT gives 7+2+1 = 10 and 5+4+3 = 12.
         let totals = [1, 2, 3, 4, 5, 7];
         let r = assign(&totals, 2);
-        let load = |k| (0..6).filter(|&i| r[i] == k).map(|i| totals[i]).sum::<u64>();
+        let load = |k| {
+            (0..6)
+                .filter(|&i| r[i] == k)
+                .map(|i| totals[i])
+                .sum::<u64>()
+        };
         assert_eq!((load(0), load(1)), (10, 12));
     }
 

@@ -14,7 +14,11 @@
 //! `k` is the least with `2^k > Δ` (at most 8 for a box across the whole array), but no more
 //! than `qee_word_bits − w`: a 26-bit field on the 32-bit QEE gets at most 6 guard bits, so
 //! its bound is 1 LSB for boxes with `|X| + |Y| < 127` and at most 2 LSB beyond
-//! ([`bound_lsb`] is the bound of each field, the tests decode and check it).
+//! ([`bound_lsb`] is the bound of each field, the tests decode and check it). Where the
+//! centred roundings could leave the format (a plane's `uv` of exactly 0 in an unsigned
+//! field would wrap to all ones), `C` is raised by `⌈Δ⌉` so the error is one-sided, in
+//! `[0, 2Δ + 1)` guard units: the decoded raw is the CPU's or above it, one guard bit more
+//! for the same bound ([`biased_guard_and_bound`], [`worst_bound_lsb`]).
 //!
 //! **Constants** (a varying the object does not supply) are the CPU's own value — its declared
 //! range kept, then quantized — written bit by bit from the instruction (`SrcB::Const`):
@@ -204,6 +208,22 @@ pub fn guard_and_bound(width: u32, reach: i64, word_bits: u32) -> (u32, u32) {
     guard(width, delta(reach), 0.0, word_bits)
 }
 
+/// The guard bits and bound of a plane whose constant is raised by `⌈Δ⌉` so that it is
+/// never below the exact value: the decoded raw is the CPU's or up to `bound − 1` above it
+/// (spread `2Δ + 1`: one guard bit more than a centred plane for the same bound).
+pub fn biased_guard_and_bound(width: u32, reach: i64, word_bits: u32) -> (u32, u32) {
+    guard(width, 2.0 * delta(reach) + 1.0, 0.0, word_bits)
+}
+
+/// The bound in LSBs of a `width`-bit field over the worst box of an array, whichever
+/// rounding (centred or raised) the field needs.
+pub fn worst_bound_lsb(width: u32, array_width: u32, array_height: u32, word_bits: u32) -> u32 {
+    let reach = i64::from(array_width / 2 + array_height / 2);
+    guard_and_bound(width, reach, word_bits)
+        .1
+        .max(biased_guard_and_bound(width, reach, word_bits).1)
+}
+
 /// `Δ`: the three roundings' reach in units of the guard LSB, with a margin for the f64
 /// arithmetic of the coefficients (relative 2^-50).
 fn delta(reach: i64) -> f64 {
@@ -346,20 +366,34 @@ pub fn emit_triangle(
                 if w > word_bits {
                     return Err((n, PlaneError::TooWide));
                 }
-                let (k, bound) = guard_and_bound(w, reach, word_bits);
-                let unit = 2f64.powi(i32::from(f.format.frac_bits) + k as i32);
-                let vmin = v.iter().copied().fold(f64::INFINITY, f64::min);
-                let vmax = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
                 let scale = f.format.ulp().recip();
-                let reach_lo = (vmin * scale).floor() - f64::from(bound) - 1.0;
-                let reach_hi = (vmax * scale).ceil() + f64::from(bound) + 1.0;
-                if reach_lo < f.format.min_raw() as f64 || reach_hi > f.format.max_raw() as f64 {
-                    return Err((n, PlaneError::Wraps));
-                }
+                let vmin = v.iter().copied().fold(f64::INFINITY, f64::min) * scale;
+                let vmax = v.iter().copied().fold(f64::NEG_INFINITY, f64::max) * scale;
+                let (min_raw, max_raw) = (f.format.min_raw() as f64, f.format.max_raw() as f64);
+                // Centred roundings reach `bound` LSBs either side; where that could leave
+                // the format below (a `uv` of exactly 0 in an unsigned field), the constant
+                // is raised so the roundings only add ([`biased_guard_and_bound`]).
+                let (k, bound) = guard_and_bound(w, reach, word_bits);
+                let centred = (vmin.floor() - f64::from(bound) - 1.0) >= min_raw
+                    && (vmax.ceil() + f64::from(bound) + 1.0) <= max_raw;
+                let (k, bias) = if centred {
+                    (k, 0.0)
+                } else {
+                    let (k, bound) = biased_guard_and_bound(w, reach, word_bits);
+                    // Decoded ≥ ⌊min exact + ½⌋ (the weights of a covered pixel are ≥ 0 up
+                    // to f64 rounding) and ≤ the CPU's + bound.
+                    let lo = (vmin + 0.5 - 1e-6).floor();
+                    if lo < min_raw || vmax.ceil() + f64::from(bound) + 1.0 > max_raw {
+                        return Err((n, PlaneError::Wraps));
+                    }
+                    (k, delta(reach).ceil())
+                };
+                let unit = 2f64.powi(i32::from(f.format.frac_bits) + k as i32);
                 let dot = |w: &[f64; 3]| w[0] * v[0] + w[1] * v[1] + w[2] * v[2];
                 let a = (dot(&lx) * unit).round() as i128;
                 let b = (dot(&ly) * unit).round() as i128;
-                let c_ref = ((dot(&l) * scale + 0.5) * 2f64.powi(k as i32)).round() as i128;
+                let c_ref =
+                    ((dot(&l) * scale + 0.5) * 2f64.powi(k as i32)).round() as i128 + bias as i128;
                 if a == 0 && b == 0 {
                     // A flat plane (a constant normal): the same bits, from the instruction.
                     let raw = emit::wrap(c_ref >> k, w);
@@ -393,5 +427,9 @@ mod tests {
         assert_eq!(bound_lsb(24, 128, 128, 32), 1);
         // A 32-bit field has no guard bit: the rounding of its slopes alone is the bound.
         assert_eq!(guard_and_bound(32, 128, 32), (0, 65));
+        // Raised planes: one guard bit more for the same bound.
+        assert_eq!(biased_guard_and_bound(23, 128, 32), (8, 1));
+        assert_eq!(worst_bound_lsb(24, 128, 128, 32), 1);
+        assert_eq!(worst_bound_lsb(26, 128, 128, 32), 3);
     }
 }
