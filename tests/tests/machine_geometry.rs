@@ -419,7 +419,8 @@ fn bunny_geometry_pass_figures() {
 }
 
 /// What the geometry pass does not build is refused with a code naming it, never written
-/// wrong: a sphere (E1211), a `perspective` varying, a `unit` one (E1210).
+/// wrong: a sphere's depth and normal (E1213), a sphere across the near plane (E1211), a
+/// `perspective` varying, an interpolated `unit` one (E1210).
 #[test]
 fn what_is_not_built_is_refused_with_its_code() {
     use ppsl_runtime::machine::raster::GeometryError;
@@ -446,8 +447,16 @@ fn what_is_not_built_is_refused_with_its_code() {
     let m = b.material_source("a", FLAT, &[]);
     b.sphere([0.0, 0.0, 0.0], 0.5, m);
     let e = first_error(&b.build());
-    assert_eq!(e.code().as_str(), "E1211", "{e}");
+    assert_eq!(e.code().as_str(), "E1213", "{e}");
     assert!(e.to_string().contains("sphere"), "{e}");
+    // A sphere across the near plane has no quadratic: E1211.
+    let mut b = SceneBuilder::new(64, 64);
+    b.look_from([0.0, 0.0, 3.0], [0.0, 0.0, 0.0]);
+    let m = b.material_source("a", FLAT, &[]);
+    b.sphere([0.0, 0.0, 2.5], 0.6, m);
+    let e = first_error(&b.build());
+    assert_eq!(e.code().as_str(), "E1211", "{e}");
+    assert!(e.to_string().contains("near or far"), "{e}");
 
     // A perspective varying on a plane; a `unit` one on a smooth mesh (a tetrahedron: its
     // vertex normals differ, so the normalized value is not one constant).
@@ -513,4 +522,87 @@ fn unit_varyings_on_flat_triangles_match_the_cpu() {
     assert!(c.covered > 3000, "{c:?}");
     assert!(c.unit_fields > 9000, "{c:?}");
     assert!(c.worst_field <= 1, "{c:?}");
+}
+
+/// Spheres: the machine's coverage (box sides and the QEE's quadratic) is exactly the CPU
+/// reference's, pixel for pixel, over every region — small, large, overlapping, partly off
+/// screen, on 32 × 32 arrays (so spheres span many regions); and the integer expression
+/// differs from the exact ray test only on a thin band of the silhouette.
+#[test]
+fn sphere_coverage_matches_the_cpu_exactly() {
+    use ppsl_runtime::machine::raster::sphere::coverage_program;
+    let machine = Machine {
+        array_width: 32,
+        array_height: 32,
+        ..Machine::default()
+    };
+    let mut b = SceneBuilder::new(200, 150);
+    b.look_from([0.0, 0.5, 4.0], [0.0, 0.0, 0.0]);
+    let m = b.material_source("a", FLAT, &[]);
+    let mut rng = Rng::new(11);
+    let mut f = || (rng.next_u64() % 20001) as f32 / 10000.0 - 1.0;
+    for _ in 0..12 {
+        let c = [2.5 * f(), 2.0 * f(), 1.5 * f()];
+        let r = 0.03 + 0.5 * (f() + 1.0);
+        b.sphere(c, r, m);
+    }
+    let scene = b.build();
+    let geometry = Geometry::build(&scene, 32, 32).unwrap();
+    let view = geometry.camera.view;
+    let (mut covered, mut band) = (0usize, 0usize);
+    for k in 0..geometry.regions.count() {
+        let p = coverage_program(&geometry, k, &machine, 0).expect("every sphere has a quadratic");
+        p.validate(&machine).expect("valid");
+        let rect = geometry.regions.rect(k);
+        let mut sim = Simulator::new(&machine);
+        sim.set_origin(rect.x0, rect.y0);
+        sim.run(&p).expect("runs");
+        let bit = sim.read_field(0, 1, false).unwrap();
+        let cpu = rasterize_region(&geometry, k);
+        for y in 0..rect.height() {
+            for x in 0..rect.width() {
+                let (px, py) = (rect.x0 + x as i64, rect.y0 + y as i64);
+                let on_cpu = cpu.primitive[y * rect.width() + x] != NONE;
+                let on_machine = bit[y * machine.array_width as usize + x] == 1;
+                assert_eq!(on_machine, on_cpu, "pixel ({px}, {py})");
+                covered += usize::from(on_cpu);
+                let exact =
+                    geometry.bins[k]
+                        .iter()
+                        .any(|&id| match &geometry.primitives[id as usize] {
+                            Primitive::Sphere(s) => {
+                                s.hit(&view, [px as f64 + 0.5, py as f64 + 0.5]).is_some()
+                            }
+                            Primitive::Triangle(_) => false,
+                        });
+                band += usize::from(exact != on_cpu);
+            }
+        }
+    }
+    assert!(covered > 3000, "{covered}");
+    // The rounded discriminant's sign differs from the exact one on few pixels.
+    assert!(band * 200 < covered, "{band} of {covered}");
+    println!("sphere coverage: {covered} pixels, {band} differ from the exact ray test");
+}
+
+#[test]
+fn one_sphere_coverage_listing() {
+    use ppsl_runtime::machine::raster::sphere::coverage_program;
+    let machine = Machine {
+        array_width: 16,
+        array_height: 16,
+        ..Machine::default()
+    };
+    let mut b = SceneBuilder::new(16, 16);
+    b.look_from([0.0, 0.0, 3.0], [0.0, 0.0, 0.0]);
+    let m = b.material_source("flat", FLAT, &[]);
+    b.sphere([0.1, 0.0, 0.0], 0.5, m);
+    let scene = b.build();
+    let geometry = Geometry::build(&scene, 16, 16).unwrap();
+    let p = coverage_program(&geometry, 0, &machine, 0).unwrap();
+    insta::assert_snapshot!(format!(
+        "; {} clocks\n{}",
+        machine.program_clocks(&p),
+        format_program(&p)
+    ));
 }

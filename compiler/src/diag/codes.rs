@@ -135,8 +135,9 @@ codes! {
     GeometryPassFailed = "E1206", Error, "a region whose geometry pass the machine cannot make";
     MachineFrameFailed = "E1207", Error, "a frame's pass the simulator could not run (a bug of the frame, not of the scene)";
     GeometryFieldUnsupported = "E1210", Error, "a G-buffer field the machine's geometry pass cannot write (a perspective varying, a `unit` one, a loaded `P`, a spilled field, or vertex values outside the declared range)";
-    GeometryPrimitiveUnsupported = "E1211", Error, "a primitive the machine's geometry pass cannot rasterize yet (a sphere)";
+    GeometryPrimitiveUnsupported = "E1211", Error, "a primitive the machine's geometry pass cannot rasterize yet (a sphere across the near or far plane)";
     GeometryNumerics = "E1212", Error, "a primitive or machine whose numbers do not fit the QEE's word (the depth plane, an edge)";
+    GeometrySphereDepth = "E1213", Error, "a sphere the machine's geometry pass covers but whose per-pixel depth and normal (a square root per pixel) it does not compute yet";
 
     // IR handed to a backend.
     InvalidIr = "E1300", Error, "IR handed to a backend that breaks an IR invariant (a bug of whoever built it, not of the shader)";

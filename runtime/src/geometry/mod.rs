@@ -19,6 +19,7 @@ use ppsl_compiler::ir::View;
 use rayon::prelude::*;
 
 use crate::raster::setup::{ScreenVertex, TriangleSetup};
+use crate::raster::sphere::{SphereQuadratic, sphere_quadratic};
 use crate::scene::{Mesh, Scene, Shape};
 use bin::{PixelRect, Regions};
 use camera::{CameraError, EyeCamera, Projection, tangent_basis, transform_normal};
@@ -52,6 +53,9 @@ pub struct SpherePrim {
     pub radius: f64,
     /// Pixels that may be covered (not clipped to the screen).
     pub rect: PixelRect,
+    /// The integer coverage expression both backends test (`crate::raster::sphere`); `None`
+    /// for a sphere across the near or far plane, covered by its exact ray test instead.
+    pub coverage: Option<SphereQuadratic>,
 }
 
 /// What one ray through a pixel centre finds on a sphere.
@@ -67,9 +71,27 @@ pub struct SphereHit {
 }
 
 impl SpherePrim {
+    /// What pixel `(px, py)` sees of the sphere, if it is covered: by the integer quadratic
+    /// when the sphere has one (the discriminant clamped at 0, where the rounded expression
+    /// covers a pixel the exact ray grazes), else by the exact ray test.
+    pub fn covered_hit(&self, view: &View, px: i64, py: i64) -> Option<SphereHit> {
+        let screen = [px as f64 + 0.5, py as f64 + 0.5];
+        match &self.coverage {
+            Some(q) if q.covers(&self.rect, px, py) => self.hit_at(view, screen, true),
+            Some(_) => None,
+            None => self.hit(view, screen),
+        }
+    }
+
     /// The nearest hit at or beyond the near plane and within the far plane along the ray
     /// through screen point `screen`, if any.
     pub fn hit(&self, view: &View, screen: [f64; 2]) -> Option<SphereHit> {
+        self.hit_at(view, screen, false)
+    }
+
+    /// [`SpherePrim::hit`]; with `clamp`, a negative discriminant counts as 0 and the
+    /// distance is kept within the near and far planes (a covered sphere lies between them).
+    fn hit_at(&self, view: &View, screen: [f64; 2], clamp: bool) -> Option<SphereHit> {
         let [sx, sy] = view.eye_slope(screen);
         let dir = DVec3::new(sx, sy, -1.0);
         let o = self.eye_to_shape.transform_point3(DVec3::ZERO) - self.center;
@@ -77,15 +99,22 @@ impl SpherePrim {
         let a = d.dot(d);
         let b = o.dot(d);
         let c = o.dot(o) - self.radius * self.radius;
-        let disc = b * b - a * c;
+        let mut disc = b * b - a * c;
+        if clamp {
+            disc = disc.max(0.0);
+        }
         if disc < 0.0 || a == 0.0 {
             return None;
         }
         let root = disc.sqrt();
         // The parameter t along `dir` is the eye distance, since dir.z = −1.
-        let t = [(-b - root) / a, (-b + root) / a]
-            .into_iter()
-            .find(|&t| t >= view.near && t <= view.far)?;
+        let t = if clamp {
+            ((-b - root) / a).clamp(view.near, view.far)
+        } else {
+            [(-b - root) / a, (-b + root) / a]
+                .into_iter()
+                .find(|&t| t >= view.near && t <= view.far)?
+        };
         let local = ((o + d * t) / self.radius).normalize_or(DVec3::Y);
         let normal = transform_normal(&self.normal_to_eye, local);
         let u = 0.5 + local.x.atan2(local.z) / (2.0 * PI);
@@ -379,13 +408,20 @@ impl Context {
         if rect.intersect(&self.screen).is_empty() {
             return None;
         }
+        let eye_to_shape = model_view.inverse();
+        let coverage = if behind {
+            None
+        } else {
+            sphere_quadratic(&self.view, &eye_to_shape, model_view, center, radius, &rect)
+        };
         Some(SpherePrim {
             object,
-            eye_to_shape: model_view.inverse(),
+            eye_to_shape,
             normal_to_eye: *normal_matrix,
             center,
             radius,
             rect,
+            coverage,
         })
     }
 }

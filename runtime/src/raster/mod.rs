@@ -1,11 +1,13 @@
 //! The CPU reference rasterizer, in the machine's integer model: per region, every binned
 //! primitive's coverage and depth evaluated at pixel centres exactly as the QEE will
 //! ([`setup`]: integer edge and depth expressions, stepped incrementally), spheres by
-//! their exact ray intersection; the z-buffer keeps per pixel the depth code and the
+//! the integer quadratic the QEE evaluates ([`sphere`]; a sphere across the near or far
+//! plane by its exact ray intersection); the z-buffer keeps per pixel the depth code and the
 //! primitive seen. [`varyings`] then computes, for visible pixels only, what each varying
 //! holds there.
 
 pub mod setup;
+pub mod sphere;
 pub mod varyings;
 
 use crate::geometry::bin::PixelRect;
@@ -76,8 +78,7 @@ pub fn rasterize_region(geometry: &Geometry, k: usize) -> RegionRaster {
                 let r = sphere.rect.intersect(&rect);
                 for py in r.y0..r.y1 {
                     for px in r.x0..r.x1 {
-                        let screen = [px as f64 + 0.5, py as f64 + 0.5];
-                        let Some(hit) = sphere.hit(&view, screen) else {
+                        let Some(hit) = sphere.covered_hit(&view, px, py) else {
                             continue;
                         };
                         let code = depth_code(view.depth_of_distance(hit.distance));

@@ -102,7 +102,7 @@ pub fn interpolate(
         Primitive::Sphere(s) => {
             let view = &geometry.camera.view;
             let centre = [px as f64 + 0.5, py as f64 + 0.5];
-            let Some(hit) = s.hit(view, centre) else {
+            let Some(hit) = s.covered_hit(view, px, py) else {
                 return Interpolated::default();
             };
             match attribute {

@@ -7,7 +7,8 @@
 //! This file is the contract between the geometry pass and the machine frame
 //! (`crate::frame::machine`): [`FrameLayout`] (the frame's own bits at the top of memory) and
 //! [`geometry_program`]. The parts: [`edges`] (coverage, the graphics processor's edge
-//! classification), [`depth`] (the z-buffer test and write), [`fields`] (G-buffer plane
+//! classification), [`sphere`] (a sphere's coverage through the QEE's quadratic terms),
+//! [`depth`] (the z-buffer test and write), [`fields`] (G-buffer plane
 //! equations and constants), [`emit`] (the instruction shapes). `docs/rasterization.md`
 //! "The machine's geometry pass" states the numerics.
 //!
@@ -24,6 +25,7 @@ pub mod depth;
 pub mod edges;
 pub mod emit;
 pub mod fields;
+pub mod sphere;
 #[cfg(test)]
 mod tests;
 
@@ -100,6 +102,13 @@ pub enum GeometryError {
     /// Numbers that do not fit the machine's QEE (E1212).
     #[error("{0}")]
     Numerics(String),
+    /// A sphere covered through the QEE whose depth and normal are not built (E1213).
+    #[error(
+        "object {object}: a sphere's coverage is built on the machine, but its depth and \
+         normal per pixel (a square root and a divide per pixel) are not yet (render it with \
+         the JIT backend)"
+    )]
+    SphereDepth { object: u32 },
 }
 
 impl GeometryError {
@@ -110,6 +119,7 @@ impl GeometryError {
             GeometryError::Field { .. } => Code::GeometryFieldUnsupported,
             GeometryError::Primitive { .. } => Code::GeometryPrimitiveUnsupported,
             GeometryError::Numerics(_) => Code::GeometryNumerics,
+            GeometryError::SphereDepth { .. } => Code::GeometrySphereDepth,
         }
     }
 }
@@ -184,7 +194,9 @@ impl MaterialFields {
 /// G-buffer of the visible material as its program's layout places it. Other bits below the
 /// reserve are unspecified, and `E` is 1 everywhere at the end. A material whose layout puts
 /// a field in a backing-store block, or a field that is not built (a `perspective` varying, a
-/// `unit` one whose vertex values differ, the loaded `P`), is refused with E1210 naming the field, a sphere with E1211 —
+/// `unit` one whose vertex values differ, the loaded `P`), is refused with E1210 naming the
+/// field, a sphere with E1213 (its coverage is built, its depth and normal not) or E1211
+/// (across the near or far plane) —
 /// when a primitive of theirs is binned in the region.
 pub fn geometry_program(
     geometry: &Geometry,
@@ -243,12 +255,18 @@ pub fn geometry_program(
         let object = prim.object();
         let t = match prim {
             Primitive::Triangle(t) => t,
-            Primitive::Sphere(_) => {
-                return Err(GeometryError::Primitive {
-                    object,
-                    what: "a sphere".into(),
-                });
-            }
+            Primitive::Sphere(s) => match sphere::classify(s, &array) {
+                None => {
+                    return Err(GeometryError::Primitive {
+                        object,
+                        what: "a sphere across the near or far plane".into(),
+                    });
+                }
+                Some(sphere::SphereCoverage::Culled) => continue,
+                Some(sphere::SphereCoverage::Stream { .. }) => {
+                    return Err(GeometryError::SphereDepth { object });
+                }
+            },
         };
         let rr = t.setup.rect.intersect(&array);
         if rr.is_empty() {
