@@ -55,7 +55,7 @@ pub struct SpherePrim {
     pub rect: PixelRect,
     /// The integer coverage expression both backends test (`crate::raster::sphere`); `None`
     /// for a sphere across the near or far plane, covered by its exact ray test instead.
-    pub coverage: Option<SphereQuadratic>,
+    pub coverage: Option<Box<SphereQuadratic>>,
 }
 
 /// What one ray through a pixel centre finds on a sphere.
@@ -413,6 +413,7 @@ impl Context {
             None
         } else {
             sphere_quadratic(&self.view, &eye_to_shape, model_view, center, radius, &rect)
+                .map(Box::new)
         };
         Some(SpherePrim {
             object,
