@@ -305,6 +305,14 @@ pub fn emit_triangle(
     let l = [0, 1, 2].map(|i| (s.edges[i].at(xr, yr) + s.bias[i]) as f64 * inv);
     let lx = [0, 1, 2].map(|i| s.edges[i].a as f64 * inv);
     let ly = [0, 1, 2].map(|i| s.edges[i].b as f64 * inv);
+    let at = PlaneAt {
+        l,
+        lx,
+        ly,
+        xr,
+        yr,
+        reach,
+    };
     for (n, f) in plans.iter().enumerate() {
         match f.source {
             FieldSource::Constant(raw) => {
@@ -362,51 +370,76 @@ pub fn emit_triangle(
                 if v.iter().any(|&x| !(x >= lo - tol && x <= hi + tol)) {
                     return Err((n, PlaneError::OutOfRange));
                 }
-                let w = u32::from(f.width);
-                if w > word_bits {
-                    return Err((n, PlaneError::TooWide));
-                }
-                let scale = f.format.ulp().recip();
-                let vmin = v.iter().copied().fold(f64::INFINITY, f64::min) * scale;
-                let vmax = v.iter().copied().fold(f64::NEG_INFINITY, f64::max) * scale;
-                let (min_raw, max_raw) = (f.format.min_raw() as f64, f.format.max_raw() as f64);
-                // Centred roundings reach `bound` LSBs either side; where that could leave
-                // the format below (a `uv` of exactly 0 in an unsigned field), the constant
-                // is raised so the roundings only add ([`biased_guard_and_bound`]).
-                let (k, bound) = guard_and_bound(w, reach, word_bits);
-                let centred = (vmin.floor() - f64::from(bound) - 1.0) >= min_raw
-                    && (vmax.ceil() + f64::from(bound) + 1.0) <= max_raw;
-                let (k, bias) = if centred {
-                    (k, 0.0)
-                } else {
-                    let (k, bound) = biased_guard_and_bound(w, reach, word_bits);
-                    // Decoded ≥ ⌊min exact + ½⌋ (the weights of a covered pixel are ≥ 0 up
-                    // to f64 rounding) and ≤ the CPU's + bound.
-                    let lo = (vmin + 0.5 - 1e-6).floor();
-                    if lo < min_raw || vmax.ceil() + f64::from(bound) + 1.0 > max_raw {
-                        return Err((n, PlaneError::Wraps));
-                    }
-                    (k, delta(reach).ceil())
-                };
-                let unit = 2f64.powi(i32::from(f.format.frac_bits) + k as i32);
-                let dot = |w: &[f64; 3]| w[0] * v[0] + w[1] * v[1] + w[2] * v[2];
-                let a = (dot(&lx) * unit).round() as i128;
-                let b = (dot(&ly) * unit).round() as i128;
-                let c_ref =
-                    ((dot(&l) * scale + 0.5) * 2f64.powi(k as i32)).round() as i128 + bias as i128;
-                if a == 0 && b == 0 {
-                    // A flat plane (a constant normal): the same bits, from the instruction.
-                    let raw = emit::wrap(c_ref >> k, w);
-                    emit::const_to_field(p, f.start, w, raw, false);
-                    continue;
-                }
-                let c = c_ref - a * i128::from(xr) - b * i128::from(yr);
-                emit::load_linear(p, a, b, c, w + k);
-                emit::skip(p, k);
-                emit::stream_to_field(p, f.start, w);
+                emit_plane(p, f, &v, &at, word_bits).map_err(|e| (n, e))?;
             }
         }
     }
+    Ok(())
+}
+
+
+/// Where a triangle's planes are referred: the barycentric weights at the reference pixel
+/// `(xr, yr)` and their steps, and the box's reach from it.
+pub struct PlaneAt {
+    pub l: [f64; 3],
+    pub lx: [f64; 3],
+    pub ly: [f64; 3],
+    pub xr: i64,
+    pub yr: i64,
+    pub reach: i64,
+}
+
+/// Emits the plane through vertex values `v` into field `f`, in its format, with its guard
+/// bits (centred roundings, or a raised constant where they could leave the format).
+fn emit_plane(
+    p: &mut Program,
+    f: &FieldPlan,
+    v: &[f64; 3],
+    at: &PlaneAt,
+    word_bits: u32,
+) -> Result<(), PlaneError> {
+        let w = u32::from(f.width);
+        if w > word_bits {
+            return Err(PlaneError::TooWide);
+        }
+        let scale = f.format.ulp().recip();
+        let vmin = v.iter().copied().fold(f64::INFINITY, f64::min) * scale;
+        let vmax = v.iter().copied().fold(f64::NEG_INFINITY, f64::max) * scale;
+        let (min_raw, max_raw) = (f.format.min_raw() as f64, f.format.max_raw() as f64);
+        // Centred roundings reach `bound` LSBs either side; where that could leave
+        // the format below (a `uv` of exactly 0 in an unsigned field), the constant
+        // is raised so the roundings only add ([`biased_guard_and_bound`]).
+        let (k, bound) = guard_and_bound(w, at.reach, word_bits);
+        let centred = (vmin.floor() - f64::from(bound) - 1.0) >= min_raw
+            && (vmax.ceil() + f64::from(bound) + 1.0) <= max_raw;
+        let (k, bias) = if centred {
+            (k, 0.0)
+        } else {
+            let (k, bound) = biased_guard_and_bound(w, at.reach, word_bits);
+            // Decoded ≥ ⌊min exact + ½⌋ (the weights of a covered pixel are ≥ 0 up
+            // to f64 rounding) and ≤ the CPU's + bound.
+            let lo = (vmin + 0.5 - 1e-6).floor();
+            if lo < min_raw || vmax.ceil() + f64::from(bound) + 1.0 > max_raw {
+                return Err(PlaneError::Wraps);
+            }
+            (k, delta(at.reach).ceil())
+        };
+        let unit = 2f64.powi(i32::from(f.format.frac_bits) + k as i32);
+        let dot = |w: &[f64; 3]| w[0] * v[0] + w[1] * v[1] + w[2] * v[2];
+        let a = (dot(&at.lx) * unit).round() as i128;
+        let b = (dot(&at.ly) * unit).round() as i128;
+        let c_ref =
+            ((dot(&at.l) * scale + 0.5) * 2f64.powi(k as i32)).round() as i128 + bias as i128;
+        if a == 0 && b == 0 {
+            // A flat plane (a constant normal): the same bits, from the instruction.
+            let raw = emit::wrap(c_ref >> k, w);
+            emit::const_to_field(p, f.start, w, raw, false);
+            return Ok(());
+        }
+        let c = c_ref - a * i128::from(at.xr) - b * i128::from(at.yr);
+        emit::load_linear(p, a, b, c, w + k);
+        emit::skip(p, k);
+    emit::stream_to_field(p, f.start, w);
     Ok(())
 }
 
