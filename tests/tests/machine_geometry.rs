@@ -9,16 +9,19 @@ use std::path::Path;
 use ppsl_compiler::analysis::Accuracy;
 use ppsl_compiler::arch::Machine;
 use ppsl_compiler::arch::asm::format_program;
+use ppsl_compiler::back::pxpl::perspective::SLOPE_SCALE;
 use ppsl_compiler::back::pxpl::{MachineProgram, compile_machine};
 use ppsl_compiler::interp::Rng;
 use ppsl_runtime::api::{Renderer, SceneBuilder};
 use ppsl_runtime::frame::material::FrameMaterial;
 use ppsl_runtime::geometry::{Geometry, Primitive};
 use ppsl_runtime::machine::Simulator;
-use ppsl_runtime::machine::raster::fields::{self, FieldSource};
+use ppsl_runtime::machine::raster::fields::{self, FieldSource, PerspectiveTerm};
 use ppsl_runtime::machine::raster::{FrameLayout, RasterMaterial, geometry_program};
 use ppsl_runtime::raster::setup::depth_of_code;
-use ppsl_runtime::raster::varyings::interpolate;
+use ppsl_runtime::raster::varyings::{
+    Attribute, DERIVATIVE_NUMERATOR_LIMIT, interpolate, perspective_terms,
+};
 use ppsl_runtime::raster::{NONE, rasterize_region};
 use ppsl_runtime::scene::Scene;
 
@@ -67,6 +70,8 @@ struct Compared {
     depth_fields: usize,
     /// Pixel components of `unit` fields checked.
     unit_fields: usize,
+    /// Pixel components of perspective terms checked.
+    perspective_fields: usize,
 }
 
 /// Runs the geometry pass of every region with primitives and compares with the CPU.
@@ -178,6 +183,50 @@ fn compare_scene(scene: &Scene, materials: &[FrameMaterial], machine: &Machine) 
                             );
                             out.worst_field = out.worst_field.max(err);
                             out.unit_fields += 1;
+                        }
+                        FieldSource::Perspective {
+                            term,
+                            attribute,
+                            value,
+                            component,
+                            ..
+                        } => {
+                            let Primitive::Triangle(t) = p else {
+                                panic!("a sphere's field")
+                            };
+                            let vals: [[f64; 3]; 3] = match attribute {
+                                Some(Attribute::Normal) => t.normal.map(|n| n.to_array()),
+                                Some(Attribute::Uv) => t.uv.map(|uv| [uv.x, uv.y, 0.0]),
+                                None => [value; 3],
+                            };
+                            let terms = perspective_terms(t, &vals, px, py);
+                            let c = component.min(2);
+                            let lim = DERIVATIVE_NUMERATOR_LIMIT;
+                            let v = match term {
+                                PerspectiveTerm::Denominator => terms.q,
+                                PerspectiveTerm::Numerator => terms.num[c],
+                                PerspectiveTerm::SlopeX => {
+                                    terms.ddx_num[c].clamp(-lim, lim) / SLOPE_SCALE
+                                }
+                                PerspectiveTerm::SlopeY => {
+                                    terms.ddy_num[c].clamp(-lim, lim) / SLOPE_SCALE
+                                }
+                            };
+                            let want = f.format.quantize(v);
+                            let bound = fields::worst_bound_lsb(
+                                u32::from(f.width),
+                                machine.array_width,
+                                machine.array_height,
+                                machine.qee_word_bits,
+                            );
+                            let err = (got - want).abs();
+                            assert!(
+                                err <= i64::from(bound),
+                                "pixel ({px}, {py}) field {}: machine {got}, CPU {want}",
+                                f.name
+                            );
+                            out.worst_field = out.worst_field.max(err);
+                            out.perspective_fields += 1;
                         }
                         FieldSource::Plane {
                             attribute,
@@ -458,8 +507,8 @@ fn what_is_not_built_is_refused_with_its_code() {
     assert_eq!(e.code().as_str(), "E1211", "{e}");
     assert!(e.to_string().contains("near or far"), "{e}");
 
-    // A perspective varying on a plane; a `unit` one on a smooth mesh (a tetrahedron: its
-    // vertex normals differ, so the normalized value is not one constant).
+    // A perspective varying on a plane deeper than one band; a `unit` one on a smooth mesh
+    // (a tetrahedron: its vertex normals differ, so the normalized value is not one constant).
     for (text, field, smooth) in [
         (
             "surface t(varying uv: vec2 in [0, 1] perspective) -> float { return uv.x; }",
@@ -478,7 +527,8 @@ fn what_is_not_built_is_refused_with_its_code() {
         if smooth {
             b.mesh(&TETRAHEDRON, &TETRAHEDRON_FACES, m);
         } else {
-            b.plane([0.0, 0.0, 0.0], [0.0, 0.0, 1.0], 1.0, m);
+            // A ground plane to the horizon: far deeper than one band of the denominator.
+            b.plane([0.0, -0.5, 0.0], [0.0, 1.0, 0.0], 60.0, m);
         }
         let e = first_error(&b.build());
         assert_eq!(e.code().as_str(), "E1210", "{e}");
@@ -605,4 +655,30 @@ fn one_sphere_coverage_listing() {
         machine.program_clocks(&p),
         format_program(&p)
     ));
+}
+
+/// `perspective` varyings on triangles within one band of the denominator: `q`, the
+/// numerators `u·q` and the derivative numerators are planes; every decoded term within its
+/// bound of the CPU's (`raster::varyings::perspective_terms`), on tilted planes.
+#[test]
+fn perspective_terms_on_one_band_match_the_cpu() {
+    let machine = Machine {
+        array_width: 32,
+        array_height: 32,
+        ..Machine::default()
+    };
+    const PERSP: &str = "surface t(varying uv: vec2 in [0, 1] perspective) -> float { \
+                         return clamp(uv.x * uv.y + 8.0 * fwidth(uv.x), 0.0, 1.0); }";
+    // Planes over 128 pixels across, so that `uv` changes by less than 0.01 per pixel.
+    let mut b = SceneBuilder::new(256, 200);
+    b.look_from([0.0, 0.6, 3.0], [0.0, 0.0, 0.0]);
+    let m = b.material_source("t", PERSP, &[]);
+    b.plane([0.0, -0.3, 0.0], [0.0, 1.0, 0.3], 1.8, m);
+    b.plane([0.5, 0.3, 0.6], [-0.4, 0.2, 1.0], 1.4, m);
+    let scene = b.build();
+    let materials = materials_of(&scene);
+    let c = compare_scene(&scene, &materials, &machine);
+    assert!(c.covered > 2000, "{c:?}");
+    assert!(c.perspective_fields > 4 * c.covered, "{c:?}");
+    assert!(c.worst_field <= 1, "{c:?}");
 }

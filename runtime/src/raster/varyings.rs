@@ -16,7 +16,7 @@
 
 use glam::DVec3;
 
-use crate::geometry::{Geometry, Primitive};
+use crate::geometry::{Geometry, Primitive, TrianglePrim};
 
 /// The bound on a derivative numerator `∂u·q²`.
 pub const DERIVATIVE_NUMERATOR_LIMIT: f64 = 0.01;
@@ -41,6 +41,57 @@ pub struct Interpolated {
     pub value: [f64; 3],
     pub ddx: [f64; 3],
     pub ddy: [f64; 3],
+}
+
+/// A perspective varying's terms at one pixel of a triangle, as the machine's G-buffer holds
+/// them: the band-scaled denominator `q ∈ (1/4, 1]`, the numerators `scale·n` (`n = Σ lᵢ·qᵢ·vᵢ`)
+/// and the derivative numerators `scale²·(∂n·q_raw − n·∂q)` before their clamp to
+/// ±[`DERIVATIVE_NUMERATOR_LIMIT`] (the value is `num/q`, the derivative `clamp(dnum)/q²`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PerspectiveTerms {
+    pub q: f64,
+    pub num: [f64; 3],
+    pub ddx_num: [f64; 3],
+    pub ddy_num: [f64; 3],
+}
+
+/// The [`PerspectiveTerms`] of vertex values `values` at pixel `(px, py)` of `t`.
+pub fn perspective_terms(
+    t: &TrianglePrim,
+    values: &[[f64; 3]; 3],
+    px: i64,
+    py: i64,
+) -> PerspectiveTerms {
+    let l = t.setup.barycentrics(px, py);
+    let (lx, ly) = t.setup.barycentric_steps();
+    let w_near = t.w.iter().copied().fold(f64::INFINITY, f64::min);
+    let qv = t.w.map(|w| w_near / w);
+    let dot = |weights: &[f64; 3], f: &dyn Fn(usize) -> f64| -> f64 {
+        (0..3).map(|i| weights[i] * f(i)).sum()
+    };
+    let q_raw = dot(&l, &|i| qv[i]);
+    let (qx, qy) = (dot(&lx, &|i| qv[i]), dot(&ly, &|i| qv[i]));
+    let mut scale = 1.0;
+    while q_raw * scale <= 1.0 / BAND_RATIO && scale < 1e30 {
+        scale *= BAND_RATIO;
+    }
+    let mut out = PerspectiveTerms {
+        q: q_raw * scale,
+        num: [0.0; 3],
+        ddx_num: [0.0; 3],
+        ddy_num: [0.0; 3],
+    };
+    for c in 0..3 {
+        let n = dot(&l, &|i| qv[i] * values[i][c]);
+        let (nx, ny) = (
+            dot(&lx, &|i| qv[i] * values[i][c]),
+            dot(&ly, &|i| qv[i] * values[i][c]),
+        );
+        out.num[c] = scale * n;
+        out.ddx_num[c] = scale * scale * (nx * q_raw - n * qx);
+        out.ddy_num[c] = scale * scale * (ny * q_raw - n * qy);
+    }
+    out
 }
 
 /// `attribute` of the primitive visible at pixel `(px, py)`.
@@ -69,33 +120,14 @@ pub fn interpolate(
                     ..Interpolated::default()
                 };
             }
-            let (lx, ly) = t.setup.barycentric_steps();
-            let w_near = t.w.iter().copied().fold(f64::INFINITY, f64::min);
-            let qv = t.w.map(|w| w_near / w);
-            let dot = |weights: &[f64; 3], f: &dyn Fn(usize) -> f64| -> f64 {
-                (0..3).map(|i| weights[i] * f(i)).sum()
-            };
-            let q_raw = dot(&l, &|i| qv[i]);
-            let (qx, qy) = (dot(&lx, &|i| qv[i]), dot(&ly, &|i| qv[i]));
-            let mut scale = 1.0;
-            while q_raw * scale <= 1.0 / BAND_RATIO && scale < 1e30 {
-                scale *= BAND_RATIO;
-            }
-            let q = q_raw * scale;
+            let terms = perspective_terms(t, &values, px, py);
+            let q = terms.q;
             let mut out = Interpolated::default();
-            #[allow(clippy::needless_range_loop)] // c picks a component of each vertex value
             for c in 0..3 {
-                let n = dot(&l, &|i| qv[i] * values[i][c]);
-                let (nx, ny) = (
-                    dot(&lx, &|i| qv[i] * values[i][c]),
-                    dot(&ly, &|i| qv[i] * values[i][c]),
-                );
                 let limit = DERIVATIVE_NUMERATOR_LIMIT;
-                let ddx = (scale * scale * (nx * q_raw - n * qx)).clamp(-limit, limit);
-                let ddy = (scale * scale * (ny * q_raw - n * qy)).clamp(-limit, limit);
-                out.value[c] = (scale * n) / q;
-                out.ddx[c] = ddx / (q * q);
-                out.ddy[c] = ddy / (q * q);
+                out.value[c] = terms.num[c] / q;
+                out.ddx[c] = terms.ddx_num[c].clamp(-limit, limit) / (q * q);
+                out.ddy[c] = terms.ddy_num[c].clamp(-limit, limit) / (q * q);
             }
             out
         }

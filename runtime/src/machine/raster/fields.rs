@@ -36,8 +36,8 @@
 use ppsl_compiler::analysis::Format;
 use ppsl_compiler::arch::isa::Program;
 use ppsl_compiler::back::pxpl::MachineProgram;
-use ppsl_compiler::back::pxpl::perspective::Source;
-use ppsl_compiler::ir::{Expr, Input, ParamRange};
+use ppsl_compiler::back::pxpl::perspective::{SLOPE_SCALE, Source};
+use ppsl_compiler::ir::{Axis, Expr, Input, ParamRange};
 
 use super::emit;
 use crate::frame::gbuffer::supplied;
@@ -45,7 +45,7 @@ use crate::frame::material::FrameMaterial;
 use crate::geometry::TrianglePrim;
 use crate::geometry::bin::PixelRect;
 use crate::raster::setup::{DEPTH_FRACTION_BITS, DEPTH_MAX};
-use crate::raster::varyings::Attribute;
+use crate::raster::varyings::{Attribute, BAND_RATIO, DERIVATIVE_NUMERATOR_LIMIT};
 
 /// Where one G-buffer field's value comes from.
 #[derive(Debug, Clone, PartialEq)]
@@ -70,6 +70,29 @@ pub enum FieldSource {
         component: usize,
         components: usize,
     },
+    /// A term of a `perspective` varying (`None` attribute: the object does not supply it,
+    /// the vertex values are the constant `value`), component `component`.
+    Perspective {
+        term: PerspectiveTerm,
+        attribute: Option<Attribute>,
+        value: [f64; 3],
+        component: usize,
+        lo: f64,
+        hi: f64,
+    },
+}
+
+/// Which perspective term a field holds (`back/pxpl/perspective.rs`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PerspectiveTerm {
+    /// `u·q`.
+    Numerator,
+    /// `q`.
+    Denominator,
+    /// `∂u/∂x·q² / SLOPE_SCALE`.
+    SlopeX,
+    /// `∂u/∂y·q² / SLOPE_SCALE`.
+    SlopeY,
 }
 
 /// One field as the geometry pass writes it.
@@ -110,11 +133,55 @@ pub fn plan(
         let id = match &program.plan.surface.values[e.value].expr {
             Expr::Param(p) => match program.perspective.sources.get(*p) {
                 None | Some(Source::Same(_)) => *p,
-                Some(_) => {
-                    return refuse(
-                        "perspective numerators, denominator and derivatives are not built in \
-                         the geometry pass",
-                    );
+                Some(&src) => {
+                    let (term, id) = match src {
+                        Source::Numerator(id) => (PerspectiveTerm::Numerator, Some(id)),
+                        Source::Denominator => (PerspectiveTerm::Denominator, None),
+                        Source::Slope(id, Axis::X) => (PerspectiveTerm::SlopeX, Some(id)),
+                        Source::Slope(id, _) => (PerspectiveTerm::SlopeY, Some(id)),
+                        Source::Same(_) => unreachable!("matched above"),
+                    };
+                    let (mut attribute, mut value, mut lo, mut hi) =
+                        (None, [0.0; 3], f64::NEG_INFINITY, f64::INFINITY);
+                    if let Some(id) = id {
+                        let Some(param) = surface.params.get(id) else {
+                            return refuse("the material's surface has no such parameter");
+                        };
+                        attribute = supplied(surface, id, has_uv);
+                        if let Some(ParamRange::Interval { lo: a, hi: b }) = param.range {
+                            (lo, hi) = (a, b);
+                        } else if param.range.is_some() {
+                            return refuse(
+                                "a perspective varying with a range other than an interval",
+                            );
+                        }
+                        let mut v = material
+                            .constants
+                            .get(id)
+                            .cloned()
+                            .flatten()
+                            .unwrap_or_default();
+                        v.resize(param.ty.components(), 0.0);
+                        keep_range(param.range, &mut v);
+                        for (o, x) in value.iter_mut().zip(&v) {
+                            *o = *x;
+                        }
+                    }
+                    out.push(FieldPlan {
+                        name: e.name.clone(),
+                        start: e.start,
+                        width: e.width,
+                        format: e.format,
+                        source: FieldSource::Perspective {
+                            term,
+                            attribute,
+                            value,
+                            component: e.component,
+                            lo,
+                            hi,
+                        },
+                    });
+                    continue;
                 }
             },
             Expr::Input(Input::Depth) => {
@@ -269,6 +336,10 @@ pub enum PlaneError {
     TooWide,
     /// A `unit` varying whose vertex values differ: normalized per pixel, not built.
     NotConstant,
+    /// A triangle whose depth ratio puts it in more than one band of the denominator.
+    Bands,
+    /// A derivative numerator that reaches its clamp on the triangle.
+    Clamped,
 }
 
 /// The value of a `unit` varying on a triangle whose vertex values `v` are equal (`None`
@@ -356,6 +427,23 @@ pub fn emit_triangle(
                 let raw = f.format.quantize(value[component.min(2)]);
                 emit::const_to_field(p, f.start, u32::from(f.width), raw, false);
             }
+            FieldSource::Perspective {
+                term,
+                attribute,
+                value,
+                component,
+                lo,
+                hi,
+            } => {
+                let vals: [[f64; 3]; 3] = match attribute {
+                    Some(Attribute::Normal) => t.normal.map(|n| n.to_array()),
+                    Some(Attribute::Uv) => t.uv.map(|uv| [uv.x, uv.y, 0.0]),
+                    None => [value; 3],
+                };
+                let v = perspective_plane(t, &vals, term, component.min(2), lo, hi, &at)
+                    .map_err(|e| (n, e))?;
+                emit_plane(p, f, &v, &at, word_bits).map_err(|e| (n, e))?;
+            }
             FieldSource::Plane {
                 attribute,
                 component,
@@ -377,6 +465,48 @@ pub fn emit_triangle(
     Ok(())
 }
 
+/// The vertex values of a perspective term's plane on triangle `t` (vertex values `vals`),
+/// when it is one: every vertex's `q = w_near/w` above the first band's limit `1/4` (so the
+/// CPU's band scale is 1 at every pixel: `q`, `u·q` and the derivative numerators
+/// `∂n·q − n·∂q` are then linear in screen space, the last through its vertex values
+/// `qᵢ·(∂n − vᵢ·∂q)`), and no derivative numerator reaching the ±0.01 clamp.
+fn perspective_plane(
+    t: &TrianglePrim,
+    vals: &[[f64; 3]; 3],
+    term: PerspectiveTerm,
+    c: usize,
+    lo: f64,
+    hi: f64,
+    at: &PlaneAt,
+) -> Result<[f64; 3], PlaneError> {
+    let w_near = t.w.iter().copied().fold(f64::INFINITY, f64::min);
+    let qv = t.w.map(|w| w_near / w);
+    // Margin for the weights of a covered pixel, ≥ 0 only up to f64 rounding.
+    if qv.iter().any(|&q| !(q > 1.0 / BAND_RATIO + 1e-6)) {
+        return Err(PlaneError::Bands);
+    }
+    let tol = 1e-9;
+    if vals.iter().any(|v| !(v[c] >= lo - tol && v[c] <= hi + tol)) {
+        return Err(PlaneError::OutOfRange);
+    }
+    let slope = |w: &[f64; 3]| -> Result<[f64; 3], PlaneError> {
+        let nx: f64 = (0..3).map(|i| w[i] * qv[i] * vals[i][c]).sum();
+        let qx: f64 = (0..3).map(|i| w[i] * qv[i]).sum();
+        let d = [0, 1, 2].map(|i| qv[i] * (nx - vals[i][c] * qx));
+        if d.iter()
+            .any(|x| !(x.abs() < DERIVATIVE_NUMERATOR_LIMIT * (1.0 - 1e-9)))
+        {
+            return Err(PlaneError::Clamped);
+        }
+        Ok(d.map(|x| x / SLOPE_SCALE))
+    };
+    match term {
+        PerspectiveTerm::Denominator => Ok(qv),
+        PerspectiveTerm::Numerator => Ok([0, 1, 2].map(|i| qv[i] * vals[i][c])),
+        PerspectiveTerm::SlopeX => slope(&at.lx),
+        PerspectiveTerm::SlopeY => slope(&at.ly),
+    }
+}
 
 /// Where a triangle's planes are referred: the barycentric weights at the reference pixel
 /// `(xr, yr)` and their steps, and the box's reach from it.
@@ -398,47 +528,46 @@ fn emit_plane(
     at: &PlaneAt,
     word_bits: u32,
 ) -> Result<(), PlaneError> {
-        let w = u32::from(f.width);
-        if w > word_bits {
-            return Err(PlaneError::TooWide);
+    let w = u32::from(f.width);
+    if w > word_bits {
+        return Err(PlaneError::TooWide);
+    }
+    let scale = f.format.ulp().recip();
+    let vmin = v.iter().copied().fold(f64::INFINITY, f64::min) * scale;
+    let vmax = v.iter().copied().fold(f64::NEG_INFINITY, f64::max) * scale;
+    let (min_raw, max_raw) = (f.format.min_raw() as f64, f.format.max_raw() as f64);
+    // Centred roundings reach `bound` LSBs either side; where that could leave
+    // the format below (a `uv` of exactly 0 in an unsigned field), the constant
+    // is raised so the roundings only add ([`biased_guard_and_bound`]).
+    let (k, bound) = guard_and_bound(w, at.reach, word_bits);
+    let centred = (vmin.floor() - f64::from(bound) - 1.0) >= min_raw
+        && (vmax.ceil() + f64::from(bound) + 1.0) <= max_raw;
+    let (k, bias) = if centred {
+        (k, 0.0)
+    } else {
+        let (k, bound) = biased_guard_and_bound(w, at.reach, word_bits);
+        // Decoded ≥ ⌊min exact + ½⌋ (the weights of a covered pixel are ≥ 0 up
+        // to f64 rounding) and ≤ the CPU's + bound.
+        let lo = (vmin + 0.5 - 1e-6).floor();
+        if lo < min_raw || vmax.ceil() + f64::from(bound) + 1.0 > max_raw {
+            return Err(PlaneError::Wraps);
         }
-        let scale = f.format.ulp().recip();
-        let vmin = v.iter().copied().fold(f64::INFINITY, f64::min) * scale;
-        let vmax = v.iter().copied().fold(f64::NEG_INFINITY, f64::max) * scale;
-        let (min_raw, max_raw) = (f.format.min_raw() as f64, f.format.max_raw() as f64);
-        // Centred roundings reach `bound` LSBs either side; where that could leave
-        // the format below (a `uv` of exactly 0 in an unsigned field), the constant
-        // is raised so the roundings only add ([`biased_guard_and_bound`]).
-        let (k, bound) = guard_and_bound(w, at.reach, word_bits);
-        let centred = (vmin.floor() - f64::from(bound) - 1.0) >= min_raw
-            && (vmax.ceil() + f64::from(bound) + 1.0) <= max_raw;
-        let (k, bias) = if centred {
-            (k, 0.0)
-        } else {
-            let (k, bound) = biased_guard_and_bound(w, at.reach, word_bits);
-            // Decoded ≥ ⌊min exact + ½⌋ (the weights of a covered pixel are ≥ 0 up
-            // to f64 rounding) and ≤ the CPU's + bound.
-            let lo = (vmin + 0.5 - 1e-6).floor();
-            if lo < min_raw || vmax.ceil() + f64::from(bound) + 1.0 > max_raw {
-                return Err(PlaneError::Wraps);
-            }
-            (k, delta(at.reach).ceil())
-        };
-        let unit = 2f64.powi(i32::from(f.format.frac_bits) + k as i32);
-        let dot = |w: &[f64; 3]| w[0] * v[0] + w[1] * v[1] + w[2] * v[2];
-        let a = (dot(&at.lx) * unit).round() as i128;
-        let b = (dot(&at.ly) * unit).round() as i128;
-        let c_ref =
-            ((dot(&at.l) * scale + 0.5) * 2f64.powi(k as i32)).round() as i128 + bias as i128;
-        if a == 0 && b == 0 {
-            // A flat plane (a constant normal): the same bits, from the instruction.
-            let raw = emit::wrap(c_ref >> k, w);
-            emit::const_to_field(p, f.start, w, raw, false);
-            return Ok(());
-        }
-        let c = c_ref - a * i128::from(at.xr) - b * i128::from(at.yr);
-        emit::load_linear(p, a, b, c, w + k);
-        emit::skip(p, k);
+        (k, delta(at.reach).ceil())
+    };
+    let unit = 2f64.powi(i32::from(f.format.frac_bits) + k as i32);
+    let dot = |w: &[f64; 3]| w[0] * v[0] + w[1] * v[1] + w[2] * v[2];
+    let a = (dot(&at.lx) * unit).round() as i128;
+    let b = (dot(&at.ly) * unit).round() as i128;
+    let c_ref = ((dot(&at.l) * scale + 0.5) * 2f64.powi(k as i32)).round() as i128 + bias as i128;
+    if a == 0 && b == 0 {
+        // A flat plane (a constant normal): the same bits, from the instruction.
+        let raw = emit::wrap(c_ref >> k, w);
+        emit::const_to_field(p, f.start, w, raw, false);
+        return Ok(());
+    }
+    let c = c_ref - a * i128::from(at.xr) - b * i128::from(at.yr);
+    emit::load_linear(p, a, b, c, w + k);
+    emit::skip(p, k);
     emit::stream_to_field(p, f.start, w);
     Ok(())
 }

@@ -341,6 +341,23 @@ pub fn geometry_program(
                     field,
                     reason: format!("the field is wider than the QEE's {word} bits"),
                 },
+                PlaneError::Bands => GeometryError::Field {
+                    material,
+                    field,
+                    reason: format!(
+                        "triangle {id} of object {object} is deeper than the first band of the \
+                         perspective denominator (a vertex 4 times farther than the nearest): \
+                         its terms are not one plane (not built)"
+                    ),
+                },
+                PlaneError::Clamped => GeometryError::Field {
+                    material,
+                    field,
+                    reason: format!(
+                        "on triangle {id} of object {object} a derivative numerator reaches \
+                         its ±0.01 clamp, which is per-pixel microcode (not built)"
+                    ),
+                },
                 PlaneError::NotConstant => GeometryError::Field {
                     material,
                     field,
