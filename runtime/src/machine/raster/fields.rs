@@ -27,8 +27,12 @@
 //! **`unit` varyings** on a triangle whose three vertex values are equal (a plane, a flat
 //! face): the normalized value is a per-primitive constant, written from the instruction;
 //! within 1 LSB of the CPU's per-pixel normalize ([`flat_unit`]).
-//! **Refused with E1210**, naming the field: `perspective` varyings (their numerators
-//! and derivatives follow the CPU's per-pixel bands, not one plane), interpolated `unit`
+//! **`perspective` varyings** on a triangle within one band of the denominator (every
+//! vertex's `q = w_near/w > 1/4`): `q`, the numerators `u·q` and the derivative numerators
+//! are planes ([`perspective_plane`]), written like any plane field.
+//! **Refused with E1210**, naming the field: `perspective` varyings on a triangle deeper
+//! than one band (the CPU's per-pixel bands) or whose derivative numerators reach their
+//! ±0.01 clamp (per-pixel microcode), interpolated `unit`
 //! varyings (vertex values that differ: normalized per pixel, not built), the loaded `P`/`I`, fields spilled to the backing store
 //! (writing one per primitive would be a load–modify–store of a whole block), and a varying
 //! whose vertex values leave its declared range (the CPU clamps per pixel).
