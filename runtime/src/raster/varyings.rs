@@ -81,6 +81,7 @@ pub fn perspective_terms(
         ddx_num: [0.0; 3],
         ddy_num: [0.0; 3],
     };
+    #[allow(clippy::needless_range_loop)] // c picks a component of each vertex value
     for c in 0..3 {
         let n = dot(&l, &|i| qv[i] * values[i][c]);
         let (nx, ny) = (

@@ -486,7 +486,10 @@ fn perspective_plane(
     let w_near = t.w.iter().copied().fold(f64::INFINITY, f64::min);
     let qv = t.w.map(|w| w_near / w);
     // Margin for the weights of a covered pixel, ≥ 0 only up to f64 rounding.
-    if qv.iter().any(|&q| !(q > 1.0 / BAND_RATIO + 1e-6)) {
+    if qv
+        .iter()
+        .any(|&q| q.is_nan() || q <= 1.0 / BAND_RATIO + 1e-6)
+    {
         return Err(PlaneError::Bands);
     }
     let tol = 1e-9;
@@ -498,7 +501,7 @@ fn perspective_plane(
         let qx: f64 = (0..3).map(|i| w[i] * qv[i]).sum();
         let d = [0, 1, 2].map(|i| qv[i] * (nx - vals[i][c] * qx));
         if d.iter()
-            .any(|x| !(x.abs() < DERIVATIVE_NUMERATOR_LIMIT * (1.0 - 1e-9)))
+            .any(|x| x.is_nan() || x.abs() >= DERIVATIVE_NUMERATOR_LIMIT * (1.0 - 1e-9))
         {
             return Err(PlaneError::Clamped);
         }
