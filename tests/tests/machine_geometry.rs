@@ -9,16 +9,19 @@ use std::path::Path;
 use ppsl_compiler::analysis::Accuracy;
 use ppsl_compiler::arch::Machine;
 use ppsl_compiler::arch::asm::format_program;
+use ppsl_compiler::back::pxpl::perspective::SLOPE_SCALE;
 use ppsl_compiler::back::pxpl::{MachineProgram, compile_machine};
 use ppsl_compiler::interp::Rng;
 use ppsl_runtime::api::{Renderer, SceneBuilder};
 use ppsl_runtime::frame::material::FrameMaterial;
 use ppsl_runtime::geometry::{Geometry, Primitive};
 use ppsl_runtime::machine::Simulator;
-use ppsl_runtime::machine::raster::fields::{self, FieldSource};
+use ppsl_runtime::machine::raster::fields::{self, FieldSource, PerspectiveTerm};
 use ppsl_runtime::machine::raster::{FrameLayout, RasterMaterial, geometry_program};
 use ppsl_runtime::raster::setup::depth_of_code;
-use ppsl_runtime::raster::varyings::interpolate;
+use ppsl_runtime::raster::varyings::{
+    Attribute, DERIVATIVE_NUMERATOR_LIMIT, interpolate, perspective_terms,
+};
 use ppsl_runtime::raster::{NONE, rasterize_region};
 use ppsl_runtime::scene::Scene;
 
@@ -65,6 +68,10 @@ struct Compared {
     worst_field: i64,
     /// Pixels whose `depth` field was checked.
     depth_fields: usize,
+    /// Pixel components of `unit` fields checked.
+    unit_fields: usize,
+    /// Pixel components of perspective terms checked.
+    perspective_fields: usize,
 }
 
 /// Runs the geometry pass of every region with primitives and compares with the CPU.
@@ -157,6 +164,70 @@ fn compare_scene(scene: &Scene, materials: &[FrameMaterial], machine: &Machine) 
                             );
                             out.depth_fields += 1;
                         }
+                        FieldSource::Unit {
+                            attribute,
+                            component,
+                            components,
+                        } => {
+                            let mut v = interpolate(&geometry, p, px, py, attribute, false).value;
+                            let len = v[..components].iter().map(|c| c * c).sum::<f64>().sqrt();
+                            if len > 0.0 {
+                                v[..components].iter_mut().for_each(|c| *c /= len);
+                            }
+                            let want = f.format.quantize(v[component]);
+                            let err = (got - want).abs();
+                            assert!(
+                                err <= i64::from(fields::UNIT_BOUND_LSB),
+                                "pixel ({px}, {py}) unit field {}: machine {got}, CPU {want}",
+                                f.name
+                            );
+                            out.worst_field = out.worst_field.max(err);
+                            out.unit_fields += 1;
+                        }
+                        FieldSource::Perspective {
+                            term,
+                            attribute,
+                            value,
+                            component,
+                            ..
+                        } => {
+                            let Primitive::Triangle(t) = p else {
+                                panic!("a sphere's field")
+                            };
+                            let vals: [[f64; 3]; 3] = match attribute {
+                                Some(Attribute::Normal) => t.normal.map(|n| n.to_array()),
+                                Some(Attribute::Uv) => t.uv.map(|uv| [uv.x, uv.y, 0.0]),
+                                None => [value; 3],
+                            };
+                            let terms = perspective_terms(t, &vals, px, py);
+                            let c = component.min(2);
+                            let lim = DERIVATIVE_NUMERATOR_LIMIT;
+                            let v = match term {
+                                PerspectiveTerm::Denominator => terms.q,
+                                PerspectiveTerm::Numerator => terms.num[c],
+                                PerspectiveTerm::SlopeX => {
+                                    terms.ddx_num[c].clamp(-lim, lim) / SLOPE_SCALE
+                                }
+                                PerspectiveTerm::SlopeY => {
+                                    terms.ddy_num[c].clamp(-lim, lim) / SLOPE_SCALE
+                                }
+                            };
+                            let want = f.format.quantize(v);
+                            let bound = fields::worst_bound_lsb(
+                                u32::from(f.width),
+                                machine.array_width,
+                                machine.array_height,
+                                machine.qee_word_bits,
+                            );
+                            let err = (got - want).abs();
+                            assert!(
+                                err <= i64::from(bound),
+                                "pixel ({px}, {py}) field {}: machine {got}, CPU {want}",
+                                f.name
+                            );
+                            out.worst_field = out.worst_field.max(err);
+                            out.perspective_fields += 1;
+                        }
                         FieldSource::Plane {
                             attribute,
                             component,
@@ -166,7 +237,7 @@ fn compare_scene(scene: &Scene, materials: &[FrameMaterial], machine: &Machine) 
                             let v = interpolate(&geometry, p, px, py, attribute, false).value
                                 [component];
                             let want = f.format.quantize(v.clamp(lo, hi));
-                            let bound = fields::bound_lsb(
+                            let bound = fields::worst_bound_lsb(
                                 u32::from(f.width),
                                 machine.array_width,
                                 machine.array_height,
@@ -187,6 +258,15 @@ fn compare_scene(scene: &Scene, materials: &[FrameMaterial], machine: &Machine) 
     }
     out
 }
+
+/// A tetrahedron whose first face is seen from the default camera: smooth vertex normals.
+const TETRAHEDRON: [[f32; 3]; 4] = [
+    [-0.5, -0.4, 0.0],
+    [0.6, -0.3, 0.2],
+    [0.0, 0.5, -0.1],
+    [0.0, 0.0, -2.0],
+];
+const TETRAHEDRON_FACES: [[u32; 3]; 4] = [[0, 1, 2], [0, 3, 1], [1, 3, 2], [2, 3, 0]];
 
 /// A scene of `n` random triangles in front of the camera (overlapping, in depth), one or
 /// two materials.
@@ -298,16 +378,7 @@ fn one_triangle_listing_and_clocks() {
     let m = b.material_source("flat", FLAT, &[]);
     // A tetrahedron, so the first triangle's vertex normals differ (smooth normals); only
     // that triangle is rasterized.
-    b.mesh(
-        &[
-            [-0.5, -0.4, 0.0],
-            [0.6, -0.3, 0.2],
-            [0.0, 0.5, -0.1],
-            [0.0, 0.0, -2.0],
-        ],
-        &[[0, 1, 2], [0, 3, 1], [1, 3, 2], [2, 3, 0]],
-        m,
-    );
+    b.mesh(&TETRAHEDRON, &TETRAHEDRON_FACES, m);
     let scene = b.build();
     let materials = materials_of(&scene);
     let mut geometry = Geometry::build(&scene, 16, 16).unwrap();
@@ -397,7 +468,8 @@ fn bunny_geometry_pass_figures() {
 }
 
 /// What the geometry pass does not build is refused with a code naming it, never written
-/// wrong: a sphere (E1211), a `perspective` varying, a `unit` one (E1210).
+/// wrong: a sphere's depth and normal (E1213), a sphere across the near plane (E1211), a
+/// `perspective` varying, an interpolated `unit` one (E1210).
 #[test]
 fn what_is_not_built_is_refused_with_its_code() {
     use ppsl_runtime::machine::raster::GeometryError;
@@ -424,23 +496,40 @@ fn what_is_not_built_is_refused_with_its_code() {
     let m = b.material_source("a", FLAT, &[]);
     b.sphere([0.0, 0.0, 0.0], 0.5, m);
     let e = first_error(&b.build());
-    assert_eq!(e.code().as_str(), "E1211", "{e}");
+    assert_eq!(e.code().as_str(), "E1213", "{e}");
     assert!(e.to_string().contains("sphere"), "{e}");
+    // A sphere across the near plane has no quadratic: E1211.
+    let mut b = SceneBuilder::new(64, 64);
+    b.look_from([0.0, 0.0, 3.0], [0.0, 0.0, 0.0]);
+    let m = b.material_source("a", FLAT, &[]);
+    b.sphere([0.0, 0.0, 2.5], 0.6, m);
+    let e = first_error(&b.build());
+    assert_eq!(e.code().as_str(), "E1211", "{e}");
+    assert!(e.to_string().contains("near or far"), "{e}");
 
-    for (text, field) in [
+    // A perspective varying on a plane deeper than one band; a `unit` one on a smooth mesh
+    // (a tetrahedron: its vertex normals differ, so the normalized value is not one constant).
+    for (text, field, smooth) in [
         (
             "surface t(varying uv: vec2 in [0, 1] perspective) -> float { return uv.x; }",
             "uv",
+            false,
         ),
         (
             "surface u(varying N: vec3 unit) -> float { return N.z; }",
             "N.",
+            true,
         ),
     ] {
         let mut b = SceneBuilder::new(64, 64);
         b.look_from([0.0, 0.0, 3.0], [0.0, 0.0, 0.0]);
         let m = b.material_source("m", text, &[]);
-        b.plane([0.0, 0.0, 0.0], [0.0, 0.0, 1.0], 1.0, m);
+        if smooth {
+            b.mesh(&TETRAHEDRON, &TETRAHEDRON_FACES, m);
+        } else {
+            // A ground plane to the horizon: far deeper than one band of the denominator.
+            b.plane([0.0, -0.5, 0.0], [0.0, 1.0, 0.0], 60.0, m);
+        }
         let e = first_error(&b.build());
         assert_eq!(e.code().as_str(), "E1210", "{e}");
         let GeometryError::Field { field: f, .. } = &e else {
@@ -448,4 +537,148 @@ fn what_is_not_built_is_refused_with_its_code() {
         };
         assert!(f.starts_with(field) || f == "persp.q", "{e}");
     }
+}
+
+/// A `unit` varying on flat primitives (planes at several tilts, a flat-shaded face) is a
+/// per-primitive constant: written, and within 1 LSB of the CPU's per-pixel normalize; a
+/// plane's `uv` (0 and 1 at its corners) within its bound.
+#[test]
+fn unit_varyings_on_flat_triangles_match_the_cpu() {
+    let machine = Machine {
+        array_width: 32,
+        array_height: 32,
+        ..Machine::default()
+    };
+    // `uv` reaches exactly 0 and 1 on a plane: its unsigned field takes the raised plane.
+    const UNIT: &str = "surface u(varying N: vec3 unit, varying uv: vec2 in [0, 1] = vec2(0.5, 0.5), \
+                        varying kd: float in [0, 1] = 0.5) \
+                        -> float { return kd * (0.5 + 0.5 * N.z) * uv.x * uv.y; }";
+    let mut b = SceneBuilder::new(96, 80);
+    b.look_from([0.0, 1.0, 3.0], [0.0, 0.0, 0.0]);
+    let m = b.material_source("u", UNIT, &[]);
+    let f = b.material_source("a", FLAT, &[]);
+    b.plane([0.0, -0.5, 0.0], [0.0, 1.0, 0.0], 6.0, f);
+    b.plane([0.0, -0.45, 0.0], [0.0, 1.0, 0.0], 3.0, m);
+    b.plane([0.3, 0.2, -0.5], [0.3, 0.4, 1.0], 0.8, m);
+    b.plane([-0.6, 0.1, 0.2], [-0.7, 0.2, 0.5], 0.6, m);
+    b.mesh(
+        &[[0.2, -0.3, 0.4], [0.9, -0.2, 0.3], [0.5, 0.4, 0.5]],
+        &[[0, 1, 2]],
+        m,
+    );
+    let scene = b.build();
+    let materials = materials_of(&scene);
+    let c = compare_scene(&scene, &materials, &machine);
+    assert!(c.covered > 3000, "{c:?}");
+    assert!(c.unit_fields > 9000, "{c:?}");
+    assert!(c.worst_field <= 1, "{c:?}");
+}
+
+/// Spheres: the machine's coverage (box sides and the QEE's quadratic) is exactly the CPU
+/// reference's, pixel for pixel, over every region — small, large, overlapping, partly off
+/// screen, on 32 × 32 arrays (so spheres span many regions); and the integer expression
+/// differs from the exact ray test only on a thin band of the silhouette.
+#[test]
+fn sphere_coverage_matches_the_cpu_exactly() {
+    use ppsl_runtime::machine::raster::sphere::coverage_program;
+    let machine = Machine {
+        array_width: 32,
+        array_height: 32,
+        ..Machine::default()
+    };
+    let mut b = SceneBuilder::new(200, 150);
+    b.look_from([0.0, 0.5, 4.0], [0.0, 0.0, 0.0]);
+    let m = b.material_source("a", FLAT, &[]);
+    let mut rng = Rng::new(11);
+    let mut f = || (rng.next_u64() % 20001) as f32 / 10000.0 - 1.0;
+    for _ in 0..12 {
+        let c = [2.5 * f(), 2.0 * f(), 1.5 * f()];
+        let r = 0.03 + 0.5 * (f() + 1.0);
+        b.sphere(c, r, m);
+    }
+    let scene = b.build();
+    let geometry = Geometry::build(&scene, 32, 32).unwrap();
+    let view = geometry.camera.view;
+    let (mut covered, mut band) = (0usize, 0usize);
+    for k in 0..geometry.regions.count() {
+        let p = coverage_program(&geometry, k, &machine, 0).expect("every sphere has a quadratic");
+        p.validate(&machine).expect("valid");
+        let rect = geometry.regions.rect(k);
+        let mut sim = Simulator::new(&machine);
+        sim.set_origin(rect.x0, rect.y0);
+        sim.run(&p).expect("runs");
+        let bit = sim.read_field(0, 1, false).unwrap();
+        let cpu = rasterize_region(&geometry, k);
+        for y in 0..rect.height() {
+            for x in 0..rect.width() {
+                let (px, py) = (rect.x0 + x as i64, rect.y0 + y as i64);
+                let on_cpu = cpu.primitive[y * rect.width() + x] != NONE;
+                let on_machine = bit[y * machine.array_width as usize + x] == 1;
+                assert_eq!(on_machine, on_cpu, "pixel ({px}, {py})");
+                covered += usize::from(on_cpu);
+                let exact =
+                    geometry.bins[k]
+                        .iter()
+                        .any(|&id| match &geometry.primitives[id as usize] {
+                            Primitive::Sphere(s) => {
+                                s.hit(&view, [px as f64 + 0.5, py as f64 + 0.5]).is_some()
+                            }
+                            Primitive::Triangle(_) => false,
+                        });
+                band += usize::from(exact != on_cpu);
+            }
+        }
+    }
+    assert!(covered > 3000, "{covered}");
+    // The rounded discriminant's sign differs from the exact one on few pixels.
+    assert!(band * 200 < covered, "{band} of {covered}");
+    println!("sphere coverage: {covered} pixels, {band} differ from the exact ray test");
+}
+
+#[test]
+fn one_sphere_coverage_listing() {
+    use ppsl_runtime::machine::raster::sphere::coverage_program;
+    let machine = Machine {
+        array_width: 16,
+        array_height: 16,
+        ..Machine::default()
+    };
+    let mut b = SceneBuilder::new(16, 16);
+    b.look_from([0.0, 0.0, 3.0], [0.0, 0.0, 0.0]);
+    let m = b.material_source("flat", FLAT, &[]);
+    b.sphere([0.1, 0.0, 0.0], 0.5, m);
+    let scene = b.build();
+    let geometry = Geometry::build(&scene, 16, 16).unwrap();
+    let p = coverage_program(&geometry, 0, &machine, 0).unwrap();
+    insta::assert_snapshot!(format!(
+        "; {} clocks\n{}",
+        machine.program_clocks(&p),
+        format_program(&p)
+    ));
+}
+
+/// `perspective` varyings on triangles within one band of the denominator: `q`, the
+/// numerators `u·q` and the derivative numerators are planes; every decoded term within its
+/// bound of the CPU's (`raster::varyings::perspective_terms`), on tilted planes.
+#[test]
+fn perspective_terms_on_one_band_match_the_cpu() {
+    let machine = Machine {
+        array_width: 32,
+        array_height: 32,
+        ..Machine::default()
+    };
+    const PERSP: &str = "surface t(varying uv: vec2 in [0, 1] perspective) -> float { \
+                         return clamp(uv.x * uv.y + 8.0 * fwidth(uv.x), 0.0, 1.0); }";
+    // Planes over 128 pixels across, so that `uv` changes by less than 0.01 per pixel.
+    let mut b = SceneBuilder::new(256, 200);
+    b.look_from([0.0, 0.6, 3.0], [0.0, 0.0, 0.0]);
+    let m = b.material_source("t", PERSP, &[]);
+    b.plane([0.0, -0.3, 0.0], [0.0, 1.0, 0.3], 1.8, m);
+    b.plane([0.5, 0.3, 0.6], [-0.4, 0.2, 1.0], 1.4, m);
+    let scene = b.build();
+    let materials = materials_of(&scene);
+    let c = compare_scene(&scene, &materials, &machine);
+    assert!(c.covered > 2000, "{c:?}");
+    assert!(c.perspective_fields > 4 * c.covered, "{c:?}");
+    assert!(c.worst_field <= 1, "{c:?}");
 }

@@ -14,23 +14,34 @@
 //! `k` is the least with `2^k > Δ` (at most 8 for a box across the whole array), but no more
 //! than `qee_word_bits − w`: a 26-bit field on the 32-bit QEE gets at most 6 guard bits, so
 //! its bound is 1 LSB for boxes with `|X| + |Y| < 127` and at most 2 LSB beyond
-//! ([`bound_lsb`] is the bound of each field, the tests decode and check it).
+//! ([`bound_lsb`] is the bound of each field, the tests decode and check it). Where the
+//! centred roundings could leave the format (a plane's `uv` of exactly 0 in an unsigned
+//! field would wrap to all ones), `C` is raised by `⌈Δ⌉` so the error is one-sided, in
+//! `[0, 2Δ + 1)` guard units: the decoded raw is the CPU's or above it, one guard bit more
+//! for the same bound ([`biased_guard_and_bound`], [`worst_bound_lsb`]).
 //!
 //! **Constants** (a varying the object does not supply) are the CPU's own value — its declared
 //! range kept, then quantized — written bit by bit from the instruction (`SrcB::Const`):
 //! exact. **`depth`** (read as an input) is a plane of the depth plane itself in the field's
 //! format: the CPU's `⌊code·2^F/(2^24 − 1) + ½⌋` or one above ([`depth_guard_and_bound`]).
-//! **Refused with E1210**, naming the field: `perspective` varyings (their numerators
-//! and derivatives follow the CPU's per-pixel bands, not one plane), `unit` varyings
-//! (normalized per pixel), the loaded `P`/`I`, fields spilled to the backing store
+//! **`unit` varyings** on a triangle whose three vertex values are equal (a plane, a flat
+//! face): the normalized value is a per-primitive constant, written from the instruction;
+//! within 1 LSB of the CPU's per-pixel normalize ([`flat_unit`]).
+//! **`perspective` varyings** on a triangle within one band of the denominator (every
+//! vertex's `q = w_near/w > 1/4`): `q`, the numerators `u·q` and the derivative numerators
+//! are planes ([`perspective_plane`]), written like any plane field.
+//! **Refused with E1210**, naming the field: `perspective` varyings on a triangle deeper
+//! than one band (the CPU's per-pixel bands) or whose derivative numerators reach their
+//! ±0.01 clamp (per-pixel microcode), interpolated `unit`
+//! varyings (vertex values that differ: normalized per pixel, not built), the loaded `P`/`I`, fields spilled to the backing store
 //! (writing one per primitive would be a load–modify–store of a whole block), and a varying
 //! whose vertex values leave its declared range (the CPU clamps per pixel).
 
 use ppsl_compiler::analysis::Format;
 use ppsl_compiler::arch::isa::Program;
 use ppsl_compiler::back::pxpl::MachineProgram;
-use ppsl_compiler::back::pxpl::perspective::Source;
-use ppsl_compiler::ir::{Expr, Input, ParamRange};
+use ppsl_compiler::back::pxpl::perspective::{SLOPE_SCALE, Source};
+use ppsl_compiler::ir::{Axis, Expr, Input, ParamRange};
 
 use super::emit;
 use crate::frame::gbuffer::supplied;
@@ -38,7 +49,7 @@ use crate::frame::material::FrameMaterial;
 use crate::geometry::TrianglePrim;
 use crate::geometry::bin::PixelRect;
 use crate::raster::setup::{DEPTH_FRACTION_BITS, DEPTH_MAX};
-use crate::raster::varyings::Attribute;
+use crate::raster::varyings::{Attribute, BAND_RATIO, DERIVATIVE_NUMERATOR_LIMIT};
 
 /// Where one G-buffer field's value comes from.
 #[derive(Debug, Clone, PartialEq)]
@@ -55,6 +66,37 @@ pub enum FieldSource {
     Constant(i64),
     /// `depth`, `code / (2^24 − 1)` in the field's format, from the depth plane.
     Depth,
+    /// Component `component` of a `unit` varying fed by `attribute` (`components` wide):
+    /// written only on a triangle whose three vertex values are equal, where the normalized
+    /// value is one constant of the primitive.
+    Unit {
+        attribute: Attribute,
+        component: usize,
+        components: usize,
+    },
+    /// A term of a `perspective` varying (`None` attribute: the object does not supply it,
+    /// the vertex values are the constant `value`), component `component`.
+    Perspective {
+        term: PerspectiveTerm,
+        attribute: Option<Attribute>,
+        value: [f64; 3],
+        component: usize,
+        lo: f64,
+        hi: f64,
+    },
+}
+
+/// Which perspective term a field holds (`back/pxpl/perspective.rs`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PerspectiveTerm {
+    /// `u·q`.
+    Numerator,
+    /// `q`.
+    Denominator,
+    /// `∂u/∂x·q² / SLOPE_SCALE`.
+    SlopeX,
+    /// `∂u/∂y·q² / SLOPE_SCALE`.
+    SlopeY,
 }
 
 /// One field as the geometry pass writes it.
@@ -95,11 +137,55 @@ pub fn plan(
         let id = match &program.plan.surface.values[e.value].expr {
             Expr::Param(p) => match program.perspective.sources.get(*p) {
                 None | Some(Source::Same(_)) => *p,
-                Some(_) => {
-                    return refuse(
-                        "perspective numerators, denominator and derivatives are not built in \
-                         the geometry pass",
-                    );
+                Some(&src) => {
+                    let (term, id) = match src {
+                        Source::Numerator(id) => (PerspectiveTerm::Numerator, Some(id)),
+                        Source::Denominator => (PerspectiveTerm::Denominator, None),
+                        Source::Slope(id, Axis::X) => (PerspectiveTerm::SlopeX, Some(id)),
+                        Source::Slope(id, _) => (PerspectiveTerm::SlopeY, Some(id)),
+                        Source::Same(_) => unreachable!("matched above"),
+                    };
+                    let (mut attribute, mut value, mut lo, mut hi) =
+                        (None, [0.0; 3], f64::NEG_INFINITY, f64::INFINITY);
+                    if let Some(id) = id {
+                        let Some(param) = surface.params.get(id) else {
+                            return refuse("the material's surface has no such parameter");
+                        };
+                        attribute = supplied(surface, id, has_uv);
+                        if let Some(ParamRange::Interval { lo: a, hi: b }) = param.range {
+                            (lo, hi) = (a, b);
+                        } else if param.range.is_some() {
+                            return refuse(
+                                "a perspective varying with a range other than an interval",
+                            );
+                        }
+                        let mut v = material
+                            .constants
+                            .get(id)
+                            .cloned()
+                            .flatten()
+                            .unwrap_or_default();
+                        v.resize(param.ty.components(), 0.0);
+                        keep_range(param.range, &mut v);
+                        for (o, x) in value.iter_mut().zip(&v) {
+                            *o = *x;
+                        }
+                    }
+                    out.push(FieldPlan {
+                        name: e.name.clone(),
+                        start: e.start,
+                        width: e.width,
+                        format: e.format,
+                        source: FieldSource::Perspective {
+                            term,
+                            attribute,
+                            value,
+                            component: e.component,
+                            lo,
+                            hi,
+                        },
+                    });
+                    continue;
                 }
             },
             Expr::Input(Input::Depth) => {
@@ -124,7 +210,18 @@ pub fn plan(
                 }
                 let (lo, hi) = match param.range {
                     Some(ParamRange::Unit) => {
-                        return refuse("a `unit` varying is normalized per pixel, not built");
+                        out.push(FieldPlan {
+                            name: e.name.clone(),
+                            start: e.start,
+                            width: e.width,
+                            format: e.format,
+                            source: FieldSource::Unit {
+                                attribute,
+                                component: e.component,
+                                components: param.ty.components(),
+                            },
+                        });
+                        continue;
                     }
                     Some(ParamRange::Interval { lo, hi }) => (lo, hi),
                     _ => (f64::NEG_INFINITY, f64::INFINITY),
@@ -182,6 +279,22 @@ pub fn guard_and_bound(width: u32, reach: i64, word_bits: u32) -> (u32, u32) {
     guard(width, delta(reach), 0.0, word_bits)
 }
 
+/// The guard bits and bound of a plane whose constant is raised by `⌈Δ⌉` so that it is
+/// never below the exact value: the decoded raw is the CPU's or up to `bound − 1` above it
+/// (spread `2Δ + 1`: one guard bit more than a centred plane for the same bound).
+pub fn biased_guard_and_bound(width: u32, reach: i64, word_bits: u32) -> (u32, u32) {
+    guard(width, 2.0 * delta(reach) + 1.0, 0.0, word_bits)
+}
+
+/// The bound in LSBs of a `width`-bit field over the worst box of an array, whichever
+/// rounding (centred or raised) the field needs.
+pub fn worst_bound_lsb(width: u32, array_width: u32, array_height: u32, word_bits: u32) -> u32 {
+    let reach = i64::from(array_width / 2 + array_height / 2);
+    guard_and_bound(width, reach, word_bits)
+        .1
+        .max(biased_guard_and_bound(width, reach, word_bits).1)
+}
+
 /// `Δ`: the three roundings' reach in units of the guard LSB, with a margin for the f64
 /// arithmetic of the coefficients (relative 2^-50).
 fn delta(reach: i64) -> f64 {
@@ -225,7 +338,31 @@ pub enum PlaneError {
     Wraps,
     /// The field is wider than the QEE word.
     TooWide,
+    /// A `unit` varying whose vertex values differ: normalized per pixel, not built.
+    NotConstant,
+    /// A triangle whose depth ratio puts it in more than one band of the denominator.
+    Bands,
+    /// A derivative numerator that reaches its clamp on the triangle.
+    Clamped,
 }
+
+/// The value of a `unit` varying on a triangle whose vertex values `v` are equal (`None`
+/// when they differ): the CPU interpolates `Σ lᵢ·v` per pixel and normalizes it, which is
+/// `v/|v|` up to a few f64 ulps (the weights sum to 1 within rounding), so its quantized
+/// value is this one, or one LSB away when `v/|v|` lies within those ulps of a rounding
+/// boundary: the field's bound is **1 LSB** ([`UNIT_BOUND_LSB`]).
+pub fn flat_unit(v: &[[f64; 3]; 3], components: usize) -> Option<[f64; 3]> {
+    let n = components.min(3);
+    if v[1][..n] != v[0][..n] || v[2][..n] != v[0][..n] {
+        return None;
+    }
+    let mut value = v[0];
+    keep_range(Some(ParamRange::Unit), &mut value[..n]);
+    Some(value)
+}
+
+/// The bound in LSBs of a flat triangle's `unit` field against the CPU's per-pixel value.
+pub const UNIT_BOUND_LSB: u32 = 1;
 
 /// Emits the fields of `plans` for triangle `t` whose pixel box within the array is `rr`.
 pub fn emit_triangle(
@@ -243,6 +380,14 @@ pub fn emit_triangle(
     let l = [0, 1, 2].map(|i| (s.edges[i].at(xr, yr) + s.bias[i]) as f64 * inv);
     let lx = [0, 1, 2].map(|i| s.edges[i].a as f64 * inv);
     let ly = [0, 1, 2].map(|i| s.edges[i].b as f64 * inv);
+    let at = PlaneAt {
+        l,
+        lx,
+        ly,
+        xr,
+        yr,
+        reach,
+    };
     for (n, f) in plans.iter().enumerate() {
         match f.source {
             FieldSource::Constant(raw) => {
@@ -273,6 +418,36 @@ pub fn emit_triangle(
                 emit::skip(p, k);
                 emit::stream_to_field(p, f.start, w);
             }
+            FieldSource::Unit {
+                attribute,
+                component,
+                components,
+            } => {
+                let v: [[f64; 3]; 3] = match attribute {
+                    Attribute::Normal => t.normal.map(|n| n.to_array()),
+                    Attribute::Uv => t.uv.map(|uv| [uv.x, uv.y, 0.0]),
+                };
+                let value = flat_unit(&v, components).ok_or((n, PlaneError::NotConstant))?;
+                let raw = f.format.quantize(value[component.min(2)]);
+                emit::const_to_field(p, f.start, u32::from(f.width), raw, false);
+            }
+            FieldSource::Perspective {
+                term,
+                attribute,
+                value,
+                component,
+                lo,
+                hi,
+            } => {
+                let vals: [[f64; 3]; 3] = match attribute {
+                    Some(Attribute::Normal) => t.normal.map(|n| n.to_array()),
+                    Some(Attribute::Uv) => t.uv.map(|uv| [uv.x, uv.y, 0.0]),
+                    None => [value; 3],
+                };
+                let v = perspective_plane(t, &vals, term, component.min(2), lo, hi, &at)
+                    .map_err(|e| (n, e))?;
+                emit_plane(p, f, &v, &at, word_bits).map_err(|e| (n, e))?;
+            }
             FieldSource::Plane {
                 attribute,
                 component,
@@ -287,37 +462,120 @@ pub fn emit_triangle(
                 if v.iter().any(|&x| !(x >= lo - tol && x <= hi + tol)) {
                     return Err((n, PlaneError::OutOfRange));
                 }
-                let w = u32::from(f.width);
-                if w > word_bits {
-                    return Err((n, PlaneError::TooWide));
-                }
-                let (k, bound) = guard_and_bound(w, reach, word_bits);
-                let unit = 2f64.powi(i32::from(f.format.frac_bits) + k as i32);
-                let vmin = v.iter().copied().fold(f64::INFINITY, f64::min);
-                let vmax = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-                let scale = f.format.ulp().recip();
-                let reach_lo = (vmin * scale).floor() - f64::from(bound) - 1.0;
-                let reach_hi = (vmax * scale).ceil() + f64::from(bound) + 1.0;
-                if reach_lo < f.format.min_raw() as f64 || reach_hi > f.format.max_raw() as f64 {
-                    return Err((n, PlaneError::Wraps));
-                }
-                let dot = |w: &[f64; 3]| w[0] * v[0] + w[1] * v[1] + w[2] * v[2];
-                let a = (dot(&lx) * unit).round() as i128;
-                let b = (dot(&ly) * unit).round() as i128;
-                let c_ref = ((dot(&l) * scale + 0.5) * 2f64.powi(k as i32)).round() as i128;
-                if a == 0 && b == 0 {
-                    // A flat plane (a constant normal): the same bits, from the instruction.
-                    let raw = emit::wrap(c_ref >> k, w);
-                    emit::const_to_field(p, f.start, w, raw, false);
-                    continue;
-                }
-                let c = c_ref - a * i128::from(xr) - b * i128::from(yr);
-                emit::load_linear(p, a, b, c, w + k);
-                emit::skip(p, k);
-                emit::stream_to_field(p, f.start, w);
+                emit_plane(p, f, &v, &at, word_bits).map_err(|e| (n, e))?;
             }
         }
     }
+    Ok(())
+}
+
+/// The vertex values of a perspective term's plane on triangle `t` (vertex values `vals`),
+/// when it is one: every vertex's `q = w_near/w` above the first band's limit `1/4` (so the
+/// CPU's band scale is 1 at every pixel: `q`, `u·q` and the derivative numerators
+/// `∂n·q − n·∂q` are then linear in screen space, the last through its vertex values
+/// `qᵢ·(∂n − vᵢ·∂q)`), and no derivative numerator reaching the ±0.01 clamp.
+fn perspective_plane(
+    t: &TrianglePrim,
+    vals: &[[f64; 3]; 3],
+    term: PerspectiveTerm,
+    c: usize,
+    lo: f64,
+    hi: f64,
+    at: &PlaneAt,
+) -> Result<[f64; 3], PlaneError> {
+    let w_near = t.w.iter().copied().fold(f64::INFINITY, f64::min);
+    let qv = t.w.map(|w| w_near / w);
+    // Margin for the weights of a covered pixel, ≥ 0 only up to f64 rounding.
+    if qv
+        .iter()
+        .any(|&q| q.is_nan() || q <= 1.0 / BAND_RATIO + 1e-6)
+    {
+        return Err(PlaneError::Bands);
+    }
+    let tol = 1e-9;
+    if vals.iter().any(|v| !(v[c] >= lo - tol && v[c] <= hi + tol)) {
+        return Err(PlaneError::OutOfRange);
+    }
+    let slope = |w: &[f64; 3]| -> Result<[f64; 3], PlaneError> {
+        let nx: f64 = (0..3).map(|i| w[i] * qv[i] * vals[i][c]).sum();
+        let qx: f64 = (0..3).map(|i| w[i] * qv[i]).sum();
+        let d = [0, 1, 2].map(|i| qv[i] * (nx - vals[i][c] * qx));
+        if d.iter()
+            .any(|x| x.is_nan() || x.abs() >= DERIVATIVE_NUMERATOR_LIMIT * (1.0 - 1e-9))
+        {
+            return Err(PlaneError::Clamped);
+        }
+        Ok(d.map(|x| x / SLOPE_SCALE))
+    };
+    match term {
+        PerspectiveTerm::Denominator => Ok(qv),
+        PerspectiveTerm::Numerator => Ok([0, 1, 2].map(|i| qv[i] * vals[i][c])),
+        PerspectiveTerm::SlopeX => slope(&at.lx),
+        PerspectiveTerm::SlopeY => slope(&at.ly),
+    }
+}
+
+/// Where a triangle's planes are referred: the barycentric weights at the reference pixel
+/// `(xr, yr)` and their steps, and the box's reach from it.
+pub struct PlaneAt {
+    pub l: [f64; 3],
+    pub lx: [f64; 3],
+    pub ly: [f64; 3],
+    pub xr: i64,
+    pub yr: i64,
+    pub reach: i64,
+}
+
+/// Emits the plane through vertex values `v` into field `f`, in its format, with its guard
+/// bits (centred roundings, or a raised constant where they could leave the format).
+fn emit_plane(
+    p: &mut Program,
+    f: &FieldPlan,
+    v: &[f64; 3],
+    at: &PlaneAt,
+    word_bits: u32,
+) -> Result<(), PlaneError> {
+    let w = u32::from(f.width);
+    if w > word_bits {
+        return Err(PlaneError::TooWide);
+    }
+    let scale = f.format.ulp().recip();
+    let vmin = v.iter().copied().fold(f64::INFINITY, f64::min) * scale;
+    let vmax = v.iter().copied().fold(f64::NEG_INFINITY, f64::max) * scale;
+    let (min_raw, max_raw) = (f.format.min_raw() as f64, f.format.max_raw() as f64);
+    // Centred roundings reach `bound` LSBs either side; where that could leave
+    // the format below (a `uv` of exactly 0 in an unsigned field), the constant
+    // is raised so the roundings only add ([`biased_guard_and_bound`]).
+    let (k, bound) = guard_and_bound(w, at.reach, word_bits);
+    let centred = (vmin.floor() - f64::from(bound) - 1.0) >= min_raw
+        && (vmax.ceil() + f64::from(bound) + 1.0) <= max_raw;
+    let (k, bias) = if centred {
+        (k, 0.0)
+    } else {
+        let (k, bound) = biased_guard_and_bound(w, at.reach, word_bits);
+        // Decoded ≥ ⌊min exact + ½⌋ (the weights of a covered pixel are ≥ 0 up
+        // to f64 rounding) and ≤ the CPU's + bound.
+        let lo = (vmin + 0.5 - 1e-6).floor();
+        if lo < min_raw || vmax.ceil() + f64::from(bound) + 1.0 > max_raw {
+            return Err(PlaneError::Wraps);
+        }
+        (k, delta(at.reach).ceil())
+    };
+    let unit = 2f64.powi(i32::from(f.format.frac_bits) + k as i32);
+    let dot = |w: &[f64; 3]| w[0] * v[0] + w[1] * v[1] + w[2] * v[2];
+    let a = (dot(&at.lx) * unit).round() as i128;
+    let b = (dot(&at.ly) * unit).round() as i128;
+    let c_ref = ((dot(&at.l) * scale + 0.5) * 2f64.powi(k as i32)).round() as i128 + bias as i128;
+    if a == 0 && b == 0 {
+        // A flat plane (a constant normal): the same bits, from the instruction.
+        let raw = emit::wrap(c_ref >> k, w);
+        emit::const_to_field(p, f.start, w, raw, false);
+        return Ok(());
+    }
+    let c = c_ref - a * i128::from(at.xr) - b * i128::from(at.yr);
+    emit::load_linear(p, a, b, c, w + k);
+    emit::skip(p, k);
+    emit::stream_to_field(p, f.start, w);
     Ok(())
 }
 
@@ -338,5 +596,9 @@ mod tests {
         assert_eq!(bound_lsb(24, 128, 128, 32), 1);
         // A 32-bit field has no guard bit: the rounding of its slopes alone is the bound.
         assert_eq!(guard_and_bound(32, 128, 32), (0, 65));
+        // Raised planes: one guard bit more for the same bound.
+        assert_eq!(biased_guard_and_bound(23, 128, 32), (8, 1));
+        assert_eq!(worst_bound_lsb(24, 128, 128, 32), 1);
+        assert_eq!(worst_bound_lsb(26, 128, 128, 32), 3);
     }
 }

@@ -7,7 +7,8 @@
 //! This file is the contract between the geometry pass and the machine frame
 //! (`crate::frame::machine`): [`FrameLayout`] (the frame's own bits at the top of memory) and
 //! [`geometry_program`]. The parts: [`edges`] (coverage, the graphics processor's edge
-//! classification), [`depth`] (the z-buffer test and write), [`fields`] (G-buffer plane
+//! classification), [`sphere`] (a sphere's coverage through the QEE's quadratic terms),
+//! [`depth`] (the z-buffer test and write), [`fields`] (G-buffer plane
 //! equations and constants), [`emit`] (the instruction shapes). `docs/rasterization.md`
 //! "The machine's geometry pass" states the numerics.
 //!
@@ -24,6 +25,7 @@ pub mod depth;
 pub mod edges;
 pub mod emit;
 pub mod fields;
+pub mod sphere;
 #[cfg(test)]
 mod tests;
 
@@ -100,6 +102,13 @@ pub enum GeometryError {
     /// Numbers that do not fit the machine's QEE (E1212).
     #[error("{0}")]
     Numerics(String),
+    /// A sphere covered through the QEE whose depth and normal are not built (E1213).
+    #[error(
+        "object {object}: a sphere's coverage is built on the machine, but its depth and \
+         normal per pixel (a square root and a divide per pixel) are not yet (render it with \
+         the JIT backend)"
+    )]
+    SphereDepth { object: u32 },
 }
 
 impl GeometryError {
@@ -110,6 +119,7 @@ impl GeometryError {
             GeometryError::Field { .. } => Code::GeometryFieldUnsupported,
             GeometryError::Primitive { .. } => Code::GeometryPrimitiveUnsupported,
             GeometryError::Numerics(_) => Code::GeometryNumerics,
+            GeometryError::SphereDepth { .. } => Code::GeometrySphereDepth,
         }
     }
 }
@@ -183,8 +193,10 @@ impl MaterialFields {
 /// material field the visible material's id (0 for the background), and bits `[0, G)` the
 /// G-buffer of the visible material as its program's layout places it. Other bits below the
 /// reserve are unspecified, and `E` is 1 everywhere at the end. A material whose layout puts
-/// a field in a backing-store block, or a field that is not built (a `perspective` or `unit`
-/// varying, the loaded `P`), is refused with E1210 naming the field, a sphere with E1211 —
+/// a field in a backing-store block, or a field that is not built (a `perspective` varying, a
+/// `unit` one whose vertex values differ, the loaded `P`), is refused with E1210 naming the
+/// field, a sphere with E1213 (its coverage is built, its depth and normal not) or E1211
+/// (across the near or far plane) —
 /// when a primitive of theirs is binned in the region.
 pub fn geometry_program(
     geometry: &Geometry,
@@ -243,12 +255,18 @@ pub fn geometry_program(
         let object = prim.object();
         let t = match prim {
             Primitive::Triangle(t) => t,
-            Primitive::Sphere(_) => {
-                return Err(GeometryError::Primitive {
-                    object,
-                    what: "a sphere".into(),
-                });
-            }
+            Primitive::Sphere(s) => match sphere::classify(s, &array) {
+                None => {
+                    return Err(GeometryError::Primitive {
+                        object,
+                        what: "a sphere across the near or far plane".into(),
+                    });
+                }
+                Some(sphere::SphereCoverage::Culled) => continue,
+                Some(sphere::SphereCoverage::Stream { .. }) => {
+                    return Err(GeometryError::SphereDepth { object });
+                }
+            },
         };
         let rr = t.setup.rect.intersect(&array);
         if rr.is_empty() {
@@ -322,6 +340,32 @@ pub fn geometry_program(
                     material,
                     field,
                     reason: format!("the field is wider than the QEE's {word} bits"),
+                },
+                PlaneError::Bands => GeometryError::Field {
+                    material,
+                    field,
+                    reason: format!(
+                        "triangle {id} of object {object} is deeper than the first band of the \
+                         perspective denominator (a vertex 4 times farther than the nearest): \
+                         its terms are not one plane (not built)"
+                    ),
+                },
+                PlaneError::Clamped => GeometryError::Field {
+                    material,
+                    field,
+                    reason: format!(
+                        "on triangle {id} of object {object} a derivative numerator reaches \
+                         its ±0.01 clamp, which is per-pixel microcode (not built)"
+                    ),
+                },
+                PlaneError::NotConstant => GeometryError::Field {
+                    material,
+                    field,
+                    reason: format!(
+                        "a `unit` varying is normalized per pixel, not built: the vertex values \
+                         of triangle {id} of object {object} differ (only flat triangles, whose \
+                         normalized value is one constant, are written)"
+                    ),
                 },
             }
         })?;
