@@ -114,7 +114,10 @@ fn the_machine_renders_from_the_reference_geometry_with_its_modeled_time() {
     for field in ["frame_us", "fps", "shade_us", "transfer_us"] {
         assert!(doc[field].as_f64().unwrap() > 0.0, "{field}: {doc}");
     }
-    assert_eq!(doc["reserved_bits"], 25);
+    assert_eq!(
+        doc["reserved_bits"], 26,
+        "a 25-bit z-buffer and a 1-bit material id"
+    );
     let passes = doc["passes"].as_array().unwrap();
     assert!(!passes.is_empty());
     assert!(passes.iter().all(|p| p["clocks"].as_u64().unwrap() > 0));

@@ -116,8 +116,8 @@ fn a_full_screen_frame_costs_five_regions_of_the_build_reserve_program_per_rende
     let layout = FrameLayout::new(&machine, 1);
     assert_eq!(stats.reserved_bits, layout.reserved);
     assert_eq!(
-        stats.reserved_bits, 25,
-        "a 24-bit z-buffer and a 1-bit material id"
+        stats.reserved_bits, 26,
+        "a 25-bit z-buffer (24-bit codes, the background above them) and a 1-bit material id"
     );
 
     // The pass is exactly `ppsl build --reserve R`'s program (the build command compiles
@@ -261,34 +261,49 @@ fn a_region_gives_the_same_frame_in_every_order_of_its_passes() {
     assert!(report.passed(), "{}", report.to_text());
 }
 
-/// Flips at the merge of the geometry pass: while `machine::raster::geometry_program` is not
-/// built, a machine frame from the microcode is error E1206 naming the reference source;
-/// once it is, every shipped scene's frame must pass as on the reference geometry
-/// (coverage and material exactly, every pixel within 1 LSB but the explained ones, every
-/// oracle on the decoded G-buffer).
+/// Shipped scenes the geometry pass in microcode cannot make yet, with the code it refuses
+/// them with: their spheres' per-pixel depth and normal (a square root and a divide per pixel)
+/// are not built (E1213 inside the region's E1206).
+const MICROCODE_REFUSED: [(&str, &str); 2] = [
+    ("materials.toml", "E1213"),
+    ("torus_sphere_plane.toml", "E1213"),
+];
+
+/// Every shipped scene from the geometry pass in microcode: its frame passes as on the
+/// reference geometry (coverage and material exactly, every pixel within 1 LSB but the
+/// explained ones, every oracle on the decoded G-buffer) — or the scene is one of
+/// [`MICROCODE_REFUSED`] and is refused with exactly its code. A scene that starts to render
+/// fails this test until it leaves the list.
 #[test]
 fn the_microcode_geometry_gives_the_jit_frame_or_its_coded_error() {
-    // The teapot first: while the pass is not built every scene gives the same error.
-    let teapot = workspace().join("shaders/scenes/teapot.toml");
-    if let Err(e) = validate(scene_renderer(&teapot), GeometrySource::Microcode) {
-        let (d, _) = e.diagnostics().unwrap();
-        let d = d.iter().next().unwrap();
-        assert_eq!(d.code, Code::GeometryPassFailed);
-        assert!(d.message.contains("not built yet"), "{}", d.message);
-        assert!(d.message.contains("--geometry reference"), "{}", d.message);
-        return;
-    }
     for path in shipped_scenes() {
         let name = path.file_name().unwrap().to_string_lossy().to_string();
-        let report = validate(scene_renderer(&path), GeometrySource::Microcode).unwrap();
-        check_scene(&name, &report, false);
+        let refused = MICROCODE_REFUSED.iter().find(|(n, _)| *n == name);
+        match (
+            validate(scene_renderer(&path), GeometrySource::Microcode),
+            refused,
+        ) {
+            (Ok(report), None) => check_scene(&name, &report, false),
+            (Err(e), Some((_, code))) => {
+                let (d, _) = e.diagnostics().unwrap();
+                let d = d.iter().next().unwrap();
+                assert_eq!(d.code, Code::GeometryPassFailed, "{name}: {}", d.message);
+                assert!(d.message.contains(code), "{name}: {}", d.message);
+            }
+            (Ok(_), Some(_)) => {
+                panic!("{name} renders from the microcode now: take it off the list")
+            }
+            (Err(e), None) => panic!("{name}: {e}"),
+        }
     }
 }
 
 #[test]
 fn library_clocks_at_the_reserve() {
     // Each library shader at its defaults: clocks and peak bits on 208 bits, and on 208 − R
-    // for R = 25 (one material) and 27 (up to seven).
+    // for the frame's reserves: R = 26 (one material) and 28 (up to seven).
+    assert_eq!(FrameLayout::new(&Machine::default(), 1).reserved, 26);
+    assert_eq!(FrameLayout::new(&Machine::default(), 7).reserved, 28);
     let machine = Machine::default();
     let mut files: Vec<PathBuf> = std::fs::read_dir(workspace().join("shaders"))
         .unwrap()
@@ -297,14 +312,14 @@ fn library_clocks_at_the_reserve() {
         .collect();
     files.sort();
     let mut table = String::from(
-        "shader         | R=0: clocks peak spill | R=25: clocks peak spill | R=27: clocks peak spill\n",
+        "shader         | R=0: clocks peak spill | R=26: clocks peak spill | R=28: clocks peak spill\n",
     );
     for path in files {
         let file = ShaderFile::from_path(&path, None).unwrap().0;
         let binding = file.bind(&[]).unwrap();
         let textures = file.textures(&binding, &[]).unwrap();
         let mut row = format!("{:<14}", file.surface().name);
-        for reserve in [0, 25, 27] {
+        for reserve in [0, 26, 28] {
             let mp = machine_program_reserved(
                 file.surface(),
                 file.sources(),

@@ -51,6 +51,16 @@ impl<'a> Files<'a> for SourceMap {
     }
 }
 
+/// Whether a diagnostic points nowhere: an empty span in an empty source (an error of a
+/// frame or a machine, not of any text), which is rendered without a source snippet.
+fn nowhere(sources: &SourceMap, d: &Diagnostic) -> bool {
+    let span = d.primary.span;
+    (span.file.0 as usize) < sources.len()
+        && sources.get(span.file).text.is_empty()
+        && span.range().is_empty()
+        && d.secondary.is_empty()
+}
+
 fn to_codespan(d: &Diagnostic) -> cs::Diagnostic<FileId> {
     let severity = match d.severity {
         Severity::Error => cs::Severity::Error,
@@ -70,13 +80,22 @@ fn to_codespan(d: &Diagnostic) -> cs::Diagnostic<FileId> {
         .with_notes(d.notes.iter().map(|n| format!("help: {n}")).collect())
 }
 
+/// The codespan form of `d`, without a snippet when it points nowhere.
+fn codespan_for(sources: &SourceMap, d: &Diagnostic) -> cs::Diagnostic<FileId> {
+    let mut c = to_codespan(d);
+    if nowhere(sources, d) {
+        c.labels.clear();
+    }
+    c
+}
+
 /// The diagnostic as plain text (no color), as the snapshot tests record it.
 pub fn to_text(sources: &SourceMap, d: &Diagnostic) -> String {
     let config = term::Config::default();
     let fallback = || format!("{}[{}]: {}\n", severity_word(d), d.code.as_str(), d.message);
     match windowed(sources, d) {
         Some((w, wd)) => term::emit_into_string(&config, &w, &to_codespan(&wd)),
-        None => term::emit_into_string(&config, sources, &to_codespan(d)),
+        None => term::emit_into_string(&config, sources, &codespan_for(sources, d)),
     }
     .unwrap_or_else(|_| fallback())
 }
@@ -95,7 +114,7 @@ pub fn emit_human(sources: &SourceMap, d: &Diagnostic, color: bool) {
     let config = term::Config::default();
     let written = match windowed(sources, d) {
         Some((w, wd)) => term::emit_to_write_style(&mut stream, &config, &w, &to_codespan(&wd)),
-        None => term::emit_to_write_style(&mut stream, &config, sources, &to_codespan(d)),
+        None => term::emit_to_write_style(&mut stream, &config, sources, &codespan_for(sources, d)),
     };
     if written.is_err() {
         let _ = write!(std::io::stderr(), "{}", to_text(sources, d));

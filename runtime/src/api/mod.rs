@@ -106,12 +106,13 @@ impl From<MachineFrameError> for Error {
                 );
             }
             MachineFrameError::Collision(_) => Code::StoreBlockCollision,
-            MachineFrameError::Geometry { .. } => {
+            MachineFrameError::Geometry { error, .. } => {
                 return Error::nowhere(
                     "machine",
                     Code::GeometryPassFailed,
                     format!(
-                        "{e}; the CPU reference's G-buffer can stand in for it: `--geometry reference` (`GeometrySource::Reference`)"
+                        "{e} ({}); the CPU reference's G-buffer can stand in for it: `--geometry reference` (`GeometrySource::Reference`)",
+                        error.code().as_str()
                     ),
                 );
             }

@@ -84,7 +84,9 @@ pub fn run(args: &FuzzArgs, global: &GlobalArgs, reporter: &Reporter) -> CliResu
     // A panic in a program is a finding, reported in the summary, not on stderr.
     let hook = std::panic::take_hook();
     std::panic::set_hook(Box::new(|_| {}));
-    let summary = campaign(args.seed, args.count, &config, &|done| bar.set(done as u64, args.count, "programs"));
+    let summary = campaign(args.seed, args.count, &config, &|done| {
+        bar.set(done as u64, args.count, "programs")
+    });
     std::panic::set_hook(hook);
     drop(bar);
     let written = write_failures(&args.out, &summary.failures)?;
