@@ -2,8 +2,8 @@
 //! Phong on the modeled Pixel-Planes 5 — the modeled frame time, frames/s and the
 //! raster/shade/transfer split against the paper's figures (Phong for a whole 1280 × 1024
 //! screen in 2.31 ms: 5 regions × 462 µs per renderer), and the wall time of the machine
-//! render on 1 and 2 threads (best of three). The geometry pass in microcode when it is
-//! built, else the reference geometry (the CPU G-buffer written into pixel memory).
+//! render on 1 and 2 threads (best of three), with the geometry pass in microcode (its clocks
+//! are the frame's raster time; the clocks per triangle follow from them).
 //!
 //! `cargo run --release -p ppsl-examples --example bench_machine_frame`
 
@@ -27,10 +27,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 .threads(threads)
                 .geometry(source)
         };
-        let source = match make(2, GeometrySource::Microcode).render_machine() {
-            Ok(_) => GeometrySource::Microcode,
-            Err(_) => GeometrySource::Reference,
-        };
+        // The geometry pass in microcode: its clocks are the raster time the frame reports.
+        let source = GeometrySource::Microcode;
         for threads in [1, 2] {
             let r = make(threads, source);
             r.render_machine()?; // compiles the passes (cached for the timed runs)

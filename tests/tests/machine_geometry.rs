@@ -213,18 +213,7 @@ fn compare_scene(scene: &Scene, materials: &[FrameMaterial], machine: &Machine) 
                                 }
                             };
                             let want = f.format.quantize(v);
-                            let bound = fields::worst_bound_lsb(
-                                u32::from(f.width),
-                                machine.array_width,
-                                machine.array_height,
-                                machine.qee_word_bits,
-                            );
-                            let err = (got - want).abs();
-                            assert!(
-                                err <= i64::from(bound),
-                                "pixel ({px}, {py}) field {}: machine {got}, CPU {want}",
-                                f.name
-                            );
+                            let err = field_error(machine, &f.name, f.width, got, want, (px, py));
                             out.worst_field = out.worst_field.max(err);
                             out.perspective_fields += 1;
                         }
@@ -237,18 +226,7 @@ fn compare_scene(scene: &Scene, materials: &[FrameMaterial], machine: &Machine) 
                             let v = interpolate(&geometry, p, px, py, attribute, false).value
                                 [component];
                             let want = f.format.quantize(v.clamp(lo, hi));
-                            let bound = fields::worst_bound_lsb(
-                                u32::from(f.width),
-                                machine.array_width,
-                                machine.array_height,
-                                machine.qee_word_bits,
-                            );
-                            let err = (got - want).abs();
-                            assert!(
-                                err <= i64::from(bound),
-                                "pixel ({px}, {py}) field {}: machine {got}, CPU {want}",
-                                f.name
-                            );
+                            let err = field_error(machine, &f.name, f.width, got, want, (px, py));
                             out.worst_field = out.worst_field.max(err);
                         }
                     }
@@ -681,4 +659,28 @@ fn perspective_terms_on_one_band_match_the_cpu() {
     assert!(c.covered > 2000, "{c:?}");
     assert!(c.perspective_fields > 4 * c.covered, "{c:?}");
     assert!(c.worst_field <= 1, "{c:?}");
+}
+
+/// How far a decoded field is from the CPU's quantized value, asserted within the bound the
+/// geometry pass states for a field of its width on `machine`'s array.
+fn field_error(
+    machine: &Machine,
+    name: &str,
+    width: u16,
+    got: i64,
+    want: i64,
+    at: (i64, i64),
+) -> i64 {
+    let bound = fields::worst_bound_lsb(
+        u32::from(width),
+        machine.array_width,
+        machine.array_height,
+        machine.qee_word_bits,
+    );
+    let err = (got - want).abs();
+    assert!(
+        err <= i64::from(bound),
+        "pixel {at:?} field {name}: machine {got}, CPU {want}"
+    );
+    err
 }

@@ -5,9 +5,11 @@
 
 use std::sync::Arc;
 
+use ppsl_compiler::back::jit::JitLayout;
 use ppsl_compiler::diag::Diagnostics;
 use ppsl_compiler::interp::TextureTable;
 use ppsl_compiler::ir::binding::Binding;
+use ppsl_compiler::ir::print::print_surface;
 use ppsl_compiler::ir::{ParamKind, Surface};
 
 /// One material ready to shade.
@@ -46,6 +48,24 @@ impl FrameMaterial {
             textures: Arc::new(textures),
             constants: default_constants(surface),
         })
+    }
+}
+
+impl FrameMaterial {
+    /// What tells shading groups apart: the surface's IR text, the uniform block and the
+    /// texture table. Tables are told apart by identity (materials of one pass share theirs);
+    /// a surface without textures has none to tell apart.
+    pub(crate) fn shading_key(&self) -> (String, Vec<u32>, usize) {
+        let text = print_surface(&self.surface, None);
+        let uniforms = JitLayout::of(&self.surface)
+            .uniform_block(&self.surface, &self.binding)
+            .unwrap_or_default();
+        let tex = if self.textures.textures.is_empty() {
+            0
+        } else {
+            Arc::as_ptr(&self.textures) as usize
+        };
+        (text, uniforms, tex)
     }
 }
 

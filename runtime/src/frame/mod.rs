@@ -19,7 +19,6 @@ use ppsl_compiler::back::jit::{JitCache, JitError, JitFunction, JitLayout};
 use ppsl_compiler::interp::InputLayout;
 use ppsl_compiler::interp::quantize;
 use ppsl_compiler::ir::ParamRange;
-use ppsl_compiler::ir::print::print_surface;
 use rayon::prelude::*;
 
 use crate::geometry::camera::CameraError;
@@ -248,19 +247,8 @@ pub(crate) fn group_materials(materials: &[FrameMaterial]) -> Vec<usize> {
     materials
         .iter()
         .map(|mat| {
-            let text = print_surface(&mat.surface, None);
-            let uniforms = JitLayout::of(&mat.surface)
-                .uniform_block(&mat.surface, &mat.binding)
-                .unwrap_or_default();
-            // Tables are told apart by identity (materials of one pass share theirs); a
-            // surface without textures has none to tell apart.
-            let tex = if mat.textures.textures.is_empty() {
-                0
-            } else {
-                Arc::as_ptr(&mat.textures) as usize
-            };
             let next = keys.len();
-            *keys.entry((text, uniforms, tex)).or_insert(next)
+            *keys.entry(mat.shading_key()).or_insert(next)
         })
         .collect()
 }

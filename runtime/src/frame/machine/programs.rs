@@ -8,11 +8,9 @@ use std::sync::{Arc, Mutex};
 
 use ppsl_compiler::analysis::Accuracy;
 use ppsl_compiler::arch::Machine;
-use ppsl_compiler::back::jit::JitLayout;
 use ppsl_compiler::back::pxpl::{MachineProgram, compile_machine_textured};
 use ppsl_compiler::diag::Diagnostics;
 use ppsl_compiler::ir::View;
-use ppsl_compiler::ir::print::print_surface;
 use rayon::prelude::*;
 
 use crate::frame::material::FrameMaterial;
@@ -61,16 +59,7 @@ impl ProgramCache {
 
 /// What a program is made from, as a key.
 fn key(mat: &FrameMaterial, view: &View, machine: &Machine, target: &Accuracy) -> String {
-    let text = print_surface(&mat.surface, None);
-    let uniforms = JitLayout::of(&mat.surface)
-        .uniform_block(&mat.surface, &mat.binding)
-        .unwrap_or_default();
-    // Texture tables are told apart by identity, as the groups are.
-    let tex = if mat.textures.textures.is_empty() {
-        0
-    } else {
-        Arc::as_ptr(&mat.textures) as usize
-    };
+    let (text, uniforms, tex) = mat.shading_key();
     format!("{text}\u{0}{uniforms:?}\u{0}{tex}\u{0}{view:?}\u{0}{machine:?}\u{0}{target:?}")
 }
 
