@@ -99,6 +99,22 @@ impl Expansion {
     /// The expanded surface's varyings for one pixel drawn for the surface before expansion
     /// (by that surface's input layout), by parameter id; empty for uniforms.
     pub fn params_of(&self, expanded: &Surface, s: &PixelSample) -> Vec<Vec<f64>> {
+        let q = denominator_of(s.depth);
+        self.params_at(expanded, &s.varyings, &s.derivatives, q, None)
+    }
+
+    /// The expanded surface's varyings for a pixel whose varyings and screen derivatives
+    /// (by the input layout before expansion) are given, at denominator `q`; derivative
+    /// numerators `∂u · q²` are clamped to `±limit` when one is given (as a frame's geometry
+    /// pass does), before their scaling by [`SLOPE_SCALE`].
+    pub fn params_at(
+        &self,
+        expanded: &Surface,
+        varyings: &[f64],
+        derivatives: &[f64],
+        q: f64,
+        limit: Option<f64>,
+    ) -> Vec<Vec<f64>> {
         let own;
         let layout = match &self.layout {
             Some(l) => l,
@@ -107,7 +123,6 @@ impl Expansion {
                 &own
             }
         };
-        let q = denominator_of(s.depth);
         self.sources
             .iter()
             .zip(&expanded.params)
@@ -118,7 +133,7 @@ impl Expansion {
                 let n = p.ty.components();
                 let varying = |id: ParamId| match layout.varying_offsets.get(id).copied().flatten()
                 {
-                    Some(off) => s.varyings[off..off + n].to_vec(),
+                    Some(off) => varyings[off..off + n].to_vec(),
                     None => vec![0.0; n],
                 };
                 match *src {
@@ -129,9 +144,12 @@ impl Expansion {
                         match layout.derivative_offsets.get(id).copied().flatten() {
                             Some(off) => {
                                 let at = off + if axis == Axis::Y { n } else { 0 };
-                                s.derivatives[at..at + n]
+                                derivatives[at..at + n]
                                     .iter()
-                                    .map(|d| d * q * q / SLOPE_SCALE)
+                                    .map(|d| {
+                                        let num = d * q * q;
+                                        limit.map_or(num, |l| num.clamp(-l, l)) / SLOPE_SCALE
+                                    })
                                     .collect()
                             }
                             None => vec![0.0; n],

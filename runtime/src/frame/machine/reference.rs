@@ -9,9 +9,7 @@
 use ppsl_compiler::analysis::{RawInputs, RealInputs, quantize_inputs};
 use ppsl_compiler::arch::isa::{Instr, Program};
 use ppsl_compiler::back::pxpl::MachineProgram;
-use ppsl_compiler::back::pxpl::perspective::{DEPTH_RATIO, DERIVATIVE_BOUND, SLOPE_SCALE, Source};
-use ppsl_compiler::interp::InputLayout;
-use ppsl_compiler::ir::{Axis, ParamKind};
+use ppsl_compiler::back::pxpl::perspective::{DEPTH_RATIO, DERIVATIVE_BOUND};
 
 use crate::frame::Prepared;
 use crate::machine::raster::FrameLayout;
@@ -31,14 +29,6 @@ pub fn raws(
 ) -> RawInputs {
     let plan = &program.plan;
     let expansion = &program.perspective;
-    let own;
-    let layout = match &expansion.layout {
-        Some(l) => l,
-        None => {
-            own = InputLayout::of(&plan.surface);
-            &own
-        }
-    };
     let q = q.unwrap_or_else(|| {
         let steepest = pixel.derivatives.iter().fold(0.0f64, |m, d| m.max(d.abs()));
         if steepest > 0.0 {
@@ -49,41 +39,13 @@ pub fn raws(
             1.0
         }
     });
-    let params = expansion
-        .sources
-        .iter()
-        .zip(&plan.surface.params)
-        .map(|(src, p)| {
-            if p.kind != ParamKind::Varying {
-                return Vec::new();
-            }
-            let n = p.ty.components();
-            let varying = |id: usize| match layout.varying_offsets.get(id).copied().flatten() {
-                Some(off) => pixel.varyings[off..off + n].to_vec(),
-                None => vec![0.0; n],
-            };
-            match *src {
-                Source::Same(id) => varying(id),
-                Source::Numerator(id) => varying(id).into_iter().map(|u| u * q).collect(),
-                Source::Denominator => vec![q],
-                Source::Slope(id, axis) => {
-                    match layout.derivative_offsets.get(id).copied().flatten() {
-                        Some(off) => {
-                            let at = off + if axis == Axis::Y { n } else { 0 };
-                            pixel.derivatives[at..at + n]
-                                .iter()
-                                .map(|d| {
-                                    (d * q * q).clamp(-DERIVATIVE_BOUND, DERIVATIVE_BOUND)
-                                        / SLOPE_SCALE
-                                })
-                                .collect()
-                        }
-                        None => vec![0.0; n],
-                    }
-                }
-            }
-        })
-        .collect();
+    let params = expansion.params_at(
+        &plan.surface,
+        &pixel.varyings,
+        &pixel.derivatives,
+        q,
+        Some(DERIVATIVE_BOUND),
+    );
     let real = RealInputs {
         params,
         screen: pixel.screen,
