@@ -313,3 +313,33 @@ fn qee_word_width_64_and_overlapped_transfers() {
     };
     check_machine(m, 60, 60);
 }
+
+/// Found by the random programs (CI, once in many runs): two instructions of one kind, the
+/// first reading memory plane 0 and the second the QEE, fuse into one strided step that
+/// starts in memory; the QEE load, computed only when a step reads it, was skipped.
+#[test]
+fn fused_step_striding_from_memory_into_the_qee() {
+    let m = Machine {
+        qee_word_bits: 64,
+        ..small(9, 9, 100, 160)
+    };
+    let mut p = Program::new();
+    p.load_qee(QeeLoad {
+        coeffs: [0, 0, 0, 0, 89, 0],
+        bits: 1,
+    });
+    p.alu(Alu::new(0, tt::B, Dst::None, 0, SrcB::Mem(0)).unmasked());
+    p.alu(Alu::new(0, tt::B, Dst::None, 0, SrcB::Qee).unmasked());
+    for v in [Vector::Baseline, Vector::Avx2, Vector::Avx512] {
+        let mut fast = Simulator::new(&m);
+        fast.set_vector(v);
+        let mut naive = NaiveSimulator::new(&m);
+        randomize(&m, 0, &mut fast, &mut naive);
+        fast.run(&p).unwrap();
+        naive.run(&p).unwrap();
+        // Carry is bit 0 of 89·x·y: set where x and y are both odd.
+        let want: Vec<bool> = (0..81).map(|i| (i % 9) * (i / 9) % 2 == 1).collect();
+        assert_eq!(naive.read_carry(), want);
+        compare(&m, &fast, &naive).unwrap();
+    }
+}

@@ -266,8 +266,14 @@ impl ChunkContext<'_> {
                     if masked && e_empty {
                         continue;
                     }
+                    // A fused step reads `b + i·sb` for i < n: it may start in memory and
+                    // stride into the QEE's planes, so test the span it covers (loading
+                    // early is only slower, never different).
+                    let last = b as i64 + (n as i64 - 1) * sb as i64;
+                    let (lo, hi) = ((b as i64).min(last), (b as i64).max(last));
                     if let Some(q) = pending
-                        && (qee_lo..qee_hi).contains(&b)
+                        && lo < qee_hi as i64
+                        && hi >= qee_lo as i64
                     {
                         self.load_qee(chunk, q, planes);
                         pending = None;
