@@ -270,8 +270,9 @@ pub struct ValidateArgs {
     /// Seed of the random pixels (the same seed, the same pixels).
     #[arg(long, default_value_t = 1, value_name = "S")]
     pub seed: u64,
-    /// Write the first region's error per pixel as a PNG here (a scene: the JIT frame, the
-    /// machine frame and their difference side by side).
+    /// Write a contact sheet as a PNG here: the machine's and the JIT's images and the
+    /// error per pixel in output LSBs with the bound (a shader: its first region; a scene:
+    /// the two frames and the machine frame's error against the f64 oracle).
     #[arg(long, value_name = "OUT.png")]
     pub diff: Option<PathBuf>,
     /// Fail (exit 3) when the machine cannot run the surface and only the JIT was checked.

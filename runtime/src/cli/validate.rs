@@ -159,8 +159,13 @@ fn run_scene(args: &ValidateArgs, global: &GlobalArgs, reporter: &Reporter) -> C
     };
     print(&text)?;
     if let Some(path) = &args.diff {
-        ppsl_runtime::validate::scene_diff::side_by_side(&jit.frame, &made.frame)
-            .save_with_format(path, image::ImageFormat::Png)
+        let name = args.input.file_name().map_or_else(
+            || args.input.display().to_string(),
+            |n| n.to_string_lossy().into_owned(),
+        );
+        let bound = target(global)?.max_error_lsb;
+        ppsl_runtime::validate::scene_diff::sheet(&name, &jit.frame, &made, &report, bound)
+            .write(path)
             .map_err(|e| CliError::io(path, "write", e))?;
     }
     if !report.passed() {
