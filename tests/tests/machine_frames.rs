@@ -42,9 +42,6 @@ fn validate(renderer: Renderer, source: GeometrySource) -> ppsl_runtime::Result<
     Ok(compare_frames(&jit.frame, &machine))
 }
 
-/// Scenes whose frames pass validation outright.
-const PASSING: [&str; 3] = ["bunny.toml", "teapot.toml", "torus_sphere_plane.toml"];
-
 fn shipped_scenes() -> Vec<PathBuf> {
     let mut scenes: Vec<PathBuf> = std::fs::read_dir(workspace().join("shaders/scenes"))
         .unwrap()
@@ -69,22 +66,14 @@ fn check_scene(name: &str, report: &SceneReport, exact_gbuffer: bool) {
             "{name}: the reference G-buffer decodes exactly"
         );
     }
-    if PASSING.contains(&name) {
-        assert_eq!(report.beyond_1_lsb_unexplained, 0, "{name}");
-        assert_eq!(
-            report.violations, 0,
-            "{name}: beyond the interpreter's bound"
-        );
-        assert!(report.passed(), "{name}");
-    } else {
-        // materials.toml: `brushed` (pass 1) misses its stated bound on a thin line of its
-        // sphere (where `1 − th²` nears 0 under the `sqrt`: a compiler bound the shader's
-        // random validation does not reach). Every failure is that pass's.
-        assert_eq!(name, "materials.toml");
-        let brushed = report.failing.iter().all(|&(_, _, pass)| pass == 1);
-        assert!(brushed, "{name}: {:?}", report.failing);
-        assert!(report.violations < 1000, "{name}: {}", report.violations);
-    }
+    assert_eq!(report.beyond_1_lsb_unexplained, 0, "{name}");
+    // materials.toml's `gardner` on a sphere missed its bound here: the analysis took a
+    // perspective derivative within ±0.01, where the clamped numerators let ±0.16 through.
+    assert_eq!(
+        report.violations, 0,
+        "{name}: beyond the interpreter's bound"
+    );
+    assert!(report.passed(), "{name}");
 }
 
 #[test]

@@ -378,6 +378,38 @@ pub fn analyze_ranges_with(
     limits: &DomainLimits,
     facts: &[Fact],
 ) -> Result<Ranges, Diagnostics> {
+    let (ranges, _, errors) = walk(surface, view, limits, facts);
+    if errors.has_errors() {
+        return Err(errors);
+    }
+    Ok(ranges)
+}
+
+/// The ranges of the values whose range is bounded (`None` for the others and what they
+/// feed): for rewrites that use what is known even where the analysis will refuse the
+/// surface.
+pub fn bounded_ranges(
+    surface: &Surface,
+    view: &View,
+    limits: &DomainLimits,
+) -> Vec<Option<RangeInfo>> {
+    let (ranges, poisoned, _) = walk(surface, view, limits, &[]);
+    ranges
+        .ranges
+        .into_iter()
+        .zip(poisoned)
+        .map(|(r, p)| (!p).then_some(r))
+        .collect()
+}
+
+/// Every value's range (a placeholder where poisoned), which values are poisoned (unbounded,
+/// or fed by one), and the errors.
+fn walk(
+    surface: &Surface,
+    view: &View,
+    limits: &DomainLimits,
+    facts: &[Fact],
+) -> (Ranges, Vec<bool>, Diagnostics) {
     let n = surface.values.len();
     let mut ranges: Vec<RangeInfo> = Vec::with_capacity(n);
     let mut limit_of = vec![None; n];
@@ -461,14 +493,12 @@ pub fn analyze_ranges_with(
             }
         }
     }
-    if errors.has_errors() {
-        return Err(errors);
-    }
-    Ok(Ranges {
+    let ranges = Ranges {
         ranges,
         limits: limit_of,
         warnings,
-    })
+    };
+    (ranges, poisoned, errors)
 }
 
 fn placeholder(ty: Type) -> RangeInfo {

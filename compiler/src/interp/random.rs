@@ -2,7 +2,9 @@
 //! "Validation") defines them: varyings uniform within their declared ranges (`unit` ones
 //! uniform on the sphere, `length in [a, b]` ones a uniform direction times a length uniform
 //! in `[a, b]`), `screen` uniform over the screen, `depth` uniform in [0, 1], derivatives of
-//! `perspective` varyings small and bounded; plus the corners of the declared ranges. One
+//! `perspective` varyings uniform within what a frame's clamped derivative numerators let
+//! through at the pixel's denominator ([`derivative_reach`]); plus the corners of the
+//! declared ranges. One
 //! generator serves the validator, the backends' tests and the benchmarks, so they all test
 //! on the same distribution. Deterministic for a seed (a SplitMix64 stream: no dependency).
 
@@ -13,9 +15,26 @@ use crate::ir::{ParamKind, ParamRange, Surface, View};
 /// backend rejects such a varying; the interpreter and the JIT still run it).
 pub const UNDECLARED_RANGE: (f64, f64) = (-1.0, 1.0);
 
-/// The bound of each drawn derivative component of a `perspective` varying: a texture
-/// coordinate changing by at most this much per pixel.
+/// The clamp of a `perspective` varying's derivative numerators `∂u·q²` (docs/language.md):
+/// at `q = 1` a texture coordinate changes by at most this much per pixel.
 pub const DERIVATIVE_BOUND: f64 = 0.01;
+
+/// The largest ratio of eye-space depths within one primitive (deeper ones are split), so a
+/// perspective varying's shared denominator lies in `[1/DEPTH_RATIO, 1]`.
+pub const DEPTH_RATIO: f64 = 4.0;
+
+/// The denominator a pixel at `depth` gets in validation: the whole range
+/// `[1/DEPTH_RATIO, 1]`, so that the range corners reach both ends.
+pub fn denominator_of(depth: f64) -> f64 {
+    let lo = 1.0 / DEPTH_RATIO;
+    lo + (1.0 - lo) * depth.clamp(0.0, 1.0)
+}
+
+/// The largest `|∂u|` a derivative numerator within `±DERIVATIVE_BOUND` gives at denominator
+/// `q` (`DERIVATIVE_BOUND / q²`): 0.16 at the smallest `q`.
+pub fn derivative_reach(q: f64) -> f64 {
+    DERIVATIVE_BOUND / (q * q)
+}
 
 /// The most corner pixels [`InputSampler::corners`] makes.
 pub const MAX_CORNERS: usize = 4096;
@@ -38,6 +57,17 @@ impl PixelSample {
             view,
             derivatives: &self.derivatives,
         }
+    }
+
+    /// Moves the pixel to `depth`, its derivatives scaled with the reach there, so that they
+    /// stay within what clamped derivative numerators let through ([`derivative_reach`]).
+    pub fn set_depth(&mut self, depth: f64) {
+        let scale =
+            derivative_reach(denominator_of(depth)) / derivative_reach(denominator_of(self.depth));
+        for d in &mut self.derivatives {
+            *d *= scale;
+        }
+        self.depth = depth;
     }
 
     /// This pixel with every input rounded to the nearest f32, as the JIT's planes hold it:
@@ -147,17 +177,22 @@ impl<'s> InputSampler<'s> {
                 }
             }
         }
-        let derivatives = (0..self.layout.derivative_len)
-            .map(|_| rng.range(-DERIVATIVE_BOUND, DERIVATIVE_BOUND))
+        // Drawn as fractions of the reach, which the depth (drawn after them) sets: every
+        // derivative a frame's clamped numerators let through at the pixel's denominator.
+        let fractions: Vec<f64> = (0..self.layout.derivative_len)
+            .map(|_| rng.range(-1.0, 1.0))
             .collect();
+        let screen = [
+            rng.range(0.0, self.view.width as f64),
+            rng.range(0.0, self.view.height as f64),
+        ];
+        let depth = rng.unit();
+        let reach = derivative_reach(denominator_of(depth));
         PixelSample {
             varyings,
-            screen: [
-                rng.range(0.0, self.view.width as f64),
-                rng.range(0.0, self.view.height as f64),
-            ],
-            depth: rng.unit(),
-            derivatives,
+            screen,
+            depth,
+            derivatives: fractions.into_iter().map(|f| f * reach).collect(),
         }
     }
 
@@ -240,7 +275,7 @@ impl<'s> InputSampler<'s> {
             for depth in [0.0, 1.0] {
                 let mut px = self.random(rng);
                 px.screen = screen;
-                px.depth = depth;
+                px.set_depth(depth);
                 out.push(px);
             }
         }
@@ -393,5 +428,45 @@ mod tests {
         let sampler = InputSampler::new(&s, View::default());
         assert_eq!(sampler.random_many(3, 10), sampler.random_many(3, 10));
         assert_ne!(sampler.random_many(3, 10), sampler.random_many(4, 10));
+    }
+}
+
+#[cfg(test)]
+mod derivative_tests {
+    use super::*;
+    use crate::ir::builder::Builder;
+    use crate::ir::{Expr, Param, Type};
+    use crate::span::Span;
+
+    #[test]
+    fn derivatives_reach_what_clamped_numerators_let_through() {
+        let p = Param {
+            name: "uv".into(),
+            span: Span::default(),
+            kind: ParamKind::Varying,
+            ty: Type::Vec2,
+            range: Some(ParamRange::Interval { lo: 0.0, hi: 1.0 }),
+            perspective: true,
+            default: None,
+        };
+        let mut b = Builder::new(vec![p]);
+        let out = b.emit(Expr::Param(0), Span::default());
+        let s = b.finish("s".into(), Span::default(), Type::Vec2, out);
+        let sampler = InputSampler::new(&s, View::default());
+        let mut widest = 0.0f64;
+        let mut rng = Rng::new(3);
+        let corners = sampler.corners_one_at_a_time(&mut rng);
+        for px in sampler.random_many(7, 4000).into_iter().chain(corners) {
+            let q = denominator_of(px.depth);
+            for d in &px.derivatives {
+                // Within the clamp of the numerator `∂u·q²`, at this pixel's `q`.
+                assert!((d * q * q).abs() <= DERIVATIVE_BOUND * (1.0 + 1e-12));
+                widest = widest.max(d.abs());
+            }
+        }
+        // Up to 16× the bound at q near 1/4 (the analysis must cover it: a `fwidth` there
+        // missed its bound by 28 LSB when it assumed ±0.01).
+        assert!(widest > 10.0 * DERIVATIVE_BOUND, "{widest}");
+        assert!(widest <= DERIVATIVE_BOUND * DEPTH_RATIO * DEPTH_RATIO);
     }
 }

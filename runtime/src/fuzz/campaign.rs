@@ -207,6 +207,19 @@ fn run_surface(
         Ok(r) => r,
         Err(e) => return failed("panic in validate", panic_text(&*e)),
     };
+    let folds = catch_unwind(AssertUnwindSafe(|| {
+        folds_keep_the_meaning(surface, &binding, &textures, machine, config, options)
+    }));
+    let folds = match folds {
+        Ok(f) => f,
+        Err(e) => return failed("panic in the range folds", panic_text(&*e)),
+    };
+    if let Some(detail) = folds {
+        return failed(
+            "range fold changed the result",
+            format!("surface `{}`: {detail}", surface.name),
+        );
+    }
     if !report.passed {
         let class = if report.jit_violations > 0 {
             "jit over its bound"
@@ -263,6 +276,44 @@ fn run_surface(
         first.code.as_str(),
         wording(&first.message)
     ))
+}
+
+/// The oracle for the machine backend's folds before analysis (`back::pxpl::decided`):
+/// the f64 interpreter of the surface, specialized and folded by its ranges, must give the
+/// original's outputs on the validation pixels (up to the interpreter's own roundings,
+/// where the original's are finite). `None` when it does; else the first pixel that differs.
+/// (The machine judge interprets the rewritten surface, so it could not see a wrong fold.)
+fn folds_keep_the_meaning(
+    surface: &ppsl_compiler::ir::Surface,
+    binding: &Binding,
+    textures: &ppsl_compiler::interp::TextureTable,
+    machine: &Machine,
+    config: &Config,
+    options: Options,
+) -> Option<String> {
+    use ppsl_compiler::back::pxpl::decided;
+    use ppsl_compiler::interp::Interpreter;
+    use ppsl_compiler::ir::View;
+    let view = View::default();
+    let specialized = ppsl_compiler::ir::specialize::specialize(surface, binding);
+    let folded = decided::fold(&specialized, &view, &config.accuracy.domain);
+    let folded_binding = Binding::new(&folded, &[]).ok()?;
+    let (original, rewritten) = (Interpreter::new(surface), Interpreter::new(&folded));
+    for px in crate::validate::samples(surface, view, machine, options) {
+        let a = original.eval(binding, &px.inputs(view), textures);
+        let b = rewritten.eval(&folded_binding, &px.inputs(view), textures);
+        let differs = a
+            .iter()
+            .zip(&b)
+            .any(|(x, y)| x.is_finite() && (x - y).abs() > 1e-9 * (1.0 + x.abs()));
+        if differs {
+            return Some(format!(
+                "at {:?}: the original gives {a:?}, folded by its ranges {b:?}",
+                px.varyings
+            ));
+        }
+    }
+    None
 }
 
 /// A message's wording without the values it names (the parts in backquotes, the numbers),

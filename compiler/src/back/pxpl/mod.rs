@@ -17,6 +17,7 @@
 
 pub mod alloc;
 pub mod check;
+pub mod decided;
 pub mod emit;
 pub mod eye;
 pub mod gbuffer;
@@ -279,7 +280,8 @@ struct Expanded {
 /// products, perspective varyings expanded; and the textures bound to the expanded surface's
 /// parameters (an unbound `sample` is an error).
 fn expand(specialized: &Surface, pass: &Pass) -> Result<Expanded, Diagnostics> {
-    let specialized = recip::divisions_by_constants(specialized);
+    let specialized = decided::fold(specialized, pass.view, &pass.target.domain);
+    let specialized = recip::divisions_by_constants(&specialized);
     let (expanded, expansion) = perspective::expand(&specialized);
     let bound: Vec<Option<Arc<MipTexture>>> = (0..expanded.params.len())
         .map(|p| {

@@ -15,16 +15,17 @@
 //!   same for `y`; [`SLOPE_SCALE`] a power of two that keeps the fields narrow). These
 //!   are linear too: with `n = Ax+By+C`, `∂(n/q)/∂x = (A·q − n·G)/q² = ((AH − BG)·y +
 //!   (AI − CG))/q²`, the same for `y` with `x`. Their range is `±DERIVATIVE_BOUND` before scaling
-//!   ([`DERIVATIVE_BOUND`], the bound the validator draws derivatives from): the geometry
-//!   pass clamps them there (a texture coordinate changing faster than that is fully
-//!   minified for every use the library makes of `fwidth`).
+//!   ([`DERIVATIVE_BOUND`]): the geometry pass clamps them there (a texture coordinate
+//!   changing faster than that is fully minified for every use the library makes of
+//!   `fwidth`), so `|∂u| ≤ DERIVATIVE_BOUND/q² ≤` [`DERIVATIVE_REACH`], the range the
+//!   validator draws derivatives from at each pixel's `q`.
 //!
 //! The shading pass then computes `r = 1/q` once (a digit-recurrence divide), `u =
 //! clamp(num·r, lo, hi)` (the clamp only on the sides the interval of `num·r` exceeds) and
 //! `∂u = dd·(r²·SLOPE_SCALE)`. Intervals cannot see that `num = u·q`, so they bound `num·r` by
 //! `[lo, hi]·[1, DEPTH_RATIO]`; the expansion hands the analysis what it knows instead
 //! ([`Expansion::facts`]): the exact `num·r` is `u`, within `[lo, hi]`, and the exact
-//! `dd·(r²·SLOPE_SCALE)` is `∂u`, within `±DERIVATIVE_BOUND` (the fields and the fades
+//! `dd·(r²·SLOPE_SCALE)` is `∂u`, within `±DERIVATIVE_REACH` (the fields and the fades
 //! after them then spend no bits on a range four, or sixteen, times too wide). And since `r²`
 //! is positive, `fwidth(u·k)` (`k` a non-negative constant) becomes `(|ddx·k| + |ddy·k|)·r²`:
 //! one product per component rather than one per axis and component. The rewritten surface is ordinary IR, so the analysis bounds it, the exact
@@ -46,9 +47,11 @@ use crate::ir::{
 };
 use crate::span::Span;
 
-/// The largest ratio of eye-space depths within one primitive the geometry pass lets through
-/// (it splits deeper ones): the shared denominator lies in `[1/DEPTH_RATIO, 1]`.
-pub const DEPTH_RATIO: f64 = 4.0;
+pub use crate::interp::random::{DEPTH_RATIO, denominator_of, derivative_reach};
+
+/// The largest `|∂u|` of a perspective varying: its derivative numerators are clamped to
+/// `±DERIVATIVE_BOUND` and `q ≥ 1/DEPTH_RATIO`, so `|∂u| = |∂u·q²|/q² ≤ 0.01·16 = 0.16`.
+pub const DERIVATIVE_REACH: f64 = DERIVATIVE_BOUND * DEPTH_RATIO * DEPTH_RATIO;
 
 /// The derivative numerators are stored divided by this power of two (the smallest one at
 /// least [`DERIVATIVE_BOUND`]), so their fields spend no bits on leading sign copies; the
@@ -77,7 +80,7 @@ pub struct Expansion {
     pub layout: Option<InputLayout>,
     /// What the expansion proves of its products for the analysis: `num·(1/q)` is the
     /// varying, within its declared range, and `dd·(1/q²·SLOPE_SCALE)` its derivative, within
-    /// `±DERIVATIVE_BOUND` (intervals alone bound them by `|num|·max(1/q)`, 4 times wider).
+    /// `±DERIVATIVE_REACH` (intervals alone bound them by `|num|·max(1/q)`, 4 times wider).
     pub facts: Vec<Fact>,
 }
 
@@ -159,12 +162,6 @@ impl Expansion {
             })
             .collect()
     }
-}
-
-/// The denominator a test pixel at `depth` gets: the whole range `[1/DEPTH_RATIO, 1]`.
-pub fn denominator_of(depth: f64) -> f64 {
-    let lo = 1.0 / DEPTH_RATIO;
-    lo + (1.0 - lo) * depth.clamp(0.0, 1.0)
 }
 
 /// The added parameters of one expanded varying.
@@ -515,7 +512,7 @@ impl Rewriter {
         let (x, y) = (side(self, e.ddx), side(self, e.ddy));
         let sum = self.binary(BinaryOp::Add, x, y, span);
         let n = ty.components();
-        let hi = 2.0 * DERIVATIVE_BOUND * k.map_or(1.0, |k| k.1);
+        let hi = 2.0 * DERIVATIVE_REACH * k.map_or(1.0, |k| k.1);
         let scaled = |rw: &mut Self, c: Handle<Value>| {
             let w = rw.binary(BinaryOp::Mul, c, r2, span);
             rw.facts.push(Fact {
@@ -550,8 +547,8 @@ impl Rewriter {
             let du = rw.binary(BinaryOp::Mul, d, r2, span);
             rw.facts.push(Fact {
                 value: du,
-                lo: -DERIVATIVE_BOUND,
-                hi: DERIVATIVE_BOUND,
+                lo: -DERIVATIVE_REACH,
+                hi: DERIVATIVE_REACH,
             });
             du
         })

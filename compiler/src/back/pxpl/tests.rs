@@ -486,11 +486,16 @@ fn phong_from_source_profiles_per_line() {
     assert_eq!(reparsed.instrs, mp.program.instrs);
 }
 
-/// The plan the machine path makes: reciprocals of constant divisors, then the perspective
-/// expansion, then analysis.
+/// The plan the machine path makes: the ranges' folds, reciprocals of constant divisors,
+/// then the perspective expansion, then analysis.
 fn machine_plan_of(surface: &crate::ir::Surface) -> (Plan, perspective::Expansion) {
     let binding = Binding::new(surface, &[]).expect("defaults");
-    let s = recip::divisions_by_constants(&specialize(surface, &binding));
+    let s = decided::fold(
+        &specialize(surface, &binding),
+        &View::default(),
+        &Default::default(),
+    );
+    let s = recip::divisions_by_constants(&s);
     let (s, expansion) = perspective::expand(&s);
     let plan = crate::analysis::analyze_with(
         &s,
@@ -815,16 +820,16 @@ fn the_p_and_i_shaders_spill_and_match_the_exact_evaluator() {
 #[test]
 fn perspective_facts_bound_the_products_by_the_varyings_range() {
     // Intervals bound num·(1/q) by [0, 4] (num ≤ 1, 1/q ≤ 4); the expansion knows it is `uv`
-    // itself, in [0, 1], and the derivative products `∂uv`, within ±DERIVATIVE_BOUND.
+    // itself, in [0, 1], and the derivative products `∂uv`, within ±DERIVATIVE_REACH.
     let s = compile_text(PERSPECTIVE);
     let (plan, expansion) = machine_plan_of(&s);
     // Two coordinates, and `fwidth(uv)` as `(|ddx| + |ddy|)·(1/q²)` per component, within
-    // twice DERIVATIVE_BOUND (one product per component, not one per axis and component).
+    // twice DERIVATIVE_REACH (one product per component, not one per axis and component).
     assert_eq!(expansion.facts.len(), 4, "{:?}", expansion.facts);
     let widths = expansion
         .facts
         .iter()
-        .filter(|f| f.lo == 0.0 && f.hi == 2.0 * perspective::DERIVATIVE_BOUND);
+        .filter(|f| f.lo == 0.0 && f.hi == 2.0 * perspective::DERIVATIVE_REACH);
     assert_eq!(widths.count(), 2, "{:?}", expansion.facts);
     for f in &expansion.facts {
         let r = &plan.ranges[f.value.index()];
@@ -873,7 +878,12 @@ fn the_machine_program_is_the_cheapest_of_the_searches() {
     let m = Machine::default();
     let best =
         compile_machine(&s, &binding, &m, &View::default(), Accuracy::default()).expect("compiles");
-    let e = perspective::expand(&recip::divisions_by_constants(&specialize(&s, &binding)));
+    let folded = decided::fold(
+        &specialize(&s, &binding),
+        &View::default(),
+        &Accuracy::default().domain,
+    );
+    let e = perspective::expand(&recip::divisions_by_constants(&folded));
     let plans = crate::analysis::analyze_variants(
         &e.0,
         &View::default(),
@@ -1035,5 +1045,96 @@ fn a_lookup_without_a_footprint_reads_the_finest_level_and_one_without_texels_is
         d.message.contains("12×8") && d.message.contains("power-of-two"),
         "{}",
         d.message
+    );
+}
+
+#[test]
+fn what_the_ranges_decide_is_folded_before_analysis() {
+    // Found by the random programs (refused with E0801): the branch can never run (q < 0.5),
+    // and `min(b, -0.5)` is always -0.5, so the division is by a constant; sized as written,
+    // the cube of `screen.y` and a division by a varying `min` missed the target.
+    let s = compile_text(
+        "surface s(varying q: float in [-2, -1.8], varying b: float in [0, 0.25]) -> float {\n\
+         var v = screen.y;\n\
+         if 0.5 < q { v = v * v * v; }\n\
+         return clamp(-(v / min(b, -0.5)) * 0.001, 0.0, 1.0);\n}",
+    );
+    let binding = Binding::new(&s, &[]).unwrap();
+    let folded = decided::fold(
+        &specialize(&s, &binding),
+        &View::default(),
+        &Default::default(),
+    );
+    for (_, v) in folded.values.iter() {
+        assert!(
+            !matches!(
+                v.expr,
+                Expr::Call {
+                    fun: crate::ir::Builtin::Min,
+                    ..
+                } | Expr::Binary {
+                    op: BinaryOp::Lt | BinaryOp::Gt,
+                    ..
+                } | Expr::Select { .. }
+            ),
+            "{:?} survived",
+            v.expr
+        );
+    }
+    machine_matches_exact(machine_plan_of(&s).0, 300);
+}
+
+#[test]
+fn a_sqrt_of_a_value_never_positive_is_zero() {
+    // sqrt(x) is 0 for x ≤ 0; the nested sqrt at 0 was refused as ill-conditioned (E0801).
+    let s = compile_text(
+        "surface s(varying w: vec2 in [-2, -1.75]) -> float {\n\
+         return sqrt(sqrt(w.y)) + 0.25;\n}",
+    );
+    let mp = machine_matches_exact(machine_plan_of(&s).0, 50);
+    assert!(
+        mp.stats.clocks < 40,
+        "a constant output: {}",
+        mp.stats.clocks
+    );
+}
+
+#[test]
+fn an_operand_a_literal_makes_irrelevant_is_not_sized() {
+    // Found by the random programs (refused with E0801, "65 bits"): `pow(x, 0)` is 1, and
+    // `mix(a, b, 0)` is `a`; the analysis gave the ignored operand no fraction bits, so a
+    // divisor's range reached 0. At another weight the same mix compiles as written.
+    for text in [
+        "surface s(varying uv: vec2 in [0, 0.25] perspective) -> vec3 {\n\
+         return vec3(pow(uv.x, 0)) * 0.5;\n}",
+        "surface s(varying n: vec3 unit, varying w: vec2 in [-0.75, -0.5], uniform t: float = 0.0) -> vec3 {\n\
+         return mix(vec3(0.5), -n / (-w.y), t);\n}",
+    ] {
+        let s = compile_text(text);
+        machine_matches_exact(machine_plan_of(&s).0, 100);
+    }
+    let s = compile_text(
+        "surface s(varying n: vec3 unit, varying w: vec2 in [-0.75, -0.5], uniform t: float in [0, 1] = 0.0) -> vec3 {\n\
+         return mix(vec3(0.5), -n / (-w.y), t);\n}",
+    );
+    let binding = Binding::new(&s, &[("t".into(), ConstValue::Float(0.25))]).unwrap();
+    let plan = machine_plan(
+        &s,
+        &binding,
+        &TextureTable::default(),
+        &View::default(),
+        Accuracy::default(),
+    )
+    .expect("compiles")
+    .0;
+    assert!(
+        plan.surface.values.iter().any(|(_, v)| matches!(
+            v.expr,
+            Expr::Binary {
+                op: BinaryOp::Div,
+                ..
+            }
+        )),
+        "at t = 0.25 the division stays"
     );
 }
