@@ -1,8 +1,9 @@
 //! The CPU reference rasterizer, in the machine's integer model: per region, every binned
 //! primitive's coverage and depth evaluated at pixel centres exactly as the QEE will
 //! ([`setup`]: integer edge and depth expressions, stepped incrementally), spheres by
-//! the integer quadratic the QEE evaluates ([`sphere`]; a sphere across the near or far
-//! plane by its exact ray intersection); the z-buffer keeps per pixel the depth code and the
+//! the integer quadratic the QEE evaluates and their depth by the integer code the machine
+//! computes ([`sphere`]; a sphere across the near or far plane by its exact ray
+//! intersection); the z-buffer keeps per pixel the depth code and the
 //! primitive seen. [`varyings`] then computes, for visible pixels only, what each varying
 //! holds there.
 
@@ -78,10 +79,22 @@ pub fn rasterize_region(geometry: &Geometry, k: usize) -> RegionRaster {
                 let r = sphere.rect.intersect(&rect);
                 for py in r.y0..r.y1 {
                     for px in r.x0..r.x1 {
-                        let Some(hit) = sphere.covered_hit(&view, px, py) else {
-                            continue;
+                        // The shared integer code where the sphere has one (the machine
+                        // computes the same), else the exact hit's.
+                        let code = match sphere.coverage.as_deref() {
+                            Some(q) if q.depth.is_some() => {
+                                if !q.covers(&sphere.rect, px, py) {
+                                    continue;
+                                }
+                                q.depth.as_ref().map_or(0, |d| d.code_at(q, px, py))
+                            }
+                            _ => {
+                                let Some(hit) = sphere.covered_hit(&view, px, py) else {
+                                    continue;
+                                };
+                                depth_code(view.depth_of_distance(hit.distance))
+                            }
                         };
-                        let code = depth_code(view.depth_of_distance(hit.distance));
                         let i = (py - rect.y0) as usize * width + (px - rect.x0) as usize;
                         if code < depth[i] {
                             depth[i] = code;

@@ -16,19 +16,33 @@
 //!
 //! Only spheres wholly between the near and far planes get a quadratic: there `Q ≥ 0` means
 //! the near root lies in `[near, far]`. Others keep the exact per-pixel ray test on the CPU
-//! and are refused by the machine (E1213).
+//! and are refused by the machine (E1211).
+//!
+//! **Depth** ([`SphereDepth`]): with the eye ray `o + t·d` in shape space, the near hit's
+//! `1/t = (−b + √disc)/c` (`b = o·d` affine in the pixel, `c = o·o − r² > 0`), and the
+//! depth `K·(1 − near/t)` is affine in `1/t`: **a plane plus a constant times `√disc`**. The
+//! root comes from a finer radicand `R = max(0, Q·2^j + Q₂)`, where the refinement `Q₂` is a
+//! second integer quadratic holding what rounding `Q`'s coefficients dropped (the pair is
+//! the discriminant scaled by `2^(s+j)` with each coefficient rounded once); then
+//! `S = ⌊√R⌋` and the code is `⌊(P(X, Y) + G·S) / 2^m⌋` with an integer plane `P` (about
+//! the reference pixel) and integer gain `G`. The CPU reference evaluates exactly this
+//! integer function; the machine computes it bit-serially, so both give the same code at
+//! every pixel. Its distance from `DEPTH_MAX · depth` of the exact hit is at most
+//! [`SphereDepth::bound`] codes (the roundings of `P` and `G`, the root's floor and the
+//! radicand's rounding, `√ε` at the silhouette where `√` is steepest), tested.
 
 use glam::{DMat4, DVec3};
 use ppsl_compiler::ir::View;
 
 use crate::geometry::bin::PixelRect;
+use crate::raster::setup::DEPTH_MAX;
 
 /// The magnitude the scaled discriminant keeps below over the sphere's box: one guard bit
 /// under the sign of a 32-bit QEE word.
 pub const SPHERE_MAGNITUDE_BITS: u32 = 30;
 
 /// One sphere's integer coverage expression.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SphereQuadratic {
     /// `[A, B, C, D, E, F]` of `A·x + B·y + C + D·x² + E·x·y + F·y²`, absolute pixel indices.
     pub coeffs: [i128; 6],
@@ -38,6 +52,130 @@ pub struct SphereQuadratic {
     pub reference: (i64, i64),
     /// The scale exponent `s` (the discriminant times `2^s`).
     pub scale_log2: i32,
+    /// The integer depth code; `None` when its range could leave the codes' (the CPU then
+    /// keeps the exact hit's code and the machine refuses the sphere, E1213).
+    pub depth: Option<SphereDepth>,
+}
+
+/// The largest refinement shift `j`: the radicand `Q·2^j + Q₂` stays below `2^49`, a root of
+/// 25 bits.
+pub const REFINE_MAX: u32 = 18;
+
+/// A sphere's depth code as an exact integer function of the pixel (module doc).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SphereDepth {
+    /// The refinement quadratic `Q₂`: absolute (`[A, B, C, D, E, F]` as the QEE's) and
+    /// about the reference pixel.
+    pub refine: [i128; 6],
+    pub refine_centred: [i128; 6],
+    /// `j`: the radicand is `R = max(0, Q·2^j + Q₂)`.
+    pub refine_shift: u32,
+    /// `h`: `S = ⌊√R⌋ ≈ √disc · 2^h` (disc in the ray's own units).
+    pub root_shift: i32,
+    /// `[A, B, C]` of the plane `P = C + (A·X + B·Y)·2^plane_shift` about the reference
+    /// pixel (its slopes coarser than its constant: the slopes' variation over the box is
+    /// one QEE stream).
+    pub plane: [i128; 3],
+    pub plane_shift: u32,
+    /// `G` (≤ 0: a larger root is nearer).
+    pub gain: i128,
+    /// `m`: the code is `⌊(P + G·S) / 2^m⌋` (the constant holds the half for rounding).
+    pub drop: u32,
+    /// A bound on the root `S` over the sphere's box.
+    pub root_max: i128,
+    /// The bound on `|code − DEPTH_MAX·depth|` of the exact hit, in codes.
+    pub bound: f64,
+}
+
+impl SphereDepth {
+    /// The radicand `R = max(0, Q·2^j + Q₂)` at pixel `(px, py)`.
+    pub fn radicand(&self, q: &SphereQuadratic, px: i64, py: i64) -> i128 {
+        let fine = (q.at(px, py) << self.refine_shift) + quadratic_at(&self.refine, px, py);
+        fine.max(0)
+    }
+
+    /// The root `S = ⌊√R⌋` at pixel `(px, py)`.
+    pub fn root(&self, q: &SphereQuadratic, px: i64, py: i64) -> i128 {
+        self.radicand(q, px, py).isqrt()
+    }
+
+    /// The depth code at a covered pixel `(px, py)`: `⌊(P + G·S) / 2^m⌋`, within the codes'
+    /// range wherever `R`'s root is within [`SphereDepth::root_max`] (the graphics processor
+    /// checked it; the clamp only keeps the function total).
+    pub fn code_at(&self, q: &SphereQuadratic, px: i64, py: i64) -> u32 {
+        let (x, y) = (
+            i128::from(px - q.reference.0),
+            i128::from(py - q.reference.1),
+        );
+        let [a, b, c] = self.plane;
+        let p = c + ((a * x + b * y) << self.plane_shift);
+        let v = (p + self.gain * self.root(q, px, py)) >> self.drop;
+        v.clamp(0, i128::from(DEPTH_MAX)) as u32
+    }
+}
+
+/// `A·x + B·y + C + D·x² + E·x·y + F·y²`.
+pub fn quadratic_at(k: &[i128; 6], px: i64, py: i64) -> i128 {
+    let [a, b, c, d, e, f] = *k;
+    let (x, y) = (i128::from(px), i128::from(py));
+    a * x + b * y + c + d * x * x + e * x * y + f * y * y
+}
+
+/// The centred coefficients `[X, Y, 1, X², XY, Y²]` about `(xr, yr)` expanded exactly into
+/// absolute pixel indices.
+pub fn absolute(k: &[i128; 6], xr: i64, yr: i64) -> [i128; 6] {
+    let (x, y) = (i128::from(xr), i128::from(yr));
+    let [kx, ky, k1, kxx, kxy, kyy] = *k;
+    [
+        kx - 2 * kxx * x - kxy * y,
+        ky - 2 * kyy * y - kxy * x,
+        k1 - kx * x - ky * y + kxx * x * x + kxy * x * y + kyy * y * y,
+        kxx,
+        kxy,
+        kyy,
+    ]
+}
+
+/// `Σ |k_i|·mono_i`: a bound on a centred quadratic's magnitude over a box whose monomials'
+/// largest magnitudes are `mono`.
+pub fn magnitude(k: &[i128; 6], mono: &[i128; 6]) -> i128 {
+    k.iter().zip(mono).map(|(k, m)| k.abs() * m).sum()
+}
+
+/// The largest magnitudes of `[X, Y, 1, X², XY, Y²]` over `r` about `(xr, yr)`.
+pub fn monomials(r: &PixelRect, xr: i64, yr: i64) -> [i128; 6] {
+    let mx = i128::from((r.x0 - xr).abs().max((r.x1 - 1 - xr).abs()));
+    let my = i128::from((r.y0 - yr).abs().max((r.y1 - 1 - yr).abs()));
+    [mx, my, 1, mx * mx, mx * my, my * my]
+}
+
+/// A quadratic known in f64 (`exact`, centred, already in its integer units) split into the
+/// rounded coarse part `coarse` and a refinement at the largest shift `j ≤ max_shift` (of
+/// parity `parity` when given) whose magnitude over the box (`mono`) stays below
+/// `2^limit_bits`: `(j, refinement)` with `coarse·2^j + refinement = round(exact·2^j)`.
+pub fn refinement(
+    exact: &[f64; 6],
+    coarse: &[i128; 6],
+    mono: &[i128; 6],
+    max_shift: u32,
+    parity: Option<u32>,
+    limit_bits: u32,
+) -> Option<(u32, [i128; 6])> {
+    (0..=max_shift).rev().find_map(|j| {
+        if parity.is_some_and(|p| j % 2 != p % 2) {
+            return None;
+        }
+        let scale = 2f64.powi(j as i32);
+        let mut r = [0i128; 6];
+        for i in 0..6 {
+            let fine = (exact[i] * scale).round();
+            if !fine.is_finite() || fine.abs() >= 2f64.powi(110) {
+                return None;
+            }
+            r[i] = fine as i128 - (coarse[i] << j);
+        }
+        (magnitude(&r, mono) < 1i128 << limit_bits).then_some((j, r))
+    })
 }
 
 impl SphereQuadratic {
@@ -130,22 +268,99 @@ pub fn sphere_quadratic(
         return None;
     }
     let scale = 2f64.powi(scale_log2);
-    let k = centred.map(|c| (c * scale).round() as i128);
-    let (x, y) = (i128::from(xr), i128::from(yr));
-    let [kx, ky, k1, kxx, kxy, kyy] = k;
-    let coeffs = [
-        kx - 2 * kxx * x - kxy * y,
-        ky - 2 * kyy * y - kxy * x,
-        k1 - kx * x - ky * y + kxx * x * x + kxy * x * y + kyy * y * y,
-        kxx,
-        kxy,
-        kyy,
-    ];
-    Some(SphereQuadratic {
+    let scaled = centred.map(|c| c * scale);
+    let k = scaled.map(|c| c.round() as i128);
+    let coeffs = absolute(&k, xr, yr);
+    let mut q = SphereQuadratic {
         coeffs,
         centred: k,
         reference: (xr, yr),
         scale_log2,
+        depth: None,
+    };
+    let ray = RayTerms {
+        b: [ou * ax, ov * ay, ou * s0 + ov * t0 + ow],
+        c,
+    };
+    q.depth = sphere_depth(view, &q, &scaled, &ray, rect);
+    Some(q)
+}
+
+/// The ray terms the depth needs: `b = o·d = b[2] + b[0]·X + b[1]·Y` about the reference
+/// pixel, and `c = o·o − r²`.
+#[derive(Debug, Clone, Copy)]
+pub struct RayTerms {
+    pub b: [f64; 3],
+    pub c: f64,
+}
+
+/// The integer depth of a sphere (module doc), or `None` when its codes could leave
+/// `[0, DEPTH_MAX]`. `scaled` is the discriminant's centred f64 coefficients times `2^s`.
+fn sphere_depth(
+    view: &View,
+    q: &SphereQuadratic,
+    scaled: &[f64; 6],
+    ray: &RayTerms,
+    rect: &PixelRect,
+) -> Option<SphereDepth> {
+    let (xr, yr) = q.reference;
+    let mono = monomials(rect, xr, yr);
+    let s = q.scale_log2;
+    // s + j even, so that √(disc·2^(s+j)) = √disc·2^h with an integer h.
+    let parity = s.rem_euclid(2) as u32;
+    let (j, refine_centred) = refinement(scaled, &q.centred, &mono, REFINE_MAX, Some(parity), 31)?;
+    let h = (s + j as i32) / 2;
+    let radicand_max = (magnitude(&q.centred, &mono) << j) + magnitude(&refine_centred, &mono);
+    let root_max = radicand_max.isqrt() + 1;
+    // depth·DEPTH_MAX = κ0 + κ·b − κ·√disc.
+    let dmax = f64::from(DEPTH_MAX);
+    let k = view.far / (view.far - view.near);
+    let kappa = dmax * k * view.near / ray.c;
+    let k0 = dmax * k;
+    let (mx, my) = (mono[0] as f64, mono[1] as f64);
+    let variation = kappa * (ray.b[0].abs() * mx + ray.b[1].abs() * my);
+    if !(kappa.is_finite() && kappa > 0.0) {
+        return None;
+    }
+    // The code's fraction bits m: the gain's rounding (½ per unit of the root) below ¼ code.
+    let m = (128 - root_max.leading_zeros()) + 1;
+    // The plane's slopes at 2^mp, its variation over the box below 2^29 (one QEE stream).
+    let mp = if variation > 0.0 {
+        ((2f64.powi(29) / variation).log2().floor() as i32).clamp(0, m as i32)
+    } else {
+        m as i32
+    } as u32;
+    let a = (kappa * ray.b[0] * 2f64.powi(mp as i32)).round() as i128;
+    let b = (kappa * ray.b[1] * 2f64.powi(mp as i32)).round() as i128;
+    let unit = 2f64.powi(m as i32);
+    let c = ((k0 + kappa * ray.b[2] + 0.5) * unit).round() as i128;
+    let gain = (-kappa * 2f64.powi(m as i32 - h)).round() as i128;
+    let v = (a.abs() * mono[0] + b.abs() * mono[1]) << (m - mp);
+    let lo = (c - v + gain.min(0) * root_max) >> m;
+    let hi = (c + v + gain.max(0) * root_max) >> m;
+    if lo < 0 || hi > i128::from(DEPTH_MAX) {
+        return None;
+    }
+    // The bound: the plane's three roundings, the gain's rounding times the root, the
+    // root's floor and the radicand's rounding (½ per coefficient: ε = ½·Σ mono; √ε where
+    // the radicand is near 0), the final floor against the exact code's ½, and a margin for
+    // the f64 terms.
+    let plane_err = 0.5 * (mx + my) / 2f64.powi(mp as i32) + 0.5 / unit;
+    let gain_err = 0.5 * root_max as f64 / unit;
+    let eps = 0.5 * mono.iter().map(|&v| v as f64).sum::<f64>() + 1.0;
+    let root_err = kappa * 2f64.powi(-h) * (1.0 + eps.sqrt());
+    let bound = 0.5 + plane_err + gain_err + root_err + 1e-9 * k0;
+    Some(SphereDepth {
+        refine: absolute(&refine_centred, xr, yr),
+        refine_centred,
+        refine_shift: j,
+        root_shift: h,
+        plane: [a, b, c],
+        plane_shift: m - mp,
+        gain,
+        drop: m,
+        root_max,
+        bound,
     })
 }
 
@@ -192,6 +407,56 @@ mod tests {
             }
         }
         assert!(covered > 500, "{covered}");
+    }
+
+    /// The integer depth code against the exact hit's depth (f64), over the covered pixels
+    /// of spheres near and far, large and small: within the stated bound everywhere.
+    #[test]
+    fn the_integer_depth_is_within_its_bound_of_the_exact_depth() {
+        let view = view();
+        let mv = DMat4::IDENTITY;
+        let mut worst_ratio = 0.0f64;
+        let mut checked = 0;
+        for (center, radius) in [
+            (DVec3::new(0.4, -0.3, -4.0), 0.8),
+            (DVec3::new(-0.2, 0.1, -2.0), 0.9),
+            (DVec3::new(1.0, 0.5, -12.0), 0.5),
+            (DVec3::new(0.0, 0.0, -30.0), 4.0),
+        ] {
+            let rect = PixelRect {
+                x0: 0,
+                y0: 0,
+                x1: 200,
+                y1: 160,
+            };
+            let q = sphere_quadratic(&view, &mv, &mv, center, radius, &rect).unwrap();
+            let d = q.depth.expect("an integer depth");
+            assert!(d.bound < 40.0, "{}", d.bound);
+            println!(
+                "bound {:.2} codes (j = {}, m = {})",
+                d.bound, d.refine_shift, d.drop
+            );
+            let o = -center;
+            for py in rect.y0..rect.y1 {
+                for px in rect.x0..rect.x1 {
+                    if !q.covers(&rect, px, py) {
+                        continue;
+                    }
+                    let [sx, sy] = view.eye_slope([px as f64 + 0.5, py as f64 + 0.5]);
+                    let dir = DVec3::new(sx, sy, -1.0);
+                    let (a, b) = (dir.dot(dir), o.dot(dir));
+                    let disc = (b * b - a * (o.dot(o) - radius * radius)).max(0.0);
+                    let t = (-b - disc.sqrt()) / a;
+                    let exact = view.depth_of_distance(t) * f64::from(DEPTH_MAX);
+                    let err = (f64::from(d.code_at(&q, px, py)) - exact).abs();
+                    assert!(err <= d.bound, "({px}, {py}): {err} > {}", d.bound);
+                    worst_ratio = worst_ratio.max(err / d.bound);
+                    checked += 1;
+                }
+            }
+        }
+        assert!(checked > 5000, "{checked}");
+        println!("{checked} pixels, worst error {worst_ratio:.3} of the bound");
     }
 
     #[test]
