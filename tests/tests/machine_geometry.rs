@@ -72,6 +72,13 @@ struct Compared {
     unit_fields: usize,
     /// Pixel components of perspective terms checked.
     perspective_fields: usize,
+    /// Pixel components of a sphere's normal checked, the largest error (LSBs) and the
+    /// largest bound stated.
+    sphere_normals: usize,
+    worst_sphere_normal: i64,
+    sphere_bound: f64,
+    /// Spheres whose G-buffer went to the backing store around their root.
+    stored: usize,
 }
 
 /// Runs the geometry pass of every region with primitives and compares with the CPU.
@@ -94,6 +101,13 @@ fn compare_scene(scene: &Scene, materials: &[FrameMaterial], machine: &Machine) 
         assert_eq!(gp.clocks, machine.program_clocks(&gp.program));
         out.primitives += gp.primitives;
         out.clocks += gp.clocks;
+        out.stored += gp.spheres.iter().filter(|s| s.stored).count();
+        let sphere_bound = gp
+            .spheres
+            .iter()
+            .map(|s| s.normal_bound_lsb)
+            .fold(0.0, f64::max);
+        out.sphere_bound = out.sphere_bound.max(sphere_bound);
         let rect = geometry.regions.rect(k);
         let mut sim = Simulator::new(machine);
         sim.set_origin(rect.x0, rect.y0);
@@ -163,6 +177,31 @@ fn compare_scene(scene: &Scene, materials: &[FrameMaterial], machine: &Machine) 
                                 "pixel ({px}, {py}) depth: machine {got}, CPU {want}"
                             );
                             out.depth_fields += 1;
+                        }
+                        FieldSource::Unit {
+                            attribute,
+                            component,
+                            ..
+                        }
+                        | FieldSource::Plane {
+                            attribute,
+                            component,
+                            ..
+                        } if matches!(p, Primitive::Sphere(_)) => {
+                            // A sphere's normal: within the bound its plan states of the
+                            // exact normal (the CPU's, quantized).
+                            let v = interpolate(&geometry, p, px, py, attribute, false).value
+                                [component];
+                            let want = f.format.quantize(v.clamp(-1.0, 1.0));
+                            let err = (got - want).abs();
+                            assert!(
+                                err as f64 <= sphere_bound,
+                                "pixel ({px}, {py}) sphere normal {}: machine {got}, CPU {want}, \
+                                 bound {sphere_bound}",
+                                f.name
+                            );
+                            out.worst_sphere_normal = out.worst_sphere_normal.max(err);
+                            out.sphere_normals += 1;
                         }
                         FieldSource::Unit {
                             attribute,
@@ -469,13 +508,32 @@ fn what_is_not_built_is_refused_with_its_code() {
             .find_map(|k| geometry_program(&geometry, k, scene, &raster, &layout, &machine).err())
             .expect("some region is refused")
     };
+    // A sphere's `uv` (an atan2 and an asin per pixel) and an ellipsoid's normal: E1213.
     let mut b = SceneBuilder::new(64, 64);
     b.look_from([0.0, 0.0, 3.0], [0.0, 0.0, 0.0]);
-    let m = b.material_source("a", FLAT, &[]);
+    let m = b.material_source(
+        "a",
+        "surface s(varying uv: vec2 in [0, 1]) -> float { return uv.x; }",
+        &[],
+    );
     b.sphere([0.0, 0.0, 0.0], 0.5, m);
     let e = first_error(&b.build());
     assert_eq!(e.code().as_str(), "E1213", "{e}");
-    assert!(e.to_string().contains("sphere"), "{e}");
+    assert!(e.to_string().contains("atan2"), "{e}");
+    let mut b = SceneBuilder::new(64, 64);
+    b.look_from([0.0, 0.0, 3.0], [0.0, 0.0, 0.0]);
+    let m = b.material_source("a", FLAT, &[]);
+    b.object(
+        ppsl_runtime::scene::Shape::Sphere {
+            center: glam::Vec3::ZERO,
+            radius: 0.5,
+        },
+        glam::Mat4::from_scale(glam::Vec3::new(1.5, 1.0, 1.0)),
+        m,
+    );
+    let e = first_error(&b.build());
+    assert_eq!(e.code().as_str(), "E1213", "{e}");
+    assert!(e.to_string().contains("ellipsoid"), "{e}");
     // A sphere across the near plane has no quadratic: E1211.
     let mut b = SceneBuilder::new(64, 64);
     b.look_from([0.0, 0.0, 3.0], [0.0, 0.0, 0.0]);
@@ -611,6 +669,39 @@ fn sphere_coverage_matches_the_cpu_exactly() {
     // The rounded discriminant's sign differs from the exact one on few pixels.
     assert!(band * 200 < covered, "{band} of {covered}");
     println!("sphere coverage: {covered} pixels, {band} differ from the exact ray test");
+}
+
+/// Spheres' depth and normal from the microcode: coverage, depth codes and material ids
+/// identical to the CPU reference's pixel for pixel — spheres overlapping each other and a
+/// tilted plane that cuts through one — and every decoded normal component within the bound
+/// its plan states of the exact normal; on 32 × 32 arrays (spheres across many regions).
+#[test]
+fn spheres_depth_and_normal_match_the_cpu() {
+    let machine = Machine {
+        array_width: 32,
+        array_height: 32,
+        ..Machine::default()
+    };
+    let mut b = SceneBuilder::new(160, 120);
+    b.look_from([0.0, 0.8, 4.0], [0.0, 0.0, 0.0]);
+    let m = b.material_source("a", FLAT, &[]);
+    let mut rng = Rng::new(5);
+    let mut f = || (rng.next_u64() % 20001) as f32 / 10000.0 - 1.0;
+    for _ in 0..6 {
+        let c = [1.8 * f(), 1.2 * f(), 1.0 * f()];
+        let r = 0.1 + 0.4 * (f() + 1.0);
+        b.sphere(c, r, m);
+    }
+    // A tilted plane through the middle: it and the spheres cut each other.
+    b.plane([0.0, 0.0, 0.0], [0.3, 1.0, 0.4], 5.0, m);
+    let scene = b.build();
+    let c = compare_scene(&scene, &materials_of(&scene), &machine);
+    assert!(c.sphere_normals > 3 * 3000, "{c:?}");
+    assert!(c.sphere_bound <= 4.0, "{c:?}");
+    println!(
+        "spheres: {} pixels, {} normal components, worst {} LSB (bound {:.2}), {} stored",
+        c.covered, c.sphere_normals, c.worst_sphere_normal, c.sphere_bound, c.stored
+    );
 }
 
 #[test]

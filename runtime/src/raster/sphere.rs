@@ -107,10 +107,19 @@ impl SphereDepth {
             i128::from(px - q.reference.0),
             i128::from(py - q.reference.1),
         );
-        let [a, b, c] = self.plane;
-        let p = c + ((a * x + b * y) << self.plane_shift);
-        let v = (p + self.gain * self.root(q, px, py)) >> self.drop;
+        let v = self.linear().at(x, y, self.root(q, px, py));
         v.clamp(0, i128::from(DEPTH_MAX)) as u32
+    }
+
+    /// The code as a [`RootLinear`].
+    pub fn linear(&self) -> RootLinear {
+        RootLinear {
+            plane: self.plane,
+            plane_shift: self.plane_shift,
+            gain: self.gain,
+            drop: self.drop,
+            error: self.bound,
+        }
     }
 }
 
@@ -317,51 +326,120 @@ fn sphere_depth(
     let k = view.far / (view.far - view.near);
     let kappa = dmax * k * view.near / ray.c;
     let k0 = dmax * k;
-    let (mx, my) = (mono[0] as f64, mono[1] as f64);
-    let variation = kappa * (ray.b[0].abs() * mx + ray.b[1].abs() * my);
     if !(kappa.is_finite() && kappa > 0.0) {
         return None;
     }
-    // The code's fraction bits m: the gain's rounding (½ per unit of the root) below ¼ code.
-    let m = (128 - root_max.leading_zeros()) + 1;
-    // The plane's slopes at 2^mp, its variation over the box below 2^29 (one QEE stream).
-    let mp = if variation > 0.0 {
-        ((2f64.powi(29) / variation).log2().floor() as i32).clamp(0, m as i32)
-    } else {
-        m as i32
-    } as u32;
-    let a = (kappa * ray.b[0] * 2f64.powi(mp as i32)).round() as i128;
-    let b = (kappa * ray.b[1] * 2f64.powi(mp as i32)).round() as i128;
-    let unit = 2f64.powi(m as i32);
-    let c = ((k0 + kappa * ray.b[2] + 0.5) * unit).round() as i128;
-    let gain = (-kappa * 2f64.powi(m as i32 - h)).round() as i128;
-    let v = (a.abs() * mono[0] + b.abs() * mono[1]) << (m - mp);
-    let lo = (c - v + gain.min(0) * root_max) >> m;
-    let hi = (c + v + gain.max(0) * root_max) >> m;
+    let eps = radicand_rounding(&mono);
+    let code = RootLinear::new(
+        [kappa * ray.b[0], kappa * ray.b[1], k0 + kappa * ray.b[2]],
+        -kappa,
+        0,
+        true,
+        &RootTerms { h, root_max, eps },
+        &mono,
+    )?;
+    let [a, b, c] = code.plane;
+    let v = (a.abs() * mono[0] + b.abs() * mono[1]) << code.plane_shift;
+    let g = code.gain;
+    let lo = (c - v + g.min(0) * root_max) >> code.drop;
+    let hi = (c + v + g.max(0) * root_max) >> code.drop;
     if lo < 0 || hi > i128::from(DEPTH_MAX) {
         return None;
     }
-    // The bound: the plane's three roundings, the gain's rounding times the root, the
-    // root's floor and the radicand's rounding (½ per coefficient: ε = ½·Σ mono; √ε where
-    // the radicand is near 0), the final floor against the exact code's ½, and a margin for
-    // the f64 terms.
-    let plane_err = 0.5 * (mx + my) / 2f64.powi(mp as i32) + 0.5 / unit;
-    let gain_err = 0.5 * root_max as f64 / unit;
-    let eps = 0.5 * mono.iter().map(|&v| v as f64).sum::<f64>() + 1.0;
-    let root_err = kappa * 2f64.powi(-h) * (1.0 + eps.sqrt());
-    let bound = 0.5 + plane_err + gain_err + root_err + 1e-9 * k0;
+    // The final floor of `value + ½` against the exact code, and a margin for the f64 terms.
+    let bound = 0.5 + code.error + 1e-9 * k0;
     Some(SphereDepth {
         refine: absolute(&refine_centred, xr, yr),
         refine_centred,
         refine_shift: j,
         root_shift: h,
-        plane: [a, b, c],
-        plane_shift: m - mp,
-        gain,
-        drop: m,
+        plane: code.plane,
+        plane_shift: code.plane_shift,
+        gain: code.gain,
+        drop: code.drop,
         root_max,
         bound,
     })
+}
+
+/// `ε`: how far the refined radicand may be from the exact discriminant (in its units): ½
+/// per rounded coefficient over the box, and 1 for the f64 terms.
+pub fn radicand_rounding(mono: &[i128; 6]) -> f64 {
+    0.5 * mono.iter().map(|&v| v as f64).sum::<f64>() + 1.0
+}
+
+/// What a [`RootLinear`] knows of the root `S = ⌊√R⌋`: `S ≈ √disc·2^h`, `S ≤ root_max`, and
+/// the radicand within `eps` of `disc·2^(2h)`.
+#[derive(Debug, Clone, Copy)]
+pub struct RootTerms {
+    pub h: i32,
+    pub root_max: i128,
+    pub eps: f64,
+}
+
+/// An integer `⌊(C + (A·X + B·Y)·2^shift + G·S) / 2^drop⌋` standing for the real
+/// `p₀ + p_x·X + p_y·Y + γ·√disc` in units of `2^-out` (`X`, `Y` about the reference pixel):
+/// the constant and gain carry `drop` guard bits (the gain's rounding, ½ per unit of `S`,
+/// stays below ¼ unit), the slopes as many as keep their variation over the box below
+/// `2^29` (one QEE stream).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RootLinear {
+    pub plane: [i128; 3],
+    pub plane_shift: u32,
+    pub gain: i128,
+    pub drop: u32,
+    /// A bound on `|value·2^drop/2^drop − real·2^out|` before the final floor, in output
+    /// units: the roundings of the plane and the gain, the root's floor and the radicand's
+    /// rounding (`√ε` where the radicand is near 0).
+    pub error: f64,
+}
+
+impl RootLinear {
+    /// `p = [p_x, p_y, p₀]`; with `round`, half an output unit is added (the floor then
+    /// rounds to nearest). `None` when the numbers do not fit.
+    pub fn new(
+        p: [f64; 3],
+        gamma: f64,
+        out: i32,
+        round: bool,
+        root: &RootTerms,
+        mono: &[i128; 6],
+    ) -> Option<RootLinear> {
+        let m = (128 - root.root_max.leading_zeros()) as i32 + 1;
+        let l = out + m;
+        let (mx, my) = (mono[0] as f64, mono[1] as f64);
+        let variation = p[0].abs() * mx + p[1].abs() * my;
+        let lp = if variation > 0.0 {
+            ((2f64.powi(29) / variation).log2().floor() as i32).min(l)
+        } else {
+            l
+        };
+        if !(p.iter().all(|v| v.is_finite()) && gamma.is_finite()) || lp < -60 || l > 100 {
+            return None;
+        }
+        let a = (p[0] * 2f64.powi(lp)).round() as i128;
+        let b = (p[1] * 2f64.powi(lp)).round() as i128;
+        let half = if round { 0.5 } else { 0.0 };
+        let c = ((p[2] * 2f64.powi(out) + half) * 2f64.powi(m)).round() as i128;
+        let gain = (gamma * 2f64.powi(l - root.h)).round() as i128;
+        let error = 0.5 * (mx + my) * 2f64.powi(out - lp)
+            + 0.5 * 2f64.powi(-m)
+            + 0.5 * root.root_max as f64 * 2f64.powi(-m)
+            + gamma.abs() * 2f64.powi(out - root.h) * (1.0 + root.eps.sqrt());
+        Some(RootLinear {
+            plane: [a, b, c],
+            plane_shift: (l - lp) as u32,
+            gain,
+            drop: m as u32,
+            error,
+        })
+    }
+
+    /// The integer at `(X, Y)` about the reference pixel with root `s`.
+    pub fn at(&self, x: i128, y: i128, s: i128) -> i128 {
+        let [a, b, c] = self.plane;
+        (c + ((a * x + b * y) << self.plane_shift) + self.gain * s) >> self.drop
+    }
 }
 
 #[cfg(test)]

@@ -25,7 +25,9 @@ pub mod depth;
 pub mod edges;
 pub mod emit;
 pub mod fields;
+pub mod place;
 pub mod sphere;
+pub mod sphere_pixel;
 #[cfg(test)]
 mod tests;
 
@@ -77,6 +79,8 @@ pub struct GeometryProgram {
     /// Primitives it rasterizes (those binned in the region that the graphics processor did
     /// not cull).
     pub primitives: usize,
+    /// Per sphere it rasterizes, what its per-pixel part did.
+    pub spheres: Vec<sphere::SphereStats>,
 }
 
 /// Why a region's geometry pass cannot be made.
@@ -102,13 +106,12 @@ pub enum GeometryError {
     /// Numbers that do not fit the machine's QEE (E1212).
     #[error("{0}")]
     Numerics(String),
-    /// A sphere covered through the QEE whose depth and normal are not built (E1213).
+    /// A sphere whose per-pixel fields the geometry pass cannot make (E1213).
     #[error(
-        "object {object}: a sphere's coverage is built on the machine, but its depth and \
-         normal per pixel (a square root and a divide per pixel) are not yet (render it with \
-         the JIT backend)"
+        "object {object}: the machine's geometry pass cannot make this sphere's fields per \
+         pixel: {reason} (render it with the JIT backend)"
     )]
-    SphereDepth { object: u32 },
+    SphereDepth { object: u32, reason: String },
 }
 
 impl GeometryError {
@@ -250,32 +253,81 @@ pub fn geometry_program(
         true,
     );
     let mut primitives = 0;
+    // The first bit above every material's on-chip G-buffer: a sphere's per-pixel routine
+    // under its coverage works there (or stores the G-buffer first).
+    let gbuffer_end = materials
+        .iter()
+        .flat_map(|m| m.program.gbuffer.entries.iter())
+        .filter(|e| e.block.is_none())
+        .map(|e| e.start + e.width)
+        .max()
+        .unwrap_or(0);
+    let mut sphere_stats = Vec::new();
     for &id in bins {
         let prim = &geometry.primitives[id as usize];
         let object = prim.object();
-        let t = match prim {
-            Primitive::Triangle(t) => t,
-            Primitive::Sphere(s) => match sphere::classify(s, &array) {
-                None => {
+        let (t, rr, tests) = match prim {
+            Primitive::Triangle(t) => {
+                let rr = t.setup.rect.intersect(&array);
+                if rr.is_empty() {
+                    continue;
+                }
+                let tests = t.setup.edges.map(|e| edges::classify(&e, &array));
+                if tests.contains(&EdgeTest::Outside) {
+                    continue;
+                }
+                (t, rr, tests)
+            }
+            Primitive::Sphere(s) => {
+                let (Some(q), Some(coverage)) =
+                    (s.coverage.as_deref(), sphere::classify(s, &array))
+                else {
                     return Err(GeometryError::Primitive {
                         object,
                         what: "a sphere across the near or far plane".into(),
                     });
+                };
+                let sphere::SphereCoverage::Stream {
+                    sides,
+                    quadratic_bits,
+                } = coverage
+                else {
+                    continue;
+                };
+                let plan = material_plan(geometry, scene, materials, &mut plans, object)?;
+                primitives += 1;
+                p.comment(format!("sphere {id} (object {object})"));
+                emit::enable_all(&mut p);
+                sphere::emit_coverage(&mut p, q, &sides, quadratic_bits);
+                let r = s.rect.intersect(&array);
+                let stats = sphere::emit_sphere(
+                    &mut p,
+                    s,
+                    q,
+                    &r,
+                    &geometry.camera.view,
+                    &plan.fields,
+                    layout,
+                    gbuffer_end,
+                    machine,
+                )
+                .map_err(|reason| GeometryError::SphereDepth { object, reason })?;
+                sphere_stats.push(stats);
+                for f in plan.fields.iter() {
+                    if let fields::FieldSource::Constant(raw) = f.source {
+                        emit::const_to_field(&mut p, f.start, u32::from(f.width), raw, false);
+                    }
                 }
-                Some(sphere::SphereCoverage::Culled) => continue,
-                Some(sphere::SphereCoverage::Stream { .. }) => {
-                    return Err(GeometryError::SphereDepth { object });
-                }
-            },
+                emit::const_to_field(
+                    &mut p,
+                    layout.material_start,
+                    u32::from(layout.material_bits),
+                    plan.material as i64 + 1,
+                    false,
+                );
+                continue;
+            }
         };
-        let rr = t.setup.rect.intersect(&array);
-        if rr.is_empty() {
-            continue;
-        }
-        let tests = t.setup.edges.map(|e| edges::classify(&e, &array));
-        if tests.contains(&EdgeTest::Outside) {
-            continue;
-        }
         let m = scene
             .objects
             .get(object as usize)
@@ -405,5 +457,51 @@ pub fn geometry_program(
         program: p,
         clocks,
         primitives,
+        spheres: sphere_stats,
+    })
+}
+
+/// The per-primitive fields of `object`'s material (made at its first primitive), and the
+/// material's index.
+struct ObjectPlan {
+    fields: Vec<FieldPlan>,
+    material: usize,
+}
+
+fn material_plan(
+    geometry: &Geometry,
+    scene: &Scene,
+    materials: &[RasterMaterial<'_>],
+    plans: &mut [Option<MaterialFields>],
+    object: u32,
+) -> Result<ObjectPlan, GeometryError> {
+    let m = scene
+        .objects
+        .get(object as usize)
+        .map(|o| o.material.0 as usize)
+        .filter(|&m| m < materials.len())
+        .ok_or_else(|| {
+            GeometryError::Numerics(format!("object {object} has no material of the frame"))
+        })?;
+    let has_uv = geometry
+        .has_uv
+        .get(object as usize)
+        .copied()
+        .unwrap_or(false);
+    let material = &materials[m];
+    let plan = &plans[m]
+        .get_or_insert_with(|| MaterialFields::new(material))
+        .per_primitive[usize::from(has_uv)];
+    let fields = plan
+        .as_ref()
+        .map_err(|(field, reason)| GeometryError::Field {
+            material: material.material.name.clone(),
+            field: field.clone(),
+            reason: reason.clone(),
+        })?
+        .clone();
+    Ok(ObjectPlan {
+        fields,
+        material: m,
     })
 }

@@ -1,8 +1,10 @@
-//! A sphere's coverage on the machine: the QEE's quadratic terms stream the shared integer
-//! discriminant (`crate::raster::sphere`) and its sign goes into the enable bit, after the
-//! four sides of the sphere's pixel box — so the machine covers exactly the pixels the CPU
-//! reference does.
+//! A sphere on the machine: its coverage through the QEE's quadratic terms, then its depth
+//! code and normal per pixel (`sphere_pixel`), so that every shader serves spheres
+//! unchanged.
 //!
+//! **Coverage.** The QEE's quadratic terms stream the shared integer discriminant
+//! (`crate::raster::sphere`) and its sign goes into the enable bit, after the four sides of
+//! the sphere's pixel box — so the machine covers exactly the pixels the CPU reference does.
 //! Per region the graphics processor resolves each side of the box (a side beyond the array
 //! emits nothing, a box missing the array culls the sphere) and streams just enough bits of
 //! the quadratic for its magnitude over the box ∩ array (at most 31 bits: the quadratic is
@@ -10,16 +12,37 @@
 //! they deliver, as for triangles. Where the box test fails the quadratic's wrapped sign is
 //! irrelevant: `E` is already 0 there.
 //!
-//! Depth and normal are not built: they need `t = (−b − √disc)/a` per pixel (a square root
-//! and a divide per pixel, charged to raster time), refused with E1213.
+//! **Depth and normal** ([`emit_sphere`]), per sphere and region, after the coverage:
+//! phase 1 of `sphere_pixel` under the coverage (the root, the depth code — the CPU
+//! reference's own integer function, so depth order agrees bit for bit — and `τ`'s
+//! numerator); the z-buffer test and write from the code's bits (`depth`); phase 2 under
+//! the narrowed enable (the normal into the material's `N` field, in its format); then the
+//! per-object constants and the material id as for triangles. Phase 1 runs in the bits
+//! above every material's G-buffer when they suffice; else the G-buffer `[0, G)` is stored
+//! to backing-store blocks first and loaded back after the depth test (block moves are
+//! ungated: pixels the sphere covers but does not win get their G-buffer back; `τ`'s
+//! numerator waits at the top of the free bits, above the blocks). Phase 2 writes only
+//! under the enable (its one unmasked bit, the entry mask of product rows, lies above the
+//! G-buffers), so pixels the sphere does not win keep everything. Refused with E1213,
+//! saying why: `uv` (longitude and latitude need an atan2 and an asin, not built), a
+//! `depth` or `perspective` field, an ellipsoid's normal, a depth code whose range could
+//! leave the codes', a routine that does not fit the free bits.
 
-use ppsl_compiler::arch::isa::{Program, QeeLoad};
+use ppsl_compiler::arch::Machine;
+use ppsl_compiler::arch::isa::{Addr, Alu, Dst, Instr, Program, QeeLoad, SrcB, tt};
+use ppsl_compiler::ir::View;
 
+use super::FrameLayout;
+use super::depth;
 use super::edges::{range, signed_bits};
 use super::emit;
+use super::fields::{FieldPlan, FieldSource};
+use super::place::{Pins, append, place};
+use super::sphere_pixel::{NORMAL_FRACTION_MAX, normal_plan, phase1, phase2};
 use crate::geometry::SpherePrim;
 use crate::geometry::bin::PixelRect;
 use crate::raster::sphere::SphereQuadratic;
+use crate::raster::varyings::Attribute;
 
 /// What a sphere needs on one region.
 #[derive(Debug, Clone, PartialEq)]
@@ -124,4 +147,195 @@ pub fn coverage_program(
     }
     emit::enable_all(&mut p);
     Ok(p)
+}
+
+/// What the per-pixel part of one sphere on one region cost and found.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SphereStats {
+    /// Whether the G-buffer went to the backing store around phase 1.
+    pub stored: bool,
+    /// The bound on the normal's components from the exact normal, in LSBs of their field
+    /// (0 without a normal).
+    pub normal_bound_lsb: f64,
+}
+
+/// Emits a covered sphere's depth test and write and its fields (`plans`, its material's
+/// per-primitive fields): the coverage must be in `E` already. `gbuffer_end` is the first
+/// bit above every material's G-buffer. `Err` is the reason for E1213.
+#[allow(clippy::too_many_arguments)]
+pub fn emit_sphere(
+    p: &mut Program,
+    sphere: &SpherePrim,
+    q: &SphereQuadratic,
+    r: &PixelRect,
+    view: &View,
+    plans: &[FieldPlan],
+    layout: &FrameLayout,
+    gbuffer_end: u16,
+    machine: &Machine,
+) -> Result<SphereStats, String> {
+    let d = q.depth.as_ref().ok_or(
+        "its depth codes could come within their rounding of the near or far plane \
+         (the integer depth is not made)",
+    )?;
+    // The material's fields: N from the normal routine, constants from the instruction.
+    let mut normal: [Option<&FieldPlan>; 3] = [None; 3];
+    for f in plans {
+        match &f.source {
+            FieldSource::Constant(_) => {}
+            FieldSource::Plane {
+                attribute: Attribute::Normal,
+                component,
+                lo,
+                hi,
+            } => {
+                if *lo > -1.0 || *hi < 1.0 {
+                    return Err(format!(
+                        "field `{}` declares a range narrower than [-1, 1] for the normal",
+                        f.name
+                    ));
+                }
+                normal[(*component).min(2)] = Some(f);
+            }
+            FieldSource::Unit {
+                attribute: Attribute::Normal,
+                component,
+                ..
+            } => normal[(*component).min(2)] = Some(f),
+            FieldSource::Plane {
+                attribute: Attribute::Uv,
+                ..
+            }
+            | FieldSource::Unit {
+                attribute: Attribute::Uv,
+                ..
+            } => {
+                return Err(format!(
+                    "field `{}` is a sphere's `uv`: longitude and latitude per pixel need an \
+                     atan2 and an asin, not built",
+                    f.name
+                ));
+            }
+            FieldSource::Depth => {
+                return Err(format!(
+                    "field `{}` is `depth`, which on a sphere is not built (its code is)",
+                    f.name
+                ));
+            }
+            FieldSource::Perspective { .. } => {
+                return Err(format!(
+                    "field `{}` is a perspective term, which on a sphere is not built",
+                    f.name
+                ));
+            }
+        }
+    }
+    let wanted = normal.map(|f| f.is_some());
+    let field_frac: Vec<u32> = normal
+        .iter()
+        .flatten()
+        .map(|f| u32::from(f.format.frac_bits))
+        .collect();
+    let frac_field = field_frac.first().copied().unwrap_or(0);
+    if field_frac.iter().any(|&f| f != frac_field) {
+        return Err("its normal's components have different formats".into());
+    }
+    let frac = frac_field.min(NORMAL_FRACTION_MAX);
+    let plan = if wanted.iter().any(|&w| w) {
+        Some(normal_plan(sphere, q, d, view, frac)?)
+    } else {
+        None
+    };
+    let lower = frac_field - frac;
+    let out_bits = normal
+        .iter()
+        .flatten()
+        .map(|f| u32::from(f.width) - lower)
+        .min()
+        .unwrap_or(0);
+    if plan.is_some() && out_bits < frac + 2 {
+        return Err("its normal's field is narrower than [-1, 1] needs".into());
+    }
+    let top = layout.depth_start;
+    let one = phase1(q, d, plan.as_ref(), r);
+    let num_loc: Vec<Addr> = plan
+        .as_ref()
+        .map(|n| (top - n.num_bits..top).collect())
+        .unwrap_or_default();
+    if num_loc.first().is_some_and(|&b| b < gbuffer_end) {
+        return Err("its per-pixel routine has no room above the G-buffers".into());
+    }
+    let outputs1: Vec<(usize, Vec<Addr>)> =
+        one.num.map(|f| (f, num_loc.clone())).into_iter().collect();
+    let pins1 = Pins {
+        outputs: &outputs1,
+        inputs: &[],
+    };
+    let scratch: Vec<Addr> = (gbuffer_end..top).collect();
+    let all: Vec<Addr> = (0..top).collect();
+    let bb = machine.block_bits as u16;
+    let (placed1, blocks) = match place(&one.v, machine, &scratch, &pins1, &|_| true) {
+        Ok(placed) => (placed, Vec::new()),
+        Err(_) => {
+            // The G-buffer to the backing store around phase 1.
+            let n = gbuffer_end.div_ceil(bb.max(1));
+            if bb == 0 || u32::from(n) > machine.store_blocks() || bb > top {
+                return Err(
+                    "its per-pixel routine does not fit and the G-buffer cannot be stored".into(),
+                );
+            }
+            let bases: Vec<(Addr, u16)> = (0..n)
+                .map(|i| ((i * bb).min(gbuffer_end.saturating_sub(bb)), i))
+                .collect();
+            let placed = place(&one.v, machine, &all, &pins1, &|_| true)
+                .map_err(|e| format!("{e} (with the G-buffer stored)"))?;
+            (placed, bases)
+        }
+    };
+    for &(base, block) in &blocks {
+        p.instrs.push(Instr::StoreBlock { base, block });
+    }
+    p.comment("the sphere's root and depth code per pixel");
+    append(p, &placed1.program);
+    depth::test_and_write_bits(p, &placed1.fields[one.code], layout);
+    for &(base, block) in &blocks {
+        p.instrs.push(Instr::LoadBlock { base, block });
+    }
+    let mut stats = SphereStats {
+        stored: !blocks.is_empty(),
+        normal_bound_lsb: 0.0,
+    };
+    let Some(plan) = plan else {
+        return Ok(stats);
+    };
+    let two = phase2(&plan, q.reference, r, wanted, out_bits as u16);
+    let mut outputs2 = Vec::new();
+    for (c, f) in normal.iter().enumerate() {
+        if let (Some(f), Some(o)) = (f, two.outputs[c]) {
+            let start = f.start + lower as u16;
+            outputs2.push((o, (start..start + out_bits as u16).collect()));
+        }
+    }
+    let inputs2 = vec![(two.input, num_loc.clone())];
+    let pins2 = Pins {
+        outputs: &outputs2,
+        inputs: &inputs2,
+    };
+    let placed2 = place(&two.v, machine, &all, &pins2, &|b| b >= gbuffer_end)?;
+    p.comment("the sphere's normal per pixel");
+    for &(from, to) in &placed2.copies {
+        p.alu(Alu::new(
+            tt::A,
+            tt::C,
+            Dst::Mem(to),
+            from,
+            SrcB::Const(false),
+        ));
+    }
+    append(p, &placed2.program);
+    for f in normal.iter().flatten() {
+        emit::const_to_field(p, f.start, lower, 0, false);
+    }
+    stats.normal_bound_lsb = plan.bound_lsb * 2f64.powi(lower as i32) + 0.5;
+    Ok(stats)
 }
