@@ -694,14 +694,59 @@ fn spheres_depth_and_normal_match_the_cpu() {
     }
     // A tilted plane through the middle: it and the spheres cut each other.
     b.plane([0.0, 0.0, 0.0], [0.3, 1.0, 0.4], 5.0, m);
+    // Phong (N s1.21, a 97-bit G-buffer: the root goes around a stored G-buffer) on two
+    // more spheres, one half behind the plane.
+    let phong = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../shaders/phong.ppsl"),
+    )
+    .unwrap();
+    let ph = b.material_source("phong", &phong, &[]);
+    b.sphere([0.6, 0.1, 0.8], 0.45, ph);
+    b.sphere([-0.7, -0.1, 0.2], 0.5, ph);
     let scene = b.build();
     let c = compare_scene(&scene, &materials_of(&scene), &machine);
     assert!(c.sphere_normals > 3 * 3000, "{c:?}");
-    assert!(c.sphere_bound <= 4.0, "{c:?}");
+    assert!(c.stored > 0, "{c:?}");
+    // Phong's s1.21 normal is computed at 18 fraction bits: the bound is 8× the plan's.
+    assert!(c.sphere_bound <= 32.0, "{c:?}");
     println!(
         "spheres: {} pixels, {} normal components, worst {} LSB (bound {:.2}), {} stored",
         c.covered, c.sphere_normals, c.worst_sphere_normal, c.sphere_bound, c.stored
     );
+}
+
+/// The geometry pass of one sphere on one region: its listing (coverage, root, depth code,
+/// z-buffer, `τ`, the normal's `z`, the constant `kd`, the material id) and its clocks.
+#[test]
+fn one_sphere_geometry_listing_and_clocks() {
+    let machine = Machine {
+        array_width: 16,
+        array_height: 16,
+        ..Machine::default()
+    };
+    let mut b = SceneBuilder::new(16, 16);
+    b.look_from([0.0, 0.0, 3.0], [0.0, 0.0, 0.0]);
+    let m = b.material_source("flat", FLAT, &[]);
+    b.sphere([0.1, 0.0, 0.0], 0.5, m);
+    let scene = b.build();
+    let materials = materials_of(&scene);
+    let geometry = Geometry::build(&scene, 16, 16).unwrap();
+    let (layout, programs) = programs(&materials, &geometry, &machine);
+    let raster: Vec<RasterMaterial> = programs
+        .iter()
+        .zip(&materials)
+        .map(|(program, material)| RasterMaterial { program, material })
+        .collect();
+    let gp = geometry_program(&geometry, 0, &scene, &raster, &layout, &machine).unwrap();
+    assert_eq!(gp.spheres.len(), 1);
+    insta::assert_snapshot!(format!(
+        "; {} clocks ({:.2} µs), {} instructions, normal bound {:.3} LSB\n{}",
+        gp.clocks,
+        machine.clocks_to_us(gp.clocks),
+        gp.program.instrs.len(),
+        gp.spheres[0].normal_bound_lsb,
+        format_program(&gp.program)
+    ));
 }
 
 #[test]
