@@ -156,7 +156,7 @@ pub fn append(p: &mut Program, other: &Program) {
     let (at, qee) = (p.instrs.len() as u32, p.qee.len() as u32);
     p.instrs.extend(other.instrs.iter().map(|i| match i {
         Instr::LoadQee(k) => Instr::LoadQee(k + qee),
-        other => other.clone(),
+        other => *other,
     }));
     p.qee.extend(other.qee.iter().cloned());
     p.notes.extend(other.notes.iter().map(|n| {

@@ -246,7 +246,7 @@ pub fn normal_plan(
         && cols[0].dot(cols[1]).abs() <= tol
         && cols[1].dot(cols[2]).abs() <= tol
         && cols[0].dot(cols[2]).abs() <= tol;
-    if !uniform || !(lambda > 0.0) {
+    if !uniform || lambda.is_nan() || lambda <= 0.0 {
         return Err(
             "it is scaled non-uniformly (an ellipsoid): its normal needs a normalize per \
              pixel, not built"
