@@ -383,6 +383,43 @@ fn shipped_meshes_match_the_cpu_exactly() {
     assert!(c.covered > 10_000, "{c:?}");
 }
 
+/// The shipped scene with a sphere, from the microcode: coverage, depth order and material
+/// ids identical to the CPU's, the sphere's normals within their bound; prints the clocks of
+/// the sphere's per-pixel part per region it covers (Phong's 97-bit G-buffer: stored around
+/// the root).
+#[test]
+fn shipped_sphere_matches_the_cpu() {
+    let machine = Machine::default();
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shaders/scenes");
+    let (renderer, _) = Renderer::load(&root.join("torus_sphere_plane.toml"), &[]).expect("loads");
+    let scene = renderer.scene().clone();
+    let c = compare_scene(&scene, renderer.materials(), &machine);
+    assert!(c.sphere_normals > 3 * 20_000, "{c:?}");
+    // The bound's largest term is the radicand's rounding where it nears 0 (√ε at the
+    // silhouette, over a box of ~190 pixels), times 8 for the s1.21 field computed at 18
+    // fraction bits; what is measured stays far below it.
+    assert!(c.sphere_bound <= 64.0, "{c:?}");
+    assert!(c.worst_sphere_normal <= 8, "{c:?}");
+    let geometry = Geometry::build(&scene, machine.array_width, machine.array_height).unwrap();
+    let (layout, programs) = programs(renderer.materials(), &geometry, &machine);
+    let raster: Vec<RasterMaterial> = programs
+        .iter()
+        .zip(renderer.materials())
+        .map(|(program, material)| RasterMaterial { program, material })
+        .collect();
+    let mut per_region = Vec::new();
+    for k in 0..geometry.regions.count() {
+        let gp = geometry_program(&geometry, k, &scene, &raster, &layout, &machine).unwrap();
+        per_region.extend(gp.spheres.iter().map(|s| (k, s.clocks, s.stored)));
+    }
+    assert!(!per_region.is_empty());
+    println!(
+        "torus_sphere_plane: sphere normals worst {} LSB of {} (bound {:.2}); per region \
+         (region, clocks, stored): {per_region:?}",
+        c.worst_sphere_normal, c.sphere_normals, c.sphere_bound
+    );
+}
+
 #[test]
 fn one_triangle_listing_and_clocks() {
     let machine = Machine {

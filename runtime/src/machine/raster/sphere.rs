@@ -157,6 +157,9 @@ pub struct SphereStats {
     /// The bound on the normal's components from the exact normal, in LSBs of their field
     /// (0 without a normal).
     pub normal_bound_lsb: f64,
+    /// Clocks of its depth test and write and per-pixel routines (block moves included;
+    /// the coverage, constants and material id not).
+    pub clocks: u64,
 }
 
 /// Emits a covered sphere's depth test and write and its fields (`plans`, its material's
@@ -174,6 +177,7 @@ pub fn emit_sphere(
     gbuffer_end: u16,
     machine: &Machine,
 ) -> Result<SphereStats, String> {
+    let first = p.instrs.len();
     let d = q.depth.as_ref().ok_or(
         "its depth codes could come within their rounding of the near or far plane \
          (the integer depth is not made)",
@@ -301,11 +305,19 @@ pub fn emit_sphere(
     for &(base, block) in &blocks {
         p.instrs.push(Instr::LoadBlock { base, block });
     }
+    let clocks = |p: &Program| -> u64 {
+        p.instrs[first..]
+            .iter()
+            .map(|i| machine.instr_clocks(i))
+            .sum()
+    };
     let mut stats = SphereStats {
         stored: !blocks.is_empty(),
         normal_bound_lsb: 0.0,
+        clocks: 0,
     };
     let Some(plan) = plan else {
+        stats.clocks = clocks(p);
         return Ok(stats);
     };
     let two = phase2(&plan, q.reference, r, wanted, out_bits as u16);
@@ -337,5 +349,6 @@ pub fn emit_sphere(
         emit::const_to_field(p, f.start, lower, 0, false);
     }
     stats.normal_bound_lsb = plan.bound_lsb * 2f64.powi(lower as i32) + 0.5;
+    stats.clocks = clocks(p);
     Ok(stats)
 }
