@@ -522,7 +522,7 @@ fn bunny_geometry_pass_figures() {
 }
 
 /// What the geometry pass does not build is refused with a code naming it, never written
-/// wrong: a sphere's depth and normal (E1213), a sphere across the near plane (E1211), a
+/// wrong: a sphere's `uv` and an ellipsoid's normal (E1213), a sphere across the near plane (E1211), a
 /// `perspective` varying, an interpolated `unit` one (E1210).
 #[test]
 fn what_is_not_built_is_refused_with_its_code() {

@@ -198,8 +198,9 @@ impl MaterialFields {
 /// reserve are unspecified, and `E` is 1 everywhere at the end. A material whose layout puts
 /// a field in a backing-store block, or a field that is not built (a `perspective` varying, a
 /// `unit` one whose vertex values differ, the loaded `P`), is refused with E1210 naming the
-/// field, a sphere with E1213 (its coverage is built, its depth and normal not) or E1211
-/// (across the near or far plane) —
+/// field; a sphere (coverage, depth and normal per pixel built, `sphere::emit_sphere`)
+/// with E1213 for what on it is not (its `uv`, an ellipsoid's normal, …) or E1211 (across
+/// the near or far plane) —
 /// when a primitive of theirs is binned in the region.
 pub fn geometry_program(
     geometry: &Geometry,
