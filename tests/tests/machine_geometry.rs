@@ -383,6 +383,78 @@ fn shipped_meshes_match_the_cpu_exactly() {
     assert!(c.covered > 10_000, "{c:?}");
 }
 
+/// Random spheres — tiny and screen-filling, near the near plane and far away, partly off
+/// screen, uniformly scaled by a model matrix — in front of a Phong-shaded plane: every
+/// region's geometry pass is made and matches the CPU (coverage, depth order, material ids,
+/// normals within their bound) or is refused with a code; no panic.
+#[test]
+fn random_spheres_match_the_cpu_or_are_refused_with_a_code() {
+    let machine = Machine {
+        array_width: 32,
+        array_height: 32,
+        ..Machine::default()
+    };
+    let phong = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../shaders/phong.ppsl"),
+    )
+    .unwrap();
+    let (mut made, mut refused) = (0, 0);
+    for seed in 0..12u64 {
+        let mut rng = Rng::new(100 + seed);
+        let mut f = move || (rng.next_u64() % 20001) as f32 / 10000.0 - 1.0;
+        let mut b = SceneBuilder::new(96, 80);
+        b.look_from([0.0, 0.3, 4.0], [0.0, 0.0, 0.0]);
+        let flat = b.material_source("a", FLAT, &[]);
+        let ph = b.material_source("phong", &phong, &[]);
+        b.plane([0.0, -0.4, 0.0], [0.1, 1.0, 0.2], 6.0, ph);
+        for i in 0..5 {
+            let c = [2.5 * f(), 1.5 * f(), 3.0 * f()];
+            let r = match i % 3 {
+                0 => 0.01 + 0.05 * (f() + 1.0),
+                1 => 0.2 + 0.3 * (f() + 1.0),
+                _ => 0.8 + 0.5 * (f() + 1.0),
+            };
+            let m = if f() > 0.0 { flat } else { ph };
+            let s = 0.5 + 0.75 * (f() + 1.0);
+            b.object(
+                ppsl_runtime::scene::Shape::Sphere {
+                    center: glam::Vec3::from(c) / s,
+                    radius: r / s,
+                },
+                glam::Mat4::from_scale(glam::Vec3::splat(s)),
+                m,
+            );
+        }
+        let scene = b.build();
+        let materials = materials_of(&scene);
+        let geometry = Geometry::build(&scene, 32, 32).unwrap();
+        let (layout, programs) = programs(&materials, &geometry, &machine);
+        let raster: Vec<RasterMaterial> = programs
+            .iter()
+            .zip(&materials)
+            .map(|(program, material)| RasterMaterial { program, material })
+            .collect();
+        let errors: Vec<_> = (0..geometry.regions.count())
+            .filter_map(|k| {
+                geometry_program(&geometry, k, &scene, &raster, &layout, &machine).err()
+            })
+            .collect();
+        if let Some(e) = errors.first() {
+            assert!(
+                ["E1211", "E1212", "E1213"].contains(&e.code().as_str()),
+                "seed {seed}: {e}"
+            );
+            println!("seed {seed}: {e}");
+            refused += 1;
+            continue;
+        }
+        compare_scene(&scene, &materials, &machine);
+        made += 1;
+    }
+    println!("random spheres: {made} scenes made, {refused} refused");
+    assert!(made >= 8, "{made} of 12");
+}
+
 /// The shipped scene with a sphere, from the microcode: coverage, depth order and material
 /// ids identical to the CPU's, the sphere's normals within their bound; prints the clocks of
 /// the sphere's per-pixel part per region it covers (Phong's 97-bit G-buffer: stored around

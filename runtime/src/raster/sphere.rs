@@ -178,7 +178,7 @@ pub fn refinement(
         let mut r = [0i128; 6];
         for i in 0..6 {
             let fine = (exact[i] * scale).round();
-            if !fine.is_finite() || fine.abs() >= 2f64.powi(110) {
+            if !fine.is_finite() || fine.abs() >= 2f64.powi(80) {
                 return None;
             }
             r[i] = fine as i128 - (coarse[i] << j);
@@ -408,20 +408,26 @@ impl RootLinear {
         let m = (128 - root.root_max.leading_zeros()) as i32 + 1;
         let l = out + m;
         let (mx, my) = (mono[0] as f64, mono[1] as f64);
-        let variation = p[0].abs() * mx + p[1].abs() * my;
+        let variation = p[0].abs() * mx.max(1.0) + p[1].abs() * my.max(1.0);
         let lp = if variation > 0.0 {
             ((2f64.powi(29) / variation).log2().floor() as i32).min(l)
         } else {
             l
         };
-        if !(p.iter().all(|v| v.is_finite()) && gamma.is_finite()) || lp < -60 || l > 100 {
+        if !(p.iter().all(|v| v.is_finite()) && gamma.is_finite()) || l - lp > 64 || l > 100 {
             return None;
         }
-        let a = (p[0] * 2f64.powi(lp)).round() as i128;
-        let b = (p[1] * 2f64.powi(lp)).round() as i128;
+        let a = (p[0] * 2f64.powi(lp)).round();
+        let b = (p[1] * 2f64.powi(lp)).round();
         let half = if round { 0.5 } else { 0.0 };
-        let c = ((p[2] * 2f64.powi(out) + half) * 2f64.powi(m)).round() as i128;
-        let gain = (gamma * 2f64.powi(l - root.h)).round() as i128;
+        let c = ((p[2] * 2f64.powi(out) + half) * 2f64.powi(m)).round();
+        let gain = (gamma * 2f64.powi(l - root.h)).round();
+        // Integers the exact evaluation (i128, with `X`, `Y` and `S` below 2^30) keeps.
+        let small = |v: f64, bits: i32| v.is_finite() && v.abs() < 2f64.powi(bits);
+        if !(small(a, 30) && small(b, 30) && small(c, 100) && small(gain, 64)) {
+            return None;
+        }
+        let (a, b, c, gain) = (a as i128, b as i128, c as i128, gain as i128);
         let error = 0.5 * (mx + my) * 2f64.powi(out - lp)
             + 0.5 * 2f64.powi(-m)
             + 0.5 * root.root_max as f64 * 2f64.powi(-m)

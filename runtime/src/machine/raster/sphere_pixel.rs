@@ -294,6 +294,9 @@ pub fn normal_plan(
         return Err("its ray direction's length does not fit the QEE".into());
     }
     let sa = ((2f64.powi(30) - rounding) / mag).log2().floor() as i32;
+    if !(-200..=200).contains(&sa) {
+        return Err("its ray direction's length does not fit the QEE".into());
+    }
     let scaled = ac.map(|c| c * 2f64.powi(sa));
     let hi = scaled.map(|c| c.round() as i128);
     let (ja, lo) = refinement(&scaled, &hi, &mono, REFINE_MAX, None, 31)
