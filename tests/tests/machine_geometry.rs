@@ -170,6 +170,12 @@ fn compare_scene(scene: &Scene, materials: &[FrameMaterial], machine: &Machine) 
                     let got = decoded[mat][n][m];
                     match f.source {
                         FieldSource::Constant(raw) => assert_eq!(got, raw, "{}", f.name),
+                        FieldSource::Depth if matches!(p, Primitive::Sphere(_)) => {
+                            // A sphere's `depth` is made from its code exactly.
+                            let want = f.format.quantize(depth_of_code(cpu.depth[i]));
+                            assert_eq!(got, want, "pixel ({px}, {py}) sphere depth");
+                            out.depth_fields += 1;
+                        }
                         FieldSource::Depth => {
                             let want = f.format.quantize(depth_of_code(cpu.depth[i]));
                             assert!(
@@ -812,9 +818,13 @@ fn spheres_depth_and_normal_match_the_cpu() {
     let ph = b.material_source("phong", &phong, &[]);
     b.sphere([0.6, 0.1, 0.8], 0.45, ph);
     b.sphere([-0.7, -0.1, 0.2], 0.5, ph);
+    // A shader reading `depth` on a sphere: its field made from the code, exactly.
+    let fog = b.material_source("fogged", DEPTH, &[]);
+    b.sphere([0.2, 0.6, -0.6], 0.5, fog);
     let scene = b.build();
     let c = compare_scene(&scene, &materials_of(&scene), &machine);
     assert!(c.sphere_normals > 3 * 3000, "{c:?}");
+    assert!(c.depth_fields > 300, "{c:?}");
     assert!(c.stored > 0, "{c:?}");
     // Phong's s1.21 normal is computed at 18 fraction bits: the bound is 8× the plan's.
     assert!(c.sphere_bound <= 32.0, "{c:?}");

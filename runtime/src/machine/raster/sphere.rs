@@ -25,7 +25,7 @@
 //! under the enable (its one unmasked bit, the entry mask of product rows, lies above the
 //! G-buffers), so pixels the sphere does not win keep everything. Refused with E1213,
 //! saying why: `uv` (longitude and latitude need an atan2 and an asin, not built), a
-//! `depth` or `perspective` field, an ellipsoid's normal, a depth code whose range could
+//! `perspective` field, a `depth` field wider than 21 fraction bits, an ellipsoid's normal, a depth code whose range could
 //! leave the codes', a routine that does not fit the free bits.
 
 use ppsl_compiler::arch::Machine;
@@ -38,7 +38,9 @@ use super::edges::{range, signed_bits};
 use super::emit;
 use super::fields::{FieldPlan, FieldSource};
 use super::place::{Pins, append, place};
-use super::sphere_pixel::{NORMAL_FRACTION_MAX, normal_plan, phase1, phase2};
+use super::sphere_pixel::{
+    DEPTH_FIELD_FRACTION_MAX, NORMAL_FRACTION_MAX, normal_plan, phase1, phase2,
+};
 use crate::geometry::SpherePrim;
 use crate::geometry::bin::PixelRect;
 use crate::raster::sphere::SphereQuadratic;
@@ -184,6 +186,7 @@ pub fn emit_sphere(
     )?;
     // The material's fields: N from the normal routine, constants from the instruction.
     let mut normal: [Option<&FieldPlan>; 3] = [None; 3];
+    let mut depth_field: Option<&FieldPlan> = None;
     for f in plans {
         match &f.source {
             FieldSource::Constant(_) => {}
@@ -221,10 +224,18 @@ pub fn emit_sphere(
                 ));
             }
             FieldSource::Depth => {
-                return Err(format!(
-                    "field `{}` is `depth`, which on a sphere is not built (its code is)",
-                    f.name
-                ));
+                let frac = u32::from(f.format.frac_bits);
+                if f.format.signed
+                    || frac > DEPTH_FIELD_FRACTION_MAX
+                    || u32::from(f.width) < frac + 1
+                {
+                    return Err(format!(
+                        "field `{}` is `depth` in a format the sphere's exact `depth` is not \
+                         built for (unsigned, at most {DEPTH_FIELD_FRACTION_MAX} fraction bits)",
+                        f.name
+                    ));
+                }
+                depth_field = Some(f);
             }
             FieldSource::Perspective { .. } => {
                 return Err(format!(
@@ -261,16 +272,23 @@ pub fn emit_sphere(
         return Err("its normal's field is narrower than [-1, 1] needs".into());
     }
     let top = layout.depth_start;
-    let one = phase1(q, d, plan.as_ref(), r);
-    let num_loc: Vec<Addr> = plan
-        .as_ref()
-        .map(|n| (top - n.num_bits..top).collect())
-        .unwrap_or_default();
-    if num_loc.first().is_some_and(|&b| b < gbuffer_end) {
+    let depth_spec = depth_field.map(|f| (u32::from(f.format.frac_bits), f.width));
+    let one = phase1(q, d, plan.as_ref(), depth_spec, r);
+    // What phase 1 leaves for after the depth test waits at the top of the free bits.
+    let num_bits = plan.as_ref().map_or(0, |n| n.num_bits);
+    let depth_bits = depth_field.map_or(0, |f| f.width);
+    if u32::from(gbuffer_end) + u32::from(num_bits) + u32::from(depth_bits) > u32::from(top) {
         return Err("its per-pixel routine has no room above the G-buffers".into());
     }
-    let outputs1: Vec<(usize, Vec<Addr>)> =
-        one.num.map(|f| (f, num_loc.clone())).into_iter().collect();
+    let num_loc: Vec<Addr> = (top - num_bits..top).collect();
+    let depth_loc: Vec<Addr> = (top - num_bits - depth_bits..top - num_bits).collect();
+    let mut outputs1: Vec<(usize, Vec<Addr>)> = Vec::new();
+    if let Some(f) = one.num {
+        outputs1.push((f, num_loc.clone()));
+    }
+    if let Some(f) = one.depth {
+        outputs1.push((f, depth_loc.clone()));
+    }
     let pins1 = Pins {
         outputs: &outputs1,
         inputs: &[],
@@ -305,6 +323,19 @@ pub fn emit_sphere(
     for &(base, block) in &blocks {
         p.instrs.push(Instr::LoadBlock { base, block });
     }
+    // The `depth` field from its raw (under the narrowed enable).
+    let depth_bits_of: Vec<Addr> = depth_field
+        .map(|f| (f.start..f.start + f.width).collect())
+        .unwrap_or_default();
+    for (&from, &to) in depth_loc.iter().zip(&depth_bits_of) {
+        p.alu(Alu::new(
+            tt::A,
+            tt::C,
+            Dst::Mem(to),
+            from,
+            SrcB::Const(false),
+        ));
+    }
     let clocks = |p: &Program| -> u64 {
         p.instrs[first..]
             .iter()
@@ -333,7 +364,13 @@ pub fn emit_sphere(
         outputs: &outputs2,
         inputs: &inputs2,
     };
-    let placed2 = place(&two.v, machine, &all, &pins2, &|b| b >= gbuffer_end)?;
+    // Phase 2 leaves the `depth` field alone.
+    let pool2: Vec<Addr> = all
+        .iter()
+        .copied()
+        .filter(|b| !depth_bits_of.contains(b))
+        .collect();
+    let placed2 = place(&two.v, machine, &pool2, &pins2, &|b| b >= gbuffer_end)?;
     p.comment("the sphere's normal per pixel");
     for &(from, to) in &placed2.copies {
         p.alu(Alu::new(

@@ -136,13 +136,28 @@ pub struct Phase1 {
     pub code: usize,
     /// `τ`'s numerator, when the normal is wanted.
     pub num: Option<usize>,
+    /// The `depth` input's raw, when the material reads it.
+    pub depth: Option<usize>,
 }
+
+/// The raw of a `depth` field with `frac < 22` fraction bits from the code, exactly the
+/// CPU's `⌊code·2^F/(2^24 − 1) + ½⌋`: `code/(2^24 − 1) = code·(2^24 + 1)/2^48 + ε` with
+/// `0 ≤ ε < 2^(F−47)` in field units, and `code·2^F/(2^24 − 1) + ½` (an odd numerator over
+/// an even denominator) is never within `2^-25` of an integer, so dropping `ε` changes no
+/// floor: `⌊(code·(2^24 + 1)·2^F + 2^47) / 2^48⌋`.
+pub fn depth_raw(code: i128, frac: u32) -> i128 {
+    ((code << (frac + 24)) + (code << frac) + (1 << 47)) >> 48
+}
+
+/// The most fraction bits of a sphere's `depth` field ([`depth_raw`] is exact below).
+pub const DEPTH_FIELD_FRACTION_MAX: u32 = 21;
 
 /// Phase 1 over `r` (the sphere's box within the array).
 pub fn phase1(
     q: &SphereQuadratic,
     d: &SphereDepth,
     normal: Option<&NormalPlan>,
+    depth_field: Option<(u32, u16)>,
     r: &PixelRect,
 ) -> Phase1 {
     let mut s = Serial::new();
@@ -178,8 +193,17 @@ pub fn phase1(
         });
     }
     let root = s.isqrt("root", Src::field(rad, wr, false), wr);
-    let code = root_linear(&mut s, "depth code", &d.linear(), root, reference, r, 24);
-    let code = output(&mut s, "code", code, 24, false);
+    let code_src = root_linear(&mut s, "depth code", &d.linear(), root, reference, r, 24);
+    let code = output(&mut s, "code", code_src, 24, false);
+    let depth = depth_field.map(|(frac, w)| {
+        let terms = [
+            Term::lin(code_src, i64::from(frac + 24)),
+            Term::lin(code_src, i64::from(frac)),
+            Term::lin(Src::Const(1 << 47), 0),
+        ];
+        let x = s.accumulate("depth field", &terms, 48, w, false, false);
+        output(&mut s, "depth field out", x, w, false)
+    });
     let num = normal.map(|n| {
         let x = root_linear(
             &mut s,
@@ -193,7 +217,12 @@ pub fn phase1(
         output(&mut s, "τ numerator out", x, n.num_bits, false)
     });
     s.finish();
-    Phase1 { v: s.v, code, num }
+    Phase1 {
+        v: s.v,
+        code,
+        num,
+        depth,
+    }
 }
 
 /// The graphics processor's constants for a sphere's normal per pixel (module doc).
@@ -490,5 +519,33 @@ pub fn phase2(
         v: s.v,
         input,
         outputs,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::raster::setup::{DEPTH_MAX, depth_of_code};
+    use ppsl_compiler::analysis::Format;
+
+    /// The integer `depth` raw is the CPU's quantized `code / (2^24 − 1)` at every fraction
+    /// width up to the limit, over a spread of codes and both ends.
+    #[test]
+    fn the_depth_raw_is_the_cpus_quantized_depth() {
+        for frac in 1..=DEPTH_FIELD_FRACTION_MAX {
+            let format = Format {
+                signed: false,
+                int_bits: 1,
+                frac_bits: frac as u8,
+            };
+            let codes = (0..DEPTH_MAX)
+                .step_by(997)
+                .chain([1, 2, DEPTH_MAX - 1, DEPTH_MAX]);
+            for code in codes {
+                let want = format.quantize(depth_of_code(code));
+                let got = depth_raw(i128::from(code), frac);
+                assert_eq!(got, i128::from(want), "code {code}, {frac} fraction bits");
+            }
+        }
     }
 }
