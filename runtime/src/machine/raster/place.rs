@@ -49,9 +49,17 @@ pub fn place(
         ..machine.clone()
     };
     let alloc = allocate(v, &space).map_err(|e| {
+        let live: Vec<String> = e
+            .live
+            .iter()
+            .take(4)
+            .map(|(name, bits)| format!("{name} {bits}"))
+            .collect();
         format!(
-            "its per-pixel routine needs {} bits at once and {} are free",
-            e.peak_bits, mem
+            "its per-pixel routine needs {} bits at once ({}, …) and {} are free",
+            e.peak_bits,
+            live.join(", "),
+            mem
         )
     })?;
     let mut pi: Vec<Option<Addr>> = vec![None; mem];

@@ -184,9 +184,19 @@ pub fn phase1(
         true,
         false,
     );
-    // max(0, ·): a negative sum (the silhouette, where rounding crosses 0) reads as 0.
+    // max(0, ·): a negative sum (the silhouette, where rounding crosses 0) reads as 0 —
+    // in place when the sum is a plain field (its sign above the bits cleared), else into a
+    // fresh one.
     let sign = sum.bit(i64::from(wr) + 64);
-    let rad = s.field("radicand ≥ 0", wr, false, Role::Value);
+    let rad = match sum {
+        Src::Field {
+            start,
+            width,
+            shift: 0,
+            ..
+        } if width > wr => start,
+        _ => s.field("radicand ≥ 0", wr, false, Role::Value),
+    };
     for k in 0..wr {
         s.op(sum.bit(i64::from(k)), sign, Some(rad + k), |a, n, c| {
             (a && !n, c)
