@@ -461,6 +461,55 @@ fn random_spheres_match_the_cpu_or_are_refused_with_a_code() {
     assert!(made >= 8, "{made} of 12");
 }
 
+/// The pixel-memory contract around a sphere's per-pixel routines: the only memory writes
+/// that ignore the enable are the z-buffer and id clears and bits above every G-buffer, so
+/// a pixel the sphere does not win keeps every G-buffer bit of what it shows (the stored
+/// path's block moves restore them: they come in store–load pairs of the same blocks).
+#[test]
+fn a_sphere_writes_no_g_buffer_bit_unmasked() {
+    use ppsl_compiler::arch::isa::{Dst, Instr};
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shaders/scenes");
+    let (renderer, _) = Renderer::load(&root.join("torus_sphere_plane.toml"), &[]).expect("loads");
+    let machine = Machine::default();
+    let scene = renderer.scene().clone();
+    let geometry = Geometry::build(&scene, machine.array_width, machine.array_height).unwrap();
+    let (layout, programs) = programs(renderer.materials(), &geometry, &machine);
+    let gbuffer_end = programs
+        .iter()
+        .flat_map(|p| p.gbuffer.entries.iter())
+        .map(|e| e.start + e.width)
+        .max()
+        .unwrap();
+    let raster: Vec<RasterMaterial> = programs
+        .iter()
+        .zip(renderer.materials())
+        .map(|(program, material)| RasterMaterial { program, material })
+        .collect();
+    let mut checked = 0;
+    for k in 0..geometry.regions.count() {
+        let gp = geometry_program(&geometry, k, &scene, &raster, &layout, &machine).unwrap();
+        if gp.spheres.is_empty() {
+            continue;
+        }
+        let (mut stores, mut loads) = (Vec::new(), Vec::new());
+        for instr in &gp.program.instrs {
+            match instr {
+                Instr::Alu(a) if a.unmasked => {
+                    if let Dst::Mem(d) = a.d {
+                        assert!(d >= gbuffer_end, "region {k}: unmasked write to m{d}");
+                        checked += 1;
+                    }
+                }
+                Instr::StoreBlock { base, block } => stores.push((*base, *block)),
+                Instr::LoadBlock { base, block } => loads.push((*base, *block)),
+                _ => {}
+            }
+        }
+        assert_eq!(stores, loads, "region {k}");
+    }
+    assert!(checked > 0);
+}
+
 /// The shipped scene with a sphere, from the microcode: coverage, depth order and material
 /// ids identical to the CPU's, the sphere's normals within their bound; prints the clocks of
 /// the sphere's per-pixel part per region it covers (Phong's 97-bit G-buffer: stored around
