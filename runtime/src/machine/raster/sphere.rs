@@ -299,8 +299,16 @@ pub fn emit_sphere(
     let (placed1, blocks) = match place(&one.v, machine, &scratch, &pins1, &|_| true) {
         Ok(placed) => (placed, Vec::new()),
         Err(_) => {
-            // The G-buffer to the backing store around phase 1.
-            let n = gbuffer_end.div_ceil(bb.max(1));
+            // The G-buffer to the backing store around phase 1: the bits above it first, then
+            // the G-buffer's from its bottom, so only the blocks the routine reaches move.
+            let pool: Vec<Addr> = (gbuffer_end..top).chain(0..gbuffer_end).collect();
+            let placed = place(&one.v, machine, &pool, &pins1, &|_| true)
+                .map_err(|e| format!("{e} (with the G-buffer stored)"))?;
+            let reach = touched(&placed.program)
+                .filter(|&a| a < gbuffer_end)
+                .max()
+                .map_or(0, |a| a + 1);
+            let n = reach.div_ceil(bb.max(1));
             if bb == 0 || u32::from(n) > machine.store_blocks() || bb > top {
                 return Err(
                     "its per-pixel routine does not fit and the G-buffer cannot be stored".into(),
@@ -309,8 +317,6 @@ pub fn emit_sphere(
             let bases: Vec<(Addr, u16)> = (0..n)
                 .map(|i| ((i * bb).min(gbuffer_end.saturating_sub(bb)), i))
                 .collect();
-            let placed = place(&one.v, machine, &all, &pins1, &|_| true)
-                .map_err(|e| format!("{e} (with the G-buffer stored)"))?;
             (placed, bases)
         }
     };
@@ -388,4 +394,23 @@ pub fn emit_sphere(
     stats.normal_bound_lsb = plan.bound_lsb * 2f64.powi(lower as i32) + 0.5;
     stats.clocks = clocks(p);
     Ok(stats)
+}
+
+/// The memory bits a program reads or writes.
+fn touched(p: &Program) -> impl Iterator<Item = Addr> + '_ {
+    p.instrs.iter().flat_map(|i| {
+        let mut bits = [None; 3];
+        if let Instr::Alu(a) = i {
+            if a.reads_a() {
+                bits[0] = Some(a.a);
+            }
+            if let SrcB::Mem(b) = a.b {
+                bits[1] = Some(b);
+            }
+            if let Dst::Mem(d) = a.d {
+                bits[2] = Some(d);
+            }
+        }
+        bits.into_iter().flatten()
+    })
 }
