@@ -7,8 +7,9 @@
 //! This file is the contract between the geometry pass and the machine frame
 //! (`crate::frame::machine`): [`FrameLayout`] (the frame's own bits at the top of memory) and
 //! [`geometry_program`]. The parts: [`edges`] (coverage, the graphics processor's edge
-//! classification), [`sphere`] (a sphere's coverage through the QEE's quadratic terms),
-//! [`depth`] (the z-buffer test and write), [`fields`] (G-buffer plane
+//! classification), [`sphere`] (a sphere's coverage through the QEE's quadratic terms, then
+//! its depth code and normal per pixel: [`sphere_pixel`]'s routines, placed into real bits
+//! by [`place`]), [`depth`] (the z-buffer test and write), [`fields`] (G-buffer plane
 //! equations and constants), [`emit`] (the instruction shapes). `docs/rasterization.md`
 //! "The machine's geometry pass" states the numerics.
 //!
