@@ -173,3 +173,93 @@ pub fn append(p: &mut Program, other: &Program) {
         n
     }));
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::machine::Simulator;
+    use ppsl_compiler::back::pxpl::serial::{Serial, Src, Term};
+    use ppsl_compiler::back::pxpl::vprog::Role;
+
+    /// A routine `out = x·x + 3` (a product: masked rows, an unmasked entry-mask bit) with
+    /// its input pinned high and its output pinned low, in a pool smaller than memory: the
+    /// fields land on their pins, unmasked writes only on safe bits, and run on the
+    /// simulator it computes the value in enabled pixels and leaves the others' bits alone.
+    #[test]
+    fn a_routine_lands_on_its_pins_and_writes_only_under_the_enable() {
+        let machine = Machine {
+            array_width: 8,
+            array_height: 8,
+            ..Machine::default()
+        };
+        let mut s = Serial::new();
+        let x = s.field("x", 6, false, Role::Input);
+        let xs = Src::field(x, 6, false);
+        let sum = s.accumulate(
+            "x²+3",
+            &[Term::prod(xs, xs, 0), Term::lin(Src::Const(3), 0)],
+            0,
+            13,
+            false,
+            false,
+        );
+        let out = s.field("out", 13, false, Role::Output);
+        let out_index = s.v.fields.len() - 1;
+        s.copy(out, 13, sum);
+        s.finish();
+        let pool: Vec<Addr> = (0..60).chain(100..106).collect();
+        let input_bits: Vec<Addr> = (100..106).collect();
+        let output_bits: Vec<Addr> = (20..33).collect();
+        let pins = Pins {
+            outputs: &[(out_index, output_bits.clone())],
+            inputs: &[(0, input_bits.clone())],
+        };
+        let safe = |b: Addr| b >= 40;
+        let placed = place(&s.v, &machine, &pool, &pins, &safe).unwrap();
+        assert_eq!(placed.fields[out_index], output_bits);
+        for instr in &placed.program.instrs {
+            if let Instr::Alu(a) = instr
+                && let Dst::Mem(d) = a.d
+            {
+                assert!(pool.contains(&d), "m{d} is outside the pool");
+                assert!(!a.unmasked || safe(d), "unmasked write to m{d}");
+            }
+        }
+        let mut sim = Simulator::new(&machine);
+        let n = machine.pixels();
+        let xs: Vec<i64> = (0..n as i64).map(|i| i % 64).collect();
+        sim.write_field(100, 6, &xs).unwrap();
+        // A pattern under the output's bits, and the enable on even pixels only.
+        sim.write_field(20, 13, &vec![0x1555; n]).unwrap();
+        sim.write_field(
+            150,
+            1,
+            &(0..n as i64).map(|i| 1 - i % 2).collect::<Vec<_>>(),
+        )
+        .unwrap();
+        let mut p = Program::new();
+        p.alu(ppsl_compiler::arch::isa::Alu::new(
+            ppsl_compiler::arch::isa::tt::A,
+            ppsl_compiler::arch::isa::tt::C,
+            Dst::Enable,
+            150,
+            SrcB::Const(false),
+        ));
+        for &(from, to) in &placed.copies {
+            p.alu(ppsl_compiler::arch::isa::Alu::new(
+                ppsl_compiler::arch::isa::tt::A,
+                ppsl_compiler::arch::isa::tt::C,
+                Dst::Mem(to),
+                from,
+                SrcB::Const(false),
+            ));
+        }
+        append(&mut p, &placed.program);
+        sim.run(&p).unwrap();
+        let got = sim.read_field(20, 13, false).unwrap();
+        for (i, (&g, &x)) in got.iter().zip(&xs).enumerate() {
+            let want = if i % 2 == 0 { x * x + 3 } else { 0x1555 };
+            assert_eq!(g, want, "pixel {i}");
+        }
+    }
+}
