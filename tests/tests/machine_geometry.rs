@@ -461,6 +461,30 @@ fn random_spheres_match_the_cpu_or_are_refused_with_a_code() {
     assert!(made >= 8, "{made} of 12");
 }
 
+/// A sphere just inside the far plane and one just beyond the near plane: codes at both
+/// ends of the range, identical to the CPU's.
+#[test]
+fn spheres_at_the_near_and_far_planes_match_the_cpu() {
+    let machine = Machine {
+        array_width: 32,
+        array_height: 32,
+        ..Machine::default()
+    };
+    let mut b = SceneBuilder::new(64, 64);
+    b.look_from([0.0, 0.0, 3.0], [0.0, 0.0, 0.0]);
+    b.camera(ppsl_runtime::scene::Camera {
+        near: 0.1,
+        far: 3.5,
+        ..b.build().camera
+    });
+    let m = b.material_source("a", FLAT, &[]);
+    b.sphere([0.0, 0.0, 0.0], 0.49, m);
+    b.sphere([0.1, 0.0, 2.7], 0.15, m);
+    let scene = b.build();
+    let c = compare_scene(&scene, &materials_of(&scene), &machine);
+    assert!(c.sphere_normals > 3 * 300, "{c:?}");
+}
+
 /// The pixel-memory contract around a sphere's per-pixel routines: the only memory writes
 /// that ignore the enable are the z-buffer and id clears and bits above every G-buffer, so
 /// a pixel the sphere does not win keeps every G-buffer bit of what it shows (the stored
