@@ -72,6 +72,13 @@ struct Compared {
     unit_fields: usize,
     /// Pixel components of perspective terms checked.
     perspective_fields: usize,
+    /// Pixel components of a sphere's normal checked, the largest error (LSBs) and the
+    /// largest bound stated.
+    sphere_normals: usize,
+    worst_sphere_normal: i64,
+    sphere_bound: f64,
+    /// Spheres whose G-buffer went to the backing store around their root.
+    stored: usize,
 }
 
 /// Runs the geometry pass of every region with primitives and compares with the CPU.
@@ -94,6 +101,13 @@ fn compare_scene(scene: &Scene, materials: &[FrameMaterial], machine: &Machine) 
         assert_eq!(gp.clocks, machine.program_clocks(&gp.program));
         out.primitives += gp.primitives;
         out.clocks += gp.clocks;
+        out.stored += gp.spheres.iter().filter(|s| s.stored).count();
+        let sphere_bound = gp
+            .spheres
+            .iter()
+            .map(|s| s.normal_bound_lsb)
+            .fold(0.0, f64::max);
+        out.sphere_bound = out.sphere_bound.max(sphere_bound);
         let rect = geometry.regions.rect(k);
         let mut sim = Simulator::new(machine);
         sim.set_origin(rect.x0, rect.y0);
@@ -156,6 +170,12 @@ fn compare_scene(scene: &Scene, materials: &[FrameMaterial], machine: &Machine) 
                     let got = decoded[mat][n][m];
                     match f.source {
                         FieldSource::Constant(raw) => assert_eq!(got, raw, "{}", f.name),
+                        FieldSource::Depth if matches!(p, Primitive::Sphere(_)) => {
+                            // A sphere's `depth` is made from its code exactly.
+                            let want = f.format.quantize(depth_of_code(cpu.depth[i]));
+                            assert_eq!(got, want, "pixel ({px}, {py}) sphere depth");
+                            out.depth_fields += 1;
+                        }
                         FieldSource::Depth => {
                             let want = f.format.quantize(depth_of_code(cpu.depth[i]));
                             assert!(
@@ -163,6 +183,31 @@ fn compare_scene(scene: &Scene, materials: &[FrameMaterial], machine: &Machine) 
                                 "pixel ({px}, {py}) depth: machine {got}, CPU {want}"
                             );
                             out.depth_fields += 1;
+                        }
+                        FieldSource::Unit {
+                            attribute,
+                            component,
+                            ..
+                        }
+                        | FieldSource::Plane {
+                            attribute,
+                            component,
+                            ..
+                        } if matches!(p, Primitive::Sphere(_)) => {
+                            // A sphere's normal: within the bound its plan states of the
+                            // exact normal (the CPU's, quantized).
+                            let v = interpolate(&geometry, p, px, py, attribute, false).value
+                                [component];
+                            let want = f.format.quantize(v.clamp(-1.0, 1.0));
+                            let err = (got - want).abs();
+                            assert!(
+                                err as f64 <= sphere_bound,
+                                "pixel ({px}, {py}) sphere normal {}: machine {got}, CPU {want}, \
+                                 bound {sphere_bound}",
+                                f.name
+                            );
+                            out.worst_sphere_normal = out.worst_sphere_normal.max(err);
+                            out.sphere_normals += 1;
                         }
                         FieldSource::Unit {
                             attribute,
@@ -344,6 +389,188 @@ fn shipped_meshes_match_the_cpu_exactly() {
     assert!(c.covered > 10_000, "{c:?}");
 }
 
+/// Random spheres — tiny and screen-filling, near the near plane and far away, partly off
+/// screen, uniformly scaled by a model matrix — in front of a Phong-shaded plane: every
+/// region's geometry pass is made and matches the CPU (coverage, depth order, material ids,
+/// normals within their bound) or is refused with a code; no panic.
+#[test]
+fn random_spheres_match_the_cpu_or_are_refused_with_a_code() {
+    let machine = Machine {
+        array_width: 32,
+        array_height: 32,
+        ..Machine::default()
+    };
+    let phong = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../shaders/phong.ppsl"),
+    )
+    .unwrap();
+    let (mut made, mut refused) = (0, 0);
+    for seed in 0..12u64 {
+        let mut rng = Rng::new(100 + seed);
+        let mut f = move || (rng.next_u64() % 20001) as f32 / 10000.0 - 1.0;
+        let mut b = SceneBuilder::new(96, 80);
+        b.look_from([0.0, 0.3, 4.0], [0.0, 0.0, 0.0]);
+        let flat = b.material_source("a", FLAT, &[]);
+        let ph = b.material_source("phong", &phong, &[]);
+        b.plane([0.0, -0.4, 0.0], [0.1, 1.0, 0.2], 6.0, ph);
+        for i in 0..5 {
+            let c = [2.5 * f(), 1.5 * f(), 3.0 * f()];
+            let r = match i % 3 {
+                0 => 0.01 + 0.05 * (f() + 1.0),
+                1 => 0.2 + 0.3 * (f() + 1.0),
+                _ => 0.8 + 0.5 * (f() + 1.0),
+            };
+            let m = if f() > 0.0 { flat } else { ph };
+            let s = 0.5 + 0.75 * (f() + 1.0);
+            b.object(
+                ppsl_runtime::scene::Shape::Sphere {
+                    center: glam::Vec3::from(c) / s,
+                    radius: r / s,
+                },
+                glam::Mat4::from_scale(glam::Vec3::splat(s)),
+                m,
+            );
+        }
+        let scene = b.build();
+        let materials = materials_of(&scene);
+        let geometry = Geometry::build(&scene, 32, 32).unwrap();
+        let (layout, programs) = programs(&materials, &geometry, &machine);
+        let raster: Vec<RasterMaterial> = programs
+            .iter()
+            .zip(&materials)
+            .map(|(program, material)| RasterMaterial { program, material })
+            .collect();
+        let errors: Vec<_> = (0..geometry.regions.count())
+            .filter_map(|k| {
+                geometry_program(&geometry, k, &scene, &raster, &layout, &machine).err()
+            })
+            .collect();
+        if let Some(e) = errors.first() {
+            assert!(
+                ["E1211", "E1212", "E1213"].contains(&e.code().as_str()),
+                "seed {seed}: {e}"
+            );
+            println!("seed {seed}: {e}");
+            refused += 1;
+            continue;
+        }
+        compare_scene(&scene, &materials, &machine);
+        made += 1;
+    }
+    println!("random spheres: {made} scenes made, {refused} refused");
+    assert!(made >= 8, "{made} of 12");
+}
+
+/// A sphere just inside the far plane and one just beyond the near plane: codes at both
+/// ends of the range, identical to the CPU's.
+#[test]
+fn spheres_at_the_near_and_far_planes_match_the_cpu() {
+    let machine = Machine {
+        array_width: 32,
+        array_height: 32,
+        ..Machine::default()
+    };
+    let mut b = SceneBuilder::new(64, 64);
+    b.look_from([0.0, 0.0, 3.0], [0.0, 0.0, 0.0]);
+    b.camera(ppsl_runtime::scene::Camera {
+        near: 0.1,
+        far: 3.5,
+        ..b.build().camera
+    });
+    let m = b.material_source("a", FLAT, &[]);
+    b.sphere([0.0, 0.0, 0.0], 0.49, m);
+    b.sphere([0.1, 0.0, 2.7], 0.15, m);
+    let scene = b.build();
+    let c = compare_scene(&scene, &materials_of(&scene), &machine);
+    assert!(c.sphere_normals > 3 * 300, "{c:?}");
+}
+
+/// The pixel-memory contract around a sphere's per-pixel routines: the only memory writes
+/// that ignore the enable are the z-buffer and id clears and bits above every G-buffer, so
+/// a pixel the sphere does not win keeps every G-buffer bit of what it shows (the stored
+/// path's block moves restore them: they come in store–load pairs of the same blocks).
+#[test]
+fn a_sphere_writes_no_g_buffer_bit_unmasked() {
+    use ppsl_compiler::arch::isa::{Dst, Instr};
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shaders/scenes");
+    let (renderer, _) = Renderer::load(&root.join("torus_sphere_plane.toml"), &[]).expect("loads");
+    let machine = Machine::default();
+    let scene = renderer.scene().clone();
+    let geometry = Geometry::build(&scene, machine.array_width, machine.array_height).unwrap();
+    let (layout, programs) = programs(renderer.materials(), &geometry, &machine);
+    let gbuffer_end = programs
+        .iter()
+        .flat_map(|p| p.gbuffer.entries.iter())
+        .map(|e| e.start + e.width)
+        .max()
+        .unwrap();
+    let raster: Vec<RasterMaterial> = programs
+        .iter()
+        .zip(renderer.materials())
+        .map(|(program, material)| RasterMaterial { program, material })
+        .collect();
+    let mut checked = 0;
+    for k in 0..geometry.regions.count() {
+        let gp = geometry_program(&geometry, k, &scene, &raster, &layout, &machine).unwrap();
+        if gp.spheres.is_empty() {
+            continue;
+        }
+        let (mut stores, mut loads) = (Vec::new(), Vec::new());
+        for instr in &gp.program.instrs {
+            match instr {
+                Instr::Alu(a) if a.unmasked => {
+                    if let Dst::Mem(d) = a.d {
+                        assert!(d >= gbuffer_end, "region {k}: unmasked write to m{d}");
+                        checked += 1;
+                    }
+                }
+                Instr::StoreBlock { base, block } => stores.push((*base, *block)),
+                Instr::LoadBlock { base, block } => loads.push((*base, *block)),
+                _ => {}
+            }
+        }
+        assert_eq!(stores, loads, "region {k}");
+    }
+    assert!(checked > 0);
+}
+
+/// The shipped scene with a sphere, from the microcode: coverage, depth order and material
+/// ids identical to the CPU's, the sphere's normals within their bound; prints the clocks of
+/// the sphere's per-pixel part per region it covers (Phong's 97-bit G-buffer: stored around
+/// the root).
+#[test]
+fn shipped_sphere_matches_the_cpu() {
+    let machine = Machine::default();
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shaders/scenes");
+    let (renderer, _) = Renderer::load(&root.join("torus_sphere_plane.toml"), &[]).expect("loads");
+    let scene = renderer.scene().clone();
+    let c = compare_scene(&scene, renderer.materials(), &machine);
+    assert!(c.sphere_normals > 3 * 20_000, "{c:?}");
+    // The bound's largest term is the radicand's rounding where it nears 0 (√ε at the
+    // silhouette, over a box of ~190 pixels), times 8 for the s1.21 field computed at 18
+    // fraction bits; what is measured stays far below it.
+    assert!(c.sphere_bound <= 64.0, "{c:?}");
+    assert!(c.worst_sphere_normal <= 8, "{c:?}");
+    let geometry = Geometry::build(&scene, machine.array_width, machine.array_height).unwrap();
+    let (layout, programs) = programs(renderer.materials(), &geometry, &machine);
+    let raster: Vec<RasterMaterial> = programs
+        .iter()
+        .zip(renderer.materials())
+        .map(|(program, material)| RasterMaterial { program, material })
+        .collect();
+    let mut per_region = Vec::new();
+    for k in 0..geometry.regions.count() {
+        let gp = geometry_program(&geometry, k, &scene, &raster, &layout, &machine).unwrap();
+        per_region.extend(gp.spheres.iter().map(|s| (k, s.clocks, s.stored)));
+    }
+    assert!(!per_region.is_empty());
+    println!(
+        "torus_sphere_plane: sphere normals worst {} LSB of {} (bound {:.2}); per region \
+         (region, clocks, stored): {per_region:?}",
+        c.worst_sphere_normal, c.sphere_normals, c.sphere_bound
+    );
+}
+
 #[test]
 fn one_triangle_listing_and_clocks() {
     let machine = Machine {
@@ -446,7 +673,7 @@ fn bunny_geometry_pass_figures() {
 }
 
 /// What the geometry pass does not build is refused with a code naming it, never written
-/// wrong: a sphere's depth and normal (E1213), a sphere across the near plane (E1211), a
+/// wrong: a sphere's `uv` and an ellipsoid's normal (E1213), a sphere across the near plane (E1211), a
 /// `perspective` varying, an interpolated `unit` one (E1210).
 #[test]
 fn what_is_not_built_is_refused_with_its_code() {
@@ -469,13 +696,32 @@ fn what_is_not_built_is_refused_with_its_code() {
             .find_map(|k| geometry_program(&geometry, k, scene, &raster, &layout, &machine).err())
             .expect("some region is refused")
     };
+    // A sphere's `uv` (an atan2 and an asin per pixel) and an ellipsoid's normal: E1213.
     let mut b = SceneBuilder::new(64, 64);
     b.look_from([0.0, 0.0, 3.0], [0.0, 0.0, 0.0]);
-    let m = b.material_source("a", FLAT, &[]);
+    let m = b.material_source(
+        "a",
+        "surface s(varying uv: vec2 in [0, 1]) -> float { return uv.x; }",
+        &[],
+    );
     b.sphere([0.0, 0.0, 0.0], 0.5, m);
     let e = first_error(&b.build());
     assert_eq!(e.code().as_str(), "E1213", "{e}");
-    assert!(e.to_string().contains("sphere"), "{e}");
+    assert!(e.to_string().contains("atan2"), "{e}");
+    let mut b = SceneBuilder::new(64, 64);
+    b.look_from([0.0, 0.0, 3.0], [0.0, 0.0, 0.0]);
+    let m = b.material_source("a", FLAT, &[]);
+    b.object(
+        ppsl_runtime::scene::Shape::Sphere {
+            center: glam::Vec3::ZERO,
+            radius: 0.5,
+        },
+        glam::Mat4::from_scale(glam::Vec3::new(1.5, 1.0, 1.0)),
+        m,
+    );
+    let e = first_error(&b.build());
+    assert_eq!(e.code().as_str(), "E1213", "{e}");
+    assert!(e.to_string().contains("ellipsoid"), "{e}");
     // A sphere across the near plane has no quadratic: E1211.
     let mut b = SceneBuilder::new(64, 64);
     b.look_from([0.0, 0.0, 3.0], [0.0, 0.0, 0.0]);
@@ -611,6 +857,88 @@ fn sphere_coverage_matches_the_cpu_exactly() {
     // The rounded discriminant's sign differs from the exact one on few pixels.
     assert!(band * 200 < covered, "{band} of {covered}");
     println!("sphere coverage: {covered} pixels, {band} differ from the exact ray test");
+}
+
+/// Spheres' depth and normal from the microcode: coverage, depth codes and material ids
+/// identical to the CPU reference's pixel for pixel — spheres overlapping each other and a
+/// tilted plane that cuts through one — and every decoded normal component within the bound
+/// its plan states of the exact normal; on 32 × 32 arrays (spheres across many regions).
+#[test]
+fn spheres_depth_and_normal_match_the_cpu() {
+    let machine = Machine {
+        array_width: 32,
+        array_height: 32,
+        ..Machine::default()
+    };
+    let mut b = SceneBuilder::new(160, 120);
+    b.look_from([0.0, 0.8, 4.0], [0.0, 0.0, 0.0]);
+    let m = b.material_source("a", FLAT, &[]);
+    let mut rng = Rng::new(5);
+    let mut f = || (rng.next_u64() % 20001) as f32 / 10000.0 - 1.0;
+    for _ in 0..6 {
+        let c = [1.8 * f(), 1.2 * f(), 1.0 * f()];
+        let r = 0.1 + 0.4 * (f() + 1.0);
+        b.sphere(c, r, m);
+    }
+    // A tilted plane through the middle: it and the spheres cut each other.
+    b.plane([0.0, 0.0, 0.0], [0.3, 1.0, 0.4], 5.0, m);
+    // Phong (N s1.21, a 97-bit G-buffer: the root goes around a stored G-buffer) on two
+    // more spheres, one half behind the plane.
+    let phong = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../shaders/phong.ppsl"),
+    )
+    .unwrap();
+    let ph = b.material_source("phong", &phong, &[]);
+    b.sphere([0.6, 0.1, 0.8], 0.45, ph);
+    b.sphere([-0.7, -0.1, 0.2], 0.5, ph);
+    // A shader reading `depth` on a sphere: its field made from the code, exactly.
+    let fog = b.material_source("fogged", DEPTH, &[]);
+    b.sphere([0.2, 0.6, -0.6], 0.5, fog);
+    let scene = b.build();
+    let c = compare_scene(&scene, &materials_of(&scene), &machine);
+    assert!(c.sphere_normals > 3 * 3000, "{c:?}");
+    assert!(c.depth_fields > 300, "{c:?}");
+    assert!(c.stored > 0, "{c:?}");
+    // Phong's s1.21 normal is computed at 18 fraction bits: the bound is 8× the plan's.
+    assert!(c.sphere_bound <= 32.0, "{c:?}");
+    println!(
+        "spheres: {} pixels, {} normal components, worst {} LSB (bound {:.2}), {} stored",
+        c.covered, c.sphere_normals, c.worst_sphere_normal, c.sphere_bound, c.stored
+    );
+}
+
+/// The geometry pass of one sphere on one region: its listing (coverage, root, depth code,
+/// z-buffer, `τ`, the normal's `z`, the constant `kd`, the material id) and its clocks.
+#[test]
+fn one_sphere_geometry_listing_and_clocks() {
+    let machine = Machine {
+        array_width: 16,
+        array_height: 16,
+        ..Machine::default()
+    };
+    let mut b = SceneBuilder::new(16, 16);
+    b.look_from([0.0, 0.0, 3.0], [0.0, 0.0, 0.0]);
+    let m = b.material_source("flat", FLAT, &[]);
+    b.sphere([0.1, 0.0, 0.0], 0.5, m);
+    let scene = b.build();
+    let materials = materials_of(&scene);
+    let geometry = Geometry::build(&scene, 16, 16).unwrap();
+    let (layout, programs) = programs(&materials, &geometry, &machine);
+    let raster: Vec<RasterMaterial> = programs
+        .iter()
+        .zip(&materials)
+        .map(|(program, material)| RasterMaterial { program, material })
+        .collect();
+    let gp = geometry_program(&geometry, 0, &scene, &raster, &layout, &machine).unwrap();
+    assert_eq!(gp.spheres.len(), 1);
+    insta::assert_snapshot!(format!(
+        "; {} clocks ({:.2} µs), {} instructions, normal bound {:.3} LSB\n{}",
+        gp.clocks,
+        machine.clocks_to_us(gp.clocks),
+        gp.program.instrs.len(),
+        gp.spheres[0].normal_bound_lsb,
+        format_program(&gp.program)
+    ));
 }
 
 #[test]
