@@ -53,19 +53,10 @@ fn shipped_scenes() -> Vec<PathBuf> {
     scenes
 }
 
-/// What every shipped scene's machine frame must show against its JIT frame.
+/// What every shipped scene's machine frame must show against its JIT frame: every pixel
+/// beyond 1 LSB explained (marginal, out of domain, or within the oracle's own shift between
+/// the CPU's inputs and the machine's G-buffer), every oracle passed.
 fn check_scene(name: &str, report: &SceneReport, exact_gbuffer: bool) {
-    check_scene_excusing(name, report, exact_gbuffer, &[]);
-}
-
-/// [`check_scene`], with `excused` pixels beyond 1 LSB allowed unexplained: those the judge
-/// finds marginal on the CPU reference's own G-buffer (see [`marginal_on_the_reference`]).
-fn check_scene_excusing(
-    name: &str,
-    report: &SceneReport,
-    exact_gbuffer: bool,
-    excused: &[(u32, u32)],
-) {
     eprintln!("{name}: {}", report.summary());
     assert_eq!(report.coverage_differs, Vec::new(), "{name}");
     assert_eq!(report.material_differs, Vec::new(), "{name}");
@@ -77,13 +68,8 @@ fn check_scene_excusing(
             "{name}: the reference G-buffer decodes exactly"
         );
     }
-    // Every unexplained pixel is listed and excused.
-    assert!(
-        report.beyond_1_lsb_unexplained == report.unexplained.len()
-            && report
-                .unexplained
-                .iter()
-                .all(|&(x, y, _)| excused.contains(&(x, y))),
+    assert_eq!(
+        report.beyond_1_lsb_unexplained, 0,
         "{name}: {:?}",
         report.unexplained
     );
@@ -93,10 +79,7 @@ fn check_scene_excusing(
         report.violations, 0,
         "{name}: beyond the interpreter's bound"
     );
-    assert!(
-        report.beyond_1_lsb_unexplained > 0 || report.passed(),
-        "{name}"
-    );
+    assert!(report.passed(), "{name}");
 }
 
 #[test]
@@ -273,33 +256,6 @@ fn a_region_gives_the_same_frame_in_every_order_of_its_passes() {
     assert!(report.passed(), "{}", report.to_text());
 }
 
-/// Of `pixels`, those the machine frame on the CPU reference's G-buffer judges marginal:
-/// the shader decides a comparison within its error there on the CPU's own inputs, so a
-/// G-buffer within its stated bound of them may take the other side (torus_sphere_plane's
-/// ground has one such pixel: its checker is 3 LSB from the JIT's on both geometries,
-/// marginal on the reference's inputs, not on the microcode's, which differ from them by 1
-/// raw LSB in two fields).
-fn marginal_on_the_reference(path: &Path, pixels: &[(u32, u32, u8)]) -> Vec<(u32, u32)> {
-    if pixels.is_empty() {
-        return Vec::new();
-    }
-    let renderer = scene_renderer(path).machine_options(MachineOptions {
-        geometry: GeometrySource::Reference,
-        judge: true,
-        ..MachineOptions::default()
-    });
-    let frame = renderer.render_machine().unwrap();
-    let width = frame.frame.width as usize;
-    pixels
-        .iter()
-        .filter(|&&(x, y, _)| {
-            let i = y as usize * width + x as usize;
-            frame.checks.iter().any(|c| c.pixel == i && c.marginal)
-        })
-        .map(|&(x, y, _)| (x, y))
-        .collect()
-}
-
 /// Shipped scenes the geometry pass in microcode cannot make yet, with the code it refuses
 /// them with (inside the region's E1206): `materials.toml`'s `cloud` (gardner) keeps
 /// G-buffer fields in the backing store (`uv/ddy.x`), which the geometry pass does not
@@ -321,16 +277,7 @@ fn the_microcode_geometry_gives_the_jit_frame_or_its_coded_error() {
             validate(scene_renderer(&path), GeometrySource::Microcode),
             refused,
         ) {
-            (Ok(report), None) => {
-                let excused = marginal_on_the_reference(&path, &report.unexplained);
-                for (x, y) in &excused {
-                    eprintln!(
-                        "{name}: pixel ({x}, {y}) is beyond 1 LSB from the JIT's, marginal on \
-                         the CPU's G-buffer (the machine's fields within their bound of it)"
-                    );
-                }
-                check_scene_excusing(&name, &report, false, &excused);
-            }
+            (Ok(report), None) => check_scene(&name, &report, false),
             (Err(e), Some((_, code))) => {
                 let (d, _) = e.diagnostics().unwrap();
                 let d = d.iter().next().unwrap();

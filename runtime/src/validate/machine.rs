@@ -64,6 +64,51 @@ impl<'p> MachineJudge<'p> {
             .collect()
     }
 
+    /// The interpreter's flat varyings of a pixel's inputs.
+    fn varyings(&self, px: &RealInputs) -> Vec<f64> {
+        let layout = self.interp.layout();
+        let mut flat = vec![0.0; layout.varying_len];
+        for (id, values) in px.params.iter().enumerate() {
+            if let Some(off) = layout.varying_offsets.get(id).copied().flatten() {
+                flat[off..off + values.len()].copy_from_slice(values);
+            }
+        }
+        flat
+    }
+
+    /// The f64 interpreter's output channels (unclamped) at a pixel's inputs.
+    pub fn oracle(&self, px: &RealInputs) -> Vec<f64> {
+        let flat = self.varyings(px);
+        let ipx = interp::PixelInputs {
+            varyings: &flat,
+            screen: px.screen,
+            depth: px.depth,
+            view: self.program.plan.view,
+            derivatives: &[],
+        };
+        self.interp
+            .eval(&self.binding, &ipx, &self.program.textures)
+    }
+
+    /// How far, in output LSBs, the oracle's stored codes move between two pixels' inputs
+    /// (the largest channel's difference of `clamp(v)·(2^bits − 1)`): what a G-buffer within
+    /// its bound of the CPU's inputs can move the right answer by.
+    pub fn oracle_shift_lsb(&self, a: &RealInputs, b: &RealInputs) -> f64 {
+        let max = f64::from((1u32 << self.program.plan.target.output_bits) - 1);
+        let code = |x: f64| {
+            if x.is_nan() {
+                0.0
+            } else {
+                x.clamp(0.0, 1.0) * max
+            }
+        };
+        self.oracle(a)
+            .iter()
+            .zip(self.oracle(b))
+            .map(|(&x, y)| (code(x) - code(y)).abs())
+            .fold(0.0, f64::max)
+    }
+
     /// Judges pixel `p` of the stored `codes` (outer: channel; inner: pixel).
     pub fn judge(
         &self,
@@ -76,13 +121,7 @@ impl<'p> MachineJudge<'p> {
         let exact_raws = eval_pixel(plan, raw);
         let want = plan.output_codes(&exact_raws);
         let got: Vec<u32> = codes.iter().map(|c| c[p]).collect();
-        let layout = self.interp.layout();
-        let mut flat = vec![0.0; layout.varying_len];
-        for (id, values) in px.params.iter().enumerate() {
-            if let Some(off) = layout.varying_offsets.get(id).copied().flatten() {
-                flat[off..off + values.len()].copy_from_slice(values);
-            }
-        }
+        let flat = self.varyings(px);
         let ipx = interp::PixelInputs {
             varyings: &flat,
             screen: px.screen,

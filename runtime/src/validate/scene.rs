@@ -41,6 +41,10 @@ pub struct SceneReport {
     pub within_1_lsb: usize,
     pub beyond_1_lsb_marginal: usize,
     pub beyond_1_lsb_out_of_domain: usize,
+    /// Beyond 1 LSB by no more than the oracle itself moves between the CPU's inputs and the
+    /// machine's decoded G-buffer (plus 1 LSB for each side's rounding): a field within its
+    /// bound where the shader is steep or discontinuous ([`PixelCheck::input_shift_lsb`]).
+    pub beyond_1_lsb_input_shift: usize,
     pub beyond_1_lsb_unexplained: usize,
     /// The first unexplained pixels beyond 1 LSB: (x, y, largest channel difference).
     pub unexplained: Vec<(u32, u32, u8)>,
@@ -75,12 +79,13 @@ impl SceneReport {
     /// One line: PSNR and pixel counts.
     pub fn summary(&self) -> String {
         format!(
-            "PSNR {:.1} dB; {} pixels equal, {} within 1 LSB, beyond: {} marginal, {} out of domain, {} unexplained; {} coverage and {} material differences; {} judged: {} inexact, {} beyond the bound (max {:.3} LSB)",
+            "PSNR {:.1} dB; {} pixels equal, {} within 1 LSB, beyond: {} marginal, {} out of domain, {} input shift, {} unexplained; {} coverage and {} material differences; {} judged: {} inexact, {} beyond the bound (max {:.3} LSB)",
             self.psnr_db,
             self.equal,
             self.within_1_lsb,
             self.beyond_1_lsb_marginal,
             self.beyond_1_lsb_out_of_domain,
+            self.beyond_1_lsb_input_shift,
             self.beyond_1_lsb_unexplained,
             self.coverage_differs.len(),
             self.material_differs.len(),
@@ -108,6 +113,7 @@ impl SceneReport {
                 "within_1_lsb": self.within_1_lsb,
                 "beyond_1_lsb_marginal": self.beyond_1_lsb_marginal,
                 "beyond_1_lsb_out_of_domain": self.beyond_1_lsb_out_of_domain,
+                "beyond_1_lsb_input_shift": self.beyond_1_lsb_input_shift,
                 "beyond_1_lsb_unexplained": self.beyond_1_lsb_unexplained,
                 "max_diff": self.max_diff,
             },
@@ -142,11 +148,12 @@ impl SceneReport {
             self.psnr_db, self.max_diff
         ));
         out.push_str(&format!(
-            "  pixels: {} equal, {} within 1 LSB, beyond 1 LSB: {} marginal, {} out of domain, {} unexplained\n",
+            "  pixels: {} equal, {} within 1 LSB, beyond 1 LSB: {} marginal, {} out of domain, {} by the input shift, {} unexplained\n",
             self.equal,
             self.within_1_lsb,
             self.beyond_1_lsb_marginal,
             self.beyond_1_lsb_out_of_domain,
+            self.beyond_1_lsb_input_shift,
             self.beyond_1_lsb_unexplained
         ));
         out.push_str(&format!(
@@ -177,7 +184,7 @@ impl SceneReport {
         }
         for (x, y, d) in &self.unexplained {
             out.push_str(&format!(
-                "  FAIL pixel ({x}, {y}) is {d} LSB from the JIT's, neither marginal nor out of domain\n"
+                "  FAIL pixel ({x}, {y}) is {d} LSB from the JIT's, neither marginal, out of domain nor within the input shift\n"
             ));
         }
         for (x, y, p) in &self.failing {
@@ -246,6 +253,11 @@ pub fn compare_frames(jit: &Frame, machine: &MachineFrame) -> SceneReport {
             _ => match check_of[p] {
                 Some(c) if c.out_of_domain => r.beyond_1_lsb_out_of_domain += 1,
                 Some(c) if c.marginal => r.beyond_1_lsb_marginal += 1,
+                Some(c)
+                    if c.input_shift_lsb >= 0.5 && f64::from(diff) <= c.input_shift_lsb + 2.0 =>
+                {
+                    r.beyond_1_lsb_input_shift += 1
+                }
                 _ => {
                     r.beyond_1_lsb_unexplained += 1;
                     if r.unexplained.len() < LISTED {
@@ -277,4 +289,54 @@ pub fn compare_frames(jit: &Frame, machine: &MachineFrame) -> SceneReport {
         }
     }
     r
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::frame::FrameStats;
+
+    fn frame(rgb: Vec<u8>) -> Frame {
+        Frame {
+            width: 3,
+            height: 1,
+            rgb,
+            material: vec![0; 3],
+            depth: vec![0; 3],
+            stats: FrameStats::default(),
+        }
+    }
+
+    fn check(pixel: usize, input_shift_lsb: f64) -> PixelCheck {
+        PixelCheck {
+            pixel,
+            pass: 0,
+            exact: true,
+            marginal: false,
+            out_of_domain: false,
+            violates: false,
+            error_lsb: 0.3,
+            fields_differing: 1,
+            max_field_diff: 1,
+            input_shift_lsb,
+        }
+    }
+
+    #[test]
+    fn a_difference_within_the_oracles_input_shift_is_explained() {
+        let jit = frame(vec![100; 9]);
+        // Every pixel 3 LSB from the JIT's: the oracle moves by 1.5 LSB between the CPU's
+        // inputs and the machine's at pixel 0 (3 ≤ 1.5 + 2), by 0.4 at pixel 1 (too little to
+        // count), by 0.75 at pixel 2 (3 > 0.75 + 2).
+        let machine = MachineFrame {
+            frame: frame(vec![103; 9]),
+            checks: vec![check(0, 1.5), check(1, 0.4), check(2, 0.75)],
+        };
+        let r = compare_frames(&jit, &machine);
+        assert_eq!(r.beyond_1_lsb_input_shift, 1);
+        assert_eq!(r.beyond_1_lsb_unexplained, 2);
+        assert_eq!(r.unexplained, vec![(1, 0, 3), (2, 0, 3)]);
+        assert!(!r.passed());
+        assert_eq!(r.to_json()["pixels"]["beyond_1_lsb_input_shift"], 1);
+    }
 }

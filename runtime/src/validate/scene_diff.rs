@@ -111,6 +111,7 @@ mod tests {
             error_lsb,
             fields_differing: 0,
             max_field_diff: 0,
+            input_shift_lsb: 0.0,
         }
     }
 

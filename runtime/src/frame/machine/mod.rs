@@ -120,6 +120,11 @@ pub struct PixelCheck {
     /// differing, and the largest difference in raw LSBs).
     pub fields_differing: u32,
     pub max_field_diff: u64,
+    /// How far the f64 interpreter's codes move, in output LSBs, between the CPU reference's
+    /// inputs and the machine's decoded G-buffer (0 where they are equal): a shader that is
+    /// steep or discontinuous there (a checker's edge) turns a field within its bound into a
+    /// larger difference from the JIT frame, which reads the CPU's inputs.
+    pub input_shift_lsb: f64,
 }
 
 /// Why a machine frame cannot be made.
@@ -554,9 +559,12 @@ fn run_region(ctx: &Context, k: usize) -> Result<RegionOut, MachineFrameError> {
             };
             rgb[i * 3..i * 3 + 3].copy_from_slice(&px);
             if let (Some(judge), Some(decoded)) = (&ctx.judges[pi], &decoded)
-                && let Some((real, raw, diff)) = &decoded[i]
+                && let Some((real, raw, diff, cpu)) = &decoded[i]
             {
                 let v = judge.judge(real, raw, &codes, p);
+                let input_shift_lsb = cpu
+                    .as_ref()
+                    .map_or(0.0, |cpu| judge.oracle_shift_lsb(cpu, real));
                 let frame_pixel = (rect.y0 as usize + i / w)
                     * prepared.geometry.camera.view.width as usize
                     + rect.x0 as usize
@@ -571,6 +579,7 @@ fn run_region(ctx: &Context, k: usize) -> Result<RegionOut, MachineFrameError> {
                     error_lsb: v.error_lsb.iter().copied().fold(0.0, f64::max),
                     fields_differing: diff.0,
                     max_field_diff: diff.1,
+                    input_shift_lsb,
                 });
             }
         }
@@ -586,9 +595,10 @@ fn run_region(ctx: &Context, k: usize) -> Result<RegionOut, MachineFrameError> {
     })
 }
 
-/// A decoded pixel: the oracles' inputs, the raws, and (fields differing from the CPU
-/// reference, largest raw difference).
-type Decoded = Option<(RealInputs, RawInputs, (u32, u64))>;
+/// A decoded pixel: the oracles' inputs, the raws, (fields differing from the CPU
+/// reference, largest raw difference), and the CPU reference's own inputs where its fields
+/// differ.
+type Decoded = Option<(RealInputs, RawInputs, (u32, u64), Option<RealInputs>)>;
 
 /// Per region pixel: the G-buffer the machine holds after the geometry pass, decoded by the
 /// visible material's layout into the oracles' inputs (screen: the pixel's centre, which the
@@ -675,13 +685,15 @@ fn decode_gbuffer(
         }
         // The CPU reference's raws of the same pixel, where the CPU shows the same material.
         let mut diff = (0u32, 0u64);
+        let mut cpu_inputs = None;
         if let Some((cm, data)) = prepared.pixel(k, i)
             && cm == m as usize
         {
             let primitive =
                 &prepared.geometry.primitives[prepared.rasters[k].primitive[i] as usize];
             let q = crate::raster::varyings::perspective_denominator(primitive, x, y);
-            let want = reference::raws(program, &data, q);
+            let cpu = reference::real_inputs(program, &data, q);
+            let want = ppsl_compiler::analysis::quantize_inputs(plan, &cpu);
             for (e, values) in program.gbuffer.entries.iter().zip(&fields[pi]) {
                 let w = want
                     .leaves
@@ -695,8 +707,11 @@ fn decode_gbuffer(
                     diff.1 = diff.1.max(d);
                 }
             }
+            if diff.0 > 0 {
+                cpu_inputs = Some(cpu);
+            }
         }
-        out.push(Some((real, raw, diff)));
+        out.push(Some((real, raw, diff, cpu_inputs)));
     }
     Ok(out)
 }

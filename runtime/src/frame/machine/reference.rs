@@ -27,6 +27,15 @@ pub fn raws(
     pixel: &crate::frame::gbuffer::PixelData,
     q: Option<f64>,
 ) -> RawInputs {
+    quantize_inputs(&program.plan, &real_inputs(program, pixel, q))
+}
+
+/// The oracles' inputs of the CPU reference's pixel, before quantization ([`raws`]).
+pub fn real_inputs(
+    program: &MachineProgram,
+    pixel: &crate::frame::gbuffer::PixelData,
+    q: Option<f64>,
+) -> RealInputs {
     let plan = &program.plan;
     let expansion = &program.perspective;
     let q = q.unwrap_or_else(|| {
@@ -46,13 +55,12 @@ pub fn raws(
         q,
         Some(DERIVATIVE_BOUND),
     );
-    let real = RealInputs {
+    RealInputs {
         params,
         screen: pixel.screen,
         depth: pixel.depth,
         samples: Vec::new(),
-    };
-    quantize_inputs(plan, &real)
+    }
 }
 
 /// One region's memory after the reference geometry pass, before it is written: per
