@@ -91,6 +91,50 @@ const REGRESSIONS: &[(&str, &str)] = &[
     ),
 ];
 
+/// Shrunk programs that failed although the machine refuses them (or ran them), each fixed at
+/// its root: every one must now pass, the machine running it or refusing it with a code.
+const PASSING_REGRESSIONS: &[(&str, &str)] = &[
+    (
+        // The JIT's `max` gives +0 for `max(-0, +0)`, `f64::max` either zero: `N / ±0` was
+        // −∞ in one and +∞ in the other (8 LSB over a ~0 bound). The interpreter's min and
+        // max are now the JIT's.
+        "the sign of a clamped zero divided by",
+        "surface gen(varying N: vec3 in [-1.0, -0.75], uniform k: float in [0, 1] = 0.0, uniform s: float = 0.0) -> float {
+            var v6 = (N.xy / clamp((k - 1.0) * s, 0.0, 1.0));
+            return v6.y;
+        }",
+    ),
+    (
+        // `fract(length(I))` is exactly 0 in reals but 0 or nearly 1 in f64: the range of
+        // `fract` at an integer was a point, so the range folds dropped the clamp after it.
+        "fract at an integer",
+        "surface gen2(varying q: float in [0.0, 0.25]) -> vec3 {
+            return clamp(reflect(fract(vec3(length(I))), I - 0.5), -4.0, 4.0);
+        }",
+    ),
+    (
+        // The derivative range: 10 LSB over the bound where a range corner moved a pixel's
+        // depth (so its q) without rescaling the derivatives drawn for the old one.
+        "a perspective derivative at the smallest q",
+        "surface gen(varying uv: vec2 in [0.0, 0.25] perspective) -> float {
+            return fwidth(uv.y);
+        }",
+    ),
+];
+
+#[test]
+fn shrunk_bugs_of_refused_or_folded_programs_stay_fixed() {
+    for (what, source) in PASSING_REGRESSIONS {
+        for seed in 0..8 {
+            let outcome = run_source(source, seed, 208);
+            assert!(
+                matches!(outcome, Outcome::Machine | Outcome::Refused(_)),
+                "{what} (seed {seed}): {outcome:?}\n{source}"
+            );
+        }
+    }
+}
+
 /// Shrunk programs that failed on a small memory (bits), each fixed at its root.
 const SMALL_MEMORY_REGRESSIONS: &[(&str, &str, u32)] = &[(
     // A spill of a division's quotient, live across the spill point before its low bits

@@ -745,6 +745,12 @@ fn scaled_to(r: RangeInfo, len: f64) -> RangeInfo {
     RangeInfo::with_length(lo, hi, (l0.min(len), len))
 }
 
+/// An interval widened by a relative 1e-9 (more than any f64 rounding of its ends, far less
+/// than any machine LSB).
+fn jitter(lo: f64, hi: f64) -> (f64, f64) {
+    (lo - 1e-9 * (1.0 + lo.abs()), hi + 1e-9 * (1.0 + hi.abs()))
+}
+
 fn keep_length(mut r: RangeInfo, length: Option<(f64, f64)>) -> RangeInfo {
     if let (Some(l), Some(b)) = (length, r.length) {
         r.length = Some((b.0.max(l.0), b.1.min(l.1)));
@@ -936,9 +942,15 @@ fn call(
                 Iv::new(0.0, 1.0)
             }
         }),
-        Builtin::Floor => each(&|i| Iv::new(ops[0].lo[i].floor(), ops[0].hi[i].floor())),
+        // Both jump at the integers: an operand whose range touches one (`fract(length(I))`,
+        // exactly 1 in reals) can land on either side in the oracle's f64 and on the machine,
+        // so the ends are taken a relative 1e-9 wider before the jump is located.
+        Builtin::Floor => each(&|i| {
+            let (lo, hi) = jitter(ops[0].lo[i], ops[0].hi[i]);
+            Iv::new(lo.floor(), hi.floor())
+        }),
         Builtin::Fract => each(&|i| {
-            let (lo, hi) = (ops[0].lo[i], ops[0].hi[i]);
+            let (lo, hi) = jitter(ops[0].lo[i], ops[0].hi[i]);
             if lo.floor() == hi.floor() {
                 Iv::new(lo - lo.floor(), hi - hi.floor())
             } else {

@@ -191,11 +191,11 @@ pub fn eval_into(fun: Builtin, args: &[&[f64]], out: &mut [f64]) {
     let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
     match fun {
         Builtin::Abs => unary(out, f64::abs),
-        Builtin::Min => zip2(out, f64::min),
-        Builtin::Max => zip2(out, f64::max),
+        Builtin::Min => zip2(out, min),
+        Builtin::Max => zip2(out, max),
         Builtin::Clamp => {
             for (i, o) in out.iter_mut().enumerate() {
-                *o = args[0][i].max(args[1][i]).min(args[2][i]);
+                *o = min(max(args[0][i], args[1][i]), args[2][i]);
             }
         }
         Builtin::Mix => {
@@ -246,6 +246,18 @@ pub fn eval_into(fun: Builtin, args: &[&[f64]], out: &mut [f64]) {
     }
 }
 
+/// `min(a, b)`: `a < b ? a : b`, and the other operand when one is NaN. Unlike `f64::min`,
+/// which may return either zero of `min(-0, +0)`, it is one function the JIT computes the same
+/// way (a `minps`): a division by the result then gives the same infinity on both.
+pub fn min(a: f64, b: f64) -> f64 {
+    if b.is_nan() || a < b { a } else { b }
+}
+
+/// `max(a, b)`: `b < a ? a : b`, and the other operand when one is NaN (see [`min`]).
+pub fn max(a: f64, b: f64) -> f64 {
+    if b.is_nan() || b < a { a } else { b }
+}
+
 fn smoothstep(e0: f64, e1: f64, x: f64) -> f64 {
     // GLSL leaves e0 >= e1 undefined; ppsl defines it as a step at e0, so every input has a
     // value and no backend divides by zero.
@@ -268,4 +280,25 @@ pub fn powi(x: f64, mut n: u64) -> f64 {
         n >>= 1;
     }
     result
+}
+
+#[cfg(test)]
+mod min_max_tests {
+    use super::*;
+
+    #[test]
+    fn min_and_max_are_the_jits_selects() {
+        // `b < a ? a : b` and `a < b ? a : b`: of two zeros, the second.
+        assert!(max(-0.0, 0.0).is_sign_positive());
+        assert!(max(0.0, -0.0).is_sign_negative());
+        assert!(min(-0.0, 0.0).is_sign_positive());
+        assert!(min(0.0, -0.0).is_sign_negative());
+        assert_eq!(max(f64::NAN, 2.0), 2.0);
+        assert_eq!(max(2.0, f64::NAN), 2.0);
+        assert_eq!(min(f64::NAN, -2.0), -2.0);
+        assert_eq!(
+            eval(Builtin::Clamp, &[&[-0.0], &[0.0], &[1.0]])[0].to_bits(),
+            0
+        );
+    }
 }

@@ -280,8 +280,8 @@ fn run_surface(
 
 /// The oracle for the machine backend's folds before analysis (`back::pxpl::decided`):
 /// the f64 interpreter of the surface, specialized and folded by its ranges, must give the
-/// original's outputs on the validation pixels (up to the interpreter's own roundings,
-/// where the original's are finite). `None` when it does; else the first pixel that differs.
+/// original's outputs on the validation pixels (up to the interpreter's own roundings) where
+/// every value of the original is finite. `None` when it does; else the first pixel that differs.
 /// (The machine judge interprets the rewritten surface, so it could not see a wrong fold.)
 fn folds_keep_the_meaning(
     surface: &ppsl_compiler::ir::Surface,
@@ -293,14 +293,36 @@ fn folds_keep_the_meaning(
 ) -> Option<String> {
     use ppsl_compiler::back::pxpl::decided;
     use ppsl_compiler::interp::Interpreter;
-    use ppsl_compiler::ir::View;
+    use ppsl_compiler::ir::{Builtin, Expr, View};
     let view = View::default();
     let specialized = ppsl_compiler::ir::specialize::specialize(surface, binding);
     let folded = decided::fold(&specialized, &view, &config.accuracy.domain);
     let folded_binding = Binding::new(&folded, &[]).ok()?;
     let (original, rewritten) = (Interpreter::new(surface), Interpreter::new(&folded));
     for px in crate::validate::samples(surface, view, machine, options) {
-        let a = original.eval(binding, &px.inputs(view), textures);
+        let trace = original.trace(binding, &px.inputs(view), textures);
+        // A value that is not finite (`inversesqrt` of a negative, a division by zero) lies
+        // outside every range: the folds, like every width, assume in-domain pixels.
+        let limits = &config.accuracy.domain;
+        let in_domain = surface.values.iter().all(|(h, v)| {
+            let finite = trace.value(h).iter().all(|x| x.is_finite());
+            // `normalize` and `inversesqrt` below their accuracy limits (`normalize(0)` is
+            // 0, not unit): the judge's out of domain.
+            let operand = |fun| match &v.expr {
+                Expr::Call { fun: f, args } if *f == fun => Some(trace.value(args[0])),
+                _ => None,
+            };
+            let short = operand(Builtin::Normalize).is_some_and(|x| {
+                x.iter().map(|c| c * c).sum::<f64>().sqrt() < limits.normalize_min_length
+            });
+            let small = operand(Builtin::InverseSqrt)
+                .is_some_and(|x| x.iter().any(|&c| c < limits.inversesqrt_min));
+            finite && !short && !small
+        });
+        if !in_domain {
+            continue;
+        }
+        let a = trace.output().to_vec();
         let b = rewritten.eval(&folded_binding, &px.inputs(view), textures);
         let differs = a
             .iter()
