@@ -3,6 +3,7 @@
 //! exhaustive for operands up to 8 bits, random (proptest) up to 32 bits, signed and
 //! unsigned, with enable masks on and off; plus exact clock counts.
 
+mod cordic;
 mod costs;
 mod exhaustive;
 mod harness;

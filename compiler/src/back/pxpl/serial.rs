@@ -1386,6 +1386,191 @@ impl Serial {
     }
 }
 
+/// The angle constants of [`Serial::atan2`]: `atan(2^-i)` in units of `2^-zf` turns, rounded
+/// to nearest (f64 once, on the graphics processor: the same integers on every host, since
+/// `atan` of a power of two is far from a rounding boundary at these widths).
+pub fn cordic_angles(iters: u32, zf: u32) -> Vec<i128> {
+    (0..iters)
+        .map(|i| {
+            let a = (2f64.powi(-(i as i32))).atan() / std::f64::consts::TAU;
+            (a * 2f64.powi(zf as i32)).round() as i128
+        })
+        .collect()
+}
+
+/// The CORDIC gain of `iters` vectoring steps, `Π √(1 + 2^-2i)` (the magnitude
+/// [`Serial::atan2`] returns is the input's times this, less the shifts' floors).
+pub fn cordic_gain(iters: u32) -> f64 {
+    (0..iters)
+        .map(|i| (1.0 + 2f64.powi(-2 * i as i32)).sqrt())
+        .product()
+}
+
+/// What [`Serial::atan2`] computes, as integers: the angle of `(x, y)` in units of `2^-zf`
+/// turns (within about `±½` turn; `x < 0` is first turned by a half turn, toward the sign of
+/// `y`: `+½` for `y ≥ 0`, `−½` below) and the vector's final `x` (the magnitude times the
+/// gain, floors included), after `iters` vectoring steps with floored shifts:
+/// `s = (y < 0)`, `x += ±(y >> i)`, `y −= ±(x >> i)`, `z += ±a_i` (`+` where `s` is 0).
+pub fn atan2_model(y: i128, x: i128, iters: u32, zf: u32) -> (i128, i128) {
+    let a = cordic_angles(iters, zf);
+    let half = 1i128 << (zf - 1);
+    let (mut x, mut y, mut z) = if x < 0 {
+        (-x, -y, if y >= 0 { half } else { -half })
+    } else {
+        (x, y, 0)
+    };
+    for (i, ai) in a.iter().enumerate() {
+        let (xs, ys) = (x >> i, y >> i);
+        if y < 0 {
+            (x, y, z) = (x - ys, y + xs, z - ai);
+        } else {
+            (x, y, z) = (x + ys, y - xs, z + ai);
+        }
+    }
+    (z, x)
+}
+
+/// What [`Serial::asin`] computes: `atan2(y, ⌊√(one² − y²)⌋)` by [`atan2_model`] (`|y| ≤ one`).
+pub fn asin_model(y: i128, one: i128, iters: u32, zf: u32) -> i128 {
+    let c = one * one - y * y;
+    let mut r = (c.max(0) as f64).sqrt() as i128;
+    while r * r > c {
+        r -= 1;
+    }
+    while (r + 1) * (r + 1) <= c {
+        r += 1;
+    }
+    atan2_model(y, r.max(0), iters, zf).0
+}
+
+/// The outputs of [`Serial::atan2`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Cordic {
+    /// The angle, signed, in units of `2^-zf` turns (`zf + 2` bits).
+    pub angle: Src,
+    /// The final `x`: `|(x, y)|` times the gain (unsigned).
+    pub magnitude: Src,
+}
+
+impl Serial {
+    /// `atan2(y, x)` by CORDIC vectoring, exactly [`atan2_model`]: `x` and `y` hold at most
+    /// `w` signed bits. The shifts are free (address offsets), so each of the `iters` steps
+    /// is additions only; the vector is kept as `x ≥ 0` and `y` as its one's-complement
+    /// magnitude `v = y ⊕ s` with its sign `s`, which makes both updates plain additions
+    /// with the carry preset: `x' = x + (v >> i) + s`, and `y' = (v − (x >> i)) ⊕ s`, whose
+    /// next `v` is the difference `D` xor its own sign and whose next sign is `s ⊕ sign(D)`
+    /// — the xor with `s` never materializes. `z ± a_i` is one clock per angle bit (the
+    /// constant's bit xor `s` in the table). Clocks: the half-turn `2(w+2) + 3`, then per
+    /// step about `3(w+2) + zf + 2`.
+    pub fn atan2(&mut self, name: &str, y: Src, x: Src, w: u16, iters: u16, zf: u16) -> Cordic {
+        let ww = w + 2;
+        let top = i64::from(ww) + 64;
+        let sx = x.bit(top);
+        let xf = self.field(format!("{name} x"), ww, false, Role::Value);
+        self.cond_negate(xf, ww - 1, x, sx);
+        let y0 = self.field(format!("{name} y"), ww, true, Role::Value);
+        self.cond_negate(y0, ww, y, sx);
+        let s = self.field(format!("{name} sign"), 1, false, Role::Value);
+        let sy = Bit::Mem(y0 + ww - 1);
+        self.op(sy, Bit::K(false), Some(s), |a, _, c| (a, c));
+        // v = y ⊕ s over the bits below the sign.
+        for j in 0..ww - 1 {
+            self.op(Bit::Mem(y0 + j), sy, Some(y0 + j), |a, b, c| (a ^ b, c));
+        }
+        // z = the half turn toward y's sign where x < 0, else 0.
+        let zw = zf + 2;
+        let z = self.field(format!("{name} angle"), zw, true, Role::Value);
+        for j in 0..zw {
+            match j {
+                _ if j + 1 == zf => self.op(sx, Bit::K(false), Some(z + j), |a, _, c| (a, c)),
+                _ if j >= zf => self.op(sx, y.bit(top), Some(z + j), |a, b, c| (a & b, c)),
+                _ => self.op(Bit::K(false), Bit::K(false), Some(z + j), |_, _, c| {
+                    (false, c)
+                }),
+            }
+        }
+        let angles = cordic_angles(u32::from(iters), u32::from(zf));
+        let xs = Src::field(xf, ww - 1, false);
+        let mut v = Src::field(y0, ww - 1, false);
+        for (i, &ai) in angles.iter().enumerate() {
+            let last = i + 1 == angles.len();
+            let d = (!last).then(|| {
+                let d = self.field(format!("{name} y{}", i + 1), ww, true, Role::Value);
+                self.add(d, ww, v, xs.shifted(-(i as i32)), true, 0);
+                d
+            });
+            // x += (v >> i) + s.
+            self.load_carry(Bit::Mem(s));
+            let vi = v.shifted(-(i as i32));
+            for j in 0..i64::from(ww - 1) {
+                self.op(xs.bit(j), vi.bit(j), Some(xf + j as u16), |a, b, c| {
+                    sum3(a, b, c)
+                });
+            }
+            // z += (a_i ⊕ s) + s: at bit 0 the carry-in is s itself, read as the operand.
+            for j in 0..i64::from(zw) {
+                let k = (ai >> j.min(127)) & 1 == 1;
+                let zb = Bit::Mem(z + j as u16);
+                if j == 0 {
+                    self.op(zb, Bit::Mem(s), Some(z), move |a, s, _| sum3(a, k ^ s, s));
+                } else {
+                    self.op(zb, Bit::Mem(s), Some(z + j as u16), move |a, s, c| {
+                        sum3(a, k ^ s, c)
+                    });
+                }
+            }
+            if let Some(d) = d {
+                let sd = Bit::Mem(d + ww - 1);
+                self.op(Bit::Mem(s), sd, Some(s), |a, b, c| (a ^ b, c));
+                for j in 0..ww - 1 {
+                    self.op(Bit::Mem(d + j), sd, Some(d + j), |a, b, c| (a ^ b, c));
+                }
+                v = Src::field(d, ww - 1, false);
+            }
+        }
+        Cordic {
+            angle: Src::field(z, zw, true),
+            magnitude: xs,
+        }
+    }
+
+    /// `asin(y / one)` in units of `2^-zf` turns, exactly [`asin_model`]: `|y| ≤ one`, `y`
+    /// of at most `w` signed bits, `one = 2^f ≤ 2^(w − 1)`; `√(one² − y²)` by the exact
+    /// accumulator and [`Serial::isqrt`], then [`Serial::atan2`] (its `x ≥ 0`, so no half
+    /// turn).
+    pub fn asin(&mut self, name: &str, y: Src, one: i128, w: u16, iters: u16, zf: u16) -> Src {
+        let cw = (2 * w).max(2);
+        let c = self.accumulate(
+            &format!("{name} 1 − y²"),
+            &[
+                Term::lin(Src::Const(one * one), 0),
+                Term::prod(y, y, 0).negated(),
+            ],
+            0,
+            cw,
+            true,
+            false,
+        );
+        // c ≥ 0 for |y| ≤ one: read it unsigned.
+        let c = match c {
+            Src::Field {
+                start,
+                width,
+                shift,
+                ..
+            } => Src::Field {
+                start,
+                width: width.min(cw - 1),
+                signed: false,
+                shift,
+            },
+            k => k,
+        };
+        let r = self.isqrt(&format!("{name} √(1 − y²)"), c, cw - 1);
+        self.atan2(name, y, r, w + 1, iters, zf).angle
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
