@@ -79,6 +79,11 @@ struct Compared {
     sphere_bound: f64,
     /// Spheres whose G-buffer went to the backing store around their root.
     stored: usize,
+    /// Pixel components of a sphere's `uv` checked, the largest error of `u` (modulo 1) and
+    /// `v` (LSBs), and the largest bounds `(a_u, b_u, a_v)` stated.
+    sphere_uvs: usize,
+    worst_sphere_uv: [i64; 2],
+    uv_bound: (f64, f64, f64),
 }
 
 /// Runs the geometry pass of every region with primitives and compares with the CPU.
@@ -108,6 +113,18 @@ fn compare_scene(scene: &Scene, materials: &[FrameMaterial], machine: &Machine) 
             .map(|s| s.normal_bound_lsb)
             .fold(0.0, f64::max);
         out.sphere_bound = out.sphere_bound.max(sphere_bound);
+        let uv_bound = gp
+            .spheres
+            .iter()
+            .filter_map(|s| s.uv_bound_lsb)
+            .fold((0.0f64, 0.0f64, 0.0f64), |a, b| {
+                (a.0.max(b.0), a.1.max(b.1), a.2.max(b.2))
+            });
+        out.uv_bound = (
+            out.uv_bound.0.max(uv_bound.0),
+            out.uv_bound.1.max(uv_bound.1),
+            out.uv_bound.2.max(uv_bound.2),
+        );
         let rect = geometry.regions.rect(k);
         let mut sim = Simulator::new(machine);
         sim.set_origin(rect.x0, rect.y0);
@@ -183,6 +200,35 @@ fn compare_scene(scene: &Scene, materials: &[FrameMaterial], machine: &Machine) 
                                 "pixel ({px}, {py}) depth: machine {got}, CPU {want}"
                             );
                             out.depth_fields += 1;
+                        }
+                        FieldSource::Plane {
+                            attribute: Attribute::Uv,
+                            component,
+                            ..
+                        } if matches!(p, Primitive::Sphere(_)) => {
+                            // A sphere's `uv`: within its plan's bound of the CPU's, `u`
+                            // modulo 1 (the seam).
+                            let uv = interpolate(&geometry, p, px, py, Attribute::Uv, false).value;
+                            let want = f.format.quantize(uv[component].clamp(0.0, 1.0));
+                            let one = 1i64 << f.format.frac_bits;
+                            let mut err = (got - want).abs();
+                            let (a_u, b_u, a_v) = uv_bound;
+                            let bound = if component == 0 {
+                                err = err.min((one - err).abs());
+                                let rho = (std::f64::consts::PI * uv[1]).sin();
+                                a_u + b_u / rho
+                            } else {
+                                a_v
+                            };
+                            assert!(
+                                err as f64 <= bound,
+                                "pixel ({px}, {py}) sphere {}: machine {got}, CPU {want}, \
+                                 bound {bound}",
+                                f.name
+                            );
+                            let e = &mut out.worst_sphere_uv[component];
+                            *e = (*e).max(err);
+                            out.sphere_uvs += 1;
                         }
                         FieldSource::Unit {
                             attribute,
@@ -696,18 +742,18 @@ fn what_is_not_built_is_refused_with_its_code() {
             .find_map(|k| geometry_program(&geometry, k, scene, &raster, &layout, &machine).err())
             .expect("some region is refused")
     };
-    // A sphere's `uv` (an atan2 and an asin per pixel) and an ellipsoid's normal: E1213.
+    // A sphere's `perspective` `uv` (derivatives not built) and an ellipsoid's normal: E1213.
     let mut b = SceneBuilder::new(64, 64);
     b.look_from([0.0, 0.0, 3.0], [0.0, 0.0, 0.0]);
     let m = b.material_source(
         "a",
-        "surface s(varying uv: vec2 in [0, 1]) -> float { return uv.x; }",
+        "surface s(varying uv: vec2 in [0, 1] perspective) -> float { return uv.x; }",
         &[],
     );
     b.sphere([0.0, 0.0, 0.0], 0.5, m);
     let e = first_error(&b.build());
     assert_eq!(e.code().as_str(), "E1213", "{e}");
-    assert!(e.to_string().contains("atan2"), "{e}");
+    assert!(e.to_string().contains("perspective"), "{e}");
     let mut b = SceneBuilder::new(64, 64);
     b.look_from([0.0, 0.0, 3.0], [0.0, 0.0, 0.0]);
     let m = b.material_source("a", FLAT, &[]);
@@ -1011,4 +1057,62 @@ fn field_error(
         "pixel {at:?} field {name}: machine {got}, CPU {want}"
     );
     err
+}
+
+const UV: &str = "surface lonlat(varying uv: vec2 in [0, 1], varying N: vec3 in [-1, 1]) \
+                  -> float { return uv.x * uv.y * (0.5 + 0.5 * N.z); }";
+
+const UV_ONLY: &str = "surface lonlat(varying uv: vec2 in [0, 1]) -> float { return uv.x * uv.y; }";
+
+/// Spheres with a plain-`uv` shader (with and without `N`), rotated so the seam and both
+/// poles face the camera, near and far: coverage, depth and material ids identical to the
+/// CPU's, `u` (modulo 1) and `v` within their plans' bounds of the CPU's longitude and
+/// latitude; prints the worst errors and the clocks of a sphere's per-pixel part per region.
+#[test]
+fn sphere_uv_matches_the_cpu_within_its_bound() {
+    let machine = Machine {
+        array_width: 64,
+        array_height: 64,
+        ..Machine::default()
+    };
+    let mut total = 0;
+    for (shader, tilt) in [(UV, 0.0f32), (UV_ONLY, 0.6), (UV, 1.4), (UV_ONLY, -1.2)] {
+        let mut b = SceneBuilder::new(160, 128);
+        b.look_from([0.0, 0.0, 4.0], [0.0, 0.0, 0.0]);
+        let m = b.material_source("m", shader, &[]);
+        // The seam (+z behind, u = 0/1 at −z) turned toward the camera, the poles tilted in.
+        let turn = glam::Mat4::from_rotation_y(std::f32::consts::PI + 0.3)
+            * glam::Mat4::from_rotation_x(tilt);
+        b.object(
+            ppsl_runtime::scene::Shape::Sphere {
+                center: glam::Vec3::ZERO,
+                radius: 1.0,
+            },
+            glam::Mat4::from_translation(glam::Vec3::new(-0.4, 0.1, 0.0)) * turn,
+            m,
+        );
+        b.object(
+            ppsl_runtime::scene::Shape::Sphere {
+                center: glam::Vec3::ZERO,
+                radius: 0.35,
+            },
+            glam::Mat4::from_translation(glam::Vec3::new(1.3, -0.5, -3.0)) * turn,
+            m,
+        );
+        let scene = b.build();
+        let c = compare_scene(&scene, &materials_of(&scene), &machine);
+        println!(
+            "tilt {tilt}: {} uv components, worst u {} v {} LSB; bounds a_u {:.2} b_u {:.3} \
+             a_v {:.2}",
+            c.sphere_uvs,
+            c.worst_sphere_uv[0],
+            c.worst_sphere_uv[1],
+            c.uv_bound.0,
+            c.uv_bound.1,
+            c.uv_bound.2
+        );
+        assert!(c.sphere_uvs > 2 * 3000, "{c:?}");
+        total += c.sphere_uvs;
+    }
+    assert!(total > 30_000);
 }

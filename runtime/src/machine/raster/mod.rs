@@ -29,6 +29,7 @@ pub mod fields;
 pub mod place;
 pub mod sphere;
 pub mod sphere_pixel;
+pub mod sphere_uv;
 #[cfg(test)]
 mod tests;
 

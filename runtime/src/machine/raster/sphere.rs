@@ -41,6 +41,7 @@ use super::place::{Pins, append, place};
 use super::sphere_pixel::{
     DEPTH_FIELD_FRACTION_MAX, NORMAL_FRACTION_MAX, normal_plan, phase1, phase2,
 };
+use super::sphere_uv::{UV_FRACTION_MAX, uv_plan};
 use crate::geometry::SpherePrim;
 use crate::geometry::bin::PixelRect;
 use crate::raster::sphere::SphereQuadratic;
@@ -159,6 +160,10 @@ pub struct SphereStats {
     /// The bound on the normal's components from the exact normal, in LSBs of their field
     /// (0 without a normal).
     pub normal_bound_lsb: f64,
+    /// The bound on its `uv` from the CPU's, in LSBs of their field: `(a_u, b_u, a_v)`,
+    /// `|Δu| ≤ a_u + b_u/ρ₀` (modulo 1: the seam) with `ρ₀ = √(l.x² + l.z²)` of the exact
+    /// shape-space hit, `|Δv| ≤ a_v` (`sphere_uv`); `None` without `uv`.
+    pub uv_bound_lsb: Option<(f64, f64, f64)>,
     /// Clocks of its depth test and write and per-pixel routines (block moves included;
     /// the coverage, constants and material id not).
     pub clocks: u64,
@@ -187,6 +192,7 @@ pub fn emit_sphere(
     // The material's fields: N from the normal routine, constants from the instruction.
     let mut normal: [Option<&FieldPlan>; 3] = [None; 3];
     let mut depth_field: Option<&FieldPlan> = None;
+    let mut uv: [Option<&FieldPlan>; 2] = [None; 2];
     for f in plans {
         match &f.source {
             FieldSource::Constant(_) => {}
@@ -211,15 +217,34 @@ pub fn emit_sphere(
             } => normal[(*component).min(2)] = Some(f),
             FieldSource::Plane {
                 attribute: Attribute::Uv,
-                ..
+                component,
+                lo,
+                hi,
+            } => {
+                if *lo > 0.0 || *hi < 1.0 || *component > 1 {
+                    return Err(format!(
+                        "field `{}` declares a range narrower than [0, 1] for a sphere's `uv`",
+                        f.name
+                    ));
+                }
+                uv[*component] = Some(f);
             }
-            | FieldSource::Unit {
+            FieldSource::Unit {
                 attribute: Attribute::Uv,
                 ..
             } => {
                 return Err(format!(
-                    "field `{}` is a sphere's `uv`: longitude and latitude per pixel need an \
-                     atan2 and an asin, not built",
+                    "field `{}` is a sphere's `uv` declared `unit`, which is not built",
+                    f.name
+                ));
+            }
+            FieldSource::Perspective {
+                attribute: Some(Attribute::Uv),
+                ..
+            } => {
+                return Err(format!(
+                    "field `{}` is a sphere's `perspective` `uv`: its derivative numerators \
+                     (central differences of longitude and latitude) are not built",
                     f.name
                 ));
             }
@@ -256,10 +281,44 @@ pub fn emit_sphere(
         return Err("its normal's components have different formats".into());
     }
     let frac = frac_field.min(NORMAL_FRACTION_MAX);
-    let plan = if wanted.iter().any(|&w| w) {
-        Some(normal_plan(sphere, q, d, view, frac)?)
+    // `uv`: both components in one format.
+    let uv_wanted = uv.map(|f| f.is_some());
+    let uv_fracs: Vec<u32> = uv
+        .iter()
+        .flatten()
+        .map(|f| u32::from(f.format.frac_bits))
+        .collect();
+    let uv_field_frac = uv_fracs.first().copied().unwrap_or(0);
+    if uv_fracs.iter().any(|&f| f != uv_field_frac) {
+        return Err("its `uv` components have different formats".into());
+    }
+    let uv_frac = uv_field_frac.min(UV_FRACTION_MAX);
+    let uv_lower = uv_field_frac - uv_frac;
+    let uv_out_bits = uv
+        .iter()
+        .flatten()
+        .map(|f| u32::from(f.width) - uv_lower)
+        .min()
+        .unwrap_or(0);
+    let any_uv = uv_wanted.iter().any(|&w| w);
+    if any_uv && uv_out_bits < uv_frac + 1 {
+        return Err("its `uv` field is narrower than [0, 1] needs".into());
+    }
+    // τ at the normal's fraction bits, or at the bits the shape-space hit needs for `uv`.
+    let any_normal = wanted.iter().any(|&w| w);
+    let plan_frac = if any_uv {
+        frac.max(uv_frac + 4).min(NORMAL_FRACTION_MAX + 2)
+    } else {
+        frac
+    };
+    let plan = if any_normal || any_uv {
+        Some(normal_plan(sphere, q, d, view, plan_frac)?)
     } else {
         None
+    };
+    let uv_plan = match &plan {
+        Some(n) if any_uv => Some(uv_plan(sphere, n, view, q.reference, uv_frac, uv_wanted)?),
+        _ => None,
     };
     let lower = frac_field - frac;
     let out_bits = normal
@@ -268,7 +327,7 @@ pub fn emit_sphere(
         .map(|f| u32::from(f.width) - lower)
         .min()
         .unwrap_or(0);
-    if plan.is_some() && out_bits < frac + 2 {
+    if any_normal && out_bits < frac + 2 {
         return Err("its normal's field is narrower than [-1, 1] needs".into());
     }
     let top = layout.depth_start;
@@ -351,18 +410,33 @@ pub fn emit_sphere(
     let mut stats = SphereStats {
         stored: !blocks.is_empty(),
         normal_bound_lsb: 0.0,
+        uv_bound_lsb: None,
         clocks: 0,
     };
     let Some(plan) = plan else {
         stats.clocks = clocks(p);
         return Ok(stats);
     };
-    let two = phase2(&plan, q.reference, r, wanted, out_bits as u16);
+    let two = phase2(
+        &plan,
+        q.reference,
+        r,
+        wanted,
+        out_bits as u16,
+        frac,
+        uv_plan.as_ref().map(|u| (u, uv_out_bits as u16)),
+    );
     let mut outputs2 = Vec::new();
     for (c, f) in normal.iter().enumerate() {
         if let (Some(f), Some(o)) = (f, two.outputs[c]) {
             let start = f.start + lower as u16;
             outputs2.push((o, (start..start + out_bits as u16).collect()));
+        }
+    }
+    for (c, f) in uv.iter().enumerate() {
+        if let (Some(f), Some(o)) = (f, two.uv_outputs[c]) {
+            let start = f.start + uv_lower as u16;
+            outputs2.push((o, (start..start + uv_out_bits as u16).collect()));
         }
     }
     let inputs2 = vec![(two.input, num_loc.clone())];
@@ -391,7 +465,21 @@ pub fn emit_sphere(
     for f in normal.iter().flatten() {
         emit::const_to_field(p, f.start, lower, 0, false);
     }
-    stats.normal_bound_lsb = plan.bound_lsb * 2f64.powi(lower as i32) + 0.5;
+    for f in uv.iter().flatten() {
+        emit::const_to_field(p, f.start, uv_lower, 0, false);
+    }
+    if any_normal {
+        // At `frac` of the plan's `plan_frac` bits: its bound scaled, plus the rounding.
+        let extra = if plan_frac > frac { 0.5 } else { 0.0 };
+        stats.normal_bound_lsb = (plan.bound_lsb * 2f64.powi(frac as i32 - plan_frac as i32)
+            + extra)
+            * 2f64.powi(lower as i32)
+            + 0.5;
+    }
+    if let Some(u) = &uv_plan {
+        let k = 2f64.powi(uv_lower as i32);
+        stats.uv_bound_lsb = Some((u.bound.0 * k + 0.5, u.bound.1 * k, u.bound.2 * k + 0.5));
+    }
     stats.clocks = clocks(p);
     Ok(stats)
 }

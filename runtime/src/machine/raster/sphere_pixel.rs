@@ -44,7 +44,7 @@ fn bits(v: i128) -> u32 {
 
 /// The QEE load of the centred plane `c + a·X + b·Y` (absolute pixel indices), with just the
 /// bits its magnitude over `r` needs.
-fn plane_load(p: [i128; 3], reference: (i64, i64), r: &PixelRect) -> QeeLoad {
+pub(super) fn plane_load(p: [i128; 3], reference: (i64, i64), r: &PixelRect) -> QeeLoad {
     let (xr, yr) = reference;
     let mono = monomials(r, xr, yr);
     let [a, b, c] = p;
@@ -70,7 +70,7 @@ fn quadratic_load(
 }
 
 /// A QEE stream into a fresh signed field.
-fn stream(s: &mut Serial, name: &str, load: QeeLoad) -> Src {
+pub(super) fn stream(s: &mut Serial, name: &str, load: QeeLoad) -> Src {
     let w = u16::from(load.bits);
     let f = s.field(name, w, true, Role::Value);
     s.from_qee(f, w, 0, load);
@@ -428,32 +428,51 @@ pub fn normal_plan(
 /// `x` clamped to `[−2^frac, 2^frac]` into a fresh `w`-bit output field; its index.
 fn clamped_output(s: &mut Serial, name: &str, x: Src, frac: u32, w: u16) -> usize {
     let one = 1i128 << frac;
-    let tmp = s.field(format!("{name} ≤ 1"), w, true, Role::Value);
-    s.less_into_carry(Src::Const(one), x);
-    s.select_by_carry(tmp, w, Src::Const(one), x);
-    let t = Src::field(tmp, w, true);
-    let out = s.field(name, w, true, Role::Output);
-    let index = s.v.fields.len() - 1;
-    s.less_into_carry(t, Src::Const(-one));
-    s.select_by_carry(out, w, Src::Const(-one), t);
-    index
+    clamp_output(s, name, x, (-one, one), (w, w), true).0
 }
 
-/// Phase 2's routine: its input (`τ`'s numerator) and per component wanted its output
-/// (`out_bits` wide).
+/// `x` clamped to `[lo, hi]` into a fresh `w`-bit field (an output, or a value) through a
+/// signed `tw`-bit temporary (`tw` holds `hi` signed); its index and address.
+pub(super) fn clamp_output(
+    s: &mut Serial,
+    name: &str,
+    x: Src,
+    (lo, hi): (i128, i128),
+    (w, tw): (u16, u16),
+    output: bool,
+) -> (usize, u16) {
+    let tmp = s.field(format!("{name} ≤ hi"), tw, true, Role::Value);
+    s.less_into_carry(Src::Const(hi), x);
+    s.select_by_carry(tmp, tw, Src::Const(hi), x);
+    let t = Src::field(tmp, tw, true);
+    let role = if output { Role::Output } else { Role::Value };
+    let out = s.field(name, w, true, role);
+    let index = s.v.fields.len() - 1;
+    s.less_into_carry(t, Src::Const(lo));
+    s.select_by_carry(out, w, Src::Const(lo), t);
+    (index, out)
+}
+
+/// Phase 2's routine: its input (`τ`'s numerator), per normal component wanted its output
+/// (`out_bits` wide), and per `uv` component wanted its output.
 pub struct Phase2 {
     pub v: VProgram,
     pub input: usize,
     pub outputs: [Option<usize>; 3],
+    pub uv_outputs: [Option<usize>; 2],
 }
 
-/// Phase 2 over `r` for the components in `wanted`.
+/// Phase 2 over `r` for the normal components in `wanted` (at `normal_frac ≤ n.frac`
+/// fraction bits) and the `uv` of `uv` (`(plan, out_bits)`, `sphere_uv`).
+#[allow(clippy::too_many_arguments)]
 pub fn phase2(
     n: &NormalPlan,
     reference: (i64, i64),
     r: &PixelRect,
     wanted: [bool; 3],
     out_bits: u16,
+    normal_frac: u32,
+    uv: Option<(&super::sphere_uv::UvPlan, u16)>,
 ) -> Phase2 {
     let mut s = Serial::new();
     let num = s.field("τ numerator", n.num_bits, false, Role::Input);
@@ -504,7 +523,7 @@ pub fn phase2(
                     Term::prod(tau, slope, 0),
                     Term::lin(Src::Const(n.constants[c]), 0),
                 ],
-                i64::from(n.tau_frac + n.slope_frac[c] - n.frac),
+                i64::from(n.tau_frac + n.slope_frac[c] - normal_frac),
                 w,
                 true,
                 true,
@@ -516,19 +535,23 @@ pub fn phase2(
                     Term::lin(tau, 0).negated(),
                     Term::lin(Src::Const(n.constants[2]), 0),
                 ],
-                i64::from(n.tau_frac - n.frac),
+                i64::from(n.tau_frac - normal_frac),
                 w,
                 true,
                 true,
             )
         };
-        outputs[c] = Some(clamped_output(&mut s, name, x, n.frac, out_bits));
+        outputs[c] = Some(clamped_output(&mut s, name, x, normal_frac, out_bits));
     }
+    let uv_outputs = uv.map_or([None; 2], |(plan, bits)| {
+        super::sphere_uv::emit_uv(&mut s, plan, n, tau, reference, r, bits)
+    });
     s.finish();
     Phase2 {
         v: s.v,
         input,
         outputs,
+        uv_outputs,
     }
 }
 
