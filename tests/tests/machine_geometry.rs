@@ -1116,3 +1116,47 @@ fn sphere_uv_matches_the_cpu_within_its_bound() {
     }
     assert!(total > 30_000);
 }
+
+/// The clocks of a sphere's per-pixel part per region it covers, with `N` only, `uv` only
+/// and both (default machine, a sphere over four regions): exact, snapshotted, with the
+/// `uv` bound each states.
+#[test]
+fn sphere_uv_clocks_per_region() {
+    let machine = Machine::default();
+    let mut table = String::new();
+    for (name, shader) in [("N", FLAT), ("uv", UV_ONLY), ("uv+N", UV)] {
+        let mut b = SceneBuilder::new(256, 256);
+        b.look_from([0.0, 0.0, 3.0], [0.0, 0.0, 0.0]);
+        let m = b.material_source("m", shader, &[]);
+        b.sphere([0.0, 0.0, 0.0], 0.6, m);
+        let scene = b.build();
+        let materials = materials_of(&scene);
+        let geometry =
+            Geometry::build(&scene, machine.array_width, machine.array_height).unwrap();
+        let (layout, programs) = programs(&materials, &geometry, &machine);
+        let raster: Vec<RasterMaterial> = programs
+            .iter()
+            .zip(&materials)
+            .map(|(program, material)| RasterMaterial { program, material })
+            .collect();
+        for k in 0..geometry.regions.count() {
+            let gp = geometry_program(&geometry, k, &scene, &raster, &layout, &machine).unwrap();
+            for s in &gp.spheres {
+                let uv = s
+                    .uv_bound_lsb
+                    .map_or(String::new(), |(a, b, c)| {
+                        format!(", uv bound {a:.2} + {b:.3}/ρ₀, {c:.2}")
+                    });
+                table += &format!(
+                    "{name:<5} region {k}: sphere {} clocks ({:.2} µs){}, pass {} clocks{uv}\n",
+                    s.clocks,
+                    machine.clocks_to_us(s.clocks),
+                    if s.stored { ", G-buffer stored" } else { "" },
+                    gp.clocks,
+                );
+            }
+        }
+    }
+    print!("{table}");
+    insta::assert_snapshot!(table);
+}
