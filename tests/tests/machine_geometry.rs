@@ -1131,8 +1131,7 @@ fn sphere_uv_clocks_per_region() {
         b.sphere([0.0, 0.0, 0.0], 0.6, m);
         let scene = b.build();
         let materials = materials_of(&scene);
-        let geometry =
-            Geometry::build(&scene, machine.array_width, machine.array_height).unwrap();
+        let geometry = Geometry::build(&scene, machine.array_width, machine.array_height).unwrap();
         let (layout, programs) = programs(&materials, &geometry, &machine);
         let raster: Vec<RasterMaterial> = programs
             .iter()
@@ -1142,11 +1141,9 @@ fn sphere_uv_clocks_per_region() {
         for k in 0..geometry.regions.count() {
             let gp = geometry_program(&geometry, k, &scene, &raster, &layout, &machine).unwrap();
             for s in &gp.spheres {
-                let uv = s
-                    .uv_bound_lsb
-                    .map_or(String::new(), |(a, b, c)| {
-                        format!(", uv bound {a:.2} + {b:.3}/ρ₀, {c:.2}")
-                    });
+                let uv = s.uv_bound_lsb.map_or(String::new(), |(a, b, c)| {
+                    format!(", uv bound {a:.2} + {b:.3}/ρ₀, {c:.2}")
+                });
                 table += &format!(
                     "{name:<5} region {k}: sphere {} clocks ({:.2} µs){}, pass {} clocks{uv}\n",
                     s.clocks,

@@ -137,7 +137,7 @@ codes! {
     GeometryFieldUnsupported = "E1210", Error, "a G-buffer field the machine's geometry pass cannot write (a perspective varying, a `unit` one, a loaded `P`, a spilled field, or vertex values outside the declared range)";
     GeometryPrimitiveUnsupported = "E1211", Error, "a primitive the machine's geometry pass cannot rasterize yet (a sphere across the near or far plane)";
     GeometryNumerics = "E1212", Error, "a primitive or machine whose numbers do not fit the QEE's word (the depth plane, an edge)";
-    GeometrySphereDepth = "E1213", Error, "a sphere whose per-pixel fields the machine's geometry pass cannot make (the message says which): its `uv` (an atan2 and an asin per pixel, not built), a `perspective` field on it, an ellipsoid's normal (a normalize per pixel), a depth code whose range could leave the codes', or a per-pixel routine that does not fit the free bits";
+    GeometrySphereDepth = "E1213", Error, "a sphere whose per-pixel fields the machine's geometry pass cannot make (the message says which): a `perspective` `uv` (its derivative numerators per pixel, not built) or another `perspective` field on it, an ellipsoid's normal (a normalize per pixel), a depth code whose range could leave the codes', or a per-pixel routine that does not fit the free bits";
 
     // IR handed to a backend.
     InvalidIr = "E1300", Error, "IR handed to a backend that breaks an IR invariant (a bug of whoever built it, not of the shader)";

@@ -8,8 +8,8 @@
 //! (`crate::frame::machine`): [`FrameLayout`] (the frame's own bits at the top of memory) and
 //! [`geometry_program`]. The parts: [`edges`] (coverage, the graphics processor's edge
 //! classification), [`sphere`] (a sphere's coverage through the QEE's quadratic terms, then
-//! its depth code and normal per pixel: [`sphere_pixel`]'s routines, placed into real bits
-//! by [`place`]), [`depth`] (the z-buffer test and write), [`fields`] (G-buffer plane
+//! its depth code, normal and `uv` per pixel: [`sphere_pixel`]'s and [`sphere_uv`]'s
+//! routines, placed into real bits by [`place`]), [`depth`] (the z-buffer test and write), [`fields`] (G-buffer plane
 //! equations and constants), [`emit`] (the instruction shapes). `docs/rasterization.md`
 //! "The machine's geometry pass" states the numerics.
 //!

@@ -16,7 +16,8 @@
 //! phase 1 of `sphere_pixel` under the coverage (the root, the depth code — the CPU
 //! reference's own integer function, so depth order agrees bit for bit — and `τ`'s
 //! numerator); the z-buffer test and write from the code's bits (`depth`); phase 2 under
-//! the narrowed enable (the normal into the material's `N` field, in its format); then the
+//! the narrowed enable (the normal into the material's `N` field, in its format, and a plain
+//! `uv` from the same `τ`: `sphere_uv`); then the
 //! per-object constants and the material id as for triangles. Phase 1 runs in the bits
 //! above every material's G-buffer when they suffice; else the G-buffer `[0, G)` is stored
 //! to backing-store blocks first and loaded back after the depth test (block moves are
@@ -24,7 +25,7 @@
 //! numerator waits at the top of the free bits, above the blocks). Phase 2 writes only
 //! under the enable (its one unmasked bit, the entry mask of product rows, lies above the
 //! G-buffers), so pixels the sphere does not win keep everything. Refused with E1213,
-//! saying why: `uv` (longitude and latitude need an atan2 and an asin, not built), a
+//! saying why: a `perspective` `uv` (its derivative numerators, not built), another
 //! `perspective` field, a `depth` field wider than 21 fraction bits, an ellipsoid's normal, a depth code whose range could
 //! leave the codes', a routine that does not fit the free bits.
 
