@@ -42,7 +42,7 @@ use super::place::{Pins, append, place};
 use super::sphere_pixel::{
     DEPTH_FIELD_FRACTION_MAX, NORMAL_FRACTION_MAX, normal_plan, phase1, phase2,
 };
-use super::sphere_uv::{UV_FRACTION_MAX, uv_plan};
+use super::sphere_uv::{UV_FRACTION_MAX, emit_uv, uv_plan};
 use crate::geometry::SpherePrim;
 use crate::geometry::bin::PixelRect;
 use crate::raster::sphere::SphereQuadratic;
@@ -425,7 +425,10 @@ pub fn emit_sphere(
         wanted,
         out_bits as u16,
         frac,
-        uv_plan.as_ref().map(|u| (u, uv_out_bits as u16)),
+        |s, tau| match &uv_plan {
+            Some(u) => emit_uv(s, u, &plan, tau, q.reference, r, uv_out_bits as u16),
+            None => [None; 2],
+        },
     );
     let mut outputs2 = Vec::new();
     for (c, f) in normal.iter().enumerate() {

@@ -463,7 +463,7 @@ pub struct Phase2 {
 }
 
 /// Phase 2 over `r` for the normal components in `wanted` (at `normal_frac ≤ n.frac`
-/// fraction bits) and the `uv` of `uv` (`(plan, out_bits)`, `sphere_uv`).
+/// fraction bits), then `more` from `τ` (the `uv` of `sphere_uv`: its output fields).
 #[allow(clippy::too_many_arguments)]
 pub fn phase2(
     n: &NormalPlan,
@@ -472,7 +472,7 @@ pub fn phase2(
     wanted: [bool; 3],
     out_bits: u16,
     normal_frac: u32,
-    uv: Option<(&super::sphere_uv::UvPlan, u16)>,
+    more: impl FnOnce(&mut Serial, Src) -> [Option<usize>; 2],
 ) -> Phase2 {
     let mut s = Serial::new();
     let num = s.field("τ numerator", n.num_bits, false, Role::Input);
@@ -543,9 +543,7 @@ pub fn phase2(
         };
         outputs[c] = Some(clamped_output(&mut s, name, x, normal_frac, out_bits));
     }
-    let uv_outputs = uv.map_or([None; 2], |(plan, bits)| {
-        super::sphere_uv::emit_uv(&mut s, plan, n, tau, reference, r, bits)
-    });
+    let uv_outputs = more(&mut s, tau);
     s.finish();
     Phase2 {
         v: s.v,
