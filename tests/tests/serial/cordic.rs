@@ -65,7 +65,7 @@ fn random(w: u16, iters: u16, zf: u16, seed: u64, magnitude: bool) {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 12, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 96, ..ProptestConfig::default() })]
 
     #[test]
     fn atan2_is_its_model_up_to_20_bits(w in 2u16..=20, iters in 1u16..=18, zf in 3u16..=20, magnitude in any::<bool>(), seed in any::<u64>()) {

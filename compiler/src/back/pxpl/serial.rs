@@ -1446,7 +1446,8 @@ pub fn asin_model(y: i128, one: i128, iters: u32, zf: u32) -> i128 {
 /// The outputs of [`Serial::atan2`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Cordic {
-    /// The angle, signed, in units of `2^-zf` turns (`zf + 2` bits).
+    /// The angle, signed, in units of `2^-zf` turns (`zf + 2` bits, more for very few
+    /// fraction bits).
     pub angle: Src,
     /// The final `x`: `|(x, y)|` times the gain (unsigned).
     pub magnitude: Src,
@@ -1463,7 +1464,11 @@ impl Serial {
     /// constant's bit xor `s` in the table). Clocks: the half-turn `2(w+2) + 3`, then per
     /// step about `3(w+2) + zf + 2`.
     pub fn atan2(&mut self, name: &str, y: Src, x: Src, w: u16, iters: u16, zf: u16) -> Cordic {
-        let ww = w + 2;
+        // |x|, |y| ≤ K·√2·2^(w−1) (< 2.33·2^(w−1)) plus one unit per step from the floors
+        // (an `x − (−1 >> i)` adds 1 however far it shifts): `w + 2` bits unless the steps
+        // outnumber the units.
+        let reach = (2.33 * 2f64.powi(i32::from(w) - 1)).ceil() as i128 + i128::from(iters) + 1;
+        let ww = ((128 - reach.leading_zeros()) as u16 + 1).max(w + 2);
         let top = i64::from(ww) + 64;
         let sx = x.bit(top);
         let xf = self.field(format!("{name} x"), ww, false, Role::Value);
@@ -1478,7 +1483,10 @@ impl Serial {
             self.op(Bit::Mem(y0 + j), sy, Some(y0 + j), |a, b, c| (a ^ b, c));
         }
         // z = the half turn toward y's sign where x < 0, else 0.
-        let zw = zf + 2;
+        // |z| ≤ ½ turn + Σ a_i (< 0.78 turn, plus the constants' roundings).
+        let angles = cordic_angles(u32::from(iters), u32::from(zf));
+        let zmax = (1i128 << (zf - 1)) + angles.iter().sum::<i128>();
+        let zw = ((128 - zmax.leading_zeros()) as u16 + 1).max(zf + 2);
         let z = self.field(format!("{name} angle"), zw, true, Role::Value);
         for j in 0..zw {
             match j {
@@ -1489,7 +1497,6 @@ impl Serial {
                 }),
             }
         }
-        let angles = cordic_angles(u32::from(iters), u32::from(zf));
         let xs = Src::field(xf, ww - 1, false);
         let mut v = Src::field(y0, ww - 1, false);
         for (i, &ai) in angles.iter().enumerate() {
