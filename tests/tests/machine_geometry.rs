@@ -1157,3 +1157,47 @@ fn sphere_uv_clocks_per_region() {
     print!("{table}");
     insta::assert_snapshot!(table);
 }
+
+/// The library's `checker` (a plain `uv` at `u1.11`, a `unit` `N`, `depth`) on spheres,
+/// seam and pole toward the camera: every field from the microcode within its bound of the
+/// CPU's.
+#[test]
+fn checker_spheres_match_the_cpu() {
+    let machine = Machine {
+        array_width: 64,
+        array_height: 64,
+        ..Machine::default()
+    };
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shaders");
+    let mut b = SceneBuilder::new(192, 128);
+    b.look_from([0.0, 0.0, 4.0], [0.0, 0.0, 0.0]);
+    let m = b.material_path("checker", &root.join("checker.ppsl"), &[]);
+    for (x, tilt) in [(-1.1f32, 0.5f32), (1.1, -1.1)] {
+        b.object(
+            ppsl_runtime::scene::Shape::Sphere {
+                center: glam::Vec3::ZERO,
+                radius: 0.9,
+            },
+            glam::Mat4::from_translation(glam::Vec3::new(x, 0.0, 0.0))
+                * glam::Mat4::from_rotation_y(std::f32::consts::PI)
+                * glam::Mat4::from_rotation_x(tilt),
+            m,
+        );
+    }
+    let scene = b.build();
+    let c = compare_scene(&scene, &materials_of(&scene), &machine);
+    println!(
+        "checker spheres: {} uv components, worst u {} v {} LSB (bounds a_u {:.2} b_u {:.3} \
+         a_v {:.2}); {} normal components, worst {} LSB",
+        c.sphere_uvs,
+        c.worst_sphere_uv[0],
+        c.worst_sphere_uv[1],
+        c.uv_bound.0,
+        c.uv_bound.1,
+        c.uv_bound.2,
+        c.sphere_normals,
+        c.worst_sphere_normal
+    );
+    assert!(c.sphere_uvs > 2 * 10_000, "{c:?}");
+    assert!(c.depth_fields > 10_000, "{c:?}");
+}

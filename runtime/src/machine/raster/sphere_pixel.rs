@@ -45,11 +45,21 @@ fn bits(v: i128) -> u32 {
 /// The QEE load of the centred plane `c + a·X + b·Y` (absolute pixel indices), with just the
 /// bits its magnitude over `r` needs.
 pub(super) fn plane_load(p: [i128; 3], reference: (i64, i64), r: &PixelRect) -> QeeLoad {
+    plane_load_at_least(p, reference, r, 0)
+}
+
+/// [`plane_load`] over at least `min` bits.
+pub(super) fn plane_load_at_least(
+    p: [i128; 3],
+    reference: (i64, i64),
+    r: &PixelRect,
+    min: u32,
+) -> QeeLoad {
     let (xr, yr) = reference;
     let mono = monomials(r, xr, yr);
     let [a, b, c] = p;
     let v = a.abs() * mono[0] + b.abs() * mono[1] + c.abs();
-    let w = signed_bits(-v, v);
+    let w = signed_bits(-v, v).max(min);
     let c = c - a * i128::from(xr) - b * i128::from(yr);
     QeeLoad::linear(wrap(a, w), wrap(b, w), wrap(c, w), w as u8)
 }

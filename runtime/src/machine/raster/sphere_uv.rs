@@ -29,16 +29,20 @@ use glam::DVec3;
 use ppsl_compiler::back::pxpl::serial::{Serial, Src, Term, cordic_gain};
 use ppsl_compiler::ir::View;
 
-use super::sphere_pixel::{NormalPlan, clamp_output, plane_load, stream};
+use super::sphere_pixel::{NormalPlan, clamp_output, plane_load_at_least};
 use crate::geometry::SpherePrim;
 use crate::geometry::bin::PixelRect;
 use crate::raster::sphere::monomials;
+use ppsl_compiler::back::pxpl::vprog::Role;
 
 /// The most fraction bits of `uv` computed per pixel (a wider field gets zeros below).
 pub const UV_FRACTION_MAX: u32 = 16;
 
 /// Guard bits of the shape-space hit above the `uv` fraction bits.
 const LOCAL_GUARD: u32 = 4;
+
+/// Fraction bits each factor of `τ·plane` keeps below `l`'s.
+const PRODUCT_GUARD: u32 = 4;
 
 /// The gain constant's fraction bits.
 const GAIN_FRAC: u32 = 16;
@@ -50,6 +54,11 @@ pub struct UvPlan {
     /// bits, and `o_k/r` at `τ`'s plus the plane's fraction bits.
     pub planes: [[i128; 3]; 3],
     pub plane_frac: [u32; 3],
+    /// The product reads the plane floored by `skip[k]` bits (the QEE's guard bits) and `τ`
+    /// floored by `tau_skip` bits: `PRODUCT_GUARD` bits below `l`'s each, which keeps the
+    /// product's accumulator — phase 2's peak — narrow.
+    pub skip: [u32; 3],
+    pub tau_skip: u32,
     pub constants: [i128; 3],
     /// Fraction bits of the shape-space hit.
     pub local_frac: u32,
@@ -87,9 +96,18 @@ pub fn uv_plan(
     let v = e2s.transform_vector3(DVec3::Y);
     let w = e2s.transform_vector3(DVec3::NEG_Z);
     let o = (e2s.transform_point3(DVec3::ZERO) - sphere.center) / sphere.radius;
+    let local_frac = frac + LOCAL_GUARD;
+    // The planes need only so many fraction bits that τ times their rounding over the box
+    // stays below a quarter of `l`'s LSB (narrower planes keep phase 2's peak down).
+    let tau_max = 2f64.powi(i32::from(n.tau_bits) - n.tau_frac as i32);
+    let need =
+        (tau_max * (0.5 * (mx + my + 1.0) + 0.5)).log2().ceil() as i32 + local_frac as i32 + 2;
     let mut planes = [[0i128; 3]; 3];
     let mut plane_frac = [0u32; 3];
     let mut constants = [0i128; 3];
+    let mut skip = [0u32; 3];
+    let keep = local_frac + PRODUCT_GUARD;
+    let tau_skip = n.tau_frac.saturating_sub(keep);
     for k in 0..3 {
         let p = [
             lambda * u[k] * ax,
@@ -100,12 +118,13 @@ pub fn uv_plan(
         if !m.is_finite() {
             return Err("its `uv` numbers do not fit".into());
         }
-        let f = (29 - m.max(1e-3).log2().ceil() as i32).max(0) as u32;
+        let f = (29 - m.max(1e-3).log2().ceil() as i32).min(need).max(0) as u32;
         planes[k] = p.map(|c| (c * 2f64.powi(f as i32)).round() as i128);
         plane_frac[k] = f;
-        constants[k] = (o[k] * 2f64.powi((n.tau_frac + f) as i32)).round() as i128;
+        skip[k] = f.saturating_sub(keep);
+        let at = n.tau_frac - tau_skip + f - skip[k];
+        constants[k] = (o[k] * 2f64.powi(at as i32)).round() as i128;
     }
-    let local_frac = frac + LOCAL_GUARD;
     let iters = (frac + 6) as u16;
     let zf = (frac + 6) as u16;
     let gain_f = cordic_gain(u32::from(iters));
@@ -114,9 +133,20 @@ pub fn uv_plan(
     // `τ·(sx, sy, −1) − C/R` is the same vector's (a rotation of it), so √3 times it, plus
     // the planes' and constants' roundings times τ, plus `l`'s own rounding.
     let unit = 2f64.powi(-(n.frac as i32));
-    let tau_max = 2f64.powi(i32::from(n.tau_bits) - n.tau_frac as i32);
+    // Per axis: the coefficients' roundings over the box and the plane's floor times τ,
+    // τ's floor times the plane, the constant's rounding.
     let planes_err: f64 = (0..3)
-        .map(|k| tau_max * (0.5 * (mx + my + 1.0) + 0.5) * 2f64.powi(-(plane_frac[k] as i32)))
+        .map(|k| {
+            let pmax = (planes[k][0].abs() as f64 * mx
+                + planes[k][1].abs() as f64 * my
+                + planes[k][2].abs() as f64)
+                * 2f64.powi(-(plane_frac[k] as i32));
+            tau_max
+                * ((0.5 * (mx + my + 1.0) + 0.5) * 2f64.powi(-(plane_frac[k] as i32))
+                    + 2f64.powi(skip[k] as i32 - plane_frac[k] as i32))
+                + pmax * 2f64.powi(tau_skip as i32 - n.tau_frac as i32)
+                + 2f64.powi(-((n.tau_frac - tau_skip + plane_frac[k] - skip[k]) as i32))
+        })
         .fold(0.0, f64::max);
     let dl =
         3f64.sqrt() * (n.bound_lsb * unit + planes_err) + 2.0 * 2f64.powi(-(local_frac as i32));
@@ -148,6 +178,8 @@ pub fn uv_plan(
     Ok(UvPlan {
         planes,
         plane_frac,
+        skip,
+        tau_skip,
         constants,
         local_frac,
         iters,
@@ -179,14 +211,20 @@ pub fn emit_uv(
             continue;
         }
         let name = ["l.x", "l.y", "l.z"][k];
-        let plane = stream(s, name, plane_load(plan.planes[k], reference, r));
+        let skip = plan.skip[k];
+        let load = plane_load_at_least(plan.planes[k], reference, r, skip + 2);
+        let pw = u16::from(load.bits) - skip as u16;
+        let pf = s.field(format!("{name} plane"), pw, true, Role::Value);
+        s.from_qee(pf, pw, skip as u8, load);
+        let plane = Src::field(pf, pw, true);
+        let t = tau.shifted(-(plan.tau_skip as i32));
         let x = s.accumulate(
             name,
             &[
-                Term::prod(tau, plane, 0),
+                Term::prod(t, plane, 0),
                 Term::lin(Src::Const(plan.constants[k]), 0),
             ],
-            i64::from(n.tau_frac + plan.plane_frac[k]) - i64::from(lf),
+            i64::from(n.tau_frac - plan.tau_skip + plan.plane_frac[k] - skip) - i64::from(lf),
             lw + 2,
             true,
             true,
