@@ -1171,7 +1171,7 @@ fn checker_spheres_match_the_cpu() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shaders");
     let mut b = SceneBuilder::new(192, 128);
     b.look_from([0.0, 0.0, 4.0], [0.0, 0.0, 0.0]);
-    let m = b.material_path("checker", &root.join("checker.ppsl"), &[]);
+    let m = b.material_path("checker", root.join("checker.ppsl"), &[]);
     for (x, tilt) in [(-1.1f32, 0.5f32), (1.1, -1.1)] {
         b.object(
             ppsl_runtime::scene::Shape::Sphere {
