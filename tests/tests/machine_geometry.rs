@@ -1201,3 +1201,79 @@ fn checker_spheres_match_the_cpu() {
     assert!(c.sphere_uvs > 2 * 10_000, "{c:?}");
     assert!(c.depth_fields > 10_000, "{c:?}");
 }
+
+/// Random spheres with `uv` (the plain-`uv` shader and the library's `checker`) — tiny and
+/// screen-filling, near and far, partly off screen, rotated and uniformly scaled: every
+/// region's geometry pass matches the CPU (`uv` within its bound) or is refused with a code.
+#[test]
+fn random_uv_spheres_match_the_cpu_or_are_refused_with_a_code() {
+    let machine = Machine {
+        array_width: 32,
+        array_height: 32,
+        ..Machine::default()
+    };
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shaders");
+    let (mut made, mut refused, mut uvs) = (0, 0, 0);
+    let mut worst = [0i64; 2];
+    for seed in 0..12u64 {
+        let mut rng = Rng::new(700 + seed);
+        let mut f = move || (rng.next_u64() % 20001) as f32 / 10000.0 - 1.0;
+        let mut b = SceneBuilder::new(96, 80);
+        b.look_from([0.0, 0.3, 4.0], [0.0, 0.0, 0.0]);
+        let uv = b.material_source("uv", UV, &[]);
+        let checker = b.material_path("checker", root.join("checker.ppsl"), &[]);
+        for i in 0..4 {
+            let c = [2.5 * f(), 1.5 * f(), 3.0 * f()];
+            let r = match i % 3 {
+                0 => 0.02 + 0.05 * (f() + 1.0),
+                1 => 0.2 + 0.3 * (f() + 1.0),
+                _ => 0.8 + 0.5 * (f() + 1.0),
+            };
+            let m = if f() > 0.0 { uv } else { checker };
+            let s = 0.5 + 0.75 * (f() + 1.0);
+            let turn =
+                glam::Mat4::from_rotation_y(3.2 * f()) * glam::Mat4::from_rotation_x(1.6 * f());
+            b.object(
+                ppsl_runtime::scene::Shape::Sphere {
+                    center: glam::Vec3::ZERO,
+                    radius: r / s,
+                },
+                glam::Mat4::from_translation(glam::Vec3::from(c))
+                    * glam::Mat4::from_scale(glam::Vec3::splat(s))
+                    * turn,
+                m,
+            );
+        }
+        let scene = b.build();
+        let materials = materials_of(&scene);
+        let geometry = Geometry::build(&scene, 32, 32).unwrap();
+        let (layout, programs) = programs(&materials, &geometry, &machine);
+        let raster: Vec<RasterMaterial> = programs
+            .iter()
+            .zip(&materials)
+            .map(|(program, material)| RasterMaterial { program, material })
+            .collect();
+        let error = (0..geometry.regions.count())
+            .find_map(|k| geometry_program(&geometry, k, &scene, &raster, &layout, &machine).err());
+        if let Some(e) = error {
+            assert!(
+                ["E1211", "E1212", "E1213"].contains(&e.code().as_str()),
+                "seed {seed}: {e}"
+            );
+            println!("seed {seed}: {e}");
+            refused += 1;
+            continue;
+        }
+        let c = compare_scene(&scene, &materials, &machine);
+        uvs += c.sphere_uvs;
+        worst = [0, 1].map(|i| worst[i].max(c.worst_sphere_uv[i]));
+        made += 1;
+    }
+    println!(
+        "random uv spheres: {made} scenes made, {refused} refused; {uvs} uv components, worst \
+         u {} v {} LSB",
+        worst[0], worst[1]
+    );
+    assert!(made >= 8, "{made} of 12");
+    assert!(uvs > 10_000, "{uvs}");
+}
