@@ -5,7 +5,10 @@
 //! For a uniformly scaled sphere the shape-space unit hit is `l = o/r + τ·λ·d` with the
 //! shape-space ray `d = U·sx + V·sy + W` linear in the pixel: each component is `τ` times a
 //! plane plus a constant (as each component of `N` is), made at [`UvPlan::local_frac`]
-//! fraction bits and clamped to `[−1, 1]`. Then, as the CPU (`geometry::SphereHit::uv`):
+//! fraction bits and clamped to `[−1, 1]`; the product reads both factors floored to a few
+//! bits below `l`'s (the plane through the QEE's guard bits, `τ` as a view of its upper
+//! bits), so its accumulator — phase 2's peak — stays narrow. Then, as the CPU
+//! (`geometry::SphereHit::uv`):
 //!
 //! - `u = ½ + atan2(l.x, l.z)/2π`: the first vectoring's angle in turns plus a half turn,
 //!   rounded to the field's fraction bits and clamped to `[0, 1]`. A vector with `l.z < 0`
