@@ -105,6 +105,15 @@ const PASSING_REGRESSIONS: &[(&str, &str)] = &[
         }",
     ),
     (
+        // The JIT's bound: `N.zyx`'s exact 0 error times the unbounded error of
+        // `screen * 0.001 / k` (k = 0) was `0 · ∞ = NaN`, which the clamp's `max` dropped: a
+        // bound of ~1e-30 against an f32 rounding of 3e-8. A NaN error is now unbounded.
+        "zero times an unbounded error",
+        "surface gen(varying N: vec3 in [-1.0, -0.75], uniform k: float in [0.0, 0.25] = 0.0) -> vec3 {
+            return clamp(N * min(N.zyx, vec3(screen * 0.001 / k, 0.5)), 0.5, 4.0);
+        }",
+    ),
+    (
         // `fract(length(I))` is exactly 0 in reals but 0 or nearly 1 in f64: the range of
         // `fract` at an integer was a point, so the range folds dropped the clamp after it.
         "fract at an integer",

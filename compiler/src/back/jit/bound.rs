@@ -286,6 +286,13 @@ pub fn f32_error_bound(surface: &Surface, trace: &Trace) -> ErrorBound {
                 }
             }
         };
+        // An error term that came out NaN (`0 · ∞`: an exact zero times an operand whose
+        // error is unbounded) bounds nothing: it is unbounded, not dropped by a later `max`
+        // (which kept the other operand: a clamp after it reported a bound of ~0).
+        let err = err
+            .into_iter()
+            .map(|e| if e.is_nan() { f64::INFINITY } else { e })
+            .collect();
         errors.push(err);
     }
     ErrorBound {
