@@ -103,10 +103,14 @@ pub enum PerspectiveTerm {
 #[derive(Debug, Clone, PartialEq)]
 pub struct FieldPlan {
     pub name: String,
+    /// Its first bit: in pixel memory, or (with `block`) in its backing-store block until
+    /// the geometry pass relocates it into the block's window (`super::window`).
     pub start: u16,
     pub width: u16,
     pub format: Format,
     pub source: FieldSource,
+    /// The backing-store block the layout keeps the field in (`None`: pixel memory).
+    pub block: Option<u16>,
 }
 
 /// Why a field cannot be written: its name and the reason.
@@ -123,12 +127,6 @@ pub fn plan(
     let mut out = Vec::with_capacity(program.gbuffer.entries.len());
     for e in &program.gbuffer.entries {
         let refuse = |why: &str| Err((e.name.clone(), why.to_string()));
-        if e.block.is_some() {
-            return refuse(
-                "it is spilled to the backing store, which the geometry pass does not write per \
-                 primitive (that would be a load-modify-store of a whole block)",
-            );
-        }
         if e.builtin {
             return refuse(
                 "the loaded `P` needs a divide per pixel, not built in the geometry pass",
@@ -176,6 +174,7 @@ pub fn plan(
                         start: e.start,
                         width: e.width,
                         format: e.format,
+                        block: e.block,
                         source: FieldSource::Perspective {
                             term,
                             attribute,
@@ -194,6 +193,7 @@ pub fn plan(
                     start: e.start,
                     width: e.width,
                     format: e.format,
+                    block: e.block,
                     source: FieldSource::Depth,
                 });
                 continue;
@@ -215,6 +215,7 @@ pub fn plan(
                             start: e.start,
                             width: e.width,
                             format: e.format,
+                            block: e.block,
                             source: FieldSource::Unit {
                                 attribute,
                                 component: e.component,
@@ -250,6 +251,7 @@ pub fn plan(
             start: e.start,
             width: e.width,
             format: e.format,
+            block: e.block,
             source,
         });
     }

@@ -29,6 +29,7 @@ pub mod fields;
 pub mod place;
 pub mod sphere;
 pub mod sphere_pixel;
+pub mod window;
 #[cfg(test)]
 mod tests;
 
@@ -44,6 +45,7 @@ use crate::raster::setup::{DEPTH_BITS, DEPTH_PLANE_BITS};
 use crate::scene::Scene;
 use edges::EdgeTest;
 use fields::{FieldPlan, PlaneError};
+use window::Windows;
 
 /// The frame's own bits: what survives every shading pass of a region. They sit at the top of
 /// memory, `[memory_bits − reserved, memory_bits)`; materials are compiled for the machine
@@ -82,6 +84,11 @@ pub struct GeometryProgram {
     pub primitives: usize,
     /// Per sphere it rasterizes, what its per-pixel part did.
     pub spheres: Vec<sphere::SphereStats>,
+    /// The backing-store blocks it writes through windows (`window`), and where.
+    pub windows: Windows,
+    /// Primitives it rasterizes whose material keeps fields in the backing store: what a
+    /// load–modify–store per primitive would pay `2 × block_transfer_clocks` per block for.
+    pub window_primitives: usize,
 }
 
 /// Why a region's geometry pass cannot be made.
@@ -155,8 +162,11 @@ struct MaterialFields {
 }
 
 impl MaterialFields {
-    fn new(m: &RasterMaterial<'_>) -> MaterialFields {
+    fn new(m: &RasterMaterial<'_>, windows: &Windows) -> MaterialFields {
         let mut per_primitive = [false, true].map(|uv| fields::plan(m.program, m.material, uv));
+        for plan in per_primitive.iter_mut().flatten() {
+            windows.relocate(plan);
+        }
         let oks: Vec<&Vec<FieldPlan>> = per_primitive
             .iter()
             .filter_map(|p| p.as_ref().ok())
@@ -255,6 +265,7 @@ pub fn geometry_program(
         true,
     );
     let mut primitives = 0;
+    let mut window_primitives = 0;
     // The first bit above every material's on-chip G-buffer: a sphere's per-pixel routine
     // under its coverage works there (or stores the G-buffer first).
     let gbuffer_end = materials
@@ -264,6 +275,7 @@ pub fn geometry_program(
         .map(|e| e.start + e.width)
         .max()
         .unwrap_or(0);
+    let windows = region_windows(geometry, bins, scene, materials, layout, gbuffer_end, machine)?;
     let mut sphere_stats = Vec::new();
     for &id in bins {
         let prim = &geometry.primitives[id as usize];
@@ -296,23 +308,34 @@ pub fn geometry_program(
                 else {
                     continue;
                 };
-                let plan = material_plan(geometry, scene, materials, &mut plans, object)?;
+                let plan =
+                    material_plan(geometry, scene, materials, &mut plans, object, &windows)?;
                 primitives += 1;
+                if plan.fields.iter().any(|f| f.block.is_some()) {
+                    window_primitives += 1;
+                }
                 p.comment(format!("sphere {id} (object {object})"));
                 emit::enable_all(&mut p);
                 sphere::emit_coverage(&mut p, q, &sides, quadratic_bits);
                 let r = s.rect.intersect(&array);
-                let stats = sphere::emit_sphere(
-                    &mut p,
-                    s,
-                    q,
-                    &r,
-                    &geometry.camera.view,
-                    &plan.fields,
-                    layout,
-                    gbuffer_end,
-                    machine,
-                )
+                let emit = |p: &mut Program, end: u16| {
+                    sphere::emit_sphere(
+                        p,
+                        s,
+                        q,
+                        &r,
+                        &geometry.camera.view,
+                        &plan.fields,
+                        layout,
+                        end,
+                        machine,
+                    )
+                };
+                let stats = if windows.is_empty() {
+                    emit(&mut p, gbuffer_end)
+                } else {
+                    sphere_around_windows(&mut p, &windows, gbuffer_end, &plan.fields, machine, emit)
+                }
                 .map_err(|reason| GeometryError::SphereDepth { object, reason })?;
                 sphere_stats.push(stats);
                 for f in plan.fields.iter() {
@@ -345,7 +368,7 @@ pub fn geometry_program(
             .unwrap_or(false);
         let material = &materials[m];
         let plan = &plans[m]
-            .get_or_insert_with(|| MaterialFields::new(material))
+            .get_or_insert_with(|| MaterialFields::new(material, &windows))
             .per_primitive[usize::from(has_uv)];
         let plan = plan
             .as_ref()
@@ -355,6 +378,9 @@ pub fn geometry_program(
                 reason: reason.clone(),
             })?;
         primitives += 1;
+        if plan.iter().any(|f| f.block.is_some()) {
+            window_primitives += 1;
+        }
         p.comment(format!("triangle {id} (object {object})"));
         emit::enable_all(&mut p);
         for test in &tests {
@@ -451,6 +477,10 @@ pub fn geometry_program(
             }
         }
     }
+    if !windows.is_empty() {
+        p.comment("the windows to their backing-store blocks");
+        windows.store(&mut p);
+    }
     emit::enable_all(&mut p);
     p.validate(machine)
         .map_err(|e| GeometryError::Numerics(format!("the geometry pass is not valid: {e}")))?;
@@ -460,6 +490,8 @@ pub fn geometry_program(
         clocks,
         primitives,
         spheres: sphere_stats,
+        windows,
+        window_primitives,
     })
 }
 
@@ -476,6 +508,7 @@ fn material_plan(
     materials: &[RasterMaterial<'_>],
     plans: &mut [Option<MaterialFields>],
     object: u32,
+    windows: &Windows,
 ) -> Result<ObjectPlan, GeometryError> {
     let m = scene
         .objects
@@ -492,7 +525,7 @@ fn material_plan(
         .unwrap_or(false);
     let material = &materials[m];
     let plan = &plans[m]
-        .get_or_insert_with(|| MaterialFields::new(material))
+        .get_or_insert_with(|| MaterialFields::new(material, windows))
         .per_primitive[usize::from(has_uv)];
     let fields = plan
         .as_ref()
@@ -506,4 +539,100 @@ fn material_plan(
         fields,
         material: m,
     })
+}
+
+/// The windows of the region whose bins are `bins`: one per backing-store block that the
+/// material of some primitive binned there keeps fields in (`window`), or E1210 naming a
+/// field of the first block without room.
+fn region_windows(
+    geometry: &Geometry,
+    bins: &[u32],
+    scene: &Scene,
+    materials: &[RasterMaterial<'_>],
+    layout: &FrameLayout,
+    gbuffer_end: u16,
+    machine: &Machine,
+) -> Result<Windows, GeometryError> {
+    let mut present = vec![false; materials.len()];
+    for &id in bins {
+        let object = geometry.primitives[id as usize].object();
+        if let Some(m) = scene.objects.get(object as usize) {
+            if let Some(p) = present.get_mut(m.material.0 as usize) {
+                *p = true;
+            }
+        }
+    }
+    let mut blocks: Vec<u16> = materials
+        .iter()
+        .zip(&present)
+        .filter(|(_, p)| **p)
+        .flat_map(|(m, _)| m.program.gbuffer.entries.iter().filter_map(|e| e.block))
+        .collect();
+    blocks.sort_unstable();
+    blocks.dedup();
+    Windows::new(&blocks, gbuffer_end, layout.depth_start, machine).map_err(|b| {
+        let (m, e) = materials
+            .iter()
+            .zip(&present)
+            .filter(|(_, p)| **p)
+            .find_map(|(m, _)| {
+                let e = m.program.gbuffer.entries.iter().find(|e| e.block == Some(b))?;
+                Some((m, e))
+            })
+            .expect("the block is some present material's");
+        GeometryError::Field {
+            material: m.material.name.clone(),
+            field: e.name.clone(),
+            reason: format!(
+                "it is kept in backing-store block {b}, which the geometry pass writes through a \
+                 {}-bit window of pixel memory above the G-buffers (bit {gbuffer_end}) and below \
+                 the frame's reserve (bit {}), and there is no room for it",
+                machine.block_bits, layout.depth_start
+            ),
+        }
+    })
+}
+
+/// A sphere's depth and fields in a region with windows: its routine first given the
+/// windows as part of the G-buffer (`emit(p, end)` with `end` above them); where that leaves
+/// it no room, the windows saved to scratch blocks around it instead, unless a field it
+/// makes per pixel lives in a window.
+fn sphere_around_windows(
+    p: &mut Program,
+    windows: &Windows,
+    gbuffer_end: u16,
+    plans: &[FieldPlan],
+    machine: &Machine,
+    emit: impl Fn(&mut Program, u16) -> Result<sphere::SphereStats, String>,
+) -> Result<sphere::SphereStats, String> {
+    let mut q = Program::new();
+    let first = match emit(&mut q, windows.end) {
+        Ok(stats) => {
+            place::append(p, &q);
+            return Ok(stats);
+        }
+        Err(e) => e,
+    };
+    if plans
+        .iter()
+        .any(|f| f.block.is_some() && !matches!(f.source, fields::FieldSource::Constant(_)))
+    {
+        return Err(format!(
+            "{first} (its per-pixel fields live in the backing store's windows)"
+        ));
+    }
+    let low = u32::from(gbuffer_end).div_ceil(machine.block_bits.max(1));
+    let saved = machine.program_clocks(&{
+        let mut s = Program::new();
+        windows
+            .scratch(&mut s, machine, low, true)
+            .ok_or_else(|| format!("{first} (and the windows cannot be saved around it)"))?;
+        s
+    });
+    windows.scratch(p, machine, low, true);
+    let mut stats = emit(p, gbuffer_end)?;
+    windows.scratch(p, machine, low, false);
+    stats.clocks += 2 * saved;
+    stats.stored = true;
+    Ok(stats)
 }

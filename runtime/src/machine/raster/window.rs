@@ -1,0 +1,152 @@
+//! G-buffer fields kept in the backing store, written by the geometry pass: per region, each
+//! backing-store block some material present there keeps fields in gets a *window* — 32
+//! bits of pixel memory that stand in for the block for the whole pass. Every primitive
+//! writes its block fields into the window like any field (masked, under its final enable),
+//! and at the end of the pass each window is stored to its block once.
+//!
+//! Why this shape: `StoreBlock` is not gated by the enable bit, so a block cannot take one
+//! primitive's pixels alone. Load–modify–store per primitive (load the block into a window,
+//! masked writes, store it back) costs `2 × block_transfer_clocks` per block per primitive;
+//! a second raster pass per block re-streams every primitive's edges and depth (an equality
+//! test against the z-buffer) before the same masked writes, and still needs a window to
+//! store from. Keeping the window loaded across the region's primitives costs one store per
+//! block per region and nothing per primitive, the least any scheme can pay (the field writes
+//! are the same in all three). The store starts the region zeroed, so no initial load is
+//! needed: a pixel's window bits are the visible primitive's where its material keeps fields
+//! there, and unspecified elsewhere, like the G-buffer bits of another material.
+//!
+//! **Where the windows are, and why they are free.** `[G, G + 32·n)`, G the first bit above
+//! every material's on-chip G-buffer (`[0, G)`, shared: a pixel holds one material) and below
+//! the frame's reserve `[memory_bits − R, memory_bits)` (the z-buffer and material id). The
+//! geometry pass writes nothing else there: edges and depth tests use the QEE and the enable
+//! bit, the depth write goes to the reserve, fields to `[0, G)`. The one exception is a
+//! sphere's per-pixel routine, which works in the bits above the G-buffer: for it the windows
+//! count as G-buffer (its routine gets `G + 32·n` as the G-buffer's end); where that leaves
+//! it no room, the windows are stored to scratch blocks at the top of the store around it
+//! (blocks the frame's saved G-buffer fills only after the geometry pass), which a sphere
+//! whose own per-pixel fields (normal, `depth`) live in a block cannot do: E1213.
+//! A frame whose G-buffer leaves no room for the windows below the reserve is refused with
+//! E1210 naming the field.
+
+use ppsl_compiler::arch::Machine;
+use ppsl_compiler::arch::isa::{Addr, Instr, Program};
+
+use super::fields::FieldPlan;
+
+/// The windows of one region's geometry pass.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct Windows {
+    /// (store block, the window's first memory bit), by block.
+    pub windows: Vec<(u16, Addr)>,
+    /// The first bit above the windows (G when there are none).
+    pub end: Addr,
+}
+
+impl Windows {
+    /// Windows for `blocks` (sorted, unique) from bit `gbuffer_end` up, below `limit` (the
+    /// reserve's first bit); `Err(block)` names the first block that has no room.
+    pub fn new(
+        blocks: &[u16],
+        gbuffer_end: Addr,
+        limit: Addr,
+        machine: &Machine,
+    ) -> Result<Windows, u16> {
+        let bb = machine.block_bits;
+        let mut windows = Vec::with_capacity(blocks.len());
+        let mut at = u32::from(gbuffer_end);
+        for &b in blocks {
+            if at + bb > u32::from(limit) {
+                return Err(b);
+            }
+            windows.push((b, at as Addr));
+            at += bb;
+        }
+        Ok(Windows {
+            windows,
+            end: at as Addr,
+        })
+    }
+
+    /// Whether there are any.
+    pub fn is_empty(&self) -> bool {
+        self.windows.is_empty()
+    }
+
+    /// The window of `block`.
+    pub fn base(&self, block: u16) -> Option<Addr> {
+        self.windows
+            .iter()
+            .find(|(b, _)| *b == block)
+            .map(|&(_, base)| base)
+    }
+
+    /// Moves every block field of `plans` to its window (`start` becomes a memory bit).
+    /// Every block a plan names has a window (they were made from the same layouts).
+    pub fn relocate(&self, plans: &mut [FieldPlan]) {
+        for f in plans {
+            if let Some(base) = f.block.and_then(|b| self.base(b)) {
+                f.start += base;
+            }
+        }
+    }
+
+    /// Stores each window to its block: the end of the pass.
+    pub fn store(&self, p: &mut Program) {
+        for &(block, base) in &self.windows {
+            p.instrs.push(Instr::StoreBlock { base, block });
+        }
+    }
+
+    /// Saves each window to a scratch block at the top of the store (`save`), or loads it
+    /// back; `None` when the store has too few blocks above `low` (the blocks a sphere's
+    /// routine may store the G-buffer to).
+    pub fn scratch(&self, p: &mut Program, machine: &Machine, low: u32, save: bool) -> Option<()> {
+        let top = machine.store_blocks();
+        if top < low + self.windows.len() as u32 {
+            return None;
+        }
+        for (i, &(_, base)) in self.windows.iter().enumerate() {
+            let block = (top - 1 - i as u32) as u16;
+            p.instrs.push(if save {
+                Instr::StoreBlock { base, block }
+            } else {
+                Instr::LoadBlock { base, block }
+            });
+        }
+        Some(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn windows_sit_above_the_g_buffer_and_below_the_reserve() {
+        let m = Machine::default();
+        let w = Windows::new(&[0, 1], 100, 180, &m).unwrap();
+        assert_eq!(w.windows, vec![(0, 100), (1, 132)]);
+        assert_eq!(w.end, 164);
+        assert_eq!(w.base(1), Some(132));
+        assert_eq!(w.base(2), None);
+        // A third block would reach 196 > 180: no room, named.
+        assert_eq!(Windows::new(&[0, 1, 2], 100, 180, &m), Err(2));
+        // Exactly up to the limit fits.
+        assert!(Windows::new(&[3], 148, 180, &m).is_ok());
+        let mut p = Program::new();
+        w.store(&mut p);
+        assert_eq!(
+            p.instrs,
+            vec![
+                Instr::StoreBlock {
+                    base: 100,
+                    block: 0
+                },
+                Instr::StoreBlock {
+                    base: 132,
+                    block: 1
+                }
+            ]
+        );
+    }
+}
