@@ -87,7 +87,9 @@ pub struct GeometryProgram {
     /// The backing-store blocks it writes through windows (`window`), and where.
     pub windows: Windows,
     /// Primitives it rasterizes whose material keeps fields in the backing store: what a
-    /// load–modify–store per primitive would pay `2 × block_transfer_clocks` per block for.
+    /// load–modify–store per primitive would pay `2 × block_transfer_clocks` per block for
+    /// (where the fields are per-material constants, written once per region here, it
+    /// would not need to).
     pub window_primitives: usize,
 }
 
@@ -275,7 +277,7 @@ pub fn geometry_program(
         .map(|e| e.start + e.width)
         .max()
         .unwrap_or(0);
-    let windows = region_windows(geometry, bins, scene, materials, layout, gbuffer_end, machine)?;
+    let windows = region_windows(geometry, bins, scene, materials, layout, machine)?;
     let mut sphere_stats = Vec::new();
     for &id in bins {
         let prim = &geometry.primitives[id as usize];
@@ -311,7 +313,7 @@ pub fn geometry_program(
                 let plan =
                     material_plan(geometry, scene, materials, &mut plans, object, &windows)?;
                 primitives += 1;
-                if plan.fields.iter().any(|f| f.block.is_some()) {
+                if keeps_blocks(&materials[plan.material]) {
                     window_primitives += 1;
                 }
                 p.comment(format!("sphere {id} (object {object})"));
@@ -334,7 +336,15 @@ pub fn geometry_program(
                 let stats = if windows.is_empty() {
                     emit(&mut p, gbuffer_end)
                 } else {
-                    sphere_around_windows(&mut p, &windows, gbuffer_end, &plan.fields, machine, emit)
+                    sphere_around_windows(
+                        &mut p,
+                        &windows,
+                        gbuffer_end,
+                        &plan.fields,
+                        layout.depth_start,
+                        machine,
+                        emit,
+                    )
                 }
                 .map_err(|reason| GeometryError::SphereDepth { object, reason })?;
                 sphere_stats.push(stats);
@@ -378,7 +388,7 @@ pub fn geometry_program(
                 reason: reason.clone(),
             })?;
         primitives += 1;
-        if plan.iter().any(|f| f.block.is_some()) {
+        if keeps_blocks(material) {
             window_primitives += 1;
         }
         p.comment(format!("triangle {id} (object {object})"));
@@ -550,7 +560,6 @@ fn region_windows(
     scene: &Scene,
     materials: &[RasterMaterial<'_>],
     layout: &FrameLayout,
-    gbuffer_end: u16,
     machine: &Machine,
 ) -> Result<Windows, GeometryError> {
     let mut present = vec![false; materials.len()];
@@ -562,15 +571,35 @@ fn region_windows(
             }
         }
     }
-    let mut blocks: Vec<u16> = materials
-        .iter()
-        .zip(&present)
-        .filter(|(_, p)| **p)
-        .flat_map(|(m, _)| m.program.gbuffer.entries.iter().filter_map(|e| e.block))
-        .collect();
+    let entries = || {
+        materials
+            .iter()
+            .zip(&present)
+            .filter(|(_, p)| **p)
+            .flat_map(|(m, _)| m.program.gbuffer.entries.iter())
+    };
+    let mut blocks: Vec<u16> = entries().filter_map(|e| e.block).collect();
     blocks.sort_unstable();
     blocks.dedup();
-    Windows::new(&blocks, gbuffer_end, layout.depth_start, machine).map_err(|b| {
+    // Per block, the bits some present material's fields use; the windows start above the
+    // on-chip G-buffers of the materials present (bits only absent ones use are free here).
+    let used: Vec<(u16, u16)> = blocks
+        .iter()
+        .map(|&b| {
+            let hi = entries()
+                .filter(|e| e.block == Some(b))
+                .map(|e| e.start + e.width)
+                .max()
+                .unwrap_or(0);
+            (b, hi)
+        })
+        .collect();
+    let gbuffer_end = entries()
+        .filter(|e| e.block.is_none())
+        .map(|e| e.start + e.width)
+        .max()
+        .unwrap_or(0);
+    Windows::new(&used, gbuffer_end, layout.depth_start, machine).map_err(|b| {
         let (m, e) = materials
             .iter()
             .zip(&present)
@@ -585,8 +614,9 @@ fn region_windows(
             field: e.name.clone(),
             reason: format!(
                 "it is kept in backing-store block {b}, which the geometry pass writes through a \
-                 {}-bit window of pixel memory above the G-buffers (bit {gbuffer_end}) and below \
-                 the frame's reserve (bit {}), and there is no room for it",
+                 {}-bit window of pixel memory above the G-buffers of the region's materials \
+                 (bit {gbuffer_end}) and below the frame's reserve (bit {}), and there is no \
+                 room for it",
                 machine.block_bits, layout.depth_start
             ),
         }
@@ -602,11 +632,12 @@ fn sphere_around_windows(
     windows: &Windows,
     gbuffer_end: u16,
     plans: &[FieldPlan],
+    limit: u16,
     machine: &Machine,
     emit: impl Fn(&mut Program, u16) -> Result<sphere::SphereStats, String>,
 ) -> Result<sphere::SphereStats, String> {
     let mut q = Program::new();
-    let first = match emit(&mut q, windows.end) {
+    let first = match emit(&mut q, windows.end.max(gbuffer_end)) {
         Ok(stats) => {
             place::append(p, &q);
             return Ok(stats);
@@ -625,14 +656,19 @@ fn sphere_around_windows(
     let saved = machine.program_clocks(&{
         let mut s = Program::new();
         windows
-            .scratch(&mut s, machine, low, true)
+            .scratch(&mut s, machine, low, limit, true)
             .ok_or_else(|| format!("{first} (and the windows cannot be saved around it)"))?;
         s
     });
-    windows.scratch(p, machine, low, true);
+    windows.scratch(p, machine, low, limit, true);
     let mut stats = emit(p, gbuffer_end)?;
-    windows.scratch(p, machine, low, false);
+    windows.scratch(p, machine, low, limit, false);
     stats.clocks += 2 * saved;
     stats.stored = true;
     Ok(stats)
+}
+
+/// Whether `m`'s layout keeps a field in the backing store.
+fn keeps_blocks(m: &RasterMaterial<'_>) -> bool {
+    m.program.gbuffer.entries.iter().any(|e| e.block.is_some())
 }

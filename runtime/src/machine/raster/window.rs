@@ -38,15 +38,20 @@ use super::fields::FieldPlan;
 pub struct Windows {
     /// (store block, the window's first memory bit), by block.
     pub windows: Vec<(u16, Addr)>,
-    /// The first bit above the windows (G when there are none).
+    /// The first bit above the windows' used bits (G when there are none).
     pub end: Addr,
+    /// The first bit above the last window's whole 32 bits.
+    pub span_end: u32,
 }
 
 impl Windows {
-    /// Windows for `blocks` (sorted, unique) from bit `gbuffer_end` up, below `limit` (the
-    /// reserve's first bit); `Err(block)` names the first block that has no room.
+    /// Windows for `blocks` — (block, the bits `[0, used)` of it some field uses), sorted,
+    /// unique — from bit `gbuffer_end` up, their used bits below `limit` (the reserve's first
+    /// bit) and one after another: a window's unused top may overlap the next window or the
+    /// reserve, since a store only reads it (those bits of the block are no field's).
+    /// `Err(block)` names the first block that has no room.
     pub fn new(
-        blocks: &[u16],
+        blocks: &[(u16, u16)],
         gbuffer_end: Addr,
         limit: Addr,
         machine: &Machine,
@@ -54,16 +59,20 @@ impl Windows {
         let bb = machine.block_bits;
         let mut windows = Vec::with_capacity(blocks.len());
         let mut at = u32::from(gbuffer_end);
-        for &b in blocks {
-            if at + bb > u32::from(limit) {
+        let mut span_end = at;
+        for &(b, used) in blocks {
+            let used = u32::from(used).min(bb);
+            if at + used > u32::from(limit) || at + bb > machine.memory_bits {
                 return Err(b);
             }
             windows.push((b, at as Addr));
-            at += bb;
+            span_end = at + bb;
+            at += used;
         }
         Ok(Windows {
             windows,
             end: at as Addr,
+            span_end,
         })
     }
 
@@ -98,11 +107,20 @@ impl Windows {
     }
 
     /// Saves each window to a scratch block at the top of the store (`save`), or loads it
-    /// back; `None` when the store has too few blocks above `low` (the blocks a sphere's
-    /// routine may store the G-buffer to).
-    pub fn scratch(&self, p: &mut Program, machine: &Machine, low: u32, save: bool) -> Option<()> {
+    /// back (in increasing order: a load writes the window's whole 32 bits, the next window's
+    /// load then restores its own); `None` when the store has too few blocks above `low`
+    /// (the blocks a sphere's routine may store the G-buffer to) or a window's whole bits
+    /// reach `limit` (a load would write the reserve).
+    pub fn scratch(
+        &self,
+        p: &mut Program,
+        machine: &Machine,
+        low: u32,
+        limit: Addr,
+        save: bool,
+    ) -> Option<()> {
         let top = machine.store_blocks();
-        if top < low + self.windows.len() as u32 {
+        if top < low + self.windows.len() as u32 || self.span_end > u32::from(limit) {
             return None;
         }
         for (i, &(_, base)) in self.windows.iter().enumerate() {
@@ -124,15 +142,26 @@ mod tests {
     #[test]
     fn windows_sit_above_the_g_buffer_and_below_the_reserve() {
         let m = Machine::default();
-        let w = Windows::new(&[0, 1], 100, 180, &m).unwrap();
+        let w = Windows::new(&[(0, 32), (1, 17)], 100, 180, &m).unwrap();
         assert_eq!(w.windows, vec![(0, 100), (1, 132)]);
-        assert_eq!(w.end, 164);
+        assert_eq!(w.end, 149);
+        assert_eq!(w.span_end, 164);
         assert_eq!(w.base(1), Some(132));
         assert_eq!(w.base(2), None);
-        // A third block would reach 196 > 180: no room, named.
-        assert_eq!(Windows::new(&[0, 1, 2], 100, 180, &m), Err(2));
-        // Exactly up to the limit fits.
-        assert!(Windows::new(&[3], 148, 180, &m).is_ok());
+        // A third block's used bits would reach 181 > 180: no room, named.
+        assert_eq!(
+            Windows::new(&[(0, 32), (1, 17), (2, 32)], 100, 180, &m),
+            Err(2)
+        );
+        // Used bits exactly up to the limit fit; the window's top may reach into the reserve
+        // (stored, never loaded): no scratch save around a sphere then.
+        let two = Windows::new(&[(0, 17), (1, 17)], 145, 180, &m).unwrap();
+        assert_eq!(two.windows, vec![(0, 145), (1, 162)]);
+        assert_eq!(two.span_end, 194);
+        assert!(two.scratch(&mut Program::new(), &m, 5, 180, true).is_none());
+        assert!(w.scratch(&mut Program::new(), &m, 5, 180, true).is_some());
+        // A window past memory's top cannot be stored.
+        assert_eq!(Windows::new(&[(4, 8)], 190, 200, &m), Err(4));
         let mut p = Program::new();
         w.store(&mut p);
         assert_eq!(
