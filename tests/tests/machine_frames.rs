@@ -300,12 +300,16 @@ fn marginal_on_the_reference(path: &Path, pixels: &[(u32, u32, u8)]) -> Vec<(u32
         .collect()
 }
 
-/// Shipped scenes the geometry pass in microcode cannot make yet, with the code it refuses
-/// them with (inside the region's E1206): `materials.toml`'s `cloud` (gardner) keeps
-/// G-buffer fields in the backing store (`uv/ddy.x`), which the geometry pass does not
-/// write per primitive (E1210); its spheres' `uv` would be refused next (E1213: an atan2 and
-/// an asin per pixel).
-const MICROCODE_REFUSED: [(&str, &str); 1] = [("materials.toml", "E1210")];
+/// Shipped scenes the geometry pass in microcode cannot make yet, with the code the first
+/// refused region (in region order) gives (inside its E1206): `materials.toml`'s region 8
+/// holds the `brushed` sphere beside `cloud` (gardner), which keeps `uv/ddy.y` and `uv/ddy.x`
+/// in two backing-store blocks: their windows (`machine::raster::window`) take the bits above
+/// the G-buffers, so the sphere's per-pixel routine has no room, and the windows cannot be
+/// saved around it (the last one's 32 bits would reach the reserve): E1213. `cloud`'s own
+/// region 14 is E1210 (its two windows need 36 bits, 35 are free), and its spheres' `uv`
+/// would be E1213 next (an atan2 and an asin per pixel). Its `spot` teapot, whose `ks` is kept
+/// in a block, is written (`tests/machine_store.rs`).
+const MICROCODE_REFUSED: [(&str, &str); 1] = [("materials.toml", "E1213")];
 
 /// Every shipped scene from the geometry pass in microcode: its frame passes as on the
 /// reference geometry (coverage and material exactly, every pixel within 1 LSB but the

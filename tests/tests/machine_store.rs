@@ -365,3 +365,34 @@ fn no_in_memory_field_is_clobbered_around_a_sphere_in_front_of_the_teapot() {
     assert!(found.block_fields > 5_000);
     insta::assert_snapshot!(found.table);
 }
+
+/// The frame from the microcode geometry, with `spot`'s `ks` in the backing store: it passes
+/// `compare_frames` against the JIT's as the shipped scenes do (coverage and material exact,
+/// every pixel within 1 LSB but the marginal and out-of-domain ones, the oracles on the
+/// decoded G-buffer — which reads `ks` from its store block — all met), and its raster time
+/// is the geometry passes' clocks, the windows' stores included.
+#[test]
+fn the_spot_frame_from_the_microcode_passes_like_the_others() {
+    use ppsl_runtime::api::Backend;
+    use ppsl_runtime::frame::machine::{GeometrySource, MachineOptions};
+    use ppsl_runtime::validate::scene::compare_frames;
+    let renderer = spot_scene("spot-frame", SPHERE);
+    let jit = renderer.render(Backend::Jit).unwrap();
+    let renderer = renderer.machine_options(MachineOptions {
+        geometry: GeometrySource::Microcode,
+        judge: true,
+        ..MachineOptions::default()
+    });
+    let machine = renderer.render_machine().unwrap();
+    let report = compare_frames(&jit.frame, &machine);
+    eprintln!("{}", report.summary());
+    assert!(report.passed(), "{}", report.to_text());
+    assert!(report.psnr_db >= 35.0, "{}", report.psnr_db);
+    let stats = machine.frame.stats.machine.as_ref().unwrap();
+    assert_eq!(stats.reserved_bits, 28);
+    let raster: u64 = stats.regions.iter().filter_map(|r| r.raster).sum();
+    assert!(raster > 0);
+    // The spot pass reads `ks` from the block the geometry pass stored.
+    let spot = stats.passes.iter().find(|p| p.surface == "spot").unwrap();
+    assert!(spot.pixels > 5_000, "{}", spot.pixels);
+}

@@ -258,10 +258,13 @@ pub fn render(
         background: super::options_background(scene, options.output_bits),
     };
     let sim_start = Instant::now();
-    let regions: Vec<RegionOut> = (0..prepared.geometry.regions.count())
+    // Every region's outcome, then the first error in region order: which region a refused
+    // frame names does not depend on the threads.
+    let regions: Vec<Result<RegionOut, MachineFrameError>> = (0..prepared.geometry.regions.count())
         .into_par_iter()
         .map(|k| run_region(&ctx, k))
-        .collect::<Result<_, _>>()?;
+        .collect();
+    let regions: Vec<RegionOut> = regions.into_iter().collect::<Result<_, _>>()?;
     let simulate_ms = super::ms(sim_start);
 
     let view = prepared.geometry.camera.view;
