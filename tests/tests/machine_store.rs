@@ -139,7 +139,11 @@ fn compare(renderer: &Renderer, machine: &Machine) -> Found {
     let (layout, programs) = programs(materials, &geometry, machine);
     let spot = materials.iter().position(|m| m.name == "spot").unwrap();
     assert!(
-        programs[spot].gbuffer.entries.iter().any(|e| e.block.is_some()),
+        programs[spot]
+            .gbuffer
+            .entries
+            .iter()
+            .any(|e| e.block.is_some()),
         "spot keeps a field in the backing store here"
     );
     let raster: Vec<RasterMaterial> = programs
@@ -271,7 +275,8 @@ fn compare(renderer: &Renderer, machine: &Machine) -> Found {
                             // the CPU's code: raised, so never below; a 30-fraction-bit field
                             // sees the code's fraction (64 LSB) in its stated bound.
                             let want = f.format.quantize(depth_of_code(cpu.depth[i]));
-                            let reach = i64::from(machine.array_width / 2 + machine.array_height / 2);
+                            let reach =
+                                i64::from(machine.array_width / 2 + machine.array_height / 2);
                             let (_, bound) = fields::depth_guard_and_bound(
                                 u32::from(f.width),
                                 f.format.frac_bits,
@@ -361,7 +366,10 @@ fn no_in_memory_field_is_clobbered_around_a_sphere_in_front_of_the_teapot() {
     let machine = Machine::default();
     let found = compare(&spot_scene("spot-sphere", SPHERE), &machine);
     eprintln!("{found:?}");
-    assert!(found.window_spheres >= 1, "the sphere shares a region with windows");
+    assert!(
+        found.window_spheres >= 1,
+        "the sphere shares a region with windows"
+    );
     assert!(found.block_fields > 5_000);
     insta::assert_snapshot!(found.table);
 }

@@ -33,9 +33,11 @@
 //! **Refused with E1210**, naming the field: `perspective` varyings on a triangle deeper
 //! than one band (the CPU's per-pixel bands) or whose derivative numerators reach their
 //! ±0.01 clamp (per-pixel microcode), interpolated `unit`
-//! varyings (vertex values that differ: normalized per pixel, not built), the loaded `P`/`I`, fields spilled to the backing store
-//! (writing one per primitive would be a load–modify–store of a whole block), and a varying
-//! whose vertex values leave its declared range (the CPU clamps per pixel).
+//! varyings (vertex values that differ: normalized per pixel, not built), the loaded `P`/`I`,
+//! and a varying whose vertex values leave its declared range (the CPU clamps per pixel).
+//! **Fields kept in the backing store** are planned like the others, marked with their block
+//! ([`FieldPlan::block`]); the geometry pass writes them into the block's window
+//! (`super::window`).
 
 use ppsl_compiler::analysis::Format;
 use ppsl_compiler::arch::isa::Program;

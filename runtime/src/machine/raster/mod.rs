@@ -10,7 +10,9 @@
 //! classification), [`sphere`] (a sphere's coverage through the QEE's quadratic terms, then
 //! its depth code and normal per pixel: [`sphere_pixel`]'s routines, placed into real bits
 //! by [`place`]), [`depth`] (the z-buffer test and write), [`fields`] (G-buffer plane
-//! equations and constants), [`emit`] (the instruction shapes). `docs/rasterization.md`
+//! equations and constants), [`window`] (fields kept in the backing store: written into
+//! windows of pixel memory, each stored to its block once at the end of the pass), [`emit`]
+//! (the instruction shapes). `docs/rasterization.md`
 //! "The machine's geometry pass" states the numerics.
 //!
 //! Per primitive the stream is: `E = 1` unmasked; each edge whose sign varies over the array
@@ -29,9 +31,9 @@ pub mod fields;
 pub mod place;
 pub mod sphere;
 pub mod sphere_pixel;
-pub mod window;
 #[cfg(test)]
 mod tests;
+pub mod window;
 
 use ppsl_compiler::arch::Machine;
 use ppsl_compiler::arch::isa::{Field, Program};
@@ -208,10 +210,11 @@ impl MaterialFields {
 /// the depth field holding the visible depth code (all ones for the background), the
 /// material field the visible material's id (0 for the background), and bits `[0, G)` the
 /// G-buffer of the visible material as its program's layout places it. Other bits below the
-/// reserve are unspecified, and `E` is 1 everywhere at the end. A material whose layout puts
-/// a field in a backing-store block, or a field that is not built (a `perspective` varying, a
-/// `unit` one whose vertex values differ, the loaded `P`), is refused with E1210 naming the
-/// field; a sphere (coverage, depth and normal per pixel built, `sphere::emit_sphere`)
+/// reserve are unspecified, and `E` is 1 everywhere at the end; each backing-store block a
+/// material present keeps fields in holds them (`window`: `GeometryProgram::windows` says
+/// where they were written). A field that is not built (a `perspective` varying deeper than
+/// a band, a `unit` one whose vertex values differ, the loaded `P`), or a block whose window
+/// finds no room below the reserve, is refused with E1210 naming the field; a sphere (coverage, depth and normal per pixel built, `sphere::emit_sphere`)
 /// with E1213 for what on it is not (its `uv`, an ellipsoid's normal, …) or E1211 (across
 /// the near or far plane) —
 /// when a primitive of theirs is binned in the region.
@@ -310,8 +313,7 @@ pub fn geometry_program(
                 else {
                     continue;
                 };
-                let plan =
-                    material_plan(geometry, scene, materials, &mut plans, object, &windows)?;
+                let plan = material_plan(geometry, scene, materials, &mut plans, object, &windows)?;
                 primitives += 1;
                 if keeps_blocks(&materials[plan.material]) {
                     window_primitives += 1;
@@ -605,7 +607,12 @@ fn region_windows(
             .zip(&present)
             .filter(|(_, p)| **p)
             .find_map(|(m, _)| {
-                let e = m.program.gbuffer.entries.iter().find(|e| e.block == Some(b))?;
+                let e = m
+                    .program
+                    .gbuffer
+                    .entries
+                    .iter()
+                    .find(|e| e.block == Some(b))?;
                 Some((m, e))
             })
             .expect("the block is some present material's");
