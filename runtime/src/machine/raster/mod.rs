@@ -567,10 +567,10 @@ fn region_windows(
     let mut present = vec![false; materials.len()];
     for &id in bins {
         let object = geometry.primitives[id as usize].object();
-        if let Some(m) = scene.objects.get(object as usize) {
-            if let Some(p) = present.get_mut(m.material.0 as usize) {
-                *p = true;
-            }
+        if let Some(m) = scene.objects.get(object as usize)
+            && let Some(p) = present.get_mut(m.material.0 as usize)
+        {
+            *p = true;
         }
     }
     let entries = || {
