@@ -197,6 +197,20 @@ fn compare(renderer: &Renderer, machine: &Machine) -> Found {
                     .map(|s| (s.stored, s.clocks))
                     .collect::<Vec<_>>()
             ));
+            // The windows saved to the store's top block around a sphere (its routine had no
+            // room with the windows counted as G-buffer).
+            let top = (machine.store_blocks() - 1) as u16;
+            let scratch = gp.program.instrs.iter().any(|i| {
+                matches!(
+                    i,
+                    ppsl_compiler::arch::isa::Instr::StoreBlock { block, .. } if *block == top
+                )
+            });
+            if scratch {
+                found.table.push_str(&format!(
+                    "region {k:>2}: the windows saved to block {top} around a sphere\n"
+                ));
+            }
         }
         let rect = geometry.regions.rect(k);
         let mut sim = Simulator::new(machine);
