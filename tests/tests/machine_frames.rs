@@ -302,13 +302,12 @@ fn marginal_on_the_reference(path: &Path, pixels: &[(u32, u32, u8)]) -> Vec<(u32
 
 /// Shipped scenes the geometry pass in microcode cannot make yet, with the code the first
 /// refused region (in region order) gives (inside its E1206): `materials.toml`'s region 8
-/// holds the `brushed` sphere beside `cloud` (gardner), which keeps `uv/ddy.y` and `uv/ddy.x`
-/// in two backing-store blocks: their windows (`machine::raster::window`) take the bits above
-/// the G-buffers, so the sphere's per-pixel routine has no room, and the windows cannot be
-/// saved around it (the last one's 32 bits would reach the reserve): E1213. `cloud`'s own
-/// region 14 is E1210 (its two windows need 36 bits, 35 are free), and its spheres' `uv`
-/// would be E1213 next (an atan2 and an asin per pixel). Its `spot` teapot, whose `ks` is kept
-/// in a block, is written (`tests/machine_store.rs`).
+/// holds `cloud` (gardner), a sphere whose perspective `uv` is not built on spheres (E1213:
+/// `persp.q`; its longitude and latitude need an atan2 and an asin per pixel). Its `spot`
+/// teapot, whose `ks` is kept in a backing-store block, is written (`tests/machine_store.rs`);
+/// so are `cloud`'s two blocks (`uv/ddy.y`, `uv/ddy.x`) where their windows fit (in region 14,
+/// with `tiles`' 18-bit fields in the same blocks, they need 36 bits above `cloud`'s 145-bit
+/// on-chip G-buffer, 35 are free: E1210 there).
 const MICROCODE_REFUSED: [(&str, &str); 1] = [("materials.toml", "E1213")];
 
 /// Every shipped scene from the geometry pass in microcode: its frame passes as on the

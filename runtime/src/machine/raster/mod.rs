@@ -655,9 +655,7 @@ fn sphere_around_windows(
         .iter()
         .any(|f| f.block.is_some() && !matches!(f.source, fields::FieldSource::Constant(_)))
     {
-        return Err(format!(
-            "{first} (its per-pixel fields live in the backing store's windows)"
-        ));
+        return Err(first);
     }
     let low = u32::from(gbuffer_end).div_ceil(machine.block_bits.max(1));
     let saved = machine.program_clocks(&{

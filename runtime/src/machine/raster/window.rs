@@ -22,9 +22,10 @@
 //! bit, the depth write goes to the reserve, fields to `[0, G)`. The one exception is a
 //! sphere's per-pixel routine, which works in the bits above the G-buffer: for it the windows
 //! count as G-buffer (its routine gets `G + 32·n` as the G-buffer's end); where that leaves
-//! it no room, the windows are stored to scratch blocks at the top of the store around it
-//! (blocks the frame's saved G-buffer fills only after the geometry pass), which a sphere
-//! whose own per-pixel fields (normal, `depth`) live in a block cannot do: E1213.
+//! it no room, the windows' bits are saved to scratch blocks at the top of the store around it
+//! (blocks the frame's saved G-buffer fills only after the geometry pass; 32-bit spans, the
+//! last pulled down to end at the reserve, since a load writes all 32), which a sphere whose
+//! own per-pixel fields (normal, `depth`) live in a block cannot do: E1213.
 //! A frame whose G-buffer leaves no room for the windows below the reserve is refused with
 //! E1210 naming the field.
 
@@ -106,11 +107,14 @@ impl Windows {
         }
     }
 
-    /// Saves each window to a scratch block at the top of the store (`save`), or loads it
-    /// back (in increasing order: a load writes the window's whole 32 bits, the next window's
-    /// load then restores its own); `None` when the store has too few blocks above `low`
-    /// (the blocks a sphere's routine may store the G-buffer to) or a window's whole bits
-    /// reach `limit` (a load would write the reserve).
+    /// Saves the windows' used bits `[first window, end)` to scratch blocks at the top of the
+    /// store (`save`), or loads them back: 32-bit spans from the first window up, the last
+    /// pulled down to end at `limit` (the reserve's first bit) so that a load never writes
+    /// the reserve; spans saved at one moment may overlap (each load then writes the same
+    /// saved values), and none reaches below the windows (a load would undo a sphere's
+    /// G-buffer writes). `None` when the windows' bits are not within one span of `limit`
+    /// or the store has too few blocks above `low` (the blocks a sphere's routine may store
+    /// the G-buffer to).
     pub fn scratch(
         &self,
         p: &mut Program,
@@ -119,12 +123,25 @@ impl Windows {
         limit: Addr,
         save: bool,
     ) -> Option<()> {
-        let top = machine.store_blocks();
-        if top < low + self.windows.len() as u32 || self.span_end > u32::from(limit) {
+        let bb = machine.block_bits;
+        let Some(&(_, first)) = self.windows.first() else {
+            return Some(());
+        };
+        let (first, end, limit) = (u32::from(first), u32::from(self.end), u32::from(limit));
+        if first + bb > limit {
             return None;
         }
-        for (i, &(_, base)) in self.windows.iter().enumerate() {
-            let block = (top - 1 - i as u32) as u16;
+        let spans: Vec<u32> = (0..)
+            .map(|i| first + i * bb)
+            .take_while(|&b| b < end)
+            .map(|b| b.min(limit - bb))
+            .collect();
+        let top = machine.store_blocks();
+        if top < low + spans.len() as u32 {
+            return None;
+        }
+        for (i, &base) in spans.iter().enumerate() {
+            let (base, block) = (base as Addr, (top - 1 - i as u32) as u16);
             p.instrs.push(if save {
                 Instr::StoreBlock { base, block }
             } else {
@@ -158,8 +175,28 @@ mod tests {
         let two = Windows::new(&[(0, 17), (1, 17)], 145, 180, &m).unwrap();
         assert_eq!(two.windows, vec![(0, 145), (1, 162)]);
         assert_eq!(two.span_end, 194);
-        assert!(two.scratch(&mut Program::new(), &m, 5, 180, true).is_none());
-        assert!(w.scratch(&mut Program::new(), &m, 5, 180, true).is_some());
+        // Saved around a sphere as two spans, the second pulled down to end at the reserve.
+        let mut p = Program::new();
+        two.scratch(&mut p, &m, 5, 180, false).unwrap();
+        assert_eq!(
+            p.instrs,
+            vec![
+                Instr::LoadBlock {
+                    base: 145,
+                    block: 127
+                },
+                Instr::LoadBlock {
+                    base: 148,
+                    block: 126
+                }
+            ]
+        );
+        // Windows starting within 32 bits of the reserve cannot be.
+        let high = Windows::new(&[(0, 8)], 150, 180, &m).unwrap();
+        assert!(
+            high.scratch(&mut Program::new(), &m, 5, 180, true)
+                .is_none()
+        );
         // A window past memory's top cannot be stored.
         assert_eq!(Windows::new(&[(4, 8)], 190, 200, &m), Err(4));
         let mut p = Program::new();
