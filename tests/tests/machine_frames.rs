@@ -256,12 +256,15 @@ fn a_region_gives_the_same_frame_in_every_order_of_its_passes() {
     assert!(report.passed(), "{}", report.to_text());
 }
 
-/// Shipped scenes the geometry pass in microcode cannot make yet, with the code it refuses
-/// them with (inside the region's E1206): `materials.toml`'s `cloud` (gardner) keeps
-/// G-buffer fields in the backing store (`uv/ddy.x`), which the geometry pass does not
-/// write per primitive (E1210); its spheres' `uv` would be refused next (E1213: an atan2 and
-/// an asin per pixel).
-const MICROCODE_REFUSED: [(&str, &str); 1] = [("materials.toml", "E1210")];
+/// Shipped scenes the geometry pass in microcode cannot make yet, with the code the first
+/// refused region (in region order) gives (inside its E1206): `materials.toml`'s region 8
+/// holds `cloud` (gardner), a sphere whose perspective `uv` is not built on spheres (E1213:
+/// `persp.q`; a sphere's plain `uv` is built, its derivative numerators are not). Its `spot`
+/// teapot, whose `ks` is kept in a backing-store block, is written (`tests/machine_store.rs`);
+/// so are `cloud`'s two blocks (`uv/ddy.y`, `uv/ddy.x`) where their windows fit (in region 14,
+/// with `tiles`' 18-bit fields in the same blocks, they need 36 bits above `cloud`'s 145-bit
+/// on-chip G-buffer, 35 are free: E1210 there).
+const MICROCODE_REFUSED: [(&str, &str); 1] = [("materials.toml", "E1213")];
 
 /// Every shipped scene from the geometry pass in microcode: its frame passes as on the
 /// reference geometry (coverage and material exactly, every pixel within 1 LSB but the

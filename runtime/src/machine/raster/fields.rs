@@ -33,9 +33,11 @@
 //! **Refused with E1210**, naming the field: `perspective` varyings on a triangle deeper
 //! than one band (the CPU's per-pixel bands) or whose derivative numerators reach their
 //! ±0.01 clamp (per-pixel microcode), interpolated `unit`
-//! varyings (vertex values that differ: normalized per pixel, not built), the loaded `P`/`I`, fields spilled to the backing store
-//! (writing one per primitive would be a load–modify–store of a whole block), and a varying
-//! whose vertex values leave its declared range (the CPU clamps per pixel).
+//! varyings (vertex values that differ: normalized per pixel, not built), the loaded `P`/`I`,
+//! and a varying whose vertex values leave its declared range (the CPU clamps per pixel).
+//! **Fields kept in the backing store** are planned like the others, marked with their block
+//! ([`FieldPlan::block`]); the geometry pass writes them into the block's window
+//! (`super::window`).
 
 use ppsl_compiler::analysis::Format;
 use ppsl_compiler::arch::isa::Program;
@@ -103,10 +105,14 @@ pub enum PerspectiveTerm {
 #[derive(Debug, Clone, PartialEq)]
 pub struct FieldPlan {
     pub name: String,
+    /// Its first bit: in pixel memory, or (with `block`) in its backing-store block until
+    /// the geometry pass relocates it into the block's window (`super::window`).
     pub start: u16,
     pub width: u16,
     pub format: Format,
     pub source: FieldSource,
+    /// The backing-store block the layout keeps the field in (`None`: pixel memory).
+    pub block: Option<u16>,
 }
 
 /// Why a field cannot be written: its name and the reason.
@@ -123,12 +129,6 @@ pub fn plan(
     let mut out = Vec::with_capacity(program.gbuffer.entries.len());
     for e in &program.gbuffer.entries {
         let refuse = |why: &str| Err((e.name.clone(), why.to_string()));
-        if e.block.is_some() {
-            return refuse(
-                "it is spilled to the backing store, which the geometry pass does not write per \
-                 primitive (that would be a load-modify-store of a whole block)",
-            );
-        }
         if e.builtin {
             return refuse(
                 "the loaded `P` needs a divide per pixel, not built in the geometry pass",
@@ -176,6 +176,7 @@ pub fn plan(
                         start: e.start,
                         width: e.width,
                         format: e.format,
+                        block: e.block,
                         source: FieldSource::Perspective {
                             term,
                             attribute,
@@ -194,6 +195,7 @@ pub fn plan(
                     start: e.start,
                     width: e.width,
                     format: e.format,
+                    block: e.block,
                     source: FieldSource::Depth,
                 });
                 continue;
@@ -215,6 +217,7 @@ pub fn plan(
                             start: e.start,
                             width: e.width,
                             format: e.format,
+                            block: e.block,
                             source: FieldSource::Unit {
                                 attribute,
                                 component: e.component,
@@ -250,6 +253,7 @@ pub fn plan(
             start: e.start,
             width: e.width,
             format: e.format,
+            block: e.block,
             source,
         });
     }
