@@ -500,8 +500,10 @@ fn interval_rules_at_edges() {
     assert_eq!((isq.lo[0], isq.hi[0]), (0.5, 0.5f64.sqrt().recip()));
     let clamp = find(Builtin::Clamp);
     assert_eq!((clamp.lo[0], clamp.hi[0]), (-0.5, 0.75));
+    // The operand's range ends at -2: a rounding below it floors to -3 (the rule widens the
+    // ends by a relative 1e-9 before locating the jumps).
     let floor = find(Builtin::Floor);
-    assert_eq!((floor.lo[0], floor.hi[0]), (-2.0, 3.0));
+    assert_eq!((floor.lo[0], floor.hi[0]), (-3.0, 3.0));
     let fract = find(Builtin::Fract);
     assert_eq!((fract.lo[0], fract.hi[0]), (0.0, 1.0));
     let step = find(Builtin::Step);

@@ -314,7 +314,12 @@ pub fn geometry_program(
                 else {
                     continue;
                 };
-                let plan = material_plan(geometry, scene, materials, &mut plans, object, &windows)?;
+                let (material, fields) =
+                    object_fields(geometry, scene, materials, &mut plans, object, &windows)?;
+                let plan = ObjectPlan {
+                    fields: fields.to_vec(),
+                    material,
+                };
                 primitives += 1;
                 if keeps_blocks(&materials[plan.material]) {
                     window_primitives += 1;
@@ -366,30 +371,8 @@ pub fn geometry_program(
                 continue;
             }
         };
-        let m = scene
-            .objects
-            .get(object as usize)
-            .map(|o| o.material.0 as usize)
-            .filter(|&m| m < materials.len())
-            .ok_or_else(|| {
-                GeometryError::Numerics(format!("object {object} has no material of the frame"))
-            })?;
-        let has_uv = geometry
-            .has_uv
-            .get(object as usize)
-            .copied()
-            .unwrap_or(false);
+        let (m, plan) = object_fields(geometry, scene, materials, &mut plans, object, &windows)?;
         let material = &materials[m];
-        let plan = &plans[m]
-            .get_or_insert_with(|| MaterialFields::new(material, &windows))
-            .per_primitive[usize::from(has_uv)];
-        let plan = plan
-            .as_ref()
-            .map_err(|(field, reason)| GeometryError::Field {
-                material: material.material.name.clone(),
-                field: field.clone(),
-                reason: reason.clone(),
-            })?;
         primitives += 1;
         if keeps_blocks(material) {
             window_primitives += 1;
@@ -515,14 +498,17 @@ struct ObjectPlan {
     material: usize,
 }
 
-fn material_plan(
+/// The material of `object` (its index) and the fields its primitives write (the plan made
+/// once per material, for primitives with and without `vt` coordinates), or the error that
+/// refuses them.
+fn object_fields<'p>(
     geometry: &Geometry,
     scene: &Scene,
     materials: &[RasterMaterial<'_>],
-    plans: &mut [Option<MaterialFields>],
+    plans: &'p mut [Option<MaterialFields>],
     object: u32,
     windows: &Windows,
-) -> Result<ObjectPlan, GeometryError> {
+) -> Result<(usize, &'p [FieldPlan]), GeometryError> {
     let m = scene
         .objects
         .get(object as usize)
@@ -546,12 +532,8 @@ fn material_plan(
             material: material.material.name.clone(),
             field: field.clone(),
             reason: reason.clone(),
-        })?
-        .clone();
-    Ok(ObjectPlan {
-        fields,
-        material: m,
-    })
+        })?;
+    Ok((m, fields))
 }
 
 /// The windows of the region whose bins are `bins`: one per backing-store block that the
