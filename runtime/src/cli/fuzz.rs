@@ -95,6 +95,11 @@ pub fn run(args: &FuzzArgs, global: &GlobalArgs, reporter: &Reporter) -> CliResu
         OutputFormat::Text => to_text(&summary, &written),
     };
     print(&text)?;
+    verdict(&summary)
+}
+
+/// The command's outcome: exit 0 when every program passed, 3 (a violation) when one failed.
+fn verdict(summary: &Summary) -> CliResult {
     if summary.failures.is_empty() {
         Ok(())
     } else {
@@ -219,6 +224,18 @@ mod tests {
             failures: vec![failure],
             ..Summary::default()
         };
+        // A campaign with a failure exits 3; without, 0.
+        assert_eq!(
+            verdict(&summary).map_err(|e| e.exit_code()),
+            Err(3),
+            "a failure is a violation"
+        );
+        let passed = Summary {
+            programs: 5,
+            machine: 5,
+            ..Summary::default()
+        };
+        assert!(verdict(&passed).is_ok());
         let text = to_text(&summary, &dirs);
         assert!(text.starts_with("5 programs (seeds 0..5) in 0.0 s: 4 ran on the machine (80.0 %), 0 refused, 1 failed\n"), "{text}");
         assert!(
