@@ -126,23 +126,8 @@ fn compare_scene(scene: &Scene, materials: &[FrameMaterial], machine: &Machine) 
             out.uv_bound.2.max(uv_bound.2),
         );
         let rect = geometry.regions.rect(k);
-        let mut sim = Simulator::new(machine);
-        sim.set_origin(rect.x0, rect.y0);
-        sim.run(&gp.program).expect("runs");
-        let depth = sim
-            .read_field(
-                u32::from(layout.depth_start),
-                u32::from(layout.depth_bits),
-                false,
-            )
-            .unwrap();
-        let material = sim
-            .read_field(
-                u32::from(layout.material_start),
-                u32::from(layout.material_bits),
-                false,
-            )
-            .unwrap();
+        let (sim, depth, material) =
+            ppsl_tests::run_geometry_region(&geometry, k, machine, &layout, &gp.program);
         let cpu = rasterize_region(&geometry, k);
         let aw = machine.array_width as usize;
         // Decoded fields, per material, per entry.

@@ -15,7 +15,6 @@ use ppsl_compiler::back::pxpl::{MachineProgram, compile_machine_textured, reserv
 use ppsl_runtime::api::Renderer;
 use ppsl_runtime::frame::material::FrameMaterial;
 use ppsl_runtime::geometry::{Geometry, Primitive};
-use ppsl_runtime::machine::Simulator;
 use ppsl_runtime::machine::raster::fields::{self, FieldSource};
 use ppsl_runtime::machine::raster::{FrameLayout, RasterMaterial, geometry_program};
 use ppsl_runtime::raster::setup::depth_of_code;
@@ -213,23 +212,8 @@ fn compare(renderer: &Renderer, machine: &Machine) -> Found {
             }
         }
         let rect = geometry.regions.rect(k);
-        let mut sim = Simulator::new(machine);
-        sim.set_origin(rect.x0, rect.y0);
-        sim.run(&gp.program).expect("runs");
-        let depth = sim
-            .read_field(
-                u32::from(layout.depth_start),
-                u32::from(layout.depth_bits),
-                false,
-            )
-            .unwrap();
-        let material = sim
-            .read_field(
-                u32::from(layout.material_start),
-                u32::from(layout.material_bits),
-                false,
-            )
-            .unwrap();
+        let (sim, depth, material) =
+            ppsl_tests::run_geometry_region(&geometry, k, machine, &layout, &gp.program);
         let decoded: Vec<Vec<Vec<i64>>> = programs
             .iter()
             .map(|p| {
