@@ -272,27 +272,11 @@ pub fn emit_sphere(
         }
     }
     let wanted = normal.map(|f| f.is_some());
-    let field_frac: Vec<u32> = normal
-        .iter()
-        .flatten()
-        .map(|f| u32::from(f.format.frac_bits))
-        .collect();
-    let frac_field = field_frac.first().copied().unwrap_or(0);
-    if field_frac.iter().any(|&f| f != frac_field) {
-        return Err("its normal's components have different formats".into());
-    }
+    let frac_field = one_fraction(&normal, "its normal's components have different formats")?;
     let frac = frac_field.min(NORMAL_FRACTION_MAX);
     // `uv`: both components in one format.
     let uv_wanted = uv.map(|f| f.is_some());
-    let uv_fracs: Vec<u32> = uv
-        .iter()
-        .flatten()
-        .map(|f| u32::from(f.format.frac_bits))
-        .collect();
-    let uv_field_frac = uv_fracs.first().copied().unwrap_or(0);
-    if uv_fracs.iter().any(|&f| f != uv_field_frac) {
-        return Err("its `uv` components have different formats".into());
-    }
+    let uv_field_frac = one_fraction(&uv, "its `uv` components have different formats")?;
     let uv_frac = uv_field_frac.min(UV_FRACTION_MAX);
     let uv_lower = uv_field_frac - uv_frac;
     let uv_out_bits = uv
@@ -505,4 +489,18 @@ fn touched(p: &Program) -> impl Iterator<Item = Addr> + '_ {
         }
         bits.into_iter().flatten()
     })
+}
+
+/// The fraction bits the present components of a vector field share (0 when none is
+/// present), or `differ` when they have different formats.
+fn one_fraction(components: &[Option<&FieldPlan>], differ: &str) -> Result<u32, String> {
+    let mut fracs = components
+        .iter()
+        .flatten()
+        .map(|f| u32::from(f.format.frac_bits));
+    let first = fracs.next().unwrap_or(0);
+    if fracs.any(|f| f != first) {
+        return Err(differ.into());
+    }
+    Ok(first)
 }
