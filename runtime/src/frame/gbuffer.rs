@@ -153,8 +153,9 @@ pub fn pixel_data_into(
 }
 
 /// Keeps a declared range's promise on one pixel's value: `unit` normalized (a zero vector
-/// stays zero), `in [lo, hi]` clamped per component.
-fn keep_range(range: Option<ParamRange>, value: &mut [f64]) {
+/// stays zero), `in [lo, hi]` clamped per component. The machine's geometry pass keeps the
+/// same promise on per-object constants (`machine::raster::fields`).
+pub(crate) fn keep_range(range: Option<ParamRange>, value: &mut [f64]) {
     match range {
         Some(ParamRange::Unit) => {
             let len = value.iter().map(|v| v * v).sum::<f64>().sqrt();

@@ -211,6 +211,40 @@ impl SphereQuadratic {
     }
 }
 
+/// The eye rays of a sphere's pixels about a reference pixel, in the sphere's shape space:
+/// the ray through pixel `(xr + X, yr + Y)`'s centre has eye slopes `(s0 + ax·X, t0 + ay·Y)`
+/// and shape-space direction `d = u·sx + v·sy + w`; `o` is the eye relative to the centre.
+/// What the coverage quadratic, the depth code and the per-pixel normal and `uv` are all
+/// expanded from.
+#[derive(Debug, Clone, Copy)]
+pub struct RayFrame {
+    pub s0: f64,
+    pub t0: f64,
+    pub ax: f64,
+    pub ay: f64,
+    pub u: DVec3,
+    pub v: DVec3,
+    pub w: DVec3,
+    pub o: DVec3,
+}
+
+impl RayFrame {
+    pub fn new(view: &View, eye_to_shape: &DMat4, center: DVec3, (xr, yr): (i64, i64)) -> Self {
+        let [s0, t0] = view.eye_slope([xr as f64 + 0.5, yr as f64 + 0.5]);
+        let [s1, t1] = view.eye_slope([xr as f64 + 1.5, yr as f64 + 1.5]);
+        RayFrame {
+            s0,
+            t0,
+            ax: s1 - s0,
+            ay: t1 - t0,
+            u: eye_to_shape.transform_vector3(DVec3::X),
+            v: eye_to_shape.transform_vector3(DVec3::Y),
+            w: eye_to_shape.transform_vector3(DVec3::NEG_Z),
+            o: eye_to_shape.transform_point3(DVec3::ZERO) - center,
+        }
+    }
+}
+
 /// The quadratic of the sphere (`center`, `radius` in shape space, `eye_to_shape` its
 /// inverse model-view) over its pixel box `rect`, or `None` when it does not lie wholly
 /// within the near and far planes or has no usable scale.
@@ -235,15 +269,16 @@ pub fn sphere_quadratic(
         return None;
     }
     let (xr, yr) = ((rect.x0 + rect.x1 - 1) / 2, (rect.y0 + rect.y1 - 1) / 2);
-    // Eye slopes at the reference pixel's centre and their steps per pixel.
-    let [s0, t0] = view.eye_slope([xr as f64 + 0.5, yr as f64 + 0.5]);
-    let [s1, t1] = view.eye_slope([xr as f64 + 1.5, yr as f64 + 1.5]);
-    let (ax, ay) = (s1 - s0, t1 - t0);
-    // d = u·sx + v·sy + w in shape space; o the eye in shape space, relative to the centre.
-    let u = eye_to_shape.transform_vector3(DVec3::X);
-    let v = eye_to_shape.transform_vector3(DVec3::Y);
-    let w = eye_to_shape.transform_vector3(DVec3::NEG_Z);
-    let o = eye_to_shape.transform_point3(DVec3::ZERO) - center;
+    let RayFrame {
+        s0,
+        t0,
+        ax,
+        ay,
+        u,
+        v,
+        w,
+        o,
+    } = RayFrame::new(view, eye_to_shape, center, (xr, yr));
     let c = o.dot(o) - radius * radius;
     let (ou, ov, ow) = (o.dot(u), o.dot(v), o.dot(w));
     // disc(sx, sy) = P sx² + Qc sx sy + R sy² + S sx + T sy + U.

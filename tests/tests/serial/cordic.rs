@@ -8,7 +8,7 @@ use ppsl_compiler::interp::random::Rng;
 use proptest::prelude::*;
 
 use crate::exhaustive::all;
-use crate::harness::{check, emitter, machine, run, value};
+use crate::harness::emitter;
 
 #[test]
 fn atan2_is_its_model_for_every_6_bit_pair() {
@@ -44,24 +44,19 @@ fn asin_is_its_model_for_every_7_bit_sine() {
 }
 
 fn random(w: u16, iters: u16, zf: u16, seed: u64, magnitude: bool) {
-    let (mut s, ins) = emitter(&[(w, true), (w, true)]);
-    let c = s.atan2("a", ins[0].src(), ins[1].src(), w, iters, zf);
-    let result = if magnitude { c.magnitude } else { c.angle };
-    s.finish();
-    let m = machine(&s, 64);
-    let n = m.pixels();
-    let mut rng = Rng::new(seed);
-    let inputs: Vec<_> = ins
-        .iter()
-        .map(|&i| (i, (0..n).map(|_| value(&mut rng, i)).collect::<Vec<i64>>()))
-        .collect();
-    let mask: Vec<bool> = (0..n).map(|_| !rng.next_u64().is_multiple_of(4)).collect();
-    let out = run(&s, &m, &inputs, Some(&mask), result, seed);
-    check(&out, None, "atan2 random", |p| {
-        let (y, x) = (i128::from(inputs[0].1[p]), i128::from(inputs[1].1[p]));
-        let (z, mag) = atan2_model(y, x, u32::from(iters), u32::from(zf));
-        Some(if magnitude { mag } else { z })
-    });
+    crate::random::random(
+        &[(w, true), (w, true)],
+        None,
+        seed,
+        |s, srcs| {
+            let c = s.atan2("a", srcs[0], srcs[1], w, iters, zf);
+            if magnitude { c.magnitude } else { c.angle }
+        },
+        |v| {
+            let (z, mag) = atan2_model(v[0], v[1], u32::from(iters), u32::from(zf));
+            Some(if magnitude { mag } else { z })
+        },
+    );
 }
 
 proptest! {

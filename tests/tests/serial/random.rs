@@ -11,7 +11,7 @@ use crate::harness::{check, emitter, machine, run, value};
 
 /// Emits over input fields of the given formats, runs random values (edge values among
 /// them) under a random mask, checks `f` wrapped to `wrap_to`.
-fn random(
+pub(crate) fn random(
     fields: &[(u16, bool)],
     wrap_to: Option<(u16, bool)>,
     seed: u64,

@@ -41,12 +41,12 @@
 
 use ppsl_compiler::analysis::Format;
 use ppsl_compiler::arch::isa::Program;
-use ppsl_compiler::back::pxpl::MachineProgram;
 use ppsl_compiler::back::pxpl::perspective::{SLOPE_SCALE, Source};
-use ppsl_compiler::ir::{Axis, Expr, Input, ParamRange};
+use ppsl_compiler::back::pxpl::{GBufferEntry, MachineProgram};
+use ppsl_compiler::ir::{Axis, Expr, Input, Param, ParamRange};
 
 use super::emit;
-use crate::frame::gbuffer::supplied;
+use crate::frame::gbuffer::{keep_range, supplied};
 use crate::frame::material::FrameMaterial;
 use crate::geometry::TrianglePrim;
 use crate::geometry::bin::PixelRect;
@@ -159,25 +159,14 @@ pub fn plan(
                                 "a perspective varying with a range other than an interval",
                             );
                         }
-                        let mut v = material
-                            .constants
-                            .get(id)
-                            .cloned()
-                            .flatten()
-                            .unwrap_or_default();
-                        v.resize(param.ty.components(), 0.0);
-                        keep_range(param.range, &mut v);
+                        let v = constant_of(material, id, param);
                         for (o, x) in value.iter_mut().zip(&v) {
                             *o = *x;
                         }
                     }
-                    out.push(FieldPlan {
-                        name: e.name.clone(),
-                        start: e.start,
-                        width: e.width,
-                        format: e.format,
-                        block: e.block,
-                        source: FieldSource::Perspective {
+                    out.push(field_plan(
+                        e,
+                        FieldSource::Perspective {
                             term,
                             attribute,
                             value,
@@ -185,19 +174,12 @@ pub fn plan(
                             lo,
                             hi,
                         },
-                    });
+                    ));
                     continue;
                 }
             },
             Expr::Input(Input::Depth) => {
-                out.push(FieldPlan {
-                    name: e.name.clone(),
-                    start: e.start,
-                    width: e.width,
-                    format: e.format,
-                    block: e.block,
-                    source: FieldSource::Depth,
-                });
+                out.push(field_plan(e, FieldSource::Depth));
                 continue;
             }
             _ => return refuse("only varyings and `depth` are built in the geometry pass"),
@@ -212,18 +194,14 @@ pub fn plan(
                 }
                 let (lo, hi) = match param.range {
                     Some(ParamRange::Unit) => {
-                        out.push(FieldPlan {
-                            name: e.name.clone(),
-                            start: e.start,
-                            width: e.width,
-                            format: e.format,
-                            block: e.block,
-                            source: FieldSource::Unit {
+                        out.push(field_plan(
+                            e,
+                            FieldSource::Unit {
                                 attribute,
                                 component: e.component,
                                 components: param.ty.components(),
                             },
-                        });
+                        ));
                         continue;
                     }
                     Some(ParamRange::Interval { lo, hi }) => (lo, hi),
@@ -237,44 +215,39 @@ pub fn plan(
                 }
             }
             None => {
-                let mut value = material
-                    .constants
-                    .get(id)
-                    .cloned()
-                    .flatten()
-                    .unwrap_or_default();
-                value.resize(param.ty.components(), 0.0);
-                keep_range(param.range, &mut value);
+                let value = constant_of(material, id, param);
                 FieldSource::Constant(e.format.quantize(value[e.component.min(value.len() - 1)]))
             }
         };
-        out.push(FieldPlan {
-            name: e.name.clone(),
-            start: e.start,
-            width: e.width,
-            format: e.format,
-            block: e.block,
-            source,
-        });
+        out.push(field_plan(e, source));
     }
     Ok(out)
 }
 
-/// The CPU's promise of a declared range on a constant (`frame::gbuffer`): `unit`
-/// normalized, an interval clamped.
-fn keep_range(range: Option<ParamRange>, value: &mut [f64]) {
-    match range {
-        Some(ParamRange::Unit) => {
-            let len = value.iter().map(|v| v * v).sum::<f64>().sqrt();
-            if len > 0.0 {
-                value.iter_mut().for_each(|v| *v /= len);
-            }
-        }
-        Some(ParamRange::Interval { lo, hi }) => {
-            value.iter_mut().for_each(|v| *v = v.clamp(lo, hi));
-        }
-        _ => {}
+/// The plan of layout entry `e` written from `source`.
+fn field_plan(e: &GBufferEntry, source: FieldSource) -> FieldPlan {
+    FieldPlan {
+        name: e.name.clone(),
+        start: e.start,
+        width: e.width,
+        format: e.format,
+        block: e.block,
+        source,
     }
+}
+
+/// The per-object value of varying `id` (0 where the material gives none), with its
+/// declared range's promise kept as the CPU keeps it.
+fn constant_of(material: &FrameMaterial, id: usize, param: &Param) -> Vec<f64> {
+    let mut value = material
+        .constants
+        .get(id)
+        .cloned()
+        .flatten()
+        .unwrap_or_default();
+    value.resize(param.ty.components(), 0.0);
+    keep_range(param.range, &mut value);
+    value
 }
 
 /// The guard bits and the bound (in LSBs of the field) of a plane equation of a `width`-bit

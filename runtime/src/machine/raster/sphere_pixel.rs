@@ -18,7 +18,6 @@
 //! uniformly scaled sphere; an ellipsoid's normal (a normalize per pixel) is refused.
 //! [`NormalPlan::bound_lsb`] bounds each component's distance from the exact normal.
 
-use glam::DVec3;
 use ppsl_compiler::arch::isa::QeeLoad;
 use ppsl_compiler::back::pxpl::serial::{Serial, Src, Term};
 use ppsl_compiler::back::pxpl::vprog::{Role, VProgram};
@@ -29,7 +28,7 @@ use super::emit::wrap;
 use crate::geometry::SpherePrim;
 use crate::geometry::bin::PixelRect;
 use crate::raster::sphere::{
-    REFINE_MAX, RootLinear, RootTerms, SphereDepth, SphereQuadratic, absolute, magnitude,
+    REFINE_MAX, RayFrame, RootLinear, RootTerms, SphereDepth, SphereQuadratic, absolute, magnitude,
     monomials, radicand_rounding, refinement,
 };
 
@@ -307,14 +306,16 @@ pub fn normal_plan(
     let (xr, yr) = q.reference;
     let mono = monomials(&sphere.rect, xr, yr);
     let (mx, my) = (mono[0] as f64, mono[1] as f64);
-    let [s0, t0] = view.eye_slope([xr as f64 + 0.5, yr as f64 + 0.5]);
-    let [s1, t1] = view.eye_slope([xr as f64 + 1.5, yr as f64 + 1.5]);
-    let (ax, ay) = (s1 - s0, t1 - t0);
-    let e2s = &sphere.eye_to_shape;
-    let u = e2s.transform_vector3(DVec3::X);
-    let v = e2s.transform_vector3(DVec3::Y);
-    let w = e2s.transform_vector3(DVec3::NEG_Z);
-    let o = e2s.transform_point3(DVec3::ZERO) - sphere.center;
+    let RayFrame {
+        s0,
+        t0,
+        ax,
+        ay,
+        u,
+        v,
+        w,
+        o,
+    } = RayFrame::new(view, &sphere.eye_to_shape, sphere.center, (xr, yr));
     let (ou, ov, ow) = (o.dot(u), o.dot(v), o.dot(w));
     let b = [ou * ax, ov * ay, ou * s0 + ov * t0 + ow];
     let tau_max = (centre.length() + radius) / radius * 1.001;

@@ -28,14 +28,13 @@
 //! into shape space), the rounding of `l`, the CORDIC's residual and floors, and the
 //! final rounding.
 
-use glam::DVec3;
 use ppsl_compiler::back::pxpl::serial::{Serial, Src, Term, cordic_gain};
 use ppsl_compiler::ir::View;
 
 use super::sphere_pixel::{NormalPlan, clamp_output, plane_load_at_least};
 use crate::geometry::SpherePrim;
 use crate::geometry::bin::PixelRect;
-use crate::raster::sphere::monomials;
+use crate::raster::sphere::{RayFrame, monomials};
 use ppsl_compiler::back::pxpl::vprog::Role;
 
 /// The most fraction bits of `uv` computed per pixel (a wider field gets zeros below).
@@ -91,14 +90,17 @@ pub fn uv_plan(
     let (xr, yr) = reference;
     let mono = monomials(&sphere.rect, xr, yr);
     let (mx, my) = (mono[0] as f64, mono[1] as f64);
-    let [s0, t0] = view.eye_slope([xr as f64 + 0.5, yr as f64 + 0.5]);
-    let [s1, t1] = view.eye_slope([xr as f64 + 1.5, yr as f64 + 1.5]);
-    let (ax, ay) = (s1 - s0, t1 - t0);
-    let e2s = &sphere.eye_to_shape;
-    let u = e2s.transform_vector3(DVec3::X);
-    let v = e2s.transform_vector3(DVec3::Y);
-    let w = e2s.transform_vector3(DVec3::NEG_Z);
-    let o = (e2s.transform_point3(DVec3::ZERO) - sphere.center) / sphere.radius;
+    let RayFrame {
+        s0,
+        t0,
+        ax,
+        ay,
+        u,
+        v,
+        w,
+        o,
+    } = RayFrame::new(view, &sphere.eye_to_shape, sphere.center, (xr, yr));
+    let o = o / sphere.radius;
     let local_frac = frac + LOCAL_GUARD;
     // The planes need only so many fraction bits that τ times their rounding over the box
     // stays below a quarter of `l`'s LSB (narrower planes keep phase 2's peak down).
