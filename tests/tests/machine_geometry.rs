@@ -324,9 +324,24 @@ const TETRAHEDRON_FACES: [[u32; 3]; 4] = [[0, 1, 2], [0, 3, 1], [1, 3, 2], [2, 3
 
 /// A scene of `n` random triangles in front of the camera (overlapping, in depth), one or
 /// two materials.
+/// The default machine on a `side × side` array (small arrays: primitives across many
+/// regions).
+fn square_array(side: u32) -> Machine {
+    Machine {
+        array_width: side,
+        array_height: side,
+        ..Machine::default()
+    }
+}
+
+/// A draw in [-1, 1] on a grid of 1e-4 (scene coordinates the tests can print).
+fn signed_unit(rng: &mut Rng) -> f32 {
+    (rng.next_u64() % 20001) as f32 / 10000.0 - 1.0
+}
+
 fn random_scene(seed: u64, n: usize, w: u32, h: u32, spread: f32) -> Scene {
     let mut rng = Rng::new(seed);
-    let mut f = || (rng.next_u64() % 20001) as f32 / 10000.0 - 1.0;
+    let mut f = || signed_unit(&mut rng);
     let mut b = SceneBuilder::new(w, h);
     b.look_from([0.0, 0.0, 3.0], [0.0, 0.0, 0.0]);
     let m0 = b.material_source("a", FLAT, &[]);
@@ -351,11 +366,7 @@ fn materials_of(scene: &Scene) -> Vec<FrameMaterial> {
 
 #[test]
 fn random_triangles_match_the_cpu_exactly() {
-    let machine = Machine {
-        array_width: 64,
-        array_height: 64,
-        ..Machine::default()
-    };
+    let machine = square_array(64);
     for seed in 1..=4 {
         let scene = random_scene(seed, 60, 200, 150, 1.2);
         let materials = materials_of(&scene);
@@ -367,11 +378,7 @@ fn random_triangles_match_the_cpu_exactly() {
 
 #[test]
 fn a_primitive_spanning_a_hundred_thousand_pixels_never_wraps() {
-    let machine = Machine {
-        array_width: 64,
-        array_height: 64,
-        ..Machine::default()
-    };
+    let machine = square_array(64);
     let mut b = SceneBuilder::new(160, 120);
     b.look_from([0.0, 0.0, 1.0], [0.0, 0.0, 0.0]);
     let m = b.material_source("a", FLAT, &[]);
@@ -426,11 +433,7 @@ fn shipped_meshes_match_the_cpu_exactly() {
 /// normals within their bound) or is refused with a code; no panic.
 #[test]
 fn random_spheres_match_the_cpu_or_are_refused_with_a_code() {
-    let machine = Machine {
-        array_width: 32,
-        array_height: 32,
-        ..Machine::default()
-    };
+    let machine = square_array(32);
     let phong = std::fs::read_to_string(
         Path::new(env!("CARGO_MANIFEST_DIR")).join("../shaders/phong.ppsl"),
     )
@@ -438,7 +441,7 @@ fn random_spheres_match_the_cpu_or_are_refused_with_a_code() {
     let (mut made, mut refused) = (0, 0);
     for seed in 0..12u64 {
         let mut rng = Rng::new(100 + seed);
-        let mut f = move || (rng.next_u64() % 20001) as f32 / 10000.0 - 1.0;
+        let mut f = move || signed_unit(&mut rng);
         let mut b = SceneBuilder::new(96, 80);
         b.look_from([0.0, 0.3, 4.0], [0.0, 0.0, 0.0]);
         let flat = b.material_source("a", FLAT, &[]);
@@ -496,11 +499,7 @@ fn random_spheres_match_the_cpu_or_are_refused_with_a_code() {
 /// ends of the range, identical to the CPU's.
 #[test]
 fn spheres_at_the_near_and_far_planes_match_the_cpu() {
-    let machine = Machine {
-        array_width: 32,
-        array_height: 32,
-        ..Machine::default()
-    };
+    let machine = square_array(32);
     let mut b = SceneBuilder::new(64, 64);
     b.look_from([0.0, 0.0, 3.0], [0.0, 0.0, 0.0]);
     b.camera(ppsl_runtime::scene::Camera {
@@ -604,11 +603,7 @@ fn shipped_sphere_matches_the_cpu() {
 
 #[test]
 fn one_triangle_listing_and_clocks() {
-    let machine = Machine {
-        array_width: 16,
-        array_height: 16,
-        ..Machine::default()
-    };
+    let machine = square_array(16);
     let mut b = SceneBuilder::new(16, 16);
     b.look_from([0.0, 0.0, 3.0], [0.0, 0.0, 0.0]);
     let m = b.material_source("flat", FLAT, &[]);
@@ -709,11 +704,7 @@ fn bunny_geometry_pass_figures() {
 #[test]
 fn what_is_not_built_is_refused_with_its_code() {
     use ppsl_runtime::machine::raster::GeometryError;
-    let machine = Machine {
-        array_width: 32,
-        array_height: 32,
-        ..Machine::default()
-    };
+    let machine = square_array(32);
     let first_error = |scene: &Scene| -> GeometryError {
         let materials = materials_of(scene);
         let geometry = Geometry::build(scene, 32, 32).unwrap();
@@ -799,11 +790,7 @@ fn what_is_not_built_is_refused_with_its_code() {
 /// plane's `uv` (0 and 1 at its corners) within its bound.
 #[test]
 fn unit_varyings_on_flat_triangles_match_the_cpu() {
-    let machine = Machine {
-        array_width: 32,
-        array_height: 32,
-        ..Machine::default()
-    };
+    let machine = square_array(32);
     // `uv` reaches exactly 0 and 1 on a plane: its unsigned field takes the raised plane.
     const UNIT: &str = "surface u(varying N: vec3 unit, varying uv: vec2 in [0, 1] = vec2(0.5, 0.5), \
                         varying kd: float in [0, 1] = 0.5) \
@@ -836,16 +823,12 @@ fn unit_varyings_on_flat_triangles_match_the_cpu() {
 #[test]
 fn sphere_coverage_matches_the_cpu_exactly() {
     use ppsl_runtime::machine::raster::sphere::coverage_program;
-    let machine = Machine {
-        array_width: 32,
-        array_height: 32,
-        ..Machine::default()
-    };
+    let machine = square_array(32);
     let mut b = SceneBuilder::new(200, 150);
     b.look_from([0.0, 0.5, 4.0], [0.0, 0.0, 0.0]);
     let m = b.material_source("a", FLAT, &[]);
     let mut rng = Rng::new(11);
-    let mut f = || (rng.next_u64() % 20001) as f32 / 10000.0 - 1.0;
+    let mut f = || signed_unit(&mut rng);
     for _ in 0..12 {
         let c = [2.5 * f(), 2.0 * f(), 1.5 * f()];
         let r = 0.03 + 0.5 * (f() + 1.0);
@@ -896,16 +879,12 @@ fn sphere_coverage_matches_the_cpu_exactly() {
 /// its plan states of the exact normal; on 32 × 32 arrays (spheres across many regions).
 #[test]
 fn spheres_depth_and_normal_match_the_cpu() {
-    let machine = Machine {
-        array_width: 32,
-        array_height: 32,
-        ..Machine::default()
-    };
+    let machine = square_array(32);
     let mut b = SceneBuilder::new(160, 120);
     b.look_from([0.0, 0.8, 4.0], [0.0, 0.0, 0.0]);
     let m = b.material_source("a", FLAT, &[]);
     let mut rng = Rng::new(5);
-    let mut f = || (rng.next_u64() % 20001) as f32 / 10000.0 - 1.0;
+    let mut f = || signed_unit(&mut rng);
     for _ in 0..6 {
         let c = [1.8 * f(), 1.2 * f(), 1.0 * f()];
         let r = 0.1 + 0.4 * (f() + 1.0);
@@ -942,11 +921,7 @@ fn spheres_depth_and_normal_match_the_cpu() {
 /// z-buffer, `τ`, the normal's `z`, the constant `kd`, the material id) and its clocks.
 #[test]
 fn one_sphere_geometry_listing_and_clocks() {
-    let machine = Machine {
-        array_width: 16,
-        array_height: 16,
-        ..Machine::default()
-    };
+    let machine = square_array(16);
     let mut b = SceneBuilder::new(16, 16);
     b.look_from([0.0, 0.0, 3.0], [0.0, 0.0, 0.0]);
     let m = b.material_source("flat", FLAT, &[]);
@@ -975,11 +950,7 @@ fn one_sphere_geometry_listing_and_clocks() {
 #[test]
 fn one_sphere_coverage_listing() {
     use ppsl_runtime::machine::raster::sphere::coverage_program;
-    let machine = Machine {
-        array_width: 16,
-        array_height: 16,
-        ..Machine::default()
-    };
+    let machine = square_array(16);
     let mut b = SceneBuilder::new(16, 16);
     b.look_from([0.0, 0.0, 3.0], [0.0, 0.0, 0.0]);
     let m = b.material_source("flat", FLAT, &[]);
@@ -999,11 +970,7 @@ fn one_sphere_coverage_listing() {
 /// bound of the CPU's (`raster::varyings::perspective_terms`), on tilted planes.
 #[test]
 fn perspective_terms_on_one_band_match_the_cpu() {
-    let machine = Machine {
-        array_width: 32,
-        array_height: 32,
-        ..Machine::default()
-    };
+    let machine = square_array(32);
     const PERSP: &str = "surface t(varying uv: vec2 in [0, 1] perspective) -> float { \
                          return clamp(uv.x * uv.y + 8.0 * fwidth(uv.x), 0.0, 1.0); }";
     // Planes over 128 pixels across, so that `uv` changes by less than 0.01 per pixel.
@@ -1055,11 +1022,7 @@ const UV_ONLY: &str = "surface lonlat(varying uv: vec2 in [0, 1]) -> float { ret
 /// latitude; prints the worst errors and the clocks of a sphere's per-pixel part per region.
 #[test]
 fn sphere_uv_matches_the_cpu_within_its_bound() {
-    let machine = Machine {
-        array_width: 64,
-        array_height: 64,
-        ..Machine::default()
-    };
+    let machine = square_array(64);
     let mut total = 0;
     for (shader, tilt) in [(UV, 0.0f32), (UV_ONLY, 0.6), (UV, 1.4), (UV_ONLY, -1.2)] {
         let mut b = SceneBuilder::new(160, 128);
@@ -1148,11 +1111,7 @@ fn sphere_uv_clocks_per_region() {
 /// CPU's.
 #[test]
 fn checker_spheres_match_the_cpu() {
-    let machine = Machine {
-        array_width: 64,
-        array_height: 64,
-        ..Machine::default()
-    };
+    let machine = square_array(64);
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shaders");
     let mut b = SceneBuilder::new(192, 128);
     b.look_from([0.0, 0.0, 4.0], [0.0, 0.0, 0.0]);
@@ -1192,17 +1151,13 @@ fn checker_spheres_match_the_cpu() {
 /// region's geometry pass matches the CPU (`uv` within its bound) or is refused with a code.
 #[test]
 fn random_uv_spheres_match_the_cpu_or_are_refused_with_a_code() {
-    let machine = Machine {
-        array_width: 32,
-        array_height: 32,
-        ..Machine::default()
-    };
+    let machine = square_array(32);
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shaders");
     let (mut made, mut refused, mut uvs) = (0, 0, 0);
     let mut worst = [0i64; 2];
     for seed in 0..12u64 {
         let mut rng = Rng::new(700 + seed);
-        let mut f = move || (rng.next_u64() % 20001) as f32 / 10000.0 - 1.0;
+        let mut f = move || signed_unit(&mut rng);
         let mut b = SceneBuilder::new(96, 80);
         b.look_from([0.0, 0.3, 4.0], [0.0, 0.0, 0.0]);
         let uv = b.material_source("uv", UV, &[]);
