@@ -1,7 +1,8 @@
 //! The machine code of the shader library, snapshotted so that a change that moves clocks or
 //! bits shows in review: for every surface in `shaders/` (at its uniforms' defaults on
 //! Pixel-Planes 5, 8-bit outputs) that compiles on the machine, its microcode listing (with
-//! source lines) and its stats (`ppsl build --emit stats`); for every one that does not, the
+//! source lines), its stats (`ppsl build --emit stats`) and its per-line profile with the cost
+//! floor (`ppsl profile`); for every one that does not, the
 //! rendered diagnostics of the refusal. A surface with textures is compiled with the CLI's
 //! default 64×64 test texture for its stats (its listing, about 180,000 instructions, is not
 //! kept), and with the 8×8 test pattern (85 texels) for a listing of reviewable size.
@@ -10,11 +11,12 @@ use std::path::{Path, PathBuf};
 
 use ppsl_compiler::analysis::Accuracy;
 use ppsl_compiler::arch::Machine;
-use ppsl_compiler::back::pxpl::compile_machine_textured;
+use ppsl_compiler::back::pxpl::{MachineProgram, compile_machine_textured};
 use ppsl_compiler::diag::render;
 use ppsl_compiler::interp::{MipTexture, TextureTable};
 use ppsl_compiler::ir::View;
 use ppsl_compiler::ir::binding::Binding;
+use ppsl_compiler::span::{FileId, SourceMap};
 
 /// The library's files, relative to this crate (the test's working directory), so rendered
 /// paths do not depend on where the workspace lives.
@@ -64,6 +66,7 @@ fn every_library_shader_snapshots_its_microcode_and_stats_or_its_refusal() {
             match compile(&table) {
                 Ok(mp) if textured => {
                     insta::assert_snapshot!(format!("{name}__stats"), mp.stats.to_text());
+                    profile(&name, &mp, &c.sources);
                     let small = TextureTable {
                         textures: vec![MipTexture::test_pattern(8, 8); table.textures.len()],
                     };
@@ -77,6 +80,7 @@ fn every_library_shader_snapshots_its_microcode_and_stats_or_its_refusal() {
                 }
                 Ok(mp) => {
                     insta::assert_snapshot!(format!("{name}__stats"), mp.stats.to_text());
+                    profile(&name, &mp, &c.sources);
                     insta::assert_snapshot!(
                         format!("{name}__listing"),
                         mp.listing(Some(&c.sources))
@@ -96,4 +100,26 @@ fn every_library_shader_snapshots_its_microcode_and_stats_or_its_refusal() {
     }
     assert!(on_machine.iter().any(|n| n == "phong"), "{on_machine:?}");
     assert!(on_machine.iter().any(|n| n == "textured"), "{on_machine:?}");
+}
+
+/// The per-line profile with its cost floor (`ppsl profile`), snapshotted; the floor is the
+/// sum of the lines' floors, and no floor exceeds the clocks of the code it is the floor of.
+fn profile(name: &str, mp: &MachineProgram, sources: &SourceMap) {
+    let lines: u64 = mp.profile.iter().map(|p| p.floor).sum();
+    assert_eq!(lines, mp.stats.floor_clocks, "{name}");
+    assert!(mp.stats.floor_clocks > 0, "{name}: no floor");
+    for p in &mp.profile {
+        assert!(
+            p.floor <= p.clocks,
+            "{name}: floor {} above the {} clocks of {:?} ({:?})",
+            p.floor,
+            p.clocks,
+            p.span,
+            p.ops
+        );
+    }
+    insta::assert_snapshot!(
+        format!("{name}__profile"),
+        mp.profile_text(sources, FileId(0))
+    );
 }

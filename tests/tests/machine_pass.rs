@@ -9,7 +9,8 @@
 //!   within the compiler's stated bound, `v` the f64 interpreter's value (marginal pixels are
 //!   re-evaluated with the machine's comparison outcomes and must meet it too).
 //!
-//! The observed maximum error next to the stated bound is snapshotted, so slack is visible.
+//! The observed maximum error next to the stated bound, and the bound over it, are
+//! snapshotted, so slack is visible.
 //! The bit-level allocation checker runs inside every compile. The judging is
 //! `ppsl_runtime::validate::machine::MachineJudge`, the one `ppsl validate` uses.
 
@@ -248,10 +249,11 @@ fn every_machine_shader_matches_the_exact_evaluator_and_meets_its_bound() {
                         let t = check_region(&label, surface, &mp, &machine, 0x5eed_0004);
                         let _ = writeln!(
                             report,
-                            "{:<28} bound {} LSB, observed max {} LSB, marginal {}, out of domain {}",
+                            "{:<28} bound {} LSB, observed max {} LSB, bound/observed {}, marginal {}, out of domain {}",
                             label.trim(),
                             fmt_list(&mp.plan.output.lsb),
                             fmt_list(&t.max_error),
+                            ratios(&mp.plan.output.lsb, &t.max_error),
                             t.marginal,
                             t.out_of_domain
                         );
@@ -288,6 +290,19 @@ fn every_machine_shader_matches_the_exact_evaluator_and_meets_its_bound() {
         );
     }
     insta::assert_snapshot!(report);
+}
+
+/// Each stated bound over the largest error observed (`-` where no pixel erred).
+fn ratios(bounds: &[f64], observed: &[f64]) -> String {
+    bounds
+        .iter()
+        .zip(observed)
+        .map(|(&b, &o)| {
+            ppsl_runtime::validate::bound_over_observed(b, o)
+                .map_or("-".to_string(), |r| format!("{r:.2}"))
+        })
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 fn fmt_list(xs: &[f64]) -> String {

@@ -74,6 +74,19 @@ pub struct OutputReport {
     pub psnr_db: f64,
 }
 
+impl OutputReport {
+    /// [`bound_over_observed`] of this output.
+    pub fn bound_over_observed(&self) -> Option<f64> {
+        bound_over_observed(self.bound_lsb, self.max_error_lsb)
+    }
+}
+
+/// A stated bound over the largest error observed: how much width the bound pays for that
+/// no pixel needed (`None` when no pixel erred).
+pub fn bound_over_observed(bound: f64, observed: f64) -> Option<f64> {
+    (observed > 0.0).then(|| bound / observed)
+}
+
 /// The pixel that failed worst, so that a failure shows the input that breaks the shader.
 #[derive(Debug, Clone, PartialEq)]
 pub struct WorstPixel {
@@ -180,6 +193,7 @@ impl Report {
                     "name": o.name, "max_error_lsb": o.max_error_lsb, "bound_lsb": o.bound_lsb,
                     "violations": o.violations, "marginal": o.marginal,
                     "out_of_domain": o.out_of_domain,
+                    "bound_over_observed": o.bound_over_observed(),
                     "psnr_db": if o.psnr_db.is_finite() { json!(o.psnr_db) } else { json!(null) },
                 })
             })
@@ -231,10 +245,11 @@ impl Report {
                 );
                 let _ = writeln!(
                     s,
-                    "  {:<12} {:>9} {:>9} {:>10} {:>8} {:>13} {:>9}",
+                    "  {:<12} {:>9} {:>9} {:>9} {:>10} {:>8} {:>13} {:>9}",
                     "output",
                     "max LSB",
                     "bound",
+                    "bound/max",
                     "violations",
                     "marginal",
                     "out of domain",
@@ -246,9 +261,12 @@ impl Report {
                     } else {
                         "inf".to_string()
                     };
+                    let ratio = o
+                        .bound_over_observed()
+                        .map_or("-".to_string(), |r| format!("{r:.2}"));
                     let _ = writeln!(
                         s,
-                        "  {:<12} {:>9.3} {:>9.3} {:>10} {:>8} {:>13} {:>9}",
+                        "  {:<12} {:>9.3} {:>9.3} {ratio:>9} {:>10} {:>8} {:>13} {:>9}",
                         o.name,
                         o.max_error_lsb,
                         o.bound_lsb,

@@ -1,11 +1,12 @@
 //! Emission: the finished [`MachineProgram`] — its statistics (docs/cli.md's `stats` fields), the
 //! listing (the assembler's text form, re-assemblable, with each source line as a comment
-//! before its code), the data of the memory map, and per-source-span clocks and bits for
-//! `ppsl profile`.
+//! before its code), the data of the memory map, and per-source-span clocks, bits and cost
+//! floor ([`super::floor`]) for `ppsl profile`.
 
 use std::fmt::Write as _;
 
 use super::alloc::Allocation;
+use super::floor::{FloorKind, FloorOp, ratio};
 use super::gbuffer::GBufferLayout;
 use super::lower::Lowered;
 use super::{MachineProgram, OutputLayout};
@@ -13,7 +14,7 @@ use crate::analysis::Plan;
 use crate::arch::Machine;
 use crate::arch::asm::format_program;
 use crate::arch::isa::{Note, NoteKind, Program};
-use crate::span::{SourceMap, Span};
+use crate::span::{FileId, SourceMap, Span};
 
 /// One output's entry in the stats.
 #[derive(Debug, Clone, PartialEq)]
@@ -36,6 +37,10 @@ pub struct Stats {
     pub warnings: usize,
     pub outputs: Vec<OutputStat>,
     pub instructions: usize,
+    /// The cost floor of the program's operations ([`super::floor`]).
+    pub floor_clocks: u64,
+    /// Per operation kind, in the floor's order of kinds: `(name, operations, their floor)`.
+    pub floor_by_kind: Vec<(&'static str, usize, u64)>,
 }
 
 impl Stats {
@@ -50,6 +55,11 @@ impl Stats {
             "spill_blocks": self.spill_blocks,
             "warnings": self.warnings,
             "instructions": self.instructions,
+            "floor_clocks": self.floor_clocks,
+            "floor_ratio": ratio(self.clocks, self.floor_clocks),
+            "floor_by_kind": self.floor_by_kind.iter().map(|(kind, ops, floor)| serde_json::json!({
+                "kind": kind, "operations": ops, "floor_clocks": floor,
+            })).collect::<Vec<_>>(),
             "outputs": self.outputs.iter().map(|o| serde_json::json!({
                 "name": o.name, "bits": o.bits, "error_bound_lsb": o.error_bound_lsb,
             })).collect::<Vec<_>>(),
@@ -66,6 +76,19 @@ impl Stats {
         let _ = writeln!(out, "gbuffer_bits  {}", self.gbuffer_bits);
         let _ = writeln!(out, "spill_blocks  {}", self.spill_blocks);
         let _ = writeln!(out, "warnings      {}", self.warnings);
+        let _ = writeln!(
+            out,
+            "floor         {} ({})",
+            self.floor_clocks,
+            ratio_text(ratio(self.clocks, self.floor_clocks))
+        );
+        for (kind, ops, floor) in &self.floor_by_kind {
+            let _ = writeln!(
+                out,
+                "floor_kind    {kind}: {}, floor {floor}",
+                crate::diag::plural(*ops as u64, "operation")
+            );
+        }
         for o in &self.outputs {
             let _ = writeln!(
                 out,
@@ -88,12 +111,108 @@ pub struct MemMap {
     pub fields: Vec<(String, Vec<u16>, usize, Vec<usize>)>,
 }
 
-/// Clocks and the most live bits of the code from one source span.
+/// `actual / floor` as reports show it: `2.41× floor`, or `no floor` for a zero floor.
+pub fn ratio_text(r: Option<f64>) -> String {
+    match r {
+        Some(r) => format!("{r:.2}× floor"),
+        None => "no floor".to_string(),
+    }
+}
+
+/// Clocks, the most live bits and the cost floor of the code from one source span.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LineProfile {
     pub span: Span,
     pub clocks: u64,
     pub peak_bits: u32,
+    /// The floor of the span's operations ([`super::floor`]).
+    pub floor: u64,
+    /// The span's operations in the order emitted, each with its floor.
+    pub ops: Vec<(FloorKind, u64)>,
+}
+
+impl LineProfile {
+    fn new(span: Span) -> LineProfile {
+        LineProfile {
+            span,
+            clocks: 0,
+            peak_bits: 0,
+            floor: 0,
+            ops: Vec::new(),
+        }
+    }
+}
+
+/// The per-span profile: clocks and peak bits of each span's instructions, and the floor of
+/// its operations — those the lowering recorded and the block moves of the spilled program.
+fn line_profile(
+    v: &super::vprog::VProgram,
+    program: &Program,
+    live_bits: &[u32],
+    floors: &[FloorOp],
+    machine: &Machine,
+) -> Vec<LineProfile> {
+    let mut profile: Vec<LineProfile> = Vec::new();
+    fn entry(profile: &mut Vec<LineProfile>, span: Span) -> &mut LineProfile {
+        let i = match profile.iter().position(|p| p.span == span) {
+            Some(i) => i,
+            None => {
+                profile.push(LineProfile::new(span));
+                profile.len() - 1
+            }
+        };
+        &mut profile[i]
+    }
+    let mut ops: Vec<(Span, FloorKind)> = floors.iter().map(|o| (o.span, o.kind)).collect();
+    for (i, &(at, span)) in v.origins.iter().enumerate() {
+        let end = v
+            .origins
+            .get(i + 1)
+            .map_or(program.instrs.len(), |n| n.0 as usize);
+        let range = at as usize..end;
+        let code = &program.instrs[range.clone()];
+        let clocks: u64 = code.iter().map(|x| machine.instr_clocks(x)).sum();
+        let peak = live_bits[range].iter().copied().max().unwrap_or(0);
+        let e = entry(&mut profile, span);
+        e.clocks += clocks;
+        e.peak_bits = e.peak_bits.max(peak);
+        let moves = code
+            .iter()
+            .filter(|x| {
+                matches!(
+                    x,
+                    crate::arch::isa::Instr::StoreBlock { .. }
+                        | crate::arch::isa::Instr::LoadBlock { .. }
+                )
+            })
+            .count();
+        ops.extend(std::iter::repeat_n((span, FloorKind::Spill), moves));
+    }
+    for (span, kind) in ops {
+        let e = entry(&mut profile, span);
+        let c = kind.clocks(machine);
+        e.floor += c;
+        e.ops.push((kind, c));
+    }
+    profile
+}
+
+/// The floor per kind of operation: `(name, operations, floor)`, kinds in their order.
+fn floor_by_kind(profile: &[LineProfile]) -> Vec<(&'static str, usize, u64)> {
+    let mut out: Vec<(&'static str, usize, u64)> = Vec::new();
+    let mut kinds: Vec<(FloorKind, u64)> =
+        profile.iter().flat_map(|p| p.ops.iter().copied()).collect();
+    kinds.sort();
+    for (k, c) in kinds {
+        match out.iter_mut().find(|o| o.0 == k.name()) {
+            Some(o) => {
+                o.1 += 1;
+                o.2 += c;
+            }
+            None => out.push((k.name(), 1, c)),
+        }
+    }
+    out
 }
 
 /// Assembles the [`MachineProgram`].
@@ -147,31 +266,7 @@ pub fn finish(
             })
             .collect(),
     };
-    // Per origin span: clocks and peak bits.
-    let mut profile: Vec<LineProfile> = Vec::new();
-    for (i, &(at, span)) in v.origins.iter().enumerate() {
-        let end = v
-            .origins
-            .get(i + 1)
-            .map_or(program.instrs.len(), |n| n.0 as usize);
-        let range = at as usize..end;
-        let clocks: u64 = program.instrs[range.clone()]
-            .iter()
-            .map(|x| machine.instr_clocks(x))
-            .sum();
-        let peak = alloc.live_bits[range].iter().copied().max().unwrap_or(0);
-        match profile.iter_mut().find(|p| p.span == span) {
-            Some(p) => {
-                p.clocks += clocks;
-                p.peak_bits = p.peak_bits.max(peak);
-            }
-            None => profile.push(LineProfile {
-                span,
-                clocks,
-                peak_bits: peak,
-            }),
-        }
-    }
+    let profile = line_profile(v, &program, &alloc.live_bits, &lowered.floors, machine);
     let stats = Stats {
         surface: plan.surface.name.clone(),
         clocks,
@@ -201,6 +296,8 @@ pub fn finish(
             })
             .collect(),
         instructions: program.instrs.len(),
+        floor_clocks: profile.iter().map(|p| p.floor).sum(),
+        floor_by_kind: floor_by_kind(&profile),
     };
     let mut origins = v.origins.clone();
     origins.dedup_by_key(|o| o.1);
@@ -255,5 +352,119 @@ impl MachineProgram {
         notes.sort_by_key(|n| n.at);
         p.notes = notes;
         format_program(&p)
+    }
+}
+
+/// One source line's sums in the profile: clocks, peak bits, floor, and the operation with
+/// the largest floor there.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+struct LineCost {
+    clocks: u64,
+    bits: u32,
+    floor: u64,
+    top: Option<(u64, FloorKind)>,
+}
+
+impl MachineProgram {
+    /// Clocks, peak bits and floor per `(file, 1-based line)`.
+    fn per_line(&self, sources: &SourceMap) -> std::collections::BTreeMap<(u32, usize), LineCost> {
+        let mut lines = std::collections::BTreeMap::new();
+        for p in &self.profile {
+            if (p.span.file.0 as usize) >= sources.files().count() {
+                continue;
+            }
+            let file = sources.get(p.span.file);
+            let (line, _) = file.line_col(p.span.start as usize);
+            let e: &mut LineCost = lines.entry((p.span.file.0, line)).or_default();
+            e.clocks += p.clocks;
+            e.bits = e.bits.max(p.peak_bits);
+            e.floor += p.floor;
+            for &(k, c) in &p.ops {
+                if e.top.is_none_or(|(t, _)| c > t) {
+                    e.top = Some((c, k));
+                }
+            }
+        }
+        lines
+    }
+
+    /// The annotated source of file `main` for `ppsl profile`: each line with the clocks
+    /// of its code, their share, the floor of its operations and the ratio, the most bits
+    /// live there and its costliest operation by floor; then the lines of other files
+    /// (imported functions) that made code, and what no line accounts for.
+    pub fn profile_text(&self, sources: &SourceMap, main: FileId) -> String {
+        let lines = self.per_line(sources);
+        let total = self.stats.clocks.max(1);
+        let mut out = String::new();
+        let file = sources.get(main);
+        let _ = writeln!(
+            out,
+            "{}: surface `{}`, {} clocks ({:.1} µs), floor {} ({}), {} bits peak of {}",
+            file.name,
+            self.stats.surface,
+            self.stats.clocks,
+            self.stats.microseconds,
+            self.stats.floor_clocks,
+            ratio_text(ratio(self.stats.clocks, self.stats.floor_clocks)),
+            self.stats.peak_bits,
+            self.stats.memory_bits
+        );
+        let _ = writeln!(
+            out,
+            " clocks      %   floor  ratio  bits | line                       (costliest operation)"
+        );
+        let row = |out: &mut String, cost: Option<&LineCost>, label: String, text: &str| {
+            let _ = match cost {
+                Some(c) => {
+                    let r = ratio(c.clocks, c.floor)
+                        .map_or("     -".to_string(), |r| format!("{r:>6.2}"));
+                    let top = c
+                        .top
+                        .map_or(String::new(), |(_, k)| format!("  ({})", k.describe()));
+                    writeln!(
+                        out,
+                        "{:>7} {:>5.1}% {:>7} {r} {:>5} | {label} {text}{top}",
+                        c.clocks,
+                        100.0 * c.clocks as f64 / total as f64,
+                        c.floor,
+                        c.bits,
+                    )
+                }
+                None => writeln!(out, "{:>35} | {label} {text}", ""),
+            };
+        };
+        for (i, text) in file.text.lines().enumerate() {
+            let line = i + 1;
+            row(
+                &mut out,
+                lines.get(&(main.0, line)),
+                format!("{line:>4}"),
+                text,
+            );
+        }
+        let others: Vec<_> = lines.iter().filter(|((f, _), _)| *f != main.0).collect();
+        if !others.is_empty() {
+            let _ = writeln!(out, "in other files:");
+            for (&(f, line), cost) in others {
+                let other = sources.get(FileId(f));
+                let text = other.text.lines().nth(line - 1).unwrap_or("");
+                row(
+                    &mut out,
+                    Some(cost),
+                    format!("{}:{line}", other.name),
+                    text.trim(),
+                );
+            }
+        }
+        let attributed: u64 = lines.values().map(|c| c.clocks).sum();
+        if attributed < self.stats.clocks {
+            let _ = writeln!(
+                out,
+                "{:>7} {:>5.1}%                      | (the pass's own setup: enables, output stores)",
+                self.stats.clocks - attributed,
+                100.0 * (self.stats.clocks - attributed) as f64 / total as f64
+            );
+        }
+        out
     }
 }

@@ -20,6 +20,7 @@ pub mod check;
 pub mod decided;
 pub mod emit;
 pub mod eye;
+pub mod floor;
 pub mod gbuffer;
 pub mod liveness;
 pub mod lower;

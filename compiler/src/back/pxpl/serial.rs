@@ -17,6 +17,7 @@
 //! division and square root (no copy of the operand, remainders trimmed to the bits they
 //! can have) stayed cheaper. Clocks per primitive are asserted in `tests/tests/serial/`.
 
+use super::floor::{FloorKind, FloorOp};
 use super::vprog::{Role, VField, VProgram};
 use crate::arch::isa::{Addr, Alu, Dst, SrcB};
 use crate::span::Span;
@@ -48,6 +49,14 @@ impl Src {
             width,
             signed,
             shift: 0,
+        }
+    }
+
+    /// Its bits in memory (0 for a constant).
+    pub fn in_memory(&self) -> u32 {
+        match self {
+            Src::Field { width, .. } => u32::from(*width),
+            Src::Const(_) => 0,
         }
     }
 
@@ -204,6 +213,11 @@ pub struct Serial {
     /// A bit holding the enable mask at entry (for restoring after masked rows).
     vis: Option<Addr>,
     next: u32,
+    /// The operations emitted so far, for the cost floor ([`super::floor`]).
+    pub floors: Vec<FloorOp>,
+    /// Above 0 while a primitive that recorded its own floor runs the primitives it is
+    /// made of (their floors are part of its own).
+    mute: u32,
 }
 
 /// Virtual addresses are `u16`; the last few are kept free.
@@ -221,6 +235,18 @@ impl Serial {
             span: Span::default(),
             vis: None,
             next: 0,
+            floors: Vec::new(),
+            mute: 0,
+        }
+    }
+
+    /// Records one operation's floor at the current span.
+    fn floor(&mut self, kind: FloorKind) {
+        if self.mute == 0 {
+            self.floors.push(FloorOp {
+                span: self.span,
+                kind,
+            });
         }
     }
 
@@ -391,6 +417,12 @@ impl Serial {
 
     /// `dst[0..w) = floor((x ± y) / 2^drop)` bits, modulo 2^w.
     pub fn add(&mut self, dst: Addr, w: u16, x: Src, y: Src, subtract: bool, drop: i64) {
+        let n = u32::from(w);
+        self.floor(if x.in_memory() + y.in_memory() > 0 {
+            FloorKind::Add { n }
+        } else {
+            FloorKind::Copy { n }
+        });
         self.set_carry(subtract);
         let start = x.low().min(y.low()).min(drop).max(0);
         // Below both operands' lowest bits the sum is 0 with no carry (for a difference,
@@ -421,6 +453,7 @@ impl Serial {
     /// one clock per bit position up to the higher operand's top memory bit (the sign
     /// extension above it is folded into that position's carry table).
     pub fn less_into_carry(&mut self, x: Src, y: Src) {
+        self.compare_floor(x, y);
         let top = x.signed_bits().max(y.signed_bits());
         let start = x.low().min(y.low()).min(top);
         self.set_carry(true);
@@ -438,6 +471,7 @@ impl Serial {
 
     /// `C = (x == y)`.
     pub fn equal_into_carry(&mut self, x: Src, y: Src) {
+        self.compare_floor(x, y);
         let top = x.signed_bits().max(y.signed_bits());
         let start = x.low().min(y.low()).min(top);
         self.set_carry(true);
@@ -451,6 +485,13 @@ impl Serial {
             move |a, b, c| (false, eq(a, b, c)),
             eq,
         );
+    }
+
+    fn compare_floor(&mut self, x: Src, y: Src) {
+        let n = x.in_memory().max(y.in_memory());
+        if n > 0 {
+            self.floor(FloorKind::Compare { n });
+        }
     }
 
     /// A carry chain over positions `start..=top`: `step` gives `(result, carry)` at every
@@ -510,6 +551,7 @@ impl Serial {
 
     /// `dst[0..w) = C ? x : y` bits `shift..shift + w` of the operands (carry kept).
     pub fn select_by_carry(&mut self, dst: Addr, w: u16, x: Src, y: Src) {
+        self.floor(FloorKind::PerBit { n: u32::from(w) });
         for j in 0..i64::from(w) {
             let (xb, yb) = (x.bit(j), y.bit(j));
             self.op(xb, yb, Some(dst + j as u16), |a, b, c| {
@@ -527,6 +569,11 @@ impl Serial {
 
     /// `dst[0..w) = f(x_j, y_j)` bit by bit.
     pub fn bitwise(&mut self, dst: Addr, w: u16, x: Src, y: Src, f: fn(bool, bool) -> bool) {
+        self.floor(FloorKind::PerBit { n: u32::from(w) });
+        self.bits(dst, w, x, y, f);
+    }
+
+    fn bits(&mut self, dst: Addr, w: u16, x: Src, y: Src, f: fn(bool, bool) -> bool) {
         for j in 0..i64::from(w) {
             self.op(x.bit(j), y.bit(j), Some(dst + j as u16), move |a, b, c| {
                 (f(a, b), c)
@@ -536,7 +583,8 @@ impl Serial {
 
     /// Copies bits `0..w` of `x` into `dst`.
     pub fn copy(&mut self, dst: Addr, w: u16, x: Src) {
-        self.bitwise(dst, w, x, Src::Const(0), |a, _| a);
+        self.floor(FloorKind::Copy { n: u32::from(w) });
+        self.bits(dst, w, x, Src::Const(0), |a, _| a);
     }
 
     /// The bit holding the entry enable mask, made on first use (2 clocks): unmasked
@@ -625,6 +673,11 @@ impl Serial {
         } else {
             0
         };
+        for t in terms {
+            if let Some(kind) = t.floor() {
+                self.floor(kind);
+            }
+        }
         let passes = expand_terms(terms, &mut constant);
         let top = drop + i64::from(w);
         if passes.is_empty() {
@@ -1024,6 +1077,23 @@ impl Term {
             neg: false,
         }
     }
+    /// The term's floor ([`super::floor`]): none for a constant.
+    fn floor(&self) -> Option<FloorKind> {
+        let (nx, ny) = (self.x.in_memory(), self.y.map_or(0, |y| y.in_memory()));
+        match (self.x, self.y) {
+            (_, None) => (nx > 0).then_some(FloorKind::Add { n: nx }),
+            (x, Some(y)) if nx > 0 && x == y => Some(FloorKind::Square { n: nx }),
+            (_, Some(_)) if nx > 0 && ny > 0 => Some(FloorKind::Mul { n: nx, m: ny }),
+            (Src::Const(k), Some(_)) | (_, Some(Src::Const(k))) if nx + ny > 0 && k != 0 => {
+                Some(FloorKind::ConstMul {
+                    digits: csd_digits(k).len() as u32,
+                    n: nx + ny,
+                })
+            }
+            _ => None,
+        }
+    }
+
     pub fn negated(self) -> Term {
         Term {
             neg: !self.neg,
@@ -1240,6 +1310,9 @@ impl Serial {
     /// (`qee_setup_clocks + skip + w`): the stream only moves forward, so the `skip` guard
     /// bits below are consumed into `dst`'s first bit, which the kept bits then overwrite.
     pub fn from_qee(&mut self, dst: Addr, w: u16, skip: u8, load: crate::arch::isa::QeeLoad) {
+        self.floor(FloorKind::Qee {
+            bits: u32::from(skip) + u32::from(w),
+        });
         self.v.program.load_qee(load);
         let guard = (0..u16::from(skip)).map(|_| 0);
         for j in guard.chain(0..w) {
@@ -1301,6 +1374,10 @@ impl Serial {
     /// remainder can have there, `min(wd, bits of n above the step)` — so two remainders are
     /// live at most and the top steps are short. The last step keeps no remainder.
     pub fn div_floor(&mut self, name: &str, n: Src, d: Src, wd: u16, wq: u16) -> Src {
+        self.floor(FloorKind::Div {
+            q: u32::from(wq),
+            n: u32::from(wd),
+        });
         let q = self.field(format!("{name} quotient"), wq, false, Role::Value);
         // n < 2^nbits (n ≥ 0).
         let nbits = n.signed_bits() - 1;
@@ -1323,6 +1400,7 @@ impl Serial {
     /// where the first position reads the sign as an operand instead of loading it into the
     /// carry (there `c = s`, so the sum bit is `x₀` and the carry `¬x₀ ∧ s`).
     pub fn cond_negate(&mut self, dst: Addr, w: u16, x: Src, sign: Bit) {
+        self.floor(FloorKind::Add { n: u32::from(w) });
         if w == 0 {
             return;
         }
@@ -1349,6 +1427,7 @@ impl Serial {
     /// `min(R − k + 1, wy − 2k)` bits at step `k` of `R` — into the difference's bits. The
     /// last step keeps no remainder.
     pub fn isqrt(&mut self, name: &str, y: Src, wy: u16) -> Src {
+        self.floor(FloorKind::Sqrt { n: u32::from(wy) });
         let wr = wy.div_ceil(2).max(1);
         let root = self.field(format!("{name} root"), wr, false, Role::Value);
         let mut rem = Src::Const(0);
@@ -1464,6 +1543,18 @@ impl Serial {
     /// constant's bit xor `s` in the table). Clocks: the half-turn `2(w+2) + 3`, then per
     /// step about `3(w+2) + zf + 2`.
     pub fn atan2(&mut self, name: &str, y: Src, x: Src, w: u16, iters: u16, zf: u16) -> Cordic {
+        self.floor(FloorKind::Cordic {
+            iters: u32::from(iters),
+            n: u32::from(w),
+            z: u32::from(zf),
+        });
+        self.mute += 1;
+        let out = self.vectoring(name, y, x, w, iters, zf);
+        self.mute -= 1;
+        out
+    }
+
+    fn vectoring(&mut self, name: &str, y: Src, x: Src, w: u16, iters: u16, zf: u16) -> Cordic {
         // |x|, |y| ≤ K·√2·2^(w−1) (< 2.33·2^(w−1)) plus one unit per step from the floors
         // (an `x − (−1 >> i)` adds 1 however far it shifts): `w + 2` bits unless the steps
         // outnumber the units.

@@ -62,6 +62,8 @@ pub struct Lowered {
     pub vprog: VProgram,
     pub inputs: Vec<InputField>,
     pub outputs: Vec<OutputField>,
+    /// The operations emitted, for the cost floor.
+    pub floors: Vec<crate::back::pxpl::floor::FloorOp>,
 }
 
 /// Lowers `plan`'s surface.
@@ -121,6 +123,7 @@ pub fn lower(plan: &Plan) -> Result<Lowered, Diagnostic> {
         vprog: l.s.v,
         inputs: l.inputs,
         outputs,
+        floors: l.s.floors,
     })
 }
 
