@@ -13,7 +13,8 @@ use crate::span::Span;
 pub enum FloorKind {
     /// An `n`-bit add, subtract, negate or an add of a broadcast constant: `n`.
     Add { n: u32 },
-    /// A comparison of operands of at most `n` bits in memory: `n`.
+    /// A comparison over `n` bit positions: those of the operands in memory (for an order,
+    /// from the higher of the operands' lowest nonzero positions up): `n`.
     Compare { n: u32 },
     /// A per-bit select or bitwise operation of `n` result bits: `n`.
     PerBit { n: u32 },
@@ -136,6 +137,10 @@ mod tests {
         s.add(d, 11, x, y, false, 0);
         s.copy(d, 11, x);
         s.less_into_carry(x, Src::Const(3));
+        // 8 = 2³: bits 0..3 of `x` do not decide `x < 8`.
+        s.less_into_carry(x, Src::Const(8));
+        // 7 < x is 8 ≤ x: bits 0..3 again.
+        s.less_into_carry(Src::Const(7), x);
         s.accumulate("p", &[Term::prod(x, y, 0)], 0, 17, true, false);
         s.accumulate("q", &[Term::prod(x, x, 0)], 0, 20, false, false);
         // 7 = 8 − 1: two canonical signed digits.
@@ -147,6 +152,8 @@ mod tests {
                 FloorKind::Add { n: 11 },
                 FloorKind::Copy { n: 11 },
                 FloorKind::Compare { n: 10 },
+                FloorKind::Compare { n: 7 },
+                FloorKind::Compare { n: 7 },
                 FloorKind::Mul { n: 10, m: 7 },
                 FloorKind::Square { n: 10 },
                 FloorKind::ConstMul { digits: 2, n: 10 },

@@ -453,7 +453,31 @@ impl Serial {
     /// one clock per bit position up to the higher operand's top memory bit (the sign
     /// extension above it is folded into that position's carry table).
     pub fn less_into_carry(&mut self, x: Src, y: Src) {
-        self.compare_floor(x, y);
+        // Below the higher of the two lowest nonzero positions the order is decided (`x < y`
+        // is `⌊x/2^t⌋ < y/2^t` for `y` a multiple of `2^t`, and `k < y` is `k + 1 ≤ y`): only
+        // the positions from there up are operands of the comparison.
+        let lx = match x {
+            Src::Const(k) => Src::Const(k.saturating_add(1)).low(),
+            _ => x.low(),
+        };
+        let lo = lx.max(y.low());
+        let top = [x, y]
+            .iter()
+            .filter(|s| s.in_memory() > 0)
+            .map(|s| i64::from(s.in_memory()) + s.low() - 1)
+            .max()
+            .unwrap_or(-1);
+        let signed = [x, y]
+            .iter()
+            .any(|s| matches!(s, Src::Field { signed: true, .. }));
+        let n = if lo <= top {
+            (top - lo + 1) as u32
+        } else {
+            u32::from(signed)
+        };
+        if n > 0 {
+            self.floor(FloorKind::Compare { n });
+        }
         let top = x.signed_bits().max(y.signed_bits());
         let start = x.low().min(y.low()).min(top);
         self.set_carry(true);
