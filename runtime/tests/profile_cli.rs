@@ -1,5 +1,6 @@
-//! `ppsl profile` end to end: every source line of Phong with its clocks and bits, the
-//! per-line clocks adding up to the pass's total; a surface off the machine is an error.
+//! `ppsl profile` end to end: every source line of Phong with its clocks, floor and bits, the
+//! per-line clocks and floors adding up to the pass's totals; a surface off the machine is an
+//! error.
 
 mod common;
 use common::ppsl;
@@ -39,6 +40,19 @@ fn phong_profile_lists_every_line_and_adds_up() {
         .filter_map(|r| r.split_whitespace().next()?.parse::<u64>().ok())
         .sum();
     assert_eq!(sum, total, "{out}");
+    // The floor column adds up to the header's floor, which is below the clocks.
+    let floor: u64 = header
+        .split(", floor ")
+        .nth(1)
+        .and_then(|s| s.split(' ').next())
+        .and_then(|s| s.parse().ok())
+        .unwrap_or_else(|| panic!("{header}"));
+    let floors: u64 = rows
+        .iter()
+        .filter_map(|r| r.split_whitespace().nth(2)?.parse::<u64>().ok())
+        .sum();
+    assert_eq!(floors, floor, "{out}");
+    assert!(0 < floor && floor < total, "{out}");
 }
 
 #[test]
