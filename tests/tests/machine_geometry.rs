@@ -16,6 +16,7 @@ use ppsl_runtime::api::{Renderer, SceneBuilder};
 use ppsl_runtime::frame::material::FrameMaterial;
 use ppsl_runtime::geometry::{Geometry, Primitive};
 use ppsl_runtime::machine::Simulator;
+use ppsl_runtime::machine::raster::bands;
 use ppsl_runtime::machine::raster::fields::{self, FieldSource, PerspectiveTerm};
 use ppsl_runtime::machine::raster::{FrameLayout, RasterMaterial, geometry_program};
 use ppsl_runtime::raster::setup::depth_of_code;
@@ -72,6 +73,14 @@ struct Compared {
     unit_fields: usize,
     /// Pixel components of perspective terms checked.
     perspective_fields: usize,
+    /// Triangles written band by band, the most bands one took, the clamp tests and the
+    /// clocks of their banded parts (`GeometryProgram::bands`).
+    banded: ppsl_runtime::machine::raster::bands::BandTotals,
+    /// Pixel components of perspective terms at a band limit that took the neighbouring
+    /// band's terms.
+    neighbour_band: usize,
+    /// Pixel components of derivative numerators the CPU clamps.
+    clamped: usize,
     /// Pixel components of a sphere's normal checked, the largest error (LSBs) and the
     /// largest bound stated.
     sphere_normals: usize,
@@ -107,6 +116,13 @@ fn compare_scene(scene: &Scene, materials: &[FrameMaterial], machine: &Machine) 
         out.primitives += gp.primitives;
         out.clocks += gp.clocks;
         out.stored += gp.spheres.iter().filter(|s| s.stored).count();
+        let b = &gp.bands;
+        out.banded.triangles += b.triangles;
+        out.banded.clocks += b.clocks;
+        out.banded.bands = out.banded.bands.max(b.bands);
+        out.banded.clamp_tests += b.clamp_tests;
+        out.banded.bound_lsb = out.banded.bound_lsb.max(b.bound_lsb);
+        let band_bound = b.bound_lsb;
         let sphere_bound = gp
             .spheres
             .iter()
@@ -278,18 +294,61 @@ fn compare_scene(scene: &Scene, materials: &[FrameMaterial], machine: &Machine) 
                             let terms = perspective_terms(t, &vals, px, py);
                             let c = component.min(2);
                             let lim = DERIVATIVE_NUMERATOR_LIMIT;
-                            let v = match term {
-                                PerspectiveTerm::Denominator => terms.q,
-                                PerspectiveTerm::Numerator => terms.num[c],
-                                PerspectiveTerm::SlopeX => {
-                                    terms.ddx_num[c].clamp(-lim, lim) / SLOPE_SCALE
-                                }
-                                PerspectiveTerm::SlopeY => {
-                                    terms.ddy_num[c].clamp(-lim, lim) / SLOPE_SCALE
+                            // The term in the CPU's band scaled by 4^j.
+                            let term_at = |j: i32| {
+                                let s = 4f64.powi(j);
+                                match term {
+                                    PerspectiveTerm::Denominator => terms.q * s,
+                                    PerspectiveTerm::Numerator => terms.num[c] * s,
+                                    PerspectiveTerm::SlopeX => {
+                                        (terms.ddx_num[c] * s * s).clamp(-lim, lim) / SLOPE_SCALE
+                                    }
+                                    PerspectiveTerm::SlopeY => {
+                                        (terms.ddy_num[c] * s * s).clamp(-lim, lim) / SLOPE_SCALE
+                                    }
                                 }
                             };
-                            let want = f.format.quantize(v);
-                            let err = field_error(machine, &f.name, f.width, got, want, (px, py));
+                            let raw_num = match term {
+                                PerspectiveTerm::SlopeX => terms.ddx_num[c],
+                                PerspectiveTerm::SlopeY => terms.ddy_num[c],
+                                _ => 0.0,
+                            };
+                            if raw_num.abs() >= lim {
+                                out.clamped += 1;
+                            }
+                            let bound = i64::from(
+                                fields::worst_bound_lsb(
+                                    u32::from(f.width),
+                                    machine.array_width,
+                                    machine.array_height,
+                                    machine.qee_word_bits,
+                                )
+                                .max(band_bound),
+                            );
+                            let want = f.format.quantize(term_at(0));
+                            let mut err = (got - want).abs();
+                            if err > bound {
+                                // At a band limit (`q` within the stated margin of 1/4 or 1)
+                                // the machine may take the neighbouring band.
+                                let margin = bands::BAND_MARGIN;
+                                let j = if terms.q < 0.25 * (1.0 + margin) {
+                                    1
+                                } else if terms.q > 1.0 - margin {
+                                    -1
+                                } else {
+                                    0
+                                };
+                                let other = f.format.quantize(term_at(j));
+                                assert!(
+                                    j != 0 && (got - other).abs() <= bound,
+                                    "pixel ({px}, {py}) field {}: machine {got}, CPU {want} \
+                                     (q {}), bound {bound}",
+                                    f.name,
+                                    terms.q
+                                );
+                                err = (got - other).abs();
+                                out.neighbour_band += 1;
+                            }
                             out.worst_field = out.worst_field.max(err);
                             out.perspective_fields += 1;
                         }
@@ -985,6 +1044,36 @@ fn perspective_terms_on_one_band_match_the_cpu() {
     assert!(c.covered > 2000, "{c:?}");
     assert!(c.perspective_fields > 4 * c.covered, "{c:?}");
     assert!(c.worst_field <= 1, "{c:?}");
+}
+
+/// `perspective` varyings on ground planes receding towards the horizon (the far edge about
+/// 90 times deeper than the near one: four bands of the denominator), whose derivative
+/// numerators reach their ±0.01 clamp far away: written band by band (`machine::raster::
+/// bands`), every decoded term within its bound of the CPU's in the CPU's band, or, at a band
+/// limit, of the neighbouring band's; clamped numerators the CPU's clamp.
+#[test]
+fn perspective_terms_over_several_bands_match_the_cpu() {
+    let machine = square_array(32);
+    const PERSP: &str = "surface t(varying uv: vec2 in [0, 1] perspective) -> float { \
+                         return clamp(uv.x * uv.y + 8.0 * fwidth(uv.x), 0.0, 1.0); }";
+    let mut b = SceneBuilder::new(160, 120);
+    b.look_from([0.0, 0.5, 3.0], [0.0, 0.3, -10.0]);
+    let m = b.material_source("t", PERSP, &[]);
+    b.plane([0.0, 0.0, -45.0], [0.0, 1.0, 0.0], 94.0, m);
+    b.plane([3.0, 0.2, -12.0], [0.3, 1.0, 0.1], 16.0, m);
+    let scene = b.build();
+    let materials = materials_of(&scene);
+    let c = compare_scene(&scene, &materials, &machine);
+    eprintln!("{c:?}");
+    assert!(c.covered > 5000, "{c:?}");
+    assert!(c.perspective_fields > 4 * c.covered, "{c:?}");
+    assert!(c.banded.triangles > 4, "{c:?}");
+    assert!(c.banded.bands >= 4, "{c:?}");
+    assert!(c.banded.clamp_tests > 0 && c.clamped > 100, "{c:?}");
+    assert!(
+        c.worst_field <= i64::from(c.banded.bound_lsb.max(1)),
+        "{c:?}"
+    );
 }
 
 /// How far a decoded field is from the CPU's quantized value, asserted within the bound the

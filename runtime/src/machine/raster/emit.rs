@@ -32,6 +32,24 @@ pub fn enable_all(p: &mut Program) {
     p.alu(Alu::new(tt::ONE, tt::C, Dst::Enable, 0, SrcB::Const(true)).unmasked());
 }
 
+/// `M[bit] = E` in every pixel: unmasked 0, then a masked 1 (2 clocks). `bit` must be one no
+/// pixel's kept data uses.
+pub fn save_enable(p: &mut Program, bit: Addr) {
+    p.alu(Alu::new(tt::ZERO, tt::C, Dst::Mem(bit), 0, SrcB::Const(false)).unmasked());
+    p.alu(Alu::new(
+        tt::ONE,
+        tt::C,
+        Dst::Mem(bit),
+        0,
+        SrcB::Const(true),
+    ));
+}
+
+/// `E = M[bit]` in every pixel (one unmasked clock): the enable [`save_enable`] kept.
+pub fn restore_enable(p: &mut Program, bit: Addr) {
+    p.alu(Alu::new(tt::A, tt::C, Dst::Enable, bit, SrcB::Const(false)).unmasked());
+}
+
 /// Consumes `n` QEE bits without writing anything (the low bits below what is kept).
 pub fn skip(p: &mut Program, n: u32) {
     for _ in 0..n {

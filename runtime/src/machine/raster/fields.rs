@@ -274,7 +274,7 @@ pub fn worst_bound_lsb(width: u32, array_width: u32, array_height: u32, word_bit
 
 /// `Δ`: the three roundings' reach in units of the guard LSB, with a margin for the f64
 /// arithmetic of the coefficients (relative 2^-50).
-fn delta(reach: i64) -> f64 {
+pub(super) fn delta(reach: i64) -> f64 {
     0.5 * (reach as f64 + 1.0) + 1e-3
 }
 
@@ -321,6 +321,8 @@ pub enum PlaneError {
     Bands,
     /// A derivative numerator that reaches its clamp on the triangle.
     Clamped,
+    /// A clamp that needs a scratch bit to save the enable and finds none free.
+    NoScratch,
 }
 
 /// The value of a `unit` varying on a triangle whose vertex values `v` are equal (`None`
@@ -342,29 +344,19 @@ pub fn flat_unit(v: &[[f64; 3]; 3], components: usize) -> Option<[f64; 3]> {
 pub const UNIT_BOUND_LSB: u32 = 1;
 
 /// Emits the fields of `plans` for triangle `t` whose pixel box within the array is `rr`.
+/// `true`: its `perspective` fields are not one plane on `t` (deeper than one band, or a
+/// derivative numerator reaching its clamp) and were left out, for `super::bands` to write
+/// after everything else under the final enable (it narrows the enable band by band).
 pub fn emit_triangle(
     p: &mut Program,
     t: &TrianglePrim,
     rr: &PixelRect,
     plans: &[FieldPlan],
     word_bits: u32,
-) -> Result<(), (usize, PlaneError)> {
-    let s = &t.setup;
-    let inv = 1.0 / s.area as f64;
-    let (xr, yr) = ((rr.x0 + rr.x1 - 1) / 2, (rr.y0 + rr.y1 - 1) / 2);
-    let reach = (xr - rr.x0).max(rr.x1 - 1 - xr) + (yr - rr.y0).max(rr.y1 - 1 - yr);
-    // Barycentric weights at the reference pixel and their steps.
-    let l = [0, 1, 2].map(|i| (s.edges[i].at(xr, yr) + s.bias[i]) as f64 * inv);
-    let lx = [0, 1, 2].map(|i| s.edges[i].a as f64 * inv);
-    let ly = [0, 1, 2].map(|i| s.edges[i].b as f64 * inv);
-    let at = PlaneAt {
-        l,
-        lx,
-        ly,
-        xr,
-        yr,
-        reach,
-    };
+) -> Result<bool, (usize, PlaneError)> {
+    let at = PlaneAt::new(t, rr, (rr.x0 + rr.x1 - 1) / 2, (rr.y0 + rr.y1 - 1) / 2);
+    let banded = needs_bands(t, plans, &at)?;
+    let (s, xr, yr, reach) = (&t.setup, at.xr, at.yr, at.reach);
     for (n, f) in plans.iter().enumerate() {
         match f.source {
             FieldSource::Constant(raw) => {
@@ -408,6 +400,7 @@ pub fn emit_triangle(
                 let raw = f.format.quantize(value[component.min(2)]);
                 emit::const_to_field(p, f.start, u32::from(f.width), raw, false);
             }
+            FieldSource::Perspective { .. } if banded => {}
             FieldSource::Perspective {
                 term,
                 attribute,
@@ -416,11 +409,7 @@ pub fn emit_triangle(
                 lo,
                 hi,
             } => {
-                let vals: [[f64; 3]; 3] = match attribute {
-                    Some(Attribute::Normal) => t.normal.map(|n| n.to_array()),
-                    Some(Attribute::Uv) => t.uv.map(|uv| [uv.x, uv.y, 0.0]),
-                    None => [value; 3],
-                };
+                let vals = vertex_values(t, attribute, value);
                 let v = perspective_plane(t, &vals, term, component.min(2), lo, hi, &at)
                     .map_err(|e| (n, e))?;
                 emit_plane(p, f, &v, &at, word_bits).map_err(|e| (n, e))?;
@@ -443,7 +432,57 @@ pub fn emit_triangle(
             }
         }
     }
-    Ok(())
+    Ok(banded)
+}
+
+/// Whether `t`'s `perspective` fields need [`super::bands`]: some term is not one plane
+/// (a vertex beyond the first band, or a derivative numerator reaching its clamp). Other
+/// refusals (a vertex value out of its range) are returned as they are.
+fn needs_bands(
+    t: &TrianglePrim,
+    plans: &[FieldPlan],
+    at: &PlaneAt,
+) -> Result<bool, (usize, PlaneError)> {
+    for (n, f) in plans.iter().enumerate() {
+        let FieldSource::Perspective {
+            term,
+            attribute,
+            value,
+            component,
+            lo,
+            hi,
+        } = f.source
+        else {
+            continue;
+        };
+        match perspective_plane(
+            t,
+            &vertex_values(t, attribute, value),
+            term,
+            component.min(2),
+            lo,
+            hi,
+            at,
+        ) {
+            Ok(_) => {}
+            Err(PlaneError::Bands | PlaneError::Clamped) => return Ok(true),
+            Err(e) => return Err((n, e)),
+        }
+    }
+    Ok(false)
+}
+
+/// The vertex values of a perspective varying fed by `attribute` (or the constant `value`).
+pub(super) fn vertex_values(
+    t: &TrianglePrim,
+    attribute: Option<Attribute>,
+    value: [f64; 3],
+) -> [[f64; 3]; 3] {
+    match attribute {
+        Some(Attribute::Normal) => t.normal.map(|n| n.to_array()),
+        Some(Attribute::Uv) => t.uv.map(|uv| [uv.x, uv.y, 0.0]),
+        None => [value; 3],
+    }
 }
 
 /// The vertex values of a perspective term's plane on triangle `t` (vertex values `vals`),
@@ -451,7 +490,7 @@ pub fn emit_triangle(
 /// CPU's band scale is 1 at every pixel: `q`, `u·q` and the derivative numerators
 /// `∂n·q − n·∂q` are then linear in screen space, the last through its vertex values
 /// `qᵢ·(∂n − vᵢ·∂q)`), and no derivative numerator reaching the ±0.01 clamp.
-fn perspective_plane(
+pub(super) fn perspective_plane(
     t: &TrianglePrim,
     vals: &[[f64; 3]; 3],
     term: PerspectiveTerm,
@@ -503,6 +542,24 @@ pub struct PlaneAt {
     pub reach: i64,
 }
 
+impl PlaneAt {
+    /// Planes of `t` referred to pixel `(xr, yr)`, over its box `rr`.
+    pub fn new(t: &TrianglePrim, rr: &PixelRect, xr: i64, yr: i64) -> PlaneAt {
+        let s = &t.setup;
+        let inv = 1.0 / s.area as f64;
+        let reach = (xr - rr.x0).abs().max((rr.x1 - 1 - xr).abs())
+            + (yr - rr.y0).abs().max((rr.y1 - 1 - yr).abs());
+        PlaneAt {
+            l: [0, 1, 2].map(|i| (s.edges[i].at(xr, yr) + s.bias[i]) as f64 * inv),
+            lx: [0, 1, 2].map(|i| s.edges[i].a as f64 * inv),
+            ly: [0, 1, 2].map(|i| s.edges[i].b as f64 * inv),
+            xr,
+            yr,
+            reach,
+        }
+    }
+}
+
 /// Emits the plane through vertex values `v` into field `f`, in its format, with its guard
 /// bits (centred roundings, or a raised constant where they could leave the format).
 fn emit_plane(
@@ -512,31 +569,51 @@ fn emit_plane(
     at: &PlaneAt,
     word_bits: u32,
 ) -> Result<(), PlaneError> {
+    let vmin = v.iter().copied().fold(f64::INFINITY, f64::min);
+    let vmax = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    emit_plane_over(p, f, v, at, (vmin, vmax), 0.0, word_bits).map(|_| ())
+}
+
+/// [`emit_plane`] for a plane whose values on the pixels it is written to lie in `range`
+/// (values elsewhere may wrap: a later write covers them) and whose f64 coefficients may be
+/// `e0` LSBs off beyond the margin `delta` allows; the bound it keeps, in LSBs.
+pub(super) fn emit_plane_over(
+    p: &mut Program,
+    f: &FieldPlan,
+    v: &[f64; 3],
+    at: &PlaneAt,
+    range: (f64, f64),
+    e0: f64,
+    word_bits: u32,
+) -> Result<u32, PlaneError> {
     let w = u32::from(f.width);
     if w > word_bits {
         return Err(PlaneError::TooWide);
     }
     let scale = f.format.ulp().recip();
-    let vmin = v.iter().copied().fold(f64::INFINITY, f64::min) * scale;
-    let vmax = v.iter().copied().fold(f64::NEG_INFINITY, f64::max) * scale;
+    let (vmin, vmax) = (range.0 * scale, range.1 * scale);
     let (min_raw, max_raw) = (f.format.min_raw() as f64, f.format.max_raw() as f64);
     // Centred roundings reach `bound` LSBs either side; where that could leave
     // the format below (a `uv` of exactly 0 in an unsigned field), the constant
     // is raised so the roundings only add ([`biased_guard_and_bound`]).
-    let (k, bound) = guard_and_bound(w, at.reach, word_bits);
+    let (k, bound) = guard(w, delta(at.reach), e0, word_bits);
     let centred = (vmin.floor() - f64::from(bound) - 1.0) >= min_raw
         && (vmax.ceil() + f64::from(bound) + 1.0) <= max_raw;
-    let (k, bias) = if centred {
-        (k, 0.0)
+    let (k, bias, bound) = if centred {
+        (k, 0.0, bound)
     } else {
-        let (k, bound) = biased_guard_and_bound(w, at.reach, word_bits);
+        let (k, bound) = guard(w, 2.0 * delta(at.reach) + 1.0, 2.0 * e0, word_bits);
         // Decoded ≥ ⌊min exact + ½⌋ (the weights of a covered pixel are ≥ 0 up
         // to f64 rounding) and ≤ the CPU's + bound.
         let lo = (vmin + 0.5 - 1e-6).floor();
         if lo < min_raw || vmax.ceil() + f64::from(bound) + 1.0 > max_raw {
             return Err(PlaneError::Wraps);
         }
-        (k, delta(at.reach).ceil())
+        (
+            k,
+            (delta(at.reach) + e0 * 2f64.powi(k as i32)).ceil(),
+            bound,
+        )
     };
     let unit = 2f64.powi(i32::from(f.format.frac_bits) + k as i32);
     let dot = |w: &[f64; 3]| w[0] * v[0] + w[1] * v[1] + w[2] * v[2];
@@ -547,13 +624,13 @@ fn emit_plane(
         // A flat plane (a constant normal): the same bits, from the instruction.
         let raw = emit::wrap(c_ref >> k, w);
         emit::const_to_field(p, f.start, w, raw, false);
-        return Ok(());
+        return Ok(bound);
     }
     let c = c_ref - a * i128::from(at.xr) - b * i128::from(at.yr);
     emit::load_linear(p, a, b, c, w + k);
     emit::skip(p, k);
     emit::stream_to_field(p, f.start, w);
-    Ok(())
+    Ok(bound)
 }
 
 #[cfg(test)]

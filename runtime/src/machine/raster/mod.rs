@@ -24,6 +24,7 @@
 //! pixel); coefficients are reduced modulo `2^bits` of what they deliver, which changes no
 //! delivered bit and keeps them within `qee_coeff_bits`.
 
+pub mod bands;
 pub mod depth;
 pub mod edges;
 pub mod emit;
@@ -94,6 +95,8 @@ pub struct GeometryProgram {
     /// (where the fields are per-material constants, written once per region here, it
     /// would not need to).
     pub window_primitives: usize,
+    /// Triangles whose `perspective` fields it wrote band by band (`bands`), summed.
+    pub bands: bands::BandTotals,
 }
 
 /// Why a region's geometry pass cannot be made.
@@ -283,6 +286,9 @@ pub fn geometry_program(
         .unwrap_or(0);
     let windows = region_windows(geometry, bins, scene, materials, layout, machine)?;
     let mut sphere_stats = Vec::new();
+    // A bit no pixel keeps anything in: where a banded triangle saves its enable.
+    let scratch = Some(gbuffer_end.max(windows.end)).filter(|&b| b < layout.depth_start);
+    let mut band_totals = bands::BandTotals::default();
     for &id in bins {
         let prim = &geometry.primitives[id as usize];
         let object = prim.object();
@@ -392,59 +398,12 @@ pub fn geometry_program(
             }
         }
         depth::test_and_write(&mut p, &t.setup.depth, layout);
-        fields::emit_triangle(&mut p, t, &rr, plan, word).map_err(|(n, e)| {
+        let refusal = |(n, e): (usize, PlaneError)| {
             let field = plan[n].name.clone();
             let material = material.material.name.clone();
-            match e {
-                PlaneError::OutOfRange => GeometryError::Field {
-                    material,
-                    field,
-                    reason: format!(
-                        "triangle {id} of object {object} has vertex values outside the \
-                         declared range, which the CPU clamps per pixel (not built)"
-                    ),
-                },
-                PlaneError::Wraps => GeometryError::Field {
-                    material,
-                    field,
-                    reason: format!(
-                        "on triangle {id} of object {object} the field's format has no room \
-                         for the plane's rounding"
-                    ),
-                },
-                PlaneError::TooWide => GeometryError::Field {
-                    material,
-                    field,
-                    reason: format!("the field is wider than the QEE's {word} bits"),
-                },
-                PlaneError::Bands => GeometryError::Field {
-                    material,
-                    field,
-                    reason: format!(
-                        "triangle {id} of object {object} is deeper than the first band of the \
-                         perspective denominator (a vertex 4 times farther than the nearest): \
-                         its terms are not one plane (not built)"
-                    ),
-                },
-                PlaneError::Clamped => GeometryError::Field {
-                    material,
-                    field,
-                    reason: format!(
-                        "on triangle {id} of object {object} a derivative numerator reaches \
-                         its ±0.01 clamp, which is per-pixel microcode (not built)"
-                    ),
-                },
-                PlaneError::NotConstant => GeometryError::Field {
-                    material,
-                    field,
-                    reason: format!(
-                        "a `unit` varying is normalized per pixel, not built: the vertex values \
-                         of triangle {id} of object {object} differ (only flat triangles, whose \
-                         normalized value is one constant, are written)"
-                    ),
-                },
-            }
-        })?;
+            plane_refusal(e, id, object, word, material, field)
+        };
+        let banded = fields::emit_triangle(&mut p, t, &rr, plan, word).map_err(refusal)?;
         emit::const_to_field(
             &mut p,
             layout.material_start,
@@ -452,6 +411,15 @@ pub fn geometry_program(
             m as i64 + 1,
             false,
         );
+        if banded {
+            p.comment(format!(
+                "triangle {id}: its perspective fields band by band"
+            ));
+            let mut q = Program::new();
+            let stats = bands::emit_banded(&mut q, t, &rr, plan, word, scratch).map_err(refusal)?;
+            band_totals.add(&stats, machine.program_clocks(&q));
+            place::append(&mut p, &q);
+        }
     }
     for (m, fields) in plans.iter().enumerate() {
         let Some(fields) = fields.as_ref().filter(|f| !f.per_region.is_empty()) else {
@@ -488,7 +456,79 @@ pub fn geometry_program(
         spheres: sphere_stats,
         windows,
         window_primitives,
+        bands: band_totals,
     })
+}
+
+/// The E1210 refusal of field `field` of `material` on triangle `id` of `object`.
+fn plane_refusal(
+    e: PlaneError,
+    id: u32,
+    object: u32,
+    word: u32,
+    material: String,
+    field: String,
+) -> GeometryError {
+    match e {
+        PlaneError::OutOfRange => GeometryError::Field {
+            material,
+            field,
+            reason: format!(
+                "triangle {id} of object {object} has vertex values outside the \
+                 declared range, which the CPU clamps per pixel (not built)"
+            ),
+        },
+        PlaneError::Wraps => GeometryError::Field {
+            material,
+            field,
+            reason: format!(
+                "on triangle {id} of object {object} the field's format has no room \
+                 for the plane's rounding"
+            ),
+        },
+        PlaneError::TooWide => GeometryError::Field {
+            material,
+            field,
+            reason: format!("the field is wider than the QEE's {word} bits"),
+        },
+        PlaneError::Bands => GeometryError::Field {
+            material,
+            field,
+            reason: format!(
+                "triangle {id} of object {object} spans more than {} bands of the \
+                 perspective denominator (a vertex 4^{} times farther than the nearest), or \
+                 its band planes need more precision than f64 coefficients give (not built)",
+                bands::MAX_BANDS,
+                bands::MAX_BANDS
+            ),
+        },
+        PlaneError::Clamped => GeometryError::Field {
+            material,
+            field,
+            reason: format!(
+                "on triangle {id} of object {object} a derivative numerator reaches its \
+                 ±0.01 clamp"
+            ),
+        },
+        PlaneError::NoScratch => GeometryError::Field {
+            material,
+            field,
+            reason: format!(
+                "on triangle {id} of object {object} a derivative numerator reaches its \
+                 ±0.01 clamp, whose per-pixel test saves the enable in a bit above the \
+                 G-buffers and below the frame's reserve, and none is free"
+            ),
+        },
+        PlaneError::NotConstant => GeometryError::Field {
+            material,
+            field,
+            reason: format!(
+                "a `unit` varying is normalized per pixel, not built: the vertex values \
+                 of triangle {id} of object {object} differ (only flat triangles, whose \
+                 normalized value is one constant, are written)"
+            ),
+        },
+    }
 }
 
 /// The per-primitive fields of `object`'s material (made at its first primitive), and the
