@@ -120,6 +120,7 @@ fn compare_scene(scene: &Scene, materials: &[FrameMaterial], machine: &Machine) 
         out.banded.triangles += b.triangles;
         out.banded.clocks += b.clocks;
         out.banded.bands = out.banded.bands.max(b.bands);
+        out.banded.deepest = out.banded.deepest.max(b.deepest);
         out.banded.clamp_tests += b.clamp_tests;
         out.banded.bound_lsb = out.banded.bound_lsb.max(b.bound_lsb);
         let band_bound = b.bound_lsb;
@@ -812,7 +813,8 @@ fn what_is_not_built_is_refused_with_its_code() {
     assert_eq!(e.code().as_str(), "E1211", "{e}");
     assert!(e.to_string().contains("near or far"), "{e}");
 
-    // A perspective varying on a plane deeper than one band; a `unit` one on a smooth mesh
+    // A perspective varying on a plane deeper than `bands::MAX_BANDS` bands (its nearest
+    // vertex at a depth of 3, its farthest 2·10^7: 12 bands); a `unit` one on a smooth mesh
     // (a tetrahedron: its vertex normals differ, so the normalized value is not one constant).
     for (text, field, smooth) in [
         (
@@ -832,11 +834,15 @@ fn what_is_not_built_is_refused_with_its_code() {
         if smooth {
             b.mesh(&TETRAHEDRON, &TETRAHEDRON_FACES, m);
         } else {
-            // A ground plane to the horizon: far deeper than one band of the denominator.
-            b.plane([0.0, -0.5, 0.0], [0.0, 1.0, 0.0], 60.0, m);
+            b.camera(ppsl_runtime::scene::Camera {
+                far: 1e8,
+                ..b.build().camera
+            });
+            b.plane([0.0, -0.5, -1e7], [0.0, 1.0, 0.0], 2e7, m);
         }
         let e = first_error(&b.build());
         assert_eq!(e.code().as_str(), "E1210", "{e}");
+        assert!(smooth || e.to_string().contains("bands"), "{e}");
         let GeometryError::Field { field: f, .. } = &e else {
             panic!("{e}")
         };
@@ -1047,7 +1053,8 @@ fn perspective_terms_on_one_band_match_the_cpu() {
 }
 
 /// `perspective` varyings on ground planes receding towards the horizon (the far edge about
-/// 90 times deeper than the near one: four bands of the denominator), whose derivative
+/// 90 times deeper than the near one: four bands of the denominator; and one over nine),
+/// whose derivative
 /// numerators reach their ±0.01 clamp far away: written band by band (`machine::raster::
 /// bands`), every decoded term within its bound of the CPU's in the CPU's band, or, at a band
 /// limit, of the neighbouring band's; clamped numerators the CPU's clamp.
@@ -1068,8 +1075,28 @@ fn perspective_terms_over_several_bands_match_the_cpu() {
     assert!(c.covered > 5000, "{c:?}");
     assert!(c.perspective_fields > 4 * c.covered, "{c:?}");
     assert!(c.banded.triangles > 4, "{c:?}");
-    assert!(c.banded.bands >= 4, "{c:?}");
+    assert!(c.banded.deepest >= 3 && c.banded.bands >= 2, "{c:?}");
     assert!(c.banded.clamp_tests > 0 && c.clamped > 100, "{c:?}");
+    assert!(
+        c.worst_field <= i64::from(c.banded.bound_lsb.max(1)),
+        "{c:?}"
+    );
+    // Deep bands only: a camera 1000 units above a plane whose nearest vertex is at a depth
+    // of 3 sees it far away: bands 4 to 7 only, some derivative numerators clamped.
+    let mut b = SceneBuilder::new(96, 64);
+    b.look_from([0.0, 1000.0, 3.0], [0.0, 1000.0, 0.0]);
+    b.camera(ppsl_runtime::scene::Camera {
+        far: 1e8,
+        ..b.build().camera
+    });
+    let m = b.material_source("t", PERSP, &[]);
+    b.plane([0.0, 0.0, -1e6], [0.0, 1.0, 0.0], 2e6, m);
+    let scene = b.build();
+    let c = compare_scene(&scene, &materials_of(&scene), &machine);
+    eprintln!("{c:?}");
+    assert!(c.covered > 1000, "{c:?}");
+    assert_eq!(c.banded.deepest, 7, "{c:?}");
+    assert!(c.clamped > 100, "{c:?}");
     assert!(
         c.worst_field <= i64::from(c.banded.bound_lsb.max(1)),
         "{c:?}"

@@ -52,8 +52,10 @@ pub const BAND_MARGIN: f64 = 1e-6;
 /// What the banded fields of one triangle did.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct BandStats {
-    /// Bands of the denominator written.
+    /// Bands of the denominator written (those the triangle's pixels in the box can take).
     pub bands: u32,
+    /// The deepest band written (0: the nearest, `q_raw ∈ (1/4, 1]`).
+    pub deepest: u32,
     /// Clamp tests emitted (one per side, band and derivative numerator that reaches it).
     pub clamp_tests: u32,
     /// The largest bound (LSBs) of a field it wrote, against the CPU's value in the same band.
@@ -67,8 +69,10 @@ pub struct BandTotals {
     pub triangles: usize,
     /// The clocks of their banded part (raster time).
     pub clocks: u64,
-    /// The most bands one triangle took.
+    /// The most bands one triangle took in one region.
     pub bands: u32,
+    /// The deepest band written.
+    pub deepest: u32,
     /// Clamp tests emitted.
     pub clamp_tests: u32,
     /// The largest bound (LSBs) stated for one of their fields.
@@ -81,6 +85,7 @@ impl BandTotals {
         self.triangles += 1;
         self.clocks += clocks;
         self.bands = self.bands.max(s.bands);
+        self.deepest = self.deepest.max(s.deepest);
         self.clamp_tests += s.clamp_tests;
         self.bound_lsb = self.bound_lsb.max(s.bound_lsb);
     }
@@ -123,16 +128,26 @@ pub fn emit_banded(
     if q_min * BAND_RATIO.powi(deepest as i32) * BAND_RATIO < 1.0 + BAND_MARGIN {
         deepest += 1;
     }
-    let bands = deepest + 1;
-    if bands > MAX_BANDS {
+    if deepest + 1 > MAX_BANDS {
         return Err((first, PlaneError::Bands));
     }
+    // The bands this box's pixels of the triangle can take (`q` linear: between its extremes
+    // there): the shallower ones need neither planes nor tests, the deeper ones nothing.
+    let centre = PlaneAt::new(t, rr, (rr.x0 + rr.x1 - 1) / 2, (rr.y0 + rr.y1 - 1) / 2);
+    let (q_lo, q_hi) = clipped_extremes(&centre, rr, &qv, &qv, f64::INFINITY);
+    if q_lo > q_hi {
+        // No pixel of the box is inside the triangle.
+        return Ok(BandStats::default());
+    }
+    let shallowest = band_of(q_hi * (1.0 + BAND_MARGIN)).min(deepest);
+    let deepest = band_of(q_lo / (1.0 + BAND_MARGIN)).min(deepest);
     let limit = DERIVATIVE_NUMERATOR_LIMIT;
     let mut stats = BandStats {
-        bands,
+        bands: deepest + 1 - shallowest,
+        deepest,
         ..BandStats::default()
     };
-    for k in 0..bands {
+    for k in shallowest..=deepest {
         let scale = BAND_RATIO.powi(k as i32);
         let at = band_reference(t, rr, &qv, 0.5 / scale);
         let mut clamps = Vec::new();
@@ -180,13 +195,17 @@ pub fn emit_banded(
                     if d.iter().any(|x| !x.is_finite()) {
                         return Err((n, PlaneError::Bands));
                     }
-                    // Sides the plane reaches over the triangle (linear: at a vertex).
+                    // The numerator is linear: over `E_k` (the triangle where
+                    // `q_raw ≤ 4^-k`) its extremes are at the corners of that polygon. The
+                    // sides it can reach get a test.
+                    let (lo, hi) = clipped_extremes(&at, rr, &qv, &d, (1.0 + BAND_MARGIN) / scale);
+                    let most = lo.abs().max(hi.abs());
                     let reach = limit * (1.0 - 1e-9);
-                    if d.iter().any(|&x| x >= reach) {
-                        clamps.push((n, d, 1.0, 0));
+                    if hi >= reach {
+                        clamps.push((n, d, 1.0, most, 0));
                     }
-                    if d.iter().any(|&x| x <= -reach) {
-                        clamps.push((n, d, -1.0, 0));
+                    if lo <= -reach {
+                        clamps.push((n, d, -1.0, most, 0));
                     }
                     (
                         d.map(|x| x / SLOPE_SCALE),
@@ -201,7 +220,7 @@ pub fn emit_banded(
             let bound = emit_plane_over(p, f, &v, &at, range, e0, word_bits).map_err(|e| (n, e))?;
             stats.bound_lsb = stats.bound_lsb.max(bound);
             for clamp in clamps.iter_mut().filter(|c| c.0 == n) {
-                clamp.3 = bound;
+                clamp.4 = bound;
             }
         }
         if !clamps.is_empty() {
@@ -209,12 +228,13 @@ pub fn emit_banded(
                 return Err((clamps[0].0, PlaneError::NoScratch));
             };
             emit::save_enable(p, bit);
-            for (j, &(n, d, side, plane)) in clamps.iter().enumerate() {
+            for (j, &(n, d, side, most, plane)) in clamps.iter().enumerate() {
                 if j > 0 {
                     emit::restore_enable(p, bit);
                 }
                 let f = &plans[n];
-                let extra = clamp_test(p, f, &d, side, &at, rr, word_bits).map_err(|e| (n, e))?;
+                let extra =
+                    clamp_test(p, f, &d, side, most, &at, rr, word_bits).map_err(|e| (n, e))?;
                 let raw = f.format.quantize(side * limit / SLOPE_SCALE);
                 emit::const_to_field(p, f.start, u32::from(f.width), raw, false);
                 stats.bound_lsb = stats.bound_lsb.max(plane + extra);
@@ -222,7 +242,7 @@ pub fn emit_banded(
             }
             emit::restore_enable(p, bit);
         }
-        if k + 1 < bands {
+        if k < deepest {
             // E &= (1 − 4^(k+1)·q_raw ≥ 0): the pixels of the deeper bands.
             let e = word_bits as i32 - 3;
             let next = BAND_RATIO * scale;
@@ -239,13 +259,16 @@ pub fn emit_banded(
 }
 
 /// `E &= (side·(dnum − side·L) ≥ 0)` for the derivative numerator with vertex values `d`
-/// (unscaled by `SLOPE_SCALE`), in the units of field `f` with the guard bits the word leaves
-/// over the triangle's range; the test's rounding in LSBs of `f`, rounded up, plus 1.
+/// (unscaled by `SLOPE_SCALE`) and at most `most` in magnitude over the enabled pixels, in
+/// the units of field `f` with the guard bits the word leaves over that range; the test's
+/// rounding in LSBs of `f`, rounded up, plus 1.
+#[allow(clippy::too_many_arguments)]
 fn clamp_test(
     p: &mut Program,
     f: &FieldPlan,
     d: &[f64; 3],
     side: f64,
+    most: f64,
     at: &PlaneAt,
     rr: &PixelRect,
     word_bits: u32,
@@ -253,7 +276,11 @@ fn clamp_test(
     let limit = DERIVATIVE_NUMERATOR_LIMIT;
     let v = d.map(|x| side * (x - side * limit) / SLOPE_SCALE);
     let lsb = f.format.ulp().recip();
-    let most = v.iter().fold(0.0f64, |m, x| m.max(x.abs())) * lsb;
+    let most = v
+        .iter()
+        .fold(0.0f64, |m, x| m.max(x.abs()))
+        .min((most + limit) / SLOPE_SCALE)
+        * lsb;
     let dl = delta(at.reach);
     let top = 2f64.powi(word_bits as i32 - 1);
     // The most guard bits (up to 16) whose values over the triangle cannot wrap.
@@ -293,6 +320,70 @@ fn f64_error(v: &[f64; 3], at: &PlaneAt, rr: &PixelRect, unit: f64) -> f64 {
         .sum();
     let e = size * unit * 2f64.powi(-50);
     if e.is_finite() { e } else { f64::INFINITY }
+}
+
+/// The least and largest value of the linear function with vertex values `d` over the
+/// pixels of the box `rr` inside the triangle where the linear `q` (vertex values `qv`) is at
+/// most `limit`: at the corners of that convex polygon (the box clipped by the triangle's
+/// three edges and by `q ≤ limit`; empty: `(∞, −∞)`).
+pub fn clipped_extremes(
+    at: &PlaneAt,
+    rr: &PixelRect,
+    qv: &[f64; 3],
+    d: &[f64; 3],
+    limit: f64,
+) -> (f64, f64) {
+    // A linear function of the pixel as (value at the reference, ∂x, ∂y).
+    let of = |v: &[f64; 3]| -> [f64; 3] {
+        let dot = |w: &[f64; 3]| w[0] * v[0] + w[1] * v[1] + w[2] * v[2];
+        [dot(&at.l), dot(&at.lx), dot(&at.ly)]
+    };
+    let eval = |f: &[f64; 3], p: (f64, f64)| {
+        f[0] + f[1] * (p.0 - at.xr as f64) + f[2] * (p.1 - at.yr as f64)
+    };
+    let (x0, y0, x1, y1) = (
+        rr.x0 as f64,
+        rr.y0 as f64,
+        (rr.x1 - 1) as f64,
+        (rr.y1 - 1) as f64,
+    );
+    let mut poly = vec![(x0, y0), (x1, y0), (x1, y1), (x0, y1)];
+    let mut halves: Vec<[f64; 3]> = (0..3)
+        .map(|i| {
+            let mut e = [0.0; 3];
+            e[i] = 1.0;
+            // l_i ≥ 0, with room for the f64 weights of a covered pixel.
+            let mut f = of(&e);
+            f[0] += 1e-9;
+            f
+        })
+        .collect();
+    let q = of(qv);
+    halves.push([limit - q[0], -q[1], -q[2]]);
+    for h in &halves {
+        let mut next = Vec::with_capacity(poly.len() + 1);
+        for (n, &p) in poly.iter().enumerate() {
+            let r = poly[(n + 1) % poly.len()];
+            let (fp, fr) = (eval(h, p), eval(h, r));
+            if fp >= 0.0 {
+                next.push(p);
+            }
+            if (fp >= 0.0) != (fr >= 0.0) {
+                let t = fp / (fp - fr);
+                next.push((p.0 + t * (r.0 - p.0), p.1 + t * (r.1 - p.1)));
+            }
+        }
+        poly = next;
+        if poly.is_empty() {
+            break;
+        }
+    }
+    let f = of(d);
+    poly.iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |m, &p| {
+            let v = eval(&f, p);
+            (m.0.min(v), m.1.max(v))
+        })
 }
 
 /// The reference of a band's planes: the pixel of the box nearest the line `q_raw = target`
