@@ -295,6 +295,18 @@ fn the_microcode_geometry_gives_the_jit_frame_or_its_coded_error() {
     }
 }
 
+/// A ground plane to the horizon (`tests/scenes/frames/receding_ground.toml`): its
+/// perspective `uv` over several bands of the denominator, clamped derivative numerators far
+/// away, written by the geometry pass in microcode (`machine::raster::bands`); the frame
+/// passes as a shipped scene's does (coverage and material exactly, every pixel within 1 LSB
+/// but the explained ones, every oracle on the decoded G-buffer).
+#[test]
+fn a_receding_ground_plane_from_the_microcode_matches_its_jit_frame() {
+    let path = workspace().join("tests/scenes/frames/receding_ground.toml");
+    let report = validate(scene_renderer(&path), GeometrySource::Microcode).unwrap();
+    check_scene("receding_ground.toml", &report, false);
+}
+
 #[test]
 fn library_clocks_at_the_reserve() {
     // Each library shader at its defaults: clocks and peak bits on 208 bits, and on 208 − R
