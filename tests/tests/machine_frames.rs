@@ -303,8 +303,35 @@ fn the_microcode_geometry_gives_the_jit_frame_or_its_coded_error() {
 #[test]
 fn a_receding_ground_plane_from_the_microcode_matches_its_jit_frame() {
     let path = workspace().join("tests/scenes/frames/receding_ground.toml");
-    let report = validate(scene_renderer(&path), GeometrySource::Microcode).unwrap();
+    let renderer = scene_renderer(&path);
+    let jit = renderer.render(Backend::Jit).unwrap();
+    let renderer = renderer.machine_options(MachineOptions {
+        geometry: GeometrySource::Microcode,
+        judge: true,
+        ..MachineOptions::default()
+    });
+    let machine = renderer.render_machine().unwrap();
+    let report = compare_frames(&jit.frame, &machine);
     check_scene("receding_ground.toml", &report, false);
+    // The modeled figures: raster clocks per region (the banded fields included), the
+    // frame time and the PSNR against the JIT frame.
+    let stats = machine.frame.stats.machine.clone().unwrap();
+    let raster: Vec<u64> = stats
+        .regions
+        .iter()
+        .map(|r| r.raster.unwrap_or(0))
+        .collect();
+    let t = &stats.time;
+    insta::assert_snapshot!(format!(
+        "raster clocks per region: {raster:?}\nraster_us {:.3}, shade_us {:.3}, frame_us {:.3}, \
+         fps {:.0} ({})\nPSNR {:.1} dB",
+        t.raster_us.unwrap_or(0.0),
+        t.shade_us,
+        t.frame_us,
+        t.fps,
+        t.limit,
+        report.psnr_db
+    ));
 }
 
 #[test]

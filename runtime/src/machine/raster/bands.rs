@@ -15,15 +15,16 @@
 //! the numerators ×4^±1 and the derivative numerators ×16^±1 — the same value and
 //! derivative after the shading pass's divide).
 //!
-//! Each band's planes are referred to a pixel of that band (the box pixel nearest the line
-//! `q_raw·4^k = ½`), so their values there are in the field's range and the f64 arithmetic of
-//! the coefficients stays within its margin ([`precise`] checks it: a triangle too deep for
-//! it, or deeper than [`MAX_BANDS`] bands, is refused with E1210). Their reach from that
-//! pixel is at most the array's width plus its height, so a field's bound is
-//! `fields::guard_and_bound` at that reach ([`banded_bound_lsb`]).
+//! Only the bands the box's pixels of the triangle can take are written ([`clipped_extremes`]
+//! of `q` over the box clipped by the triangle). Each band's planes are referred to a pixel
+//! of that band (the box pixel nearest the line `q_raw·4^k = ½`), so their values there are in
+//! the field's range; their reach from that pixel is at most the box's width plus its
+//! height, and the f64 rounding of their coefficients (`f64_error`, at most ¼ LSB) joins
+//! the rounding in the guard computation (`fields::emit_plane_over`). A triangle deeper than
+//! [`MAX_BANDS`] bands, or whose band planes need more precision, is refused with E1210.
 //!
-//! **The ±0.01 clamp.** Where a derivative numerator's plane can reach `±L` over band `k`'s
-//! pixels (its vertex values do), `E_k` is saved to a scratch bit above the G-buffers, and per
+//! **The ±0.01 clamp.** Where a derivative numerator's plane can reach `±L` over `E_k` (its
+//! extremes over the box clipped by the triangle and by `q_raw ≤ 4^-k`), `E_k` is saved to a scratch bit above the G-buffers, and per
 //! side `E &= (dnum − L ≥ 0)` (a plane in the field's units with as many guard bits as the
 //! word leaves) writes the CPU's clamped value `quantize(±L/SLOPE_SCALE)` from the instruction;
 //! then `E = E_k` again. Where the test's rounding (`t` LSBs) decides otherwise than the CPU,

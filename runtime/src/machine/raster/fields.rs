@@ -28,13 +28,15 @@
 //! face): the normalized value is a per-primitive constant, written from the instruction;
 //! within 1 LSB of the CPU's per-pixel normalize ([`flat_unit`]).
 //! **`perspective` varyings** on a triangle within one band of the denominator (every
-//! vertex's `q = w_near/w > 1/4`): `q`, the numerators `u·q` and the derivative numerators
-//! are planes ([`perspective_plane`]), written like any plane field.
-//! **Refused with E1210**, naming the field: `perspective` varyings on a triangle deeper
-//! than one band (the CPU's per-pixel bands) or whose derivative numerators reach their
-//! ±0.01 clamp (per-pixel microcode), interpolated `unit`
-//! varyings (vertex values that differ: normalized per pixel, not built), the loaded `P`/`I`,
-//! and a varying whose vertex values leave its declared range (the CPU clamps per pixel).
+//! vertex's `q = w_near/w > 1/4`) and whose derivative numerators stay inside their ±0.01
+//! clamp: `q`, the numerators `u·q` and the derivative numerators are planes
+//! ([`perspective_plane`]), written like any plane field. On other triangles
+//! [`emit_triangle`] leaves them to `super::bands` (per-pixel bands and clamp), which the
+//! geometry pass runs after the material id.
+//! **Refused with E1210**, naming the field: interpolated `unit` varyings (vertex values that
+//! differ: normalized per pixel, not built), the loaded `P`/`I`, and a varying whose vertex
+//! values leave its declared range (the CPU clamps per pixel); `super::bands` refuses what
+//! it cannot build.
 //! **Fields kept in the backing store** are planned like the others, marked with their block
 //! ([`FieldPlan::block`]); the geometry pass writes them into the block's window
 //! (`super::window`).

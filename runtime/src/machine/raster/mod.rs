@@ -10,7 +10,9 @@
 //! classification), [`sphere`] (a sphere's coverage through the QEE's quadratic terms, then
 //! its depth code, normal and `uv` per pixel: [`sphere_pixel`]'s and [`sphere_uv`]'s
 //! routines, placed into real bits by [`place`]), [`depth`] (the z-buffer test and write),
-//! [`fields`] (G-buffer plane equations and constants), [`window`] (fields kept in the
+//! [`fields`] (G-buffer plane equations and constants), [`bands`] (`perspective` fields over
+//! several bands of the denominator and the clamp of their derivative numerators, per pixel,
+//! after the material id), [`window`] (fields kept in the
 //! backing store: written into windows of pixel memory, each stored to its block once at the
 //! end of the pass), [`emit`] (the instruction shapes). `docs/rasterization.md`
 //! "The machine's geometry pass" states the numerics.
@@ -18,7 +20,8 @@
 //! Per primitive the stream is: `E = 1` unmasked; each edge whose sign varies over the array
 //! streamed to its sign and `E &=` it (constant-sign edges resolved here, a triangle outside
 //! every pixel culled); the depth test (`E &=` nearer) and write; the fields; the material
-//! id. Fields that are one constant for every primitive of a material (e.g. Phong's `kd`,
+//! id; then a triangle's `perspective` fields that are not one plane, band by band
+//! ([`bands`]: they narrow the enable). Fields that are one constant for every primitive of a material (e.g. Phong's `kd`,
 //! `ks`) are written once per region instead, at the end, under `E = (material id == m)`:
 //! a pixel holds one material, so that is the same G-buffer for fewer clocks. The QEE samples absolute pixel indices (the simulator's origin is the region's first
 //! pixel); coefficients are reduced modulo `2^bits` of what they deliver, which changes no
@@ -216,9 +219,10 @@ impl MaterialFields {
 /// G-buffer of the visible material as its program's layout places it. Other bits below the
 /// reserve are unspecified, and `E` is 1 everywhere at the end; each backing-store block a
 /// material present keeps fields in holds them (`window`: `GeometryProgram::windows` says
-/// where they were written). A field that is not built (a `perspective` varying deeper than
-/// a band, a `unit` one whose vertex values differ, the loaded `P`), or a block whose window
-/// finds no room below the reserve, is refused with E1210 naming the field; a sphere (coverage, depth and normal per pixel built, `sphere::emit_sphere`)
+/// where they were written). A field that is not built (a `unit` varying whose vertex
+/// values differ, the loaded `P`), or a block whose window
+/// finds no room below the reserve, is refused with E1210 naming the field (a `perspective`
+/// varying is built over up to `bands::MAX_BANDS` bands, its clamp given a scratch bit); a sphere (coverage, depth and normal per pixel built, `sphere::emit_sphere`)
 /// with E1213 for what on it is not (its `uv`, an ellipsoid's normal, …) or E1211 (across
 /// the near or far plane) —
 /// when a primitive of theirs is binned in the region.
