@@ -121,7 +121,8 @@ pub fn emit_banded(
     let w_near = t.w.iter().copied().fold(f64::INFINITY, f64::min);
     let qv = t.w.map(|w| w_near / w);
     let q_min = qv.iter().copied().fold(f64::INFINITY, f64::min);
-    if !(q_min > 0.0) {
+    // NaN (a vertex at no depth) is refused too.
+    if q_min.is_nan() || q_min <= 0.0 {
         return Err((first, PlaneError::Bands));
     }
     // The deepest band a pixel may take: the farthest vertex's, one more near its limit.
@@ -250,7 +251,7 @@ pub fn emit_banded(
             let v = qv.map(|q| 1.0 - next * q);
             // Its rounding and f64 error, in units of 2^-e, within the stated margin.
             let err = delta(at.reach) + f64_error(&v, &at, rr, 2f64.powi(e));
-            if !(err < 0.5 * BAND_MARGIN * 2f64.powi(e)) {
+            if err.is_nan() || err >= 0.5 * BAND_MARGIN * 2f64.powi(e) {
                 return Err((first, PlaneError::Bands));
             }
             sign_test(p, &v, &at, 2f64.powi(e), word_bits);
@@ -396,7 +397,7 @@ fn band_reference(t: &TrianglePrim, rr: &PixelRect, qv: &[f64; 3], target: f64) 
     let qx = (0..3).map(|i| centre.lx[i] * qv[i]).sum::<f64>();
     let qy = (0..3).map(|i| centre.ly[i] * qv[i]).sum::<f64>();
     let g2 = qx * qx + qy * qy;
-    if !(g2 > 0.0) {
+    if g2.is_nan() || g2 <= 0.0 {
         return centre;
     }
     let s = (target - q) / g2;
