@@ -10,7 +10,9 @@
 //! classification), [`sphere`] (a sphere's coverage through the QEE's quadratic terms, then
 //! its depth code, normal and `uv` per pixel: [`sphere_pixel`]'s and [`sphere_uv`]'s
 //! routines, placed into real bits by [`place`]), [`depth`] (the z-buffer test and write),
-//! [`fields`] (G-buffer plane equations and constants), [`window`] (fields kept in the
+//! [`fields`] (G-buffer plane equations and constants), [`bands`] (`perspective` fields over
+//! several bands of the denominator and the clamp of their derivative numerators, per pixel,
+//! after the material id), [`window`] (fields kept in the
 //! backing store: written into windows of pixel memory, each stored to its block once at the
 //! end of the pass), [`emit`] (the instruction shapes). `docs/rasterization.md`
 //! "The machine's geometry pass" states the numerics.
@@ -18,12 +20,14 @@
 //! Per primitive the stream is: `E = 1` unmasked; each edge whose sign varies over the array
 //! streamed to its sign and `E &=` it (constant-sign edges resolved here, a triangle outside
 //! every pixel culled); the depth test (`E &=` nearer) and write; the fields; the material
-//! id. Fields that are one constant for every primitive of a material (e.g. Phong's `kd`,
+//! id; then a triangle's `perspective` fields that are not one plane, band by band
+//! ([`bands`]: they narrow the enable). Fields that are one constant for every primitive of a material (e.g. Phong's `kd`,
 //! `ks`) are written once per region instead, at the end, under `E = (material id == m)`:
 //! a pixel holds one material, so that is the same G-buffer for fewer clocks. The QEE samples absolute pixel indices (the simulator's origin is the region's first
 //! pixel); coefficients are reduced modulo `2^bits` of what they deliver, which changes no
 //! delivered bit and keeps them within `qee_coeff_bits`.
 
+pub mod bands;
 pub mod depth;
 pub mod edges;
 pub mod emit;
@@ -94,6 +98,8 @@ pub struct GeometryProgram {
     /// (where the fields are per-material constants, written once per region here, it
     /// would not need to).
     pub window_primitives: usize,
+    /// Triangles whose `perspective` fields it wrote band by band (`bands`), summed.
+    pub bands: bands::BandTotals,
 }
 
 /// Why a region's geometry pass cannot be made.
@@ -213,9 +219,10 @@ impl MaterialFields {
 /// G-buffer of the visible material as its program's layout places it. Other bits below the
 /// reserve are unspecified, and `E` is 1 everywhere at the end; each backing-store block a
 /// material present keeps fields in holds them (`window`: `GeometryProgram::windows` says
-/// where they were written). A field that is not built (a `perspective` varying deeper than
-/// a band, a `unit` one whose vertex values differ, the loaded `P`), or a block whose window
-/// finds no room below the reserve, is refused with E1210 naming the field; a sphere (coverage, depth and normal per pixel built, `sphere::emit_sphere`)
+/// where they were written). A field that is not built (a `unit` varying whose vertex
+/// values differ, the loaded `P`), or a block whose window
+/// finds no room below the reserve, is refused with E1210 naming the field (a `perspective`
+/// varying is built over up to `bands::MAX_BANDS` bands, its clamp given a scratch bit); a sphere (coverage, depth and normal per pixel built, `sphere::emit_sphere`)
 /// with E1213 for what on it is not (its `uv`, an ellipsoid's normal, …) or E1211 (across
 /// the near or far plane) —
 /// when a primitive of theirs is binned in the region.
@@ -283,6 +290,9 @@ pub fn geometry_program(
         .unwrap_or(0);
     let windows = region_windows(geometry, bins, scene, materials, layout, machine)?;
     let mut sphere_stats = Vec::new();
+    // A bit no pixel keeps anything in: where a banded triangle saves its enable.
+    let scratch = Some(gbuffer_end.max(windows.end)).filter(|&b| b < layout.depth_start);
+    let mut band_totals = bands::BandTotals::default();
     for &id in bins {
         let prim = &geometry.primitives[id as usize];
         let object = prim.object();
@@ -392,59 +402,12 @@ pub fn geometry_program(
             }
         }
         depth::test_and_write(&mut p, &t.setup.depth, layout);
-        fields::emit_triangle(&mut p, t, &rr, plan, word).map_err(|(n, e)| {
+        let refusal = |(n, e): (usize, PlaneError)| {
             let field = plan[n].name.clone();
             let material = material.material.name.clone();
-            match e {
-                PlaneError::OutOfRange => GeometryError::Field {
-                    material,
-                    field,
-                    reason: format!(
-                        "triangle {id} of object {object} has vertex values outside the \
-                         declared range, which the CPU clamps per pixel (not built)"
-                    ),
-                },
-                PlaneError::Wraps => GeometryError::Field {
-                    material,
-                    field,
-                    reason: format!(
-                        "on triangle {id} of object {object} the field's format has no room \
-                         for the plane's rounding"
-                    ),
-                },
-                PlaneError::TooWide => GeometryError::Field {
-                    material,
-                    field,
-                    reason: format!("the field is wider than the QEE's {word} bits"),
-                },
-                PlaneError::Bands => GeometryError::Field {
-                    material,
-                    field,
-                    reason: format!(
-                        "triangle {id} of object {object} is deeper than the first band of the \
-                         perspective denominator (a vertex 4 times farther than the nearest): \
-                         its terms are not one plane (not built)"
-                    ),
-                },
-                PlaneError::Clamped => GeometryError::Field {
-                    material,
-                    field,
-                    reason: format!(
-                        "on triangle {id} of object {object} a derivative numerator reaches \
-                         its ±0.01 clamp, which is per-pixel microcode (not built)"
-                    ),
-                },
-                PlaneError::NotConstant => GeometryError::Field {
-                    material,
-                    field,
-                    reason: format!(
-                        "a `unit` varying is normalized per pixel, not built: the vertex values \
-                         of triangle {id} of object {object} differ (only flat triangles, whose \
-                         normalized value is one constant, are written)"
-                    ),
-                },
-            }
-        })?;
+            plane_refusal(e, id, object, word, material, field)
+        };
+        let banded = fields::emit_triangle(&mut p, t, &rr, plan, word).map_err(refusal)?;
         emit::const_to_field(
             &mut p,
             layout.material_start,
@@ -452,6 +415,15 @@ pub fn geometry_program(
             m as i64 + 1,
             false,
         );
+        if banded {
+            p.comment(format!(
+                "triangle {id}: its perspective fields band by band"
+            ));
+            let mut q = Program::new();
+            let stats = bands::emit_banded(&mut q, t, &rr, plan, word, scratch).map_err(refusal)?;
+            band_totals.add(&stats, machine.program_clocks(&q));
+            place::append(&mut p, &q);
+        }
     }
     for (m, fields) in plans.iter().enumerate() {
         let Some(fields) = fields.as_ref().filter(|f| !f.per_region.is_empty()) else {
@@ -488,7 +460,79 @@ pub fn geometry_program(
         spheres: sphere_stats,
         windows,
         window_primitives,
+        bands: band_totals,
     })
+}
+
+/// The E1210 refusal of field `field` of `material` on triangle `id` of `object`.
+fn plane_refusal(
+    e: PlaneError,
+    id: u32,
+    object: u32,
+    word: u32,
+    material: String,
+    field: String,
+) -> GeometryError {
+    match e {
+        PlaneError::OutOfRange => GeometryError::Field {
+            material,
+            field,
+            reason: format!(
+                "triangle {id} of object {object} has vertex values outside the \
+                 declared range, which the CPU clamps per pixel (not built)"
+            ),
+        },
+        PlaneError::Wraps => GeometryError::Field {
+            material,
+            field,
+            reason: format!(
+                "on triangle {id} of object {object} the field's format has no room \
+                 for the plane's rounding"
+            ),
+        },
+        PlaneError::TooWide => GeometryError::Field {
+            material,
+            field,
+            reason: format!("the field is wider than the QEE's {word} bits"),
+        },
+        PlaneError::Bands => GeometryError::Field {
+            material,
+            field,
+            reason: format!(
+                "triangle {id} of object {object} spans more than {} bands of the \
+                 perspective denominator (a vertex 4^{} times farther than the nearest), or \
+                 its band planes need more precision than f64 coefficients give (not built)",
+                bands::MAX_BANDS,
+                bands::MAX_BANDS
+            ),
+        },
+        PlaneError::Clamped => GeometryError::Field {
+            material,
+            field,
+            reason: format!(
+                "on triangle {id} of object {object} a derivative numerator reaches its \
+                 ±0.01 clamp"
+            ),
+        },
+        PlaneError::NoScratch => GeometryError::Field {
+            material,
+            field,
+            reason: format!(
+                "on triangle {id} of object {object} a derivative numerator reaches its \
+                 ±0.01 clamp, whose per-pixel test saves the enable in a bit above the \
+                 G-buffers and below the frame's reserve, and none is free"
+            ),
+        },
+        PlaneError::NotConstant => GeometryError::Field {
+            material,
+            field,
+            reason: format!(
+                "a `unit` varying is normalized per pixel, not built: the vertex values \
+                 of triangle {id} of object {object} differ (only flat triangles, whose \
+                 normalized value is one constant, are written)"
+            ),
+        },
+    }
 }
 
 /// The per-primitive fields of `object`'s material (made at its first primitive), and the
