@@ -347,9 +347,18 @@ fn compare(renderer: &Renderer, machine: &Machine) -> Found {
     found
 }
 
+/// A machine on which `spot`'s G-buffer does not fit beside the frame's reserve, so that a
+/// field goes to the backing store (at the default 208 bits it now fits).
+fn store_machine() -> Machine {
+    Machine {
+        memory_bits: 190,
+        ..Machine::default()
+    }
+}
+
 #[test]
 fn spot_on_the_teapot_writes_its_backing_store_field_within_its_bound() {
-    let machine = Machine::default();
+    let machine = store_machine();
     let found = compare(&spot_scene("spot", ""), &machine);
     eprintln!("{found:?}");
     assert!(found.covered > 200_000, "{}", found.covered);
@@ -361,7 +370,7 @@ fn spot_on_the_teapot_writes_its_backing_store_field_within_its_bound() {
 
 #[test]
 fn no_in_memory_field_is_clobbered_around_a_sphere_in_front_of_the_teapot() {
-    let machine = Machine::default();
+    let machine = store_machine();
     let found = compare(&spot_scene("spot-sphere", SPHERE), &machine);
     eprintln!("{found:?}");
     assert!(

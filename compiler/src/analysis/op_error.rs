@@ -399,6 +399,9 @@ fn call_error(
             if let Some(p) = pow_of_sqrt(ctx, args[0], n, fracs, err) {
                 oe.prop = oe.prop.min(p);
             }
+            if let Some(p) = pow_of_unit_dot(ctx, args[0], n, fracs, err) {
+                oe.prop = oe.prop.min(p);
+            }
             oe
         }
         Builtin::Sin | Builtin::Cos => trig_error(r(args[0]).mag(), e[0], f(args[0]), fd),
@@ -674,4 +677,228 @@ pub fn trig_error(xmag: f64, ex: f64, fx: u8, fd: u8) -> OpError {
         internal_bits: (fx as u32 + fc as u32 + t_int + 2).max(2 * fh as u32 + 8),
         ..OpError::simple(ex, local)
     }
+}
+
+/// The values whose errors (and fraction bits) value `h`'s rule reads: its operands, and for
+/// a `pow(max(±dot(u, v), 0), n)` of unit vectors also the dot, `u`, `v` and what their
+/// unit-vector bounds read ([`pow_of_unit_dot`]). The precision search's gains and its
+/// readers lists follow these, so that lowering `u` is seen to move the `pow`.
+pub fn error_operands(ctx: &Ctx, h: Handle<Value>) -> Vec<Handle<Value>> {
+    let s = ctx.surface;
+    let mut out = s.values[h].expr.operands();
+    if let Expr::Call {
+        fun: Builtin::Pow,
+        args,
+    } = &s.values[h].expr
+        && let Some(d) = unit_dot_of(ctx, args[0])
+    {
+        out.push(d.dot);
+        for u in [d.u, d.v] {
+            unit_reads(ctx, u, 0, &mut out);
+        }
+    }
+    out.sort();
+    out.dedup();
+    out
+}
+
+/// A lit `pow`'s operand `max(±dot(u, v), 0)` of vectors whose exact values are unit.
+struct UnitDot {
+    dot: Handle<Value>,
+    u: Handle<Value>,
+    v: Handle<Value>,
+    /// −1 for `max(−dot(u, v), 0)`.
+    sign: f64,
+}
+
+/// How far an exact length may be from 1 and still count as unit (the f64 oracle's own
+/// rounding of a declared unit constant).
+const UNIT_SLACK: f64 = 1e-9;
+
+/// Deepest nesting of `reflect` the unit-vector bounds follow before the plain bound.
+const UNIT_DEPTH: u32 = 4;
+
+fn is_unit(ctx: &Ctx, u: Handle<Value>) -> bool {
+    let r = &ctx.ranges.ranges[u.index()];
+    r.components() >= 2
+        && (r.len_lo() - 1.0).abs() <= UNIT_SLACK
+        && (r.len_hi() - 1.0).abs() <= UNIT_SLACK
+}
+
+fn unit_dot_of(ctx: &Ctx, x: Handle<Value>) -> Option<UnitDot> {
+    let s = ctx.surface;
+    let Expr::Call {
+        fun: Builtin::Max,
+        args,
+    } = &s.values[x].expr
+    else {
+        return None;
+    };
+    let zero = |h: Handle<Value>| matches!(&s.values[h].expr, Expr::Literal(c) if c.components().iter().all(|&z| z == 0.0));
+    let inner = match (zero(args[0]), zero(args[1])) {
+        (false, true) => args[0],
+        (true, false) => args[1],
+        _ => return None,
+    };
+    let (dot, sign) = match &s.values[inner].expr {
+        Expr::Unary {
+            op: UnaryOp::Neg,
+            arg,
+        } => (*arg, -1.0),
+        _ => (inner, 1.0),
+    };
+    let Expr::Call {
+        fun: Builtin::Dot,
+        args: dargs,
+    } = &s.values[dot].expr
+    else {
+        return None;
+    };
+    let (u, v) = (dargs[0], dargs[1]);
+    (is_unit(ctx, u) && is_unit(ctx, v)).then_some(UnitDot { dot, u, v, sign })
+}
+
+/// The values [`unit_error`] of `u` reads, pushed onto `out`.
+fn unit_reads(ctx: &Ctx, u: Handle<Value>, depth: u32, out: &mut Vec<Handle<Value>>) {
+    out.push(u);
+    if let Expr::Call {
+        fun: Builtin::Reflect,
+        args,
+    } = &ctx.surface.values[u].expr
+        && depth < UNIT_DEPTH
+        && is_unit(ctx, args[0])
+        && is_unit(ctx, args[1])
+    {
+        for &a in &args[..2] {
+            unit_reads(ctx, a, depth + 1, out);
+        }
+    }
+}
+
+/// Bounds of the error vector `δ = u' − u` of a value whose exact value `u` is unit: its
+/// Euclidean length, and its radial part `|δ·u|`. Plainly both are `√k·e` (`e` the
+/// per-component bound); a `normalize` moves its operand's error only across the sphere
+/// (the direction change `d` has radial part `1 − cos φ = d²/2`), so its radial part is that
+/// plus the length's relative error, the clamp at the accuracy limit and the components'
+/// floors; a `reflect` `r = i − 2(i·n)n` of unit vectors has `r·δr = i·δi + 4(i·n)²(n·δn)`
+/// to first order, so its radial part is `rad_i + 4·rad_n` plus the second-order terms and its
+/// two roundings; a literal's error vector is known exactly.
+fn unit_error(
+    ctx: &Ctx,
+    u: Handle<Value>,
+    fracs: &[u8],
+    err: &dyn Fn(Handle<Value>) -> f64,
+    depth: u32,
+) -> (f64, f64) {
+    let s = ctx.surface;
+    let eu = err(u);
+    let k = ctx.ranges.ranges[u.index()].components() as f64;
+    let plain = (k.sqrt() * eu, k.sqrt() * eu);
+    let fd = fracs[u.index()];
+    match &s.values[u].expr {
+        Expr::Literal(c) => {
+            let fmt = Format {
+                signed: true,
+                int_bits: 62 - fd.min(61),
+                frac_bits: fd,
+            };
+            let x = c.components();
+            let len = x.iter().map(|a| a * a).sum::<f64>().sqrt();
+            let d: Vec<f64> = x.iter().map(|&a| fmt.value(fmt.quantize(a)) - a).collect();
+            let l2 = d.iter().map(|a| a * a).sum::<f64>().sqrt();
+            let rad = (d.iter().zip(x).map(|(a, b)| a * b).sum::<f64>() / len).abs();
+            // The f64 sums' own rounding, far below any bit.
+            (l2 * (1.0 + 1e-9) + 1e-15, rad * (1.0 + 1e-9) + 1e-15)
+        }
+        Expr::Call {
+            fun: Builtin::Normalize,
+            args,
+        } => {
+            // `err(u) = d + (clamp + length + ulp)`, the direction change `d` at most all of it.
+            let fixed = normalize_error(ctx, u, args[0], 0.0, fracs).total();
+            let floors = (k.sqrt() - 1.0) * ulp(fd);
+            let l2 = eu + floors;
+            let rad = eu * eu / 2.0 + fixed + floors;
+            (l2.min(plain.0), rad.min(plain.1))
+        }
+        Expr::Call {
+            fun: Builtin::Reflect,
+            args,
+        } if depth < UNIT_DEPTH && is_unit(ctx, args[0]) && is_unit(ctx, args[1]) => {
+            let (i, n) = (args[0], args[1]);
+            let (li, ri) = unit_error(ctx, i, fracs, err, depth + 1);
+            let (ln, rn) = unit_error(ctx, n, fracs, err, depth + 1);
+            let Internal::Reflect { k_frac } =
+                call_error(ctx, u, Builtin::Reflect, args, fracs, err).internal
+            else {
+                return plain;
+            };
+            let (fi, fnn) = (fracs[i.index()], fracs[n.index()]);
+            let k_local = half_local(k_frac, fi as u32 + fnn as u32);
+            let m = (fi as u32).max(k_frac as u32 + fnn as u32);
+            let round = k_local * (1.0 + UNIT_SLACK + ln) + k.sqrt() * half_local(fd, m);
+            let lu = 1.0 + UNIT_SLACK;
+            // The terms of (i'·n')n' − (i·n)n with two or more errors.
+            let q = lu * (ln * ln + 2.0 * li * ln + li * ln * ln);
+            let l2 = li + 4.0 * lu * ln + 2.0 * q + round;
+            let rad = lu * (ri + 4.0 * rn) + 2.0 * q + round;
+            (l2.min(plain.0), rad.min(plain.1))
+        }
+        _ => plain,
+    }
+}
+
+/// Cells of the angle between `u` and `v` over `[0, π]` in [`pow_of_unit_dot`].
+const ANGLE_CELLS: usize = 512;
+
+/// `prop` of `pow(max(±dot(u, v), 0), n)` for vectors `u`, `v` whose exact values are unit,
+/// through the angle `θ` between them: with `δu = u' − u` split into its radial part
+/// (`|δu·u| ≤ ρ_u`) and the rest (`|δu| ≤ λ_u`), `|u'·v' − u·v| ≤ |cos θ|·(ρ_u + ρ_v) + sin θ·
+/// (λ_u + λ_v) + λ_u·λ_v` plus the dot's rounding — so where `x = cos θ` nears 1 and
+/// `n·x^(n−1)` is largest, only the radial parts count (a highlight's peak). The bound is
+/// the largest, over cells of θ, of the mean-value bound `n·(y + e)^(n−1)·e` at the cell's
+/// largest `y = max(±cos θ, 0)` and error `e`.
+fn pow_of_unit_dot(
+    ctx: &Ctx,
+    x: Handle<Value>,
+    n: u64,
+    fracs: &[u8],
+    err: &dyn Fn(Handle<Value>) -> f64,
+) -> Option<f64> {
+    if n < 2 {
+        return None;
+    }
+    let d = unit_dot_of(ctx, x)?;
+    let (lu, ru) = unit_error(ctx, d.u, fracs, err, 0);
+    let (lv, rv) = unit_error(ctx, d.v, fracs, err, 0);
+    let local_dot = half_local(
+        fracs[d.dot.index()],
+        fracs[d.u.index()] as u32 + fracs[d.v.index()] as u32,
+    );
+    // The `neg` and `max` between the dot and the operand: their floors.
+    let chain = (err(x) - err(d.dot)).max(0.0);
+    let len = 1.0 + UNIT_SLACK;
+    let (radial, across) = (len * (ru + rv), len * (lu + lv));
+    let fixed = lu * lv + local_dot + chain;
+    if !(radial + across + fixed).is_finite() {
+        return None;
+    }
+    let m = n.min(i32::MAX as u64) as i32 - 1;
+    let mut worst: f64 = 0.0;
+    let step = std::f64::consts::PI / ANGLE_CELLS as f64;
+    for c in 0..ANGLE_CELLS {
+        let (t0, t1) = (c as f64 * step, (c + 1) as f64 * step);
+        let (c0, c1) = (t0.cos(), t1.cos());
+        let cmax = c0.abs().max(c1.abs());
+        let smax = if t0 <= std::f64::consts::FRAC_PI_2 && t1 >= std::f64::consts::FRAC_PI_2 {
+            1.0
+        } else {
+            t0.sin().max(t1.sin())
+        };
+        // The largest `±cos θ` on the cell, the exact lengths' slack on top.
+        let y = (if d.sign > 0.0 { c0 } else { -c1 }).max(0.0) * len * len;
+        let e = cmax * radial + smax * across + fixed;
+        worst = worst.max(n as f64 * (y + e).powi(m) * e);
+    }
+    Some(worst)
 }

@@ -29,7 +29,7 @@
 
 use super::fixed::Internal;
 use super::format::{Format, exp2};
-use super::op_error::{Ctx, OpError, op_error, ulp};
+use super::op_error::{Ctx, OpError, error_operands, op_error, ulp};
 use super::range::{self, Iv, RangeInfo};
 use crate::ir::{BinaryOp, Builtin, Expr, Handle, Input, Surface, Type, Value, View};
 
@@ -135,9 +135,7 @@ pub fn gains(ctx: &Ctx, fracs: &[u8], fw: &Forward, sink: &[Handle<Value>]) -> V
         if g[h.index()] == 0.0 {
             continue;
         }
-        let mut operands = ctx.surface.values[h].expr.operands();
-        operands.sort();
-        operands.dedup();
+        let operands = error_operands(ctx, h);
         let base = fw.ops[h.index()].prop;
         for o in operands {
             let e0 = fw.errs[o.index()];
@@ -294,11 +292,8 @@ pub fn choose(
     let mut fracs = common(hi);
     // (2) Greedy lowering in rounds.
     let mut consumers: Vec<Vec<Handle<Value>>> = vec![Vec::new(); n];
-    for (h, v) in s.values.iter() {
-        let mut ops = v.expr.operands();
-        ops.sort();
-        ops.dedup();
-        for o in ops {
+    for h in s.values.handles() {
+        for o in error_operands(ctx, h) {
             consumers[o.index()].push(h);
         }
     }

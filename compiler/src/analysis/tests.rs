@@ -211,10 +211,22 @@ struct Tally {
 /// Runs `pixels` random pixels through the exact evaluator and the f64 oracle and asserts
 /// the analysis's promises. Returns the tally.
 fn check_pixels(plan: &Plan, seed: u64, pixels: usize) -> Tally {
+    check_pixels_with(plan, seed, pixels, &|rng, p| {
+        random_inputs(&plan.surface, &plan.view, rng, p % 8 == 7)
+    })
+}
+
+/// [`check_pixels`] on the inputs `draw` makes (from the generator and the pixel's number).
+fn check_pixels_with(
+    plan: &Plan,
+    seed: u64,
+    pixels: usize,
+    draw: &dyn Fn(&mut Rng, usize) -> RealInputs,
+) -> Tally {
     let mut rng = Rng::new(seed);
     let mut tally = Tally::default();
     for p in 0..pixels {
-        let inputs = random_inputs(&plan.surface, &plan.view, &mut rng, p % 8 == 7);
+        let inputs = draw(&mut rng, p);
         let exact = oracle(plan, &inputs);
         let raw = fixed::quantize_inputs(plan, &inputs);
         let (values, overflowed) = fixed::eval_pixel_checked(plan, &raw);
@@ -802,6 +814,49 @@ fn phong_plan_meets_one_lsb() {
         tally.max_lsb,
         plan.describe()
     );
+}
+
+#[test]
+fn a_highlight_is_bounded_through_the_angle_and_meets_it_at_its_peak() {
+    // pow(max(dot(L, r), 0), 128) of unit vectors: near the peak (r ≈ L) only the radial
+    // parts of their errors move the dot to first order, so the bound is below the
+    // mean-value bound 128·e of the dot's plain error e (about half of it here: the
+    // roundings of `normalize` and `reflect`, which are radial, are what is left).
+    let plan = analyze_default(&phong());
+    let s = &plan.surface;
+    let (pow, x) = s
+        .values
+        .iter()
+        .find_map(|(h, v)| match &v.expr {
+            Expr::Call {
+                fun: Builtin::Pow,
+                args,
+            } => Some((h, args[0])),
+            _ => None,
+        })
+        .expect("phong has a pow");
+    assert!(
+        plan.errors[pow.index()] < 0.75 * 128.0 * plan.errors[x.index()],
+        "pow {} vs operand {}\n{}",
+        plan.errors[pow.index()],
+        plan.errors[x.index()],
+        plan.describe()
+    );
+    // Every value within its bound on normals near the peak's, n ≈ (0, 0, 1) (L = −E =
+    // (0, 0, 1)), where uniform random normals rarely go.
+    let peak = |rng: &mut Rng, p: usize| {
+        let mut inputs = random_inputs(s, &plan.view, rng, false);
+        let spread = [0.02, 0.05, 0.15][p % 3];
+        let d = rng.direction(3);
+        let v = [spread * d[0], spread * d[1], 1.0 + spread * d[2]];
+        let len = v.iter().map(|a| a * a).sum::<f64>().sqrt();
+        let scale = rng.range(0.3, 1.0) / len;
+        inputs.params[0] = v.iter().map(|a| a * scale).collect();
+        inputs
+    };
+    let t = check_pixels_with(&plan, 0x5eed, 3000, &peak);
+    assert!(t.checked > 2500, "{t:?}");
+    assert!(t.max_lsb > 0.5, "{t:?}");
 }
 
 #[test]
