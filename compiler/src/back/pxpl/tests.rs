@@ -806,13 +806,17 @@ fn too_little_memory_even_with_the_backing_store_names_the_peak() {
 /// The library's P/I shaders need more than 208 bits live at once: they spill to the backing
 /// store and stay bit-exact.
 #[test]
-fn the_p_and_i_shaders_spill_and_match_the_exact_evaluator() {
+fn the_p_and_i_shaders_match_the_exact_evaluator_and_the_positional_ones_spill() {
     for file in ["true_eye", "positional", "spot"] {
         let path = format!("../shaders/{file}.ppsl");
         let c = crate::compile_path(std::path::Path::new(&path));
         let s = c.module.expect("compiles").surfaces.remove(0);
         let mp = machine_matches_exact(plan_of(&s), 100);
-        assert!(mp.stats.spill_blocks > 0, "{file}: {}", mp.stats.to_text());
+        // true_eye fits in memory since its highlight is bounded through the angle
+        // (narrower inputs); the positional lights still spill.
+        if file != "true_eye" {
+            assert!(mp.stats.spill_blocks > 0, "{file}: {}", mp.stats.to_text());
+        }
         assert!(mp.stats.peak_bits <= 208, "{file}: {}", mp.stats.to_text());
     }
 }
