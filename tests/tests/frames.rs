@@ -108,7 +108,17 @@ fn the_shipped_scenes_render_stably() {
     // ISA. A change that moves a single output code shows here; review the pictures
     // (`ppsl render … --backend jit`) before re-blessing.
     let mut lines = Vec::new();
-    for name in ["teapot", "torus_sphere_plane", "materials", "bunny"] {
+    for name in [
+        "teapot",
+        "torus_sphere_plane",
+        "materials",
+        "bunny",
+        "lights",
+        "bump_fog",
+        "landscape",
+        "textured",
+        "showcase",
+    ] {
         let path = workspace().join(format!("shaders/scenes/{name}.toml"));
         let (renderer, _) = Renderer::load(&path, &[]).unwrap();
         let frame = render(

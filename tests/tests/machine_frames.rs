@@ -15,7 +15,7 @@ use ppsl_compiler::analysis::Accuracy;
 use ppsl_compiler::arch::Machine;
 use ppsl_compiler::back::pxpl::compile_machine_textured;
 use ppsl_compiler::diag::Code;
-use ppsl_compiler::ir::View;
+use ppsl_compiler::ir::{ConstValue, View};
 use ppsl_runtime::api::{Backend, Renderer, SceneBuilder, ShaderFile, machine_program_reserved};
 use ppsl_runtime::frame::machine::{GeometrySource, MachineOptions};
 use ppsl_runtime::machine::raster::FrameLayout;
@@ -264,7 +264,10 @@ fn a_region_gives_the_same_frame_in_every_order_of_its_passes() {
 /// so are `cloud`'s two blocks (`uv/ddy.y`, `uv/ddy.x`) where their windows fit (in region 14,
 /// with `tiles`' 18-bit fields in the same blocks, they need 36 bits above `cloud`'s 145-bit
 /// on-chip G-buffer, 35 are free: E1210 there).
-const MICROCODE_REFUSED: [(&str, &str); 1] = [("materials.toml", "E1213")];
+/// `textured.toml`'s floor (`textured`: perspective `uv` with its derivatives and `N`) keeps
+/// `uv/ddy.x` in a backing-store block whose window finds no room below the frame's reserve
+/// (E1210).
+const MICROCODE_REFUSED: [(&str, &str); 2] = [("materials.toml", "E1213"), ("textured.toml", "E1210")];
 
 /// Every shipped scene from the geometry pass in microcode: its frame passes as on the
 /// reference geometry (coverage and material exactly, every pixel within 1 LSB but the
@@ -295,13 +298,52 @@ fn the_microcode_geometry_gives_the_jit_frame_or_its_coded_error() {
     }
 }
 
+/// One library shader's row at `values` (over its defaults): clocks, peak bits and spill
+/// blocks on 208 − R bits for each reserve R, or the refusal's code; and its clocks at R = 0
+/// (`ppsl build --emit stats`'s) where it compiles there.
+fn clocks_row(path: &Path, values: &[(&str, ConstValue)], reserves: &[u32]) -> (String, Option<u64>) {
+    let machine = Machine::default();
+    let file = ShaderFile::from_path(path, None).unwrap().0;
+    let binding = file.bind(values).unwrap();
+    let textures = file.textures(&binding, &[]).unwrap();
+    let mut row = String::new();
+    let mut clocks = None;
+    for &reserve in reserves {
+        let mp = machine_program_reserved(
+            file.surface(),
+            file.sources(),
+            &binding,
+            &textures,
+            &machine,
+            &View::default(),
+            reserve,
+            Accuracy::default(),
+        );
+        row.push_str(&match mp {
+            Ok(mp) => {
+                if reserve == 0 {
+                    clocks = Some(mp.stats.clocks);
+                }
+                format!(
+                    " | {:>11} {:>4} {:>5}",
+                    mp.stats.clocks, mp.stats.peak_bits, mp.stats.spill_blocks
+                )
+            }
+            Err(e) => {
+                let (d, _) = e.diagnostics().unwrap();
+                format!(" | refused {}", d.iter().next().unwrap().code.as_str())
+            }
+        });
+    }
+    (row, clocks)
+}
+
 #[test]
 fn library_clocks_at_the_reserve() {
     // Each library shader at its defaults: clocks and peak bits on 208 bits, and on 208 − R
     // for the frame's reserves: R = 26 (one material) and 28 (up to seven).
     assert_eq!(FrameLayout::new(&Machine::default(), 1).reserved, 26);
     assert_eq!(FrameLayout::new(&Machine::default(), 7).reserved, 28);
-    let machine = Machine::default();
     let mut files: Vec<PathBuf> = std::fs::read_dir(workspace().join("shaders"))
         .unwrap()
         .map(|e| e.unwrap().path())
@@ -312,34 +354,35 @@ fn library_clocks_at_the_reserve() {
         "shader         | R=0: clocks peak spill | R=26: clocks peak spill | R=28: clocks peak spill\n",
     );
     for path in files {
-        let file = ShaderFile::from_path(&path, None).unwrap().0;
-        let binding = file.bind(&[]).unwrap();
-        let textures = file.textures(&binding, &[]).unwrap();
-        let mut row = format!("{:<14}", file.surface().name);
-        for reserve in [0, 26, 28] {
-            let mp = machine_program_reserved(
-                file.surface(),
-                file.sources(),
-                &binding,
-                &textures,
-                &machine,
-                &View::default(),
-                reserve,
-                Accuracy::default(),
-            );
-            row.push_str(&match mp {
-                Ok(mp) => format!(
-                    " | {:>11} {:>4} {:>5}",
-                    mp.stats.clocks, mp.stats.peak_bits, mp.stats.spill_blocks
-                ),
-                Err(e) => {
-                    let (d, _) = e.diagnostics().unwrap();
-                    format!(" | refused {}", d.iter().next().unwrap().code.as_str())
-                }
-            });
-        }
-        table.push_str(&row);
-        table.push('\n');
+        let name = ShaderFile::from_path(&path, None).unwrap().0.surface().name.clone();
+        let (row, _) = clocks_row(&path, &[], &[0, 26, 28]);
+        table.push_str(&format!("{name:<14}{row}\n"));
     }
+    insta::assert_snapshot!(table);
+}
+
+/// The variants the shaders choose by a uniform, side by side as `ppsl build --emit stats
+/// [--set …]` gives them (R = 0) and in a one-material frame (R = 26): Gardner's sky and
+/// terrain with the quadratic cosine of `lib/gardner.ppsl` and with the built-in `cos`, and
+/// the three lights with the constant and the true eye vector.
+#[test]
+fn the_cosine_and_eye_vector_variants_side_by_side() {
+    let mut table =
+        String::from("variant                    | R=0: clocks peak spill | R=26: clocks peak spill\n");
+    let mut clocks = Vec::new();
+    for (file, name, value) in [
+        ("landscape.ppsl", "builtin_cos", false),
+        ("landscape.ppsl", "builtin_cos", true),
+        ("lights.ppsl", "true_eye", false),
+        ("lights.ppsl", "true_eye", true),
+    ] {
+        let path = workspace().join("shaders").join(file);
+        let (row, at_zero) = clocks_row(&path, &[(name, ConstValue::Bool(value))], &[0, 26]);
+        table.push_str(&format!("{:<27}{row}\n", format!("{file} {name}={value}")));
+        clocks.push(at_zero.expect("each variant compiles on the whole memory"));
+    }
+    // The quadratic cosine is what makes the texture cheap; the true eye vector costs clocks.
+    assert!(clocks[0] * 2 < clocks[1], "{clocks:?}");
+    assert!(clocks[2] < clocks[3], "{clocks:?}");
     insta::assert_snapshot!(table);
 }

@@ -62,9 +62,14 @@ fn every_shipped_scene_loads_and_binds() {
     assert_eq!(
         names,
         [
+            "bump_fog.toml",
             "bunny.toml",
+            "landscape.toml",
+            "lights.toml",
             "materials.toml",
+            "showcase.toml",
             "teapot.toml",
+            "textured.toml",
             "torus_sphere_plane.toml"
         ]
     );
@@ -114,6 +119,65 @@ fn the_several_materials_scene_uses_six_shaders() {
     let tiles = bound.iter().find(|b| b.name == "tiles").unwrap();
     assert_eq!(tiles.textures.textures.len(), 1);
     assert!(tiles.uv.is_some());
+}
+
+#[test]
+fn the_sky_and_the_terrain_are_one_pass_and_the_two_eye_vectors_two() {
+    // landscape.toml: Gardner's texture parameters are varyings, loaded per object, so the
+    // sky and the terrain share one program (the paper's one pass).
+    let (_, bound) = load("landscape.toml");
+    let by = |n: &str| bound.iter().find(|b| b.name == n).unwrap();
+    assert_eq!(by("sky").key, by("terrain").key);
+    assert_ne!(by("sky").varying_constants, by("terrain").varying_constants);
+    // lights.toml: the red torus shares the constant-eye sphere's pass (another color is
+    // another varying); the true eye vector is another uniform, another pass.
+    let (_, bound) = load("lights.toml");
+    let by = |n: &str| bound.iter().find(|b| b.name == n).unwrap();
+    assert_eq!(by("constant_eye").key, by("red").key);
+    assert_ne!(by("constant_eye").varying_constants, by("red").varying_constants);
+    assert_ne!(by("constant_eye").key, by("true_eye").key);
+    // showcase.toml: four shaders, five materials, the two `lights` colors in one pass.
+    let (_, bound) = load("showcase.toml");
+    let mut surfaces: Vec<&str> = bound.iter().map(|b| b.surface.name.as_str()).collect();
+    surfaces.sort();
+    surfaces.dedup();
+    assert_eq!(surfaces, ["bump", "landscape", "lights", "toon"]);
+    let by = |n: &str| bound.iter().find(|b| b.name == n).unwrap();
+    assert_eq!(by("blue").key, by("gold").key);
+}
+
+/// scripts/make_assets.py's outputs are what they stand for: the UV sphere's every vertex
+/// on the unit sphere with its `vn` the position and its `vt` its longitude and latitude, and
+/// the PNG the renderer's default test texture exactly.
+#[test]
+fn the_generated_assets_are_a_uv_sphere_and_the_default_test_texture() {
+    let (scene, bound) = load("textured.toml");
+    let Shape::Mesh(mesh) = &scene.objects[1].shape else {
+        panic!("textured.toml's second object is the UV sphere")
+    };
+    let uvs = mesh.uvs.as_ref().expect("uv_sphere.obj has vt");
+    assert_eq!(mesh.triangles.len(), 24 * 12 * 2 - 2 * 24);
+    assert_eq!(uvs.len(), mesh.positions.len());
+    for ((p, n), uv) in mesh.positions.iter().zip(&mesh.normals).zip(uvs) {
+        assert!((p.length() - 1.0).abs() < 1e-5, "{p}");
+        assert!((*p - *n).length() < 1e-5, "{p} {n}");
+        let latitude = (-p.y).acos() / std::f32::consts::PI;
+        assert!((uv.y - latitude).abs() < 1e-4, "{p} {uv}");
+        if p.y.abs() < 0.999 {
+            // Longitude from +x towards −z; the seam's column is doubled (u = 0 and u = 1).
+            let longitude = (-p.z).atan2(p.x).rem_euclid(std::f32::consts::TAU)
+                / std::f32::consts::TAU;
+            let gap = (uv.x - longitude).abs();
+            assert!(gap < 1e-4 || (gap - 1.0).abs() < 1e-4, "{p} {uv}");
+        }
+    }
+    let globe = bound.iter().find(|b| b.name == "globe").unwrap();
+    assert!(globe.uv.is_some(), "textured reads the mesh's uv");
+    let png = ppsl_runtime::textures::load_png(&scenes_dir().join("test_pattern64.png")).unwrap();
+    assert_eq!(
+        png,
+        ppsl_compiler::interp::MipTexture::test_pattern(64, 64)
+    );
 }
 
 /// The bunny's load time (a measurement, not a timed test: run it in release with
