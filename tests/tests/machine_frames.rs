@@ -267,7 +267,8 @@ fn a_region_gives_the_same_frame_in_every_order_of_its_passes() {
 /// `textured.toml`'s floor (`textured`: perspective `uv` with its derivatives and `N`) keeps
 /// `uv/ddy.x` in a backing-store block whose window finds no room below the frame's reserve
 /// (E1210).
-const MICROCODE_REFUSED: [(&str, &str); 2] = [("materials.toml", "E1213"), ("textured.toml", "E1210")];
+const MICROCODE_REFUSED: [(&str, &str); 2] =
+    [("materials.toml", "E1213"), ("textured.toml", "E1210")];
 
 /// Every shipped scene from the geometry pass in microcode: its frame passes as on the
 /// reference geometry (coverage and material exactly, every pixel within 1 LSB but the
@@ -301,7 +302,11 @@ fn the_microcode_geometry_gives_the_jit_frame_or_its_coded_error() {
 /// One library shader's row at `values` (over its defaults): clocks, peak bits and spill
 /// blocks on 208 − R bits for each reserve R, or the refusal's code; and its clocks at R = 0
 /// (`ppsl build --emit stats`'s) where it compiles there.
-fn clocks_row(path: &Path, values: &[(&str, ConstValue)], reserves: &[u32]) -> (String, Option<u64>) {
+fn clocks_row(
+    path: &Path,
+    values: &[(&str, ConstValue)],
+    reserves: &[u32],
+) -> (String, Option<u64>) {
     let machine = Machine::default();
     let file = ShaderFile::from_path(path, None).unwrap().0;
     let binding = file.bind(values).unwrap();
@@ -354,7 +359,12 @@ fn library_clocks_at_the_reserve() {
         "shader         | R=0: clocks peak spill | R=26: clocks peak spill | R=28: clocks peak spill\n",
     );
     for path in files {
-        let name = ShaderFile::from_path(&path, None).unwrap().0.surface().name.clone();
+        let name = ShaderFile::from_path(&path, None)
+            .unwrap()
+            .0
+            .surface()
+            .name
+            .clone();
         let (row, _) = clocks_row(&path, &[], &[0, 26, 28]);
         table.push_str(&format!("{name:<14}{row}\n"));
     }
@@ -367,8 +377,9 @@ fn library_clocks_at_the_reserve() {
 /// the three lights with the constant and the true eye vector.
 #[test]
 fn the_cosine_and_eye_vector_variants_side_by_side() {
-    let mut table =
-        String::from("variant                    | R=0: clocks peak spill | R=26: clocks peak spill\n");
+    let mut table = String::from(
+        "variant                          | R=0: clocks peak spill | R=26: clocks peak spill\n",
+    );
     let mut clocks = Vec::new();
     for (file, name, value) in [
         ("landscape.ppsl", "builtin_cos", false),
@@ -378,7 +389,7 @@ fn the_cosine_and_eye_vector_variants_side_by_side() {
     ] {
         let path = workspace().join("shaders").join(file);
         let (row, at_zero) = clocks_row(&path, &[(name, ConstValue::Bool(value))], &[0, 26]);
-        table.push_str(&format!("{:<27}{row}\n", format!("{file} {name}={value}")));
+        table.push_str(&format!("{:<33}{row}\n", format!("{file} {name}={value}")));
         clocks.push(at_zero.expect("each variant compiles on the whole memory"));
     }
     // The quadratic cosine is what makes the texture cheap; the true eye vector costs clocks.

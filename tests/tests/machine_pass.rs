@@ -239,6 +239,9 @@ fn every_machine_shader_matches_the_exact_evaluator_and_meets_its_bound() {
                 "phong_true_eye" => &[&[], &["spec=128", "amb=0.3"]],
                 "positional" => &[&[], &["light_pos=0,5,2", "spec=16"]],
                 "spot" => &[&[], &["conc=32", "spec=16"]],
+                "lights" => &[&[], &["true_eye=true", "spec=8"]],
+                "landscape" => &[&[], &["builtin_cos=true", "base_freq=12"]],
+                "bump" => &[&[], &["bumps=32", "density=1"]],
                 _ => &[&[]],
             };
             for sets in bindings {

@@ -134,7 +134,10 @@ fn the_sky_and_the_terrain_are_one_pass_and_the_two_eye_vectors_two() {
     let (_, bound) = load("lights.toml");
     let by = |n: &str| bound.iter().find(|b| b.name == n).unwrap();
     assert_eq!(by("constant_eye").key, by("red").key);
-    assert_ne!(by("constant_eye").varying_constants, by("red").varying_constants);
+    assert_ne!(
+        by("constant_eye").varying_constants,
+        by("red").varying_constants
+    );
     assert_ne!(by("constant_eye").key, by("true_eye").key);
     // showcase.toml: four shaders, five materials, the two `lights` colors in one pass.
     let (_, bound) = load("showcase.toml");
@@ -165,8 +168,8 @@ fn the_generated_assets_are_a_uv_sphere_and_the_default_test_texture() {
         assert!((uv.y - latitude).abs() < 1e-4, "{p} {uv}");
         if p.y.abs() < 0.999 {
             // Longitude from +x towards −z; the seam's column is doubled (u = 0 and u = 1).
-            let longitude = (-p.z).atan2(p.x).rem_euclid(std::f32::consts::TAU)
-                / std::f32::consts::TAU;
+            let longitude =
+                (-p.z).atan2(p.x).rem_euclid(std::f32::consts::TAU) / std::f32::consts::TAU;
             let gap = (uv.x - longitude).abs();
             assert!(gap < 1e-4 || (gap - 1.0).abs() < 1e-4, "{p} {uv}");
         }
@@ -174,10 +177,7 @@ fn the_generated_assets_are_a_uv_sphere_and_the_default_test_texture() {
     let globe = bound.iter().find(|b| b.name == "globe").unwrap();
     assert!(globe.uv.is_some(), "textured reads the mesh's uv");
     let png = ppsl_runtime::textures::load_png(&scenes_dir().join("test_pattern64.png")).unwrap();
-    assert_eq!(
-        png,
-        ppsl_compiler::interp::MipTexture::test_pattern(64, 64)
-    );
+    assert_eq!(png, ppsl_compiler::interp::MipTexture::test_pattern(64, 64));
 }
 
 /// The bunny's load time (a measurement, not a timed test: run it in release with

@@ -54,6 +54,9 @@ fn extra_bindings(surface: &str) -> &'static [&'static [&'static str]] {
         "brushed" => &[&["rough=1", "H=0,0,1"]],
         "gardner" => &[&["base_freq=16", "contrast=1"]],
         "textured" => &[&["amb=0", "L=0,0,1"]],
+        "lights" => &[&["true_eye=true", "spec=8"]],
+        "landscape" => &[&["builtin_cos=true", "base_freq=12"]],
+        "bump" => &[&["bumps=32", "density=1"]],
         _ => &[],
     }
 }
