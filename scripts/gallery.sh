@@ -41,6 +41,7 @@ landscape|landscape.toml|Gardner's sky and terrain in one pass, quadratic cosine
 landscape_cos|landscape.toml|the same with the built-in cos|--set builtin_cos=true
 textured|textured.toml|perspective uv on a plane (test texture) and a UV sphere (tiles.png)|--geometry reference
 showcase|showcase.toml|four shaders, five materials in one frame|
+point_lights|point_lights.toml|a positional light (left) and the true eye vector (right)|
 SCENES
 
 {

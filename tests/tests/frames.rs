@@ -118,6 +118,7 @@ fn the_shipped_scenes_render_stably() {
         "landscape",
         "textured",
         "showcase",
+        "point_lights",
     ] {
         let path = workspace().join(format!("shaders/scenes/{name}.toml"));
         let (renderer, _) = Renderer::load(&path, &[]).unwrap();

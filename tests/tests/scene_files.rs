@@ -67,15 +67,33 @@ fn every_shipped_scene_loads_and_binds() {
             "landscape.toml",
             "lights.toml",
             "materials.toml",
+            "point_lights.toml",
             "showcase.toml",
             "teapot.toml",
             "textured.toml",
             "torus_sphere_plane.toml"
         ]
     );
+    // Every surface of the library is some shipped scene's material.
+    let mut used = std::collections::BTreeSet::new();
     for name in &names {
-        let (scene, _) = load(name);
+        let (scene, bound) = load(name);
         assert!(!scene.objects.is_empty(), "{name}");
+        used.extend(bound.into_iter().map(|b| b.surface.name.clone()));
+    }
+    let library = scenes_dir().join("..");
+    for entry in std::fs::read_dir(&library).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_some_and(|e| e == "ppsl") {
+            let c = ppsl_compiler::compile_path(&path);
+            for surface in &c.module.as_ref().expect("the library compiles").surfaces {
+                assert!(
+                    used.contains(&surface.name),
+                    "{} is in no shipped scene",
+                    surface.name
+                );
+            }
+        }
     }
 }
 
