@@ -17,6 +17,7 @@ use ppsl_runtime::frame::material::FrameMaterial;
 use ppsl_runtime::geometry::{Geometry, Primitive};
 use ppsl_runtime::machine::Simulator;
 use ppsl_runtime::machine::raster::fields::{self, FieldSource, PerspectiveTerm};
+use ppsl_runtime::machine::raster::sphere::SPHERE_DENOMINATOR;
 use ppsl_runtime::machine::raster::{FrameLayout, RasterMaterial, geometry_program};
 use ppsl_runtime::raster::setup::depth_of_code;
 use ppsl_runtime::raster::varyings::{
@@ -84,6 +85,8 @@ struct Compared {
     sphere_uvs: usize,
     worst_sphere_uv: [i64; 2],
     uv_bound: (f64, f64, f64),
+    /// Pixels of a sphere whose perspective denominator was checked.
+    sphere_denominators: usize,
 }
 
 /// Runs the geometry pass of every region with primitives and compares with the CPU.
@@ -186,15 +189,30 @@ fn compare_scene(scene: &Scene, materials: &[FrameMaterial], machine: &Machine) 
                             );
                             out.depth_fields += 1;
                         }
+                        FieldSource::Perspective {
+                            term: PerspectiveTerm::Denominator,
+                            ..
+                        } if matches!(p, Primitive::Sphere(_)) => {
+                            assert_eq!(got, f.format.quantize(SPHERE_DENOMINATOR), "{}", f.name);
+                            out.sphere_denominators += 1;
+                        }
                         FieldSource::Plane {
                             attribute: Attribute::Uv,
                             component,
                             ..
+                        }
+                        | FieldSource::Perspective {
+                            term: PerspectiveTerm::Numerator,
+                            attribute: Some(Attribute::Uv),
+                            component,
+                            ..
                         } if matches!(p, Primitive::Sphere(_)) => {
-                            // A sphere's `uv`: within its plan's bound of the CPU's, `u`
-                            // modulo 1 (the seam).
+                            // A sphere's `uv` (a perspective numerator `u·q` with `q = 1`):
+                            // within its plan's bound of the CPU's, `u` modulo 1 (the seam).
                             let uv = interpolate(&geometry, p, px, py, Attribute::Uv, false).value;
-                            let want = f.format.quantize(uv[component].clamp(0.0, 1.0));
+                            let want = f
+                                .format
+                                .quantize(uv[component].clamp(0.0, 1.0) * SPHERE_DENOMINATOR);
                             let one = 1i64 << f.format.frac_bits;
                             let mut err = (got - want).abs();
                             let (a_u, b_u, a_v) = uv_bound;
@@ -718,18 +736,15 @@ fn what_is_not_built_is_refused_with_its_code() {
             .find_map(|k| geometry_program(&geometry, k, scene, &raster, &layout, &machine).err())
             .expect("some region is refused")
     };
-    // A sphere's `perspective` `uv` (derivatives not built) and an ellipsoid's normal: E1213.
+    // The derivative numerators of a sphere's `perspective` `uv` (not built) and an
+    // ellipsoid's normal: E1213.
     let mut b = SceneBuilder::new(64, 64);
     b.look_from([0.0, 0.0, 3.0], [0.0, 0.0, 0.0]);
-    let m = b.material_source(
-        "a",
-        "surface s(varying uv: vec2 in [0, 1] perspective) -> float { return uv.x; }",
-        &[],
-    );
+    let m = b.material_source("a", PERSPECTIVE_UV_FWIDTH, &[]);
     b.sphere([0.0, 0.0, 0.0], 0.5, m);
     let e = first_error(&b.build());
     assert_eq!(e.code().as_str(), "E1213", "{e}");
-    assert!(e.to_string().contains("perspective"), "{e}");
+    assert!(e.to_string().contains("derivative numerator"), "{e}");
     let mut b = SceneBuilder::new(64, 64);
     b.look_from([0.0, 0.0, 3.0], [0.0, 0.0, 0.0]);
     let m = b.material_source("a", FLAT, &[]);
@@ -1016,6 +1031,18 @@ const UV: &str = "surface lonlat(varying uv: vec2 in [0, 1], varying N: vec3 in 
 
 const UV_ONLY: &str = "surface lonlat(varying uv: vec2 in [0, 1]) -> float { return uv.x * uv.y; }";
 
+const PERSPECTIVE_UV: &str = "surface lonlat(varying uv: vec2 in [0, 1] perspective, \
+                              varying N: vec3 in [-1, 1]) \
+                              -> float { return uv.x * uv.y * (0.5 + 0.5 * N.z); }";
+
+const PERSPECTIVE_UV_ONLY: &str = "surface lonlat(varying uv: vec2 in [0, 1] perspective) \
+                                   -> float { return uv.x * uv.y; }";
+
+/// A perspective `uv` whose derivatives the shader reads: its derivative numerators are
+/// G-buffer fields.
+const PERSPECTIVE_UV_FWIDTH: &str = "surface s(varying uv: vec2 in [0, 1] perspective) \
+                                     -> float { return clamp(uv.x + 4.0 * fwidth(uv).x, 0.0, 1.0); }";
+
 /// Spheres with a plain-`uv` shader (with and without `N`), rotated so the seam and both
 /// poles face the camera, near and far: coverage, depth and material ids identical to the
 /// CPU's, `u` (modulo 1) and `v` within their plans' bounds of the CPU's longitude and
@@ -1024,7 +1051,14 @@ const UV_ONLY: &str = "surface lonlat(varying uv: vec2 in [0, 1]) -> float { ret
 fn sphere_uv_matches_the_cpu_within_its_bound() {
     let machine = square_array(64);
     let mut total = 0;
-    for (shader, tilt) in [(UV, 0.0f32), (UV_ONLY, 0.6), (UV, 1.4), (UV_ONLY, -1.2)] {
+    for (shader, tilt) in [
+        (UV, 0.0f32),
+        (UV_ONLY, 0.6),
+        (UV, 1.4),
+        (UV_ONLY, -1.2),
+        (PERSPECTIVE_UV, 0.6),
+        (PERSPECTIVE_UV_ONLY, -1.2),
+    ] {
         let mut b = SceneBuilder::new(160, 128);
         b.look_from([0.0, 0.0, 4.0], [0.0, 0.0, 0.0]);
         let m = b.material_source("m", shader, &[]);
@@ -1060,9 +1094,16 @@ fn sphere_uv_matches_the_cpu_within_its_bound() {
             c.uv_bound.2
         );
         assert!(c.sphere_uvs > 2 * 3000, "{c:?}");
+        if shader.contains("perspective") {
+            // One denominator per covered sphere pixel, `q = 1` exactly.
+            assert!(c.sphere_denominators > 3000, "{c:?}");
+            assert_eq!(c.sphere_denominators * 2, c.sphere_uvs, "{c:?}");
+        } else {
+            assert_eq!(c.sphere_denominators, 0, "{c:?}");
+        }
         total += c.sphere_uvs;
     }
-    assert!(total > 30_000);
+    assert!(total > 45_000);
 }
 
 /// The clocks of a sphere's per-pixel part per region it covers, with `N` only, `uv` only
@@ -1072,7 +1113,12 @@ fn sphere_uv_matches_the_cpu_within_its_bound() {
 fn sphere_uv_clocks_per_region() {
     let machine = Machine::default();
     let mut table = String::new();
-    for (name, shader) in [("N", FLAT), ("uv", UV_ONLY), ("uv+N", UV)] {
+    for (name, shader) in [
+        ("N", FLAT),
+        ("uv", UV_ONLY),
+        ("uv+N", UV),
+        ("persp", PERSPECTIVE_UV_ONLY),
+    ] {
         let mut b = SceneBuilder::new(256, 256);
         b.look_from([0.0, 0.0, 3.0], [0.0, 0.0, 0.0]);
         let m = b.material_source("m", shader, &[]);

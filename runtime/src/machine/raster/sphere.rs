@@ -25,9 +25,14 @@
 //! numerator waits at the top of the free bits, above the blocks). Phase 2 writes only
 //! under the enable (its one unmasked bit, the entry mask of product rows, lies above the
 //! G-buffers), so pixels the sphere does not win keep everything. Refused with E1213,
-//! saying why: a `perspective` `uv` (its derivative numerators, not built), another
-//! `perspective` field, a `depth` field wider than 21 fraction bits, an ellipsoid's normal, a depth code whose range could
-//! leave the codes', a routine that does not fit the free bits.
+//! saying why: the derivative numerators of a `perspective` `uv` (not built), a
+//! `perspective` `N`, a `depth` field wider than 21 fraction bits, an ellipsoid's normal, a
+//! depth code whose range could leave the codes', a routine that does not fit the free bits.
+//!
+//! **Perspective terms.** A sphere's `uv` is exact per pixel, so its perspective
+//! denominator is the constant [`SPHERE_DENOMINATOR`] (`q = 1`) and each numerator `u·q` is
+//! the plain `u` the `uv` routine makes (same bound); the terms of a perspective varying the
+//! sphere does not supply are constants of it (`value·q`, `q`, zero derivative numerators).
 
 use ppsl_compiler::arch::Machine;
 use ppsl_compiler::arch::isa::{Addr, Alu, Dst, Instr, Program, QeeLoad, SrcB, tt};
@@ -37,7 +42,7 @@ use super::FrameLayout;
 use super::depth;
 use super::edges::{range, signed_bits};
 use super::emit;
-use super::fields::{FieldPlan, FieldSource};
+use super::fields::{FieldPlan, FieldSource, PerspectiveTerm};
 use super::place::{Pins, append, place};
 use super::sphere_pixel::{
     DEPTH_FIELD_FRACTION_MAX, NORMAL_FRACTION_MAX, normal_plan, phase1, phase2,
@@ -47,6 +52,22 @@ use crate::geometry::SpherePrim;
 use crate::geometry::bin::PixelRect;
 use crate::raster::sphere::SphereQuadratic;
 use crate::raster::varyings::Attribute;
+
+/// The perspective denominator `q` of every pixel of a sphere. Its `uv` is exact per pixel
+/// (no interpolation to correct), so `q = 1` and each numerator `u·q` is `u` itself, made by
+/// the `uv` routine into the numerator's field; the derivative numerators, which would need
+/// `q = 1/4` for the sphere's ±0.16 derivatives to fit ±0.01/q², are not built (E1213).
+pub const SPHERE_DENOMINATOR: f64 = 1.0;
+
+/// The value of perspective term `term` of a varying the sphere does not supply (the
+/// material's constant `value`): `value·q`, `q`, or a zero derivative numerator.
+pub fn perspective_constant(term: PerspectiveTerm, value: f64) -> f64 {
+    match term {
+        PerspectiveTerm::Numerator => value * SPHERE_DENOMINATOR,
+        PerspectiveTerm::Denominator => SPHERE_DENOMINATOR,
+        PerspectiveTerm::SlopeX | PerspectiveTerm::SlopeY => 0.0,
+    }
+}
 
 /// What a sphere needs on one region.
 #[derive(Debug, Clone, PartialEq)]
@@ -194,6 +215,8 @@ pub fn emit_sphere(
     let mut normal: [Option<&FieldPlan>; 3] = [None; 3];
     let mut depth_field: Option<&FieldPlan> = None;
     let mut uv: [Option<&FieldPlan>; 2] = [None; 2];
+    // Perspective terms that are constants of the sphere, with their values.
+    let mut constants: Vec<(&FieldPlan, f64)> = Vec::new();
     for f in plans {
         match &f.source {
             FieldSource::Constant(_) => {}
@@ -240,15 +263,44 @@ pub fn emit_sphere(
                 ));
             }
             FieldSource::Perspective {
+                term: PerspectiveTerm::Numerator,
+                attribute: Some(Attribute::Uv),
+                component,
+                lo,
+                hi,
+                ..
+            } => {
+                // q = 1: the numerator `u·q` is the sphere's exact `u`, made as a plain one.
+                if *lo > 0.0 || *hi < 1.0 || *component > 1 {
+                    return Err(format!(
+                        "field `{}` declares a range narrower than [0, 1] for a sphere's `uv`",
+                        f.name
+                    ));
+                }
+                uv[*component] = Some(f);
+            }
+            FieldSource::Perspective {
+                term: PerspectiveTerm::SlopeX | PerspectiveTerm::SlopeY,
                 attribute: Some(Attribute::Uv),
                 ..
             } => {
                 return Err(format!(
-                    "field `{}` is a sphere's `perspective` `uv`: its derivative numerators \
-                     (central differences of longitude and latitude) are not built",
+                    "field `{}` is a derivative numerator of a sphere's `perspective` `uv` \
+                     (its screen-space derivatives per pixel), which is not built",
                     f.name
                 ));
             }
+            FieldSource::Perspective {
+                term,
+                attribute: None,
+                value,
+                component,
+                ..
+            } => constants.push((f, perspective_constant(*term, value[(*component).min(2)]))),
+            FieldSource::Perspective {
+                term: PerspectiveTerm::Denominator,
+                ..
+            } => constants.push((f, SPHERE_DENOMINATOR)),
             FieldSource::Depth => {
                 let frac = u32::from(f.format.frac_bits);
                 if f.format.signed
@@ -386,6 +438,12 @@ pub fn emit_sphere(
             SrcB::Const(false),
         ));
     }
+    // After the routines, which may use these bits as scratch.
+    let write_constants = |p: &mut Program| {
+        for &(f, v) in &constants {
+            emit::const_to_field(p, f.start, u32::from(f.width), f.format.quantize(v), false);
+        }
+    };
     let clocks = |p: &Program| -> u64 {
         p.instrs[first..]
             .iter()
@@ -399,6 +457,7 @@ pub fn emit_sphere(
         clocks: 0,
     };
     let Some(plan) = plan else {
+        write_constants(p);
         stats.clocks = clocks(p);
         return Ok(stats);
     };
@@ -468,6 +527,7 @@ pub fn emit_sphere(
         let k = 2f64.powi(uv_lower as i32);
         stats.uv_bound_lsb = Some((u.bound.0 * k + 0.5, u.bound.1 * k, u.bound.2 * k + 0.5));
     }
+    write_constants(p);
     stats.clocks = clocks(p);
     Ok(stats)
 }
