@@ -402,3 +402,119 @@ fn the_spot_frame_from_the_microcode_passes_like_the_others() {
     let spot = stats.passes.iter().find(|p| p.surface == "spot").unwrap();
     assert!(spot.pixels > 5_000, "{}", spot.pixels);
 }
+
+/// `textured` keeps its four derivative numerators in four store blocks, whose used bits do
+/// not fit side by side above its G-buffer: the geometry pass writes them through one
+/// transient window per primitive (loaded from the block, written, stored back), a toon
+/// sphere in front working in the same bits between the moves. The frame from the
+/// microcode passes like the shipped scenes, and the block moves are counted.
+#[test]
+fn textured_blocks_through_a_transient_window_give_the_jit_frame() {
+    use ppsl_runtime::api::Backend;
+    use ppsl_runtime::frame::machine::{GeometrySource, MachineOptions};
+    use ppsl_runtime::validate::scene::compare_frames;
+    let shaders = workspace().join("shaders");
+    let s = shaders.display();
+    let text = format!(
+        r#"
+background = [0.1, 0.1, 0.12]
+[screen]
+width = 256
+height = 256
+[camera]
+position = [0.0, 0.0, 5.0]
+look_at = [0.0, 0.0, 0.0]
+near = 1.0
+far = 25.0
+[[object]]
+plane = {{ point = [0.0, 0.0, 0.0], normal = [0.0, 0.2, 1.0], size = 3.0 }}
+material = "tiles"
+[[object]]
+sphere = {{ center = [0.3, -0.2, 1.0], radius = 0.5 }}
+material = "toon"
+[material.tiles]
+shader = "{s}/textured.ppsl"
+tex = {{ image = "{s}/scenes/tiles.png" }}
+[material.toon]
+shader = "{s}/toon.ppsl"
+"#
+    );
+    let dir = std::env::temp_dir().join(format!("ppsl-machine-store-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("transient.toml");
+    std::fs::write(&path, text).unwrap();
+    let renderer = Renderer::load(&path, &[]).unwrap().0;
+
+    let machine = Machine::default();
+    let scene: &Scene = renderer.scene();
+    let materials = renderer.materials();
+    let geometry = Geometry::build(scene, machine.array_width, machine.array_height).unwrap();
+    let (layout, programs) = programs(materials, &geometry, &machine);
+    let raster: Vec<RasterMaterial> = programs
+        .iter()
+        .zip(materials)
+        .map(|(program, material)| RasterMaterial { program, material })
+        .collect();
+    let tiles = materials.iter().position(|m| m.name == "tiles").unwrap();
+    let blocks = programs[tiles]
+        .gbuffer
+        .entries
+        .iter()
+        .filter(|e| e.block.is_some())
+        .count();
+    assert!(blocks >= 2, "textured keeps {blocks} fields in blocks");
+    let bb = u64::from(machine.block_transfer_clocks);
+    let mut transient = 0;
+    for k in 0..geometry.regions.count() {
+        if geometry.bins[k].is_empty() {
+            continue;
+        }
+        let gp = geometry_program(&geometry, k, scene, &raster, &layout, &machine).unwrap();
+        if !gp.windows.transient {
+            continue;
+        }
+        transient += 1;
+        // One window at the G-buffer's end, for every block, below the reserve.
+        let base = gp.windows.windows[0].1;
+        assert!(gp.windows.windows.iter().all(|&(_, b)| b == base));
+        assert!(u32::from(base) + machine.block_bits <= u32::from(layout.depth_start));
+        // Every primitive with block fields moves each block twice; nothing at the end.
+        let moves = gp
+            .program
+            .instrs
+            .iter()
+            .filter(|i| {
+                matches!(
+                    i,
+                    ppsl_compiler::arch::isa::Instr::LoadBlock { base: b, .. }
+                        | ppsl_compiler::arch::isa::Instr::StoreBlock { base: b, .. } if *b == base
+                )
+            })
+            .count();
+        assert_eq!(moves, 2 * blocks * gp.window_primitives, "region {k}");
+        assert!(gp.clocks >= 2 * blocks as u64 * gp.window_primitives as u64 * bb);
+    }
+    assert!(
+        transient >= 1,
+        "some region writes its blocks through a transient window"
+    );
+
+    let jit = renderer.render(Backend::Jit).unwrap();
+    let renderer = renderer.machine_options(MachineOptions {
+        geometry: GeometrySource::Microcode,
+        judge: true,
+        ..MachineOptions::default()
+    });
+    let machine_frame = renderer.render_machine().unwrap();
+    let report = compare_frames(&jit.frame, &machine_frame);
+    eprintln!("{}", report.summary());
+    assert!(report.passed(), "{}", report.to_text());
+    assert!(report.psnr_db >= 35.0, "{}", report.psnr_db);
+    let stats = machine_frame.frame.stats.machine.as_ref().unwrap();
+    let pass = stats
+        .passes
+        .iter()
+        .find(|p| p.surface == "textured")
+        .unwrap();
+    assert!(pass.pixels > 5_000, "{}", pass.pixels);
+}

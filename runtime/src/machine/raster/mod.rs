@@ -36,6 +36,8 @@ pub mod sphere_uv;
 mod tests;
 pub mod window;
 
+use std::convert::Infallible;
+
 use ppsl_compiler::arch::Machine;
 use ppsl_compiler::arch::isa::{Field, Program};
 use ppsl_compiler::back::pxpl::MachineProgram;
@@ -282,6 +284,18 @@ pub fn geometry_program(
         .max()
         .unwrap_or(0);
     let windows = region_windows(geometry, bins, scene, materials, layout, machine)?;
+    // A sphere that stores the G-buffer around its routine does so to blocks from here up:
+    // above the fields' blocks when transient windows write those during the pass.
+    let scratch_block = if windows.transient {
+        windows
+            .windows
+            .iter()
+            .map(|&(b, _)| b + 1)
+            .max()
+            .unwrap_or(0)
+    } else {
+        0
+    };
     let mut sphere_stats = Vec::new();
     for &id in bins {
         let prim = &geometry.primitives[id as usize];
@@ -338,6 +352,7 @@ pub fn geometry_program(
                         &plan.fields,
                         layout,
                         end,
+                        scratch_block,
                         machine,
                     )
                 };
@@ -356,10 +371,13 @@ pub fn geometry_program(
                 }
                 .map_err(|reason| GeometryError::SphereDepth { object, reason })?;
                 sphere_stats.push(stats);
-                for f in plan.fields.iter() {
-                    if let fields::FieldSource::Constant(raw) = f.source {
-                        emit::const_to_field(&mut p, f.start, u32::from(f.width), raw, false);
-                    }
+                if windows.transient {
+                    let Ok(()) = by_block(&mut p, &plan.fields, &windows, |p, group| {
+                        write_constants(p, group);
+                        Ok::<(), Infallible>(())
+                    });
+                } else {
+                    write_constants(&mut p, &plan.fields);
                 }
                 emit::const_to_field(
                     &mut p,
@@ -392,8 +410,16 @@ pub fn geometry_program(
             }
         }
         depth::test_and_write(&mut p, &t.setup.depth, layout);
-        fields::emit_triangle(&mut p, t, &rr, plan, word).map_err(|(n, e)| {
-            let field = plan[n].name.clone();
+        let emitted = if windows.transient {
+            by_block(&mut p, plan, &windows, |p, group| {
+                fields::emit_triangle(p, t, &rr, group, word)
+                    .map_err(|(n, e)| (group[n].name.clone(), e))
+            })
+        } else {
+            fields::emit_triangle(&mut p, t, &rr, plan, word)
+                .map_err(|(n, e)| (plan[n].name.clone(), e))
+        };
+        emitted.map_err(|(field, e)| {
             let material = material.material.name.clone();
             match e {
                 PlaneError::OutOfRange => GeometryError::Field {
@@ -467,11 +493,10 @@ pub fn geometry_program(
             u32::from(layout.material_bits),
             m as i64 + 1,
         );
-        for f in &fields.per_region {
-            if let fields::FieldSource::Constant(raw) = f.source {
-                emit::const_to_field(&mut p, f.start, u32::from(f.width), raw, false);
-            }
-        }
+        let Ok(()) = by_block(&mut p, &fields.per_region, &windows, |p, group| {
+            write_constants(p, group);
+            Ok::<(), Infallible>(())
+        });
     }
     if !windows.is_empty() {
         p.comment("the windows to their backing-store blocks");
@@ -584,7 +609,10 @@ fn region_windows(
         .map(|e| e.start + e.width)
         .max()
         .unwrap_or(0);
-    Windows::new(&used, gbuffer_end, layout.depth_start, machine).map_err(|b| {
+    let side_by_side = Windows::new(&used, gbuffer_end, layout.depth_start, machine);
+    side_by_side.or_else(|b| {
+        Windows::transient(&used, gbuffer_end, layout.depth_start, machine).ok_or(b)
+    }).map_err(|b| {
         let (m, e) = materials
             .iter()
             .zip(&present)
@@ -626,6 +654,22 @@ fn sphere_around_windows(
     machine: &Machine,
     emit: impl Fn(&mut Program, u16) -> Result<sphere::SphereStats, String>,
 ) -> Result<sphere::SphereStats, String> {
+    let per_pixel_in_block = plans
+        .iter()
+        .any(|f| f.block.is_some() && !matches!(f.source, fields::FieldSource::Constant(_)));
+    if windows.transient {
+        // Nothing lives in a transient window between primitives: the routine has the bits
+        // above the G-buffer; what it makes per pixel must be on chip.
+        if per_pixel_in_block {
+            return Err(
+                "a field it makes per pixel is kept in a backing-store block whose \
+                        window is loaded per primitive, which its routine's scratch would \
+                        overwrite (not built)"
+                    .into(),
+            );
+        }
+        return emit(p, gbuffer_end);
+    }
     let mut q = Program::new();
     let first = match emit(&mut q, windows.end.max(gbuffer_end)) {
         Ok(stats) => {
@@ -634,10 +678,7 @@ fn sphere_around_windows(
         }
         Err(e) => e,
     };
-    if plans
-        .iter()
-        .any(|f| f.block.is_some() && !matches!(f.source, fields::FieldSource::Constant(_)))
-    {
+    if per_pixel_in_block {
         return Err(first);
     }
     let low = u32::from(gbuffer_end).div_ceil(machine.block_bits.max(1));
@@ -654,6 +695,37 @@ fn sphere_around_windows(
     stats.clocks += 2 * saved;
     stats.stored = true;
     Ok(stats)
+}
+
+/// The per-object constants among `fields` into their bits.
+fn write_constants(p: &mut Program, fields: &[FieldPlan]) {
+    for f in fields {
+        if let fields::FieldSource::Constant(raw) = f.source {
+            emit::const_to_field(p, f.start, u32::from(f.width), raw, false);
+        }
+    }
+}
+
+/// `emit` over `fields` grouped by where they live: the on-chip ones first, then each
+/// backing-store block's inside its window (`Windows::around`: a transient window is loaded
+/// and stored back around them).
+fn by_block<E>(
+    p: &mut Program,
+    fields: &[FieldPlan],
+    windows: &Windows,
+    mut emit: impl FnMut(&mut Program, &[FieldPlan]) -> Result<(), E>,
+) -> Result<(), E> {
+    let mut blocks: Vec<Option<u16>> = fields.iter().map(|f| f.block).collect();
+    blocks.sort_unstable();
+    blocks.dedup();
+    for b in blocks {
+        let group: Vec<FieldPlan> = fields.iter().filter(|f| f.block == b).cloned().collect();
+        match b {
+            None => emit(p, &group)?,
+            Some(b) => windows.around(p, b, |p| emit(p, &group))?,
+        }
+    }
+    Ok(())
 }
 
 /// Whether `m`'s layout keeps a field in the backing store.

@@ -193,7 +193,8 @@ pub struct SphereStats {
 
 /// Emits a covered sphere's depth test and write and its fields (`plans`, its material's
 /// per-primitive fields): the coverage must be in `E` already. `gbuffer_end` is the first
-/// bit above every material's G-buffer. `Err` is the reason for E1213.
+/// bit above every material's G-buffer; a G-buffer stored around the routine goes to blocks
+/// `scratch_block` and up. `Err` is the reason for E1213.
 #[allow(clippy::too_many_arguments)]
 pub fn emit_sphere(
     p: &mut Program,
@@ -204,6 +205,7 @@ pub fn emit_sphere(
     plans: &[FieldPlan],
     layout: &FrameLayout,
     gbuffer_end: u16,
+    scratch_block: u16,
     machine: &Machine,
 ) -> Result<SphereStats, String> {
     let first = p.instrs.len();
@@ -405,13 +407,18 @@ pub fn emit_sphere(
                 .max()
                 .map_or(0, |a| a + 1);
             let n = reach.div_ceil(bb.max(1));
-            if bb == 0 || u32::from(n) > machine.store_blocks() || bb > top {
+            if bb == 0 || u32::from(scratch_block + n) > machine.store_blocks() || bb > top {
                 return Err(
                     "its per-pixel routine does not fit and the G-buffer cannot be stored".into(),
                 );
             }
             let bases: Vec<(Addr, u16)> = (0..n)
-                .map(|i| ((i * bb).min(gbuffer_end.saturating_sub(bb)), i))
+                .map(|i| {
+                    (
+                        (i * bb).min(gbuffer_end.saturating_sub(bb)),
+                        scratch_block + i,
+                    )
+                })
                 .collect();
             (placed, bases)
         }

@@ -43,6 +43,9 @@ pub struct Windows {
     pub end: Addr,
     /// The first bit above the last window's whole 32 bits.
     pub span_end: u32,
+    /// Whether every block shares one window loaded, written and stored back per primitive
+    /// ([`Windows::transient`]) instead of a window of its own for the whole pass.
+    pub transient: bool,
 }
 
 impl Windows {
@@ -74,7 +77,53 @@ impl Windows {
             windows,
             end: at as Addr,
             span_end,
+            transient: false,
         })
+    }
+
+    /// One window for every block, `[gbuffer_end, gbuffer_end + 32)`, that a primitive
+    /// writing block fields takes in turn per block — loaded from the block, written under
+    /// the primitive's enable, stored back ([`Windows::around`]): the load–modify–store of
+    /// the module doc, for regions whose blocks' used bits do not fit side by side. Nothing
+    /// stays there between primitives (`end` is `gbuffer_end`), so the load, which writes
+    /// all 32 bits of every pixel, clobbers nothing; the window must end at `limit` (the
+    /// reserve) at most. `None` when it does not.
+    pub fn transient(
+        blocks: &[(u16, u16)],
+        gbuffer_end: Addr,
+        limit: Addr,
+        machine: &Machine,
+    ) -> Option<Windows> {
+        let (at, bb) = (u32::from(gbuffer_end), machine.block_bits);
+        if bb == 0 || at + bb > u32::from(limit) || at + bb > machine.memory_bits {
+            return None;
+        }
+        Some(Windows {
+            windows: blocks.iter().map(|&(b, _)| (b, gbuffer_end)).collect(),
+            end: gbuffer_end,
+            span_end: at + bb,
+            transient: true,
+        })
+    }
+
+    /// `emit` (which writes fields of `block` into its window) as the window needs it: a
+    /// transient window is loaded from the block first and stored back after; a pass-long
+    /// one needs nothing.
+    pub fn around<R>(
+        &self,
+        p: &mut Program,
+        block: u16,
+        emit: impl FnOnce(&mut Program) -> R,
+    ) -> R {
+        let base = self.base(block).filter(|_| self.transient);
+        if let Some(base) = base {
+            p.instrs.push(Instr::LoadBlock { base, block });
+        }
+        let r = emit(p);
+        if let Some(base) = base {
+            p.instrs.push(Instr::StoreBlock { base, block });
+        }
+        r
     }
 
     /// Whether there are any.
@@ -100,8 +149,12 @@ impl Windows {
         }
     }
 
-    /// Stores each window to its block: the end of the pass.
+    /// Stores each window to its block: the end of the pass (transient windows were stored
+    /// by each primitive).
     pub fn store(&self, p: &mut Program) {
+        if self.transient {
+            return;
+        }
         for &(block, base) in &self.windows {
             p.instrs.push(Instr::StoreBlock { base, block });
         }
@@ -196,6 +249,39 @@ mod tests {
         assert!(
             high.scratch(&mut Program::new(), &m, 5, 180, true)
                 .is_none()
+        );
+        // Blocks whose used bits do not fit side by side share one transient window at the
+        // G-buffer's end, loaded and stored back around each primitive's writes.
+        let blocks = [(0, 23), (1, 23), (2, 23), (3, 23)];
+        assert_eq!(Windows::new(&blocks, 141, 180, &m), Err(2));
+        let t = Windows::transient(&blocks, 141, 180, &m).unwrap();
+        assert_eq!(t.windows, vec![(0, 141), (1, 141), (2, 141), (3, 141)]);
+        assert_eq!((t.end, t.span_end, t.transient), (141, 173, true));
+        let mut p = Program::new();
+        t.around(&mut p, 2, |p| p.instrs.push(Instr::LoadQee(0)));
+        t.store(&mut p);
+        assert_eq!(
+            p.instrs,
+            vec![
+                Instr::LoadBlock {
+                    base: 141,
+                    block: 2
+                },
+                Instr::LoadQee(0),
+                Instr::StoreBlock {
+                    base: 141,
+                    block: 2
+                }
+            ]
+        );
+        // Its load writes 32 bits: it must end at the reserve at most.
+        assert!(Windows::transient(&blocks, 149, 180, &m).is_none());
+        let mut p = Program::new();
+        w.around(&mut p, 1, |p| p.instrs.push(Instr::LoadQee(0)));
+        assert_eq!(
+            p.instrs,
+            vec![Instr::LoadQee(0)],
+            "a pass-long window needs no moves"
         );
         // A window past memory's top cannot be stored.
         assert_eq!(Windows::new(&[(4, 8)], 190, 200, &m), Err(4));
