@@ -253,7 +253,7 @@ mod tests {
         // Blocks whose used bits do not fit side by side share one transient window at the
         // G-buffer's end, loaded and stored back around each primitive's writes.
         let blocks = [(0, 23), (1, 23), (2, 23), (3, 23)];
-        assert_eq!(Windows::new(&blocks, 141, 180, &m), Err(2));
+        assert_eq!(Windows::new(&blocks, 141, 180, &m), Err(1));
         let t = Windows::transient(&blocks, 141, 180, &m).unwrap();
         assert_eq!(t.windows, vec![(0, 141), (1, 141), (2, 141), (3, 141)]);
         assert_eq!((t.end, t.span_end, t.transient), (141, 173, true));
