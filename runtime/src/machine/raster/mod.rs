@@ -216,9 +216,10 @@ impl MaterialFields {
 /// reserve are unspecified, and `E` is 1 everywhere at the end; each backing-store block a
 /// material present keeps fields in holds them (`window`: `GeometryProgram::windows` says
 /// where they were written). A field that is not built (a `perspective` varying deeper than
-/// a band, a `unit` one whose vertex values differ, the loaded `P`), or a block whose window
-/// finds no room below the reserve, is refused with E1210 naming the field; a sphere (coverage, depth and normal per pixel built, `sphere::emit_sphere`)
-/// with E1213 for what on it is not (its `uv`, an ellipsoid's normal, …) or E1211 (across
+/// a band, a `unit` one whose vertex values differ, the loaded `P`), or a block for which
+/// neither its own window nor the transient one finds room below the reserve, is refused with E1210 naming the field; a sphere (coverage, depth and normal per pixel built, `sphere::emit_sphere`)
+/// with E1213 for what on it is not (its perspective `uv`'s derivative numerators, an
+/// ellipsoid's normal, …) or E1211 (across
 /// the near or far plane) —
 /// when a primitive of theirs is binned in the region.
 pub fn geometry_program(

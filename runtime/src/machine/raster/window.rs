@@ -26,8 +26,15 @@
 //! (blocks the frame's saved G-buffer fills only after the geometry pass; 32-bit spans, the
 //! last pulled down to end at the reserve, since a load writes all 32), which a sphere whose
 //! own per-pixel fields (normal, `depth`) live in a block cannot do: E1213.
-//! A frame whose G-buffer leaves no room for the windows below the reserve is refused with
-//! E1210 naming the field.
+//!
+//! **Where they do not fit side by side**, every block shares one *transient* window, the 32
+//! bits at G ([`Windows::transient`]): a primitive whose material keeps block fields loads
+//! each such block into it, writes that block's fields, and stores it back
+//! ([`Windows::around`]) — the load–modify–store above, paid only in those regions. Nothing
+//! lives in it between primitives, so its load (all 32 bits of every pixel) clobbers nothing
+//! and a sphere's routine has the bits above G (what it makes per pixel must be on chip:
+//! E1213). A frame whose G-buffer leaves not even those 32 bits below the reserve is refused
+//! with E1210 naming the field.
 
 use ppsl_compiler::arch::Machine;
 use ppsl_compiler::arch::isa::{Addr, Instr, Program};
