@@ -40,6 +40,8 @@ pub mod sphere_uv;
 mod tests;
 pub mod window;
 
+use std::convert::Infallible;
+
 use ppsl_compiler::arch::Machine;
 use ppsl_compiler::arch::isa::{Field, Program};
 use ppsl_compiler::back::pxpl::MachineProgram;
@@ -220,10 +222,12 @@ impl MaterialFields {
 /// reserve are unspecified, and `E` is 1 everywhere at the end; each backing-store block a
 /// material present keeps fields in holds them (`window`: `GeometryProgram::windows` says
 /// where they were written). A field that is not built (a `unit` varying whose vertex
-/// values differ, the loaded `P`), or a block whose window
-/// finds no room below the reserve, is refused with E1210 naming the field (a `perspective`
-/// varying is built over up to `bands::MAX_BANDS` bands, its clamp given a scratch bit); a sphere (coverage, depth and normal per pixel built, `sphere::emit_sphere`)
-/// with E1213 for what on it is not (its `uv`, an ellipsoid's normal, …) or E1211 (across
+/// values differ, the loaded `P`), or a block for which neither its own window nor the
+/// transient one finds room below the reserve, is refused with E1210 naming the field (a
+/// `perspective` varying is built over up to `bands::MAX_BANDS` bands, its clamp given a
+/// scratch bit); a sphere (coverage, depth and normal per pixel built, `sphere::emit_sphere`)
+/// with E1213 for what on it is not (its perspective `uv`'s derivative numerators, an
+/// ellipsoid's normal, …) or E1211 (across
 /// the near or far plane) —
 /// when a primitive of theirs is binned in the region.
 pub fn geometry_program(
@@ -289,9 +293,27 @@ pub fn geometry_program(
         .max()
         .unwrap_or(0);
     let windows = region_windows(geometry, bins, scene, materials, layout, machine)?;
+    // A sphere that stores the G-buffer around its routine does so to blocks from here up:
+    // above the fields' blocks when transient windows write those during the pass.
+    let scratch_block = if windows.transient {
+        windows
+            .windows
+            .iter()
+            .map(|&(b, _)| b + 1)
+            .max()
+            .unwrap_or(0)
+    } else {
+        0
+    };
     let mut sphere_stats = Vec::new();
     // A bit no pixel keeps anything in: where a banded triangle saves its enable.
-    let scratch = Some(gbuffer_end.max(windows.end)).filter(|&b| b < layout.depth_start);
+    // (Above a transient window, which each primitive loads whole.)
+    let windows_top = if windows.transient {
+        Addr::try_from(windows.span_end).unwrap_or(Addr::MAX)
+    } else {
+        windows.end
+    };
+    let scratch = Some(gbuffer_end.max(windows_top)).filter(|&b| b < layout.depth_start);
     let mut band_totals = bands::BandTotals::default();
     for &id in bins {
         let prim = &geometry.primitives[id as usize];
@@ -348,6 +370,7 @@ pub fn geometry_program(
                         &plan.fields,
                         layout,
                         end,
+                        scratch_block,
                         machine,
                     )
                 };
@@ -366,10 +389,13 @@ pub fn geometry_program(
                 }
                 .map_err(|reason| GeometryError::SphereDepth { object, reason })?;
                 sphere_stats.push(stats);
-                for f in plan.fields.iter() {
-                    if let fields::FieldSource::Constant(raw) = f.source {
-                        emit::const_to_field(&mut p, f.start, u32::from(f.width), raw, false);
-                    }
+                if windows.transient {
+                    let Ok(()) = by_block(&mut p, &plan.fields, &windows, |p, group| {
+                        write_constants(p, group);
+                        Ok::<(), Infallible>(())
+                    });
+                } else {
+                    write_constants(&mut p, &plan.fields);
                 }
                 emit::const_to_field(
                     &mut p,
@@ -402,12 +428,32 @@ pub fn geometry_program(
             }
         }
         depth::test_and_write(&mut p, &t.setup.depth, layout);
-        let refusal = |(n, e): (usize, PlaneError)| {
-            let field = plan[n].name.clone();
+        let refusal = |(field, e): (String, PlaneError)| {
             let material = material.material.name.clone();
             plane_refusal(e, id, object, word, material, field)
         };
-        let banded = fields::emit_triangle(&mut p, t, &rr, plan, word).map_err(refusal)?;
+        // The fields left to the bands: those of the one group that has them (a transient
+        // window is loaded per block, so only the on-chip group may be banded after it).
+        let mut banded: Option<Vec<FieldPlan>> = None;
+        if windows.transient {
+            by_block(&mut p, plan, &windows, |p, group| {
+                let left = fields::emit_triangle(p, t, &rr, group, word)
+                    .map_err(|(n, e)| (group[n].name.clone(), e))?;
+                if left {
+                    if let Some(f) = group.iter().find(|f| f.block.is_some()) {
+                        return Err((f.name.clone(), PlaneError::BandsInBlock));
+                    }
+                    banded = Some(group.to_vec());
+                }
+                Ok(())
+            })
+            .map_err(refusal)?;
+        } else if fields::emit_triangle(&mut p, t, &rr, plan, word)
+            .map_err(|(n, e)| (plan[n].name.clone(), e))
+            .map_err(refusal)?
+        {
+            banded = Some(plan.to_vec());
+        }
         emit::const_to_field(
             &mut p,
             layout.material_start,
@@ -415,12 +461,14 @@ pub fn geometry_program(
             m as i64 + 1,
             false,
         );
-        if banded {
+        if let Some(group) = banded {
             p.comment(format!(
                 "triangle {id}: its perspective fields band by band"
             ));
             let mut q = Program::new();
-            let stats = bands::emit_banded(&mut q, t, &rr, plan, word, scratch).map_err(refusal)?;
+            let stats = bands::emit_banded(&mut q, t, &rr, &group, word, scratch)
+                .map_err(|(n, e)| (group[n].name.clone(), e))
+                .map_err(refusal)?;
             band_totals.add(&stats, machine.program_clocks(&q));
             place::append(&mut p, &q);
         }
@@ -439,11 +487,10 @@ pub fn geometry_program(
             u32::from(layout.material_bits),
             m as i64 + 1,
         );
-        for f in &fields.per_region {
-            if let fields::FieldSource::Constant(raw) = f.source {
-                emit::const_to_field(&mut p, f.start, u32::from(f.width), raw, false);
-            }
-        }
+        let Ok(()) = by_block(&mut p, &fields.per_region, &windows, |p, group| {
+            write_constants(p, group);
+            Ok::<(), Infallible>(())
+        });
     }
     if !windows.is_empty() {
         p.comment("the windows to their backing-store blocks");
@@ -504,6 +551,15 @@ fn plane_refusal(
                  its band planes need more precision than f64 coefficients give (not built)",
                 bands::MAX_BANDS,
                 bands::MAX_BANDS
+            ),
+        },
+        PlaneError::BandsInBlock => GeometryError::Field {
+            material,
+            field,
+            reason: format!(
+                "on triangle {id} of object {object} the field spans several bands of the \
+                 perspective denominator and is kept in a backing-store block whose region \
+                 loads it per primitive through the transient window (not built)"
             ),
         },
         PlaneError::Clamped => GeometryError::Field {
@@ -628,7 +684,10 @@ fn region_windows(
         .map(|e| e.start + e.width)
         .max()
         .unwrap_or(0);
-    Windows::new(&used, gbuffer_end, layout.depth_start, machine).map_err(|b| {
+    let side_by_side = Windows::new(&used, gbuffer_end, layout.depth_start, machine);
+    side_by_side.or_else(|b| {
+        Windows::transient(&used, gbuffer_end, layout.depth_start, machine).ok_or(b)
+    }).map_err(|b| {
         let (m, e) = materials
             .iter()
             .zip(&present)
@@ -670,6 +729,22 @@ fn sphere_around_windows(
     machine: &Machine,
     emit: impl Fn(&mut Program, u16) -> Result<sphere::SphereStats, String>,
 ) -> Result<sphere::SphereStats, String> {
+    let per_pixel_in_block = plans
+        .iter()
+        .any(|f| f.block.is_some() && !matches!(f.source, fields::FieldSource::Constant(_)));
+    if windows.transient {
+        // Nothing lives in a transient window between primitives: the routine has the bits
+        // above the G-buffer; what it makes per pixel must be on chip.
+        if per_pixel_in_block {
+            return Err(
+                "a field it makes per pixel is kept in a backing-store block whose \
+                        window is loaded per primitive, which its routine's scratch would \
+                        overwrite (not built)"
+                    .into(),
+            );
+        }
+        return emit(p, gbuffer_end);
+    }
     let mut q = Program::new();
     let first = match emit(&mut q, windows.end.max(gbuffer_end)) {
         Ok(stats) => {
@@ -678,10 +753,7 @@ fn sphere_around_windows(
         }
         Err(e) => e,
     };
-    if plans
-        .iter()
-        .any(|f| f.block.is_some() && !matches!(f.source, fields::FieldSource::Constant(_)))
-    {
+    if per_pixel_in_block {
         return Err(first);
     }
     let low = u32::from(gbuffer_end).div_ceil(machine.block_bits.max(1));
@@ -698,6 +770,37 @@ fn sphere_around_windows(
     stats.clocks += 2 * saved;
     stats.stored = true;
     Ok(stats)
+}
+
+/// The per-object constants among `fields` into their bits.
+fn write_constants(p: &mut Program, fields: &[FieldPlan]) {
+    for f in fields {
+        if let fields::FieldSource::Constant(raw) = f.source {
+            emit::const_to_field(p, f.start, u32::from(f.width), raw, false);
+        }
+    }
+}
+
+/// `emit` over `fields` grouped by where they live: the on-chip ones first, then each
+/// backing-store block's inside its window (`Windows::around`: a transient window is loaded
+/// and stored back around them).
+fn by_block<E>(
+    p: &mut Program,
+    fields: &[FieldPlan],
+    windows: &Windows,
+    mut emit: impl FnMut(&mut Program, &[FieldPlan]) -> Result<(), E>,
+) -> Result<(), E> {
+    let mut blocks: Vec<Option<u16>> = fields.iter().map(|f| f.block).collect();
+    blocks.sort_unstable();
+    blocks.dedup();
+    for b in blocks {
+        let group: Vec<FieldPlan> = fields.iter().filter(|f| f.block == b).cloned().collect();
+        match b {
+            None => emit(p, &group)?,
+            Some(b) => windows.around(p, b, |p| emit(p, &group))?,
+        }
+    }
+    Ok(())
 }
 
 /// Whether `m`'s layout keeps a field in the backing store.
