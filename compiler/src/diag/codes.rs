@@ -124,6 +124,7 @@ codes! {
     PastLimit = "E1103", Error, "an input larger than the command supports (a texture, a number of random pixels)";
     UnknownCode = "E1104", Error, "`--explain` of a code that does not exist";
     BadMicrocode = "E1105", Error, "an error in a hand-written microcode file (`ppsl asm`)";
+    SweepMerge = "E1106", Error, "files given to `bench sweep --merge` that are not the slices of one sweep: not a sweep's JSON, another sweep's scene, machine, shaders or axes, a row twice or a row missing";
 
     // Rendering frames.
     BackendNotYet = "E1200", Error, "a rendering backend that is not built yet";

@@ -3,10 +3,12 @@
 //! the paper's timing table beside the compiled shaders ([`paper`], `ppsl bench paper`; its
 //! geometry rows from the machine's geometry pass, [`geometry`]), the
 //! JIT against hand-written Rust and the interpreter ([`jit`], `ppsl bench jit`) and the
-//! machine compiler's speed ([`compile`], `ppsl bench compile`).
+//! machine compiler's speed ([`compile`], `ppsl bench compile`); the design-space sweep of
+//! the library over other machines ([`sweep`], `ppsl bench sweep`).
 
 pub mod compile;
 pub mod geometry;
 pub mod jit;
 pub mod paper;
 pub mod sim;
+pub mod sweep;

@@ -61,7 +61,7 @@ pub fn run(args: &FuzzArgs, global: &GlobalArgs, reporter: &Reporter) -> CliResu
     let mut m = machine(global, reporter)?;
     // The machine program does not depend on the array: a small one makes each program's
     // simulated region cheap, unless the user asked for an array.
-    if global.array.is_none() && global.machine.is_none() {
+    if global.array.is_empty() && global.machine.is_none() {
         m.array_width = 8;
         m.array_height = 8;
     }
@@ -72,7 +72,7 @@ pub fn run(args: &FuzzArgs, global: &GlobalArgs, reporter: &Reporter) -> CliResu
         random_pixels: args.pixels,
         // The user's memory applies to every program; without one, every eighth program
         // also tries a small memory.
-        small_memories: global.bits.is_none() && global.machine.is_none(),
+        small_memories: global.bits.is_empty() && global.machine.is_none(),
         threads: args.threads.unwrap_or(defaults.threads),
         ..defaults
     };

@@ -205,9 +205,40 @@ pub fn refuse_bindings(global: &GlobalArgs, command: &str) -> CliResult {
     Ok(())
 }
 
+/// The one value of a machine or output flag that takes a list only in `bench sweep`
+/// (`None` when the flag is not given); a list anywhere else is refused, since a command
+/// that runs on one machine would otherwise pick one of them silently.
+pub fn one<T: Clone + std::fmt::Display>(values: &[T], flag: &str) -> CliResult<Option<T>> {
+    match values {
+        [] => Ok(None),
+        [v] => Ok(Some(v.clone())),
+        _ => {
+            let list: Vec<String> = values.iter().map(T::to_string).collect();
+            Err(CliError::usage(
+                Code::BadOption,
+                format!(
+                    "`{flag} {}`: one value here (a list is for `bench sweep`)",
+                    list.join(",")
+                ),
+            ))
+        }
+    }
+}
+
+/// The output precision of `--output-bits` (8 without it), not yet range-checked.
+pub fn output_bits(global: &GlobalArgs) -> CliResult<u32> {
+    Ok(one(&global.output_bits, "--output-bits")?.unwrap_or(8))
+}
+
 /// The accuracy target of `--output-bits` (1..=16).
 pub fn target(global: &GlobalArgs) -> CliResult<Accuracy> {
-    match u8::try_from(global.output_bits) {
+    accuracy(output_bits(global)?)
+}
+
+/// The accuracy target of `output_bits` output bits (1..=16), or the usage error of
+/// `--output-bits` outside that range.
+pub fn accuracy(output_bits: u32) -> CliResult<Accuracy> {
+    match u8::try_from(output_bits) {
         Ok(output_bits) if (1..=16).contains(&output_bits) => Ok(Accuracy {
             output_bits,
             ..Accuracy::default()
@@ -215,8 +246,7 @@ pub fn target(global: &GlobalArgs) -> CliResult<Accuracy> {
         _ => Err(CliError::usage(
             Code::BadOption,
             format!(
-                "`--output-bits {}`: the output precision must be 1 to 16 bits",
-                global.output_bits
+                "`--output-bits {output_bits}`: the output precision must be 1 to 16 bits"
             ),
         )),
     }
@@ -230,12 +260,17 @@ pub fn machine(global: &GlobalArgs, reporter: &Reporter) -> CliResult<Machine> {
         None => Machine::default(),
     };
     let overrides = MachineOverrides {
-        bits: global.bits,
-        array: global.array.clone(),
-        renderers: global.renderers,
+        bits: one(&global.bits, "--bits")?,
+        array: one(&global.array, "--array")?,
+        renderers: one(&global.renderers, "--renderers")?,
         clock_mhz: global.clock_mhz,
     };
-    base.apply_overrides(&overrides).map_err(|e| {
+    apply(base, &overrides)
+}
+
+/// `base` with `overrides` applied, a bad value the usage error of its flag.
+pub fn apply(base: Machine, overrides: &MachineOverrides) -> CliResult<Machine> {
+    base.apply_overrides(overrides).map_err(|e| {
         let message = match e {
             MachineError::Invalid { field, message } => {
                 format!("{}: {message}", flag_of_field(field))

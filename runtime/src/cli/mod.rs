@@ -27,6 +27,7 @@ pub mod bench_compile;
 pub mod bench_jit;
 pub mod bench_paper;
 pub mod bench_sim;
+pub mod bench_sweep;
 
 /// Exit status for success (warnings allowed).
 pub const EXIT_OK: u8 = 0;
@@ -80,22 +81,25 @@ pub struct GlobalArgs {
     /// 224 on light squares, 32 on dark ones).
     #[arg(long = "texture", global = true, value_name = "NAME=FILE.png")]
     pub texture: Vec<String>,
-    /// Output precision in bits per channel, 1..=16.
-    #[arg(long, global = true, default_value_t = 8, value_name = "N")]
-    pub output_bits: u32,
+    /// Output precision in bits per channel, 1..=16 [default: 8] (`bench sweep`: a
+    /// comma-separated list of them).
+    #[arg(long, global = true, value_delimiter = ',', value_name = "N")]
+    pub output_bits: Vec<u32>,
     /// A machine description (TOML, the fields of docs/cli.md); the flags below override its
     /// fields. Default: Pixel-Planes 5.
     #[arg(long, global = true, value_name = "FILE.toml")]
     pub machine: Option<PathBuf>,
-    /// Bits of on-chip memory per pixel processor, 1..=60000 [default: 208].
-    #[arg(long, global = true, value_name = "N")]
-    pub bits: Option<u32>,
-    /// Array size of one renderer, WxH, each side 1..=8192 [default: 128x128].
-    #[arg(long, global = true, value_name = "WxH")]
-    pub array: Option<String>,
-    /// Number of renderers, 1..=65536 [default: 16].
-    #[arg(long, global = true, value_name = "N")]
-    pub renderers: Option<u32>,
+    /// Bits of on-chip memory per pixel processor, 1..=60000 [default: 208] (`bench sweep`:
+    /// a comma-separated list).
+    #[arg(long, global = true, value_delimiter = ',', value_name = "N")]
+    pub bits: Vec<u32>,
+    /// Array size of one renderer, WxH, each side 1..=8192 [default: 128x128] (`bench sweep`:
+    /// a comma-separated list).
+    #[arg(long, global = true, visible_alias = "arrays", value_delimiter = ',', value_name = "WxH")]
+    pub array: Vec<String>,
+    /// Number of renderers, 1..=65536 [default: 16] (`bench sweep`: a comma-separated list).
+    #[arg(long, global = true, value_delimiter = ',', value_name = "N")]
+    pub renderers: Vec<u32>,
     /// Clock of the pixel processors in MHz, above 0 [default: 40].
     #[arg(long, global = true, value_name = "F")]
     pub clock_mhz: Option<f64>,
@@ -141,7 +145,8 @@ pub enum Command {
     Render(RenderArgs),
     /// Run a shader through every oracle and compare.
     Validate(ValidateArgs),
-    /// Benchmarks: the paper's table, the JIT, the simulator, the machine compiler's speed.
+    /// Benchmarks: the paper's table, the JIT, the simulator, the machine compiler's speed,
+    /// the design-space sweep.
     Bench(BenchArgs),
     /// Print the source with clocks and bits per line.
     Profile(ProfileArgs),
@@ -317,6 +322,10 @@ pub struct FuzzArgs {
 }
 
 #[derive(Debug, Args)]
+#[command(after_help = "bench sweep: the machine axes are the comma-separated lists of --bits, --array (--arrays), \
+--renderers and --output-bits [default: 128,160,208,256,512; 64x64,128x128,256x256; 8,16,32; 8,10,12] \
+and --backing-store [default: on,off]; --machine and --clock-mhz set the base machine they vary.\n\
+Exit status: 0 ok, 1 errors in the input (a shader, the scene; E1106: --merge files that are not one sweep), 2 bad usage.")]
 pub struct BenchArgs {
     /// Which benchmark.
     #[arg(value_enum)]
@@ -324,6 +333,52 @@ pub struct BenchArgs {
     /// Text, or one JSON document.
     #[arg(long, value_enum, default_value_t = OutputFormat::Text)]
     pub format: OutputFormat,
+    /// sweep: the scene whose modeled frame time each row gives, every material shaded by
+    /// the row's shader [default: the library's scenes/teapot.toml].
+    #[arg(long, value_name = "SCENE.toml")]
+    pub scene: Option<PathBuf>,
+    /// sweep: the library shaders to sweep, by file stem (e.g. `phong,toon`) [default: every
+    /// shaders/*.ppsl].
+    #[arg(long, value_delimiter = ',', value_name = "NAMES")]
+    pub shaders: Vec<String>,
+    /// sweep: the backing store, on (the base machine's, 4,096 bits on Pixel-Planes 5), off
+    /// (none), or both [default: on,off].
+    #[arg(long, value_delimiter = ',', value_enum, value_name = "on|off")]
+    pub backing_store: Vec<OnOff>,
+    /// sweep: run the K-th of N contiguous slices of the rows (1 ≤ K ≤ N); `--merge` joins
+    /// the slices' JSON.
+    #[arg(long, value_name = "K/N")]
+    pub shard: Option<String>,
+    /// sweep: join the JSON of shards of one sweep (checked: the same scene, base machine,
+    /// shaders and axes, every row exactly once) instead of running one.
+    #[arg(long, num_args = 1.., value_name = "FILE.json")]
+    pub merge: Vec<PathBuf>,
+    /// sweep: also write a PNG of frame time against memory bits, one line per shader.
+    #[arg(long, value_name = "OUT.png")]
+    pub plot: Option<PathBuf>,
+}
+
+/// A backing store swept on or off.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum OnOff {
+    On,
+    Off,
+}
+
+impl BenchArgs {
+    /// The first sweep-only flag given, for the benchmarks that take none.
+    fn sweep_flag(&self) -> Option<&'static str> {
+        [
+            ("--scene", self.scene.is_some()),
+            ("--shaders", !self.shaders.is_empty()),
+            ("--backing-store", !self.backing_store.is_empty()),
+            ("--shard", self.shard.is_some()),
+            ("--merge", !self.merge.is_empty()),
+            ("--plot", self.plot.is_some()),
+        ]
+        .into_iter()
+        .find_map(|(flag, given)| given.then_some(flag))
+    }
 }
 
 /// The benchmarks.
@@ -337,6 +392,9 @@ pub enum BenchKind {
     Sim,
     /// How long making each library shader's machine program takes.
     Compile,
+    /// The library compiled and timed on other machines: memory, backing store, array,
+    /// renderers, output bits.
+    Sweep,
 }
 
 #[derive(Debug, Args)]
@@ -468,7 +526,16 @@ fn dispatch(cli: &Cli, reporter: &diagnostics::Reporter) -> CliResult {
         Command::Bench(args) => {
             inputs::refuse_bindings(global, "bench")?;
             let format = args.format;
+            if args.which != BenchKind::Sweep
+                && let Some(flag) = args.sweep_flag()
+            {
+                return Err(CliError::usage(
+                    ppsl_compiler::diag::Code::BadOption,
+                    format!("`{flag}` is for `bench sweep` only"),
+                ));
+            }
             match args.which {
+                BenchKind::Sweep => bench_sweep::run(args, global, reporter),
                 BenchKind::Jit => bench_jit::run(format, reporter),
                 BenchKind::Paper => bench_paper::run(&inputs::machine(global, reporter)?, format),
                 BenchKind::Compile => {

@@ -62,7 +62,7 @@ pub fn run(args: &RenderArgs, global: &GlobalArgs, reporter: &Reporter) -> CliRe
     }
     let machine = super::inputs::machine(global, reporter)?;
     let mut renderer = renderer
-        .output_bits(global.output_bits)
+        .output_bits(super::inputs::output_bits(global)?)
         .machine(&machine)
         .geometry(geometry_source(args.geometry));
     if let Some(n) = args.threads {

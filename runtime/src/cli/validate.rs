@@ -137,7 +137,7 @@ fn run_scene(args: &ValidateArgs, global: &GlobalArgs, reporter: &Reporter) -> C
     }
     let machine = machine(global, reporter)?;
     let mut renderer = renderer
-        .output_bits(global.output_bits)
+        .output_bits(super::inputs::output_bits(global)?)
         .machine(&machine)
         .machine_options(MachineOptions {
             geometry: super::render::geometry_source(args.geometry),

@@ -390,7 +390,7 @@ fn blocks_of(program: &MachineProgram, stores: bool) -> HashSet<u16> {
 
 /// Refuses a frame whose passes' backing-store blocks collide with the blocks the frame
 /// keeps (its saved G-buffer and its copies of the passes' G-buffer blocks).
-fn check_blocks(passes: &[PassProgram], saved: &SavedGBuffer) -> Result<(), MachineFrameError> {
+pub fn check_blocks(passes: &[PassProgram], saved: &SavedGBuffer) -> Result<(), MachineFrameError> {
     let reserved: HashSet<u16> = saved.reserved_blocks().into_iter().collect();
     for p in passes {
         let mut used = blocks_of(&p.program, false);
