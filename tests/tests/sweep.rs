@@ -71,9 +71,11 @@ fn a_small_sweep_as_recorded_and_its_shards_join_to_it() {
         // A program's figures, or the code that refused it; never both.
         assert_eq!(r.clocks.is_some(), r.refused.is_none(), "{r:?}");
         assert_eq!(r.frame_us.is_some(), r.frame_refused.is_none(), "{r:?}");
-        // Without a store the frame cannot save its G-buffer, nor can a program spill.
+        // Without a store the frame cannot save its G-buffer (or its program does not fit
+        // unspilled: the out-of-memory refusal), nor can a program spill.
         if !r.backing_store {
-            assert_eq!(r.frame_refused.as_deref(), Some("E1205"), "{r:?}");
+            let want = if r.refused.is_some() { "E0900" } else { "E1205" };
+            assert_eq!(r.frame_refused.as_deref(), Some(want), "{r:?}");
             assert!(r.spill_blocks.is_none_or(|b| b == 0), "{r:?}");
         }
     }
@@ -152,9 +154,11 @@ fn the_plot_is_drawn(whole: &Sweep) {
     let img = sweep::plot(whole);
     assert_eq!((img.width(), img.height()), PLOT_SIZE);
     let count = |c: [u8; 3]| img.pixels().filter(|p| p.0 == c).count();
-    // The key's swatch (14 × 8) and at least the line's two points (5 × 5 each).
-    assert!(count([230, 90, 80]) >= 14 * 8 + 2 * 25, "phong's line");
-    assert!(count([90, 170, 240]) >= 14 * 8 + 2 * 25, "toon's line");
+    // The key's swatch (14 × 8) and the points (5 × 5 each): phong's frame at 128 bits is
+    // refused (the frame's own bits leave it too little memory), toon's two are joined by
+    // a line.
+    assert!(count([230, 90, 80]) >= 14 * 8 + 25, "phong's point");
+    assert!(count([90, 170, 240]) >= 14 * 8 + 2 * 25 + 100, "toon's line");
     assert!(count([235, 235, 235]) > 500, "the axes' labels");
     let path = std::env::temp_dir().join(format!("ppsl-sweep-plot-{}.png", std::process::id()));
     ppsl_runtime::picture::save_png(&img, &path).unwrap();
@@ -163,10 +167,10 @@ fn the_plot_is_drawn(whole: &Sweep) {
     let _ = std::fs::remove_file(&path);
 }
 
-/// A small scene of two materials over six 64×64 regions, some of them empty.
+/// A small scene of two materials over eight 64×64 regions, the outer columns empty.
 const SCENE: &str = r#"
 [screen]
-width = 192
+width = 256
 height = 128
 
 [camera]
@@ -175,12 +179,12 @@ look_at = [0.0, 0.0, 0.0]
 fov_y_deg = 30.0
 
 [[object]]
-sphere = { center = [-0.6, 0.2, 0.0], radius = 0.45 }
+sphere = { center = [-0.6, 0.2, 0.0], radius = 0.3 }
 material = "a"
 
 [[object]]
 mesh = "../models/teapot.obj"
-fit = 0.5
+fit = 0.4
 translate = [0.7, -0.2, 0.0]
 material = "b"
 
@@ -254,7 +258,9 @@ fn frame_times_are_the_rendered_frames() {
                 assert_eq!(stats.passes.len(), 1, "{array}");
                 let costs: FrameCosts = costs.unwrap();
                 let flags = coverage.regions(0).unwrap();
-                assert!(flags.contains(&false) && flags.contains(&true), "{array}");
+                assert!(flags.contains(&true), "{array}");
+                // At 64×64 the outer columns of regions are empty: they cost the store alone.
+                assert_eq!(array == "64x64", flags.contains(&false), "{array}: {flags:?}");
                 let model: Vec<_> = flags.iter().map(|&c| costs.region(c)).collect();
                 assert_eq!(model, stats.regions, "{array}");
                 assert_eq!(row.frame_us, Some(stats.time.frame_us), "{array}");

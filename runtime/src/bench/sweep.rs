@@ -808,10 +808,10 @@ pub fn plot(sweep: &Sweep) -> image::RgbImage {
         c.text(x - i64::from(lw) / 2, area.bottom() + 8, &label, 1, INK);
     }
     c.text(area.x, area.bottom() + 24, "memory bits per pixel processor", 1, INK);
-    c.text(area.x - 70, area.y - 24, "frame us", 1, INK);
+    c.text(area.x - 70, area.y - 16, "frame us", 1, INK);
     let (array, renderers) = plot_machine(&sweep.plan.axes);
     let title = format!("{}: modeled frame time against memory", sweep.plan.scene);
-    c.text(area.x, 10, &Canvas::fit(&title, w - 100, 1), 1, INK);
+    c.text(area.x, 8, &Canvas::fit(&title, w - 100, 1), 1, INK);
     let store = sweep.plan.axes.backing_store.contains(&true) || sweep.plan.axes.backing_store.is_empty();
     let caption = format!(
         "backing store {}, {array} array, {renderers} renderers; a gap: the frame is refused",
