@@ -60,7 +60,11 @@ fn one_row_in_json_and_text_with_its_plot_and_its_merge() {
     assert!(row["clocks"].as_u64().unwrap() > 0, "{row}");
     assert!(row["frame_us"].as_f64().unwrap() > 0.0, "{row}");
     let png = std::fs::read(&plot).unwrap();
-    assert!(png.len() > 1000 && png.starts_with(b"\x89PNG"), "{}", png.len());
+    assert!(
+        png.len() > 1000 && png.starts_with(b"\x89PNG"),
+        "{}",
+        png.len()
+    );
 
     // The only shard of one is the sweep.
     let mut args = ONE_ROW.to_vec();
@@ -77,7 +81,10 @@ fn one_row_in_json_and_text_with_its_plot_and_its_merge() {
     let f = file.to_str().unwrap();
     let (code, merged, err) = ppsl(&["bench", "sweep", "--merge", f, "--format", "json"]);
     assert_eq!(code, 0, "{err}");
-    assert_eq!(serde_json::from_str::<serde_json::Value>(&merged).unwrap(), v);
+    assert_eq!(
+        serde_json::from_str::<serde_json::Value>(&merged).unwrap(),
+        v
+    );
     let (code, _, err) = ppsl(&["bench", "sweep", "--merge", f, f]);
     assert_eq!(code, 1, "{err}");
     assert!(err.contains("E1106") && err.contains("in both"), "{err}");
@@ -85,7 +92,10 @@ fn one_row_in_json_and_text_with_its_plot_and_its_merge() {
     std::fs::write(&junk, "{\"rows\": 3}").unwrap();
     let (code, _, err) = ppsl(&["bench", "sweep", "--merge", f, junk.to_str().unwrap()]);
     assert_eq!(code, 1, "{err}");
-    assert!(err.contains("E1106") && err.contains("not a sweep"), "{err}");
+    assert!(
+        err.contains("E1106") && err.contains("not a sweep"),
+        "{err}"
+    );
     let (code, _, err) = ppsl(&["bench", "sweep", "--merge", f, "--bits", "128"]);
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("E1101") && err.contains("--bits"), "{err}");
@@ -107,10 +117,20 @@ fn bad_axes_and_flags_are_usage_errors() {
         (&["bench", "sweep", "--bits", "64,64"], "given twice"),
         (&["bench", "sweep", "--array", "64"], "--array"),
         (&["bench", "sweep", "--backing-store", "maybe"], "maybe"),
-        (&["bench", "paper", "--plot", "x.png"], "`--plot` is for `bench sweep` only"),
+        (
+            &["bench", "paper", "--plot", "x.png"],
+            "`--plot` is for `bench sweep` only",
+        ),
         (&["bench", "paper", "--bits", "128,208"], "one value here"),
         (
-            &["build", "shaders/phong.ppsl", "--emit", "stats", "--output-bits", "8,10"],
+            &[
+                "build",
+                "shaders/phong.ppsl",
+                "--emit",
+                "stats",
+                "--output-bits",
+                "8,10",
+            ],
             "one value here",
         ),
     ] {

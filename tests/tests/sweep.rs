@@ -10,8 +10,7 @@ use std::path::{Path, PathBuf};
 use ppsl_compiler::arch::Machine;
 use ppsl_compiler::span::SourceMap;
 use ppsl_runtime::bench::sweep::{
-    self, Axes, FrameCosts, MergeError, PLOT_SIZE, Plan, SceneCoverage, Shard, Sweep,
-    SweepShader,
+    self, Axes, FrameCosts, MergeError, PLOT_SIZE, Plan, SceneCoverage, Shard, Sweep, SweepShader,
 };
 use ppsl_runtime::frame::FrameOptions;
 use ppsl_runtime::frame::machine::{
@@ -74,7 +73,11 @@ fn a_small_sweep_as_recorded_and_its_shards_join_to_it() {
         // Without a store the frame cannot save its G-buffer (or its program does not fit
         // unspilled: the out-of-memory refusal), nor can a program spill.
         if !r.backing_store {
-            let want = if r.refused.is_some() { "E0900" } else { "E1205" };
+            let want = if r.refused.is_some() {
+                "E0900"
+            } else {
+                "E1205"
+            };
             assert_eq!(r.frame_refused.as_deref(), Some(want), "{r:?}");
             assert!(r.spill_blocks.is_none_or(|b| b == 0), "{r:?}");
         }
@@ -85,10 +88,7 @@ fn a_small_sweep_as_recorded_and_its_shards_join_to_it() {
     assert_eq!(phong.fits_bits, Some(208), "{phong:?}");
     assert!(phong.below[0].spill_blocks.unwrap() > 0, "{phong:?}");
     assert!(phong.below[0].clocks.unwrap() > phong.fits_clocks.unwrap());
-    insta::assert_snapshot!(
-        "sweep-small",
-        serde_json::to_string_pretty(&whole).unwrap()
-    );
+    insta::assert_snapshot!("sweep-small", serde_json::to_string_pretty(&whole).unwrap());
     // Three shards, each run on its own, joined: the whole sweep, row for row.
     let parts: Vec<(String, Sweep)> = (1..=3)
         .map(|k| {
@@ -102,7 +102,12 @@ fn a_small_sweep_as_recorded_and_its_shards_join_to_it() {
     let reread: Vec<(String, Sweep)> = parts
         .iter()
         .rev()
-        .map(|(n, p)| (n.clone(), sweep::parse(n, &serde_json::to_string(p).unwrap()).unwrap()))
+        .map(|(n, p)| {
+            (
+                n.clone(),
+                sweep::parse(n, &serde_json::to_string(p).unwrap()).unwrap(),
+            )
+        })
         .collect();
     assert_eq!(sweep::merge(&reread).unwrap(), whole);
 
@@ -141,7 +146,10 @@ fn merge_refusals(parts: &[(String, Sweep)]) {
     let mut foreign = parts.to_vec();
     foreign[0].1.rows[0].memory_bits = 999;
     let e = sweep::merge(&foreign).unwrap_err();
-    assert!(matches!(&e, MergeError::Foreign { row, .. } if row.contains("999 bits")), "{e}");
+    assert!(
+        matches!(&e, MergeError::Foreign { row, .. } if row.contains("999 bits")),
+        "{e}"
+    );
     assert_eq!(sweep::merge(&[]).unwrap_err(), MergeError::Empty);
     assert!(matches!(
         sweep::parse("x.json", "{\"rows\": []}").unwrap_err(),
@@ -158,7 +166,10 @@ fn the_plot_is_drawn(whole: &Sweep) {
     // refused (the frame's own bits leave it too little memory), toon's two are joined by
     // a line.
     assert!(count([230, 90, 80]) >= 14 * 8 + 25, "phong's point");
-    assert!(count([90, 170, 240]) >= 14 * 8 + 2 * 25 + 100, "toon's line");
+    assert!(
+        count([90, 170, 240]) >= 14 * 8 + 2 * 25 + 100,
+        "toon's line"
+    );
     assert!(count([235, 235, 235]) > 500, "the axes' labels");
     let path = std::env::temp_dir().join(format!("ppsl-sweep-plot-{}.png", std::process::id()));
     ppsl_runtime::picture::save_png(&img, &path).unwrap();
@@ -249,9 +260,15 @@ fn frame_times_are_the_rendered_frames() {
             &coverage.view,
             ppsl_compiler::analysis::Accuracy::default(),
         );
-        let row = &sweep::run(&plan, None, std::slice::from_ref(&phong), &scene, &|_, _| {})
-            .unwrap()
-            .rows[0];
+        let row = &sweep::run(
+            &plan,
+            None,
+            std::slice::from_ref(&phong),
+            &scene,
+            &|_, _| {},
+        )
+        .unwrap()
+        .rows[0];
         match rendered {
             Ok(frame) => {
                 let stats = frame.frame.stats.machine.unwrap();
@@ -260,7 +277,11 @@ fn frame_times_are_the_rendered_frames() {
                 let flags = coverage.regions(0).unwrap();
                 assert!(flags.contains(&true), "{array}");
                 // At 64×64 the outer columns of regions are empty: they cost the store alone.
-                assert_eq!(array == "64x64", flags.contains(&false), "{array}: {flags:?}");
+                assert_eq!(
+                    array == "64x64",
+                    flags.contains(&false),
+                    "{array}: {flags:?}"
+                );
                 let model: Vec<_> = flags.iter().map(|&c| costs.region(c)).collect();
                 assert_eq!(model, stats.regions, "{array}");
                 assert_eq!(row.frame_us, Some(stats.time.frame_us), "{array}");

@@ -34,8 +34,8 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::frame::machine::{
-    PassProgram, RegionClocks, SavedGBuffer, check_blocks, region::readout_clocks,
-    select_program, timing,
+    PassProgram, RegionClocks, SavedGBuffer, check_blocks, region::readout_clocks, select_program,
+    timing,
 };
 use crate::frame::material::FrameMaterial;
 use crate::geometry::Geometry;
@@ -385,9 +385,9 @@ impl SweepShader {
         let material = FrameMaterial::with_defaults(&name, surface).map_err(|d| {
             format!(
                 "`{name}`: {}",
-                d.iter().next().map_or("cannot be bound".into(), |d| d
-                    .message
-                    .clone())
+                d.iter()
+                    .next()
+                    .map_or("cannot be bound".into(), |d| d.message.clone())
             )
         })?;
         Ok(SweepShader { name, material })
@@ -395,10 +395,21 @@ impl SweepShader {
 }
 
 /// The shader's own program on a machine at `target`.
-fn own_program(shader: &SweepShader, machine: &Machine, target: Accuracy) -> Result<MachineProgram, String> {
+fn own_program(
+    shader: &SweepShader,
+    machine: &Machine,
+    target: Accuracy,
+) -> Result<MachineProgram, String> {
     let m = &shader.material;
-    compile_machine_textured(&m.surface, &m.binding, &m.textures, machine, &View::default(), target)
-        .map_err(|d| first_code(&d))
+    compile_machine_textured(
+        &m.surface,
+        &m.binding,
+        &m.textures,
+        machine,
+        &View::default(),
+        target,
+    )
+    .map_err(|d| first_code(&d))
 }
 
 /// Runs the rows of `plan` that `shard` picks (all without one), `shaders` in the plan's
@@ -786,7 +797,12 @@ pub fn plot(sweep: &Sweep) -> image::RgbImage {
         .flat_map(|(_, rows)| rows.iter().filter_map(|r| r.frame_us))
         .fold(0.0f64, f64::max);
     let ticks = nice_ticks(top * 1.05, 6);
-    let y_top = ticks.last().copied().filter(|&t| t >= top).unwrap_or(top).max(1.0);
+    let y_top = ticks
+        .last()
+        .copied()
+        .filter(|&t| t >= top)
+        .unwrap_or(top)
+        .max(1.0);
     let x_of = |b: u32| {
         let span = f64::from(hi.saturating_sub(lo).max(1));
         area.x + ((f64::from(b.saturating_sub(lo)) / span) * f64::from(area.w - 1)).round() as i64
@@ -807,17 +823,30 @@ pub fn plot(sweep: &Sweep) -> image::RgbImage {
         let lw = crate::picture::font::text_width(&label, 1);
         c.text(x - i64::from(lw) / 2, area.bottom() + 8, &label, 1, INK);
     }
-    c.text(area.x, area.bottom() + 24, "memory bits per pixel processor", 1, INK);
+    c.text(
+        area.x,
+        area.bottom() + 24,
+        "memory bits per pixel processor",
+        1,
+        INK,
+    );
     c.text(area.x - 70, area.y - 16, "frame us", 1, INK);
     let (array, renderers) = plot_machine(&sweep.plan.axes);
     let title = format!("{}: modeled frame time against memory", sweep.plan.scene);
     c.text(area.x, 8, &Canvas::fit(&title, w - 100, 1), 1, INK);
-    let store = sweep.plan.axes.backing_store.contains(&true) || sweep.plan.axes.backing_store.is_empty();
+    let store =
+        sweep.plan.axes.backing_store.contains(&true) || sweep.plan.axes.backing_store.is_empty();
     let caption = format!(
         "backing store {}, {array} array, {renderers} renderers; a gap: the frame is refused",
         if store { "on" } else { "off" }
     );
-    c.text(area.x, area.bottom() + 40, &Canvas::fit(&caption, w - 100, 1), 1, INK);
+    c.text(
+        area.x,
+        area.bottom() + 40,
+        &Canvas::fit(&caption, w - 100, 1),
+        1,
+        INK,
+    );
     let key_x = area.right() + 20;
     for (i, (name, rows)) in lines.iter().enumerate() {
         let colour = LINE_COLOURS[i % LINE_COLOURS.len()];

@@ -17,8 +17,8 @@ use super::output::{print, print_json};
 use super::{BenchArgs, GlobalArgs, OnOff, OutputFormat};
 use ppsl_runtime::bench::jit::{find_library, library_files};
 use ppsl_runtime::bench::sweep::{
-    self, Axes, Fit, Plan, Shard, Sweep, SweepShader, DEFAULT_ARRAYS, DEFAULT_BITS,
-    DEFAULT_OUTPUT_BITS, DEFAULT_RENDERERS,
+    self, Axes, DEFAULT_ARRAYS, DEFAULT_BITS, DEFAULT_OUTPUT_BITS, DEFAULT_RENDERERS, Fit, Plan,
+    Shard, Sweep, SweepShader,
 };
 
 /// The scene timed without `--scene`, in the library folder.

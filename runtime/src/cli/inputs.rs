@@ -245,9 +245,7 @@ pub fn accuracy(output_bits: u32) -> CliResult<Accuracy> {
         }),
         _ => Err(CliError::usage(
             Code::BadOption,
-            format!(
-                "`--output-bits {output_bits}`: the output precision must be 1 to 16 bits"
-            ),
+            format!("`--output-bits {output_bits}`: the output precision must be 1 to 16 bits"),
         )),
     }
 }

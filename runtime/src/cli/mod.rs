@@ -95,7 +95,13 @@ pub struct GlobalArgs {
     pub bits: Vec<u32>,
     /// Array size of one renderer, WxH, each side 1..=8192 [default: 128x128] (`bench sweep`:
     /// a comma-separated list).
-    #[arg(long, global = true, visible_alias = "arrays", value_delimiter = ',', value_name = "WxH")]
+    #[arg(
+        long,
+        global = true,
+        visible_alias = "arrays",
+        value_delimiter = ',',
+        value_name = "WxH"
+    )]
     pub array: Vec<String>,
     /// Number of renderers, 1..=65536 [default: 16] (`bench sweep`: a comma-separated list).
     #[arg(long, global = true, value_delimiter = ',', value_name = "N")]
@@ -322,10 +328,12 @@ pub struct FuzzArgs {
 }
 
 #[derive(Debug, Args)]
-#[command(after_help = "bench sweep: the machine axes are the comma-separated lists of --bits, --array (--arrays), \
+#[command(
+    after_help = "bench sweep: the machine axes are the comma-separated lists of --bits, --array (--arrays), \
 --renderers and --output-bits [default: 128,160,208,256,512; 64x64,128x128,256x256; 8,16,32; 8,10,12] \
 and --backing-store [default: on,off]; --machine and --clock-mhz set the base machine they vary.\n\
-Exit status: 0 ok, 1 errors in the input (a shader, the scene; E1106: --merge files that are not one sweep), 2 bad usage.")]
+Exit status: 0 ok, 1 errors in the input (a shader, the scene; E1106: --merge files that are not one sweep), 2 bad usage."
+)]
 pub struct BenchArgs {
     /// Which benchmark.
     #[arg(value_enum)]
