@@ -25,7 +25,7 @@ fn shaders_dir() -> PathBuf {
 
 /// The library shader `name` at its defaults.
 fn shader(name: &str) -> SweepShader {
-    let c = ppsl_compiler::compile_path(&shaders_dir().join(format!("{name}.ppsl")));
+    let c = ppsl_compiler::compile_path(shaders_dir().join(format!("{name}.ppsl")));
     assert!(!c.has_errors(), "{name}");
     let surface = &c.module.as_ref().unwrap().surfaces[0];
     SweepShader::new(name.to_string(), surface).unwrap()
