@@ -475,11 +475,11 @@ impl Serial {
         } else {
             u32::from(signed)
         };
-        if n > 0 {
-            self.floor(FloorKind::Compare { n });
-        }
         let top = x.signed_bits().max(y.signed_bits());
         let start = x.low().min(y.low()).min(top);
+        // The positions the carry already decides emit nothing: the floor counts no more
+        // positions than the chain reads.
+        let before = self.v.program.instrs.len();
         self.set_carry(true);
         self.chain(
             |j| x.bit(j),
@@ -491,6 +491,10 @@ impl Serial {
             // Bit `top` of the (top + 1)-bit difference is its sign: x < y.
             |a, b, c| a ^ !b ^ c,
         );
+        let read = (self.v.program.instrs.len() - before) as u32;
+        if n.min(read) > 0 {
+            self.floor(FloorKind::Compare { n: n.min(read) });
+        }
     }
 
     /// `C = (x == y)`.

@@ -43,7 +43,7 @@ pub mod window;
 use std::convert::Infallible;
 
 use ppsl_compiler::arch::Machine;
-use ppsl_compiler::arch::isa::{Field, Program};
+use ppsl_compiler::arch::isa::{Addr, Field, Program};
 use ppsl_compiler::back::pxpl::MachineProgram;
 use ppsl_compiler::diag::Code;
 
