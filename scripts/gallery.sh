@@ -39,9 +39,10 @@ lights|lights.toml|three colored lights, constant (left) and true (right) eye ve
 bump_fog|bump_fog.toml|Blinn bump mapping under exponential fog|
 landscape|landscape.toml|Gardner's sky and terrain in one pass, quadratic cosine|
 landscape_cos|landscape.toml|the same with the built-in cos|--set builtin_cos=true
-textured|textured.toml|perspective uv on a plane (test texture) and a UV sphere (tiles.png)|--geometry reference
+textured|textured.toml|perspective uv on a plane (test texture) and a UV sphere (tiles.png)|
 showcase|showcase.toml|four shaders, five materials in one frame|
 point_lights|point_lights.toml|a positional light (left) and the true eye vector (right)|
+library|library.toml|brushed metal, a spot light on the teapot, Gardner's texture on a backdrop|
 SCENES
 
 {

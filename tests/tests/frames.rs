@@ -119,6 +119,7 @@ fn the_shipped_scenes_render_stably() {
         "textured",
         "showcase",
         "point_lights",
+        "library",
     ] {
         let path = workspace().join(format!("shaders/scenes/{name}.toml"));
         let (renderer, _) = Renderer::load(&path, &[]).unwrap();

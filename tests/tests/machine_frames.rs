@@ -258,17 +258,11 @@ fn a_region_gives_the_same_frame_in_every_order_of_its_passes() {
 
 /// Shipped scenes the geometry pass in microcode cannot make yet, with the code the first
 /// refused region (in region order) gives (inside its E1206): `materials.toml`'s region 8
-/// holds `cloud` (gardner), a sphere whose perspective `uv` is not built on spheres (E1213:
-/// `persp.q`; a sphere's plain `uv` is built, its derivative numerators are not). Its `spot`
-/// teapot, whose `ks` is kept in a backing-store block, is written (`tests/machine_store.rs`);
-/// so are `cloud`'s two blocks (`uv/ddy.y`, `uv/ddy.x`) where their windows fit (in region 14,
-/// with `tiles`' 18-bit fields in the same blocks, they need 36 bits above `cloud`'s 145-bit
-/// on-chip G-buffer, 35 are free: E1210 there).
-/// `textured.toml`'s floor (`textured`: perspective `uv` with its derivatives and `N`) keeps
-/// `uv/ddy.x` in a backing-store block whose window finds no room below the frame's reserve
-/// (E1210).
-const MICROCODE_REFUSED: [(&str, &str); 2] =
-    [("materials.toml", "E1213"), ("textured.toml", "E1210")];
+/// holds `cloud` (gardner), a sphere whose perspective `uv` derivative numerators are not
+/// built on spheres (E1213: `uv/ddx.x`; its `q` and numerators are). `textured.toml`, whose
+/// floor keeps banded derivative numerators in blocks written through the transient window,
+/// renders from the microcode.
+const MICROCODE_REFUSED: [(&str, &str); 1] = [("materials.toml", "E1213")];
 
 /// Every shipped scene from the geometry pass in microcode: its frame passes as on the
 /// reference geometry (coverage and material exactly, every pixel within 1 LSB but the

@@ -65,6 +65,7 @@ fn every_shipped_scene_loads_and_binds() {
             "bump_fog.toml",
             "bunny.toml",
             "landscape.toml",
+            "library.toml",
             "lights.toml",
             "materials.toml",
             "point_lights.toml",

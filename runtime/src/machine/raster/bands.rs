@@ -63,6 +63,16 @@ pub struct BandStats {
     pub bound_lsb: u32,
 }
 
+impl BandStats {
+    /// Adds the stats of another group of the same triangle's banded fields.
+    pub fn merge(&mut self, s: &BandStats) {
+        self.bands = self.bands.max(s.bands);
+        self.deepest = self.deepest.max(s.deepest);
+        self.clamp_tests += s.clamp_tests;
+        self.bound_lsb = self.bound_lsb.max(s.bound_lsb);
+    }
+}
+
 /// What the banded fields of a region's triangles did, summed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct BandTotals {

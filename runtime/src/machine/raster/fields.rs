@@ -325,8 +325,6 @@ pub enum PlaneError {
     Clamped,
     /// A clamp that needs a scratch bit to save the enable and finds none free.
     NoScratch,
-    /// Banded terms kept in a block that a transient window loads per primitive.
-    BandsInBlock,
 }
 
 /// The value of a `unit` varying on a triangle whose vertex values `v` are equal (`None`

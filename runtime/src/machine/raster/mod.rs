@@ -432,18 +432,15 @@ pub fn geometry_program(
             let material = material.material.name.clone();
             plane_refusal(e, id, object, word, material, field)
         };
-        // The fields left to the bands: those of the one group that has them (a transient
-        // window is loaded per block, so only the on-chip group may be banded after it).
-        let mut banded: Option<Vec<FieldPlan>> = None;
+        // The fields left to the bands, by block: each group banded after the material id,
+        // a block's inside its window (a transient one loaded again around them).
+        let mut banded: Vec<(Option<u16>, Vec<FieldPlan>)> = Vec::new();
         if windows.transient {
             by_block(&mut p, plan, &windows, |p, group| {
                 let left = fields::emit_triangle(p, t, &rr, group, word)
                     .map_err(|(n, e)| (group[n].name.clone(), e))?;
                 if left {
-                    if let Some(f) = group.iter().find(|f| f.block.is_some()) {
-                        return Err((f.name.clone(), PlaneError::BandsInBlock));
-                    }
-                    banded = Some(group.to_vec());
+                    banded.push((group[0].block, group.to_vec()));
                 }
                 Ok(())
             })
@@ -452,7 +449,7 @@ pub fn geometry_program(
             .map_err(|(n, e)| (plan[n].name.clone(), e))
             .map_err(refusal)?
         {
-            banded = Some(plan.to_vec());
+            banded.push((None, plan.to_vec()));
         }
         emit::const_to_field(
             &mut p,
@@ -461,14 +458,42 @@ pub fn geometry_program(
             m as i64 + 1,
             false,
         );
-        if let Some(group) = banded {
+        if !banded.is_empty() {
             p.comment(format!(
                 "triangle {id}: its perspective fields band by band"
             ));
             let mut q = Program::new();
-            let stats = bands::emit_banded(&mut q, t, &rr, &group, word, scratch)
-                .map_err(|(n, e)| (group[n].name.clone(), e))
+            // The bands narrow the enable: every group after the first starts again from the
+            // triangle's final enable, kept in the bit above the clamps' scratch.
+            let keep = match scratch.map(|s| s + 1).filter(|&b| b < layout.depth_start) {
+                _ if banded.len() == 1 => None,
+                Some(bit) => Some(bit),
+                None => {
+                    return Err(refusal((
+                        banded[1].1[0].name.clone(),
+                        PlaneError::NoScratch,
+                    )));
+                }
+            };
+            if let Some(bit) = keep {
+                emit::save_enable(&mut q, bit);
+            }
+            let mut stats = bands::BandStats::default();
+            for (i, (block, group)) in banded.iter().enumerate() {
+                if let Some(bit) = keep.filter(|_| i > 0) {
+                    emit::restore_enable(&mut q, bit);
+                }
+                let band = |q: &mut Program| {
+                    bands::emit_banded(q, t, &rr, group, word, scratch)
+                        .map_err(|(n, e)| (group[n].name.clone(), e))
+                };
+                let s = match block {
+                    None => band(&mut q),
+                    Some(b) => windows.around(&mut q, *b, band),
+                }
                 .map_err(refusal)?;
+                stats.merge(&s);
+            }
             band_totals.add(&stats, machine.program_clocks(&q));
             place::append(&mut p, &q);
         }
@@ -551,15 +576,6 @@ fn plane_refusal(
                  its band planes need more precision than f64 coefficients give (not built)",
                 bands::MAX_BANDS,
                 bands::MAX_BANDS
-            ),
-        },
-        PlaneError::BandsInBlock => GeometryError::Field {
-            material,
-            field,
-            reason: format!(
-                "on triangle {id} of object {object} the field spans several bands of the \
-                 perspective denominator and is kept in a backing-store block whose region \
-                 loads it per primitive through the transient window (not built)"
             ),
         },
         PlaneError::Clamped => GeometryError::Field {
