@@ -164,14 +164,7 @@ fn a_full_screen_frame_costs_five_regions_of_the_build_reserve_program_per_rende
     assert_eq!(t.shade_us, 5.0 * built.stats.clocks as f64 / 40.0);
     // Transfers: the G-buffer saved (⌈G/32⌉ blocks at 64 clocks), no reload (one pass),
     // the outputs read out at 2 clocks a bit; the enable: 1 id × (1 + 1) + 3 clocks.
-    let g = built
-        .gbuffer
-        .entries
-        .iter()
-        .filter(|e| e.block.is_none())
-        .map(|e| u32::from(e.start) + u32::from(e.width))
-        .max()
-        .unwrap();
+    let g = u32::from(built.gbuffer.on_chip_end());
     assert_eq!(stats.gbuffer_bits, g);
     let out_bits: usize = built.outputs.iter().map(|o| o.bits.len()).sum();
     let transfer = u64::from(g.div_ceil(32)) * 64 + out_bits as u64 * 2;

@@ -174,9 +174,7 @@ fn compare(renderer: &Renderer, machine: &Machine) -> Found {
             // Each window's used bits: above every on-chip field, below the reserve.
             let on_chip_end = programs
                 .iter()
-                .flat_map(|p| p.gbuffer.entries.iter())
-                .filter(|e| e.block.is_none())
-                .map(|e| e.start + e.width)
+                .map(|p| p.gbuffer.on_chip_end())
                 .max()
                 .unwrap();
             assert!(gp.windows.windows[0].1 <= on_chip_end);

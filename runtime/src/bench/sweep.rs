@@ -342,14 +342,7 @@ pub fn frame_costs(
         target,
     )
     .map_err(|d| first_code(&d))?;
-    let g_bits = program
-        .gbuffer
-        .entries
-        .iter()
-        .filter(|e| e.block.is_none())
-        .map(|e| u32::from(e.start) + u32::from(e.width))
-        .max()
-        .unwrap_or(0);
+    let g_bits = u32::from(program.gbuffer.on_chip_end());
     let collision = || Code::StoreBlockCollision.as_str().to_string();
     // One pass: no other pass's spills can overwrite its G-buffer blocks, so none is copied.
     let saved = SavedGBuffer::new(machine, g_bits, u32::from(layout.depth_start), &[])

@@ -69,6 +69,17 @@ pub fn layout(plan: &Plan, lowered: &Lowered, alloc: &Allocation) -> GBufferLayo
 }
 
 impl GBufferLayout {
+    /// The first bit above every field kept in pixel memory (0 when none is): where the
+    /// frame's windows and a geometry routine's scratch may start.
+    pub fn on_chip_end(&self) -> crate::arch::isa::Addr {
+        self.entries
+            .iter()
+            .filter(|e| e.block.is_none())
+            .map(|e| e.start + e.width)
+            .max()
+            .unwrap_or(0)
+    }
+
     /// The text form: one line per field.
     pub fn to_text(&self, surface: &str) -> String {
         let mut out = format!("; G-buffer of `{surface}`: {} bits\n", self.bits);

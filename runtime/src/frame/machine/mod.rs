@@ -211,9 +211,7 @@ pub fn render(
     let limit = u32::from(layout.depth_start);
     let g_bits = passes
         .iter()
-        .flat_map(|p| p.program.gbuffer.entries.iter())
-        .filter(|e| e.block.is_none())
-        .map(|e| u32::from(e.start) + u32::from(e.width))
+        .map(|p| u32::from(p.program.gbuffer.on_chip_end()))
         .max()
         .unwrap_or(0);
     // The passes' G-buffer blocks some other pass stores into: the frame keeps copies.

@@ -287,9 +287,7 @@ pub fn geometry_program(
     // under its coverage works there (or stores the G-buffer first).
     let gbuffer_end = materials
         .iter()
-        .flat_map(|m| m.program.gbuffer.entries.iter())
-        .filter(|e| e.block.is_none())
-        .map(|e| e.start + e.width)
+        .map(|m| m.program.gbuffer.on_chip_end())
         .max()
         .unwrap_or(0);
     let windows = region_windows(geometry, bins, scene, materials, layout, machine)?;

@@ -241,11 +241,20 @@ pub fn emit_sphere(
                 component,
                 ..
             } => normal[(*component).min(2)] = Some(f),
+            // q = 1: a perspective numerator `u·q` is the sphere's exact `u`, made as a plain one.
             FieldSource::Plane {
                 attribute: Attribute::Uv,
                 component,
                 lo,
                 hi,
+            }
+            | FieldSource::Perspective {
+                term: PerspectiveTerm::Numerator,
+                attribute: Some(Attribute::Uv),
+                component,
+                lo,
+                hi,
+                ..
             } => {
                 if *lo > 0.0 || *hi < 1.0 || *component > 1 {
                     return Err(format!(
@@ -263,23 +272,6 @@ pub fn emit_sphere(
                     "field `{}` is a sphere's `uv` declared `unit`, which is not built",
                     f.name
                 ));
-            }
-            FieldSource::Perspective {
-                term: PerspectiveTerm::Numerator,
-                attribute: Some(Attribute::Uv),
-                component,
-                lo,
-                hi,
-                ..
-            } => {
-                // q = 1: the numerator `u·q` is the sphere's exact `u`, made as a plain one.
-                if *lo > 0.0 || *hi < 1.0 || *component > 1 {
-                    return Err(format!(
-                        "field `{}` declares a range narrower than [0, 1] for a sphere's `uv`",
-                        f.name
-                    ));
-                }
-                uv[*component] = Some(f);
             }
             FieldSource::Perspective {
                 term: PerspectiveTerm::SlopeX | PerspectiveTerm::SlopeY,
