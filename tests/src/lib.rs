@@ -29,3 +29,24 @@ pub fn run_geometry_region(
     let material = read(layout.material_start, layout.material_bits);
     (sim, depth, material)
 }
+
+/// `renderer`'s JIT frame and its machine frame from the microcode geometry with every pixel
+/// judged, compared: the machine frame and the report (what the scene tests assert on).
+pub fn microcode_against_jit(
+    renderer: ppsl_runtime::Renderer,
+) -> (
+    ppsl_runtime::frame::machine::MachineFrame,
+    ppsl_runtime::validate::scene::SceneReport,
+) {
+    use ppsl_runtime::api::Backend;
+    use ppsl_runtime::frame::machine::{GeometrySource, MachineOptions};
+    let jit = renderer.render(Backend::Jit).unwrap();
+    let renderer = renderer.machine_options(MachineOptions {
+        geometry: GeometrySource::Microcode,
+        judge: true,
+        ..MachineOptions::default()
+    });
+    let machine = renderer.render_machine().unwrap();
+    let report = ppsl_runtime::validate::scene::compare_frames(&jit.frame, &machine);
+    (machine, report)
+}

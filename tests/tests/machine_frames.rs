@@ -294,15 +294,7 @@ fn the_microcode_geometry_gives_the_jit_frame_or_its_coded_error() {
 #[test]
 fn a_receding_ground_plane_from_the_microcode_matches_its_jit_frame() {
     let path = workspace().join("tests/scenes/frames/receding_ground.toml");
-    let renderer = scene_renderer(&path);
-    let jit = renderer.render(Backend::Jit).unwrap();
-    let renderer = renderer.machine_options(MachineOptions {
-        geometry: GeometrySource::Microcode,
-        judge: true,
-        ..MachineOptions::default()
-    });
-    let machine = renderer.render_machine().unwrap();
-    let report = compare_frames(&jit.frame, &machine);
+    let (machine, report) = ppsl_tests::microcode_against_jit(scene_renderer(&path));
     check_scene("receding_ground.toml", &report, false);
     // The modeled figures: raster clocks per region (the banded fields included), the
     // frame time and the PSNR against the JIT frame.

@@ -386,18 +386,7 @@ fn no_in_memory_field_is_clobbered_around_a_sphere_in_front_of_the_teapot() {
 /// is the geometry passes' clocks, the windows' stores included.
 #[test]
 fn the_spot_frame_from_the_microcode_passes_like_the_others() {
-    use ppsl_runtime::api::Backend;
-    use ppsl_runtime::frame::machine::{GeometrySource, MachineOptions};
-    use ppsl_runtime::validate::scene::compare_frames;
-    let renderer = spot_scene("spot-frame", SPHERE);
-    let jit = renderer.render(Backend::Jit).unwrap();
-    let renderer = renderer.machine_options(MachineOptions {
-        geometry: GeometrySource::Microcode,
-        judge: true,
-        ..MachineOptions::default()
-    });
-    let machine = renderer.render_machine().unwrap();
-    let report = compare_frames(&jit.frame, &machine);
+    let (machine, report) = ppsl_tests::microcode_against_jit(spot_scene("spot-frame", SPHERE));
     eprintln!("{}", report.summary());
     assert!(report.passed(), "{}", report.to_text());
     assert!(report.psnr_db >= 35.0, "{}", report.psnr_db);
@@ -417,9 +406,6 @@ fn the_spot_frame_from_the_microcode_passes_like_the_others() {
 /// microcode passes like the shipped scenes, and the block moves are counted.
 #[test]
 fn textured_blocks_through_a_transient_window_give_the_jit_frame() {
-    use ppsl_runtime::api::Backend;
-    use ppsl_runtime::frame::machine::{GeometrySource, MachineOptions};
-    use ppsl_runtime::validate::scene::compare_frames;
     let shaders = workspace().join("shaders");
     let s = shaders.display();
     let text = format!(
@@ -506,14 +492,7 @@ shader = "{s}/toon.ppsl"
         "some region writes its blocks through a transient window"
     );
 
-    let jit = renderer.render(Backend::Jit).unwrap();
-    let renderer = renderer.machine_options(MachineOptions {
-        geometry: GeometrySource::Microcode,
-        judge: true,
-        ..MachineOptions::default()
-    });
-    let machine_frame = renderer.render_machine().unwrap();
-    let report = compare_frames(&jit.frame, &machine_frame);
+    let (machine_frame, report) = ppsl_tests::microcode_against_jit(renderer);
     eprintln!("{}", report.summary());
     assert!(report.passed(), "{}", report.to_text());
     assert!(report.psnr_db >= 35.0, "{}", report.psnr_db);
