@@ -140,6 +140,30 @@ impl Alu {
     pub fn reads_b(&self) -> bool {
         depends(self.f, 2) && self.d != Dst::None || depends(self.g, 2)
     }
+
+    /// The memory bits the instruction reads (A, B) and writes (its destination).
+    pub fn memory_accesses(&self) -> ([Option<Addr>; 2], Option<Addr>) {
+        let a = self.reads_a().then_some(self.a);
+        let b = match self.b {
+            SrcB::Mem(b) if self.reads_b() => Some(b),
+            _ => None,
+        };
+        let d = match self.d {
+            Dst::Mem(d) => Some(d),
+            _ => None,
+        };
+        ([a, b], d)
+    }
+
+    /// Whether the instruction reads or writes a memory bit in `range`.
+    pub fn touches(&self, range: std::ops::Range<u32>) -> bool {
+        let (reads, write) = self.memory_accesses();
+        reads
+            .into_iter()
+            .chain([write])
+            .flatten()
+            .any(|a| range.contains(&u32::from(a)))
+    }
 }
 
 /// Whether a truth table's output depends on the input whose index bit is `bit` (4 = A,
@@ -441,26 +465,40 @@ impl Program {
 
 /// Clock accounting for a straight-line program, shared by the compiler (counting without
 /// running) and the simulator (counting while running), so the two always agree.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+///
+/// With overlapped transfers the model interlocks: an ALU instruction that reads or writes a
+/// bit of the block a transfer still moves waits until the transfer is done. So a program
+/// means the same whether its transfers overlap or not (the simulator moves a block at once),
+/// and the count is honest however the transfers are placed; placing them so nothing waits is
+/// the compiler's work (`back/pxpl/transfers.rs`).
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
 pub struct Timing {
     /// Clocks so far.
     pub clock: u64,
     /// With overlapped transfers: the clock at which the transfer channel is free again.
     pub channel_free_at: u64,
+    /// With overlapped transfers: the memory bits the last transfer moves.
+    pub moving: std::ops::Range<u32>,
 }
 
 impl Timing {
     /// Accounts one operation.
     pub fn step(&mut self, m: &Machine, instr: &Instr) {
         match instr {
-            Instr::Alu(_) => self.clock += 1,
+            Instr::Alu(alu) => {
+                if self.clock < self.channel_free_at && alu.touches(self.moving.clone()) {
+                    self.clock = self.channel_free_at;
+                }
+                self.clock += 1;
+            }
             Instr::LoadQee(_) => self.clock += u64::from(m.qee_setup_clocks),
-            Instr::StoreBlock { .. } | Instr::LoadBlock { .. } => {
+            Instr::StoreBlock { base, .. } | Instr::LoadBlock { base, .. } => {
                 let busy = u64::from(m.block_transfer_clocks);
                 if m.overlap_transfers {
                     // Issue (one clock) once the channel is free; it then runs alone.
                     self.clock = self.clock.max(self.channel_free_at) + 1;
                     self.channel_free_at = self.clock + busy;
+                    self.moving = u32::from(*base)..u32::from(*base) + m.block_bits;
                 } else {
                     self.clock += busy;
                 }
@@ -579,5 +617,36 @@ mod tests {
         assert_eq!(m.program_clocks(&p), 30 + 128);
         m.overlap_transfers = true;
         assert_eq!(m.program_clocks(&p), 30 + 1 + 64 + 1 + 64);
+    }
+
+    /// Overlapped: ALU work beside a transfer is free, an instruction on the moving block
+    /// waits for it (reading the A operand counts; a table that ignores A does not).
+    #[test]
+    fn overlapped_transfers_interlock_on_their_block() {
+        let m = Machine {
+            overlap_transfers: true,
+            ..Machine::default()
+        };
+        let copy = |from: Addr, to: Addr| {
+            Instr::Alu(Alu::new(tt::A, tt::C, Dst::Mem(to), from, SrcB::Const(false)).unmasked())
+        };
+        let mut p = Program::new();
+        p.instrs.push(Instr::LoadBlock { base: 100, block: 0 });
+        for i in 0..10 {
+            p.instrs.push(copy(i, 50 + i));
+        }
+        assert_eq!(m.program_clocks(&p), 1 + 64, "the end waits for the channel");
+        p.instrs.push(copy(131, 0));
+        assert_eq!(m.program_clocks(&p), 1 + 64 + 1, "reads the block: waits");
+        let mut q = Program::new();
+        q.instrs.push(Instr::StoreBlock { base: 100, block: 0 });
+        q.instrs.push(copy(99, 132));
+        assert_eq!(m.program_clocks(&q), 1 + 1 + 63, "just outside the block");
+        q.instrs.push(Instr::Alu(Alu::new(tt::B, tt::C, Dst::None, 100, SrcB::Const(true))));
+        assert_eq!(m.program_clocks(&q), 1 + 1 + 63, "does not read A");
+        q.instrs.push(copy(0, 100));
+        assert_eq!(m.program_clocks(&q), 1 + 64 + 1, "writes the block: waits");
+        let serial = Machine::default();
+        assert_eq!(serial.program_clocks(&q), 64 + 3);
     }
 }

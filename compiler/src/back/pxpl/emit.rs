@@ -13,7 +13,7 @@ use super::{MachineProgram, OutputLayout};
 use crate::analysis::Plan;
 use crate::arch::Machine;
 use crate::arch::asm::format_program;
-use crate::arch::isa::{Note, NoteKind, Program};
+use crate::arch::isa::{Instr, Note, NoteKind, Program};
 use crate::span::{FileId, SourceMap, Span};
 
 /// One output's entry in the stats.
@@ -28,7 +28,13 @@ pub struct OutputStat {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Stats {
     pub surface: String,
+    /// Clocks on the machine compiled for.
     pub clocks: u64,
+    /// Clocks of this program with each transfer stalling the array (`overlap_transfers`
+    /// false).
+    pub clocks_serial: u64,
+    /// Clocks with transfers overlapped, its transfers placed for that ([`super::transfers`]).
+    pub clocks_overlapped: u64,
     pub microseconds: f64,
     pub memory_bits: u32,
     pub peak_bits: u32,
@@ -48,6 +54,8 @@ impl Stats {
         serde_json::json!({
             "surface": self.surface,
             "clocks": self.clocks,
+            "clocks_serial_transfers": self.clocks_serial,
+            "clocks_overlapped_transfers": self.clocks_overlapped,
             "microseconds": self.microseconds,
             "memory_bits": self.memory_bits,
             "peak_bits": self.peak_bits,
@@ -70,6 +78,11 @@ impl Stats {
         let mut out = String::new();
         let _ = writeln!(out, "surface       {}", self.surface);
         let _ = writeln!(out, "clocks        {}", self.clocks);
+        let _ = writeln!(
+            out,
+            "transfers     serial {}, overlapped {}",
+            self.clocks_serial, self.clocks_overlapped
+        );
         let _ = writeln!(out, "microseconds  {:.2}", self.microseconds);
         let _ = writeln!(out, "memory_bits   {}", self.memory_bits);
         let _ = writeln!(out, "peak_bits     {}", self.peak_bits);
@@ -146,7 +159,7 @@ impl LineProfile {
 /// The per-span profile: clocks and peak bits of each span's instructions, and the floor of
 /// its operations — those the lowering recorded and the block moves of the spilled program.
 fn line_profile(
-    v: &super::vprog::VProgram,
+    origins: &[(u32, Span)],
     program: &Program,
     live_bits: &[u32],
     floors: &[FloorOp],
@@ -164,9 +177,8 @@ fn line_profile(
         &mut profile[i]
     }
     let mut ops: Vec<(Span, FloorKind)> = floors.iter().map(|o| (o.span, o.kind)).collect();
-    for (i, &(at, span)) in v.origins.iter().enumerate() {
-        let end = v
-            .origins
+    for (i, &(at, span)) in origins.iter().enumerate() {
+        let end = origins
             .get(i + 1)
             .map_or(program.instrs.len(), |n| n.0 as usize);
         let range = at as usize..end;
@@ -181,8 +193,8 @@ fn line_profile(
             .filter(|x| {
                 matches!(
                     x,
-                    crate::arch::isa::Instr::StoreBlock { .. }
-                        | crate::arch::isa::Instr::LoadBlock { .. }
+                    Instr::StoreBlock { .. }
+                        | Instr::LoadBlock { .. }
                 )
             })
             .count();
@@ -248,6 +260,43 @@ pub fn finish(
             });
         }
     }
+    // Transfers placed for the overlapped machine; the serial one counts the same clocks in
+    // either order, so its figure is this program's too.
+    let moves = program
+        .instrs
+        .iter()
+        .any(|i| matches!(i, Instr::StoreBlock { .. } | Instr::LoadBlock { .. }));
+    let schedule = moves.then(|| super::transfers::schedule(&program, machine));
+    let serial = Machine {
+        overlap_transfers: false,
+        ..machine.clone()
+    };
+    let overlapped = Machine {
+        overlap_transfers: true,
+        ..machine.clone()
+    };
+    let clocks_overlapped = match &schedule {
+        Some(s) => overlapped.program_clocks(&Program {
+            instrs: s.permute(&program.instrs),
+            ..program.clone()
+        }),
+        None => overlapped.program_clocks(&program),
+    };
+    let mut live_bits = alloc.live_bits.clone();
+    let mut origins = v.origins.clone();
+    // Where each instruction of the lowered program now stands.
+    let mut new_pos: Vec<usize> = (0..program.instrs.len()).collect();
+    if machine.overlap_transfers
+        && let Some(s) = &schedule
+    {
+        program.instrs = s.permute(&program.instrs);
+        live_bits = s.permute(&live_bits);
+        origins = super::transfers::remap_origins(&origins, s);
+        for (p, &k) in s.order.iter().enumerate() {
+            new_pos[k] = p;
+        }
+    }
+    let at = |p: usize| new_pos.get(p).copied().unwrap_or(p);
     let clocks = machine.program_clocks(&program);
     let lt = super::liveness::lifetimes(v);
     let memmap = MemMap {
@@ -258,18 +307,20 @@ pub fn finish(
             .iter()
             .enumerate()
             .filter_map(|(f, field)| {
-                let b = lt.birth[f]?;
+                let b = at(lt.birth[f]?);
                 let deaths = (field.start..field.start + field.width)
-                    .map(|bit| lt.death[bit as usize])
+                    .map(|bit| at(lt.death[bit as usize]))
                     .collect();
                 Some((field.name.clone(), alloc.placement[f].clone(), b, deaths))
             })
             .collect(),
     };
-    let profile = line_profile(v, &program, &alloc.live_bits, &lowered.floors, machine);
+    let profile = line_profile(&origins, &program, &live_bits, &lowered.floors, machine);
     let stats = Stats {
         surface: plan.surface.name.clone(),
         clocks,
+        clocks_serial: serial.program_clocks(&program),
+        clocks_overlapped,
         microseconds: clocks as f64 / machine.clock_mhz,
         memory_bits: machine.memory_bits,
         peak_bits: alloc.peak_bits,
@@ -278,7 +329,7 @@ pub fn finish(
         spill_blocks: (program
             .instrs
             .iter()
-            .filter(|i| matches!(i, crate::arch::isa::Instr::StoreBlock { .. }))
+            .filter(|i| matches!(i, Instr::StoreBlock { .. }))
             .count()
             + v.prestored.len()) as u32,
         warnings: plan.warnings.warning_count(),
@@ -299,12 +350,11 @@ pub fn finish(
         floor_clocks: profile.iter().map(|p| p.floor).sum(),
         floor_by_kind: floor_by_kind(&profile),
     };
-    let mut origins = v.origins.clone();
     origins.dedup_by_key(|o| o.1);
     MachineProgram {
         perspective: super::perspective::Expansion::identity(plan.surface.params.len()),
         textures: Default::default(),
-        live_bits: alloc.live_bits.clone(),
+        live_bits,
         program,
         warnings: plan.warnings.clone(),
         plan,

@@ -29,6 +29,7 @@ pub mod recip;
 pub mod serial;
 pub mod spill;
 pub mod texture;
+pub mod transfers;
 pub mod vprog;
 
 #[cfg(test)]
