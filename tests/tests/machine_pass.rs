@@ -194,6 +194,10 @@ fn check_region(
 }
 
 fn compile(surface: &Surface, sets: &[&str]) -> Result<MachineProgram, Code> {
+    compile_on(surface, sets, &Machine::default())
+}
+
+fn compile_on(surface: &Surface, sets: &[&str], machine: &Machine) -> Result<MachineProgram, Code> {
     let overrides: Vec<_> = sets
         .iter()
         .map(|t| parse_set(surface, t).expect("the setting parses"))
@@ -205,7 +209,7 @@ fn compile(surface: &Surface, sets: &[&str]) -> Result<MachineProgram, Code> {
         surface,
         &binding,
         &table,
-        &Machine::default(),
+        machine,
         &View::default(),
         Accuracy::default(),
     )
@@ -321,6 +325,44 @@ fn fmt_list(xs: &[f64]) -> String {
 /// the 208-bit machine (where it spills to the backing store) and on one with room for it all:
 /// both match the exact evaluator at every pixel and meet the stated bound. The figures are
 /// snapshotted.
+/// With `overlap_transfers` the spilling shaders run faster, the simulator counts what the
+/// compiler counts, and the program still matches the exact evaluator within its bound. The
+/// program compiled for the overlapped machine is at most the default one with its transfers
+/// placed for overlap (it chooses among the same plans by overlapped clocks).
+#[test]
+fn overlapped_transfers_are_counted_alike_and_keep_the_programs_exact() {
+    let machine = Machine {
+        overlap_transfers: true,
+        ..Machine::default()
+    };
+    let mut text = String::new();
+    for name in ["spot", "gardner", "lights"] {
+        let c = ppsl_compiler::compile_path(shaders_dir().join(format!("{name}.ppsl")));
+        let surface = &c.module.as_ref().expect("compiles").surfaces[0];
+        let serial = compile(surface, &[]).expect("compiles");
+        let mp = compile_on(surface, &[], &machine).expect("compiles overlapped");
+        assert!(mp.stats.spill_blocks > 0, "{name} spills");
+        assert!(
+            mp.stats.clocks < mp.stats.clocks_serial,
+            "{}",
+            mp.stats.to_text()
+        );
+        assert_eq!(mp.stats.clocks, mp.stats.clocks_overlapped);
+        assert_eq!(serial.stats.clocks, serial.stats.clocks_serial);
+        assert!(mp.stats.clocks <= serial.stats.clocks_overlapped);
+        // The profile counts what the code waits for: its lines sum to at most the whole.
+        let lines: u64 = mp.profile.iter().map(|p| p.clocks).sum();
+        assert!(lines <= mp.stats.clocks);
+        check_region(name, surface, &mp, &machine, 0x5eed_0515);
+        let _ = writeln!(
+            text,
+            "{name}: serial {} clocks, overlapped {} clocks ({} spill blocks)",
+            serial.stats.clocks, mp.stats.clocks, mp.stats.spill_blocks
+        );
+    }
+    insta::assert_snapshot!(text);
+}
+
 #[test]
 fn gardner_through_validate_meets_its_bound_spilled_and_unspilled() {
     let c = ppsl_compiler::compile_path(shaders_dir().join("gardner.ppsl"));

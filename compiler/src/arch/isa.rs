@@ -525,6 +525,26 @@ impl Machine {
         }
     }
 
+    /// Clocks each instruction of `program` takes where it stands: its own, and what it waits
+    /// for (an overlapped transfer's channel or block); the end's wait for the channel counts
+    /// in the last. They sum to [`Machine::program_clocks`].
+    pub fn clocks_in_place(&self, program: &Program) -> Vec<u64> {
+        let mut t = Timing::default();
+        let mut out: Vec<u64> = program
+            .instrs
+            .iter()
+            .map(|i| {
+                let before = t.clock;
+                t.step(self, i);
+                t.clock - before
+            })
+            .collect();
+        if let Some(last) = out.last_mut() {
+            *last += t.finish() - t.clock;
+        }
+        out
+    }
+
     /// Clocks a whole program takes on this machine (the simulator's count, without running).
     pub fn program_clocks(&self, program: &Program) -> u64 {
         let mut t = Timing::default();
@@ -631,22 +651,40 @@ mod tests {
             Instr::Alu(Alu::new(tt::A, tt::C, Dst::Mem(to), from, SrcB::Const(false)).unmasked())
         };
         let mut p = Program::new();
-        p.instrs.push(Instr::LoadBlock { base: 100, block: 0 });
+        p.instrs.push(Instr::LoadBlock {
+            base: 100,
+            block: 0,
+        });
         for i in 0..10 {
             p.instrs.push(copy(i, 50 + i));
         }
-        assert_eq!(m.program_clocks(&p), 1 + 64, "the end waits for the channel");
+        assert_eq!(
+            m.program_clocks(&p),
+            1 + 64,
+            "the end waits for the channel"
+        );
         p.instrs.push(copy(131, 0));
         assert_eq!(m.program_clocks(&p), 1 + 64 + 1, "reads the block: waits");
         let mut q = Program::new();
-        q.instrs.push(Instr::StoreBlock { base: 100, block: 0 });
+        q.instrs.push(Instr::StoreBlock {
+            base: 100,
+            block: 0,
+        });
         q.instrs.push(copy(99, 132));
         assert_eq!(m.program_clocks(&q), 1 + 1 + 63, "just outside the block");
-        q.instrs.push(Instr::Alu(Alu::new(tt::B, tt::C, Dst::None, 100, SrcB::Const(true))));
+        q.instrs.push(Instr::Alu(Alu::new(
+            tt::B,
+            tt::C,
+            Dst::None,
+            100,
+            SrcB::Const(true),
+        )));
         assert_eq!(m.program_clocks(&q), 1 + 1 + 63, "does not read A");
         q.instrs.push(copy(0, 100));
         assert_eq!(m.program_clocks(&q), 1 + 64 + 1, "writes the block: waits");
         let serial = Machine::default();
         assert_eq!(serial.program_clocks(&q), 64 + 3);
+        assert_eq!(m.clocks_in_place(&q), [1, 1, 1, 63]);
+        assert_eq!(serial.clocks_in_place(&q), [64, 1, 1, 1]);
     }
 }

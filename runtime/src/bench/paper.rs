@@ -20,6 +20,10 @@ pub struct PaperRow {
     pub paper_us: f64,
     pub ppsl_us: f64,
     pub ratio: f64,
+    /// The stage's µs on the same machine with `overlap_transfers` (its transfers placed for
+    /// that), and its ratio to the paper's.
+    pub overlapped_us: f64,
+    pub overlapped_ratio: f64,
     /// The most on-chip bits live during the stage.
     pub bits: u32,
     pub error_bound_lsb: f64,
@@ -33,6 +37,8 @@ impl PaperRow {
             paper_us,
             ppsl_us,
             ratio: ppsl_us / paper_us,
+            overlapped_us: ppsl_us,
+            overlapped_ratio: ppsl_us / paper_us,
             bits,
             error_bound_lsb,
         }
@@ -149,8 +155,34 @@ fn stage_of(c: &Compilation, mp: &MachineProgram, belongs: fn(&str) -> bool) -> 
     (clocks, bits)
 }
 
-/// Measures the table on `machine`.
+/// Measures the table on `machine`, and each shading row again with overlapped transfers.
 pub fn table(machine: &Machine) -> Result<PaperTable, crate::Error> {
+    let (mut rows, skipped) = shading_rows(machine)?;
+    let overlapped = Machine {
+        overlap_transfers: true,
+        ..machine.clone()
+    };
+    let (with_overlap, _) = if machine.overlap_transfers {
+        (rows.clone(), Vec::new())
+    } else {
+        shading_rows(&overlapped)?
+    };
+    for r in &mut rows {
+        if let Some(o) = with_overlap.iter().find(|o| o.stage == r.stage) {
+            r.overlapped_us = o.ppsl_us;
+            r.overlapped_ratio = o.ratio;
+        }
+    }
+    let geometry = super::geometry::rows(machine)?;
+    Ok(PaperTable {
+        rows,
+        skipped,
+        geometry,
+    })
+}
+
+/// The shading rows on `machine`, and the stages it could not measure.
+fn shading_rows(machine: &Machine) -> Result<(Vec<PaperRow>, Vec<Skipped>), crate::Error> {
     let (c, mp) = phong_compiled(machine)?;
     let bound = mp
         .stats
@@ -204,12 +236,7 @@ pub fn table(machine: &Machine) -> Result<PaperTable, crate::Error> {
             }),
         }
     }
-    let geometry = super::geometry::rows(machine)?;
-    Ok(PaperTable {
-        rows,
-        skipped,
-        geometry,
-    })
+    Ok((rows, skipped))
 }
 
 #[cfg(test)]
@@ -230,6 +257,16 @@ mod tests {
         );
         assert!(t.rows.iter().all(|r| r.ppsl_us > 0.0 && r.bits <= 208));
         assert_eq!(t.rows[4].ppsl_us, 5.0 * whole);
+        // Phong does not spill: overlap changes nothing there. Spot spills: its stage is
+        // faster with overlapped transfers, and never slower anywhere.
+        assert_eq!(t.rows[3].overlapped_us, whole);
+        assert!(
+            t.rows.iter().all(|r| r.overlapped_us <= r.ppsl_us),
+            "{:?}",
+            t.rows
+        );
+        let spot = t.rows.iter().find(|r| r.stage.contains("spot")).unwrap();
+        assert!(spot.overlapped_us < spot.ppsl_us, "{spot:?}");
         // The P/I stages that run on the machine (spilled) have rows of their own.
         for stage in [
             "true eye vector",

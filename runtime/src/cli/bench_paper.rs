@@ -35,16 +35,28 @@ pub fn run(machine: &Machine, format: OutputFormat) -> CliResult {
             );
             let _ = writeln!(
                 out,
-                "{:<66} {:>9} {:>9} {:>6} {:>5} {:>9}",
-                "stage", "paper µs", "ppsl µs", "ratio", "bits", "bound LSB"
+                "{:<66} {:>9} {:>9} {:>6} {:>10} {:>6} {:>5} {:>9}",
+                "stage", "paper µs", "ppsl µs", "ratio", "overlap µs", "ratio", "bits", "bound LSB"
             );
             for r in &t.rows {
                 let _ = writeln!(
                     out,
-                    "{:<66} {:>9.1} {:>9.1} {:>6.2} {:>5} {:>9.3}",
-                    r.stage, r.paper_us, r.ppsl_us, r.ratio, r.bits, r.error_bound_lsb
+                    "{:<66} {:>9.1} {:>9.1} {:>6.2} {:>10.1} {:>6.2} {:>5} {:>9.3}",
+                    r.stage,
+                    r.paper_us,
+                    r.ppsl_us,
+                    r.ratio,
+                    r.overlapped_us,
+                    r.overlapped_ratio,
+                    r.bits,
+                    r.error_bound_lsb
                 );
             }
+            let _ = writeln!(
+                out,
+                "    (overlap: the same stages with backing-store transfers overlapped with \
+                 independent work, `overlap_transfers`; the ppsl column is this machine's)"
+            );
             let _ = writeln!(
                 out,
                 "\nthe geometry pass on the machine (machine::raster), one Phong triangle:"

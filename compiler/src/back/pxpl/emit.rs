@@ -177,26 +177,23 @@ fn line_profile(
         &mut profile[i]
     }
     let mut ops: Vec<(Span, FloorKind)> = floors.iter().map(|o| (o.span, o.kind)).collect();
+    // What each instruction costs where it stands: on the overlapped machine a transfer's
+    // clocks are those the code waits for it.
+    let in_place = machine.clocks_in_place(program);
     for (i, &(at, span)) in origins.iter().enumerate() {
         let end = origins
             .get(i + 1)
             .map_or(program.instrs.len(), |n| n.0 as usize);
         let range = at as usize..end;
         let code = &program.instrs[range.clone()];
-        let clocks: u64 = code.iter().map(|x| machine.instr_clocks(x)).sum();
+        let clocks: u64 = in_place[range.clone()].iter().sum();
         let peak = live_bits[range].iter().copied().max().unwrap_or(0);
         let e = entry(&mut profile, span);
         e.clocks += clocks;
         e.peak_bits = e.peak_bits.max(peak);
         let moves = code
             .iter()
-            .filter(|x| {
-                matches!(
-                    x,
-                    Instr::StoreBlock { .. }
-                        | Instr::LoadBlock { .. }
-                )
-            })
+            .filter(|x| matches!(x, Instr::StoreBlock { .. } | Instr::LoadBlock { .. }))
             .count();
         ops.extend(std::iter::repeat_n((span, FloorKind::Spill), moves));
     }

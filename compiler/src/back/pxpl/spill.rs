@@ -12,7 +12,9 @@
 //! copied out into a fresh field that later instructions read instead. Window fields have
 //! role [`Role::Window`] and are pinned to the window by allocation; a store or a load and its
 //! copies form one sequence that no other spill is inserted into, so window contents never
-//! overlap. Transfers cost `block_transfer_clocks` each in the clocks like any instruction.
+//! overlap. Transfers cost `block_transfer_clocks` each in the clocks like any instruction;
+//! on a machine that overlaps them with ALU work, [`super::transfers`] places them after
+//! allocation.
 //!
 //! A G-buffer larger than the budget does not fit in memory before the program starts: the
 //! inputs used last are then packed into 32-bit blocks that the geometry pass stores in the

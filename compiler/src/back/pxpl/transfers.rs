@@ -175,7 +175,13 @@ mod tests {
     }
 
     fn add(d: Addr, a: Addr) -> Instr {
-        Instr::Alu(Alu::new(tt::SUM, tt::CARRY, Dst::Mem(d), a, SrcB::Mem(a + 1)))
+        Instr::Alu(Alu::new(
+            tt::SUM,
+            tt::CARRY,
+            Dst::Mem(d),
+            a,
+            SrcB::Mem(a + 1),
+        ))
     }
 
     fn machine() -> Machine {
@@ -218,7 +224,11 @@ mod tests {
         let order = s.order.clone();
         let mut sorted = order.clone();
         sorted.sort_unstable();
-        assert_eq!(sorted, (0..p.instrs.len()).collect::<Vec<_>>(), "a permutation");
+        assert_eq!(
+            sorted,
+            (0..p.instrs.len()).collect::<Vec<_>>(),
+            "a permutation"
+        );
         let q = Program {
             instrs: s.permute(&p.instrs),
             ..p.clone()
