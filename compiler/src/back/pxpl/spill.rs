@@ -72,7 +72,7 @@ pub fn spill(v: &VProgram, machine: &Machine) -> Option<VProgram> {
         let uses = &tr.uses;
         let seq = &tr.seq;
         // Candidates: (next use, bits, field, store position, load position).
-        let mut best: Option<(usize, usize, usize, usize, usize)> = None;
+        let mut candidates: Vec<(usize, usize, usize, usize, usize)> = Vec::new();
         for (f, field) in v.fields.iter().enumerate() {
             if matches!(field.role, Role::Output | Role::Window) || v.pinned(f).is_some() {
                 continue;
@@ -111,23 +111,89 @@ pub fn spill(v: &VProgram, machine: &Machine) -> Option<VProgram> {
             // Belady's farthest next use, weighed by the bits it frees (a one-bit flag used
             // at the end is not worth a block transfer while a wide value waits nearer).
             let key = (next - t) * bits;
-            if best.is_none_or(|b| key > b.0) {
-                best = Some((key, bits, f, store, load));
-            }
+            candidates.push((key, bits, f, store, load));
         }
-        let (_, _, f, store, load) = best?;
-        let field = &v.fields[f];
-        let bits: Vec<Addr> = (field.start..field.start + field.width)
-            .filter(|&b| lt.death[b as usize] > t)
-            .take(block)
-            .collect();
+        // The first of the farthest (the order a scan keeping the largest gives).
+        let best = candidates
+            .iter()
+            .copied()
+            .reduce(|b, c| if c.0 > b.0 { c } else { b });
+        let (_, width, f, store, load) = best?;
+        let partner = partner(&candidates, (width, f, load), t, block);
+        let spilled_bits = |f: usize| -> Vec<Addr> {
+            let field = &v.fields[f];
+            (field.start..field.start + field.width)
+                .filter(|&b| lt.death[b as usize] > t)
+                .take(block)
+                .collect()
+        };
+        let bits = spilled_bits(f);
+        let partner_bits = partner.map(|p| (p, spilled_bits(p.2)));
         if !has_room(&v, machine) {
             return None;
         }
         blocks += 1;
-        tr.insert_spill_at(&mut v, f, &bits, Some(store), load, blocks, 0, machine);
+        // Stored together once both are final and neither is read again before `t`;
+        // reloaded together before the first next use.
+        let (store, load) = match partner {
+            Some(p) => (store.max(p.3), load.min(p.4)),
+            None => (store, load),
+        };
+        let joined = tr.insert_spill_at(
+            &mut v,
+            f,
+            &bits,
+            Some(store),
+            load,
+            blocks,
+            0,
+            None,
+            machine,
+        );
+        if let Some((p, pbits)) = partner_bits {
+            tr.sync(&v);
+            tr.insert_spill_at(
+                &mut v,
+                p.2,
+                &pbits,
+                Some(joined.store_end - 1),
+                joined.load_end,
+                blocks,
+                bits.len() as u16,
+                Some(joined),
+                machine,
+            );
+        }
     }
 }
+
+/// The value that shares the block of the spill of `chosen` = (its bits, field, reload
+/// position) at the over-full instruction `t`: a candidate whose bits fit beside it, reloaded
+/// with it at the earlier of the two reloads — the one freeing the most bits until then, as
+/// long as that does not bring the chosen value back in less than half its time out (a
+/// value used again soon is not worth dragging a far one back for).
+fn partner(
+    candidates: &[(usize, usize, usize, usize, usize)],
+    chosen: (usize, usize, usize),
+    t: usize,
+    block: usize,
+) -> Option<(usize, usize, usize, usize, usize)> {
+    let (width, f, load) = chosen;
+    if !PACK {
+        return None;
+    }
+    candidates
+        .iter()
+        .copied()
+        .filter(|c| c.2 != f && c.1 + width <= block)
+        .filter(|c| 4 * (c.4.min(load) - t) >= 3 * (c.4.max(load) - t))
+        .map(|c| ((c.4.min(load) - t) * c.1, c))
+        .reduce(|b, c| if c.0 > b.0 { c } else { b })
+        .map(|(_, c)| c)
+}
+
+/// Whether spilled values narrower than a block share one.
+const PACK: bool = true;
 
 /// Whether one more spill's fields (two windows and the reloaded field, at most one block
 /// each) fit in the virtual address space: a program spilled that far does not fit.
@@ -331,8 +397,11 @@ impl Tracker {
         assert_eq!(self.seq.len(), v.program.instrs.len());
     }
 
-    /// A spill of field `f`'s `bits` (stored at `store`, when given, from window bit 0 on)
-    /// reloaded at `load` from window bits `at..`.
+    /// A spill of field `f`'s `bits` (stored at `store`, when given, from window bit `at` on)
+    /// reloaded at `load` from window bits `at..`. With `join`, the bits share the block of a
+    /// spill already inserted: its copies go into that spill's window before its store (at
+    /// `store`, the store's position) and out of its reload window after its copies (at
+    /// `load`), no transfer of their own.
     #[allow(clippy::too_many_arguments)]
     fn insert_spill_at(
         &mut self,
@@ -343,8 +412,9 @@ impl Tracker {
         load: usize,
         block: u32,
         at: u16,
+        join: Option<Joined>,
         machine: &Machine,
-    ) {
+    ) -> Joined {
         self.sync(v);
         let field = v.fields[f].clone();
         let wb = machine.block_bits as u16;
@@ -360,11 +430,15 @@ impl Tracker {
             });
             start
         };
-        let out = match store {
-            Some(_) => new_field(v, format!("spill {}", field.name), wb, Role::Window),
-            None => 0,
+        let out = match (join, store) {
+            (Some(j), _) => j.out,
+            (None, Some(_)) => new_field(v, format!("spill {}", field.name), wb, Role::Window),
+            (None, None) => 0,
         };
-        let inw = new_field(v, format!("reload {}", field.name), wb, Role::Window);
+        let inw = match join {
+            Some(j) => j.inw,
+            None => new_field(v, format!("reload {}", field.name), wb, Role::Window),
+        };
         let reloaded = new_field(v, field.name.clone(), bits.len() as u16, Role::Value);
         let rf = v.fields.len() - 1;
         self.sync(v);
@@ -389,10 +463,13 @@ impl Tracker {
             .iter()
             .enumerate()
             .filter(|&(i, _)| holds[i])
-            .map(|(i, &b)| copy(b, out + i as Addr))
+            .map(|(i, &b)| copy(b, out + at + i as Addr))
             .collect();
-        store_seq.push(Instr::StoreBlock { base: out, block });
-        let mut load_seq = vec![Instr::LoadBlock { base: inw, block }];
+        let mut load_seq = Vec::new();
+        if join.is_none() {
+            store_seq.push(Instr::StoreBlock { base: out, block });
+            load_seq.push(Instr::LoadBlock { base: inw, block });
+        }
         load_seq.extend(
             (0..bits.len())
                 .filter(|&i| holds[i])
@@ -497,23 +574,50 @@ impl Tracker {
             *last = moved(*last);
         }
 
-        let id = self.seq_max + 1;
+        let (store_id, load_id) = match join {
+            Some(j) => (j.store_seq, j.load_seq),
+            None => (self.seq_max + 1, self.seq_max + 2),
+        };
         // Load first (the later position), so the store position stays valid.
         v.program.instrs.splice(load..load, load_seq);
-        self.seq.splice(load..load, std::iter::repeat_n(id + 1, nl));
+        self.seq
+            .splice(load..load, std::iter::repeat_n(load_id, nl));
         shift(v, load, nl);
         if let Some(store) = store {
             v.program.instrs.splice(store..store, store_seq);
-            self.seq.splice(store..store, std::iter::repeat_n(id, ns));
+            self.seq
+                .splice(store..store, std::iter::repeat_n(store_id, ns));
             shift(v, store, ns);
         }
-        self.seq_max = id + 1;
+        self.seq_max = self.seq_max.max(load_id);
         // The inserted code's own accesses.
         let load_at = load + ns;
         for t in (s..s + ns).chain(load_at..load_at + nl) {
             self.record(v, t);
         }
+        Joined {
+            out,
+            inw,
+            store_seq: store_id,
+            load_seq: load_id,
+            store_end: store.map_or(0, |st| st + ns),
+            load_end: load_at + nl,
+        }
     }
+}
+
+/// A spill's block as another value joins it: its windows, its sequences, and where its
+/// store sequence and its reload copies end.
+#[derive(Debug, Clone, Copy)]
+struct Joined {
+    out: Addr,
+    inw: Addr,
+    store_seq: u32,
+    load_seq: u32,
+    /// One past the store sequence (the `StoreBlock`'s position + 1).
+    store_end: usize,
+    /// One past the reload's copies.
+    load_end: usize,
 }
 
 /// A copy of bit `from` to `to` in every PE, carry untouched.
@@ -629,5 +733,15 @@ fn insert_reload_of_pinned(
     // The block's bits `at..at + width` are the input's: the reload copies those out.
     let field = &v.fields[f];
     let bits: Vec<Addr> = (field.start..field.start + field.width).collect();
-    tr.insert_spill_at(v, f, &bits, None, load, u32::from(block) + 1, at, machine);
+    tr.insert_spill_at(
+        v,
+        f,
+        &bits,
+        None,
+        load,
+        u32::from(block) + 1,
+        at,
+        None,
+        machine,
+    );
 }

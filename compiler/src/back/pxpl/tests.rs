@@ -739,6 +739,59 @@ fn a_program_forced_to_spill_matches_the_exact_evaluator() {
     );
 }
 
+/// Spilled values narrower than a block share one: on a machine a little too small for
+/// Phong some block carries two values (copies from two fields before one store, and out into
+/// two after its reload), and the program stays bit-exact.
+#[test]
+fn narrow_spilled_values_share_a_block() {
+    let plan = plan_of(&phong_surface());
+    let lowered = lower::lower(&plan).expect("lowers");
+    let peak = compile_plan(plan.clone(), &Machine::default())
+        .expect("fits")
+        .stats
+        .peak_bits;
+    let shared = |bits: u32| -> bool {
+        let m = Machine {
+            memory_bits: bits,
+            ..Machine::default()
+        };
+        let mut v = lowered.vprog.clone();
+        if allocate_spilling(&mut v, &m).is_err() {
+            return false;
+        }
+        let owner = v.field_of_addr();
+        let field = |a: u16| owner.get(a as usize).copied().unwrap_or(u32::MAX);
+        let instrs = &v.program.instrs;
+        instrs.iter().enumerate().any(|(k, i)| {
+            let Instr::StoreBlock { base, .. } = *i else {
+                return false;
+            };
+            let window = field(base);
+            let sources: std::collections::BTreeSet<u32> = instrs[..k]
+                .iter()
+                .rev()
+                .map_while(|x| match x {
+                    Instr::Alu(alu) if matches!(alu.d, Dst::Mem(d) if field(d) == window) => {
+                        Some(field(alu.a))
+                    }
+                    _ => None,
+                })
+                .collect();
+            sources.len() >= 2
+        })
+    };
+    let bits = (peak - 40..peak)
+        .rev()
+        .find(|&b| shared(b))
+        .expect("some memory size packs two values into a block");
+    let m = Machine {
+        memory_bits: bits,
+        ..Machine::default()
+    };
+    let mp = machine_matches_exact_on(plan, 200, m);
+    assert!(mp.stats.spill_blocks > 0, "{}", mp.stats.to_text());
+}
+
 #[test]
 fn the_checker_rejects_a_corrupted_spill() {
     let plan = plan_of(&phong_surface());
