@@ -9,7 +9,10 @@
 //! up to 32 of its live bits: after their last use before `t` they are copied into the window
 //! (one unmasked clock per bit, carry untouched) and stored as one block; before their next
 //! use the block is loaded back into the window (a `LoadBlock` writes all 32 window bits) and
-//! copied out into a fresh field that later instructions read instead. Window fields have
+//! copied out into a fresh field that later instructions read instead. A value narrower than
+//! a block takes a partner that fits beside it (`partner`): both are copied into the window
+//! before one store and out after one reload, stored once both are final and reloaded before
+//! the earlier next use. Window fields have
 //! role [`Role::Window`] and are pinned to the window by allocation; a store or a load and its
 //! copies form one sequence that no other spill is inserted into, so window contents never
 //! overlap. Transfers cost `block_transfer_clocks` each in the clocks like any instruction;
