@@ -39,7 +39,8 @@ pub enum FloorKind {
     /// A QEE load delivering `bits` bits (guard bits included): the machine's
     /// `qee_setup_clocks` + `bits`.
     Qee { bits: u32 },
-    /// One backing-store block move: the machine's `block_transfer_clocks`.
+    /// One backing-store block move: the machine's `block_transfer_clocks`, or with
+    /// `overlap_transfers` its issue clock (the rest can hide behind other work).
     Spill,
 }
 
@@ -57,6 +58,7 @@ impl FloorKind {
             FloorKind::Sqrt { n } => (u(n) * u(n)).div_ceil(4),
             FloorKind::Cordic { iters, n, z } => u(iters) * (2 * u(n) + u(z)),
             FloorKind::Qee { bits } => u(machine.qee_setup_clocks) + u(bits),
+            FloorKind::Spill if machine.overlap_transfers => 1,
             FloorKind::Spill => u(machine.block_transfer_clocks),
         }
     }
@@ -196,6 +198,13 @@ mod tests {
         assert_eq!(
             FloorKind::Qee { bits: 24 }.clocks(&m),
             u64::from(m.qee_setup_clocks) + 24
+        );
+        assert_eq!(
+            FloorKind::Spill.clocks(&Machine {
+                overlap_transfers: true,
+                ..m.clone()
+            }),
+            1
         );
         assert_eq!(
             FloorKind::Spill.clocks(&m),
