@@ -245,6 +245,53 @@ impl RayFrame {
     }
 }
 
+/// The screen-space derivatives of a sphere's `uv` at the hit `t` (eye distance along the
+/// ray through `screen`), analytic: `[[∂u/∂x, ∂v/∂x], [∂u/∂y, ∂v/∂y]]` per pixel, before any
+/// clamp. With the shape-space unit hit `l = o' + (t/r)·d` (`o'` the eye over the radius, `d`
+/// the ray's direction) and `E = ∂d` the ray's constant step per pixel along a screen axis,
+/// the hit stays on the sphere (`l·∂l = 0`), so `∂l = (t/r)·(E − (l·E)/(l·d)·d)` — with
+/// `h = l·o' − 1` (the grazing factor, 0 at the silhouette) that is
+/// `(t/r)·(E + (l·E)/h·(l − o'))`. Then `u = ½ + atan2(l.x, l.z)/2π` and `v = acos(l.y)/π`
+/// give `∂u = (l.z·∂l.x − l.x·∂l.z)/(2π·ρ²)` and `∂v = −∂l.y/(π·ρ)`, `ρ² = l.x² + l.z²`. They
+/// grow without bound toward the silhouette (`h → 0`) and, for `u`, the poles (`ρ → 0`): a
+/// non-finite value is returned as ±∞ by its sign (0 where both parts vanish), for the
+/// caller's clamp. This is what the machine's geometry pass computes per pixel too
+/// (`machine::raster::sphere_uv`), rather than differences of the exact `uv` (which cost
+/// four more hits per pixel).
+pub fn uv_derivatives(
+    view: &View,
+    eye_to_shape: &DMat4,
+    center: DVec3,
+    radius: f64,
+    screen: [f64; 2],
+    t: f64,
+) -> [[f64; 2]; 2] {
+    let [s0, t0] = view.eye_slope(screen);
+    let [s1, t1] = view.eye_slope([screen[0] + 1.0, screen[1] + 1.0]);
+    let d = eye_to_shape.transform_vector3(DVec3::new(s0, t0, -1.0));
+    let o = (eye_to_shape.transform_point3(DVec3::ZERO) - center) / radius;
+    let l = (o + d * (t / radius)).normalize_or(DVec3::Y);
+    let rho2 = l.x * l.x + l.z * l.z;
+    let finite = |x: f64| {
+        if x.is_nan() {
+            0.0
+        } else {
+            x
+        }
+    };
+    [
+        eye_to_shape.transform_vector3(DVec3::new(s1 - s0, 0.0, 0.0)),
+        eye_to_shape.transform_vector3(DVec3::new(0.0, t1 - t0, 0.0)),
+    ]
+    .map(|e| {
+        let dl = (e - d * (l.dot(e) / l.dot(d))) * (t / radius);
+        [
+            finite((l.z * dl.x - l.x * dl.z) / (std::f64::consts::TAU * rho2)),
+            finite(-dl.y / (std::f64::consts::PI * rho2.sqrt())),
+        ]
+    })
+}
+
 /// The quadratic of the sphere (`center`, `radius` in shape space, `eye_to_shape` its
 /// inverse model-view) over its pixel box `rect`, or `None` when it does not lie wholly
 /// within the near and far planes or has no usable scale.
@@ -576,6 +623,72 @@ mod tests {
         }
         assert!(checked > 5000, "{checked}");
         println!("{checked} pixels, worst error {worst_ratio:.3} of the bound");
+    }
+
+    /// The analytic `uv` derivatives are the limit of the exact `uv`'s differences: against
+    /// central differences over a hundredth of a pixel (the seam of `u` unwrapped), away from
+    /// the silhouette and the poles where both grow without bound, on a rotated, scaled and
+    /// moved sphere.
+    #[test]
+    fn the_uv_derivatives_are_the_limit_of_the_uvs_differences() {
+        let view = view();
+        let model = DMat4::from_translation(DVec3::new(0.3, -0.2, -5.0))
+            * DMat4::from_rotation_x(0.7)
+            * DMat4::from_rotation_y(-0.4)
+            * DMat4::from_scale(DVec3::splat(1.3));
+        let eye_to_shape = model.inverse();
+        let (center, radius) = (DVec3::new(0.1, 0.0, 0.2), 1.0);
+        let hit = |screen: [f64; 2]| -> Option<(f64, [f64; 2], DVec3)> {
+            let [sx, sy] = view.eye_slope(screen);
+            let d = eye_to_shape.transform_vector3(DVec3::new(sx, sy, -1.0));
+            let o = eye_to_shape.transform_point3(DVec3::ZERO) - center;
+            let (a, b, c) = (d.dot(d), o.dot(d), o.dot(o) - radius * radius);
+            let disc = b * b - a * c;
+            (disc >= 0.0).then(|| {
+                let t = (-b - disc.sqrt()) / a;
+                let l = (o + d * t) / radius;
+                let u = 0.5 + l.x.atan2(l.z) / std::f64::consts::TAU;
+                (t, [u, l.y.clamp(-1.0, 1.0).acos() / std::f64::consts::PI], l)
+            })
+        };
+        let mut checked = 0;
+        for py in (0..160).step_by(3) {
+            for px in (0..200).step_by(3) {
+                let screen = [px as f64 + 0.5, py as f64 + 0.5];
+                let Some((t, _, l)) = hit(screen) else {
+                    continue;
+                };
+                let o = (eye_to_shape.transform_point3(DVec3::ZERO) - center) / radius;
+                let (h, rho) = (l.dot(o) - 1.0, (l.x * l.x + l.z * l.z).sqrt());
+                if h < 0.2 || rho < 0.2 {
+                    continue;
+                }
+                let got = uv_derivatives(&view, &eye_to_shape, center, radius, screen, t);
+                let step = 0.01;
+                for (axis, (dx, dy)) in [(step, 0.0), (0.0, step)].into_iter().enumerate() {
+                    let (Some((_, lo, _)), Some((_, hi, _))) = (
+                        hit([screen[0] - dx, screen[1] - dy]),
+                        hit([screen[0] + dx, screen[1] + dy]),
+                    ) else {
+                        continue;
+                    };
+                    let mut du = hi[0] - lo[0];
+                    du -= du.round();
+                    let want = [du / (2.0 * step), (hi[1] - lo[1]) / (2.0 * step)];
+                    for c in 0..2 {
+                        let err = (got[axis][c] - want[c]).abs();
+                        assert!(
+                            err <= 1e-6 + 1e-3 * want[c].abs(),
+                            "({px}, {py}) axis {axis} component {c}: {} vs {}",
+                            got[axis][c],
+                            want[c]
+                        );
+                    }
+                    checked += 1;
+                }
+            }
+        }
+        assert!(checked > 400, "{checked}");
     }
 
     #[test]

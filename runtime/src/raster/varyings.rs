@@ -11,8 +11,10 @@
 //! - the derivative numerators `∂u·q²` (linear in screen space) are clamped to
 //!   ±[`DERIVATIVE_NUMERATOR_LIMIT`], so `|∂u| ≤ 0.01/q²`.
 //!
-//! Spheres supply exact values; their `uv` derivatives are central differences over one pixel
-//! (the seam of `u` unwrapped), clamped to ±0.16, the widest the triangle rule allows.
+//! Spheres supply exact values; their `uv` derivatives are analytic (`raster::sphere::
+//! uv_derivatives`: the hit's motion along the sphere per pixel, the formula the machine's
+//! geometry pass evaluates per pixel too), clamped to ±0.16, the widest the triangle rule
+//! allows.
 
 use glam::DVec3;
 
@@ -149,26 +151,18 @@ pub fn interpolate(
                         ..Interpolated::default()
                     };
                     if perspective {
-                        let diff = |dx: f64, dy: f64| -> [f64; 2] {
-                            let at = |sign: f64| {
-                                s.hit(view, [centre[0] + sign * dx, centre[1] + sign * dy])
-                                    .map(|h| h.uv)
-                            };
-                            let (lo, lo_step) = at(-0.5).map_or((hit.uv, 0.5), |uv| (uv, 0.5));
-                            let (hi, hi_step) = at(0.5).map_or((hit.uv, 0.5), |uv| (uv, 0.5));
-                            let span = lo_step + hi_step;
-                            let mut du = hi.x - lo.x;
-                            du -= du.round(); // the seam of u
-                            let lim = SPHERE_DERIVATIVE_LIMIT;
-                            [
-                                (du / span).clamp(-lim, lim),
-                                ((hi.y - lo.y) / span).clamp(-lim, lim),
-                            ]
-                        };
-                        let [ux, vx] = diff(1.0, 0.0);
-                        let [uy, vy] = diff(0.0, 1.0);
-                        out.ddx = [ux, vx, 0.0];
-                        out.ddy = [uy, vy, 0.0];
+                        let lim = SPHERE_DERIVATIVE_LIMIT;
+                        let [dx, dy] = crate::raster::sphere::uv_derivatives(
+                            view,
+                            &s.eye_to_shape,
+                            s.center,
+                            s.radius,
+                            centre,
+                            hit.distance,
+                        )
+                        .map(|d| d.map(|x| x.clamp(-lim, lim)));
+                        out.ddx = [dx[0], dx[1], 0.0];
+                        out.ddy = [dy[0], dy[1], 0.0];
                     }
                     out
                 }
