@@ -273,11 +273,7 @@ pub fn uv_derivatives(
     let l = (o + d * (t / radius)).normalize_or(DVec3::Y);
     let rho2 = l.x * l.x + l.z * l.z;
     let finite = |x: f64| {
-        if x.is_nan() {
-            0.0
-        } else {
-            x
-        }
+        if x.is_nan() { 0.0 } else { x }
     };
     [
         eye_to_shape.transform_vector3(DVec3::new(s1 - s0, 0.0, 0.0)),
@@ -648,7 +644,11 @@ mod tests {
                 let t = (-b - disc.sqrt()) / a;
                 let l = (o + d * t) / radius;
                 let u = 0.5 + l.x.atan2(l.z) / std::f64::consts::TAU;
-                (t, [u, l.y.clamp(-1.0, 1.0).acos() / std::f64::consts::PI], l)
+                (
+                    t,
+                    [u, l.y.clamp(-1.0, 1.0).acos() / std::f64::consts::PI],
+                    l,
+                )
             })
         };
         let mut checked = 0;
