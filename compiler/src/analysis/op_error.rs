@@ -884,21 +884,214 @@ fn pow_of_unit_dot(
         return None;
     }
     let m = n.min(i32::MAX as u64) as i32 - 1;
-    let mut worst: f64 = 0.0;
-    let step = std::f64::consts::PI / ANGLE_CELLS as f64;
-    for c in 0..ANGLE_CELLS {
-        let (t0, t1) = (c as f64 * step, (c + 1) as f64 * step);
-        let (c0, c1) = (t0.cos(), t1.cos());
-        let cmax = c0.abs().max(c1.abs());
-        let smax = if t0 <= std::f64::consts::FRAC_PI_2 && t1 >= std::f64::consts::FRAC_PI_2 {
-            1.0
-        } else {
-            t0.sin().max(t1.sin())
-        };
-        // The largest `±cos θ` on the cell, the exact lengths' slack on top.
-        let y = (if d.sign > 0.0 { c0 } else { -c1 }).max(0.0) * len * len;
+    Some(angle_sweep(d.sign, len, radial, across, fixed, n, m))
+}
+
+/// One cell of [`ANGLE_CELLS`]: the cosines at its ends, its largest `|cos θ|` and `sin θ`.
+#[derive(Debug, Clone, Copy)]
+struct AngleCell {
+    c0: f64,
+    c1: f64,
+    cmax: f64,
+    smax: f64,
+}
+
+/// [`ANGLE_BLOCK`] consecutive cells: the largest of their `cos θ0`, of their `−cos θ1`, of
+/// their `cmax` and of their `smax`.
+#[derive(Debug, Clone, Copy)]
+struct AngleBlock {
+    first: usize,
+    pos: f64,
+    neg: f64,
+    cmax: f64,
+    smax: f64,
+}
+
+/// Cells per [`AngleBlock`].
+const ANGLE_BLOCK: usize = 16;
+
+/// The cells and blocks of the sweep, computed once: the sweep ran their sines and cosines on
+/// every `pow` evaluation (the precision search makes thousands), most of a compile's time.
+struct AngleTable {
+    cells: Vec<AngleCell>,
+    blocks: Vec<AngleBlock>,
+}
+
+fn angle_table() -> &'static AngleTable {
+    static TABLE: std::sync::LazyLock<AngleTable> = std::sync::LazyLock::new(|| {
+        use std::f64::consts::{FRAC_PI_2, PI};
+        let step = PI / ANGLE_CELLS as f64;
+        let cells: Vec<AngleCell> = (0..ANGLE_CELLS)
+            .map(|c| {
+                let (t0, t1) = (c as f64 * step, (c + 1) as f64 * step);
+                let (c0, c1) = (t0.cos(), t1.cos());
+                let cmax = c0.abs().max(c1.abs());
+                let smax = if t0 <= FRAC_PI_2 && t1 >= FRAC_PI_2 {
+                    1.0
+                } else {
+                    t0.sin().max(t1.sin())
+                };
+                AngleCell { c0, c1, cmax, smax }
+            })
+            .collect();
+        let blocks = cells
+            .chunks(ANGLE_BLOCK)
+            .enumerate()
+            .map(|(b, cs)| {
+                let most = |f: &dyn Fn(&AngleCell) -> f64| {
+                    cs.iter().map(f).fold(f64::NEG_INFINITY, f64::max)
+                };
+                AngleBlock {
+                    first: b * ANGLE_BLOCK,
+                    pos: most(&|c| c.c0),
+                    neg: most(&|c| -c.c1),
+                    cmax: most(&|c| c.cmax),
+                    smax: most(&|c| c.smax),
+                }
+            })
+            .collect();
+        AngleTable { cells, blocks }
+    });
+    &TABLE
+}
+
+/// The largest over the cells of `n·(y + e)^m·e` in [`pow_of_unit_dot`] (`m = n − 1`).
+///
+/// Every cell is the same chain of roundings of `+`, `·` and `max` on non-negative numbers
+/// (`powi` a chain of products), each monotone in its operands: a block's largest cosine,
+/// `cmax` and `smax` put through the chain bound every cell of the block from above, so a
+/// block whose bound is no more than the largest cell found so far cannot change the
+/// maximum, and is skipped. Blocks go in decreasing bound, so most are. The result is the
+/// value the plain sweep of every cell gives, bit for bit ([`angle_sweep_all`], tested).
+fn angle_sweep(sign: f64, len: f64, radial: f64, across: f64, fixed: f64, n: u64, m: i32) -> f64 {
+    angle_sweep_counted(sign, len, radial, across, fixed, n, m).0
+}
+
+/// [`angle_sweep`] and the number of cells it evaluated.
+fn angle_sweep_counted(
+    sign: f64,
+    len: f64,
+    radial: f64,
+    across: f64,
+    fixed: f64,
+    n: u64,
+    m: i32,
+) -> (f64, usize) {
+    let monotone = radial >= 0.0 && across >= 0.0 && fixed >= 0.0 && len > 0.0;
+    if !monotone {
+        return (
+            angle_sweep_all(sign, len, radial, across, fixed, n, m),
+            ANGLE_CELLS,
+        );
+    }
+    let table = angle_table();
+    let value = |lead: f64, cmax: f64, smax: f64| {
+        let y = lead.max(0.0) * len * len;
         let e = cmax * radial + smax * across + fixed;
+        n as f64 * (y + e).powi(m) * e
+    };
+    let mut bounds: Vec<(f64, usize)> = table
+        .blocks
+        .iter()
+        .map(|b| {
+            let lead = if sign > 0.0 { b.pos } else { b.neg };
+            (value(lead, b.cmax, b.smax), b.first)
+        })
+        .collect();
+    bounds.sort_by(|a, b| b.0.total_cmp(&a.0));
+    let mut worst: f64 = 0.0;
+    let mut evaluated = 0;
+    for (bound, first) in bounds {
+        if bound <= worst {
+            continue;
+        }
+        for c in &table.cells[first..(first + ANGLE_BLOCK).min(ANGLE_CELLS)] {
+            let lead = if sign > 0.0 { c.c0 } else { -c.c1 };
+            worst = worst.max(value(lead, c.cmax, c.smax));
+            evaluated += 1;
+        }
+    }
+    (worst, evaluated)
+}
+
+/// [`angle_sweep`] over every cell, in order: its definition.
+fn angle_sweep_all(
+    sign: f64,
+    len: f64,
+    radial: f64,
+    across: f64,
+    fixed: f64,
+    n: u64,
+    m: i32,
+) -> f64 {
+    let mut worst: f64 = 0.0;
+    for c in &angle_table().cells {
+        // The largest `±cos θ` on the cell, the exact lengths' slack on top.
+        let y = (if sign > 0.0 { c.c0 } else { -c.c1 }).max(0.0) * len * len;
+        let e = c.cmax * radial + c.smax * across + fixed;
         worst = worst.max(n as f64 * (y + e).powi(m) * e);
     }
-    Some(worst)
+    worst
+}
+
+#[cfg(test)]
+mod sweep_tests {
+    use super::*;
+
+    /// The plain sweep as it was written before the table: sines and cosines per cell.
+    fn sweep_reference(sign: f64, radial: f64, across: f64, fixed: f64, n: u64) -> f64 {
+        let len = 1.0 + UNIT_SLACK;
+        let m = n.min(i32::MAX as u64) as i32 - 1;
+        let mut worst: f64 = 0.0;
+        let step = std::f64::consts::PI / ANGLE_CELLS as f64;
+        for c in 0..ANGLE_CELLS {
+            let (t0, t1) = (c as f64 * step, (c + 1) as f64 * step);
+            let (c0, c1) = (t0.cos(), t1.cos());
+            let cmax = c0.abs().max(c1.abs());
+            let smax = if t0 <= std::f64::consts::FRAC_PI_2 && t1 >= std::f64::consts::FRAC_PI_2 {
+                1.0
+            } else {
+                t0.sin().max(t1.sin())
+            };
+            let y = (if sign > 0.0 { c0 } else { -c1 }).max(0.0) * len * len;
+            let e = cmax * radial + smax * across + fixed;
+            worst = worst.max(n as f64 * (y + e).powi(m) * e);
+        }
+        worst
+    }
+
+    /// The pruned sweep equals the sweep of every cell bit for bit, over errors from far
+    /// below an ulp to above 1, radial parts small and large against the rest, both signs
+    /// and exponents from 2 to 4096 (a deterministic pseudo-random walk over them).
+    #[test]
+    fn pruned_angle_sweep_is_the_full_sweep_bit_for_bit() {
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        let len = 1.0 + UNIT_SLACK;
+        let mut evaluated = 0;
+        for _ in 0..4000 {
+            let mag = |r: u64| exp2(-((r % 48) as i32)) * (1.0 + (r >> 40) as f64 / 2e7);
+            let (radial, across, fixed) = (mag(next()), mag(next()), mag(next()) * 1e-3);
+            let n = [2u64, 3, 5, 8, 16, 20, 32, 50, 64, 100, 128, 500, 4096][next() as usize % 13];
+            let sign = if next() % 2 == 0 { 1.0 } else { -1.0 };
+            let m = n as i32 - 1;
+            let (fast, cells) = angle_sweep_counted(sign, len, radial, across, fixed, n, m);
+            evaluated += cells;
+            let all = angle_sweep_all(sign, len, radial, across, fixed, n, m);
+            let reference = sweep_reference(sign, radial, across, fixed, n);
+            assert_eq!(
+                fast.to_bits(),
+                all.to_bits(),
+                "n {n} sign {sign} ({radial}, {across}, {fixed})"
+            );
+            assert_eq!(all.to_bits(), reference.to_bits());
+        }
+        // The point of the blocks: far fewer cells than the plain sweep's.
+        assert!(evaluated * 4 < 4000 * ANGLE_CELLS, "{evaluated} cells");
+    }
 }
