@@ -143,7 +143,16 @@ pub fn analyze_with(
     let ranges = range::analyze_ranges_with(surface, view, &target.domain, facts)?;
     let mut ctx = op_error::Ctx::new(surface, &ranges, *view);
     ctx.textures = sample_error::bind_textures(textures, target.budget());
-    plan_for(surface, view, target, &ranges, &ctx, SEARCH_STEPS[0])
+    let starts = Starts::new(surface, &ranges, &target, &ctx);
+    plan_for(
+        surface,
+        view,
+        target,
+        &ranges,
+        &ctx,
+        &starts,
+        SEARCH_STEPS[0],
+    )
 }
 
 /// The first lowering steps of the fraction-bit search ([`precision::choose`]) that
@@ -171,10 +180,13 @@ pub fn analyze_variants(
     // which finishes first.
     let ctx = &ctx;
     let ranges = &ranges;
+    let starts = &Starts::new(surface, ranges, &target, ctx);
     let mut results = std::thread::scope(|s| {
         let handles: Vec<_> = SEARCH_STEPS
             .iter()
-            .map(|&step| s.spawn(move || plan_for(surface, view, target, ranges, ctx, step)))
+            .map(|&step| {
+                s.spawn(move || plan_for(surface, view, target, ranges, ctx, starts, step))
+            })
             .collect();
         handles
             .into_iter()
@@ -191,6 +203,42 @@ pub fn analyze_variants(
     Ok(plans)
 }
 
+/// Step (1) of the fraction-bit search ([`precision::common_start`]) under both error models
+/// (with the exact roundings of [`op_error::exact_fracs`] and, when that knows any, without
+/// them: [`cheaper_without_grains`]): it does not depend on the first step of the greedy, so
+/// the searches of [`SEARCH_STEPS`] share it. Without-grains is computed only when the first
+/// meets the target (no search runs it otherwise).
+struct Starts<'a> {
+    grains: precision::Choice,
+    plain: Option<(op_error::Ctx<'a>, precision::Choice)>,
+}
+
+impl<'a> Starts<'a> {
+    fn new(
+        surface: &'a Surface,
+        ranges: &'a range::Ranges,
+        target: &Accuracy,
+        ctx: &op_error::Ctx,
+    ) -> Self {
+        let grains = precision::common_start(ctx, target);
+        let plain = match grains {
+            precision::Choice::Met(_) if ctx.grains.iter().any(Option::is_some) => {
+                let plain = op_error::Ctx {
+                    surface,
+                    ranges,
+                    view: ctx.view,
+                    grains: vec![None; surface.values.len()],
+                    textures: ctx.textures.clone(),
+                };
+                let start = precision::common_start(&plain, target);
+                Some((plain, start))
+            }
+            _ => None,
+        };
+        Starts { grains, plain }
+    }
+}
+
 /// Formats and bounds after the ranges: the search starting with `first_step`.
 fn plan_for(
     surface: &Surface,
@@ -198,6 +246,7 @@ fn plan_for(
     target: Accuracy,
     ranges: &range::Ranges,
     ctx: &op_error::Ctx,
+    starts: &Starts,
     first_step: u8,
 ) -> Result<Plan, Diagnostics> {
     let widths_of = |fracs: &[u8], fw: &precision::Forward| -> Vec<u32> {
@@ -207,9 +256,11 @@ fn plan_for(
             .map(|f| f.width())
             .collect()
     };
-    let fracs = match precision::choose(ctx, &target, &widths_of, first_step) {
-        precision::Choice::Met(f) => f,
-        precision::Choice::Unreachable { culprit, error } => {
+    let fracs = match &starts.grains {
+        precision::Choice::Met(start) => {
+            precision::lower_greedily(ctx, &target, &widths_of, start.clone(), first_step)
+        }
+        &precision::Choice::Unreachable { culprit, error } => {
             let lsb = 0.5 + target.max_code() * error;
             let most =
                 match precision::leaf_width_limit(&surface.values[culprit].expr, &target, view) {
@@ -235,7 +286,7 @@ fn plan_for(
             return Err(d.into());
         }
     };
-    let fracs = cheaper_without_grains(surface, ranges, &target, ctx, fracs, first_step);
+    let fracs = cheaper_without_grains(surface, &target, ctx, starts, fracs, first_step);
     let fw = precision::forward(ctx, &fracs);
     let (formats, machine_bounds) = precision::formats(ctx, &fracs, &fw);
     let mut errors = Diagnostics::new();
@@ -326,21 +377,14 @@ fn plan_for(
 /// are never larger, and that model states the bounds.
 fn cheaper_without_grains(
     surface: &Surface,
-    ranges: &range::Ranges,
     target: &Accuracy,
     ctx: &op_error::Ctx,
+    starts: &Starts,
     fracs: Vec<u8>,
     first_step: u8,
 ) -> Vec<u8> {
-    if ctx.grains.iter().all(Option::is_none) {
+    let Some((plain, plain_start)) = &starts.plain else {
         return fracs;
-    }
-    let plain = op_error::Ctx {
-        surface,
-        ranges,
-        view: ctx.view,
-        grains: vec![None; surface.values.len()],
-        textures: ctx.textures.clone(),
     };
     let cost = |fr: &[u8]| -> u64 {
         let fw = precision::forward(ctx, fr);
@@ -353,15 +397,23 @@ fn cheaper_without_grains(
             .sum()
     };
     let widths_of = |fr: &[u8], fw: &precision::Forward| -> Vec<u32> {
-        precision::formats(&plain, fr, fw)
+        precision::formats(plain, fr, fw)
             .0
             .iter()
             .map(|f| f.width())
             .collect()
     };
-    match precision::choose(&plain, target, &widths_of, first_step) {
-        precision::Choice::Met(other) if cost(&other) < cost(&fracs) => other,
-        _ => fracs,
+    match plain_start {
+        precision::Choice::Met(start) => {
+            let other =
+                precision::lower_greedily(plain, target, &widths_of, start.clone(), first_step);
+            if cost(&other) < cost(&fracs) {
+                other
+            } else {
+                fracs
+            }
+        }
+        precision::Choice::Unreachable { .. } => fracs,
     }
 }
 

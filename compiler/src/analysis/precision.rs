@@ -126,32 +126,70 @@ pub fn forward(ctx: &Ctx, fracs: &[u8]) -> Forward {
 /// `∂(sink error)/∂(error of v)` for every value (a sink's error is the sum of its values'
 /// errors), by one backward pass over finite-difference partials of the op rules.
 pub fn gains(ctx: &Ctx, fracs: &[u8], fw: &Forward, sink: &[Handle<Value>]) -> Vec<f64> {
-    let n = ctx.surface.values.len();
+    gains_with(&mut Partials::new(ctx, fracs, fw), sink)
+}
+
+/// Per value, the finite-difference partials of its rule's `prop` in the errors of its error
+/// operands, computed when a backward pass first visits it. They depend on the fractions and
+/// the forward pass, not on the sink: the greedy's rounds run one backward pass per sink (up
+/// to [`MAX_SEPARATE_SINKS`]) over the same partials, which each pass had recomputed.
+pub struct Partials<'c, 'a> {
+    ctx: &'c Ctx<'a>,
+    fracs: &'c [u8],
+    fw: &'c Forward,
+    /// Per value: `(operand, ∂prop/∂error)` for the finite partials, in operand order.
+    of: Vec<Option<Vec<(Handle<Value>, f64)>>>,
+}
+
+impl<'c, 'a> Partials<'c, 'a> {
+    pub fn new(ctx: &'c Ctx<'a>, fracs: &'c [u8], fw: &'c Forward) -> Self {
+        Partials {
+            ctx,
+            fracs,
+            fw,
+            of: vec![None; ctx.surface.values.len()],
+        }
+    }
+
+    fn of(&mut self, h: Handle<Value>) -> &[(Handle<Value>, f64)] {
+        let (ctx, fracs, fw) = (self.ctx, self.fracs, self.fw);
+        self.of[h.index()].get_or_insert_with(|| {
+            let base = fw.ops[h.index()].prop;
+            error_operands(ctx, h)
+                .into_iter()
+                .filter_map(|o| {
+                    let e0 = fw.errs[o.index()];
+                    let delta = e0 * 1e-3 + 1e-12;
+                    let bumped = op_error(ctx, h, fracs, &|x| {
+                        if x == o {
+                            e0 + delta
+                        } else {
+                            fw.errs[x.index()]
+                        }
+                    })
+                    .prop;
+                    let d = ((bumped - base) / delta).max(0.0);
+                    d.is_finite().then_some((o, d))
+                })
+                .collect()
+        })
+    }
+}
+
+/// [`gains`] over partials shared between sinks.
+pub fn gains_with(partials: &mut Partials, sink: &[Handle<Value>]) -> Vec<f64> {
+    let n = partials.ctx.surface.values.len();
     let mut g = vec![0.0; n];
     for h in sink {
         g[h.index()] += 1.0;
     }
-    for h in ctx.surface.values.handles().rev() {
-        if g[h.index()] == 0.0 {
+    for h in partials.ctx.surface.values.handles().rev() {
+        let gh = g[h.index()];
+        if gh == 0.0 {
             continue;
         }
-        let operands = error_operands(ctx, h);
-        let base = fw.ops[h.index()].prop;
-        for o in operands {
-            let e0 = fw.errs[o.index()];
-            let delta = e0 * 1e-3 + 1e-12;
-            let bumped = op_error(ctx, h, fracs, &|x| {
-                if x == o {
-                    e0 + delta
-                } else {
-                    fw.errs[x.index()]
-                }
-            })
-            .prop;
-            let d = ((bumped - base) / delta).max(0.0);
-            if d.is_finite() {
-                g[o.index()] += g[h.index()] * d;
-            }
+        for &(o, d) in partials.of(h) {
+            g[o.index()] += gh * d;
         }
     }
     g
@@ -245,8 +283,20 @@ pub fn choose(
     widths_of: &dyn Fn(&[u8], &Forward) -> Vec<u32>,
     first_step: u8,
 ) -> Choice {
+    match common_start(ctx, target) {
+        Choice::Met(start) => {
+            Choice::Met(lower_greedily(ctx, target, widths_of, start, first_step))
+        }
+        unreachable => unreachable,
+    }
+}
+
+/// Step (1) of the search: every free value at the smallest common fraction count that meets
+/// the target (leaves capped at what their words hold), or the value that keeps the target
+/// out of reach. It does not depend on the first step of (2), so the searches from several
+/// first steps share it.
+pub fn common_start(ctx: &Ctx, target: &Accuracy) -> Choice {
     let s = ctx.surface;
-    let n = s.values.len();
     let budget = target.budget();
     let all_sinks = sinks(s);
     let fixed: Vec<Option<u8>> = s.values.handles().map(|h| fixed_frac(s, h)).collect();
@@ -260,7 +310,6 @@ pub fn choose(
     };
     let meets = |fw: &Forward| all_sinks.iter().all(|k| sink_err(k, fw) <= budget);
     let ok = |fr: &[u8]| meets(&forward(ctx, fr));
-    // (1) The common fraction count.
     let mut lo = 0u8;
     let mut hi = MAX_FRAC;
     if !ok(&common(hi)) {
@@ -289,8 +338,29 @@ pub fn choose(
             lo = mid + 1;
         }
     }
-    let mut fracs = common(hi);
-    // (2) Greedy lowering in rounds.
+    Choice::Met(common(hi))
+}
+
+/// Step (2) of the search from `start` (which meets the target): the greedy rounds.
+pub fn lower_greedily(
+    ctx: &Ctx,
+    target: &Accuracy,
+    widths_of: &dyn Fn(&[u8], &Forward) -> Vec<u32>,
+    start: Vec<u8>,
+    first_step: u8,
+) -> Vec<u8> {
+    let s = ctx.surface;
+    let n = s.values.len();
+    let budget = target.budget();
+    let all_sinks = sinks(s);
+    let fixed: Vec<Option<u8>> = s.values.handles().map(|h| fixed_frac(s, h)).collect();
+    let meets = |fw: &Forward| all_sinks.iter().all(|k| sink_err(k, fw) <= budget);
+    // The forward pass of fractions that meet the target, for the round that starts there.
+    let verified = |fr: &[u8]| {
+        let fw = forward(ctx, fr);
+        meets(&fw).then_some(fw)
+    };
+    let mut fracs = start;
     let mut consumers: Vec<Vec<Handle<Value>>> = vec![Vec::new(); n];
     for h in s.values.handles() {
         for o in error_operands(ctx, h) {
@@ -302,19 +372,27 @@ pub fn choose(
     } else {
         vec![all_sinks.clone()]
     };
-    let widths = widths_of(&fracs, &forward(ctx, &fracs));
+    let first_fw = forward(ctx, &fracs);
+    let widths = widths_of(&fracs, &first_fw);
     let mut step = first_step.max(1);
+    // A round's forward pass and gains depend on the fractions only: a round that changes
+    // nothing (its step then halves) leaves them to the next, and a verified prefix leaves
+    // its forward pass.
+    let mut fw = first_fw;
+    let mut cached_groups: Option<Vec<(Vec<f64>, f64)>> = None;
     for _round in 0..64 {
-        let fw = forward(ctx, &fracs);
         // Per group: its gains and its current (worst) error.
-        let groups: Vec<(Vec<f64>, f64)> = grouped
-            .iter()
-            .map(|group| {
-                let seeds: Vec<Handle<Value>> = group.iter().flatten().copied().collect();
-                let worst = group.iter().map(|k| sink_err(k, &fw)).fold(0.0, f64::max);
-                (gains(ctx, &fracs, &fw, &seeds), worst)
-            })
-            .collect();
+        let groups: &Vec<(Vec<f64>, f64)> = cached_groups.get_or_insert_with(|| {
+            let mut partials = Partials::new(ctx, &fracs, &fw);
+            grouped
+                .iter()
+                .map(|group| {
+                    let seeds: Vec<Handle<Value>> = group.iter().flatten().copied().collect();
+                    let worst = group.iter().map(|k| sink_err(k, &fw)).fold(0.0, f64::max);
+                    (gains_with(&mut partials, &seeds), worst)
+                })
+                .collect()
+        });
         let order: Vec<(f64, Handle<Value>)> = s
             .values
             .handles()
@@ -386,7 +464,7 @@ pub fn choose(
                     trial[h.index()] += step;
                     let share = d
                         .iter()
-                        .zip(&groups)
+                        .zip(groups)
                         .map(|(d, g)| d.max(0.0) / (budget - g.1).max(f64::MIN_POSITIVE))
                         .fold(0.0, f64::max);
                     if share.is_finite() {
@@ -432,32 +510,36 @@ pub fn choose(
             }
             fr
         };
-        let kept = if accepted.is_empty() {
-            0
-        } else if ok(&trial) {
-            accepted.len()
+        let (kept, kept_fw) = if accepted.is_empty() {
+            (0, None)
+        } else if let Some(all) = verified(&trial) {
+            (accepted.len(), Some(all))
         } else {
             let (mut lo, mut hi) = (0usize, accepted.len() - 1);
+            let mut lo_fw = None;
             while lo < hi {
                 let mid = (lo + hi).div_ceil(2);
-                if ok(&with_prefix(mid)) {
+                if let Some(w) = verified(&with_prefix(mid)) {
                     lo = mid;
+                    lo_fw = Some(w);
                 } else {
                     hi = mid - 1;
                 }
             }
-            lo
+            (lo, lo_fw)
         };
-        if kept == 0 {
+        let Some(next_fw) = kept_fw.filter(|_| kept > 0) else {
             if step == 1 {
                 break;
             }
             step /= 2;
             continue;
-        }
+        };
         fracs = with_prefix(kept);
+        fw = next_fw;
+        cached_groups = None;
     }
-    Choice::Met(fracs)
+    fracs
 }
 
 /// Per value: the most fraction bits the geometry pass can deliver for a leaf (a G-buffer
