@@ -142,6 +142,8 @@ fn bench_compile_times_every_library_surface_and_names_refusals() {
     .unwrap();
     let phong = rows.iter().find(|r| r.surface == "phong").unwrap();
     assert_eq!(phong.clocks, Some(mp.stats.clocks));
+    assert_eq!(phong.search_evaluations, Some(mp.plan.search_evaluations));
+    assert!(mp.plan.search_evaluations > 0);
     assert!(phong.machine_ms.is_some_and(|ms| ms > 0.0));
     // `textured` compiles at the default 64×64 test texture, like `ppsl build`.
     let textured = rows.iter().find(|r| r.surface == "textured").unwrap();

@@ -5,7 +5,10 @@
 //! floor (`ppsl profile`); for every one that does not, the
 //! rendered diagnostics of the refusal. A surface with textures is compiled with the CLI's
 //! default 64×64 test texture for its stats (its listing, about 180,000 instructions, is not
-//! kept), and with the 8×8 test pattern (85 texels) for a listing of reviewable size.
+//! kept), and with the 8×8 test pattern (85 texels) for a listing of reviewable size. Also
+//! the work of the fraction-bit search that chose each program's formats (op-rule
+//! evaluations, `Plan::search_evaluations`), one table: a change that makes the search do
+//! more shows there, where a compile-time figure could not be tested.
 
 use std::path::{Path, PathBuf};
 
@@ -35,6 +38,7 @@ fn shader_files() -> Vec<PathBuf> {
 #[test]
 fn every_library_shader_snapshots_its_microcode_and_stats_or_its_refusal() {
     let mut on_machine = Vec::new();
+    let mut work = String::new();
     for file in shader_files() {
         let c = ppsl_compiler::compile_path(&file);
         assert!(!c.has_errors(), "{}: {:?}", file.display(), c.diagnostics);
@@ -63,7 +67,11 @@ fn every_library_shader_snapshots_its_microcode_and_stats_or_its_refusal() {
                 .iter()
                 .any(|p| p.ty == ppsl_compiler::ir::Type::Texture);
             let table = ppsl_runtime::textures::table(surface, &binding, &[]);
-            match compile(&table) {
+            let compiled = compile(&table);
+            if let Ok(mp) = &compiled {
+                work.push_str(&format!("{name:<18} {}\n", mp.plan.search_evaluations));
+            }
+            match compiled {
                 Ok(mp) if textured => {
                     insta::assert_snapshot!(format!("{name}__stats"), mp.stats.to_text());
                     profile(&name, &mp, &c.sources);
@@ -100,6 +108,7 @@ fn every_library_shader_snapshots_its_microcode_and_stats_or_its_refusal() {
     }
     assert!(on_machine.iter().any(|n| n == "phong"), "{on_machine:?}");
     assert!(on_machine.iter().any(|n| n == "textured"), "{on_machine:?}");
+    insta::assert_snapshot!("search_work", work);
 }
 
 /// The per-line profile with its cost floor (`ppsl profile`), snapshotted; the floor is the

@@ -116,6 +116,9 @@ pub struct Plan {
     pub comparisons: Vec<ComparisonCheck>,
     pub domain_checks: Vec<DomainCheck>,
     pub warnings: Diagnostics,
+    /// Op-rule evaluations of the fraction-bit search that chose the formats, its share of
+    /// step (1) counted in full ([`precision::counted`]): the search's work, deterministic.
+    pub search_evaluations: u64,
 }
 
 /// Analyzes a specialized surface: ranges, formats, error bounds. Errors: E1300 (IR that
@@ -211,6 +214,8 @@ pub fn analyze_variants(
 struct Starts<'a> {
     grains: precision::Choice,
     plain: Option<(op_error::Ctx<'a>, precision::Choice)>,
+    /// The op-rule evaluations of both.
+    evaluations: u64,
 }
 
 impl<'a> Starts<'a> {
@@ -220,7 +225,7 @@ impl<'a> Starts<'a> {
         target: &Accuracy,
         ctx: &op_error::Ctx,
     ) -> Self {
-        let grains = precision::common_start(ctx, target);
+        let (grains, mut evaluations) = precision::counted(|| precision::common_start(ctx, target));
         let plain = match grains {
             precision::Choice::Met(_) if ctx.grains.iter().any(Option::is_some) => {
                 let plain = op_error::Ctx {
@@ -230,12 +235,17 @@ impl<'a> Starts<'a> {
                     grains: vec![None; surface.values.len()],
                     textures: ctx.textures.clone(),
                 };
-                let start = precision::common_start(&plain, target);
+                let (start, n) = precision::counted(|| precision::common_start(&plain, target));
+                evaluations += n;
                 Some((plain, start))
             }
             _ => None,
         };
-        Starts { grains, plain }
+        Starts {
+            grains,
+            plain,
+            evaluations,
+        }
     }
 }
 
@@ -256,9 +266,14 @@ fn plan_for(
             .map(|f| f.width())
             .collect()
     };
+    let mut evaluations = starts.evaluations;
     let fracs = match &starts.grains {
         precision::Choice::Met(start) => {
-            precision::lower_greedily(ctx, &target, &widths_of, start.clone(), first_step)
+            let (fracs, n) = precision::counted(|| {
+                precision::lower_greedily(ctx, &target, &widths_of, start.clone(), first_step)
+            });
+            evaluations += n;
+            fracs
         }
         &precision::Choice::Unreachable { culprit, error } => {
             let lsb = 0.5 + target.max_code() * error;
@@ -286,7 +301,10 @@ fn plan_for(
             return Err(d.into());
         }
     };
-    let fracs = cheaper_without_grains(surface, &target, ctx, starts, fracs, first_step);
+    let (fracs, n) = precision::counted(|| {
+        cheaper_without_grains(surface, &target, ctx, starts, fracs, first_step)
+    });
+    evaluations += n;
     let fw = precision::forward(ctx, &fracs);
     let (formats, machine_bounds) = precision::formats(ctx, &fracs, &fw);
     let mut errors = Diagnostics::new();
@@ -367,6 +385,7 @@ fn plan_for(
         comparisons,
         domain_checks,
         warnings: ranges.warnings.clone(),
+        search_evaluations: evaluations,
     })
 }
 

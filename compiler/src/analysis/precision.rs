@@ -29,7 +29,7 @@
 
 use super::fixed::Internal;
 use super::format::{Format, exp2};
-use super::op_error::{Ctx, OpError, error_operands, op_error, ulp};
+use super::op_error::{self, Ctx, OpError, error_operands, ulp};
 use super::range::{self, Iv, RangeInfo};
 use crate::ir::{BinaryOp, Builtin, Expr, Handle, Input, Surface, Type, Value, View};
 
@@ -95,6 +95,27 @@ pub fn fixed_frac(surface: &Surface, h: Handle<Value>) -> Option<u8> {
     }
 }
 
+thread_local! {
+    /// Evaluations of the op rules on this thread ([`rule`]), the search's unit of work.
+    static EVALUATIONS: std::cell::Cell<u64> = const { std::cell::Cell::new(0) };
+}
+
+/// [`op_error::op_error`], counted: every evaluation of an op rule in this module goes
+/// through here, so [`counted`] can report the search's work.
+fn rule(ctx: &Ctx, h: Handle<Value>, fracs: &[u8], err: &dyn Fn(Handle<Value>) -> f64) -> OpError {
+    EVALUATIONS.with(|c| c.set(c.get() + 1));
+    op_error::op_error(ctx, h, fracs, err)
+}
+
+/// `f`'s result and the op-rule evaluations it made (on this thread, where it runs): a
+/// deterministic measure of the search's work, which `Plan::search_evaluations` records so
+/// a change that makes the search do more shows in review, where a timer could not.
+pub fn counted<T>(f: impl FnOnce() -> T) -> (T, u64) {
+    let before = EVALUATIONS.with(|c| c.get());
+    let out = f();
+    (out, EVALUATIONS.with(|c| c.get()) - before)
+}
+
 /// Errors of every value under `fracs`.
 pub struct Forward {
     pub errs: Vec<f64>,
@@ -106,7 +127,7 @@ pub fn forward(ctx: &Ctx, fracs: &[u8]) -> Forward {
     let mut errs = vec![0.0; n];
     let mut ops = Vec::with_capacity(n);
     for h in ctx.surface.values.handles() {
-        let mut oe = op_error(ctx, h, fracs, &|o| errs[o.index()]);
+        let mut oe = rule(ctx, h, fracs, &|o| errs[o.index()]);
         if oe.internal_bits > MAX_INTERMEDIATE_BITS {
             oe.local = f64::INFINITY;
         }
@@ -160,7 +181,7 @@ impl<'c, 'a> Partials<'c, 'a> {
                 .filter_map(|o| {
                     let e0 = fw.errs[o.index()];
                     let delta = e0 * 1e-3 + 1e-12;
-                    let bumped = op_error(ctx, h, fracs, &|x| {
+                    let bumped = rule(ctx, h, fracs, &|x| {
                         if x == o {
                             e0 + delta
                         } else {
@@ -432,7 +453,7 @@ pub fn lower_greedily(
             let changes: Vec<(usize, f64)> = std::iter::once(&h)
                 .chain(consumers[h.index()].iter())
                 .map(|&u| {
-                    let mut oe = op_error(ctx, u, trial, &|o| fw.errs[o.index()]);
+                    let mut oe = rule(ctx, u, trial, &|o| fw.errs[o.index()]);
                     if oe.internal_bits > MAX_INTERMEDIATE_BITS {
                         oe.local = f64::INFINITY;
                     }

@@ -1,8 +1,11 @@
-//! The compile benchmark (`ppsl bench compile`): how long making a machine program takes, per library shader (issue
-//! goal: under 100 ms each, release build). For every surface of every `shaders/*.ppsl`: the
-//! front end (parse, check, lower to IR, from the file) and the microcode backend at the
+//! The compile benchmark (`ppsl bench compile`): how long making a machine program takes, per
+//! library shader (goal: at most 20 ms each at the defaults, release build, since a scene
+//! compiles one program per material binding). For every surface of every `shaders/*.ppsl`:
+//! the front end (parse, check, lower to IR, from the file) and the microcode backend at the
 //! uniforms' defaults (specialize, analyze, lower, spill, allocate, check), each the median
-//! of [`RUNS`] runs, with the program's clocks or the code that refused it.
+//! of [`RUNS`] runs, with the program's clocks or the code that refused it, and the work of
+//! the fraction-bit search that chose its formats (op-rule evaluations: deterministic, where
+//! the times depend on the machine and its load).
 
 use std::path::Path;
 use std::time::Instant;
@@ -29,6 +32,9 @@ pub struct CompileRow {
     pub machine_ms: Option<f64>,
     /// The program's clocks per region, when it compiles.
     pub clocks: Option<u64>,
+    /// Op-rule evaluations of the search that chose the program's formats
+    /// (`Plan::search_evaluations`), when it compiles.
+    pub search_evaluations: Option<u64>,
     /// The first error code when the backend refuses the surface.
     pub refused: Option<String>,
 }
@@ -74,9 +80,15 @@ pub fn rows(dir: &Path, machine: &Machine, runs: usize) -> Result<Vec<CompileRow
                 ));
             };
             let (ms, program) = median_ms(runs, || compile_at_defaults(surface, &binding, machine));
-            let (machine_ms, clocks, refused) = match program {
-                Ok(mp) => (Some(ms), Some(mp.stats.clocks), None),
+            let (machine_ms, clocks, search_evaluations, refused) = match program {
+                Ok(mp) => (
+                    Some(ms),
+                    Some(mp.stats.clocks),
+                    Some(mp.plan.search_evaluations),
+                    None,
+                ),
                 Err(d) => (
+                    None,
                     None,
                     None,
                     Some(
@@ -92,6 +104,7 @@ pub fn rows(dir: &Path, machine: &Machine, runs: usize) -> Result<Vec<CompileRow
                 front_end_ms,
                 machine_ms,
                 clocks,
+                search_evaluations,
                 refused,
             });
         }

@@ -41,12 +41,16 @@ pub fn run(machine: &Machine, format: OutputFormat) -> CliResult {
             );
             let _ = writeln!(
                 out,
-                "{:<18} {:<16} {:>14} {:>12} {:>9}",
-                "file", "surface", "front end ms", "machine ms", "clocks"
+                "{:<18} {:<16} {:>14} {:>12} {:>9} {:>14}",
+                "file", "surface", "front end ms", "machine ms", "clocks", "search evals"
             );
             for r in &rows {
                 let machine = match (r.machine_ms, &r.refused) {
-                    (Some(ms), _) => format!("{ms:>12.2} {:>9}", r.clocks.unwrap_or(0)),
+                    (Some(ms), _) => format!(
+                        "{ms:>12.2} {:>9} {:>14}",
+                        r.clocks.unwrap_or(0),
+                        r.search_evaluations.unwrap_or(0)
+                    ),
                     (None, Some(code)) => format!("{:>12} {:>9}", "refused", code),
                     (None, None) => format!("{:>12}", "refused"),
                 };
