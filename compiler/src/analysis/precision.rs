@@ -400,19 +400,29 @@ pub fn lower_greedily(
     // nothing (its step then halves) leaves them to the next, and a verified prefix leaves
     // its forward pass.
     let mut fw = first_fw;
-    let mut cached_groups: Option<Vec<(Vec<f64>, f64)>> = None;
+    let mut cached_groups: Option<(Vec<(Vec<f64>, f64)>, Vec<Vec<(usize, f64)>>)> = None;
     for _round in 0..64 {
-        // Per group: its gains and its current (worst) error.
-        let groups: &Vec<(Vec<f64>, f64)> = cached_groups.get_or_insert_with(|| {
+        // Per group: its gains and its current (worst) error; and per value, the groups
+        // whose gain in it is positive, with that gain (in group order).
+        let (groups, positive) = &*cached_groups.get_or_insert_with(|| {
             let mut partials = Partials::new(ctx, &fracs, &fw);
-            grouped
+            let groups: Vec<(Vec<f64>, f64)> = grouped
                 .iter()
                 .map(|group| {
                     let seeds: Vec<Handle<Value>> = group.iter().flatten().copied().collect();
                     let worst = group.iter().map(|k| sink_err(k, &fw)).fold(0.0, f64::max);
                     (gains_with(&mut partials, &seeds), worst)
                 })
-                .collect()
+                .collect();
+            let mut positive = vec![Vec::new(); n];
+            for (k, (g, _)) in groups.iter().enumerate() {
+                for (u, &x) in g.iter().enumerate() {
+                    if x > 0.0 {
+                        positive[u].push((k, x));
+                    }
+                }
+            }
+            (groups, positive)
         });
         let order: Vec<(f64, Handle<Value>)> = s
             .values
@@ -460,15 +470,19 @@ pub fn lower_greedily(
                     (u.index(), oe.total() - fw.ops[u.index()].total())
                 })
                 .collect();
-            groups
-                .iter()
-                .map(|(g, _)| {
-                    changes
-                        .iter()
-                        .map(|&(u, d)| if g[u] > 0.0 { g[u] * d } else { 0.0 })
-                        .sum()
-                })
-                .collect()
+            // Per group, the sum over the changes of gain × change where the gain is
+            // positive, in the changes' order: only the groups that gain from a value are
+            // visited (of up to `MAX_SEPARATE_SINKS`, most depend on few values). The terms
+            // the full sum added as 0 change a sum only in the sign of a zero, which no use
+            // of the deltas below can see (they are added to positive predictions, or taken
+            // at least 0 and then at least 1e-9).
+            let mut deltas = vec![0.0; groups.len()];
+            for &(u, d) in &changes {
+                for &(k, g) in &positive[u] {
+                    deltas[k] += g * d;
+                }
+            }
+            deltas
         };
         // Sensitivity: the cost a lowering saves per share of the remaining budget it
         // spends (the largest share over the groups). Values the output barely depends on
