@@ -26,6 +26,14 @@
 //! since which lands on the cheapest program varies and the backend keeps the cheapest), and
 //! halve it when a round changes nothing; it stops when a 1-bit round changes nothing. Every
 //! pass is linear in the number of values (times the sinks, up to `MAX_SEPARATE_SINKS`).
+//!
+//! **Speed** (a scene compiles one program per material binding). Step (1) is the same for
+//! every first step, so the searches share it ([`common_start`], [`lower_greedily`]); a
+//! round's finite-difference partials are computed once for all its sinks' backward passes
+//! ([`Partials`]); a round that changes nothing leaves its forward pass and gains to the
+//! next, and the verified prefix's forward pass is the next round's. None of this changes a
+//! value the search computes. Its work is counted ([`counted`]: op-rule evaluations) and
+//! snapshotted per library shader, so more work shows in review.
 
 use super::fixed::Internal;
 use super::format::{Format, exp2};
@@ -159,8 +167,15 @@ pub struct Partials<'c, 'a> {
     fracs: &'c [u8],
     fw: &'c Forward,
     /// Per value: `(operand, ∂prop/∂error)` for the finite partials, in operand order.
-    of: Vec<Option<Vec<(Handle<Value>, f64)>>>,
+    of: Vec<Option<Vec<Partial>>>,
 }
+
+/// An operand and the partial of a rule's `prop` in its error.
+type Partial = (Handle<Value>, f64);
+
+/// A round's per-group `(gains, worst error)` and, per value, `(group, gain)` for the groups
+/// whose gain in it is positive.
+type RoundGains = (Vec<(Vec<f64>, f64)>, Vec<Vec<(usize, f64)>>);
 
 impl<'c, 'a> Partials<'c, 'a> {
     pub fn new(ctx: &'c Ctx<'a>, fracs: &'c [u8], fw: &'c Forward) -> Self {
@@ -172,7 +187,7 @@ impl<'c, 'a> Partials<'c, 'a> {
         }
     }
 
-    fn of(&mut self, h: Handle<Value>) -> &[(Handle<Value>, f64)] {
+    fn of(&mut self, h: Handle<Value>) -> &[Partial] {
         let (ctx, fracs, fw) = (self.ctx, self.fracs, self.fw);
         self.of[h.index()].get_or_insert_with(|| {
             let base = fw.ops[h.index()].prop;
@@ -400,7 +415,7 @@ pub fn lower_greedily(
     // nothing (its step then halves) leaves them to the next, and a verified prefix leaves
     // its forward pass.
     let mut fw = first_fw;
-    let mut cached_groups: Option<(Vec<(Vec<f64>, f64)>, Vec<Vec<(usize, f64)>>)> = None;
+    let mut cached_groups: Option<RoundGains> = None;
     for _round in 0..64 {
         // Per group: its gains and its current (worst) error; and per value, the groups
         // whose gain in it is positive, with that gain (in group order).
