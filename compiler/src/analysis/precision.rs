@@ -26,10 +26,18 @@
 //! since which lands on the cheapest program varies and the backend keeps the cheapest), and
 //! halve it when a round changes nothing; it stops when a 1-bit round changes nothing. Every
 //! pass is linear in the number of values (times the sinks, up to `MAX_SEPARATE_SINKS`).
+//!
+//! **Speed** (a scene compiles one program per material binding). Step (1) is the same for
+//! every first step, so the searches share it ([`common_start`], [`lower_greedily`]); a
+//! round's finite-difference partials are computed once for all its sinks' backward passes
+//! ([`Partials`]); a round that changes nothing leaves its forward pass and gains to the
+//! next, and the verified prefix's forward pass is the next round's. None of this changes a
+//! value the search computes. Its work is counted ([`counted`]: op-rule evaluations) and
+//! snapshotted per library shader, so more work shows in review.
 
 use super::fixed::Internal;
 use super::format::{Format, exp2};
-use super::op_error::{Ctx, OpError, error_operands, op_error, ulp};
+use super::op_error::{self, Ctx, OpError, error_operands, ulp};
 use super::range::{self, Iv, RangeInfo};
 use crate::ir::{BinaryOp, Builtin, Expr, Handle, Input, Surface, Type, Value, View};
 
@@ -95,6 +103,27 @@ pub fn fixed_frac(surface: &Surface, h: Handle<Value>) -> Option<u8> {
     }
 }
 
+thread_local! {
+    /// Evaluations of the op rules on this thread ([`rule`]), the search's unit of work.
+    static EVALUATIONS: std::cell::Cell<u64> = const { std::cell::Cell::new(0) };
+}
+
+/// [`op_error::op_error`], counted: every evaluation of an op rule in this module goes
+/// through here, so [`counted`] can report the search's work.
+fn rule(ctx: &Ctx, h: Handle<Value>, fracs: &[u8], err: &dyn Fn(Handle<Value>) -> f64) -> OpError {
+    EVALUATIONS.with(|c| c.set(c.get() + 1));
+    op_error::op_error(ctx, h, fracs, err)
+}
+
+/// `f`'s result and the op-rule evaluations it made (on this thread, where it runs): a
+/// deterministic measure of the search's work, which `Plan::search_evaluations` records so
+/// a change that makes the search do more shows in review, where a timer could not.
+pub fn counted<T>(f: impl FnOnce() -> T) -> (T, u64) {
+    let before = EVALUATIONS.with(|c| c.get());
+    let out = f();
+    (out, EVALUATIONS.with(|c| c.get()) - before)
+}
+
 /// Errors of every value under `fracs`.
 pub struct Forward {
     pub errs: Vec<f64>,
@@ -106,7 +135,7 @@ pub fn forward(ctx: &Ctx, fracs: &[u8]) -> Forward {
     let mut errs = vec![0.0; n];
     let mut ops = Vec::with_capacity(n);
     for h in ctx.surface.values.handles() {
-        let mut oe = op_error(ctx, h, fracs, &|o| errs[o.index()]);
+        let mut oe = rule(ctx, h, fracs, &|o| errs[o.index()]);
         if oe.internal_bits > MAX_INTERMEDIATE_BITS {
             oe.local = f64::INFINITY;
         }
@@ -126,32 +155,77 @@ pub fn forward(ctx: &Ctx, fracs: &[u8]) -> Forward {
 /// `∂(sink error)/∂(error of v)` for every value (a sink's error is the sum of its values'
 /// errors), by one backward pass over finite-difference partials of the op rules.
 pub fn gains(ctx: &Ctx, fracs: &[u8], fw: &Forward, sink: &[Handle<Value>]) -> Vec<f64> {
-    let n = ctx.surface.values.len();
+    gains_with(&mut Partials::new(ctx, fracs, fw), sink)
+}
+
+/// Per value, the finite-difference partials of its rule's `prop` in the errors of its error
+/// operands, computed when a backward pass first visits it. They depend on the fractions and
+/// the forward pass, not on the sink: the greedy's rounds run one backward pass per sink (up
+/// to [`MAX_SEPARATE_SINKS`]) over the same partials, which each pass had recomputed.
+pub struct Partials<'c, 'a> {
+    ctx: &'c Ctx<'a>,
+    fracs: &'c [u8],
+    fw: &'c Forward,
+    /// Per value: `(operand, ∂prop/∂error)` for the finite partials, in operand order.
+    of: Vec<Option<Vec<Partial>>>,
+}
+
+/// An operand and the partial of a rule's `prop` in its error.
+type Partial = (Handle<Value>, f64);
+
+/// A round's per-group `(gains, worst error)` and, per value, `(group, gain)` for the groups
+/// whose gain in it is positive.
+type RoundGains = (Vec<(Vec<f64>, f64)>, Vec<Vec<(usize, f64)>>);
+
+impl<'c, 'a> Partials<'c, 'a> {
+    pub fn new(ctx: &'c Ctx<'a>, fracs: &'c [u8], fw: &'c Forward) -> Self {
+        Partials {
+            ctx,
+            fracs,
+            fw,
+            of: vec![None; ctx.surface.values.len()],
+        }
+    }
+
+    fn of(&mut self, h: Handle<Value>) -> &[Partial] {
+        let (ctx, fracs, fw) = (self.ctx, self.fracs, self.fw);
+        self.of[h.index()].get_or_insert_with(|| {
+            let base = fw.ops[h.index()].prop;
+            error_operands(ctx, h)
+                .into_iter()
+                .filter_map(|o| {
+                    let e0 = fw.errs[o.index()];
+                    let delta = e0 * 1e-3 + 1e-12;
+                    let bumped = rule(ctx, h, fracs, &|x| {
+                        if x == o {
+                            e0 + delta
+                        } else {
+                            fw.errs[x.index()]
+                        }
+                    })
+                    .prop;
+                    let d = ((bumped - base) / delta).max(0.0);
+                    d.is_finite().then_some((o, d))
+                })
+                .collect()
+        })
+    }
+}
+
+/// [`gains`] over partials shared between sinks.
+pub fn gains_with(partials: &mut Partials, sink: &[Handle<Value>]) -> Vec<f64> {
+    let n = partials.ctx.surface.values.len();
     let mut g = vec![0.0; n];
     for h in sink {
         g[h.index()] += 1.0;
     }
-    for h in ctx.surface.values.handles().rev() {
-        if g[h.index()] == 0.0 {
+    for h in partials.ctx.surface.values.handles().rev() {
+        let gh = g[h.index()];
+        if gh == 0.0 {
             continue;
         }
-        let operands = error_operands(ctx, h);
-        let base = fw.ops[h.index()].prop;
-        for o in operands {
-            let e0 = fw.errs[o.index()];
-            let delta = e0 * 1e-3 + 1e-12;
-            let bumped = op_error(ctx, h, fracs, &|x| {
-                if x == o {
-                    e0 + delta
-                } else {
-                    fw.errs[x.index()]
-                }
-            })
-            .prop;
-            let d = ((bumped - base) / delta).max(0.0);
-            if d.is_finite() {
-                g[o.index()] += g[h.index()] * d;
-            }
+        for &(o, d) in partials.of(h) {
+            g[o.index()] += gh * d;
         }
     }
     g
@@ -245,8 +319,20 @@ pub fn choose(
     widths_of: &dyn Fn(&[u8], &Forward) -> Vec<u32>,
     first_step: u8,
 ) -> Choice {
+    match common_start(ctx, target) {
+        Choice::Met(start) => {
+            Choice::Met(lower_greedily(ctx, target, widths_of, start, first_step))
+        }
+        unreachable => unreachable,
+    }
+}
+
+/// Step (1) of the search: every free value at the smallest common fraction count that meets
+/// the target (leaves capped at what their words hold), or the value that keeps the target
+/// out of reach. It does not depend on the first step of (2), so the searches from several
+/// first steps share it.
+pub fn common_start(ctx: &Ctx, target: &Accuracy) -> Choice {
     let s = ctx.surface;
-    let n = s.values.len();
     let budget = target.budget();
     let all_sinks = sinks(s);
     let fixed: Vec<Option<u8>> = s.values.handles().map(|h| fixed_frac(s, h)).collect();
@@ -260,7 +346,6 @@ pub fn choose(
     };
     let meets = |fw: &Forward| all_sinks.iter().all(|k| sink_err(k, fw) <= budget);
     let ok = |fr: &[u8]| meets(&forward(ctx, fr));
-    // (1) The common fraction count.
     let mut lo = 0u8;
     let mut hi = MAX_FRAC;
     if !ok(&common(hi)) {
@@ -289,8 +374,29 @@ pub fn choose(
             lo = mid + 1;
         }
     }
-    let mut fracs = common(hi);
-    // (2) Greedy lowering in rounds.
+    Choice::Met(common(hi))
+}
+
+/// Step (2) of the search from `start` (which meets the target): the greedy rounds.
+pub fn lower_greedily(
+    ctx: &Ctx,
+    target: &Accuracy,
+    widths_of: &dyn Fn(&[u8], &Forward) -> Vec<u32>,
+    start: Vec<u8>,
+    first_step: u8,
+) -> Vec<u8> {
+    let s = ctx.surface;
+    let n = s.values.len();
+    let budget = target.budget();
+    let all_sinks = sinks(s);
+    let fixed: Vec<Option<u8>> = s.values.handles().map(|h| fixed_frac(s, h)).collect();
+    let meets = |fw: &Forward| all_sinks.iter().all(|k| sink_err(k, fw) <= budget);
+    // The forward pass of fractions that meet the target, for the round that starts there.
+    let verified = |fr: &[u8]| {
+        let fw = forward(ctx, fr);
+        meets(&fw).then_some(fw)
+    };
+    let mut fracs = start;
     let mut consumers: Vec<Vec<Handle<Value>>> = vec![Vec::new(); n];
     for h in s.values.handles() {
         for o in error_operands(ctx, h) {
@@ -302,19 +408,37 @@ pub fn choose(
     } else {
         vec![all_sinks.clone()]
     };
-    let widths = widths_of(&fracs, &forward(ctx, &fracs));
+    let first_fw = forward(ctx, &fracs);
+    let widths = widths_of(&fracs, &first_fw);
     let mut step = first_step.max(1);
+    // A round's forward pass and gains depend on the fractions only: a round that changes
+    // nothing (its step then halves) leaves them to the next, and a verified prefix leaves
+    // its forward pass.
+    let mut fw = first_fw;
+    let mut cached_groups: Option<RoundGains> = None;
     for _round in 0..64 {
-        let fw = forward(ctx, &fracs);
-        // Per group: its gains and its current (worst) error.
-        let groups: Vec<(Vec<f64>, f64)> = grouped
-            .iter()
-            .map(|group| {
-                let seeds: Vec<Handle<Value>> = group.iter().flatten().copied().collect();
-                let worst = group.iter().map(|k| sink_err(k, &fw)).fold(0.0, f64::max);
-                (gains(ctx, &fracs, &fw, &seeds), worst)
-            })
-            .collect();
+        // Per group: its gains and its current (worst) error; and per value, the groups
+        // whose gain in it is positive, with that gain (in group order).
+        let (groups, positive) = &*cached_groups.get_or_insert_with(|| {
+            let mut partials = Partials::new(ctx, &fracs, &fw);
+            let groups: Vec<(Vec<f64>, f64)> = grouped
+                .iter()
+                .map(|group| {
+                    let seeds: Vec<Handle<Value>> = group.iter().flatten().copied().collect();
+                    let worst = group.iter().map(|k| sink_err(k, &fw)).fold(0.0, f64::max);
+                    (gains_with(&mut partials, &seeds), worst)
+                })
+                .collect();
+            let mut positive = vec![Vec::new(); n];
+            for (k, (g, _)) in groups.iter().enumerate() {
+                for (u, &x) in g.iter().enumerate() {
+                    if x > 0.0 {
+                        positive[u].push((k, x));
+                    }
+                }
+            }
+            (groups, positive)
+        });
         let order: Vec<(f64, Handle<Value>)> = s
             .values
             .handles()
@@ -354,22 +478,26 @@ pub fn choose(
             let changes: Vec<(usize, f64)> = std::iter::once(&h)
                 .chain(consumers[h.index()].iter())
                 .map(|&u| {
-                    let mut oe = op_error(ctx, u, trial, &|o| fw.errs[o.index()]);
+                    let mut oe = rule(ctx, u, trial, &|o| fw.errs[o.index()]);
                     if oe.internal_bits > MAX_INTERMEDIATE_BITS {
                         oe.local = f64::INFINITY;
                     }
                     (u.index(), oe.total() - fw.ops[u.index()].total())
                 })
                 .collect();
-            groups
-                .iter()
-                .map(|(g, _)| {
-                    changes
-                        .iter()
-                        .map(|&(u, d)| if g[u] > 0.0 { g[u] * d } else { 0.0 })
-                        .sum()
-                })
-                .collect()
+            // Per group, the sum over the changes of gain × change where the gain is
+            // positive, in the changes' order: only the groups that gain from a value are
+            // visited (of up to `MAX_SEPARATE_SINKS`, most depend on few values). The terms
+            // the full sum added as 0 change a sum only in the sign of a zero, which no use
+            // of the deltas below can see (they are added to positive predictions, or taken
+            // at least 0 and then at least 1e-9).
+            let mut deltas = vec![0.0; groups.len()];
+            for &(u, d) in &changes {
+                for &(k, g) in &positive[u] {
+                    deltas[k] += g * d;
+                }
+            }
+            deltas
         };
         // Sensitivity: the cost a lowering saves per share of the remaining budget it
         // spends (the largest share over the groups). Values the output barely depends on
@@ -386,7 +514,7 @@ pub fn choose(
                     trial[h.index()] += step;
                     let share = d
                         .iter()
-                        .zip(&groups)
+                        .zip(groups)
                         .map(|(d, g)| d.max(0.0) / (budget - g.1).max(f64::MIN_POSITIVE))
                         .fold(0.0, f64::max);
                     if share.is_finite() {
@@ -432,32 +560,36 @@ pub fn choose(
             }
             fr
         };
-        let kept = if accepted.is_empty() {
-            0
-        } else if ok(&trial) {
-            accepted.len()
+        let (kept, kept_fw) = if accepted.is_empty() {
+            (0, None)
+        } else if let Some(all) = verified(&trial) {
+            (accepted.len(), Some(all))
         } else {
             let (mut lo, mut hi) = (0usize, accepted.len() - 1);
+            let mut lo_fw = None;
             while lo < hi {
                 let mid = (lo + hi).div_ceil(2);
-                if ok(&with_prefix(mid)) {
+                if let Some(w) = verified(&with_prefix(mid)) {
                     lo = mid;
+                    lo_fw = Some(w);
                 } else {
                     hi = mid - 1;
                 }
             }
-            lo
+            (lo, lo_fw)
         };
-        if kept == 0 {
+        let Some(next_fw) = kept_fw.filter(|_| kept > 0) else {
             if step == 1 {
                 break;
             }
             step /= 2;
             continue;
-        }
+        };
         fracs = with_prefix(kept);
+        fw = next_fw;
+        cached_groups = None;
     }
-    Choice::Met(fracs)
+    fracs
 }
 
 /// Per value: the most fraction bits the geometry pass can deliver for a leaf (a G-buffer
