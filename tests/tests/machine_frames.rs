@@ -317,6 +317,38 @@ fn a_receding_ground_plane_from_the_microcode_matches_its_jit_frame() {
     ));
 }
 
+/// The loaded `P` (`tests/scenes/frames/loaded_position.toml`: `spot` under a camera too
+/// deep for `P` from a 32-bit `depth`, W0900; one of its components kept in a block), made
+/// per pixel by the geometry pass in microcode once per region (`machine::raster::position`):
+/// the frame passes as a shipped scene's does, every decoded field within 1 raw LSB of the
+/// CPU reference's (the stated bound of `P`'s components is below 1 LSB of the exact value).
+#[test]
+fn the_loaded_position_from_the_microcode_matches_its_jit_frame() {
+    let path = workspace().join("tests/scenes/frames/loaded_position.toml");
+    let (machine, report) = ppsl_tests::microcode_against_jit(scene_renderer(&path));
+    check_scene("loaded_position.toml", &report, false);
+    assert!(report.max_field_diff <= 1, "{}", report.summary());
+    let stats = machine.frame.stats.machine.clone().unwrap();
+    let raster: Vec<u64> = stats
+        .regions
+        .iter()
+        .map(|r| r.raster.unwrap_or(0))
+        .collect();
+    let t = &stats.time;
+    insta::assert_snapshot!(format!(
+        "raster clocks per region: {raster:?}\nraster_us {:.3}, shade_us {:.3}, frame_us {:.3}, \
+         fps {:.0} ({})\nPSNR {:.1} dB, {} shaded pixels' G-buffer differs by at most {} raw LSB",
+        t.raster_us.unwrap_or(0.0),
+        t.shade_us,
+        t.frame_us,
+        t.fps,
+        t.limit,
+        report.psnr_db,
+        report.gbuffer_differs,
+        report.max_field_diff
+    ));
+}
+
 /// One library shader's row at `values` (over its defaults): clocks, peak bits and spill
 /// blocks on 208 − R bits for each reserve R, or the refusal's code; and its clocks at R = 0
 /// (`ppsl build --emit stats`'s) where it compiles there.

@@ -192,6 +192,18 @@ fn compare_scene(scene: &Scene, materials: &[FrameMaterial], machine: &Machine) 
                     let got = decoded[mat][n][m];
                     match f.source {
                         FieldSource::Constant(raw) => assert_eq!(got, raw, "{}", f.name),
+                        // The loaded `P`: within 1 LSB of the CPU's (its bound is below 1 LSB
+                        // of the exact value), on chip (a block's is not read here).
+                        FieldSource::Position { component } if f.block.is_none() => {
+                            let exact = geometry.camera.view.eye_position(
+                                [px as f64 + 0.5, py as f64 + 0.5],
+                                depth_of_code(cpu.depth[i]),
+                            );
+                            let want = f.format.quantize(exact[component]);
+                            assert!((got - want).abs() <= 1, "pixel ({px}, {py}) {}", f.name);
+                            out.worst_field = out.worst_field.max((got - want).abs());
+                        }
+                        FieldSource::Position { .. } => {}
                         FieldSource::Depth if matches!(p, Primitive::Sphere(_)) => {
                             // A sphere's `depth` is made from its code exactly.
                             let want = f.format.quantize(depth_of_code(cpu.depth[i]));
@@ -774,6 +786,39 @@ fn bunny_geometry_pass_figures() {
         machine.clocks_to_us(clocks) / prims as f64,
         instrs as f64 / run / 1e6
     );
+}
+
+/// The loaded `P` per region (`tests/scenes/frames/loaded_position.toml`): per region, the
+/// clocks of the step that makes it once from the final z-buffer (select, saves and
+/// reloads of the G-buffer bits its routine touches, the routine, the load–modify–store of
+/// the block holding `P.z`), and its components' bounds.
+#[test]
+fn loaded_position_clocks_per_region() {
+    let machine = Machine::default();
+    let path =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/scenes/frames/loaded_position.toml");
+    let (renderer, _) = Renderer::load(&path, &[]).expect("loads");
+    let scene = renderer.scene().clone();
+    let materials = renderer.materials();
+    let geometry = Geometry::build(&scene, 128, 128).unwrap();
+    let (layout, programs) = programs(materials, &geometry, &machine);
+    let raster: Vec<RasterMaterial> = programs
+        .iter()
+        .zip(materials)
+        .map(|(program, material)| RasterMaterial { program, material })
+        .collect();
+    let mut text = String::new();
+    for k in 0..geometry.regions.count() {
+        let gp = geometry_program(&geometry, k, &scene, &raster, &layout, &machine).unwrap();
+        for p in &gp.position {
+            text.push_str(&format!(
+                "region {k}: {} of {} raster clocks, {} blocks saved, {} through a block, \
+                 bound {:.3?} LSB\n",
+                p.clocks, gp.clocks, p.saved_blocks, p.block_components, p.bound_lsb
+            ));
+        }
+    }
+    insta::assert_snapshot!(text);
 }
 
 /// What the geometry pass does not build is refused with a code naming it, never written

@@ -135,7 +135,7 @@ codes! {
     StoreBlockCollision = "E1205", Error, "a frame's saved G-buffer blocks or one pass's G-buffer blocks collide with another pass's backing-store blocks";
     GeometryPassFailed = "E1206", Error, "a region whose geometry pass the machine cannot make";
     MachineFrameFailed = "E1207", Error, "a frame's pass the simulator could not run (a bug of the frame, not of the scene)";
-    GeometryFieldUnsupported = "E1210", Error, "a G-buffer field the machine's geometry pass cannot write (a perspective varying, a `unit` one, a loaded `P`, a field kept in the backing store whose window finds no room below the frame's reserve, or vertex values outside the declared range)";
+    GeometryFieldUnsupported = "E1210", Error, "a G-buffer field the machine's geometry pass cannot write (a perspective varying over too many bands, an interpolated `unit` one, a loaded `P` whose routine finds no room, a field kept in the backing store whose window finds no room below the frame's reserve, or vertex values outside the declared range)";
     GeometryPrimitiveUnsupported = "E1211", Error, "a primitive the machine's geometry pass cannot rasterize yet (a sphere across the near or far plane)";
     GeometryNumerics = "E1212", Error, "a primitive or machine whose numbers do not fit the QEE's word (the depth plane, an edge)";
     GeometrySphereDepth = "E1213", Error, "a sphere whose per-pixel fields the machine's geometry pass cannot make (the message says which): a `perspective` `uv` (its derivative numerators per pixel, not built) or another `perspective` field on it, an ellipsoid's normal (a normalize per pixel), a depth code whose range could leave the codes', or a per-pixel routine that does not fit the free bits";

@@ -33,8 +33,10 @@
 //! ([`perspective_plane`]), written like any plane field. On other triangles
 //! [`emit_triangle`] leaves them to `super::bands` (per-pixel bands and clamp), which the
 //! geometry pass runs after the material id.
+//! **The loaded `P`** is planned here and skipped per primitive: `super::position` makes it
+//! per pixel once per region, from the final z-buffer.
 //! **Refused with E1210**, naming the field: interpolated `unit` varyings (vertex values that
-//! differ: normalized per pixel, not built), the loaded `P`/`I`, and a varying whose vertex
+//! differ: normalized per pixel, not built), and a varying whose vertex
 //! values leave its declared range (the CPU clamps per pixel); `super::bands` refuses what
 //! it cannot build.
 //! **Fields kept in the backing store** are planned like the others, marked with their block
@@ -88,6 +90,10 @@ pub enum FieldSource {
         lo: f64,
         hi: f64,
     },
+    /// Component `component` of the loaded `P`: a function of the pixel and its visible
+    /// depth code, made once per region after every primitive (`super::position`), not per
+    /// primitive.
+    Position { component: usize },
 }
 
 /// Which perspective term a field holds (`back/pxpl/perspective.rs`).
@@ -132,9 +138,13 @@ pub fn plan(
     for e in &program.gbuffer.entries {
         let refuse = |why: &str| Err((e.name.clone(), why.to_string()));
         if e.builtin {
-            return refuse(
-                "the loaded `P` needs a divide per pixel, not built in the geometry pass",
-            );
+            out.push(field_plan(
+                e,
+                FieldSource::Position {
+                    component: e.component,
+                },
+            ));
+            continue;
         }
         let id = match &program.plan.surface.values[e.value].expr {
             Expr::Param(p) => match program.perspective.sources.get(*p) {
@@ -403,6 +413,8 @@ pub fn emit_triangle(
                 emit::const_to_field(p, f.start, u32::from(f.width), raw, false);
             }
             FieldSource::Perspective { .. } if banded => {}
+            // Made per region from the final z-buffer (`super::position`).
+            FieldSource::Position { .. } => {}
             FieldSource::Perspective {
                 term,
                 attribute,

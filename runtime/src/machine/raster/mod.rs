@@ -12,7 +12,8 @@
 //! routines, placed into real bits by [`place`]), [`depth`] (the z-buffer test and write),
 //! [`fields`] (G-buffer plane equations and constants), [`bands`] (`perspective` fields over
 //! several bands of the denominator and the clamp of their derivative numerators, per pixel,
-//! after the material id), [`window`] (fields kept in the
+//! after the material id), [`position`] (the loaded `P`, per pixel once per region from the
+//! final z-buffer, after the windows are stored), [`window`] (fields kept in the
 //! backing store: written into windows of pixel memory, each stored to its block once at the
 //! end of the pass), [`emit`] (the instruction shapes). `docs/rasterization.md`
 //! "The machine's geometry pass" states the numerics.
@@ -33,6 +34,7 @@ pub mod edges;
 pub mod emit;
 pub mod fields;
 pub mod place;
+pub mod position;
 pub mod sphere;
 pub mod sphere_pixel;
 pub mod sphere_uv;
@@ -102,6 +104,8 @@ pub struct GeometryProgram {
     pub window_primitives: usize,
     /// Triangles whose `perspective` fields it wrote band by band (`bands`), summed.
     pub bands: bands::BandTotals,
+    /// Per material present that loads `P`, what making it per pixel cost (`position`).
+    pub position: Vec<position::PositionStats>,
 }
 
 /// Why a region's geometry pass cannot be made.
@@ -222,7 +226,7 @@ impl MaterialFields {
 /// reserve are unspecified, and `E` is 1 everywhere at the end; each backing-store block a
 /// material present keeps fields in holds them (`window`: `GeometryProgram::windows` says
 /// where they were written). A field that is not built (a `unit` varying whose vertex
-/// values differ, the loaded `P`), or a block for which neither its own window nor the
+/// values differ), a loaded `P` whose routine finds no room (`position`), or a block for which neither its own window nor the
 /// transient one finds room below the reserve, is refused with E1210 naming the field (a
 /// `perspective` varying is built over up to `bands::MAX_BANDS` bands, its clamp given a
 /// scratch bit); a sphere (coverage, depth and normal per pixel built, `sphere::emit_sphere`)
@@ -519,6 +523,43 @@ pub fn geometry_program(
         p.comment("the windows to their backing-store blocks");
         windows.store(&mut p);
     }
+    // The loaded `P`, once per region from the final z-buffer: the windows are stored, so
+    // nothing lives above the G-buffers any more; scratch blocks above every layout's.
+    let first_free_block = materials
+        .iter()
+        .flat_map(|m| m.program.gbuffer.entries.iter())
+        .filter_map(|e| e.block)
+        .map(|b| b + 1)
+        .max()
+        .unwrap_or(0);
+    let view = &geometry.camera.view;
+    let region_rect = region.intersect(&array);
+    let mut position_stats = Vec::new();
+    for (m, material) in materials.iter().enumerate() {
+        if plans[m].is_none() || !position::loads_position(material.program) {
+            continue;
+        }
+        let stats = position::targets(material.program)
+            .and_then(|targets| {
+                position::emit_position(
+                    &mut p,
+                    &targets,
+                    m as i64 + 1,
+                    view,
+                    &region_rect,
+                    layout,
+                    gbuffer_end,
+                    first_free_block,
+                    machine,
+                )
+            })
+            .map_err(|reason| GeometryError::Field {
+                material: material.material.name.clone(),
+                field: "P".into(),
+                reason,
+            })?;
+        position_stats.push(stats);
+    }
     emit::enable_all(&mut p);
     p.validate(machine)
         .map_err(|e| GeometryError::Numerics(format!("the geometry pass is not valid: {e}")))?;
@@ -531,6 +572,7 @@ pub fn geometry_program(
         windows,
         window_primitives,
         bands: band_totals,
+        position: position_stats,
     })
 }
 
@@ -743,9 +785,13 @@ fn sphere_around_windows(
     machine: &Machine,
     emit: impl Fn(&mut Program, u16) -> Result<sphere::SphereStats, String>,
 ) -> Result<sphere::SphereStats, String> {
-    let per_pixel_in_block = plans
-        .iter()
-        .any(|f| f.block.is_some() && !matches!(f.source, fields::FieldSource::Constant(_)));
+    let per_pixel_in_block = plans.iter().any(|f| {
+        f.block.is_some()
+            && !matches!(
+                f.source,
+                fields::FieldSource::Constant(_) | fields::FieldSource::Position { .. }
+            )
+    });
     if windows.transient {
         // Nothing lives in a transient window between primitives: the routine has the bits
         // above the G-buffer; what it makes per pixel must be on chip.

@@ -295,6 +295,8 @@ pub fn emit_sphere(
                 term: PerspectiveTerm::Denominator,
                 ..
             } => constants.push((f, SPHERE_DENOMINATOR)),
+            // Made per region from the final z-buffer (`super::position`).
+            FieldSource::Position { .. } => {}
             FieldSource::Depth => {
                 let frac = u32::from(f.format.frac_bits);
                 if f.format.signed
@@ -532,7 +534,7 @@ pub fn emit_sphere(
 }
 
 /// The memory bits a program reads or writes.
-fn touched(p: &Program) -> impl Iterator<Item = Addr> + '_ {
+pub(super) fn touched(p: &Program) -> impl Iterator<Item = Addr> + '_ {
     p.instrs.iter().flat_map(|i| {
         let mut bits = [None; 3];
         if let Instr::Alu(a) = i {

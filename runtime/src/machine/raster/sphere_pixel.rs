@@ -87,7 +87,7 @@ pub(super) fn stream(s: &mut Serial, name: &str, load: QeeLoad) -> Src {
 }
 
 /// A value known non-negative and below `2^w`, read as an unsigned `w`-bit field.
-fn unsigned(x: Src, w: u16) -> Src {
+pub(super) fn unsigned(x: Src, w: u16) -> Src {
     match x {
         Src::Field {
             start,
