@@ -349,6 +349,30 @@ fn the_loaded_position_from_the_microcode_matches_its_jit_frame() {
     ));
 }
 
+/// The pixel-memory contract of a shipped frame (`ppsl render SCENE.toml --emit memmap`'s
+/// text): the reserve at the top, the shared G-buffer and the blocks it is saved to, each
+/// pass's clocks, peak and touched bits (never the reserve: each is compiled for the machine
+/// less it) and its fields.
+#[test]
+fn a_frames_memory_map() {
+    let path = workspace().join("shaders/scenes/library.toml");
+    let map = scene_renderer(&path).frame_memmap("library.toml").unwrap();
+    let reserve = usize::from(map.layout.depth_start);
+    for p in &map.passes {
+        assert_eq!(p.touched.len(), map.memory_bits as usize);
+        assert!(!p.touched[reserve..].contains(&true), "{}", p.surface);
+        assert!(
+            p.fields.iter().all(|e| e.block.is_some()
+                || usize::from(e.start + e.width) <= map.gbuffer_bits as usize)
+        );
+    }
+    assert_eq!(
+        map.layout.depth_start as u32 + map.layout.reserved,
+        map.memory_bits
+    );
+    insta::assert_snapshot!(map.to_text());
+}
+
 /// One library shader's row at `values` (over its defaults): clocks, peak bits and spill
 /// blocks on 208 − R bits for each reserve R, or the refusal's code; and its clocks at R = 0
 /// (`ppsl build --emit stats`'s) where it compiles there.

@@ -328,6 +328,33 @@ impl Renderer {
         })
     }
 
+    /// The frame's pixel-memory contract (`ppsl render SCENE.toml --emit memmap`), titled
+    /// `title`: the passes compiled for the scene's view (or taken from the cache), no frame
+    /// simulated.
+    pub fn frame_memmap(&self, title: &str) -> Result<crate::memmap::frame::FrameMemMap> {
+        let view = EyeCamera::of_scene(&self.scene)
+            .map_err(FrameError::from)?
+            .view;
+        let group_of = crate::frame::group_materials(&self.materials);
+        let passes = self.on_pool(|| {
+            crate::frame::machine::frame_passes(
+                &self.materials,
+                &group_of,
+                &view,
+                &self.machine,
+                &self.options,
+                &self.programs,
+            )
+            .map_err(Error::from)
+        })?;
+        Ok(crate::memmap::frame::FrameMemMap::of(
+            title,
+            &passes,
+            &self.materials,
+            &self.machine,
+        ))
+    }
+
     /// Runs `f` on the renderer's threads.
     fn on_pool<T: Send>(&self, f: impl FnOnce() -> Result<T> + Send) -> Result<T> {
         match self.threads {

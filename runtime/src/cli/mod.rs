@@ -244,6 +244,18 @@ pub struct RenderArgs {
     /// difference).
     #[arg(long, value_enum, value_name = "BACKEND")]
     pub compare: Option<CompareArg>,
+    /// Instead of rendering, emit the frame's pixel-memory contract: `memmap` writes its
+    /// picture to `-o` (a PNG) and its text to stdout (docs/frames.md); no frame is simulated.
+    #[arg(long, value_enum, value_name = "KIND")]
+    pub emit: Option<RenderEmit>,
+}
+
+/// What `render --emit` writes instead of a frame.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum RenderEmit {
+    /// The frame's memory map: its reserve, shared G-buffer, saved blocks and each pass's
+    /// fields and bits.
+    Memmap,
 }
 
 /// Where a machine frame's G-buffer comes from.

@@ -5,7 +5,8 @@
 //! with `--compare jit` render the JIT frame too and print the PSNR between them; with
 //! `--stats` write the frame's statistics (JSON for a `.json` path, text otherwise: the
 //! fields of docs/cli.md, the modeled-time ones null for the JIT, wall ms per stage added).
-//! The machine options (`--machine`, `--bits`, `--renderers`, …) apply. The commands' one
+//! The machine options (`--machine`, `--bits`, `--renderers`, …) apply. `--emit memmap`
+//! writes the frame's memory contract instead (its picture to `-o`, its text to stdout). The commands' one
 //! spinner ([`Spinner`]) names the stage once a render passes one second.
 
 use ppsl_compiler::diag::Severity;
@@ -15,7 +16,7 @@ use super::diagnostics::Reporter;
 use super::error::{CliError, CliResult};
 use super::output::{STDOUT, print};
 use super::progress::Spinner;
-use super::{Backend, GeometryArg, GlobalArgs, RenderArgs};
+use super::{Backend, GeometryArg, GlobalArgs, RenderArgs, RenderEmit};
 use ppsl_runtime::Error;
 use ppsl_runtime::api::{self, Renderer};
 use ppsl_runtime::frame::machine::{GeometrySource, MachineStats};
@@ -67,6 +68,23 @@ pub fn run(args: &RenderArgs, global: &GlobalArgs, reporter: &Reporter) -> CliRe
         .geometry(geometry_source(args.geometry));
     if let Some(n) = args.threads {
         renderer = renderer.threads(n);
+    }
+    if args.emit == Some(RenderEmit::Memmap) {
+        progress.stage("compiling the passes");
+        let title = args.scene.display().to_string();
+        let map = match renderer.frame_memmap(&title) {
+            Ok(m) => m,
+            Err(e) => {
+                drop(progress);
+                report_error(reporter, &e);
+                return Err(CliError::Reported);
+            }
+        };
+        drop(progress);
+        ppsl_runtime::picture::save_png(&map.draw(), &args.output)
+            .map_err(|e| CliError::io(&args.output, "write", e))?;
+        print(&map.to_text())?;
+        return Ok(());
     }
     progress.stage(match backend {
         api::Backend::Machine => "geometry, then shading on the simulator",

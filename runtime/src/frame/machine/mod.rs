@@ -178,36 +178,33 @@ struct RegionOut {
     checks: Vec<PixelCheck>,
 }
 
-/// Renders `scene` on the modeled machine (`materials` indexed like the scene's), on the
-/// current rayon pool.
-pub fn render(
-    scene: &Scene,
+/// The frame's memory contract and its shading passes: the frame's own bits, each group's
+/// program (compiled for `view` on the machine less the reserve, or from `cache`) and the
+/// blocks the G-buffer is saved to after the geometry pass.
+pub struct FramePasses {
+    pub layout: FrameLayout,
+    pub passes: Vec<PassProgram>,
+    pub saved: SavedGBuffer,
+}
+
+/// The [`FramePasses`] of a frame of `materials` (grouped by `group_of`) seen with `view`.
+pub fn frame_passes(
     materials: &[FrameMaterial],
-    options: &FrameOptions,
+    group_of: &[usize],
+    view: &ppsl_compiler::ir::View,
     machine: &Machine,
-    machine_options: &MachineOptions,
+    options: &FrameOptions,
     cache: &ProgramCache,
-) -> Result<MachineFrame, MachineFrameError> {
-    let start = Instant::now();
-    let prepared = super::prepare(scene, materials, options)?;
-    let geometry_ms = super::ms(start);
+) -> Result<FramePasses, MachineFrameError> {
     let layout = FrameLayout::new(machine, materials.len());
     let reduced = reserved_machine(machine, layout.reserved)?;
     let target = Accuracy {
         output_bits: options.output_bits as u8,
         ..Accuracy::default()
     };
-    let compile_start = Instant::now();
-    let view = prepared.geometry.camera.view;
-    let group_of = &prepared.group_of;
     let used = vec![true; materials.len()];
-    let passes = programs::passes(materials, group_of, &used, &view, &reduced, target, cache)
+    let passes = programs::passes(materials, group_of, &used, view, &reduced, target, cache)
         .map_err(MachineFrameError::Refused)?;
-    let compile_ms = super::ms(compile_start);
-    let pass_of: Vec<usize> = group_of
-        .iter()
-        .map(|g| passes.iter().position(|p| p.group == *g).unwrap_or(0))
-        .collect();
     let limit = u32::from(layout.depth_start);
     let g_bits = passes
         .iter()
@@ -234,6 +231,46 @@ pub fn render(
         ))
     })?;
     check_blocks(&passes, &saved)?;
+    Ok(FramePasses {
+        layout,
+        passes,
+        saved,
+    })
+}
+
+/// Renders `scene` on the modeled machine (`materials` indexed like the scene's), on the
+/// current rayon pool.
+pub fn render(
+    scene: &Scene,
+    materials: &[FrameMaterial],
+    options: &FrameOptions,
+    machine: &Machine,
+    machine_options: &MachineOptions,
+    cache: &ProgramCache,
+) -> Result<MachineFrame, MachineFrameError> {
+    let start = Instant::now();
+    let prepared = super::prepare(scene, materials, options)?;
+    let geometry_ms = super::ms(start);
+    let compile_start = Instant::now();
+    let view = prepared.geometry.camera.view;
+    let FramePasses {
+        layout,
+        passes,
+        saved,
+    } = frame_passes(
+        materials,
+        &prepared.group_of,
+        &view,
+        machine,
+        options,
+        cache,
+    )?;
+    let compile_ms = super::ms(compile_start);
+    let group_of = &prepared.group_of;
+    let pass_of: Vec<usize> = group_of
+        .iter()
+        .map(|g| passes.iter().position(|p| p.group == *g).unwrap_or(0))
+        .collect();
     let decoded = passes
         .iter()
         .map(|p| DecodedProgram::new(machine, &p.program.program))

@@ -7,6 +7,8 @@
 //! source lines run as a strip under the clock axis (each the code of its first instruction
 //! on, numbered, with its text where there is room); a key explains the colours.
 
+pub mod frame;
+
 use image::{Rgb, RgbImage};
 use ppsl_compiler::arch::Machine;
 use ppsl_compiler::arch::isa::Instr;
@@ -379,7 +381,7 @@ fn overlaps(a: &Rect, b: &Rect) -> bool {
 }
 
 /// Distinct, bright colors for successive values: hues spaced by the golden angle.
-fn color_of(index: usize) -> Rgb<u8> {
+pub(crate) fn color_of(index: usize) -> Rgb<u8> {
     let hue = (index as f64 * 0.618_033_988_75).fract() * 6.0;
     let (s, v) = (0.6, 0.95);
     let c = v * s;
