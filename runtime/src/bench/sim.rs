@@ -328,30 +328,15 @@ fn shade_frame(
         })
 }
 
-/// Runs the benchmark on `machine` (each timing lasts at least `min_time`).
-pub fn run(machine: &Machine, min_time: Duration) -> Result<SimBench, SimError> {
-    let phong = phong_program(machine);
-    let (program, label) = match &phong {
-        Ok(mp) => (
-            mp.program.clone(),
-            format!(
-                "the Phong pass of docs/language.md (shaders/phong.ppsl, uniforms at their defaults, 8-bit output) as compiled for this machine: {} clocks",
-                mp.stats.clocks
-            ),
-        ),
-        Err(why) => {
-            let p = stand_in_mix(machine, PHONG_CLOCKS);
-            let clocks = machine.program_clocks(&p);
-            (
-                p,
-                format!(
-                    "stand-in mix (adds with carry, compares, masked moves, enable updates, QEE reads) of {clocks} clocks, sized like the paper's {PHONG_CLOCKS}-clock Phong pass, because Phong does not compile here ({why})"
-                ),
-            )
-        }
-    };
-    let phong = phong.ok();
-    let code = DecodedProgram::new(machine, &program)?;
+/// The simulator's instructions per second on `program` (decoded as `code`) over one region
+/// on one thread, and the yardstick loop's on the same operations: the best of alternating
+/// runs lasting at least `min_time` together.
+pub fn speeds(
+    program: &Program,
+    code: &DecodedProgram,
+    machine: &Machine,
+    min_time: Duration,
+) -> (f64, f64) {
     let n_instr = program.instrs.len();
     let words = machine.pixels().div_ceil(64);
     let mut planes = vec![0u64; machine.memory_bits as usize * words];
@@ -396,7 +381,7 @@ pub fn run(machine: &Machine, min_time: Duration) -> Result<SimBench, SimError> 
     let mut rounds = 0;
     while rounds < 5 || start.elapsed() < min_time {
         let t = Instant::now();
-        let _ = black_box(sim.run_code(black_box(&code)));
+        let _ = black_box(sim.run_code(black_box(code)));
         best_sim = best_sim.min(t.elapsed().as_secs_f64());
         let t = Instant::now();
         yardstick(black_box(&mut planes), words, black_box(&ops));
@@ -404,8 +389,35 @@ pub fn run(machine: &Machine, min_time: Duration) -> Result<SimBench, SimError> 
         rounds += 1;
     }
     black_box(&planes);
-    let instructions_per_s = n_instr as f64 / best_sim;
-    let bitplane_limit_per_s = n_instr as f64 / best_yard;
+    (n_instr as f64 / best_sim, n_instr as f64 / best_yard)
+}
+
+/// Runs the benchmark on `machine` (each timing lasts at least `min_time`).
+pub fn run(machine: &Machine, min_time: Duration) -> Result<SimBench, SimError> {
+    let phong = phong_program(machine);
+    let (program, label) = match &phong {
+        Ok(mp) => (
+            mp.program.clone(),
+            format!(
+                "the Phong pass of docs/language.md (shaders/phong.ppsl, uniforms at their defaults, 8-bit output) as compiled for this machine: {} clocks",
+                mp.stats.clocks
+            ),
+        ),
+        Err(why) => {
+            let p = stand_in_mix(machine, PHONG_CLOCKS);
+            let clocks = machine.program_clocks(&p);
+            (
+                p,
+                format!(
+                    "stand-in mix (adds with carry, compares, masked moves, enable updates, QEE reads) of {clocks} clocks, sized like the paper's {PHONG_CLOCKS}-clock Phong pass, because Phong does not compile here ({why})"
+                ),
+            )
+        }
+    };
+    let phong = phong.ok();
+    let code = DecodedProgram::new(machine, &program)?;
+    let n_instr = program.instrs.len();
+    let (instructions_per_s, bitplane_limit_per_s) = speeds(&program, &code, machine, min_time);
 
     // The frame: one simulator per thread, the regions streamed through them.
     let regions = machine.regions();

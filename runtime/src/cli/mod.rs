@@ -24,6 +24,7 @@ pub use error::{CliError, CliResult};
 
 pub mod asm;
 pub mod bench_compile;
+pub mod bench_frame;
 pub mod bench_jit;
 pub mod bench_paper;
 pub mod bench_sim;
@@ -353,7 +354,8 @@ pub struct BenchArgs {
     /// Text, or one JSON document.
     #[arg(long, value_enum, default_value_t = OutputFormat::Text)]
     pub format: OutputFormat,
-    /// sweep: the scene whose modeled frame time each row gives, every material shaded by
+    /// sweep: the scene whose modeled frame time each row gives (frame: the one scene
+    /// timed), every material shaded by
     /// the row's shader [default: the library's scenes/teapot.toml].
     #[arg(long, value_name = "SCENE.toml")]
     pub scene: Option<PathBuf>,
@@ -415,6 +417,10 @@ pub enum BenchKind {
     /// The library compiled and timed on other machines: memory, backing store, array,
     /// renderers, output bits.
     Sweep,
+    /// Whole frames on the modeled machine at 1280×1024 (the teapot and the bunny, or
+    /// `--scene`): modeled time, clocks and instructions per triangle, wall time on 1 and 2
+    /// threads, the simulator's speed on the geometry pass.
+    Frame,
 }
 
 #[derive(Debug, Args)]
@@ -548,6 +554,7 @@ fn dispatch(cli: &Cli, reporter: &diagnostics::Reporter) -> CliResult {
             let format = args.format;
             if args.which != BenchKind::Sweep
                 && let Some(flag) = args.sweep_flag()
+                && !(args.which == BenchKind::Frame && flag == "--scene")
             {
                 return Err(CliError::usage(
                     ppsl_compiler::diag::Code::BadOption,
@@ -562,6 +569,7 @@ fn dispatch(cli: &Cli, reporter: &diagnostics::Reporter) -> CliResult {
                     bench_compile::run(&inputs::machine(global, reporter)?, format)
                 }
                 BenchKind::Sim => bench_sim::run(&inputs::machine(global, reporter)?, format),
+                BenchKind::Frame => bench_frame::run(args, &inputs::machine(global, reporter)?),
             }
         }
         Command::Completions(args) => {
