@@ -266,6 +266,16 @@ fn compare(renderer: &Renderer, machine: &Machine) -> Found {
                     let at = format!("pixel ({px}, {py}) field {} of {}", f.name, mat);
                     match f.source {
                         FieldSource::Constant(raw) => assert_eq!(got, raw, "{at}"),
+                        // The loaded `P`: within 1 LSB of the CPU's (its bound is below 1 LSB
+                        // of the exact value).
+                        FieldSource::Position { component } => {
+                            let exact = geometry.camera.view.eye_position(
+                                [px as f64 + 0.5, py as f64 + 0.5],
+                                depth_of_code(cpu.depth[i]),
+                            );
+                            let want = f.format.quantize(exact[component]);
+                            assert!((got - want).abs() <= 1, "{at}: machine {got}, CPU {want}");
+                        }
                         FieldSource::Depth => {
                             // The plane of `Z` (the code and its 8 fraction bits) against
                             // the CPU's code: raised, so never below; a 30-fraction-bit field
@@ -503,4 +513,17 @@ shader = "{s}/toon.ppsl"
         .find(|p| p.surface == "textured")
         .unwrap();
     assert!(pass.pixels > 5_000, "{}", pass.pixels);
+}
+
+/// The loaded `P` (`tests/scenes/frames/loaded_position.toml`, `P.z` kept in a block), made
+/// per region from the final z-buffer: every pixel's components, on chip and in the block,
+/// within 1 LSB of the CPU's, and every other field as stated (no bit of the G-buffer its
+/// routine borrows is left changed).
+#[test]
+fn the_loaded_position_is_written_on_chip_and_in_its_block() {
+    let path = workspace().join("tests/scenes/frames/loaded_position.toml");
+    let renderer = Renderer::load(&path, &[]).unwrap().0;
+    let found = compare(&renderer, &Machine::default());
+    assert!(found.covered > 10_000, "{found:?}");
+    assert!(found.block_fields > 10_000, "{found:?}");
 }

@@ -97,7 +97,7 @@ pub fn run(path: &Path, machine: &Machine, threads: &[usize]) -> Result<FrameBen
     let geometry = Geometry::build(&scene, machine.array_width, machine.array_height)
         .map_err(|e| fail(e.to_string()))?;
     let group_of = crate::frame::group_materials(&materials);
-    let options = loaded.options().clone();
+    let options = *loaded.options();
     let passes = frame_passes(
         &materials,
         &group_of,
