@@ -1,6 +1,6 @@
 //! `ppsl render` end to end: a shipped scene to a PNG with `--stats`, the default (machine)
 //! backend, the machine from the reference geometry with `--compare jit` and `validate SCENE`,
-//! `--set` on a scene, and an unreadable scene path.
+//! `--set` on a scene, `--emit memmap` (a frame's memory contract), and an unreadable scene path.
 
 mod common;
 use common::{ppsl, root};
@@ -243,4 +243,26 @@ fn build_reserve_makes_the_frames_program() {
     ]);
     assert_eq!(code, 1, "{err}");
     assert!(err.contains("E1203"), "{err}");
+}
+
+/// `render --emit memmap`: the frame's memory contract, its picture to `-o` and its text to
+/// stdout (the reserve at the top, every pass named), no frame rendered.
+#[test]
+fn emits_a_frames_memory_map() {
+    let png = out_dir().join("library_memmap.png");
+    let (code, out, err) = ppsl(&[
+        "render",
+        "shaders/scenes/library.toml",
+        "--emit",
+        "memmap",
+        "-o",
+        png.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("reserve  m180"), "{out}");
+    for surface in ["brushed", "gardner", "checker", "spot"] {
+        assert!(out.contains(&format!("`{surface}`")), "{out}");
+    }
+    let image = image::open(&png).unwrap().to_rgb8();
+    assert!(image.width() > 600 && image.height() > 600);
 }
