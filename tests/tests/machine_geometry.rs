@@ -821,6 +821,25 @@ fn loaded_position_clocks_per_region() {
     insta::assert_snapshot!(text);
 }
 
+/// `ppsl bench frame`'s modeled figures on the loaded-`P` fixture at 1280 × 1024: the
+/// geometry passes it makes to count instructions are the frame's own (the same clocks as
+/// the frame's regions counted), and its per-triangle figures are their quotients. (Wall
+/// times are printed, never asserted.)
+#[test]
+fn the_frame_bench_counts_the_frames_own_geometry_pass() {
+    let path =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/scenes/frames/loaded_position.toml");
+    let b = ppsl_runtime::bench::frame::run(&path, &Machine::default(), &[1]).unwrap();
+    assert_eq!((b.width, b.height), (1280, 1024));
+    assert_eq!(b.regions, 80);
+    assert_eq!(b.raster_clocks, b.frame_raster_clocks);
+    assert!(b.rasterized >= b.triangles / 2 && b.geometry_instructions > b.rasterized);
+    let per = b.geometry_instructions as f64 / b.triangles as f64;
+    assert!((b.instructions_per_triangle - per).abs() < 1e-9);
+    assert_eq!(b.wall_ms.len(), 1);
+    assert!(b.yardstick_ips > 0.0 && b.best_ips > 0.0);
+}
+
 /// What the geometry pass does not build is refused with a code naming it, never written
 /// wrong: a sphere's `uv` and an ellipsoid's normal (E1213), a sphere across the near plane (E1211), a
 /// `perspective` varying, an interpolated `unit` one (E1210).

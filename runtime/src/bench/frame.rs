@@ -46,8 +46,10 @@ pub struct FrameBench {
     pub raster_us: f64,
     pub shade_us: f64,
     pub transfer_us: f64,
-    /// The geometry passes' clocks summed over every region, per triangle loaded.
+    /// The geometry passes' clocks summed over every region (as made here, and as the
+    /// frame's regions counted them), per triangle loaded.
     pub raster_clocks: u64,
+    pub frame_raster_clocks: u64,
     pub raster_clocks_per_triangle: f64,
     /// The geometry passes' instructions summed, per triangle loaded, per primitive
     /// rasterized, and per region (mean and largest).
@@ -163,6 +165,7 @@ pub fn run(path: &Path, machine: &Machine, threads: &[usize]) -> Result<FrameBen
         shade_us: t.shade_us,
         transfer_us: t.transfer_us,
         raster_clocks: clocks,
+        frame_raster_clocks: ms.regions.iter().filter_map(|r| r.raster).sum(),
         raster_clocks_per_triangle: clocks as f64 / triangles.max(1) as f64,
         geometry_instructions: instrs,
         instructions_per_triangle: instrs as f64 / triangles.max(1) as f64,
