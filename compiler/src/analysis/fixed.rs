@@ -32,7 +32,7 @@
 //! | sqrt | `isqrt(⌊max(a, 0)·2^(2fd−fa)⌋)` = `⌊√a·2^fd⌋` (digit recurrence) |
 //! | inversesqrt | `isqrt(⌊2^(2fd+fa) / max(a, λ)⌋)` = `⌊2^fd/√max(a, λ)⌋`, `λ` the plan's limit (raw) |
 //! | length | `s = Σ aᵢ²` exact (at `2fa`), then sqrt of `s` |
-//! | normalize | `s = Σ aᵢ²` exact; `ℓ = isqrt(max(s, λ)·2^(2fl−2fa))` (the length at `fl ≥ fa`); `dᵢ = sign(aᵢ)·⌊\|aᵢ\|·2^(fd+fl−fa) / ℓ⌋` (a digit-recurrence divide per component, truncated toward 0) |
+//! | normalize | `s = Σ aᵢ²` exact; `ℓ = isqrt(max(s, λ)·2^(2fl−2fa))` (the length at `fl ≥ fa`); `dᵢ = sign(aᵢ)·⌊\|aᵢ\|·2^(fd+fl−fa) / ℓ + ½⌋` (a digit-recurrence divide per component with one more quotient bit, rounded to nearest, ties away from 0) |
 //! | reflect | `k = half-up(2·Σ nⱼiⱼ)` at `fk`; `dⱼ = half-up(iⱼ − k·nⱼ)` (exact difference) |
 //! | mix | `half-up(a + t·(b − a))` with `b − a`, the product and the sum exact |
 //! | smoothstep | see [`smoothstep`]: a floor division for `t`, then `t²(3 − 2t)` exact, half-up |
@@ -213,17 +213,20 @@ pub fn length(a: &[i128], fa: u8, fd: u8) -> i128 {
 
 /// normalize: `s = Σ aᵢ²` (at `2fa`), `ℓ = ⌊√max(s, limit)·2^(fl−fa)⌋` (the length at
 /// `fl ≥ fa` fraction bits, by the square-root recurrence), then per component
-/// `dᵢ = sign(aᵢ)·⌊|aᵢ|·2^(fd+fl−fa) / ℓ⌋` at `fd` (a divide by digit recurrence, truncated
-/// toward 0). Because `ℓ ≥ |aᵢ|·2^(fl−fa)` exactly, `|dᵢ| ≤ 2^fd`. A zero vector gives zero.
+/// `dᵢ = sign(aᵢ)·⌊|aᵢ|·2^(fd+fl−fa) / ℓ + ½⌋` at `fd`: a divide by digit recurrence that
+/// computes one quotient bit more, `q = ⌊|aᵢ|·2^(fd+1+fl−fa) / ℓ⌋`, and rounds it,
+/// `⌊(q + 1) / 2⌋` (the magnitude to nearest, so the sign's restore keeps the error
+/// symmetric: within ½ ulp, against 1 ulp inward for a truncation). Because `ℓ ≥
+/// |aᵢ|·2^(fl−fa)` exactly, `|dᵢ| ≤ ⌊2^fd + ½⌋ = 2^fd`. A zero vector gives zero.
 pub fn normalize(a: &[i128], fa: u8, limit: i128, fl: u8, fd: u8) -> Vec<i128> {
     let s: i128 = a.iter().map(|x| x * x).sum();
     let s = s.max(limit.max(1));
     let up = 2 * (fl as u32).saturating_sub(fa as u32);
     let len = isqrt(s << up).max(1);
-    let e = fd as u32 + (fl as u32).saturating_sub(fa as u32);
+    let e = fd as u32 + 1 + (fl as u32).saturating_sub(fa as u32);
     a.iter()
         .map(|&x| {
-            let q = (x.abs() << e) / len;
+            let q = ((x.abs() << e) / len + 1) >> 1;
             if x < 0 { -q } else { q }
         })
         .collect()

@@ -503,10 +503,10 @@ fn normalize_error(
     // component by at most that (|aᵢ|/ℓ ≤ 1); `fl` keeps it within ½ ulp of the result.
     let fl = frac_u8((fd as i32 + 1 + clog2(1.0 / low.max(1e-30)).max(0)).max(fa as i32));
     let len_min = (low - ulp(fl)).max(ulp(fl));
-    // Then the divide truncates toward 0: less than one ulp.
-    let local = ulp(fl) / len_min + ulp(fd);
+    // Then the divide, one quotient bit more and rounded to nearest: at most ½ ulp.
+    let local = ulp(fl) / len_min + 0.5 * ulp(fd);
     let int = clog2(r.mag() + ea).max(0) as u32 + 1;
-    let dividend = int + fa as u32 + fd as u32 + (fl - fa) as u32;
+    let dividend = int + fa as u32 + fd as u32 + 1 + (fl - fa) as u32;
     let square = 2 * (int + fa as u32) + 2 + 2 * (fl - fa) as u32;
     OpError {
         internal: Internal::Normalize {
@@ -780,7 +780,7 @@ fn unit_reads(ctx: &Ctx, u: Handle<Value>, depth: u32, out: &mut Vec<Handle<Valu
 /// per-component bound); a `normalize` moves its operand's error only across the sphere
 /// (the direction change `d` has radial part `1 − cos φ = d²/2`), so its radial part is that
 /// plus the length's relative error, the clamp at the accuracy limit and the components'
-/// floors; a `reflect` `r = i − 2(i·n)n` of unit vectors has `r·δr = i·δi + 4(i·n)²(n·δn)`
+/// roundings; a `reflect` `r = i − 2(i·n)n` of unit vectors has `r·δr = i·δi + 4(i·n)²(n·δn)`
 /// to first order, so its radial part is `rad_i + 4·rad_n` plus the second-order terms and its
 /// two roundings; a literal's error vector is known exactly.
 fn unit_error(
@@ -814,9 +814,10 @@ fn unit_error(
             fun: Builtin::Normalize,
             args,
         } => {
-            // `err(u) = d + (clamp + length + ulp)`, the direction change `d` at most all of it.
+            // `err(u) = d + (clamp + length + ½ ulp)`, the direction change `d` at most all
+            // of it; the components' roundings (each within ½ ulp) add `√k·½ ulp` radially.
             let fixed = normalize_error(ctx, u, args[0], 0.0, fracs).total();
-            let floors = (k.sqrt() - 1.0) * ulp(fd);
+            let floors = (k.sqrt() - 1.0) * 0.5 * ulp(fd);
             let l2 = eu + floors;
             let rad = eu * eu / 2.0 + fixed + floors;
             (l2.min(plain.0), rad.min(plain.1))

@@ -136,6 +136,47 @@ fn comparisons_with_shifts_and_constants() {
     }
 }
 
+/// `normalize`'s rounding: a quotient with one bit more, rounded half up in magnitude and
+/// given the sign of another operand (or a constant one) in one carry chain.
+#[test]
+fn round_half_negate_rounds_the_magnitude_and_restores_the_sign() {
+    for fields in [[(7, false), (6, true)], [(6, false), (7, true)]] {
+        for (w, signed) in [(8, true), (5, true), (7, false)] {
+            let c = all(
+                "round_half_negate",
+                &fields,
+                Some((w, signed)),
+                |s, x| {
+                    let d = s.field("d", w, signed, Role::Value);
+                    s.round_half_negate(d, w, x[0], x[1].bit(i64::from(u16::MAX)));
+                    Src::field(d, w, signed)
+                },
+                |v| {
+                    let m = (v[0] + 1) >> 1;
+                    Some(if v[1] < 0 { -m } else { m })
+                },
+            );
+            assert_eq!(c, u64::from(w) + 1, "{fields:?} → {w}");
+            for k in [false, true] {
+                all(
+                    "round_half_negate by a constant sign",
+                    &fields,
+                    Some((w, signed)),
+                    |s, x| {
+                        let d = s.field("d", w, signed, Role::Value);
+                        s.round_half_negate(d, w, x[0], Bit::K(k));
+                        Src::field(d, w, signed)
+                    },
+                    |v| {
+                        let m = (v[0] + 1) >> 1;
+                        Some(if k { -m } else { m })
+                    },
+                );
+            }
+        }
+    }
+}
+
 #[test]
 fn selects_min_max_negate_copy_and_logic() {
     for fields in [

@@ -1448,6 +1448,19 @@ impl Serial {
         }
     }
 
+    /// `dst[0..w) = ⌊((x ⊕ s) + 1) / 2⌋` for a non-negative `x`: with `s` clear
+    /// `⌊(x + 1) / 2⌋`, with `s` set `⌊(−x) / 2⌋ = −⌊(x + 1) / 2⌋` (`x ⊕ 1 = −x − 1`). So a
+    /// quotient with one bit more is rounded to nearest and given the sign in one carry chain,
+    /// one clock per position (`w + 1`: the dropped low bit's carry first).
+    pub fn round_half_negate(&mut self, dst: Addr, w: u16, x: Src, sign: Bit) {
+        self.floor(FloorKind::Add { n: u32::from(w) });
+        self.set_carry(true);
+        for j in 0..=i64::from(w) {
+            let d = (j > 0).then(|| dst + (j - 1) as u16);
+            self.op(x.bit(j), sign, d, |a, s, c| (a ^ s ^ c, (a ^ s) & c));
+        }
+    }
+
     /// `r = floor(sqrt(y))` for a non-negative operand with `wy` significant bits, by the
     /// restoring digit recurrence, one root bit per step from the top: subtract `4·root + 1`
     /// from the remainder with the next two radicand bits for the borrow (the constant top

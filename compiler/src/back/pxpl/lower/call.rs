@@ -211,8 +211,9 @@ impl Lowerer<'_> {
             let Src::Field { width: lw, .. } = len else {
                 unreachable!("isqrt returns a field")
             };
-            // dᵢ = sign(aᵢ)·⌊|aᵢ|·2^(fd + fl − fa) / ℓ⌋, |dᵢ| ≤ 2^fd.
-            let e = fd + (fl - fa).max(0);
+            // dᵢ = sign(aᵢ)·⌊|aᵢ|·2^(fd + fl − fa) / ℓ + ½⌋, |dᵢ| ≤ 2^fd: the quotient with
+            // one bit more (below 2^(fd+2)), then ⌊(q + 1) / 2⌋.
+            let e = fd + 1 + (fl - fa).max(0);
             let wq = (fd + 1) as u16;
             let name = self.name(h);
             let x = a[0].clone();
@@ -233,15 +234,10 @@ impl Lowerer<'_> {
                         Src::field(m, mw, false)
                     }
                 };
-                let q = l.s.div_floor(&name, mag.shifted(e), len, lw, wq);
-                out.push(match sign {
-                    Bit::K(false) => q,
-                    _ => {
-                        let (dst, dw, signed) = l.out_field(h, "");
-                        l.s.cond_negate(dst, dw, q, sign);
-                        Src::field(dst, dw, signed)
-                    }
-                });
+                let q = l.s.div_floor(&name, mag.shifted(e), len, lw, wq + 1);
+                let (dst, dw, signed) = l.out_field(h, "");
+                l.s.round_half_negate(dst, dw, q, sign);
+                out.push(Src::field(dst, dw, signed));
             }
             out
         })
