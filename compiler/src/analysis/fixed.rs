@@ -36,7 +36,7 @@
 //! | reflect | `k = half-up(2·Σ nⱼiⱼ)` at `fk`; `dⱼ = half-up(iⱼ − k·nⱼ)` (exact difference) |
 //! | mix | `half-up(a + t·(b − a))` with `b − a`, the product and the sum exact |
 //! | smoothstep | see [`smoothstep`]: a floor division for `t`, then `t²(3 − 2t)` exact, half-up |
-//! | pow | repeated squaring, every product half-up to `fp`, the last one to `fd` ([`pow`]) |
+//! | pow | repeated squaring, each product half-up to its own step's fraction bits, the last one to `fd` ([`pow`]) |
 //! | sin, cos | turns, quarter-wave fold, odd Taylor polynomial by Horner ([`sin_cos`]) |
 //!
 //! Saturation is never needed: the analysis chooses formats that hold every result
@@ -71,9 +71,10 @@ pub enum Internal {
     Smoothstep {
         t_frac: u8,
     },
-    /// `pow`: intermediate products have `frac` fraction bits.
+    /// `pow`: the product of step `i` of [`pow_steps`] has `fracs[i]` fraction bits (the
+    /// entries of copies unused; the last product's is the result's).
     Pow {
-        frac: u8,
+        fracs: Vec<u8>,
     },
     /// `sin` / `cos`: see [`sin_cos`].
     Trig(Trig),
@@ -272,9 +273,10 @@ pub fn smoothstep(e0: i128, f0: u8, e1: i128, f1: u8, x: i128, fx: u8, ft: u8, f
 
 /// pow: `x^n` by repeated squaring, LSB first: `base₀ = x`; for each bit `k` of `n` from the
 /// lowest, `acc = acc·baseₖ` if the bit is set (the first time, `acc = baseₖ`, a copy), and
-/// `baseₖ₊₁ = baseₖ²` while a higher bit remains. Every product is half-up to `fp` except the
-/// last product made, which is half-up to `fd`; `n = 0` gives 1 and `n = 1` is a floor copy.
-pub fn pow(x: i128, fx: u8, n: u64, fp: u8, fd: u8) -> i128 {
+/// `baseₖ₊₁ = baseₖ²` while a higher bit remains. The product of step `i` is half-up to
+/// `fracs[i]` (`fd` where `fracs` has no entry) except the last product made, which is
+/// half-up to `fd`; `n = 0` gives 1 and `n = 1` is a floor copy.
+pub fn pow(x: i128, fx: u8, n: u64, fracs: &[u8], fd: u8) -> i128 {
     if n == 0 {
         return 1i128 << fd;
     }
@@ -283,7 +285,11 @@ pub fn pow(x: i128, fx: u8, n: u64, fp: u8, fd: u8) -> i128 {
     let mut base = (x, fx);
     let mut acc: Option<(i128, u8)> = None;
     for (i, step) in steps.iter().enumerate() {
-        let to = if Some(i) == last { fd } else { fp };
+        let to = if Some(i) == last {
+            fd
+        } else {
+            fracs.get(i).copied().unwrap_or(fd)
+        };
         match step {
             PowStep::Copy => acc = Some(base),
             PowStep::Square => base = (half_up_to(base.0 * base.0, 2 * base.1, to), to),
@@ -642,11 +648,11 @@ fn eval_call(
         }
         Builtin::Pow => {
             let n = a[1][0].max(0) as u64 >> f[1];
-            let fp = match internal {
-                Internal::Pow { frac } => *frac,
-                _ => fd,
+            let fracs: &[u8] = match internal {
+                Internal::Pow { fracs } => fracs,
+                _ => &[],
             };
-            per(&|j| pow(a[0][j], f[0], n, fp, fd))
+            per(&|j| pow(a[0][j], f[0], n, fracs, fd))
         }
         Builtin::Sin | Builtin::Cos => match internal {
             Internal::Trig(trig) => per(&|j| sin_cos(a[0][j], f[0], trig, fun == Builtin::Cos, fd)),

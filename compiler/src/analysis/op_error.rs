@@ -519,8 +519,9 @@ fn normalize_error(
 }
 
 /// Error of [`super::fixed::pow`]'s chain relative to `x0^n` for `|x0| ≤ mag`, the input
-/// having error `e0`: the mul rule applied along the chain.
-pub fn pow_chain(mag: f64, e0: f64, n: u64, fx: u8, fp: u8, fd: u8) -> f64 {
+/// having error `e0`, step `i`'s product at `fracs[i]` fraction bits: the mul rule applied
+/// along the chain.
+pub fn pow_chain(mag: f64, e0: f64, n: u64, fx: u8, fracs: &[u8], fd: u8) -> f64 {
     if n == 0 {
         return 0.0;
     }
@@ -529,7 +530,11 @@ pub fn pow_chain(mag: f64, e0: f64, n: u64, fx: u8, fp: u8, fd: u8) -> f64 {
     let mut base = (mag, e0, fx);
     let mut acc: Option<(f64, f64, u8)> = None;
     for (i, step) in steps.iter().enumerate() {
-        let to = if Some(i) == last { fd } else { fp };
+        let to = if Some(i) == last {
+            fd
+        } else {
+            fracs.get(i).copied().unwrap_or(fd)
+        };
         match step {
             PowStep::Copy => acc = Some(base),
             PowStep::Square => {
@@ -593,25 +598,80 @@ fn pow_error(mag: f64, ex: f64, n: u64, fx: u8, fd: u8) -> OpError {
     if n == 0 {
         return OpError::simple(0.0, 0.0);
     }
-    // Intermediate fraction bits: the fewest beyond fd that keep the chain's own rounding
-    // within ¾ ulp of the result.
     let m1 = mag + ex;
-    let mut fp = fd;
-    let mut local = pow_chain(m1, 0.0, n, fx, fp, fd);
-    while local > 0.75 * ulp(fd) && fp < fd.saturating_add(40) {
-        fp += 1;
-        local = pow_chain(m1, 0.0, n, fx, fp, fd);
-    }
-    let total = pow_chain(mag, ex, n, fx, fp, fd);
+    let fracs = pow_fracs(m1, n, fx, fd);
+    let local = pow_chain(m1, 0.0, n, fx, &fracs, fd);
+    let total = pow_chain(mag, ex, n, fx, &fracs, fd);
     // Both `total − local` and the mean-value bound `n·|x'|^(n−1)·ex` are valid for `prop`.
     let mean_value = n as f64 * m1.powi((n - 1).min(i32::MAX as u64) as i32) * ex;
     let prop = (total - local).max(0.0).min(mean_value);
     let int = clog2(m1.powi(n.min(i32::MAX as u64) as i32).max(m1).max(1.0)).max(0) as u32;
     OpError {
-        internal: Internal::Pow { frac: fp },
-        internal_bits: 2 * (fp as u32 + int) + 2,
+        internal_bits: 2 * (fracs.iter().copied().max().unwrap_or(fd) as u32 + int) + 2,
+        internal: Internal::Pow { fracs },
         ..OpError::simple(prop.max(0.0), local)
     }
+}
+
+/// The fraction bits of each product of `pow`'s chain (by step of [`pow_steps`]) for `x` of
+/// magnitude at most `m1` at `fx` bits: the chain's own rounding within ¾ ulp of the result.
+/// First one count for every intermediate product, the fewest beyond `fd` that meet it. Then
+/// per step, since an early product's rounding is multiplied on by every later step (the
+/// error of `x^(2^j)` by about `2^(k−j)` at the `k`-th squaring) and a late one's hardly:
+/// from two bits above that count, the step whose lowering moves the chain's error least is
+/// lowered, while the error stays within the limit; the per-step counts are kept when their
+/// products' widths (the sum of squares of the counts) are smaller.
+pub(super) fn pow_fracs(m1: f64, n: u64, fx: u8, fd: u8) -> Vec<u8> {
+    let steps = pow_steps(n);
+    let limit = 0.75 * ulp(fd);
+    let local = |fr: &[u8]| pow_chain(m1, 0.0, n, fx, fr, fd);
+    let top = fd.saturating_add(40);
+    let mut fp = fd;
+    let mut uniform = vec![fp; steps.len()];
+    while local(&uniform) > limit && fp < top {
+        fp += 1;
+        uniform.fill(fp);
+    }
+    let last = steps.iter().rposition(|s| *s != PowStep::Copy);
+    let free: Vec<usize> = (0..steps.len())
+        .filter(|&i| steps[i] != PowStep::Copy && Some(i) != last)
+        .collect();
+    if free.is_empty() || local(&uniform) > limit {
+        return uniform;
+    }
+    let mut fracs: Vec<u8> = uniform.iter().map(|&x| x.saturating_add(2).min(top)).collect();
+    if local(&fracs) > limit {
+        return uniform;
+    }
+    loop {
+        let best = free
+            .iter()
+            .filter(|&&i| fracs[i] > 0)
+            .map(|&i| {
+                let mut t = fracs.clone();
+                t[i] -= 1;
+                (local(&t), i)
+            })
+            .filter(|(e, _)| *e <= limit)
+            .min_by(|a, b| a.0.total_cmp(&b.0));
+        match best {
+            Some((_, i)) => fracs[i] -= 1,
+            None => break,
+        }
+    }
+    let cost = |fr: &[u8]| free.iter().map(|&i| u32::from(fr[i]).pow(2)).sum::<u32>();
+    let mut out = if cost(&fracs) < cost(&uniform) {
+        fracs
+    } else {
+        uniform
+    };
+    // The copies' and the last product's entries are not read: the result's count.
+    for (i, x) in out.iter_mut().enumerate() {
+        if !free.contains(&i) {
+            *x = fd;
+        }
+    }
+    out
 }
 
 /// The sin/cos rule: constants of [`super::fixed::sin_cos`] for a result at `fd` bits, and

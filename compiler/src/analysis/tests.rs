@@ -706,9 +706,12 @@ fn exact_rules_are_floors_and_half_ups() {
             PowStep::Accumulate
         ]
     );
-    assert_eq!(pow(3, 0, 5, 0, 0), 243);
-    assert_eq!(pow(128, 8, 128, 16, 8), 0); // 0.5^128
-    assert_eq!(pow(256, 8, 128, 16, 8), 256); // 1^128
+    assert_eq!(pow(3, 0, 5, &[0; 4], 0), 243);
+    assert_eq!(pow(128, 8, 128, &[16; 14], 8), 0); // 0.5^128
+    assert_eq!(pow(256, 8, 128, &[16; 14], 8), 256); // 1^128
+    // Each step at its own bits: 0.75 at 2 bits, squared to 4 bits (0.5625), then to 1 bit
+    // (0.5, half up), then (the last product) to 3 bits: 0.25.
+    assert_eq!(pow(3, 2, 8, &[4, 1, 9], 3), 2);
     assert_eq!(
         wrap(
             8,
@@ -816,6 +819,22 @@ fn phong_plan_meets_one_lsb() {
         tally.max_lsb,
         plan.describe()
     );
+}
+
+#[test]
+fn pow_rounds_each_product_at_its_own_bits() {
+    // x^128 at 14 bits: the rounding of the k-th square is multiplied by about 2^(6−k) on its
+    // way to the result, so the early products keep more bits than the late ones. The chain's
+    // own rounding stays within ¾ ulp, and the squares are narrower in sum than at the one
+    // count that meets it (22: 21 does not).
+    let fr = op_error::pow_fracs(1.0, 128, 20, 14);
+    assert_eq!(fr, vec![24, 23, 22, 21, 20, 18, 14, 14]);
+    let chain = |fr: &[u8]| op_error::pow_chain(1.0, 0.0, 128, 20, fr, 14);
+    let limit = 0.75 * op_error::ulp(14);
+    assert!(chain(&fr) <= limit);
+    assert!(chain(&[22; 8]) <= limit && chain(&[21; 8]) > limit);
+    let squares = |fr: &[u8]| fr[..6].iter().map(|&x| u32::from(x).pow(2)).sum::<u32>();
+    assert!(squares(&fr) < squares(&[22; 8]));
 }
 
 #[test]

@@ -288,15 +288,14 @@ impl Lowerer<'_> {
         k: usize,
     ) -> Result<Vec<Src>, Diagnostic> {
         let plan = self.plan;
-        let fd = self.frac(h);
         Ok({
             let Src::Const(n) = a[1][0] else {
                 return Err(unsupported(plan, h, "a `pow` with a varying exponent"));
             };
             let n = (n.max(0) >> f[1].max(0)) as u64;
-            let fp = match plan.internals[h.index()] {
-                Internal::Pow { frac } => i32::from(frac),
-                _ => fd,
+            let fracs: Vec<i32> = match &plan.internals[h.index()] {
+                Internal::Pow { fracs } => fracs.iter().map(|&x| i32::from(x)).collect(),
+                _ => Vec::new(),
             };
             let mag = self.mag(args[0]);
             let xsigned = plan.machine_bounds[args[0].index()]
@@ -305,7 +304,7 @@ impl Lowerer<'_> {
                 .any(|&x| x < 0.0);
             self.comps(k)
                 .into_iter()
-                .map(|c| self.pow(h, a[0][c], f[0], mag, xsigned, n, fp))
+                .map(|c| self.pow(h, a[0][c], f[0], mag, xsigned, n, &fracs))
                 .collect()
         })
     }

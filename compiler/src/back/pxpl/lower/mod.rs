@@ -701,7 +701,7 @@ impl Lowerer<'_> {
         mag: f64,
         xsigned: bool,
         n: u64,
-        fp: i32,
+        fracs: &[i32],
     ) -> Src {
         let fmt = self.fmt(h);
         let fd = i32::from(fmt.frac_bits);
@@ -714,7 +714,11 @@ impl Lowerer<'_> {
         let mut acc: Option<(Src, i32, f64, bool)> = None;
         for (i, step) in steps.iter().enumerate() {
             let is_last = Some(i) == last;
-            let to = if is_last { fd } else { fp };
+            let to = if is_last {
+                fd
+            } else {
+                fracs.get(i).copied().unwrap_or(fd)
+            };
             match step {
                 PowStep::Copy => acc = Some(base),
                 PowStep::Square => {
