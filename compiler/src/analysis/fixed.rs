@@ -32,7 +32,7 @@
 //! | sqrt | `isqrt(⌊max(a, 0)·2^(2fd−fa)⌋)` = `⌊√a·2^fd⌋` (digit recurrence) |
 //! | inversesqrt | `isqrt(⌊2^(2fd+fa) / max(a, λ)⌋)` = `⌊2^fd/√max(a, λ)⌋`, `λ` the plan's limit (raw) |
 //! | length | `s = Σ aᵢ²` exact (at `2fa`), then sqrt of `s` |
-//! | normalize | `s = Σ aᵢ²` exact; `ℓ = isqrt(max(s, λ)·2^(2fl−2fa))` (the length at `fl ≥ fa`); `dᵢ = sign(aᵢ)·⌊\|aᵢ\|·2^(fd+fl−fa) / ℓ + ½⌋` (a digit-recurrence divide per component with one more quotient bit, rounded to nearest, ties away from 0) |
+//! | normalize | `s = Σ aᵢ²` exact, `s' = s + λ` where `s < λ` (`λ` a power of two: one bit set); `ℓ = isqrt(s'·2^(2fl−2fa))` (the length at `fl ≥ fa`); `dᵢ = sign(aᵢ)·⌊\|aᵢ\|·2^(fd+fl−fa) / ℓ + ½⌋` (a digit-recurrence divide per component with one more quotient bit, rounded to nearest, ties away from 0) |
 //! | reflect | `k = half-up(2·Σ nⱼiⱼ)` at `fk`; `dⱼ = half-up(iⱼ − k·nⱼ)` (exact difference) |
 //! | mix | `half-up(a + t·(b − a))` with `b − a`, the product and the sum exact |
 //! | smoothstep | see [`smoothstep`]: a floor division for `t`, then `t²(3 − 2t)` exact, half-up |
@@ -57,8 +57,9 @@ pub enum Internal {
     InverseSqrt {
         limit: i64,
     },
-    /// `normalize`: `Σ vᵢ²` (raw at twice the operand's fraction bits) is clamped below at
-    /// `limit`; the length has `len_frac` fraction bits (at least the operand's).
+    /// `normalize`: `limit` (raw at twice the operand's fraction bits) is added to a `Σ vᵢ²`
+    /// below it (a power of two: one bit set); the length has `len_frac` fraction bits (at
+    /// least the operand's).
     Normalize {
         limit: i128,
         len_frac: u8,
@@ -212,7 +213,9 @@ pub fn length(a: &[i128], fa: u8, fd: u8) -> i128 {
     sqrt(s, 2 * fa, fd)
 }
 
-/// normalize: `s = Σ aᵢ²` (at `2fa`), `ℓ = ⌊√max(s, limit)·2^(fl−fa)⌋` (the length at
+/// normalize: `s = Σ aᵢ²` (at `2fa`), `s' = s + limit` where `s < limit` (else `s`; the
+/// analysis makes `limit` a power of two at or below every in-domain operand's `s`, so on the
+/// machine it is one bit set and in domain it never acts), `ℓ = ⌊√s'·2^(fl−fa)⌋` (the length at
 /// `fl ≥ fa` fraction bits, by the square-root recurrence), then per component
 /// `dᵢ = sign(aᵢ)·⌊|aᵢ|·2^(fd+fl−fa) / ℓ + ½⌋` at `fd`: a divide by digit recurrence that
 /// computes one quotient bit more, `q = ⌊|aᵢ|·2^(fd+1+fl−fa) / ℓ⌋`, and rounds it,
@@ -221,7 +224,8 @@ pub fn length(a: &[i128], fa: u8, fd: u8) -> i128 {
 /// |aᵢ|·2^(fl−fa)` exactly, `|dᵢ| ≤ ⌊2^fd + ½⌋ = 2^fd`. A zero vector gives zero.
 pub fn normalize(a: &[i128], fa: u8, limit: i128, fl: u8, fd: u8) -> Vec<i128> {
     let s: i128 = a.iter().map(|x| x * x).sum();
-    let s = s.max(limit.max(1));
+    let limit = limit.max(1);
+    let s = if s < limit { s + limit } else { s };
     let up = 2 * (fl as u32).saturating_sub(fa as u32);
     let len = isqrt(s << up).max(1);
     let e = fd as u32 + 1 + (fl as u32).saturating_sub(fa as u32);

@@ -490,19 +490,28 @@ fn normalize_error(
     let k = r.components() as f64;
     let lam =
         ctx.ranges.limits[h.index()].unwrap_or(range::DomainLimits::default().normalize_min_length);
-    let limit = ((lam * lam * exp2(2 * fa as i32)).floor() as i128).max(1);
-    let lam_q = (limit as f64).sqrt() * ulp(fa);
+    let lo = lam.max(r.len_lo());
     // Both the exact and the machine's operand are at least r1 long on in-domain pixels.
-    let r1 = lam.max(r.len_lo()) - k.sqrt() * ea;
-    let low = lam_q.min(lam);
-    let lip = 1.0 / low.max(r1);
-    // A quantized limit above the declared one shortens vectors between the two.
-    let extra = if lam_q > lam { 1.0 - lam / lam_q } else { 0.0 };
-    let prop = k.sqrt() * ea * lip + extra;
+    let r1 = lo - k.sqrt() * ea;
+    // The limit: the largest power of two at or below r1² (raw, at 2fa; a hair under for
+    // the f64 rounding), so that it never acts on an in-domain pixel — whose result is then
+    // the unclamped one — and the machine adds it by setting one bit.
+    let raw = r1 * r1 * exp2(2 * fa as i32) * (1.0 - 1e-12);
+    let p = if r1 > 0.0 && raw >= 1.0 {
+        raw.log2().floor().min(120.0) as u32
+    } else {
+        0
+    };
+    let limit = 1i128 << p;
+    let prop = if r1 > 0.0 {
+        k.sqrt() * ea / r1
+    } else {
+        f64::INFINITY
+    };
     // The length is floored at `fl` bits: its relative error `ulp(fl)/ℓ` moves every
     // component by at most that (|aᵢ|/ℓ ≤ 1); `fl` keeps it within ½ ulp of the result.
-    let fl = frac_u8((fd as i32 + 1 + clog2(1.0 / low.max(1e-30)).max(0)).max(fa as i32));
-    let len_min = (low - ulp(fl)).max(ulp(fl));
+    let fl = frac_u8((fd as i32 + 1 + clog2(1.0 / lo.max(1e-30)).max(0)).max(fa as i32));
+    let len_min = (r1 - ulp(fl)).max(ulp(fl));
     // Then the divide, one quotient bit more and rounded to nearest: at most ½ ulp.
     let local = ulp(fl) / len_min + 0.5 * ulp(fd);
     let int = clog2(r.mag() + ea).max(0) as u32 + 1;

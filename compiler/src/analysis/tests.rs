@@ -697,6 +697,8 @@ fn exact_rules_are_floors_and_half_ups() {
     assert_eq!(normalize(&[0, 0, 256], 8, 16, 10, 8), vec![0, 0, 256]);
     // (2, −1, 2)/3 at 3 bits: 5.33 → 5, −2.67 → −3 (to nearest; truncated it was −2).
     assert_eq!(normalize(&[2, -1, 2], 0, 1, 0, 3), vec![5, -3, 5]);
+    // Below the limit (8) the limit is added, not taken: s' = 4 + 8, ℓ = 3, 2/3 → 0.75.
+    assert_eq!(normalize(&[2, 0, 0], 0, 8, 0, 2), vec![3, 0, 0]);
     assert_eq!(
         pow_steps(5),
         vec![

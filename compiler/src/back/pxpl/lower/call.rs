@@ -195,12 +195,31 @@ impl Lowerer<'_> {
             let fl = i32::from(len_frac);
             let (s, sw) = self.sum_of_squares(&a[0]);
             let lim = limit.max(1);
-            let lw = (128 - lim.leading_zeros()) as u16;
-            let w = sw.max(lw);
-            // s' = max(s, limit).
-            let sc = self.s.field("normalize length²", w, false, Role::Value);
+            // s' = s + limit where s < limit: for a power of two within the sum's bits, that
+            // bit is 0 there, so the sum's own bit is set to the comparison's carry in place.
             self.s.less_into_carry(s, Src::Const(lim));
-            self.s.select_by_carry(sc, w, Src::Const(lim), s);
+            let (sc, w) = match s {
+                Src::Field {
+                    start,
+                    width,
+                    signed: false,
+                    shift: 0,
+                } if lim.count_ones() == 1 && lim.trailing_zeros() < u32::from(width) => {
+                    let at = start + lim.trailing_zeros() as u16;
+                    self.s
+                        .op(Bit::Mem(at), Bit::K(false), Some(at), |a, _, c| (a | c, c));
+                    (start, width)
+                }
+                _ => {
+                    let w = sw.max((128 - lim.leading_zeros()) as u16) + 1;
+                    let t = self.s.field("normalize limit", w, false, Role::Value);
+                    self.s
+                        .select_by_carry(t, w, Src::Const(lim), Src::Const(0));
+                    let sc = self.s.field("normalize length²", w, false, Role::Value);
+                    self.s.add(sc, w, s, Src::field(t, w, false), false, 0);
+                    (sc, w)
+                }
+            };
             // ℓ = isqrt(s'·2^(2fl − 2fa)).
             let up = 2 * (fl - fa).max(0);
             let len = self.s.isqrt(
