@@ -572,6 +572,31 @@ fn the_expanded_surface_computes_what_the_original_does() {
 }
 
 #[test]
+fn a_reflection_of_a_constant_on_an_axis_multiplies_components_and_matches() {
+    // `k = 2·dot(n, i)` of an `i` along one axis is that component of `n`, shifted: `k·nⱼ`
+    // becomes `nₓ·nⱼ`, a square on the axis, where an oblique `i` multiplies by `k`.
+    let src = |i: &str| {
+        compile_text(&format!(
+            "surface s(varying n: vec3 in [-1, 1]) -> vec3 {{\n\
+             return reflect({i}, normalize(n)) * 0.25 + 0.5;\n}}"
+        ))
+    };
+    let squares = |mp: &MachineProgram| {
+        mp.profile
+            .iter()
+            .flat_map(|p| &p.ops)
+            .filter(|(k, _)| matches!(k, super::floor::FloorKind::Square { .. }))
+            .count()
+    };
+    let axis = machine_matches_exact(plan_of(&src("vec3(0.0, 0.0, -1.0)")), 300);
+    let half = machine_matches_exact(plan_of(&src("vec3(0.0, 0.5, 0.0)")), 300);
+    let oblique = machine_matches_exact(plan_of(&src("vec3(0.6, 0.0, 0.8)")), 300);
+    // normalize's three squares, and the axis's own.
+    assert_eq!((squares(&axis), squares(&half), squares(&oblique)), (4, 4, 3));
+    assert!(axis.stats.clocks < oblique.stats.clocks);
+}
+
+#[test]
 fn divisions_by_constants_become_products() {
     let s = compile_text(
         "surface s(varying a: float in [0, 1]) -> float {\n\
@@ -743,7 +768,7 @@ fn a_program_forced_to_spill_matches_the_exact_evaluator() {
 fn the_checker_rejects_a_corrupted_spill() {
     let plan = plan_of(&phong_surface());
     let m = Machine {
-        memory_bits: 136,
+        memory_bits: 124,
         ..Machine::default()
     };
     let lowered = lower::lower(&plan).expect("lowers");

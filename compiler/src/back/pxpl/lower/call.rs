@@ -277,6 +277,9 @@ impl Lowerer<'_> {
                 return Err(unsupported(plan, h, "this `reflect`"));
             };
             let (fi, fnn, fk) = (f[0], f[1], i32::from(k_frac));
+            if let Some(r) = self.reflect_on_an_axis(h, a, (fi, fnn, fk), k) {
+                return Ok(r);
+            }
             let terms: Vec<Term> = (0..a[0].len())
                 .map(|c| Term::prod(a[1][c], a[0][c], 1))
                 .collect();
@@ -295,6 +298,51 @@ impl Lowerer<'_> {
                 })
                 .collect()
         })
+    }
+
+    /// `reflect` of `h` for a constant `i` along one axis, `i = e·2^t` at component `x` (raw,
+    /// `e = ±1`), when `k = half-up(2·dot(n, i))` is exact (`fk ≥ fi + fn`): then `k =
+    /// e·2^(1+t+fk−fi−fn)·n_x`, so `k·n_j` is `e·n_x·n_j` shifted — a product of two components
+    /// (the axis's own a square), bit for bit the same sum as by `k`, and `k`, wider than
+    /// `n`, is never made. `None` for any other `i`.
+    fn reflect_on_an_axis(
+        &mut self,
+        h: Handle<Value>,
+        a: &[Vec<Src>],
+        (fi, fnn, fk): (i32, i32, i32),
+        k: usize,
+    ) -> Option<Vec<Src>> {
+        let raws: Vec<i128> = a[0]
+            .iter()
+            .map(|s| match s {
+                Src::Const(v) => Some(*v),
+                Src::Field { .. } => None,
+            })
+            .collect::<Option<_>>()?;
+        let mut axes = (0..raws.len()).filter(|&j| raws[j] != 0);
+        let (x, None) = (axes.next()?, axes.next()) else {
+            return None;
+        };
+        let mag = raws[x].unsigned_abs();
+        if !mag.is_power_of_two() || fk < fi + fnn {
+            return None;
+        }
+        let t = mag.trailing_zeros() as i32;
+        let m = fi.max(fk + fnn);
+        let shift = i64::from(m + 1 + t - fi - 2 * fnn);
+        Some(
+            self.comps(k)
+                .into_iter()
+                .map(|c| {
+                    let p = Term::prod(a[1][x], a[1][c], shift);
+                    let terms = [
+                        Term::lin(a[0][c], i64::from(m - fi)),
+                        if raws[x] > 0 { p.negated() } else { p },
+                    ];
+                    self.acc(h, &terms, m)
+                })
+                .collect(),
+        )
     }
 
     /// `pow` of `h`, per component of `k`: the operands' sources `a` at fractions `f`.
