@@ -648,7 +648,10 @@ pub(super) fn pow_fracs(m1: f64, n: u64, fx: u8, fd: u8) -> Vec<u8> {
     if free.is_empty() || local(&uniform) > limit {
         return uniform;
     }
-    let mut fracs: Vec<u8> = uniform.iter().map(|&x| x.saturating_add(2).min(top)).collect();
+    let mut fracs: Vec<u8> = uniform
+        .iter()
+        .map(|&x| x.saturating_add(2).min(top))
+        .collect();
     if local(&fracs) > limit {
         return uniform;
     }

@@ -592,7 +592,10 @@ fn a_reflection_of_a_constant_on_an_axis_multiplies_components_and_matches() {
     let half = machine_matches_exact(plan_of(&src("vec3(0.0, 0.5, 0.0)")), 300);
     let oblique = machine_matches_exact(plan_of(&src("vec3(0.6, 0.0, 0.8)")), 300);
     // normalize's three squares, and the axis's own.
-    assert_eq!((squares(&axis), squares(&half), squares(&oblique)), (4, 4, 3));
+    assert_eq!(
+        (squares(&axis), squares(&half), squares(&oblique)),
+        (4, 4, 3)
+    );
     assert!(axis.stats.clocks < oblique.stats.clocks);
 }
 

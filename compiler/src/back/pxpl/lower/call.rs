@@ -213,8 +213,7 @@ impl Lowerer<'_> {
                 _ => {
                     let w = sw.max((128 - lim.leading_zeros()) as u16) + 1;
                     let t = self.s.field("normalize limit", w, false, Role::Value);
-                    self.s
-                        .select_by_carry(t, w, Src::Const(lim), Src::Const(0));
+                    self.s.select_by_carry(t, w, Src::Const(lim), Src::Const(0));
                     let sc = self.s.field("normalize length²", w, false, Role::Value);
                     self.s.add(sc, w, s, Src::field(t, w, false), false, 0);
                     (sc, w)
