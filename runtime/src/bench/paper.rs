@@ -272,13 +272,13 @@ mod tests {
         let (sample, _) = stage_of(&c, &mp, |l| l.contains("sample("));
         assert!(tex.ppsl_us >= 5.0 * machine.clocks_to_us(sample));
         // The geometry rows: a complete Phong triangle under the paper's 8 µs, its normals
-        // three plane equations of Phong's 22-bit normal format (6 setup clocks, the guard
-        // bits, 22 bits each).
+        // three plane equations of Phong's 21-bit normal format (6 setup clocks, the guard
+        // bits, 21 bits each).
         let [tri, normals] = &t.geometry[..] else {
             panic!("{:?}", t.geometry)
         };
         assert!(tri.ppsl_us < 8.0, "{tri:?}");
-        assert_eq!(normals.formats, ["N.x s1.20", "N.y s1.20", "N.z s1.20"]);
+        assert_eq!(normals.formats, ["N.x s1.19", "N.y s1.19", "N.z s1.19"]);
         assert!(
             normals.clocks >= 3 * 29 && normals.clocks <= 3 * 36,
             "{normals:?}"
