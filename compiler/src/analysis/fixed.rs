@@ -32,11 +32,11 @@
 //! | sqrt | `isqrt(⌊max(a, 0)·2^(2fd−fa)⌋)` = `⌊√a·2^fd⌋` (digit recurrence) |
 //! | inversesqrt | `isqrt(⌊2^(2fd+fa) / max(a, λ)⌋)` = `⌊2^fd/√max(a, λ)⌋`, `λ` the plan's limit (raw) |
 //! | length | `s = Σ aᵢ²` exact (at `2fa`), then sqrt of `s` |
-//! | normalize | `s = Σ aᵢ²` exact; `ℓ = isqrt(max(s, λ)·2^(2fl−2fa))` (the length at `fl ≥ fa`); `dᵢ = sign(aᵢ)·⌊\|aᵢ\|·2^(fd+fl−fa) / ℓ⌋` (a digit-recurrence divide per component, truncated toward 0) |
+//! | normalize | `s = Σ aᵢ²` exact, `s' = s + λ` where `s < λ` (`λ` a power of two: one bit set); `ℓ = isqrt(s'·2^(2fl−2fa))` (the length at `fl ≥ fa`); `dᵢ = sign(aᵢ)·⌊\|aᵢ\|·2^(fd+fl−fa) / ℓ + ½⌋` (a digit-recurrence divide per component with one more quotient bit, rounded to nearest, ties away from 0) |
 //! | reflect | `k = half-up(2·Σ nⱼiⱼ)` at `fk`; `dⱼ = half-up(iⱼ − k·nⱼ)` (exact difference) |
 //! | mix | `half-up(a + t·(b − a))` with `b − a`, the product and the sum exact |
 //! | smoothstep | see [`smoothstep`]: a floor division for `t`, then `t²(3 − 2t)` exact, half-up |
-//! | pow | repeated squaring, every product half-up to `fp`, the last one to `fd` ([`pow`]) |
+//! | pow | repeated squaring, each product half-up to its own step's fraction bits, the last one to `fd` ([`pow`]) |
 //! | sin, cos | turns, quarter-wave fold, odd Taylor polynomial by Horner ([`sin_cos`]) |
 //!
 //! Saturation is never needed: the analysis chooses formats that hold every result
@@ -57,8 +57,9 @@ pub enum Internal {
     InverseSqrt {
         limit: i64,
     },
-    /// `normalize`: `Σ vᵢ²` (raw at twice the operand's fraction bits) is clamped below at
-    /// `limit`; the length has `len_frac` fraction bits (at least the operand's).
+    /// `normalize`: `limit` (raw at twice the operand's fraction bits) is added to a `Σ vᵢ²`
+    /// below it (a power of two: one bit set); the length has `len_frac` fraction bits (at
+    /// least the operand's).
     Normalize {
         limit: i128,
         len_frac: u8,
@@ -71,9 +72,10 @@ pub enum Internal {
     Smoothstep {
         t_frac: u8,
     },
-    /// `pow`: intermediate products have `frac` fraction bits.
+    /// `pow`: the product of step `i` of [`pow_steps`] has `fracs[i]` fraction bits (the
+    /// entries of copies unused; the last product's is the result's).
     Pow {
-        frac: u8,
+        fracs: Vec<u8>,
     },
     /// `sin` / `cos`: see [`sin_cos`].
     Trig(Trig),
@@ -211,19 +213,25 @@ pub fn length(a: &[i128], fa: u8, fd: u8) -> i128 {
     sqrt(s, 2 * fa, fd)
 }
 
-/// normalize: `s = Σ aᵢ²` (at `2fa`), `ℓ = ⌊√max(s, limit)·2^(fl−fa)⌋` (the length at
+/// normalize: `s = Σ aᵢ²` (at `2fa`), `s' = s + limit` where `s < limit` (else `s`; the
+/// analysis makes `limit` a power of two at or below every in-domain operand's `s`, so on the
+/// machine it is one bit set and in domain it never acts), `ℓ = ⌊√s'·2^(fl−fa)⌋` (the length at
 /// `fl ≥ fa` fraction bits, by the square-root recurrence), then per component
-/// `dᵢ = sign(aᵢ)·⌊|aᵢ|·2^(fd+fl−fa) / ℓ⌋` at `fd` (a divide by digit recurrence, truncated
-/// toward 0). Because `ℓ ≥ |aᵢ|·2^(fl−fa)` exactly, `|dᵢ| ≤ 2^fd`. A zero vector gives zero.
+/// `dᵢ = sign(aᵢ)·⌊|aᵢ|·2^(fd+fl−fa) / ℓ + ½⌋` at `fd`: a divide by digit recurrence that
+/// computes one quotient bit more, `q = ⌊|aᵢ|·2^(fd+1+fl−fa) / ℓ⌋`, and rounds it,
+/// `⌊(q + 1) / 2⌋` (the magnitude to nearest, so the sign's restore keeps the error
+/// symmetric: within ½ ulp, against 1 ulp inward for a truncation). Because `ℓ ≥
+/// |aᵢ|·2^(fl−fa)` exactly, `|dᵢ| ≤ ⌊2^fd + ½⌋ = 2^fd`. A zero vector gives zero.
 pub fn normalize(a: &[i128], fa: u8, limit: i128, fl: u8, fd: u8) -> Vec<i128> {
     let s: i128 = a.iter().map(|x| x * x).sum();
-    let s = s.max(limit.max(1));
+    let limit = limit.max(1);
+    let s = if s < limit { s + limit } else { s };
     let up = 2 * (fl as u32).saturating_sub(fa as u32);
     let len = isqrt(s << up).max(1);
-    let e = fd as u32 + (fl as u32).saturating_sub(fa as u32);
+    let e = fd as u32 + 1 + (fl as u32).saturating_sub(fa as u32);
     a.iter()
         .map(|&x| {
-            let q = (x.abs() << e) / len;
+            let q = ((x.abs() << e) / len + 1) >> 1;
             if x < 0 { -q } else { q }
         })
         .collect()
@@ -269,9 +277,10 @@ pub fn smoothstep(e0: i128, f0: u8, e1: i128, f1: u8, x: i128, fx: u8, ft: u8, f
 
 /// pow: `x^n` by repeated squaring, LSB first: `base₀ = x`; for each bit `k` of `n` from the
 /// lowest, `acc = acc·baseₖ` if the bit is set (the first time, `acc = baseₖ`, a copy), and
-/// `baseₖ₊₁ = baseₖ²` while a higher bit remains. Every product is half-up to `fp` except the
-/// last product made, which is half-up to `fd`; `n = 0` gives 1 and `n = 1` is a floor copy.
-pub fn pow(x: i128, fx: u8, n: u64, fp: u8, fd: u8) -> i128 {
+/// `baseₖ₊₁ = baseₖ²` while a higher bit remains. The product of step `i` is half-up to
+/// `fracs[i]` (`fd` where `fracs` has no entry) except the last product made, which is
+/// half-up to `fd`; `n = 0` gives 1 and `n = 1` is a floor copy.
+pub fn pow(x: i128, fx: u8, n: u64, fracs: &[u8], fd: u8) -> i128 {
     if n == 0 {
         return 1i128 << fd;
     }
@@ -280,7 +289,11 @@ pub fn pow(x: i128, fx: u8, n: u64, fp: u8, fd: u8) -> i128 {
     let mut base = (x, fx);
     let mut acc: Option<(i128, u8)> = None;
     for (i, step) in steps.iter().enumerate() {
-        let to = if Some(i) == last { fd } else { fp };
+        let to = if Some(i) == last {
+            fd
+        } else {
+            fracs.get(i).copied().unwrap_or(fd)
+        };
         match step {
             PowStep::Copy => acc = Some(base),
             PowStep::Square => base = (half_up_to(base.0 * base.0, 2 * base.1, to), to),
@@ -639,11 +652,11 @@ fn eval_call(
         }
         Builtin::Pow => {
             let n = a[1][0].max(0) as u64 >> f[1];
-            let fp = match internal {
-                Internal::Pow { frac } => *frac,
-                _ => fd,
+            let fracs: &[u8] = match internal {
+                Internal::Pow { fracs } => fracs,
+                _ => &[],
             };
-            per(&|j| pow(a[0][j], f[0], n, fp, fd))
+            per(&|j| pow(a[0][j], f[0], n, fracs, fd))
         }
         Builtin::Sin | Builtin::Cos => match internal {
             Internal::Trig(trig) => per(&|j| sin_cos(a[0][j], f[0], trig, fun == Builtin::Cos, fd)),

@@ -490,23 +490,32 @@ fn normalize_error(
     let k = r.components() as f64;
     let lam =
         ctx.ranges.limits[h.index()].unwrap_or(range::DomainLimits::default().normalize_min_length);
-    let limit = ((lam * lam * exp2(2 * fa as i32)).floor() as i128).max(1);
-    let lam_q = (limit as f64).sqrt() * ulp(fa);
+    let lo = lam.max(r.len_lo());
     // Both the exact and the machine's operand are at least r1 long on in-domain pixels.
-    let r1 = lam.max(r.len_lo()) - k.sqrt() * ea;
-    let low = lam_q.min(lam);
-    let lip = 1.0 / low.max(r1);
-    // A quantized limit above the declared one shortens vectors between the two.
-    let extra = if lam_q > lam { 1.0 - lam / lam_q } else { 0.0 };
-    let prop = k.sqrt() * ea * lip + extra;
+    let r1 = lo - k.sqrt() * ea;
+    // The limit: the largest power of two at or below r1² (raw, at 2fa; a hair under for
+    // the f64 rounding), so that it never acts on an in-domain pixel — whose result is then
+    // the unclamped one — and the machine adds it by setting one bit.
+    let raw = r1 * r1 * exp2(2 * fa as i32) * (1.0 - 1e-12);
+    let p = if r1 > 0.0 && raw >= 1.0 {
+        raw.log2().floor().min(120.0) as u32
+    } else {
+        0
+    };
+    let limit = 1i128 << p;
+    let prop = if r1 > 0.0 {
+        k.sqrt() * ea / r1
+    } else {
+        f64::INFINITY
+    };
     // The length is floored at `fl` bits: its relative error `ulp(fl)/ℓ` moves every
     // component by at most that (|aᵢ|/ℓ ≤ 1); `fl` keeps it within ½ ulp of the result.
-    let fl = frac_u8((fd as i32 + 1 + clog2(1.0 / low.max(1e-30)).max(0)).max(fa as i32));
-    let len_min = (low - ulp(fl)).max(ulp(fl));
-    // Then the divide truncates toward 0: less than one ulp.
-    let local = ulp(fl) / len_min + ulp(fd);
+    let fl = frac_u8((fd as i32 + 1 + clog2(1.0 / lo.max(1e-30)).max(0)).max(fa as i32));
+    let len_min = (r1 - ulp(fl)).max(ulp(fl));
+    // Then the divide, one quotient bit more and rounded to nearest: at most ½ ulp.
+    let local = ulp(fl) / len_min + 0.5 * ulp(fd);
     let int = clog2(r.mag() + ea).max(0) as u32 + 1;
-    let dividend = int + fa as u32 + fd as u32 + (fl - fa) as u32;
+    let dividend = int + fa as u32 + fd as u32 + 1 + (fl - fa) as u32;
     let square = 2 * (int + fa as u32) + 2 + 2 * (fl - fa) as u32;
     OpError {
         internal: Internal::Normalize {
@@ -519,8 +528,9 @@ fn normalize_error(
 }
 
 /// Error of [`super::fixed::pow`]'s chain relative to `x0^n` for `|x0| ≤ mag`, the input
-/// having error `e0`: the mul rule applied along the chain.
-pub fn pow_chain(mag: f64, e0: f64, n: u64, fx: u8, fp: u8, fd: u8) -> f64 {
+/// having error `e0`, step `i`'s product at `fracs[i]` fraction bits: the mul rule applied
+/// along the chain.
+pub fn pow_chain(mag: f64, e0: f64, n: u64, fx: u8, fracs: &[u8], fd: u8) -> f64 {
     if n == 0 {
         return 0.0;
     }
@@ -529,7 +539,11 @@ pub fn pow_chain(mag: f64, e0: f64, n: u64, fx: u8, fp: u8, fd: u8) -> f64 {
     let mut base = (mag, e0, fx);
     let mut acc: Option<(f64, f64, u8)> = None;
     for (i, step) in steps.iter().enumerate() {
-        let to = if Some(i) == last { fd } else { fp };
+        let to = if Some(i) == last {
+            fd
+        } else {
+            fracs.get(i).copied().unwrap_or(fd)
+        };
         match step {
             PowStep::Copy => acc = Some(base),
             PowStep::Square => {
@@ -593,25 +607,83 @@ fn pow_error(mag: f64, ex: f64, n: u64, fx: u8, fd: u8) -> OpError {
     if n == 0 {
         return OpError::simple(0.0, 0.0);
     }
-    // Intermediate fraction bits: the fewest beyond fd that keep the chain's own rounding
-    // within ¾ ulp of the result.
     let m1 = mag + ex;
-    let mut fp = fd;
-    let mut local = pow_chain(m1, 0.0, n, fx, fp, fd);
-    while local > 0.75 * ulp(fd) && fp < fd.saturating_add(40) {
-        fp += 1;
-        local = pow_chain(m1, 0.0, n, fx, fp, fd);
-    }
-    let total = pow_chain(mag, ex, n, fx, fp, fd);
+    let fracs = pow_fracs(m1, n, fx, fd);
+    let local = pow_chain(m1, 0.0, n, fx, &fracs, fd);
+    let total = pow_chain(mag, ex, n, fx, &fracs, fd);
     // Both `total − local` and the mean-value bound `n·|x'|^(n−1)·ex` are valid for `prop`.
     let mean_value = n as f64 * m1.powi((n - 1).min(i32::MAX as u64) as i32) * ex;
     let prop = (total - local).max(0.0).min(mean_value);
     let int = clog2(m1.powi(n.min(i32::MAX as u64) as i32).max(m1).max(1.0)).max(0) as u32;
     OpError {
-        internal: Internal::Pow { frac: fp },
-        internal_bits: 2 * (fp as u32 + int) + 2,
+        internal_bits: 2 * (fracs.iter().copied().max().unwrap_or(fd) as u32 + int) + 2,
+        internal: Internal::Pow { fracs },
         ..OpError::simple(prop.max(0.0), local)
     }
+}
+
+/// The fraction bits of each product of `pow`'s chain (by step of [`pow_steps`]) for `x` of
+/// magnitude at most `m1` at `fx` bits: the chain's own rounding within ¾ ulp of the result.
+/// First one count for every intermediate product, the fewest beyond `fd` that meet it. Then
+/// per step, since an early product's rounding is multiplied on by every later step (the
+/// error of `x^(2^j)` by about `2^(k−j)` at the `k`-th squaring) and a late one's hardly:
+/// from two bits above that count, the step whose lowering moves the chain's error least is
+/// lowered, while the error stays within the limit; the per-step counts are kept when their
+/// products' widths (the sum of squares of the counts) are smaller.
+pub(super) fn pow_fracs(m1: f64, n: u64, fx: u8, fd: u8) -> Vec<u8> {
+    let steps = pow_steps(n);
+    let limit = 0.75 * ulp(fd);
+    let local = |fr: &[u8]| pow_chain(m1, 0.0, n, fx, fr, fd);
+    let top = fd.saturating_add(40);
+    let mut fp = fd;
+    let mut uniform = vec![fp; steps.len()];
+    while local(&uniform) > limit && fp < top {
+        fp += 1;
+        uniform.fill(fp);
+    }
+    let last = steps.iter().rposition(|s| *s != PowStep::Copy);
+    let free: Vec<usize> = (0..steps.len())
+        .filter(|&i| steps[i] != PowStep::Copy && Some(i) != last)
+        .collect();
+    if free.is_empty() || local(&uniform) > limit {
+        return uniform;
+    }
+    let mut fracs: Vec<u8> = uniform
+        .iter()
+        .map(|&x| x.saturating_add(2).min(top))
+        .collect();
+    if local(&fracs) > limit {
+        return uniform;
+    }
+    loop {
+        let best = free
+            .iter()
+            .filter(|&&i| fracs[i] > 0)
+            .map(|&i| {
+                let mut t = fracs.clone();
+                t[i] -= 1;
+                (local(&t), i)
+            })
+            .filter(|(e, _)| *e <= limit)
+            .min_by(|a, b| a.0.total_cmp(&b.0));
+        match best {
+            Some((_, i)) => fracs[i] -= 1,
+            None => break,
+        }
+    }
+    let cost = |fr: &[u8]| free.iter().map(|&i| u32::from(fr[i]).pow(2)).sum::<u32>();
+    let mut out = if cost(&fracs) < cost(&uniform) {
+        fracs
+    } else {
+        uniform
+    };
+    // The copies' and the last product's entries are not read: the result's count.
+    for (i, x) in out.iter_mut().enumerate() {
+        if !free.contains(&i) {
+            *x = fd;
+        }
+    }
+    out
 }
 
 /// The sin/cos rule: constants of [`super::fixed::sin_cos`] for a result at `fd` bits, and
@@ -780,7 +852,7 @@ fn unit_reads(ctx: &Ctx, u: Handle<Value>, depth: u32, out: &mut Vec<Handle<Valu
 /// per-component bound); a `normalize` moves its operand's error only across the sphere
 /// (the direction change `d` has radial part `1 − cos φ = d²/2`), so its radial part is that
 /// plus the length's relative error, the clamp at the accuracy limit and the components'
-/// floors; a `reflect` `r = i − 2(i·n)n` of unit vectors has `r·δr = i·δi + 4(i·n)²(n·δn)`
+/// roundings; a `reflect` `r = i − 2(i·n)n` of unit vectors has `r·δr = i·δi + 4(i·n)²(n·δn)`
 /// to first order, so its radial part is `rad_i + 4·rad_n` plus the second-order terms and its
 /// two roundings; a literal's error vector is known exactly.
 fn unit_error(
@@ -814,9 +886,10 @@ fn unit_error(
             fun: Builtin::Normalize,
             args,
         } => {
-            // `err(u) = d + (clamp + length + ulp)`, the direction change `d` at most all of it.
+            // `err(u) = d + (clamp + length + ½ ulp)`, the direction change `d` at most all
+            // of it; the components' roundings (each within ½ ulp) add `√k·½ ulp` radially.
             let fixed = normalize_error(ctx, u, args[0], 0.0, fracs).total();
-            let floors = (k.sqrt() - 1.0) * ulp(fd);
+            let floors = (k.sqrt() - 1.0) * 0.5 * ulp(fd);
             let l2 = eu + floors;
             let rad = eu * eu / 2.0 + fixed + floors;
             (l2.min(plain.0), rad.min(plain.1))

@@ -195,12 +195,30 @@ impl Lowerer<'_> {
             let fl = i32::from(len_frac);
             let (s, sw) = self.sum_of_squares(&a[0]);
             let lim = limit.max(1);
-            let lw = (128 - lim.leading_zeros()) as u16;
-            let w = sw.max(lw);
-            // s' = max(s, limit).
-            let sc = self.s.field("normalize length²", w, false, Role::Value);
+            // s' = s + limit where s < limit: for a power of two within the sum's bits, that
+            // bit is 0 there, so the sum's own bit is set to the comparison's carry in place.
             self.s.less_into_carry(s, Src::Const(lim));
-            self.s.select_by_carry(sc, w, Src::Const(lim), s);
+            let (sc, w) = match s {
+                Src::Field {
+                    start,
+                    width,
+                    signed: false,
+                    shift: 0,
+                } if lim.count_ones() == 1 && lim.trailing_zeros() < u32::from(width) => {
+                    let at = start + lim.trailing_zeros() as u16;
+                    self.s
+                        .op(Bit::Mem(at), Bit::K(false), Some(at), |a, _, c| (a | c, c));
+                    (start, width)
+                }
+                _ => {
+                    let w = sw.max((128 - lim.leading_zeros()) as u16) + 1;
+                    let t = self.s.field("normalize limit", w, false, Role::Value);
+                    self.s.select_by_carry(t, w, Src::Const(lim), Src::Const(0));
+                    let sc = self.s.field("normalize length²", w, false, Role::Value);
+                    self.s.add(sc, w, s, Src::field(t, w, false), false, 0);
+                    (sc, w)
+                }
+            };
             // ℓ = isqrt(s'·2^(2fl − 2fa)).
             let up = 2 * (fl - fa).max(0);
             let len = self.s.isqrt(
@@ -211,8 +229,9 @@ impl Lowerer<'_> {
             let Src::Field { width: lw, .. } = len else {
                 unreachable!("isqrt returns a field")
             };
-            // dᵢ = sign(aᵢ)·⌊|aᵢ|·2^(fd + fl − fa) / ℓ⌋, |dᵢ| ≤ 2^fd.
-            let e = fd + (fl - fa).max(0);
+            // dᵢ = sign(aᵢ)·⌊|aᵢ|·2^(fd + fl − fa) / ℓ + ½⌋, |dᵢ| ≤ 2^fd: the quotient with
+            // one bit more (below 2^(fd+2)), then ⌊(q + 1) / 2⌋.
+            let e = fd + 1 + (fl - fa).max(0);
             let wq = (fd + 1) as u16;
             let name = self.name(h);
             let x = a[0].clone();
@@ -233,15 +252,10 @@ impl Lowerer<'_> {
                         Src::field(m, mw, false)
                     }
                 };
-                let q = l.s.div_floor(&name, mag.shifted(e), len, lw, wq);
-                out.push(match sign {
-                    Bit::K(false) => q,
-                    _ => {
-                        let (dst, dw, signed) = l.out_field(h, "");
-                        l.s.cond_negate(dst, dw, q, sign);
-                        Src::field(dst, dw, signed)
-                    }
-                });
+                let q = l.s.div_floor(&name, mag.shifted(e), len, lw, wq + 1);
+                let (dst, dw, signed) = l.out_field(h, "");
+                l.s.round_half_negate(dst, dw, q, sign);
+                out.push(Src::field(dst, dw, signed));
             }
             out
         })
@@ -262,6 +276,9 @@ impl Lowerer<'_> {
                 return Err(unsupported(plan, h, "this `reflect`"));
             };
             let (fi, fnn, fk) = (f[0], f[1], i32::from(k_frac));
+            if let Some(r) = self.reflect_on_an_axis(h, a, (fi, fnn, fk), k) {
+                return Ok(r);
+            }
             let terms: Vec<Term> = (0..a[0].len())
                 .map(|c| Term::prod(a[1][c], a[0][c], 1))
                 .collect();
@@ -282,6 +299,51 @@ impl Lowerer<'_> {
         })
     }
 
+    /// `reflect` of `h` for a constant `i` along one axis, `i = e·2^t` at component `x` (raw,
+    /// `e = ±1`), when `k = half-up(2·dot(n, i))` is exact (`fk ≥ fi + fn`): then `k =
+    /// e·2^(1+t+fk−fi−fn)·n_x`, so `k·n_j` is `e·n_x·n_j` shifted — a product of two components
+    /// (the axis's own a square), bit for bit the same sum as by `k`, and `k`, wider than
+    /// `n`, is never made. `None` for any other `i`.
+    fn reflect_on_an_axis(
+        &mut self,
+        h: Handle<Value>,
+        a: &[Vec<Src>],
+        (fi, fnn, fk): (i32, i32, i32),
+        k: usize,
+    ) -> Option<Vec<Src>> {
+        let raws: Vec<i128> = a[0]
+            .iter()
+            .map(|s| match s {
+                Src::Const(v) => Some(*v),
+                Src::Field { .. } => None,
+            })
+            .collect::<Option<_>>()?;
+        let mut axes = (0..raws.len()).filter(|&j| raws[j] != 0);
+        let (x, None) = (axes.next()?, axes.next()) else {
+            return None;
+        };
+        let mag = raws[x].unsigned_abs();
+        if !mag.is_power_of_two() || fk < fi + fnn {
+            return None;
+        }
+        let t = mag.trailing_zeros() as i32;
+        let m = fi.max(fk + fnn);
+        let shift = i64::from(m + 1 + t - fi - 2 * fnn);
+        Some(
+            self.comps(k)
+                .into_iter()
+                .map(|c| {
+                    let p = Term::prod(a[1][x], a[1][c], shift);
+                    let terms = [
+                        Term::lin(a[0][c], i64::from(m - fi)),
+                        if raws[x] > 0 { p.negated() } else { p },
+                    ];
+                    self.acc(h, &terms, m)
+                })
+                .collect(),
+        )
+    }
+
     /// `pow` of `h`, per component of `k`: the operands' sources `a` at fractions `f`.
     fn pow_call(
         &mut self,
@@ -292,15 +354,14 @@ impl Lowerer<'_> {
         k: usize,
     ) -> Result<Vec<Src>, Diagnostic> {
         let plan = self.plan;
-        let fd = self.frac(h);
         Ok({
             let Src::Const(n) = a[1][0] else {
                 return Err(unsupported(plan, h, "a `pow` with a varying exponent"));
             };
             let n = (n.max(0) >> f[1].max(0)) as u64;
-            let fp = match plan.internals[h.index()] {
-                Internal::Pow { frac } => i32::from(frac),
-                _ => fd,
+            let fracs: Vec<i32> = match &plan.internals[h.index()] {
+                Internal::Pow { fracs } => fracs.iter().map(|&x| i32::from(x)).collect(),
+                _ => Vec::new(),
             };
             let mag = self.mag(args[0]);
             let xsigned = plan.machine_bounds[args[0].index()]
@@ -309,7 +370,7 @@ impl Lowerer<'_> {
                 .any(|&x| x < 0.0);
             self.comps(k)
                 .into_iter()
-                .map(|c| self.pow(h, a[0][c], f[0], mag, xsigned, n, fp))
+                .map(|c| self.pow(h, a[0][c], f[0], mag, xsigned, n, &fracs))
                 .collect()
         })
     }
