@@ -286,6 +286,31 @@ fn the_microcode_geometry_gives_the_jit_frame_or_its_coded_error() {
     }
 }
 
+/// A microcode frame's modeled figures for a snapshot: raster clocks per region, the frame
+/// time and its split, and the PSNR against the JIT frame.
+fn frame_figures(
+    machine: &ppsl_runtime::frame::machine::MachineFrame,
+    report: &ppsl_runtime::validate::scene::SceneReport,
+) -> String {
+    let stats = machine.frame.stats.machine.clone().unwrap();
+    let raster: Vec<u64> = stats
+        .regions
+        .iter()
+        .map(|r| r.raster.unwrap_or(0))
+        .collect();
+    let t = &stats.time;
+    format!(
+        "raster clocks per region: {raster:?}\nraster_us {:.3}, shade_us {:.3}, frame_us {:.3}, \
+         fps {:.0} ({})\nPSNR {:.1} dB",
+        t.raster_us.unwrap_or(0.0),
+        t.shade_us,
+        t.frame_us,
+        t.fps,
+        t.limit,
+        report.psnr_db
+    )
+}
+
 /// A ground plane to the horizon (`tests/scenes/frames/receding_ground.toml`): its
 /// perspective `uv` over several bands of the denominator, clamped derivative numerators far
 /// away, written by the geometry pass in microcode (`machine::raster::bands`); the frame
@@ -298,23 +323,7 @@ fn a_receding_ground_plane_from_the_microcode_matches_its_jit_frame() {
     check_scene("receding_ground.toml", &report, false);
     // The modeled figures: raster clocks per region (the banded fields included), the
     // frame time and the PSNR against the JIT frame.
-    let stats = machine.frame.stats.machine.clone().unwrap();
-    let raster: Vec<u64> = stats
-        .regions
-        .iter()
-        .map(|r| r.raster.unwrap_or(0))
-        .collect();
-    let t = &stats.time;
-    insta::assert_snapshot!(format!(
-        "raster clocks per region: {raster:?}\nraster_us {:.3}, shade_us {:.3}, frame_us {:.3}, \
-         fps {:.0} ({})\nPSNR {:.1} dB",
-        t.raster_us.unwrap_or(0.0),
-        t.shade_us,
-        t.frame_us,
-        t.fps,
-        t.limit,
-        report.psnr_db
-    ));
+    insta::assert_snapshot!(frame_figures(&machine, &report));
 }
 
 /// The loaded `P` (`tests/scenes/frames/loaded_position.toml`: `spot` under a camera too
@@ -328,22 +337,9 @@ fn the_loaded_position_from_the_microcode_matches_its_jit_frame() {
     let (machine, report) = ppsl_tests::microcode_against_jit(scene_renderer(&path));
     check_scene("loaded_position.toml", &report, false);
     assert!(report.max_field_diff <= 1, "{}", report.summary());
-    let stats = machine.frame.stats.machine.clone().unwrap();
-    let raster: Vec<u64> = stats
-        .regions
-        .iter()
-        .map(|r| r.raster.unwrap_or(0))
-        .collect();
-    let t = &stats.time;
     insta::assert_snapshot!(format!(
-        "raster clocks per region: {raster:?}\nraster_us {:.3}, shade_us {:.3}, frame_us {:.3}, \
-         fps {:.0} ({})\nPSNR {:.1} dB, {} shaded pixels' G-buffer differs by at most {} raw LSB",
-        t.raster_us.unwrap_or(0.0),
-        t.shade_us,
-        t.frame_us,
-        t.fps,
-        t.limit,
-        report.psnr_db,
+        "{}, {} shaded pixels' G-buffer differs by at most {} raw LSB",
+        frame_figures(&machine, &report),
         report.gbuffer_differs,
         report.max_field_diff
     ));

@@ -33,6 +33,26 @@ const FLAT: &str = "surface flat(varying N: vec3 in [-1, 1], varying kd: float i
 const DEPTH: &str = "surface fogged(varying N: vec3 in [-1, 1]) -> float { \
                      return (1.0 - depth) * (0.5 + 0.5 * N.z); }";
 
+/// A scene file's geometry at 128 × 128 regions and its materials compiled for the default
+/// machine less the frame's reserve, handed to `f` as the geometry pass takes them.
+fn with_scene_passes<R>(
+    path: &Path,
+    f: impl FnOnce(&Scene, &Geometry, &[RasterMaterial], &FrameLayout, &Machine) -> R,
+) -> R {
+    let machine = Machine::default();
+    let (renderer, _) = Renderer::load(path, &[]).expect("loads");
+    let scene = renderer.scene().clone();
+    let materials = renderer.materials();
+    let geometry = Geometry::build(&scene, 128, 128).unwrap();
+    let (layout, programs) = programs(materials, &geometry, &machine);
+    let raster: Vec<RasterMaterial> = programs
+        .iter()
+        .zip(materials)
+        .map(|(program, material)| RasterMaterial { program, material })
+        .collect();
+    f(&scene, &geometry, &raster, &layout, &machine)
+}
+
 /// The materials compiled for the machine less the frame's reserve.
 fn programs(
     materials: &[FrameMaterial],
@@ -727,64 +747,57 @@ fn one_triangle_listing_and_clocks() {
 #[test]
 #[ignore]
 fn bunny_geometry_pass_figures() {
-    let machine = Machine::default();
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shaders/scenes");
-    let (renderer, _) = Renderer::load(&root.join("bunny.toml"), &[]).expect("loads");
-    let scene = renderer.scene().clone();
-    let materials = renderer.materials();
-    let geometry = Geometry::build(&scene, 128, 128).unwrap();
-    let (layout, programs) = programs(materials, &geometry, &machine);
-    let raster: Vec<RasterMaterial> = programs
-        .iter()
-        .zip(materials)
-        .map(|(program, material)| RasterMaterial { program, material })
-        .collect();
-    let t0 = std::time::Instant::now();
-    let gps: Vec<_> = (0..geometry.regions.count())
-        .map(|k| geometry_program(&geometry, k, &scene, &raster, &layout, &machine).unwrap())
-        .collect();
-    let make = t0.elapsed().as_secs_f64();
-    let prims: usize = gps.iter().map(|g| g.primitives).sum();
-    let instrs: usize = gps.iter().map(|g| g.program.instrs.len()).sum();
-    let clocks: u64 = gps.iter().map(|g| g.clocks).sum();
-    let t1 = std::time::Instant::now();
-    for (k, gp) in gps.iter().enumerate() {
-        let rect = geometry.regions.rect(k);
-        let mut sim = Simulator::new(&machine);
-        sim.set_origin(rect.x0, rect.y0);
-        sim.run(&gp.program).unwrap();
-    }
-    let run = t1.elapsed().as_secs_f64();
-    // Two threads, the regions dealt alternately (making and simulating each region's pass).
-    let t2 = std::time::Instant::now();
-    std::thread::scope(|s| {
-        for t in 0..2 {
-            let (geometry, scene, raster, layout, machine) =
-                (&geometry, &scene, &raster, &layout, &machine);
-            s.spawn(move || {
-                for k in (t..geometry.regions.count()).step_by(2) {
-                    let gp = geometry_program(geometry, k, scene, raster, layout, machine).unwrap();
-                    let rect = geometry.regions.rect(k);
-                    let mut sim = Simulator::new(machine);
-                    sim.set_origin(rect.x0, rect.y0);
-                    sim.run(&gp.program).unwrap();
+    with_scene_passes(
+        &root.join("bunny.toml"),
+        |scene, geometry, raster, layout, machine| {
+            let t0 = std::time::Instant::now();
+            let gps: Vec<_> = (0..geometry.regions.count())
+                .map(|k| geometry_program(geometry, k, scene, raster, layout, machine).unwrap())
+                .collect();
+            let make = t0.elapsed().as_secs_f64();
+            let prims: usize = gps.iter().map(|g| g.primitives).sum();
+            let instrs: usize = gps.iter().map(|g| g.program.instrs.len()).sum();
+            let clocks: u64 = gps.iter().map(|g| g.clocks).sum();
+            let t1 = std::time::Instant::now();
+            for (k, gp) in gps.iter().enumerate() {
+                let rect = geometry.regions.rect(k);
+                let mut sim = Simulator::new(machine);
+                sim.set_origin(rect.x0, rect.y0);
+                sim.run(&gp.program).unwrap();
+            }
+            let run = t1.elapsed().as_secs_f64();
+            // Two threads, the regions dealt alternately (making and simulating each region's pass).
+            let t2 = std::time::Instant::now();
+            std::thread::scope(|s| {
+                for t in 0..2 {
+                    s.spawn(move || {
+                        for k in (t..geometry.regions.count()).step_by(2) {
+                            let gp = geometry_program(geometry, k, scene, raster, layout, machine)
+                                .unwrap();
+                            let rect = geometry.regions.rect(k);
+                            let mut sim = Simulator::new(machine);
+                            sim.set_origin(rect.x0, rect.y0);
+                            sim.run(&gp.program).unwrap();
+                        }
+                    });
                 }
             });
-        }
-    });
-    println!(
-        "bunny geometry pass, made and simulated on 2 threads: {:.2} s",
-        t2.elapsed().as_secs_f64()
-    );
-    println!(
-        "bunny: {} triangles, {prims} triangle-regions, {:.1} instructions and {:.1} clocks \
+            println!(
+                "bunny geometry pass, made and simulated on 2 threads: {:.2} s",
+                t2.elapsed().as_secs_f64()
+            );
+            println!(
+                "bunny: {} triangles, {prims} triangle-regions, {:.1} instructions and {:.1} clocks \
          ({:.2} µs) per triangle-region; making the programs {make:.2} s, simulating them {run:.2} s \
          on one thread ({:.0} M instructions/s)",
-        geometry.triangles,
-        instrs as f64 / prims as f64,
-        clocks as f64 / prims as f64,
-        machine.clocks_to_us(clocks) / prims as f64,
-        instrs as f64 / run / 1e6
+                geometry.triangles,
+                instrs as f64 / prims as f64,
+                clocks as f64 / prims as f64,
+                machine.clocks_to_us(clocks) / prims as f64,
+                instrs as f64 / run / 1e6
+            );
+        },
     );
 }
 
@@ -794,30 +807,22 @@ fn bunny_geometry_pass_figures() {
 /// the block holding `P.z`), and its components' bounds.
 #[test]
 fn loaded_position_clocks_per_region() {
-    let machine = Machine::default();
     let path =
         Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/scenes/frames/loaded_position.toml");
-    let (renderer, _) = Renderer::load(&path, &[]).expect("loads");
-    let scene = renderer.scene().clone();
-    let materials = renderer.materials();
-    let geometry = Geometry::build(&scene, 128, 128).unwrap();
-    let (layout, programs) = programs(materials, &geometry, &machine);
-    let raster: Vec<RasterMaterial> = programs
-        .iter()
-        .zip(materials)
-        .map(|(program, material)| RasterMaterial { program, material })
-        .collect();
-    let mut text = String::new();
-    for k in 0..geometry.regions.count() {
-        let gp = geometry_program(&geometry, k, &scene, &raster, &layout, &machine).unwrap();
-        for p in &gp.position {
-            text.push_str(&format!(
-                "region {k}: {} of {} raster clocks, {} blocks saved, {} through a block, \
+    let text = with_scene_passes(&path, |scene, geometry, raster, layout, machine| {
+        let mut text = String::new();
+        for k in 0..geometry.regions.count() {
+            let gp = geometry_program(geometry, k, scene, raster, layout, machine).unwrap();
+            for p in &gp.position {
+                text.push_str(&format!(
+                    "region {k}: {} of {} raster clocks, {} blocks saved, {} through a block, \
                  bound {:.3?} LSB\n",
-                p.clocks, gp.clocks, p.saved_blocks, p.block_components, p.bound_lsb
-            ));
+                    p.clocks, gp.clocks, p.saved_blocks, p.block_components, p.bound_lsb
+                ));
+            }
         }
-    }
+        text
+    });
     insta::assert_snapshot!(text);
 }
 
