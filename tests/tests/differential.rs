@@ -8,7 +8,8 @@
 //! a coded, spanned diagnostic. A failing program is shrunk and printed as source.
 //!
 //! CI runs [`CI_PROGRAMS`] programs; `PPSL_DIFF_SEEDS=N` runs a campaign of N
-//! (`PPSL_DIFF_FIRST=S` starts it at seed S).
+//! (`PPSL_DIFF_FIRST=S` starts it at seed S). Another [`CI_OVERLAPPED_PROGRAMS`] run on a
+//! 96-bit machine whose transfers overlap ALU work (`PPSL_DIFF_OVERLAPPED_SEEDS=N`).
 
 use std::time::Instant;
 
@@ -224,4 +225,33 @@ fn random_programs_agree_on_every_oracle() {
         assert!(summary.machine_percent() > 75.0, "{}", summary.to_text());
         assert!(summary.refused() > 0 && summary.small_memory > 0);
     }
+}
+
+/// Programs of the overlapped-transfers campaign in CI.
+const CI_OVERLAPPED_PROGRAMS: u64 = 200;
+
+/// The same judge on a machine whose backing-store transfers overlap ALU work
+/// (`overlap_transfers`), where the backend reorders each program's transfers: on 96 bits
+/// of memory, so that programs spill and their reloads and stores are moved. A reordering
+/// that let an instruction read a block before its reload placed it, or a store pass a write
+/// of what it copies, gives the simulator a value the exact evaluator does not have.
+#[test]
+fn random_programs_agree_on_the_overlapped_machine() {
+    std::panic::set_hook(Box::new(|_| {}));
+    let mut config = Config::default();
+    config.machine.overlap_transfers = true;
+    config.machine.memory_bits = 96;
+    let count = env("PPSL_DIFF_OVERLAPPED_SEEDS").unwrap_or(CI_OVERLAPPED_PROGRAMS);
+    let summary = campaign(1 << 20, count, &config, &|_| {});
+    let _ = std::panic::take_hook();
+    eprintln!("{}", summary.to_text());
+    let failures: Vec<String> = summary.failures.iter().map(|f| f.to_text()).collect();
+    assert!(
+        failures.is_empty(),
+        "{}\n\n{}",
+        summary.to_text(),
+        failures.join("\n\n")
+    );
+    assert_eq!(summary.programs as u64, count);
+    assert!(summary.machine_percent() > 50.0, "{}", summary.to_text());
 }
