@@ -345,6 +345,17 @@ fn the_loaded_position_from_the_microcode_matches_its_jit_frame() {
     ));
 }
 
+/// The loaded `P` on a sphere (`tests/scenes/frames/loaded_position_sphere.toml`): the frame
+/// from the microcode passes as a shipped scene's does, with 0 coverage or material
+/// differences; `P` comes from the code the sphere's depth routine wrote.
+#[test]
+fn the_loaded_position_on_a_sphere_from_the_microcode_matches_its_jit_frame() {
+    let path = workspace().join("tests/scenes/frames/loaded_position_sphere.toml");
+    let (_, report) = ppsl_tests::microcode_against_jit(scene_renderer(&path));
+    check_scene("loaded_position_sphere.toml", &report, false);
+    assert!(report.psnr_db >= 60.0, "{}", report.summary());
+}
+
 /// The pixel-memory contract of a shipped frame (`ppsl render SCENE.toml --emit memmap`'s
 /// text): the reserve at the top, the shared G-buffer and the blocks it is saved to, each
 /// pass's clocks, peak and touched bits (never the reserve: each is compiled for the machine

@@ -527,3 +527,16 @@ fn the_loaded_position_is_written_on_chip_and_in_its_block() {
     assert!(found.covered > 10_000, "{found:?}");
     assert!(found.block_fields > 10_000, "{found:?}");
 }
+
+/// The loaded `P` on a sphere (`tests/scenes/frames/loaded_position_sphere.toml`): made from
+/// the z-buffer code the sphere's per-pixel depth routine wrote, every pixel's components
+/// within 1 LSB of the CPU's, the sphere's normal within its stated bound, the rest as stated.
+#[test]
+fn the_loaded_position_on_a_sphere_is_written_from_its_depth() {
+    let path = workspace().join("tests/scenes/frames/loaded_position_sphere.toml");
+    let renderer = Renderer::load(&path, &[]).unwrap().0;
+    let found = compare(&renderer, &Machine::default());
+    assert!(found.spheres > 0, "{found:?}");
+    assert!(found.covered > 10_000, "{found:?}");
+    assert!(found.block_fields > 10_000, "{found:?}");
+}
