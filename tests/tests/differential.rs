@@ -13,7 +13,7 @@
 
 use std::time::Instant;
 
-use ppsl_runtime::fuzz::{Config, Outcome, campaign, generate, run, run_files};
+use ppsl_runtime::fuzz::{Config, Outcome, Summary, campaign, generate, run, run_files};
 
 /// Programs in the CI run.
 const CI_PROGRAMS: u64 = 1000;
@@ -203,12 +203,11 @@ fn show_one_program() {
     );
 }
 
-#[test]
-fn random_programs_agree_on_every_oracle() {
+/// A campaign of `count` programs from seed `first` on `config` (panics silenced: each is
+/// caught and reported as a failure), asserted to have no failure and to have run them all.
+fn campaign_without_failures(first: u64, count: u64, config: &Config) -> Summary {
     std::panic::set_hook(Box::new(|_| {}));
-    let count = env("PPSL_DIFF_SEEDS").unwrap_or(CI_PROGRAMS);
-    let first = env("PPSL_DIFF_FIRST").unwrap_or(0);
-    let summary = campaign(first, count, &Config::default(), &|_| {});
+    let summary = campaign(first, count, config, &|_| {});
     let _ = std::panic::take_hook();
     eprintln!("{}", summary.to_text());
     let failures: Vec<String> = summary.failures.iter().map(|f| f.to_text()).collect();
@@ -219,6 +218,14 @@ fn random_programs_agree_on_every_oracle() {
         failures.join("\n\n")
     );
     assert_eq!(summary.programs as u64, count);
+    summary
+}
+
+#[test]
+fn random_programs_agree_on_every_oracle() {
+    let count = env("PPSL_DIFF_SEEDS").unwrap_or(CI_PROGRAMS);
+    let first = env("PPSL_DIFF_FIRST").unwrap_or(0);
+    let summary = campaign_without_failures(first, count, &Config::default());
     if count >= 200 {
         // The generator's ranges keep most programs machine-compilable, while the wild ones
         // and the small memories reach the refusal paths.
@@ -237,21 +244,10 @@ const CI_OVERLAPPED_PROGRAMS: u64 = 200;
 /// of what it copies, gives the simulator a value the exact evaluator does not have.
 #[test]
 fn random_programs_agree_on_the_overlapped_machine() {
-    std::panic::set_hook(Box::new(|_| {}));
     let mut config = Config::default();
     config.machine.overlap_transfers = true;
     config.machine.memory_bits = 96;
     let count = env("PPSL_DIFF_OVERLAPPED_SEEDS").unwrap_or(CI_OVERLAPPED_PROGRAMS);
-    let summary = campaign(1 << 20, count, &config, &|_| {});
-    let _ = std::panic::take_hook();
-    eprintln!("{}", summary.to_text());
-    let failures: Vec<String> = summary.failures.iter().map(|f| f.to_text()).collect();
-    assert!(
-        failures.is_empty(),
-        "{}\n\n{}",
-        summary.to_text(),
-        failures.join("\n\n")
-    );
-    assert_eq!(summary.programs as u64, count);
+    let summary = campaign_without_failures(1 << 20, count, &config);
     assert!(summary.machine_percent() > 50.0, "{}", summary.to_text());
 }
