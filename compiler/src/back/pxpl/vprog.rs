@@ -5,7 +5,7 @@
 //! bits to the machine's memory bits by their lifetimes; the checker ([`super::check`])
 //! re-verifies the mapping.
 
-use crate::arch::isa::{Addr, Dst, Instr, Program, SrcB};
+use crate::arch::isa::{Addr, Instr, Program};
 use crate::span::Span;
 
 /// What a virtual field holds, which fixes its lifetime's ends.
@@ -145,19 +145,8 @@ impl Access {
     pub fn of(instr: &Instr) -> Access {
         match instr {
             Instr::Alu(alu) => {
-                let a = alu.reads_a().then_some(alu.a);
-                let b = match alu.b {
-                    SrcB::Mem(b) if alu.reads_b() => Some(b),
-                    _ => None,
-                };
-                let write = match alu.d {
-                    Dst::Mem(d) => Some(d),
-                    _ => None,
-                };
-                Access {
-                    reads: [a, b],
-                    write,
-                }
+                let (reads, write) = alu.memory_accesses();
+                Access { reads, write }
             }
             _ => Access::default(),
         }
