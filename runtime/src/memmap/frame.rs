@@ -11,7 +11,7 @@ use std::fmt::Write as _;
 
 use image::{Rgb, RgbImage};
 use ppsl_compiler::arch::Machine;
-use ppsl_compiler::arch::isa::{Dst, Instr, SrcB};
+use ppsl_compiler::arch::isa::Instr;
 use ppsl_compiler::back::pxpl::GBufferEntry;
 
 use super::{bit_ticks, color_of};
@@ -64,31 +64,23 @@ impl FrameMemMap {
             .iter()
             .map(|p| {
                 let mut touched = vec![false; bits];
-                let mut blocks = Vec::new();
-                for i in &p.program.program.instrs {
-                    match i {
-                        Instr::Alu(a) => {
-                            let mut mark = |b: u16| {
-                                if let Some(t) = touched.get_mut(usize::from(b)) {
-                                    *t = true;
-                                }
-                            };
-                            if a.reads_a() {
-                                mark(a.a);
-                            }
-                            if let SrcB::Mem(b) = a.b {
-                                mark(b);
-                            }
-                            if let Dst::Mem(d) = a.d {
-                                mark(d);
-                            }
-                        }
-                        Instr::StoreBlock { block, .. } | Instr::LoadBlock { block, .. } => {
-                            blocks.push(*block)
-                        }
-                        Instr::LoadQee(_) => {}
+                for b in crate::machine::raster::place::touched(&p.program.program) {
+                    if let Some(t) = touched.get_mut(usize::from(b)) {
+                        *t = true;
                     }
                 }
+                let mut blocks: Vec<u16> = p
+                    .program
+                    .program
+                    .instrs
+                    .iter()
+                    .filter_map(|i| match i {
+                        Instr::StoreBlock { block, .. } | Instr::LoadBlock { block, .. } => {
+                            Some(*block)
+                        }
+                        _ => None,
+                    })
+                    .collect();
                 blocks.sort_unstable();
                 blocks.dedup();
                 FramePass {

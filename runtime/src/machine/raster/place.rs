@@ -174,6 +174,25 @@ pub fn append(p: &mut Program, other: &Program) {
     }));
 }
 
+/// The memory bits a program reads or writes (a B operand counted wherever it is named).
+pub(crate) fn touched(p: &Program) -> impl Iterator<Item = Addr> + '_ {
+    p.instrs.iter().flat_map(|i| {
+        let mut bits = [None; 3];
+        if let Instr::Alu(a) = i {
+            if a.reads_a() {
+                bits[0] = Some(a.a);
+            }
+            if let SrcB::Mem(b) = a.b {
+                bits[1] = Some(b);
+            }
+            if let Dst::Mem(d) = a.d {
+                bits[2] = Some(d);
+            }
+        }
+        bits.into_iter().flatten()
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

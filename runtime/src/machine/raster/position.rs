@@ -38,6 +38,7 @@
 //! into the routine's input under the enable (the routine never touches the reserve).
 
 use ppsl_compiler::analysis::Format;
+use ppsl_compiler::analysis::round::half_up_to;
 use ppsl_compiler::arch::Machine;
 use ppsl_compiler::arch::isa::{Addr, Alu, Dst, Instr, Program, SrcB, tt};
 use ppsl_compiler::back::pxpl::MachineProgram;
@@ -47,8 +48,7 @@ use ppsl_compiler::ir::View;
 
 use super::FrameLayout;
 use super::emit;
-use super::place::{Pins, append, place};
-use super::sphere::touched;
+use super::place::{Pins, append, place, touched};
 use super::sphere_pixel::{plane_load, stream, unsigned};
 use crate::geometry::bin::PixelRect;
 use crate::raster::setup::{DEPTH_BITS, DEPTH_MAX};
@@ -90,13 +90,10 @@ fn bits(v: i128) -> u16 {
     (128 - v.max(0).leading_zeros()) as u16
 }
 
-/// `⌊(x + 2^(drop−1))/2^drop⌋` (`x` for `drop` 0): the routine's half-up rounding.
+/// `⌊(x + 2^(drop−1))/2^drop⌋` (`x` for `drop` 0): the routine's half-up rounding, the
+/// fixed-point semantics' own (`drop` is below 128: the model's values are `i128`).
 fn round_drop(x: i128, drop: u32) -> i128 {
-    if drop == 0 {
-        x
-    } else {
-        (x + (1 << (drop - 1))) >> drop
-    }
+    half_up_to(x, u8::try_from(drop).unwrap_or(u8::MAX), 0)
 }
 
 impl PositionPlan {

@@ -43,7 +43,7 @@ use super::depth;
 use super::edges::{range, signed_bits};
 use super::emit;
 use super::fields::{FieldPlan, FieldSource, PerspectiveTerm};
-use super::place::{Pins, append, place};
+use super::place::{Pins, append, place, touched};
 use super::sphere_pixel::{
     DEPTH_FIELD_FRACTION_MAX, NORMAL_FRACTION_MAX, normal_plan, phase1, phase2,
 };
@@ -531,25 +531,6 @@ pub fn emit_sphere(
     write_constants(p);
     stats.clocks = clocks(p);
     Ok(stats)
-}
-
-/// The memory bits a program reads or writes.
-pub(super) fn touched(p: &Program) -> impl Iterator<Item = Addr> + '_ {
-    p.instrs.iter().flat_map(|i| {
-        let mut bits = [None; 3];
-        if let Instr::Alu(a) = i {
-            if a.reads_a() {
-                bits[0] = Some(a.a);
-            }
-            if let SrcB::Mem(b) = a.b {
-                bits[1] = Some(b);
-            }
-            if let Dst::Mem(d) = a.d {
-                bits[2] = Some(d);
-            }
-        }
-        bits.into_iter().flatten()
-    })
 }
 
 /// The fraction bits the present components of a vector field share (0 when none is
