@@ -289,9 +289,7 @@ pub fn finish(
         program.instrs = s.permute(&program.instrs);
         live_bits = s.permute(&live_bits);
         origins = super::transfers::remap_origins(&origins, s);
-        for (p, &k) in s.order.iter().enumerate() {
-            new_pos[k] = p;
-        }
+        new_pos = s.new_positions();
     }
     let at = |p: usize| new_pos.get(p).copied().unwrap_or(p);
     let clocks = machine.program_clocks(&program);

@@ -35,6 +35,15 @@ impl Schedule {
     pub fn permute<T: Clone>(&self, items: &[T]) -> Vec<T> {
         self.order.iter().map(|&k| items[k].clone()).collect()
     }
+
+    /// Per original index: its position in the new order.
+    pub fn new_positions(&self) -> Vec<usize> {
+        let mut at = vec![0usize; self.order.len()];
+        for (p, &k) in self.order.iter().enumerate() {
+            at[k] = p;
+        }
+        at
+    }
 }
 
 /// The new order of `program`'s instructions with each transfer moved up as far as its
@@ -142,10 +151,7 @@ pub fn remap_origins(
     schedule: &Schedule,
 ) -> Vec<(u32, crate::span::Span)> {
     let n = schedule.order.len();
-    let mut new_pos = vec![0usize; n];
-    for (p, &k) in schedule.order.iter().enumerate() {
-        new_pos[k] = p;
-    }
+    let new_pos = schedule.new_positions();
     // The first instruction at or after each old index that kept its place.
     let mut next_stay = vec![n; n + 1];
     for k in (0..n).rev() {
