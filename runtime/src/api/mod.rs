@@ -328,15 +328,15 @@ impl Renderer {
         })
     }
 
-    /// The frame's pixel-memory contract (`ppsl render SCENE.toml --emit memmap`), titled
-    /// `title`: the passes compiled for the scene's view (or taken from the cache), no frame
-    /// simulated.
-    pub fn frame_memmap(&self, title: &str) -> Result<crate::memmap::frame::FrameMemMap> {
+    /// The machine frame's passes: its layout and one program per material group, compiled
+    /// for the scene's view (or taken from the cache, so a render after this compiles
+    /// nothing), no frame simulated.
+    pub fn frame_passes(&self) -> Result<crate::frame::machine::FramePasses> {
         let view = EyeCamera::of_scene(&self.scene)
             .map_err(FrameError::from)?
             .view;
         let group_of = crate::frame::group_materials(&self.materials);
-        let passes = self.on_pool(|| {
+        self.on_pool(|| {
             crate::frame::machine::frame_passes(
                 &self.materials,
                 &group_of,
@@ -346,7 +346,13 @@ impl Renderer {
                 &self.programs,
             )
             .map_err(Error::from)
-        })?;
+        })
+    }
+
+    /// The frame's pixel-memory contract (`ppsl render SCENE.toml --emit memmap`), titled
+    /// `title`: [`Renderer::frame_passes`] laid out, no frame simulated.
+    pub fn frame_memmap(&self, title: &str) -> Result<crate::memmap::frame::FrameMemMap> {
+        let passes = self.frame_passes()?;
         Ok(crate::memmap::frame::FrameMemMap::of(
             title,
             &passes,

@@ -18,7 +18,6 @@ use ppsl_compiler::diag::Code;
 
 use super::sim::speeds;
 use crate::api::Renderer;
-use crate::frame::machine::{ProgramCache, frame_passes};
 use crate::geometry::Geometry;
 use crate::machine::raster::{RasterMaterial, geometry_program};
 use crate::machine::{DecodedProgram, Simulator};
@@ -81,16 +80,16 @@ pub fn run(path: &Path, machine: &Machine, threads: &[usize]) -> Result<FrameBen
     // The machine render, on each thread count (the first also gives the modeled figures;
     // its passes compiled before the clock starts).
     let mut wall_ms = Vec::new();
-    let mut stats = None;
+    let mut first = None;
     for &t in threads {
         let r = make().threads(t);
-        r.frame_memmap("")?;
+        r.frame_passes()?;
         let start = Instant::now();
         let frame = r.render_machine()?;
         wall_ms.push((t, start.elapsed().as_secs_f64() * 1e3));
-        stats.get_or_insert(frame.frame.stats);
+        first.get_or_insert((r, frame.frame.stats));
     }
-    let stats = stats.ok_or_else(|| fail("no thread count given".into()))?;
+    let (renderer, stats) = first.ok_or_else(|| fail("no thread count given".into()))?;
     let ms = stats
         .machine
         .as_ref()
@@ -99,16 +98,8 @@ pub fn run(path: &Path, machine: &Machine, threads: &[usize]) -> Result<FrameBen
     let geometry = Geometry::build(&scene, machine.array_width, machine.array_height)
         .map_err(|e| fail(e.to_string()))?;
     let group_of = crate::frame::group_materials(&materials);
-    let options = *loaded.options();
-    let passes = frame_passes(
-        &materials,
-        &group_of,
-        &geometry.camera.view,
-        machine,
-        &options,
-        &ProgramCache::new(),
-    )
-    .map_err(|e| fail(e.to_string()))?;
+    // The first render's passes, from its cache.
+    let passes = renderer.frame_passes()?;
     let raster: Vec<RasterMaterial> = group_of
         .iter()
         .zip(&materials)
