@@ -74,6 +74,12 @@ L = {{ direction = [0.4, 0.7, 0.6] }}
 shader = "{s}/toon.ppsl"
 "#
     );
+    load_scene_text(name, &text)
+}
+
+/// Scene text written to a file of its own (`name`.toml, in this run's temporary folder)
+/// and loaded.
+fn load_scene_text(name: &str, text: &str) -> Renderer {
     let dir = std::env::temp_dir().join(format!("ppsl-machine-store-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join(format!("{name}.toml"));
@@ -442,11 +448,7 @@ tex = {{ image = "{s}/scenes/tiles.png" }}
 shader = "{s}/toon.ppsl"
 "#
     );
-    let dir = std::env::temp_dir().join(format!("ppsl-machine-store-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let path = dir.join("transient.toml");
-    std::fs::write(&path, text).unwrap();
-    let renderer = Renderer::load(&path, &[]).unwrap().0;
+    let renderer = load_scene_text("transient", &text);
 
     let machine = Machine::default();
     let scene: &Scene = renderer.scene();
